@@ -1,0 +1,78 @@
+#pragma once
+// A DomainParticipant with one publisher and one subscriber, every entity creation checked.
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include <map>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+
+namespace ceac::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+using ReturnCode_t = eprosima::fastrtps::types::ReturnCode_t;
+
+class DdsError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct ParticipantOptions {
+  int domain_id = 0;          ///< DDS domain (0..232); tests use a unique one each
+  std::string name = "ceac";  ///< participant name shown by discovery tools
+  /// Fast DDS XML profiles file; empty = the file in FASTRTPS_DEFAULT_PROFILES_FILE, if any.
+  std::string profiles_file;
+  /// Participant profile in that file; empty = the built-in loopback set-up below.
+  std::string profile;
+  /// Built-in loopback set-up: shared memory + UDPv4 on 127.0.0.1 only, unicast discovery with
+  /// initial peers for this many participants on the host (no multicast leaves the machine).
+  int max_local_participants = 48;
+};
+
+/// Reads CEAC_DDS_DOMAIN / CEAC_DDS_PROFILES / CEAC_DDS_PROFILE from the environment into options
+/// (command-line flags, applied after, win).
+ParticipantOptions options_from_environment(ParticipantOptions base = {});
+
+class Participant {
+ public:
+  /// Throws DdsError if the participant (or its publisher / subscriber) cannot be created.
+  explicit Participant(const ParticipantOptions& options);
+  ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  fdds::DomainParticipant* native() const { return participant_; }
+  fdds::Publisher* publisher() const { return publisher_; }
+  fdds::Subscriber* subscriber() const { return subscriber_; }
+  int domain_id() const { return domain_id_; }
+
+  /// The topic `name` of type `PubSub`, registering the type and creating the topic once.
+  template <typename PubSub>
+  fdds::Topic* topic(const std::string& name) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = topics_.find(name);
+    if (it != topics_.end()) return it->second;
+    fdds::TypeSupport type(new PubSub());
+    if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK &&
+        participant_->find_type(type.get_type_name()).empty())
+      throw DdsError("cannot register type " + type.get_type_name());
+    fdds::Topic* topic = participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    if (topic == nullptr) throw DdsError("cannot create topic " + name);
+    topics_.emplace(name, topic);
+    return topic;
+  }
+
+ private:
+  fdds::DomainParticipant* participant_ = nullptr;
+  fdds::Publisher* publisher_ = nullptr;
+  fdds::Subscriber* subscriber_ = nullptr;
+  int domain_id_ = 0;
+  std::mutex mutex_;
+  std::map<std::string, fdds::Topic*> topics_;
+};
+
+}  // namespace ceac::dds

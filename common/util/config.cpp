@@ -1,0 +1,99 @@
+#include "util/config.hpp"
+
+#include <algorithm>
+#include <sstream>
+
+namespace ceac::util {
+
+Rule<double> positive() {
+  return [](const double& v) -> std::optional<std::string> {
+    if (!(v > 0.0)) return std::string("must be > 0");
+    return std::nullopt;
+  };
+}
+
+Rule<double> non_negative() {
+  return [](const double& v) -> std::optional<std::string> {
+    if (!(v >= 0.0)) return std::string("must be >= 0");
+    return std::nullopt;
+  };
+}
+
+Rule<double> in_range(double lo, double hi) {
+  return [lo, hi](const double& v) -> std::optional<std::string> {
+    if (!(v >= lo && v <= hi)) {
+      std::ostringstream out;
+      out << "must be in [" << lo << ", " << hi << "]";
+      return out.str();
+    }
+    return std::nullopt;
+  };
+}
+
+Rule<std::string> one_of(std::vector<std::string> choices) {
+  return [choices](const std::string& v) -> std::optional<std::string> {
+    if (std::find(choices.begin(), choices.end(), v) != choices.end()) return std::nullopt;
+    std::string list;
+    for (const auto& c : choices) list += (list.empty() ? "" : ", ") + c;
+    return "must be one of: " + list;
+  };
+}
+
+ConfigReader::ConfigReader(YAML::Node root, std::string source)
+    : root_(std::move(root)), source_(std::move(source)) {}
+
+ConfigReader ConfigReader::from_file(const std::string& path) {
+  try {
+    return ConfigReader(YAML::LoadFile(path), path);
+  } catch (const YAML::BadFile&) {
+    throw ConfigError(path + ": cannot open the configuration file");
+  } catch (const YAML::ParserException& e) {
+    throw ConfigError(path + ": YAML syntax error at line " + std::to_string(e.mark.line + 1) +
+                      ", column " + std::to_string(e.mark.column + 1) + ": " + e.msg);
+  }
+}
+
+YAML::Node ConfigReader::find(const std::string& dotted_key) const {
+  // Clone-free walk: YAML::Node assignment rebinds, so walk with fresh handles.
+  std::vector<YAML::Node> chain{root_};
+  std::stringstream keys(dotted_key);
+  std::string part;
+  while (std::getline(keys, part, '.')) {
+    const YAML::Node& current = chain.back();
+    if (!current || !current.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
+    YAML::Node next = current[part];
+    if (!next) return YAML::Node(YAML::NodeType::Undefined);
+    chain.push_back(next);
+  }
+  return chain.back();
+}
+
+bool ConfigReader::has(const std::string& dotted_key) const { return static_cast<bool>(find(dotted_key)); }
+
+ConfigReader ConfigReader::child(const std::string& dotted_key) const {
+  ConfigReader reader(find(dotted_key), source_);
+  reader.prefix_ = full(dotted_key);
+  return reader;
+}
+
+void ConfigReader::reject_unknown(const std::string& dotted_key,
+                                  const std::vector<std::string>& known) const {
+  YAML::Node map = dotted_key.empty() ? root_ : find(dotted_key);
+  if (!map || !map.IsMap()) return;
+  for (const auto& item : map) {
+    const auto key = item.first.as<std::string>();
+    if (std::find(known.begin(), known.end(), key) == known.end()) {
+      const std::string where = dotted_key.empty() ? key : dotted_key + "." + key;
+      throw ConfigError(source_ + ": unknown key '" + full(where) + "'");
+    }
+  }
+}
+
+std::string ConfigReader::scalar_text(const YAML::Node& node) {
+  if (node.IsScalar()) return node.Scalar();
+  if (node.IsSequence()) return "<sequence>";
+  if (node.IsMap()) return "<mapping>";
+  return "<null>";
+}
+
+}  // namespace ceac::util

@@ -1,0 +1,1 @@
+# Hardware interfaces and their simulated backends (added by the control-loop work).

@@ -1,0 +1,23 @@
+// ceac: the platform's command-line tool (offline replay, analysis, monitoring, sessions, ...).
+#include <iostream>
+
+#include "commands.hpp"
+
+int main(int argc, char** argv) {
+  CLI::App app{"ceac - the CEAC prosthesis-control research platform (version " CEAC_VERSION ")"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", std::string(CEAC_VERSION));
+  ceac::cli::Run run;
+  ceac::cli::add_replay_command(app, run);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  }
+  try {
+    return run ? run() : 0;
+  } catch (const std::exception& e) {
+    std::cerr << "ceac: error: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,46 @@
+include(GoogleTest)
+
+# Unit tests of pure libraries: each test case its own ctest entry, run in parallel.
+function(ceac_add_unit_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main GTest::gmock)
+  target_compile_definitions(${name} PRIVATE CEAC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                                             CEAC_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30)
+endfunction()
+
+# DDS / process tests: one ctest entry per executable with its own DDS domain, so that ctest -j
+# never puts two of them on the same domain. Give each a DOMAIN unique in this file.
+function(ceac_add_dds_test name)
+  cmake_parse_arguments(ARG "" "DOMAIN;TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main GTest::gmock)
+  target_compile_definitions(${name} PRIVATE CEAC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                                             CEAC_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 120)
+  endif()
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "CEAC_TEST_DOMAIN=${ARG_DOMAIN}"
+                                          TIMEOUT ${ARG_TIMEOUT})
+endfunction()
+
+add_library(ceac_test_support INTERFACE)
+target_include_directories(ceac_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+
+ceac_add_unit_test(test_control SOURCES unit/test_control.cpp LIBS ceac_control)
+ceac_add_unit_test(test_trunk_angle SOURCES unit/test_trunk_angle.cpp LIBS ceac_kinematics)
+ceac_add_unit_test(test_util SOURCES unit/test_util.cpp LIBS ceac_util)
+ceac_add_unit_test(test_replay SOURCES unit/test_replay.cpp LIBS ceac_replay ceac_test_support)
+add_dependencies(test_replay ceac)
+
+# Domains 10..99 are handed out here; keep them unique.
+ceac_add_dds_test(test_dds_roundtrip DOMAIN 10 SOURCES dds/test_dds_roundtrip.cpp
+                  LIBS ceac_dds ceac_test_support)
+
+if(CEAC_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

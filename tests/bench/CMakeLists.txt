@@ -1,0 +1,3 @@
+find_package(benchmark REQUIRED)
+add_executable(bench_controller bench_controller.cpp)
+target_link_libraries(bench_controller PRIVATE ceac_control ceac_kinematics benchmark::benchmark)

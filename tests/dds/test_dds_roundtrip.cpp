@@ -1,0 +1,109 @@
+// A real Fast DDS round trip between two participants on loopback, with a deadline QoS whose
+// missed-deadline callbacks fire on both sides once the writer stops.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <thread>
+
+#include "dds/endpoint.hpp"
+#include "dds/health.hpp"
+#include "support.hpp"
+
+namespace cdds = ceac::dds;
+namespace msg = ceac::msg;
+using namespace std::chrono_literals;
+
+namespace {
+template <typename Pred>
+bool wait_for(Pred pred, std::chrono::milliseconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(5ms);
+  }
+  return pred();
+}
+
+cdds::ParticipantOptions options(const char* name) {
+  cdds::ParticipantOptions o;
+  o.domain_id = ceac::test::test_domain();
+  o.name = name;
+  return o;
+}
+}  // namespace
+
+TEST(DdsRoundTrip, SamplesArriveAndDeadlineMissFiresWhenTheWriterStops) {
+  cdds::Participant pub(options("pub")), sub(options("sub"));
+  cdds::EndpointOptions deadline;
+  deadline.deadline_s = 0.05;
+
+  std::atomic<int> received{0};
+  std::atomic<double> last_phi{0};
+  std::atomic<uint32_t> reader_missed{0};
+  std::atomic<uint32_t> writer_missed{0};
+  cdds::Reader<cdds::TrunkAngleTopic>::Callbacks callbacks;
+  callbacks.on_sample = [&](const msg::TrunkAngle& s, const cdds::fdds::SampleInfo&) {
+    last_phi = s.phi_deg();
+    ++received;
+  };
+  callbacks.on_deadline_missed = [&](uint32_t total) { reader_missed = total; };
+  cdds::Reader<cdds::TrunkAngleTopic> reader(sub, callbacks, deadline, "test/roundtrip/angle");
+  cdds::Writer<cdds::TrunkAngleTopic> writer(pub, deadline, "test/roundtrip/angle",
+                                           [&](uint32_t total) { writer_missed = total; });
+
+  ASSERT_TRUE(wait_for([&] { return writer.matched() > 0 && reader.matched() > 0; }, 10s))
+      << "participants did not discover each other on loopback";
+
+  msg::TrunkAngle sample;
+  sample.source_id("test");
+  sample.valid(true);
+  for (int i = 0; i < 40; ++i) {
+    sample.sequence_number(i);
+    sample.phi_deg(i * 0.5);
+    EXPECT_TRUE(writer.write(sample));
+    std::this_thread::sleep_for(10ms);  // 100 Hz, well inside the 50 ms deadline
+  }
+  ASSERT_TRUE(wait_for([&] { return received.load() >= 35; }, 2s)) << received.load();
+  EXPECT_DOUBLE_EQ(last_phi.load(), 19.5);
+  const uint32_t missed_while_writing = reader_missed.load();
+
+  // The writer stops: both sides report missed deadlines within a few periods.
+  ASSERT_TRUE(wait_for([&] { return reader_missed.load() > missed_while_writing; }, 2s));
+  ASSERT_TRUE(wait_for([&] { return writer_missed.load() > 0; }, 2s));
+  EXPECT_GE(reader.counters().deadline_missed.load(), 1u);
+  EXPECT_EQ(missed_while_writing, 0u);
+}
+
+TEST(DdsRoundTrip, HeartbeatsCarryStatusAndCounters) {
+  cdds::Participant a(options("svc")), b(options("monitor"));
+  std::atomic<int> beats{0};
+  std::atomic<bool> saw_counter{false};
+  std::atomic<bool> saw_degraded{false};
+  cdds::Reader<cdds::HeartbeatTopic> reader(
+      b, [&](const msg::Heartbeat& h, const cdds::fdds::SampleInfo&) {
+        if (h.service() != "test-svc") return;
+        ++beats;
+        for (const auto& c : h.counters())
+          if (c.name() == "rejected_nan" && c.value() == 3) saw_counter = true;
+        if (h.status() == msg::SERVICE_DEGRADED && h.detail() == "no input") saw_degraded = true;
+      });
+  cdds::HealthReporter health(a, "test-svc", 0.05);
+  health.set_counter("rejected_nan", 3);
+  health.set_status(msg::SERVICE_DEGRADED, "no input");
+  ASSERT_TRUE(wait_for([&] { return saw_counter && saw_degraded && beats > 3; }, 10s));
+}
+
+TEST(DdsParticipant, BadDomainOrProfileIsAClearError) {
+  cdds::ParticipantOptions o = options("bad");
+  o.domain_id = 500;
+  try {
+    cdds::Participant p(o);
+    FAIL() << "accepted domain 500";
+  } catch (const cdds::DdsError& e) {
+    EXPECT_NE(std::string(e.what()).find("500"), std::string::npos);
+  }
+  o = options("bad");
+  o.profiles_file = "/nonexistent/profiles.xml";
+  EXPECT_THROW(cdds::Participant{o}, cdds::DdsError);
+}

@@ -1,0 +1,92 @@
+// Config, CSV and loop statistics helpers.
+#include <gtest/gtest.h>
+
+#include "util/config.hpp"
+#include "util/csv.hpp"
+#include "util/loop_stats.hpp"
+
+using ceac::util::ConfigError;
+using ceac::util::ConfigReader;
+
+namespace {
+ConfigReader reader(const std::string& yaml) { return ConfigReader(YAML::Load(yaml), "test.yaml"); }
+
+std::string error_of(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(Config, ReadsValuesWithDefaults) {
+  auto r = reader("controller:\n  zeta_deg: 1.5\n  mode: ccc\n");
+  EXPECT_DOUBLE_EQ(r.get<double>("controller.zeta_deg", 2.0), 1.5);
+  EXPECT_DOUBLE_EQ(r.get<double>("controller.fc_hz", 0.1), 0.1);
+  EXPECT_EQ(r.require<std::string>("controller.mode"), "ccc");
+  EXPECT_TRUE(r.has("controller.mode"));
+  EXPECT_FALSE(r.has("controller.nope"));
+  EXPECT_EQ(r.child("controller").get<std::string>("mode", ""), "ccc");
+}
+
+TEST(Config, ErrorsNameTheKeyAndTheBadValue) {
+  auto r = reader("controller:\n  zeta_deg: -1\n  fc_hz: fast\n  mode: wild\n");
+  std::string e = error_of([&] { r.get<double>("controller.zeta_deg", 2.0, ceac::util::non_negative()); });
+  EXPECT_NE(e.find("test.yaml"), std::string::npos) << e;
+  EXPECT_NE(e.find("controller.zeta_deg"), std::string::npos) << e;
+  EXPECT_NE(e.find("'-1'"), std::string::npos) << e;
+  EXPECT_NE(e.find(">= 0"), std::string::npos) << e;
+  e = error_of([&] { r.get<double>("controller.fc_hz", 0.1); });
+  EXPECT_NE(e.find("controller.fc_hz"), std::string::npos) << e;
+  EXPECT_NE(e.find("'fast'"), std::string::npos) << e;
+  EXPECT_NE(e.find("number"), std::string::npos) << e;
+  e = error_of([&] {
+    r.get<std::string>("controller.mode", "ceac", ceac::util::one_of({"ceac", "ccc", "locked"}));
+  });
+  EXPECT_NE(e.find("'wild'"), std::string::npos) << e;
+  EXPECT_NE(e.find("ceac, ccc, locked"), std::string::npos) << e;
+  e = error_of([&] { r.require<double>("controller.gain"); });
+  EXPECT_NE(e.find("missing required key 'controller.gain'"), std::string::npos) << e;
+  e = error_of([&] { r.child("controller").get<double>("fc_hz", 0.1); });
+  EXPECT_NE(e.find("controller.fc_hz"), std::string::npos) << e;  // full path from a child
+  e = error_of([&] { r.reject_unknown("controller", {"zeta_deg", "fc_hz"}); });
+  EXPECT_NE(e.find("unknown key 'controller.mode'"), std::string::npos) << e;
+}
+
+TEST(Config, FileErrorsNameTheFile) {
+  std::string e = error_of([] { ConfigReader::from_file("/nonexistent/x.yaml"); });
+  EXPECT_NE(e.find("/nonexistent/x.yaml"), std::string::npos);
+  EXPECT_THROW(ConfigReader::from_file("/nonexistent/x.yaml"), ConfigError);
+}
+
+TEST(Csv, ParsesAndReportsFileLineColumn) {
+  auto t = ceac::util::parse_csv("# comment\nt, phi_deg\n0,1\n\n0.1, 2.5\n0.2,abc\n", "in.csv");
+  ASSERT_EQ(t.rows.size(), 3u);
+  EXPECT_EQ(t.header[1], "phi_deg");
+  EXPECT_DOUBLE_EQ(t.number(1, 1), 2.5);
+  EXPECT_EQ(t.lines[2], 6u);
+  std::string e = error_of([&] { t.number(2, 1); });
+  EXPECT_EQ(e, "in.csv:6:2: column 'phi_deg': 'abc' is not a finite number");
+  e = error_of([&] { t.require("qw"); });
+  EXPECT_NE(e.find("in.csv:1: missing column 'qw'"), std::string::npos) << e;
+  e = error_of([] { ceac::util::parse_csv("a,b\n1,2,3\n", "w.csv"); });
+  EXPECT_NE(e.find("w.csv:2:"), std::string::npos) << e;
+  EXPECT_FALSE(ceac::util::parse_double("nan"));
+  EXPECT_FALSE(ceac::util::parse_double("1.0x"));
+  EXPECT_FALSE(ceac::util::parse_double(""));
+}
+
+TEST(LoopStats, PeriodsAndOverruns) {
+  ceac::util::LoopStats stats(0.01, 100);
+  int64_t t = 1000;
+  for (int i = 0; i < 50; ++i) stats.tick(t += 10'000'000);
+  stats.tick(t += 30'000'000);  // one overrun
+  auto s = stats.snapshot();
+  EXPECT_EQ(s.iterations, 51u);
+  EXPECT_EQ(s.overruns, 1u);
+  EXPECT_NEAR(s.period_max_s, 0.03, 1e-12);
+  EXPECT_NEAR(s.period_p99_s, 0.03, 1e-12);
+  EXPECT_NEAR(s.period_mean_s, (49 * 0.01 + 0.03) / 50, 1e-12);
+}
