@@ -1,1 +1,5 @@
 add_subdirectory(replay)
+add_subdirectory(tasks)
+add_subdirectory(analysis)
+add_subdirectory(report)
+add_subdirectory(sim)

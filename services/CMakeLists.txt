@@ -1,1 +1,4 @@
 add_subdirectory(ceac)
+add_subdirectory(tracker)
+add_subdirectory(controller)
+add_subdirectory(task)

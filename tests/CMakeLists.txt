@@ -41,6 +41,24 @@ add_dependencies(test_replay ceac)
 ceac_add_dds_test(test_dds_roundtrip DOMAIN 10 SOURCES dds/test_dds_roundtrip.cpp
                   LIBS ceac_dds ceac_test_support)
 
+# The control loop as real processes (ceac-tracker, ceac-controller, ceac monitor).
+set(CEAC_LOOP_BINARIES ceac ceac-tracker ceac-controller)
+foreach(case udp_replay:11 failsafe:12 garbage:13 params:14)
+  string(REPLACE ":" ";" parts ${case})
+  list(GET parts 0 name)
+  list(GET parts 1 domain)
+  ceac_add_dds_test(test_loop_${name} DOMAIN ${domain} SOURCES integration/test_loop_${name}.cpp
+                    LIBS ceac_dds ceac_util ceac_test_support)
+  add_dependencies(test_loop_${name} ${CEAC_LOOP_BINARIES})
+endforeach()
+ceac_add_unit_test(test_control_loop SOURCES unit/test_control_loop.cpp LIBS ceac_control)
+ceac_add_unit_test(test_tracker_input SOURCES unit/test_tracker_input.cpp LIBS ceac_hw_tracker ceac_hw_elbow)
+
+add_subdirectory(hw)
+add_subdirectory(analysis)
+add_subdirectory(tasks)
+add_subdirectory(sim)
+
 if(CEAC_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()

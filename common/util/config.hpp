@@ -81,7 +81,9 @@ class ConfigReader {
 
   static std::string scalar_text(const YAML::Node& node);
   template <typename T>
-  static const char* type_name();
+  static const char* type_name() {
+    return "value of the expected type";
+  }
 
   YAML::Node root_;
   std::string source_;
@@ -98,5 +100,7 @@ template <>
 inline const char* ConfigReader::type_name<bool>() { return "boolean (true/false)"; }
 template <>
 inline const char* ConfigReader::type_name<std::string>() { return "string"; }
+template <>
+inline const char* ConfigReader::type_name<std::vector<double>>() { return "list of numbers"; }
 
 }  // namespace ceac::util

@@ -10,5 +10,16 @@ using Run = std::function<int()>;
 
 /// Adds `replay` to the app; the returned pointer is set to the command to run when chosen.
 void add_replay_command(CLI::App& app, Run& run);
+/// `monitor`: topic rates / jitter / latency / deadlines and service heartbeats.
+void add_monitor_command(CLI::App& app, Run& run);
+/// `analyze` (one trial's metrics as JSON) and `stats` (Welch t-tests over a metrics CSV).
+void add_analyze_command(CLI::App& app, Run& run);
+void add_stats_command(CLI::App& app, Run& run);
+/// `report`: exported sessions -> metrics CSV, statistics, PLplot figures, HTML (docs/analysis.md).
+void add_report_command(CLI::App& app, Run& run);
+/// `snapshots`: the task server's screens rendered to PNG (docs/tasks.md).
+void add_snapshots_command(CLI::App& app, Run& run);
+/// `simulate`: the simulated participant offline: line / drawing / reaching / block.
+void add_simulate_command(CLI::App& app, Run& run);
 
 }  // namespace ceac::cli

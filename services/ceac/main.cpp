@@ -9,6 +9,12 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string(CEAC_VERSION));
   ceac::cli::Run run;
   ceac::cli::add_replay_command(app, run);
+  ceac::cli::add_monitor_command(app, run);
+  ceac::cli::add_analyze_command(app, run);
+  ceac::cli::add_stats_command(app, run);
+  ceac::cli::add_report_command(app, run);
+  ceac::cli::add_snapshots_command(app, run);
+  ceac::cli::add_simulate_command(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,3 +1,7 @@
 find_package(benchmark REQUIRED)
 add_executable(bench_controller bench_controller.cpp)
 target_link_libraries(bench_controller PRIVATE ceac_control ceac_kinematics benchmark::benchmark)
+add_executable(bench_analysis bench_analysis.cpp)
+target_link_libraries(bench_analysis PRIVATE ceac_analysis benchmark::benchmark)
+add_executable(bench_sim bench_sim.cpp)
+target_link_libraries(bench_sim PRIVATE ceac_sim benchmark::benchmark)

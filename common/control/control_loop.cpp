@@ -1,0 +1,96 @@
+#include "control/control_loop.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace ceac::control {
+
+const char* to_string(LoopStatus status) {
+  switch (status) {
+    case LoopStatus::kRunning:
+      return "running";
+    case LoopStatus::kNoInput:
+      return "no_input";
+    case LoopStatus::kInvalidInput:
+      return "invalid_input";
+    case LoopStatus::kLocked:
+      return "locked";
+    case LoopStatus::kElbowFault:
+      return "elbow_fault";
+  }
+  return "?";
+}
+
+ControlLoop::ControlLoop(TrunkController controller, LoopConfig config)
+    : controller_(std::move(controller)), config_(config) {}
+
+double ControlLoop::limit(double omega, double flexion_deg, bool* at_limit) const {
+  if (!std::isfinite(omega)) omega = 0.0;
+  omega = std::clamp(omega, -config_.max_velocity_deg_s, config_.max_velocity_deg_s);
+  // + omega extends (flexion decreases): stop at the extension limit, and vice versa.
+  if ((omega > 0.0 && flexion_deg <= config_.min_flexion_deg) ||
+      (omega < 0.0 && flexion_deg >= config_.max_flexion_deg)) {
+    *at_limit = true;
+    return 0.0;
+  }
+  return omega;
+}
+
+LoopDecision ControlLoop::step(const LoopInput& in) {
+  LoopDecision d;
+  d.law = last_law_;
+  d.law.omega_deg_s = 0.0;
+
+  if (!in.elbow_ok) {
+    d.status = LoopStatus::kElbowFault;
+    d.detail = "elbow read failed";
+    need_reseed_ = true;
+    return d;
+  }
+
+  if (in.sample) {
+    const TrunkSample& s = *in.sample;
+    if (!s.valid || !std::isfinite(s.phi_deg) || !std::isfinite(s.device_time_s)) {
+      d.status = LoopStatus::kInvalidInput;
+      d.detail = "invalid trunk sample";
+      need_reseed_ = true;
+      return d;
+    }
+    double dt = have_last_ ? s.device_time_s - last_.device_time_s : 0.0;
+    if (have_last_ && (!(dt > 0.0) || dt > config_.max_dt_s)) need_reseed_ = true;
+    last_ = s;
+    have_last_ = true;
+    if (need_reseed_ || !controller_.calibrated()) {
+      controller_.reseed(s.phi_deg);  // calibrates if not calibrated yet
+      need_reseed_ = false;
+      d.reseeded = true;
+      dt = 0.0;
+    }
+    last_law_ = controller_.update(s.phi_deg, dt);
+  } else if (in.input_stale || !have_last_) {
+    d.status = LoopStatus::kNoInput;
+    d.detail = have_last_ ? "trunk input stale (deadline missed)" : "no trunk sample yet";
+    need_reseed_ = true;
+    return d;
+  }
+  if (in.input_stale) {  // a sample arrived but is late: still stop, and re-seed next time
+    d.status = LoopStatus::kNoInput;
+    d.detail = "trunk input stale (deadline missed)";
+    need_reseed_ = true;
+    d.law = last_law_;
+    return d;
+  }
+
+  // Between samples the command is held (sample-and-hold, as the law assumes).
+  d.law = last_law_;
+  if (controller_.mode() == Mode::kLocked) {
+    d.status = LoopStatus::kLocked;
+    d.detail = "mode locked";
+    return d;
+  }
+  d.status = LoopStatus::kRunning;
+  d.command_deg_s = limit(last_law_.omega_deg_s, in.elbow_flexion_deg, &d.at_soft_limit);
+  return d;
+}
+
+}  // namespace ceac::control

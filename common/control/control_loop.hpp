@@ -1,0 +1,71 @@
+#pragma once
+// The controller node's decision for one iteration, with every guard of the I/O edge, kept pure
+// (no DDS, no hardware) so that each safety rule has a unit test:
+//   - no sample yet, a stale input (deadline missed / timeout) or an invalid sample: omega = 0
+//     at once, and the next valid sample re-seeds the law (no jump on resume);
+//   - dt from the source's timestamps, clamped: dt <= 0 or > max_dt is a dropout (re-seed);
+//   - the command is clamped to the actuator maximum and to the soft ROM limits.
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "control/trunk_controller.hpp"
+
+namespace ceac::control {
+
+struct LoopConfig {
+  double max_velocity_deg_s = 50.0;  ///< actuator maximum, both directions (deg/s)
+  double min_flexion_deg = 5.0;      ///< soft ROM limit on the extension side (deg)
+  double max_flexion_deg = 135.0;    ///< soft ROM limit on the flexion side (deg)
+  double max_dt_s = 0.2;             ///< a gap between samples longer than this is a dropout (s)
+};
+
+struct TrunkSample {
+  uint64_t sequence = 0;
+  double phi_deg = 0.0;        ///< trunk flexion (deg)
+  double device_time_s = 0.0;  ///< source timestamp (s): dt is taken from it
+  bool valid = false;
+};
+
+enum class LoopStatus { kRunning, kNoInput, kInvalidInput, kLocked, kElbowFault };
+const char* to_string(LoopStatus status);
+
+struct LoopInput {
+  std::optional<TrunkSample> sample;  ///< a new sample this iteration, if any
+  bool input_stale = false;           ///< no fresh sample within the deadline
+  bool elbow_ok = true;               ///< the elbow read succeeded
+  double elbow_flexion_deg = 90.0;    ///< measured flexion (deg)
+};
+
+struct LoopDecision {
+  double command_deg_s = 0.0;  ///< extension velocity to write (deg/s), after all limits
+  LoopStatus status = LoopStatus::kNoInput;
+  std::string detail;          ///< why stopped (empty when running)
+  Output law;                  ///< the law's last output (omega before limits)
+  bool at_soft_limit = false;
+  bool reseeded = false;       ///< this iteration re-seeded the law
+};
+
+class ControlLoop {
+ public:
+  explicit ControlLoop(TrunkController controller, LoopConfig config = {});
+
+  LoopDecision step(const LoopInput& input);
+
+  TrunkController& controller() { return controller_; }
+  const LoopConfig& config() const { return config_; }
+  /// Recalibrates on the next valid sample (operator request).
+  void recalibrate() { controller_.reset(); }
+
+ private:
+  double limit(double omega, double flexion_deg, bool* at_limit) const;
+
+  TrunkController controller_;
+  LoopConfig config_;
+  bool need_reseed_ = false;
+  bool have_last_ = false;
+  TrunkSample last_;
+  Output last_law_;
+};
+
+}  // namespace ceac::control

@@ -1,0 +1,184 @@
+#include "analysis/stats.hpp"
+
+#include <algorithm>
+#include <boost/math/distributions/students_t.hpp>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <map>
+#include <set>
+#include <stdexcept>
+
+#include "analysis/metrics.hpp"
+
+namespace ceac::analysis {
+
+double mean(const std::vector<double>& x) {
+  if (x.empty()) return kNaN;
+  double s = 0;
+  for (double v : x) s += v;
+  return s / static_cast<double>(x.size());
+}
+
+double stddev(const std::vector<double>& x) {
+  if (x.size() < 2) return kNaN;
+  const double m = mean(x);
+  double s = 0;
+  for (double v : x) s += (v - m) * (v - m);
+  return std::sqrt(s / static_cast<double>(x.size() - 1));
+}
+
+WelchResult welch_t_test(const std::vector<double>& a, const std::vector<double>& b) {
+  WelchResult r{kNaN, kNaN, kNaN};
+  if (a.size() < 2 || b.size() < 2) return r;
+  const double va = std::pow(stddev(a), 2) / static_cast<double>(a.size());
+  const double vb = std::pow(stddev(b), 2) / static_cast<double>(b.size());
+  const double se2 = va + vb;
+  if (!(se2 > 0)) return r;  // SciPy returns nan here too
+  r.t = (mean(a) - mean(b)) / std::sqrt(se2);
+  r.df =
+      se2 * se2 /
+      (va * va / static_cast<double>(a.size() - 1) + vb * vb / static_cast<double>(b.size() - 1));
+  const boost::math::students_t dist(r.df);
+  r.p = 2.0 * boost::math::cdf(boost::math::complement(dist, std::fabs(r.t)));
+  r.p = std::min(r.p, 1.0);
+  return r;
+}
+
+std::string stars(double p) {
+  if (std::isnan(p)) return "ns";
+  if (p <= 0.001) return "***";
+  if (p <= 0.01) return "**";
+  if (p <= 0.05) return "*";
+  return "ns";
+}
+
+std::vector<double> exclude_outliers(const std::vector<double>& x, double k_sd) {
+  const double m = mean(x), s = stddev(x);
+  if (std::isnan(s)) return x;
+  std::vector<double> kept;
+  for (double v : x)
+    if (std::fabs(v - m) <= k_sd * s) kept.push_back(v);
+  return kept;
+}
+
+std::vector<GroupComparison> compare_groups(const util::CsvTable& table, const StatsRequest& req) {
+  const size_t metric = table.require(req.metric);
+  const size_t group = table.require(req.group);
+  std::vector<size_t> by;
+  for (const auto& c : req.by) by.push_back(table.require(c));
+  std::set<std::string> group_names;
+  for (const auto& row : table.rows) group_names.insert(row[group]);
+  if (group_names.size() != 2) {
+    std::string have;
+    for (const auto& g : group_names) have += (have.empty() ? "" : ", ") + g;
+    throw std::invalid_argument(table.source + ": column '" + req.group +
+                                "' must hold exactly two groups, has " +
+                                std::to_string(group_names.size()) + " (" + have + ")");
+  }
+  const std::string names[2] = {*group_names.begin(), *group_names.rbegin()};
+  std::vector<std::vector<std::string>> order;
+  std::map<std::vector<std::string>, std::vector<double>[2]> values;
+  for (size_t r = 0; r < table.rows.size(); ++r) {
+    const auto& row = table.rows[r];
+    const std::string& cell = row[metric];
+    std::string lower(cell);
+    std::transform(lower.begin(), lower.end(), lower.begin(), ::tolower);
+    if (cell.empty() || lower == "nan" || lower == "null") continue;  // metric not applicable
+    const double v = table.number(r, metric);
+    std::vector<std::string> key;
+    for (size_t c : by) key.push_back(row[c]);
+    if (!values.count(key)) order.push_back(key);
+    values[key][row[group] == names[0] ? 0 : 1].push_back(v);
+  }
+  std::vector<GroupComparison> out;
+  for (const auto& key : order) {
+    GroupComparison g;
+    g.by_values = key;
+    std::vector<double> kept[2];
+    for (int i = 0; i < 2; ++i) {
+      g.groups[i] = names[i];
+      kept[i] = exclude_outliers(values[key][i], req.exclusion_sd);
+      g.n[i] = kept[i].size();
+      g.excluded[i] = values[key][i].size() - kept[i].size();
+      g.mean[i] = mean(kept[i]);
+      g.sd[i] = stddev(kept[i]);
+    }
+    g.test = welch_t_test(kept[0], kept[1]);
+    out.push_back(g);
+  }
+  return out;
+}
+
+namespace {
+std::string quote(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+}  // namespace
+
+std::string comparisons_json(const std::vector<GroupComparison>& rows, const StatsRequest& req) {
+  std::string s = "[";
+  for (size_t r = 0; r < rows.size(); ++r) {
+    const auto& g = rows[r];
+    s += r ? ",\n {" : "\n {";
+    for (size_t i = 0; i < req.by.size(); ++i)
+      s += quote(req.by[i]) + ": " + quote(g.by_values[i]) + ", ";
+    s += "\"metric\": " + quote(req.metric) + ", ";
+    s += "\"groups\": [" + quote(g.groups[0]) + ", " + quote(g.groups[1]) + "], ";
+    s += "\"n\": [" + std::to_string(g.n[0]) + ", " + std::to_string(g.n[1]) + "], ";
+    s += "\"excluded\": [" + std::to_string(g.excluded[0]) + ", " + std::to_string(g.excluded[1]) +
+         "], ";
+    s += "\"mean\": [" + format_number(g.mean[0]) + ", " + format_number(g.mean[1]) + "], ";
+    s += "\"sd\": [" + format_number(g.sd[0]) + ", " + format_number(g.sd[1]) + "], ";
+    s += "\"t\": " + format_number(g.test.t) + ", \"df\": " + format_number(g.test.df) +
+         ", \"p\": " + format_number(g.test.p) + ", \"stars\": " + quote(stars(g.test.p)) + "}";
+  }
+  return s + (rows.empty() ? "]" : "\n]");
+}
+
+std::string comparisons_table(const std::vector<GroupComparison>& rows, const StatsRequest& req) {
+  std::string s;
+  char buf[512];
+  std::string head;
+  for (const auto& b : req.by) head += b + " ";
+  if (!rows.empty()) {
+    std::snprintf(buf, sizeof buf, "%s: %s vs %s (Welch t-test, 3-SD exclusion)\n",
+                  req.metric.c_str(), rows[0].groups[0].c_str(), rows[0].groups[1].c_str());
+    s += buf;
+  }
+  std::snprintf(buf, sizeof buf, "%-24s %22s %22s %8s %8s %10s %4s\n",
+                head.empty() ? "(all)" : head.c_str(), "mean±sd (n) A", "mean±sd (n) B", "t", "df",
+                "p", "");
+  s += buf;
+  for (const auto& g : rows) {
+    std::string key;
+    for (const auto& v : g.by_values) key += v + " ";
+    if (key.empty()) key = "(all)";
+    auto cell = [](double m, double sd, size_t n) {
+      char b[64];
+      std::snprintf(b, sizeof b, "%.4g±%.3g (%zu)", m, sd, n);
+      return std::string(b);
+    };
+    std::snprintf(buf, sizeof buf, "%-24s %22s %22s %8.3f %8.2f %10.4g %4s\n", key.c_str(),
+                  cell(g.mean[0], g.sd[0], g.n[0]).c_str(),
+                  cell(g.mean[1], g.sd[1], g.n[1]).c_str(), g.test.t, g.test.df, g.test.p,
+                  stars(g.test.p).c_str());
+    s += buf;
+  }
+  return s;
+}
+
+}  // namespace ceac::analysis

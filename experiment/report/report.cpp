@@ -1,0 +1,349 @@
+#include "report/report.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <set>
+#include <stdexcept>
+
+#include "analysis/stats.hpp"
+#include "util/csv.hpp"
+
+namespace ceac::report {
+
+namespace fs = std::filesystem;
+
+std::vector<TrialEntry> read_session(const std::string& dir) {
+  if (!fs::exists(fs::path(dir) / "session.json"))
+    throw std::runtime_error(dir + ": not an exported session (no session.json)");
+  const auto table = util::read_csv((fs::path(dir) / "trials.csv").string());
+  const char* cols[] = {"trial_id", "participant", "arm", "task", "size", "speed", "repetition"};
+  size_t idx[7];
+  for (int i = 0; i < 7; ++i) idx[i] = table.require(cols[i]);
+  const auto path_col = table.find("path");
+  std::vector<TrialEntry> out;
+  for (size_t r = 0; r < table.rows.size(); ++r) {
+    const auto& row = table.rows[r];
+    TrialEntry e;
+    e.session_dir = dir;
+    e.trial_id = row[idx[0]];
+    e.participant = row[idx[1]];
+    e.arm = row[idx[2]];
+    e.task = row[idx[3]];
+    e.size = row[idx[4]];
+    e.speed = row[idx[5]];
+    e.repetition = row[idx[6]];
+    if (e.task != "drawing" && e.task != "reaching")
+      throw util::CsvError(table.where(r, idx[3]) + ": column 'task': '" + e.task +
+                           "' is neither drawing nor reaching");
+    if (path_col && !row[*path_col].empty())
+      e.path_file = (fs::path(dir) / row[*path_col]).string();
+    if (e.task == "drawing" && e.path_file.empty())
+      throw util::CsvError(table.where(r, path_col ? *path_col : 0) +
+                           ": a drawing trial needs its path file");
+    e.trial_file = (fs::path(dir) / "trials" / (e.trial_id + ".csv")).string();
+    out.push_back(std::move(e));
+  }
+  return out;
+}
+
+const std::vector<std::string>& metric_columns() {
+  static const std::vector<std::string> cols = {"completion_time_s",
+                                                "precision_mm",
+                                                "sparc",
+                                                "sparc_paper",
+                                                "path_length_ratio",
+                                                "sjvi",
+                                                "rom_trunk_deg",
+                                                "rom_shoulder_deg",
+                                                "rom_elbow_deg",
+                                                "total_movement_trunk_deg",
+                                                "total_movement_shoulder_deg",
+                                                "total_movement_elbow_deg"};
+  return cols;
+}
+
+namespace {
+std::vector<double> metric_values(const analysis::Metrics& m) {
+  return {m.completion_time_s,
+          m.precision_mm,
+          m.sparc,
+          m.sparc_paper,
+          m.path_length_ratio,
+          m.sjvi,
+          m.rom_deg.trunk,
+          m.rom_deg.shoulder,
+          m.rom_deg.elbow,
+          m.total_movement_deg.trunk,
+          m.total_movement_deg.shoulder,
+          m.total_movement_deg.elbow};
+}
+
+std::string html_escape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '<')
+      o += "&lt;";
+    else if (c == '>')
+      o += "&gt;";
+    else if (c == '&')
+      o += "&amp;";
+    else
+      o += c;
+  }
+  return o;
+}
+
+/// Elbow-active samples: the recording's `elbow_active` column if it has one (the controller's
+/// eps* > 0 flag), otherwise |elbow velocity| >= 1 deg/s.
+std::vector<bool> elbow_active(const analysis::Trial& t) {
+  std::vector<bool> active(t.size(), false);
+  for (size_t c = 0; c < t.extra_names.size(); ++c)
+    if (t.extra_names[c] == "elbow_active") {
+      for (size_t i = 0; i < t.size(); ++i) {
+        const auto v = util::parse_double(t.extra_cells[i][c]);
+        active[i] = v && *v != 0.0;
+      }
+      return active;
+    }
+  const auto v = analysis::derivative(t.t_s, t.elbow_deg);
+  for (size_t i = 0; i < t.size(); ++i) active[i] = std::fabs(v[i]) >= 1.0;
+  return active;
+}
+
+const char* const kDrawingStats[] = {"completion_time_s",
+                                     "precision_mm",
+                                     "sparc",
+                                     "rom_trunk_deg",
+                                     "rom_shoulder_deg",
+                                     "rom_elbow_deg",
+                                     "total_movement_trunk_deg",
+                                     "total_movement_shoulder_deg",
+                                     "total_movement_elbow_deg"};
+const char* const kReachingStats[] = {"completion_time_s",
+                                      "path_length_ratio",
+                                      "sparc",
+                                      "sparc_paper",
+                                      "sjvi",
+                                      "rom_trunk_deg",
+                                      "rom_shoulder_deg",
+                                      "rom_elbow_deg",
+                                      "total_movement_trunk_deg",
+                                      "total_movement_shoulder_deg",
+                                      "total_movement_elbow_deg"};
+}  // namespace
+
+size_t make_report(const std::vector<std::string>& dirs, const ReportOptions& opt,
+                   const Progress& progress) {
+  std::vector<TrialEntry> trials;
+  for (const auto& d : dirs) {
+    auto s = read_session(d);
+    trials.insert(trials.end(), s.begin(), s.end());
+  }
+  fs::create_directories(fs::path(opt.out_dir) / "figures");
+  // 1. Metrics of every trial.
+  std::map<std::string, analysis::Path> paths;
+  size_t failed = 0;
+  for (size_t i = 0; i < trials.size(); ++i) {
+    auto& e = trials[i];
+    if (progress) progress(i, trials.size(), e.trial_id);
+    try {
+      const auto trial = analysis::load_trial(e.trial_file, analysis::min_samples(opt.analysis));
+      if (e.task == "drawing") {
+        if (!paths.count(e.path_file)) paths[e.path_file] = analysis::load_path(e.path_file);
+        e.metrics = analysis::analyze_drawing(trial, paths[e.path_file], opt.analysis);
+      } else {
+        e.metrics = analysis::analyze_reaching(trial, opt.analysis);
+      }
+    } catch (const std::exception& ex) {
+      e.error = ex.what();
+      ++failed;
+    }
+  }
+  if (progress) progress(trials.size(), trials.size(), "metrics done");
+  const std::string metrics_csv = (fs::path(opt.out_dir) / "metrics.csv").string();
+  {
+    std::ofstream out(metrics_csv);
+    out << "session,trial_id,participant,arm,task,size,speed,repetition";
+    for (const auto& c : metric_columns()) out << "," << c;
+    out << ",error\n";
+    for (const auto& e : trials) {
+      out << fs::path(e.session_dir).filename().string() << "," << e.trial_id << ","
+          << e.participant << "," << e.arm << "," << e.task << "," << e.size << "," << e.speed
+          << "," << e.repetition;
+      for (double v : metric_values(e.metrics))
+        out << "," << (e.error.empty() ? analysis::format_number(v, "") : "");
+      std::string err = e.error;
+      for (char& c : err)
+        if (c == ',' || c == '\n') c = ';';
+      out << "," << err << "\n";
+    }
+  }
+  // 2. Statistics per task, natural vs prosthesis.
+  const auto table = util::read_csv(metrics_csv);
+  std::string html_stats, json = "{";
+  std::vector<std::string> bar_pngs;
+  for (const std::string task : {"drawing", "reaching"}) {
+    util::CsvTable sub = table;
+    sub.rows.clear();
+    sub.lines.clear();
+    const size_t task_col = *table.find("task");
+    for (size_t r = 0; r < table.rows.size(); ++r)
+      if (table.rows[r][task_col] == task) {
+        sub.rows.push_back(table.rows[r]);
+        sub.lines.push_back(table.lines[r]);
+      }
+    if (sub.rows.empty()) continue;
+    json += std::string(json.size() > 1 ? ", " : "") + "\"" + task + "\": {";
+    bool first_metric = true;
+    const auto& names =
+        task == "drawing"
+            ? std::vector<std::string>(std::begin(kDrawingStats), std::end(kDrawingStats))
+            : std::vector<std::string>(std::begin(kReachingStats), std::end(kReachingStats));
+    for (const auto& metric : names) {
+      analysis::StatsRequest req{metric, "arm", {}};
+      if (task == "drawing") req.by = {"size", "speed"};
+      std::vector<analysis::GroupComparison> rows;
+      try {
+        rows = analysis::compare_groups(sub, req);
+      } catch (const std::invalid_argument&) {
+        continue;  // one arm only: nothing to compare
+      }
+      json += std::string(first_metric ? "" : ", ") + "\"" + metric +
+              "\": " + analysis::comparisons_json(rows, req);
+      first_metric = false;
+      html_stats += "<h3>" + task + ": " + metric + "</h3><pre>" +
+                    html_escape(analysis::comparisons_table(rows, req)) + "</pre>\n";
+      if (opt.figures && !rows.empty()) {
+        std::vector<BarGroup> groups;
+        for (const auto& g : rows) {
+          BarGroup b;
+          for (const auto& v : g.by_values) b.label += (b.label.empty() ? "" : " ") + v;
+          for (int i = 0; i < 2; ++i) b.mean[i] = g.mean[i], b.sd[i] = g.sd[i];
+          b.stars = analysis::stars(g.test.p);
+          groups.push_back(b);
+        }
+        const std::string png = "figures/bars_" + task + "_" + metric + ".png";
+        plot_bars((fs::path(opt.out_dir) / png).string(), task + ": " + metric, metric,
+                  rows[0].groups, groups);
+        bar_pngs.push_back(png);
+      }
+    }
+    json += "}";
+  }
+  json += "}\n";
+  std::ofstream(fs::path(opt.out_dir) / "stats.json") << json;
+  // 3. Per-trial figures: joint angles + ribbon, path overlays, reaching projections.
+  std::vector<std::pair<std::string, std::string>> trial_pngs;  // (caption, file)
+  if (opt.figures) {
+    std::set<std::string> done;
+    std::map<std::string, std::vector<const TrialEntry*>> overlays;  // participant/arm/size
+    std::map<std::string, std::vector<const TrialEntry*>> rounds;    // participant (reaching)
+    for (const auto& e : trials) {
+      if (!e.error.empty()) continue;
+      if (e.task == "drawing")
+        overlays[e.participant + "_" + e.arm + "_" + e.size].push_back(&e);
+      else
+        rounds[e.participant].push_back(&e);
+    }
+    auto load = [&](const TrialEntry& e) {
+      return analysis::filter_trial(analysis::load_trial(e.trial_file, 0), opt.analysis);
+    };
+    size_t step = 0;
+    const size_t total = overlays.size() + rounds.size();
+    for (const auto& [key, list] : overlays) {
+      if (progress) progress(step++, total, "figures " + key);
+      std::vector<Series> series;
+      const auto& path = paths[list.front()->path_file];
+      series.push_back({"path", path.x_m, path.y_m, 6});
+      std::set<std::string> speeds;
+      const TrialEntry* angles = nullptr;
+      for (const auto* e : list) {
+        if (speeds.count(e->speed)) continue;  // first repetition of each speed
+        speeds.insert(e->speed);
+        const auto f = load(*e);
+        const int colour = e->speed == "SLOW" ? 5 : e->speed == "FAST" ? 2 : 3;
+        Series s{e->speed + " (" + e->trial_id + ")", {}, {}, colour};
+        for (size_t i = 0; i < f.size(); ++i)
+          if (f.z_m[i] <= opt.analysis.pen_down_max_m) {
+            s.x.push_back(f.x_m[i]);
+            s.y.push_back(f.y_m[i]);
+          }
+        series.push_back(std::move(s));
+        if (!angles || e->speed == "MEDIUM") angles = e;
+      }
+      const std::string png = "figures/paths_" + key + ".png";
+      plot_xy((fs::path(opt.out_dir) / png).string(), "pen paths " + key, "x (m)", "y (m)", series,
+              true);
+      trial_pngs.push_back({"Path overlay " + key, png});
+      const auto f = load(*angles);
+      const std::string apng = "figures/angles_" + key + ".png";
+      plot_joint_angles((fs::path(opt.out_dir) / apng).string(),
+                        "joint angles " + angles->trial_id + " (" + angles->speed + ")", f,
+                        elbow_active(f));
+      trial_pngs.push_back({"Joint angles " + angles->trial_id, apng});
+    }
+    for (const auto& [participant, list] : rounds) {
+      if (progress) progress(step++, total, "figures reaching " + participant);
+      std::vector<analysis::Trial> shown;
+      std::vector<int> colours;
+      std::set<std::string> arms;
+      for (const auto* e : list)
+        if (!arms.count(e->arm)) {
+          arms.insert(e->arm);
+          shown.push_back(load(*e));
+          colours.push_back(e->arm == "natural" ? 5 : 2);
+        }
+      const char* axes[3][2] = {{"x", "y"}, {"x", "z"}, {"y", "z"}};
+      for (auto& ax : axes) {
+        std::vector<Series> series;
+        size_t k = 0;
+        for (const auto* e : list) {
+          if (k >= shown.size()) break;
+          if (series.size() && series.back().label == e->arm) continue;
+          const auto& t = shown[k];
+          auto pick = [&](const char* a) {
+            return a[0] == 'x' ? t.x_m : a[0] == 'y' ? t.y_m : t.z_m;
+          };
+          series.push_back({e->arm, pick(ax[0]), pick(ax[1]), colours[k]});
+          ++k;
+        }
+        const std::string png = "figures/reaching_" + participant + "_" + ax[0] + ax[1] + ".png";
+        plot_xy((fs::path(opt.out_dir) / png).string(),
+                "reaching " + participant + " (" + ax[0] + "-" + ax[1] + ")",
+                std::string(ax[0]) + " (m)", std::string(ax[1]) + " (m)", series, true);
+        trial_pngs.push_back({"Reaching " + participant + " " + ax[0] + "-" + ax[1], png});
+      }
+    }
+    if (progress) progress(total, total, "figures done");
+  }
+  // 4. The HTML page.
+  std::ofstream html(fs::path(opt.out_dir) / "index.html");
+  html << "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>CEAC report</title>"
+          "<style>body{font-family:sans-serif;max-width:1200px;margin:auto}img{max-width:100%;"
+          "margin:4px;border:1px solid #ddd}pre{background:#f6f6f6;padding:6px}</style></head>"
+          "<body>\n<h1>CEAC study report</h1>\n<p>"
+       << trials.size() << " trials from " << dirs.size() << " session(s); " << failed
+       << " could not be analysed. Metrics of every trial: <a href=\"metrics.csv\">metrics.csv"
+          "</a>; statistics: <a href=\"stats.json\">stats.json</a> (Welch t-test per condition, "
+          "repetitions beyond 3 SD excluded; ns p&gt;0.05, * p&le;0.05, ** p&le;0.01, *** "
+          "p&le;0.001).</p>\n";
+  if (failed) {
+    html << "<h2>Trials not analysed</h2><ul>";
+    for (const auto& e : trials)
+      if (!e.error.empty()) html << "<li>" << html_escape(e.trial_file + ": " + e.error) << "</li>";
+    html << "</ul>\n";
+  }
+  html << "<h2>Natural vs prosthesis</h2>\n";
+  for (const auto& png : bar_pngs) html << "<img src=\"" << png << "\">\n";
+  html << "<h2>Trials</h2>\n";
+  for (const auto& [caption, png] : trial_pngs)
+    html << "<figure style=\"display:inline-block\"><img src=\"" << png << "\"><figcaption>"
+         << html_escape(caption) << "</figcaption></figure>\n";
+  html << "<h2>Statistics</h2>\n" << html_stats << "</body></html>\n";
+  return failed;
+}
+
+}  // namespace ceac::report

@@ -1,0 +1,60 @@
+#pragma once
+// `ceac report`: exported sessions -> one metrics CSV, the statistics, PLplot figures, one HTML
+// page. Session layout and outputs: docs/analysis.md.
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "analysis/metrics.hpp"
+
+namespace ceac::report {
+
+/// One row of a session's trials.csv, with the trial's metrics once analysed.
+struct TrialEntry {
+  std::string session_dir;  ///< the exported session directory
+  std::string trial_id, participant, arm, task, size, speed, repetition;
+  std::string path_file;   ///< drawing: path CSV, resolved against the session directory
+  std::string trial_file;  ///< <session>/trials/<trial_id>.csv
+  analysis::Metrics metrics;
+  std::string error;  ///< non-empty if the trial could not be analysed
+};
+
+/// Reads <dir>/trials.csv (and checks <dir>/session.json exists). Throws util::CsvError /
+/// std::runtime_error naming the file on malformed input.
+std::vector<TrialEntry> read_session(const std::string& dir);
+
+struct ReportOptions {
+  std::string out_dir;                ///< where metrics.csv, stats.json, figures/, index.html go
+  bool figures = true;                ///< draw the PLplot figures
+  analysis::AnalysisConfig analysis;  ///< metric parameters
+};
+
+/// Progress callback: (done, total, label).
+using Progress = std::function<void(size_t, size_t, const std::string&)>;
+
+/// Analyses every trial, writes the outputs; returns the number of trials that failed.
+size_t make_report(const std::vector<std::string>& session_dirs, const ReportOptions& options,
+                   const Progress& progress);
+
+/// The metrics CSV columns after the trial description.
+const std::vector<std::string>& metric_columns();
+
+// Figures (plots.cpp), PNG through PLplot's pngcairo driver.
+struct Series {
+  std::string label;
+  std::vector<double> x, y;
+  int colour;  ///< PLplot colour-map-0 index
+};
+void plot_joint_angles(const std::string& png, const std::string& title,
+                       const analysis::Trial& trial, const std::vector<bool>& elbow_active);
+void plot_xy(const std::string& png, const std::string& title, const std::string& xlabel,
+             const std::string& ylabel, const std::vector<Series>& series, bool equal_axes);
+struct BarGroup {
+  std::string label;      ///< condition, e.g. "large MEDIUM"
+  double mean[2], sd[2];  ///< natural, prosthesis
+  std::string stars;
+};
+void plot_bars(const std::string& png, const std::string& title, const std::string& ylabel,
+               const std::string names[2], const std::vector<BarGroup>& groups);
+
+}  // namespace ceac::report

@@ -1,0 +1,325 @@
+#include "sim/offline.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <fstream>
+#include <random>
+#include <stdexcept>
+
+#include "kinematics/trunk_angle.hpp"
+#include "util/clock.hpp"
+
+namespace ceac::sim {
+
+std::optional<ArmSetup> parse_arm(const std::string& text) {
+  if (text == "natural") return ArmSetup{ArmCondition::kNatural, control::Mode::kCeac};
+  if (text == "ccc") return ArmSetup{ArmCondition::kProsthesis, control::Mode::kCcc};
+  if (text == "ceac") return ArmSetup{ArmCondition::kProsthesis, control::Mode::kCeac};
+  return std::nullopt;
+}
+
+std::string to_string(const ArmSetup& arm) {
+  return arm.arm == ArmCondition::kNatural ? "natural" : control::to_string(arm.law);
+}
+
+ElbowFactory sim_elbow_factory(hw::EtwoModelParams model) {
+  return [model](double initial_flexion_deg, std::function<int64_t()> clock, unsigned seed) {
+    hw::EtwoModelParams p = model;
+    p.initial_flexion_deg = initial_flexion_deg;
+    p.seed = seed;
+    return std::unique_ptr<hw::ElbowInterface>(new hw::SimElbow(p, std::move(clock)));
+  };
+}
+
+double distance_to_polyline(const std::vector<Eigen::Vector2d>& path, const Eigen::Vector2d& p) {
+  double best = path.empty() ? 0.0 : (p - path[0]).norm();
+  for (size_t i = 1; i < path.size(); ++i) {
+    const Eigen::Vector2d a = path[i - 1], ab = path[i] - a;
+    const double len2 = ab.squaredNorm();
+    const double f = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+    best = std::min(best, (p - (a + f * ab)).norm());
+  }
+  return best;
+}
+
+namespace {
+// What the controller loop of the prosthesis does before every write (the service's limiter).
+double limit_command(double omega, const hw::ElbowReading& r, const hw::ElbowLimits& l) {
+  omega = std::clamp(omega, -l.max_velocity_deg_s, l.max_velocity_deg_s);
+  if (omega > 0 && r.flexion_deg <= l.min_flexion_deg) return 0.0;  // extension at the soft stop
+  if (omega < 0 && r.flexion_deg >= l.max_flexion_deg) return 0.0;
+  return omega;
+}
+}  // namespace
+
+TrialResult run_trial(SimulatedParticipant& participant, const TrialSpec& spec,
+                      const OfflineOptions& opt, const ElbowFactory& factory) {
+  participant.start_trial(spec);
+  const ParticipantConfig& cfg = participant.config();
+  const bool prosthesis = cfg.arm == ArmCondition::kProsthesis;
+  TrialResult result;
+
+  int64_t now_ns = 0;
+  std::unique_ptr<hw::ElbowInterface> elbow;
+  hw::ElbowReading reading;
+  reading.flexion_deg = participant.prosthesis_start_flexion_deg();
+  const unsigned elbow_seed = static_cast<unsigned>(cfg.seed * 2654435761u + 17u);
+  if (prosthesis) {
+    const ElbowFactory& make = factory ? factory : sim_elbow_factory();
+    elbow = make(
+        participant.prosthesis_start_flexion_deg(), [&now_ns] { return now_ns; }, elbow_seed);
+    if (auto e = elbow->configure()) throw std::runtime_error("elbow configure: " + *e);
+    if (auto e = elbow->activate()) throw std::runtime_error("elbow activate: " + *e);
+    if (!elbow->read(reading)) throw std::runtime_error("elbow read failed at start");
+  }
+  control::TrunkController controller(cfg.law_params, cfg.law);
+  kinematics::TrunkAngleEstimator estimator;
+  std::mt19937_64 rng(cfg.seed ^ 0x9e3779b97f4a7c15ull);
+  std::normal_distribution<double> normal(0.0, 1.0);
+
+  ElbowFeedback feedback{reading.flexion_deg, 0.0, true};
+  TaskCue cue;
+  control::Output ctrl;
+  double omega = 0.0, tracker_acc = 1e9, record_acc = 1e9;
+  const double tracker_period = 1.0 / opt.tracker_rate_hz, record_period = 1.0 / opt.record_rate_hz;
+  const Eigen::Vector2d first_dir =
+      spec.kind == TaskKind::kDrawing ? Eigen::Vector2d((spec.path[1] - spec.path[0]).normalized())
+                                      : Eigen::Vector2d(0, 1);
+  double t_moved = -1, still_since = -1, first_cue_t = -1, inside_s = 0, inside_since = -1;
+  std::deque<Eigen::Vector3d> pen_window;
+  const size_t window_steps = static_cast<size_t>(std::ceil(0.1 / opt.dt_s)) + 1;
+  double last_elbow = std::nan(""), active_s = 0;
+  size_t pen_down = 0, rows_drawing = 0;
+  double err_sum = 0;
+
+  for (double t = 0; t < opt.max_duration_s;) {
+    const StepOutput out = participant.step(opt.dt_s, feedback, cue);
+    t = out.t_s;
+    now_ns = util::s_to_ns(t);
+    if (prosthesis) {
+      tracker_acc += opt.dt_s;
+      if (tracker_acc >= tracker_period - 1e-9) {
+        // The tracker: its orientation with a little noise about the flexion axis.
+        const Eigen::Quaterniond noisy =
+            Eigen::AngleAxisd(rad(opt.tracker_noise_deg * normal(rng)), Eigen::Vector3d::UnitX()) *
+            out.tracker_to_world;
+        if (!estimator.calibrated()) estimator.calibrate(noisy);
+        const auto phi = estimator.flexion_deg(noisy);
+        const double dt_ctrl = tracker_acc > 1.0 ? 0.0 : tracker_acc;
+        if (phi) ctrl = controller.update(*phi, dt_ctrl);
+        tracker_acc = 0.0;
+        omega = limit_command(ctrl.omega_deg_s, reading, opt.limits);
+        elbow->write(omega);
+      }
+      if (elbow->read(reading)) {
+        // At the soft stop the service's limiter holds the last write; keep the stop honest.
+        omega = limit_command(omega, reading, opt.limits);
+        if (omega == 0.0) elbow->write(0.0);
+        feedback = {reading.flexion_deg, reading.extension_velocity_deg_s, true};
+      }
+      if (ctrl.outside_deadzone && omega != 0.0) active_s += opt.dt_s;
+    }
+    const double elbow_true = out.q_deg[kElbow];
+    if (!std::isnan(last_elbow)) result.elbow_excursion_deg += std::fabs(elbow_true - last_elbow);
+    last_elbow = elbow_true;
+
+    // The task as the task server would run it.
+    bool finished = false;
+    // Pen speed over the last 0.1 s (a per-step difference is all motor noise).
+    pen_window.push_back(Eigen::Vector3d(out.pen_true_m.x(), out.pen_true_m.y(), 0.0));
+    if (pen_window.size() > window_steps) pen_window.pop_front();
+    const double speed = (pen_window.back() - pen_window.front()).norm() /
+                         (opt.dt_s * std::max<size_t>(1, pen_window.size() - 1));
+    if (spec.kind == TaskKind::kDrawing) {
+      const Eigen::Vector2d p(out.pen_m.x(), out.pen_m.y());
+      if (t_moved < 0 && (p - spec.path[0]).dot(first_dir) > 0.002) t_moved = t;
+      const Eigen::Vector2d end = spec.path.back();
+      const bool at_end = out.reference_done && (p - end).norm() < opt.end_radius_m &&
+                          speed < opt.end_still_speed_m_s;
+      if (at_end) {
+        if (still_since < 0) still_since = t;
+        if (t - still_since >= opt.end_still_s) {
+          finished = true;
+          result.completed = true;
+          result.completion_time_s = still_since - std::max(t_moved, 0.0);
+        }
+      } else {
+        still_since = -1;
+      }
+    } else {
+      if (cue.active_target == 0 && t >= opt.reach_first_cue_s) {
+        cue.active_target = 1;
+        first_cue_t = t;
+      }
+      if (cue.active_target > 0) {
+        const Eigen::Vector3d goal = spec.targets[cue.active_target - 1];
+        if ((out.pen_m - goal).norm() <= opt.reach_radius_m) {
+          if (inside_since < 0) inside_since = t;
+          inside_s += opt.dt_s;
+        } else {
+          inside_s = 0;
+          inside_since = -1;
+        }
+        if (inside_s >= opt.reach_dwell_s) {
+          ++result.targets_acquired;
+          inside_s = 0;
+          if (cue.active_target == static_cast<int>(spec.targets.size())) {
+            result.completed = finished = true;
+            cue.finished = true;
+            result.completion_time_s = inside_since - first_cue_t;
+          } else {
+            ++cue.active_target;
+          }
+          inside_since = -1;
+        }
+      }
+    }
+
+    record_acc += opt.dt_s;
+    if (record_acc >= record_period - 1e-9 || finished) {
+      record_acc = 0;
+      TrialRow row;
+      row.t_s = t;
+      row.pen_m = out.pen_m;
+      row.trunk_deg = out.trunk_deg;
+      row.shoulder_deg = out.shoulder_deg;
+      row.elbow_deg = out.elbow_deg;
+      row.target = spec.kind == TaskKind::kReaching ? cue.active_target : 0;
+      row.phi_deg = ctrl.phi_deg;
+      row.phi_ref_deg = ctrl.phi_ref_deg;
+      row.omega_deg_s = omega;
+      row.elbow_active = prosthesis && ctrl.outside_deadzone && omega != 0.0;
+      row.reference_m = out.reference_m;
+      row.request_deg_s = out.user_elbow_request_deg_s;
+      result.rows.push_back(row);
+      if (spec.kind == TaskKind::kDrawing) {
+        ++rows_drawing;
+        if (out.pen_m.z() <= opt.pen_down_m) {
+          ++pen_down;
+          const double e = distance_to_polyline(spec.path, {out.pen_m.x(), out.pen_m.y()});
+          err_sum += e;
+          result.max_error_mm = std::max(result.max_error_mm, 1000 * e);
+        }
+      }
+    }
+    if (finished) break;
+  }
+  if (elbow) elbow->deactivate();
+  result.duration_s = result.rows.empty() ? 0.0 : result.rows.back().t_s;
+  result.elbow_active_fraction = result.duration_s > 0 ? active_s / result.duration_s : 0.0;
+  if (pen_down > 0) result.precision_mm = 1000 * err_sum / static_cast<double>(pen_down);
+  if (rows_drawing > 0) result.pen_down_fraction = double(pen_down) / double(rows_drawing);
+  return result;
+}
+
+void write_trial_csv(const std::string& file, const TrialResult& trial) {
+  std::ofstream out(file);
+  if (!out) throw std::runtime_error(file + ": cannot write the trial file");
+  out << "t,pen_x,pen_y,pen_z,trunk_deg,shoulder_deg,elbow_deg,target,phi_deg,phi_ref_deg,"
+         "omega_deg_s,elbow_active,ref_x,ref_y,ref_z,request_deg_s\n";
+  char line[512];
+  for (const TrialRow& r : trial.rows) {
+    std::snprintf(line, sizeof line,
+                  "%.4f,%.5f,%.5f,%.5f,%.3f,%.3f,%.3f,%d,%.3f,%.3f,%.3f,%d,%.5f,%.5f,%.5f,%.2f\n",
+                  r.t_s, r.pen_m.x(), r.pen_m.y(), r.pen_m.z(), r.trunk_deg, r.shoulder_deg,
+                  r.elbow_deg, r.target, r.phi_deg, r.phi_ref_deg, r.omega_deg_s,
+                  r.elbow_active ? 1 : 0, r.reference_m.x(), r.reference_m.y(), r.reference_m.z(),
+                  r.request_deg_s);
+    out << line;
+  }
+  if (!out) throw std::runtime_error(file + ": write failed");
+}
+
+TrialSpec line_trial(double length_m, double speed_m_s, double hold_s) {
+  TrialSpec spec;
+  spec.kind = TaskKind::kDrawing;
+  spec.path = {{0.0, 0.0}, {0.0, length_m}, {0.0, 0.0}};
+  spec.dwell_s = {0.0, hold_s, 0.0};
+  spec.speed_m_s = speed_m_s;
+  return spec;
+}
+
+std::vector<Eigen::Vector3d> default_reaching_targets() {
+  // The paper's layout (fig. 2 D): depths 5, 0, 0, 15, 10, 20, 15, 20, 0 cm in cue order; the
+  // screen positions as in experiment/layouts/reaching_main.csv.
+  return {{-0.20, -0.10, 0.05}, {0.00, 0.12, 0.00},  {0.22, -0.08, 0.00},
+          {-0.10, 0.05, 0.15},  {0.12, 0.14, 0.10},  {0.20, 0.05, 0.20},
+          {-0.22, 0.12, 0.15},  {0.02, -0.12, 0.20}, {-0.05, -0.02, 0.00}};
+}
+
+TrialSpec reaching_trial(std::vector<Eigen::Vector3d> targets) {
+  TrialSpec spec;
+  spec.kind = TaskKind::kReaching;
+  spec.targets = std::move(targets);
+  spec.reaching_start = {0.0, -0.20};
+  return spec;
+}
+
+std::vector<Eigen::Vector2d> square_path(double side, double step) {
+  // Closed square, start at the middle of the near side, drawn counter-clockwise.
+  std::vector<Eigen::Vector2d> corners = {{0, -side / 2},         {side / 2, -side / 2},
+                                          {side / 2, side / 2},   {-side / 2, side / 2},
+                                          {-side / 2, -side / 2}, {0, -side / 2}};
+  std::vector<Eigen::Vector2d> out{corners[0]};
+  for (size_t i = 1; i < corners.size(); ++i) {
+    const Eigen::Vector2d a = corners[i - 1], b = corners[i];
+    const int n = std::max(1, static_cast<int>(std::ceil((b - a).norm() / step)));
+    for (int k = 1; k <= n; ++k) out.push_back(a + (b - a) * (double(k) / n));
+  }
+  return out;
+}
+
+namespace {
+void fill_line_metrics(const TrialResult& r, double length, double& trunk_min, double& trunk_b,
+                       double& overshoot, double& reach, double& hold_err_m, double& lift_mm) {
+  const double trunk0 = r.rows.empty() ? 0.0 : r.rows.front().trunk_deg;
+  trunk_min = 0;
+  reach = 0;
+  lift_mm = 0;
+  double sum_b = 0, sum_err = 0;
+  int n_b = 0;
+  for (const TrialRow& row : r.rows) {
+    trunk_min = std::min(trunk_min, row.trunk_deg - trunk0);
+    reach = std::max(reach, row.pen_m.y());
+    lift_mm = std::max(lift_mm, 1000 * row.pen_m.z());
+    if (row.reference_m.y() >= length - 1e-6) {  // the hold at the far end
+      sum_b += row.trunk_deg - trunk0;
+      sum_err += (row.pen_m - Eigen::Vector3d(0, length, 0)).norm();
+      ++n_b;
+    }
+  }
+  trunk_b = n_b ? sum_b / n_b : 0.0;
+  hold_err_m = n_b ? sum_err / n_b : 1.0;
+  overshoot = std::max(0.0, reach - length);
+}
+}  // namespace
+
+LineMetrics line_demo(const ParticipantConfig& base, const ArmSetup& arm, double speed,
+                      double length, double b_prime, const OfflineOptions& options) {
+  ParticipantConfig config = base;
+  config.arm = arm.arm;
+  config.law = arm.law;
+  LineMetrics m;
+  m.arm = to_string(arm);
+  m.b_prime_m = b_prime;
+  {
+    SimulatedParticipant p(config);
+    m.line = run_trial(p, line_trial(length, speed), options);
+  }
+  double hold_err = 0, unused = 0, unused2 = 0;
+  fill_line_metrics(m.line, length, m.trunk_min_rel_start_deg, m.trunk_at_b_rel_start_deg,
+                    m.overshoot_at_b_m, unused, hold_err, m.max_pen_lift_mm);
+  m.elbow_active_fraction = m.line.elbow_active_fraction;
+  {
+    SimulatedParticipant p(config);
+    m.extended = run_trial(p, line_trial(b_prime, speed), options);
+  }
+  double tmin, tb, over, lift;
+  fill_line_metrics(m.extended, b_prime, tmin, tb, over, m.reach_m, hold_err, lift);
+  (void)unused2;
+  m.reached_b_prime = hold_err < 0.01;
+  return m;
+}
+
+}  // namespace ceac::sim

@@ -1,0 +1,439 @@
+#include "sim/participant.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <stdexcept>
+
+namespace ceac::sim {
+
+const char* to_string(Speed speed) {
+  return speed == Speed::kSlow ? "SLOW" : speed == Speed::kMedium ? "MEDIUM" : "FAST";
+}
+
+std::optional<Speed> parse_speed(const std::string& text) {
+  std::string up = text;
+  for (auto& c : up) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  if (up == "SLOW") return Speed::kSlow;
+  if (up == "MEDIUM") return Speed::kMedium;
+  if (up == "FAST") return Speed::kFast;
+  return std::nullopt;
+}
+
+Eigen::Vector3d start_point(const TrialSpec& spec) {
+  if (spec.kind == TaskKind::kDrawing) {
+    if (spec.path.size() < 2)
+      throw std::invalid_argument("drawing trial: the path needs >= 2 points");
+    return {spec.path[0].x(), spec.path[0].y(), 0.0};
+  }
+  return {spec.reaching_start.x(), spec.reaching_start.y(), 0.0};
+}
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+// Weighted, damped pseudo-inverse: minimises sum w_i qdot_i^2 + |J qdot - v|^2 / mu^2.
+template <int N>
+Eigen::Matrix<double, N, 3> weighted_pinv(const Eigen::Matrix<double, 3, N>& j,
+                                          const Eigen::Matrix<double, N, 1>& w, double mu) {
+  const Eigen::Matrix<double, N, 1> winv = w.cwiseInverse();
+  const Eigen::Matrix<double, N, 3> wj = winv.asDiagonal() * j.transpose();
+  const Eigen::Matrix3d m = j * wj + mu * mu * Eigen::Matrix3d::Identity();
+  return wj * m.inverse();
+}
+
+// Weighted damped least squares around a preferred motion: minimises
+//   |J qdot - v|^2 / mu^2 + sum w_i (qdot_i - prior_i)^2,
+// so that the joints the task does not need drift towards the preferred posture (and
+// near-dependent joints, e.g. trunk rotation vs. horizontal abduction, do not wander).
+template <int N>
+Eigen::Matrix<double, N, 1> solve_ik(const Eigen::Matrix<double, 3, N>& j,
+                                     const Eigen::Matrix<double, N, 1>& w, double mu,
+                                     const Eigen::Vector3d& v,
+                                     const Eigen::Matrix<double, N, 1>& prior) {
+  return prior + weighted_pinv<N>(j, w, mu) * (v - j * prior);
+}
+
+double min_jerk(double tau) { return tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau); }
+double min_jerk_rate(double tau) { return 30.0 * tau * tau * (1.0 - tau) * (1.0 - tau); }
+
+// World (X right, Y forward, Z up) -> OpenVR (x right, y up, z backward).
+const Eigen::Matrix3d kWorldToVr = (Eigen::Matrix3d() << 1, 0, 0, 0, 0, 1, 0, -1, 0).finished();
+}  // namespace
+
+SimulatedParticipant::SimulatedParticipant(ParticipantConfig config)
+    : config_(std::move(config)),
+      body_(segments_for_stature(config_.stature_m), config_.arm, config_.geometry),
+      rng_(config_.seed) {
+  if (auto error = control::validate(config_.law_params)) throw std::invalid_argument(*error);
+  // A trained user's knowledge of the law, with its per-participant error (drawn once).
+  const double e = config_.user.belief_error_sd;
+  belief_ = config_.law_params;
+  belief_.deadzone_deg *= std::clamp(1.0 + e * gauss(), 0.7, 1.3);
+  belief_.gain_per_s *= std::clamp(1.0 + e * gauss(), 0.7, 1.3);
+  belief_.cutoff_hz *= std::clamp(1.0 + e * gauss(), 0.7, 1.3);
+  q_.setZero();
+  q_pref_.setZero();
+}
+
+double SimulatedParticipant::prosthesis_start_flexion_deg() const {
+  return config_.geometry.natural_elbow_block_deg - config_.geometry.prosthetic_forearm_angle_deg;
+}
+
+void SimulatedParticipant::start_trial(const TrialSpec& spec) {
+  spec_ = spec;
+  const StartPosture& s = config_.start;
+  JointVector q;
+  q << rad(s.trunk_flexion_deg), rad(s.trunk_rotation_deg), rad(s.shoulder_flexion_deg),
+      rad(s.shoulder_abduction_deg),
+      rad(config_.arm == ArmCondition::kNatural ? s.natural_elbow_deg
+                                                : prosthesis_start_flexion_deg());
+  auto solved = solve_start_posture(body_, q);
+  if (!solved) throw std::invalid_argument("no shoulder flexion puts the pen on the table");
+  q_ = *solved;
+  q_pref_ = q_;
+  elbow_flexion_rad_ = q_[kElbow];
+  elbow_ext_rad_s_ = 0.0;
+  // The participant stands so that the pen rests on the task's start point.
+  task_origin_ = body_.pen(q_) - start_point(spec);
+  efference_.setZero();
+  motor_noise_.setZero();
+  sway_rad_ = 0.0;
+  t_s_ = 0.0;
+  history_.clear();
+  phi_ref_belief_ = phi_ref0_belief_ = deg(q_[kTrunkFlexion]);
+  intent_deg_s_ = 0.0;
+  engaged_ = false;
+  lean_correction_deg_ = 0.0;
+  last_request_deg_s_ = 0.0;
+  ref_p_ = start_point(spec);
+  reach_target_ = 0;
+  reach_tau_ = 1.0;
+  route_.clear();
+  route_s_.clear();
+  route_v_.clear();
+  s_ref_ = 0.0;
+  next_dwell_ = 0;
+  dwell_left_s_ = -1.0;
+
+  if (spec.kind != TaskKind::kDrawing) return;
+  const UserParams& u = config_.user;
+  for (const auto& p : spec.path) route_.emplace_back(p.x(), p.y(), 0.0);
+  route_s_.assign(route_.size(), 0.0);
+  for (size_t i = 1; i < route_.size(); ++i)
+    route_s_[i] = route_s_[i - 1] + (route_[i] - route_[i - 1]).norm();
+  // Speed limit per vertex: the instructed speed, slower in curves (v <= sqrt(a R)), zero at the
+  // ends and where the user is asked to hold; then feasible accelerations both ways.
+  const size_t n = route_.size();
+  route_v_.assign(n, spec.speed_m_s);
+  auto at = [&](double s) {
+    s = std::clamp(s, 0.0, route_s_.back());
+    size_t k = std::upper_bound(route_s_.begin(), route_s_.end(), s) - route_s_.begin();
+    k = std::clamp<size_t>(k, 1, n - 1);
+    const double len = route_s_[k] - route_s_[k - 1];
+    const double f = len > 0 ? (s - route_s_[k - 1]) / len : 0.0;
+    return Eigen::Vector3d(route_[k - 1] + f * (route_[k] - route_[k - 1]));
+  };
+  for (size_t i = 1; i + 1 < n; ++i) {
+    const Eigen::Vector3d a = at(route_s_[i] - 0.01), b = route_[i], c = at(route_s_[i] + 0.01);
+    const double ab = (b - a).norm(), bc = (c - b).norm(), ca = (a - c).norm();
+    const double area2 = ((b - a).cross(c - a)).norm();
+    double radius = area2 > 1e-12 ? ab * bc * ca / (2.0 * area2) : 1e9;
+    if ((b - a).dot(c - b) < 0) radius = std::min(radius, 1e-4);  // reversal: stop
+    route_v_[i] = std::min(spec.speed_m_s, std::sqrt(u.lateral_accel_m_s2 * radius));
+    if (i < spec.dwell_s.size() && spec.dwell_s[i] > 0) route_v_[i] = 0.0;
+  }
+  route_v_.front() = 0.0;
+  route_v_.back() = 0.0;
+  for (size_t i = 1; i < n; ++i)
+    route_v_[i] = std::min(
+        route_v_[i], std::sqrt(route_v_[i - 1] * route_v_[i - 1] +
+                               2 * u.longitudinal_accel_m_s2 * (route_s_[i] - route_s_[i - 1])));
+  for (size_t i = n - 1; i-- > 0;)
+    route_v_[i] = std::min(
+        route_v_[i], std::sqrt(route_v_[i + 1] * route_v_[i + 1] +
+                               2 * u.longitudinal_accel_m_s2 * (route_s_[i + 1] - route_s_[i])));
+  next_dwell_ = 1;
+  while (next_dwell_ < n && !(next_dwell_ < spec.dwell_s.size() && spec.dwell_s[next_dwell_] > 0))
+    ++next_dwell_;
+}
+
+SimulatedParticipant::Reference SimulatedParticipant::reference(double dt,
+                                                                const Eigen::Vector3d& pen,
+                                                                const TaskCue& cue) {
+  const UserParams& u = config_.user;
+  Reference r;
+  // The reference waits for a lagging pen: the user does not run away from its own trace.
+  const double lag =
+      (Eigen::Vector2d(ref_p_.x(), ref_p_.y()) - Eigen::Vector2d(pen.x(), pen.y())).norm();
+  const double lag3 = (ref_p_ - pen).norm();
+  if (spec_.kind == TaskKind::kDrawing) {
+    const double g =
+        std::clamp(1.0 - (lag - u.lag_tolerance_m) / (u.lag_stop_m - u.lag_tolerance_m), 0.0, 1.0);
+    const size_t n = route_.size();
+    const double total = route_s_.back();
+    double limit = total;
+    if (next_dwell_ < n) limit = route_s_[next_dwell_];
+    size_t k = std::upper_bound(route_s_.begin(), route_s_.end(), s_ref_) - route_s_.begin();
+    k = std::clamp<size_t>(k, 1, n - 1);
+    // Speed limit here: the envelope sqrt(v_i^2 + 2 a |s - s_i|) of the nearby vertex limits
+    // (only vertices closer than v^2 / 2a can bind).
+    const double a2 = 2.0 * u.longitudinal_accel_m_s2;
+    const double reach = spec_.speed_m_s * spec_.speed_m_s / a2;
+    double v_lim = spec_.speed_m_s;
+    for (size_t i = k; i-- > 0;) {
+      const double d = s_ref_ - route_s_[i];
+      v_lim = std::min(v_lim, std::sqrt(route_v_[i] * route_v_[i] + a2 * std::max(d, 0.0)));
+      if (d > reach) break;
+    }
+    for (size_t i = k; i < n; ++i) {
+      const double d = route_s_[i] - s_ref_;
+      v_lim = std::min(v_lim, std::sqrt(route_v_[i] * route_v_[i] + a2 * std::max(d, 0.0)));
+      if (d > reach) break;
+    }
+    double sdot = std::max(v_lim, 0.004) * g;
+    if (s_ref_ >= limit - 1e-9 && limit < total) {
+      // Holding at a vertex: counts down once the pen has arrived.
+      if (dwell_left_s_ < 0) dwell_left_s_ = spec_.dwell_s[next_dwell_];
+      if (lag < 2 * u.lag_tolerance_m) dwell_left_s_ -= dt;
+      sdot = 0.0;
+      if (dwell_left_s_ <= 0) {
+        dwell_left_s_ = -1.0;
+        ++next_dwell_;
+        while (next_dwell_ < n &&
+               !(next_dwell_ < spec_.dwell_s.size() && spec_.dwell_s[next_dwell_] > 0))
+          ++next_dwell_;
+      }
+    }
+    s_ref_ = std::min(s_ref_ + sdot * dt, limit);
+    k = std::upper_bound(route_s_.begin(), route_s_.end(), s_ref_) - route_s_.begin();
+    k = std::clamp<size_t>(k, 1, n - 1);
+    const double len2 = route_s_[k] - route_s_[k - 1];
+    const double f2 = len2 > 0 ? std::clamp((s_ref_ - route_s_[k - 1]) / len2, 0.0, 1.0) : 0.0;
+    const Eigen::Vector3d tangent =
+        len2 > 0 ? Eigen::Vector3d((route_[k] - route_[k - 1]) / len2) : Eigen::Vector3d::Zero();
+    r.p = route_[k - 1] + f2 * (route_[k] - route_[k - 1]);
+    r.v = s_ref_ >= limit - 1e-12 ? Eigen::Vector3d::Zero() : Eigen::Vector3d(tangent * sdot);
+    r.done = s_ref_ >= total - 1e-9;
+  } else {
+    if (cue.active_target > 0 && cue.active_target <= static_cast<int>(spec_.targets.size()) &&
+        cue.active_target != reach_target_) {
+      reach_target_ = cue.active_target;
+      reach_from_ = ref_p_;
+      reach_tau_ = 0.0;
+      const double d = (spec_.targets[reach_target_ - 1] - reach_from_).norm();
+      reach_duration_s_ = u.reach_base_s + d / u.reach_speed_m_s;
+    }
+    if (reach_target_ == 0) {
+      r.p = ref_p_;
+    } else {
+      const Eigen::Vector3d goal = spec_.targets[reach_target_ - 1];
+      const double g =
+          std::clamp(1.0 - (lag3 - 2 * u.lag_tolerance_m) / (2 * u.lag_stop_m), 0.0, 1.0);
+      const double rate = g / reach_duration_s_;
+      reach_tau_ = std::min(1.0, reach_tau_ + rate * dt);
+      const double s = min_jerk(reach_tau_), sd = min_jerk_rate(reach_tau_) * rate;
+      const double lift = (goal - reach_from_).norm() > 0.03 ? u.reach_lift_m : 0.0;
+      r.p = reach_from_ + s * (goal - reach_from_) + Eigen::Vector3d(0, 0, lift * 4 * s * (1 - s));
+      r.v = sd * (goal - reach_from_) + Eigen::Vector3d(0, 0, lift * 4 * (1 - 2 * s) * sd);
+    }
+    r.done = cue.finished;
+  }
+  ref_p_ = r.p;
+  return r;
+}
+
+JointVector SimulatedParticipant::limit_weights(const JointVector& q, bool prosthesis_elbow) const {
+  JointVector w = JointVector::Ones();
+  for (int i = 0; i < kJointCount; ++i) {
+    double lo = config_.limits.min_deg[i], hi = config_.limits.max_deg[i];
+    if (i == kElbow && prosthesis_elbow) {
+      lo = 5.0;  // the E-TWO's soft ROM (hw::ElbowLimits)
+      hi = 135.0;
+    }
+    const double d = std::min(deg(q[i]) - lo, hi - deg(q[i]));
+    const double m = config_.user.limit_margin_deg;
+    if (d < m) w[i] = 1.0 + 30.0 * std::pow(1.0 - std::max(d, 0.0) / m, 2);
+  }
+  return w;
+}
+
+JointVector SimulatedParticipant::natural_command(const JointVector& q, const Eigen::Vector3d& v) {
+  const UserParams& u = config_.user;
+  const auto j = body_.jacobian(q);
+  const JointVector w = u.weights.cwiseProduct(limit_weights(q, false));
+  const JointVector posture = -u.posture_gain_per_s * u.posture_emphasis.cwiseProduct(q - q_pref_);
+  return solve_ik<kJointCount>(j, w, u.damping_m, v, posture);
+}
+
+JointVector SimulatedParticipant::prosthesis_command(double dt, const JointVector& q,
+                                                     double elbow_ext_obs_rad_s,
+                                                     const Eigen::Vector3d& v,
+                                                     const Eigen::Vector3d& v_intended,
+                                                     double phi_est_deg) {
+  const UserParams& u = config_.user;
+  const auto j = body_.jacobian(q);
+  // 1. Plan with the arm it is used to: how fast should the elbow move now?
+  const JointVector w_plan = u.weights.cwiseProduct(limit_weights(q, true));
+  const JointVector plan = weighted_pinv<kJointCount>(j, w_plan, u.damping_m) * v;
+  const double want_deg_s = -deg(plan[kElbow]);  // + = extension
+  intent_deg_s_ += (want_deg_s - intent_deg_s_) * (1.0 - std::exp(-dt / u.intent_smoothing_s));
+  // Whether a release is worth it is decided on the intended movement (the path, not the
+  // corrections of small errors, which the shoulder makes).
+  const double intended_deg_s =
+      -deg((weighted_pinv<kJointCount>(j, w_plan, u.damping_m) * v_intended)[kElbow]);
+  const bool can_drive = config_.law != control::Mode::kLocked;
+  if (!engaged_ && std::fabs(intended_deg_s) > u.engage_deg_s &&
+      std::fabs(intent_deg_s_) > u.engage_deg_s && can_drive)
+    engaged_ = true;
+  if (engaged_ && std::fabs(intent_deg_s_) < 0.5 * u.engage_deg_s) engaged_ = false;
+  const double request =
+      engaged_ ? std::clamp(intent_deg_s_, -u.max_elbow_request_deg_s, u.max_elbow_request_deg_s)
+               : 0.0;
+  last_request_deg_s_ = request;
+
+  // 2. Its belief of the controller's reference.
+  if (config_.law == control::Mode::kCeac) {
+    const double alpha = 1.0 - std::exp(-dt / belief_.tau_s());
+    const double next = phi_ref_belief_ + alpha * (phi_est_deg - phi_ref_belief_);
+    phi_ref_belief_ = std::max(next, std::min(phi_ref_belief_, phi_ref0_belief_));
+  } else {
+    phi_ref_belief_ = phi_ref0_belief_;
+  }
+  // 3. Release: lean ahead of the reference by zeta + request / lambda (corrected by what it
+  //    sees the elbow do). Catch: the smallest trunk move that puts it back inside the deadzone.
+  const double zeta = belief_.deadzone_deg, lambda = std::max(belief_.gain_per_s, 1e-3);
+  const double rel = phi_est_deg - phi_ref_belief_;
+  double lean;
+  if (engaged_) {
+    const double seen = deg(elbow_ext_obs_rad_s);
+    lean_correction_deg_ += u.elbow_feedback_per_s * (request - seen) / lambda * dt;
+    lean_correction_deg_ = std::clamp(lean_correction_deg_, -4.0, 4.0);
+    lean = (request > 0 ? 1.0 : -1.0) * (zeta + std::fabs(request) / lambda) + lean_correction_deg_;
+  } else {
+    lean_correction_deg_ *= std::exp(-dt / 0.5);
+    lean = std::clamp(rel, -u.catch_margin * zeta, u.catch_margin * zeta);
+  }
+  double phi_target = phi_ref_belief_ + lean;
+  // CEAC: the freeze makes backward bending unnecessary, and a trained user does not bend back
+  // behind its start posture (it finishes with the shoulder). With CCC it has no other way.
+  if (config_.law == control::Mode::kCeac)
+    phi_target = std::max(phi_target, phi_ref0_belief_ - u.catch_margin * zeta);
+  double phidot_deg_s = u.trunk_gain_per_s * (phi_target - phi_est_deg);
+  if (!engaged_) {
+    // Not driving the elbow: the trunk still helps the pen (compensation), but slower than the
+    // no-effect speed 2 pi f_c zeta it knows does not move the elbow.
+    Eigen::Matrix<double, 3, 4> j4;
+    j4 << j.col(kTrunkFlexion), j.col(kTrunkRotation), j.col(kShoulderFlexion),
+        j.col(kShoulderAbduction);
+    const Eigen::Vector4d w4(u.weights[kTrunkFlexion], u.weights[kTrunkRotation],
+                             u.weights[kShoulderFlexion], u.weights[kShoulderAbduction]);
+    const Eigen::Vector3d v4 = v + u.elbow_compensation * j.col(kElbow) * elbow_ext_obs_rad_s;
+    const double slow = u.slow_trunk_fraction * 2.0 * kPi * belief_.cutoff_hz * zeta;
+    phidot_deg_s += std::clamp(deg((weighted_pinv<4>(j4, w4, u.damping_m) * v4)[0]), -slow, slow);
+  }
+  phidot_deg_s =
+      std::clamp(phidot_deg_s, -u.max_speed_deg_s[kTrunkFlexion], u.max_speed_deg_s[kTrunkFlexion]);
+  // 4. The shoulder and trunk rotation put the pen where it should be, given what the trunk and
+  //    the (observed) elbow are doing.
+  Eigen::Matrix3d jr;
+  jr << j.col(kTrunkRotation), j.col(kShoulderFlexion), j.col(kShoulderAbduction);
+  const Eigen::Vector3d rest_v = v - j.col(kTrunkFlexion) * rad(phidot_deg_s) +
+                                 u.elbow_compensation * j.col(kElbow) * elbow_ext_obs_rad_s;
+  const JointVector lw = limit_weights(q, true);
+  const Eigen::Vector3d wr(u.weights[kTrunkRotation] * lw[kTrunkRotation],
+                           u.weights[kShoulderFlexion] * lw[kShoulderFlexion],
+                           u.weights[kShoulderAbduction] * lw[kShoulderAbduction]);
+  const Eigen::Vector3d prior =
+      -u.posture_gain_per_s *
+      Eigen::Vector3d(
+          u.posture_emphasis[kTrunkRotation] * (q[kTrunkRotation] - q_pref_[kTrunkRotation]),
+          u.posture_emphasis[kShoulderFlexion] * (q[kShoulderFlexion] - q_pref_[kShoulderFlexion]),
+          u.posture_emphasis[kShoulderAbduction] *
+              (q[kShoulderAbduction] - q_pref_[kShoulderAbduction]));
+  const Eigen::Vector3d rest = solve_ik<3>(jr, wr, u.damping_m, rest_v, prior);
+  JointVector cmd;
+  cmd << rad(phidot_deg_s), rest[0], rest[1], rest[2], 0.0;
+  return cmd;
+}
+
+StepOutput SimulatedParticipant::step(double dt, const ElbowFeedback& elbow, const TaskCue& cue) {
+  const UserParams& u = config_.user;
+  const bool prosthesis = config_.arm == ArmCondition::kProsthesis;
+  if (!(dt > 0.0) || !std::isfinite(dt)) dt = 1e-3;
+  if (prosthesis && elbow.valid) {
+    elbow_flexion_rad_ = rad(elbow.flexion_deg);
+    elbow_ext_rad_s_ = rad(elbow.extension_velocity_deg_s);
+  }
+  auto body_q = [&] {
+    JointVector qb = q_;
+    qb[kTrunkFlexion] += sway_rad_;
+    if (prosthesis) qb[kElbow] = elbow_flexion_rad_;
+    return qb;
+  };
+  history_.push_back({t_s_, body_q(), efference_, elbow_ext_rad_s_});
+  while (history_.size() > 2 && history_[1].t_s <= t_s_ - u.delay_s) history_.pop_front();
+  const Sample& seen = history_.front();  // newest sample at least delay_s old (or the oldest)
+
+  // What the user believes now: delayed perception, own joints advanced by the efference copy,
+  // the prosthesis extrapolated with its seen velocity.
+  JointVector q_est = seen.q + (efference_ - seen.efference);
+  if (prosthesis)
+    q_est[kElbow] =
+        seen.q[kElbow] - u.elbow_extrapolation * seen.elbow_ext_rad_s * (t_s_ - seen.t_s);
+  const Eigen::Vector3d pen_est = body_.pen(q_est) - task_origin_;
+
+  const Reference ref = reference(dt, pen_est, cue);
+  // Drawing: the user presses the pen slightly into the surface (skin and straps give way), so
+  // that small errors do not lift it.
+  const Eigen::Vector3d aim =
+      ref.p - Eigen::Vector3d(0, 0, spec_.kind == TaskKind::kDrawing ? u.press_depth_m : 0.0);
+  Eigen::Vector3d v_des = ref.v + u.pen_gain_per_s * (aim - pen_est);
+  if (v_des.norm() > u.max_pen_speed_m_s) v_des *= u.max_pen_speed_m_s / v_des.norm();
+
+  JointVector cmd = prosthesis ? prosthesis_command(dt, q_est, seen.elbow_ext_rad_s, v_des, ref.v,
+                                                    deg(q_est[kTrunkFlexion]))
+                               : natural_command(q_est, v_des);
+  for (int i = 0; i < kJointCount; ++i) {
+    const double m = rad(u.max_speed_deg_s[i]);
+    cmd[i] = std::clamp(cmd[i], -m, m);
+  }
+  if (prosthesis) cmd[kElbow] = 0.0;
+
+  // Signal-dependent motor noise (band-limited), then integrate within the joint ranges.
+  const double a = std::exp(-dt / u.motor_noise_corr_s), b = std::sqrt(1.0 - a * a);
+  JointVector qdot;
+  for (int i = 0; i < kJointCount; ++i) {
+    motor_noise_[i] = a * motor_noise_[i] + b * gauss();
+    qdot[i] = cmd[i] * (1.0 + u.motor_noise_fraction * motor_noise_[i]) +
+              (prosthesis && i == kElbow ? 0.0 : rad(u.motor_noise_floor_deg_s) * motor_noise_[i]);
+  }
+  efference_ += cmd * dt;
+  q_ += qdot * dt;
+  for (int i = 0; i < kJointCount; ++i)
+    q_[i] = std::clamp(q_[i], rad(config_.limits.min_deg[i]), rad(config_.limits.max_deg[i]));
+  const double as = std::exp(-dt / u.sway_corr_s);
+  sway_rad_ = as * sway_rad_ + std::sqrt(1.0 - as * as) * rad(u.sway_sd_deg) * gauss();
+  t_s_ += dt;
+
+  StepOutput out;
+  out.t_s = t_s_;
+  const JointVector qb = body_q();
+  out.q_deg = qb * (180.0 / kPi);
+  out.trunk_flexion_deg = out.q_deg[kTrunkFlexion];
+  out.tracker_to_world =
+      Eigen::Quaterniond(kWorldToVr * body_.trunk_rotation(qb) * kWorldToVr.transpose());
+  out.pen_true_m = body_.pen(qb) - task_origin_;
+  constexpr double kMocapPenSd = 0.0003, kMocapAngleSd = 0.3;
+  out.pen_m = out.pen_true_m + Eigen::Vector3d(gauss(), gauss(), gauss()) * kMocapPenSd;
+  out.pen_m.z() = std::max(out.pen_m.z(), 0.0);  // the surface: the tip cannot go through it
+  out.trunk_deg = out.q_deg[kTrunkFlexion] + kMocapAngleSd * gauss();
+  out.shoulder_deg = out.q_deg[kShoulderFlexion] + kMocapAngleSd * gauss();
+  out.elbow_deg = out.q_deg[kElbow] + kMocapAngleSd * gauss();
+  out.reference_m = ref.p;
+  out.user_elbow_request_deg_s = last_request_deg_s_;
+  out.reference_done = ref.done;
+  return out;
+}
+
+}  // namespace ceac::sim

@@ -1,0 +1,60 @@
+#include "tasks/drawing.hpp"
+
+#include <algorithm>
+
+namespace ceac::tasks {
+
+DrawingTrialDetector::DrawingTrialDetector(const Path& path, DrawingDetectorConfig config)
+    : path_(path),
+      config_(config),
+      line_(start_line(path)),
+      length_m_(path.length_m()),
+      visited_(static_cast<size_t>(std::max(1, config.coverage_bins)), false) {}
+
+double DrawingTrialDetector::coverage() const {
+  return static_cast<double>(std::count(visited_.begin(), visited_.end(), true)) /
+         static_cast<double>(visited_.size());
+}
+
+DrawingEvent DrawingTrialDetector::update(int64_t t_ns, const Eigen::Vector2d& pen,
+                                          bool pen_is_down) {
+  switch (phase_) {
+    case DrawingPhase::kWaiting:
+      if (pen_is_down && (pen - line_.origin).norm() <= config_.start_radius_m &&
+          line_.signed_distance(pen) > config_.start_threshold_m) {
+        phase_ = DrawingPhase::kRunning;
+        start_ns_ = t_ns;
+        have_anchor_ = false;
+        return DrawingEvent::kStarted;
+      }
+      return DrawingEvent::kNone;
+    case DrawingPhase::kRunning: {
+      if (pen_is_down) {
+        const Projection proj = project(path_, pen);
+        if (proj.distance_m <= config_.coverage_radius_m) {
+          const auto bin = static_cast<size_t>(proj.arc_m / length_m_ * visited_.size());
+          visited_[std::min(bin, visited_.size() - 1)] = true;
+        }
+      }
+      // Immobility: a window anchored at the first sample of the current still period.
+      if (!have_anchor_ || (pen - anchor_).norm() > config_.immobile_radius_m) {
+        have_anchor_ = true;
+        anchor_ = pen;
+        anchor_ns_ = t_ns;
+      }
+      const bool at_end = (pen - path_.points.back()).norm() <= config_.end_radius_m;
+      const bool still = (t_ns - anchor_ns_) * 1e-9 >= config_.immobile_s;
+      if (at_end && still && coverage() >= config_.min_coverage) {
+        phase_ = DrawingPhase::kFinished;
+        end_ns_ = anchor_ns_;
+        return DrawingEvent::kFinished;
+      }
+      return DrawingEvent::kNone;
+    }
+    case DrawingPhase::kFinished:
+      return DrawingEvent::kNone;
+  }
+  return DrawingEvent::kNone;
+}
+
+}  // namespace ceac::tasks

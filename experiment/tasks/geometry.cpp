@@ -1,0 +1,108 @@
+#include "tasks/geometry.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "util/csv.hpp"
+
+namespace ceac::tasks {
+
+double Path::length_m() const {
+  double total = 0.0;
+  for (size_t i = 1; i < points.size(); ++i) total += (points[i] - points[i - 1]).norm();
+  return total;
+}
+
+Eigen::Vector2d Path::extent_m() const {
+  Eigen::Vector2d lo = points.front(), hi = points.front();
+  for (const auto& p : points) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  return hi - lo;
+}
+
+Path parse_path(const std::string& csv_text, const std::string& source) {
+  Path path;
+  try {
+    const util::CsvTable table = util::parse_csv(csv_text, source);
+    const size_t cx = table.require("x"), cy = table.require("y");
+    for (size_t r = 0; r < table.rows.size(); ++r) {
+      const Eigen::Vector2d p(table.number(r, cx), table.number(r, cy));
+      // A repeated point makes a zero-length segment: no direction for the start line, and
+      // usually a copy-paste error in a hand-edited file.
+      if (!path.points.empty() && (p - path.points.back()).norm() < 1e-9)
+        throw TaskFileError(table.where(r, cx) + ": point repeats the previous one");
+      path.points.push_back(p);
+    }
+    if (path.points.size() < 2)
+      throw TaskFileError(source + ": a path needs at least 2 points, found " +
+                          std::to_string(path.points.size()));
+  } catch (const util::CsvError& e) {
+    throw TaskFileError(e.what());
+  }
+  path.closed = path.points.size() > 2 && (path.points.front() - path.points.back()).norm() < 1e-6;
+  path.name = std::filesystem::path(source).stem().string();
+  return path;
+}
+
+std::string read_text_file(const std::string& file, const char* what) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw TaskFileError(file + ": cannot open " + what + " file");
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+Path load_path(const std::string& file) { return parse_path(read_text_file(file, "path"), file); }
+
+Projection project(const Path& path, const Eigen::Vector2d& p) {
+  Projection best;
+  best.distance_m = std::numeric_limits<double>::infinity();
+  double arc = 0.0;
+  for (size_t i = 0; i + 1 < path.points.size(); ++i) {
+    const Eigen::Vector2d& a = path.points[i];
+    const Eigen::Vector2d ab = path.points[i + 1] - a;
+    const double len2 = ab.squaredNorm();
+    const double u = std::clamp((p - a).dot(ab) / len2, 0.0, 1.0);
+    const Eigen::Vector2d q = a + u * ab;
+    const double d = (p - q).norm();
+    const double len = std::sqrt(len2);
+    if (d < best.distance_m) {
+      best.distance_m = d;
+      best.closest = q;
+      best.segment = i;
+      best.arc_m = arc + u * len;
+    }
+    arc += len;
+  }
+  return best;
+}
+
+Eigen::Vector2d point_at(const Path& path, double arc_m) {
+  if (arc_m <= 0.0) return path.points.front();
+  for (size_t i = 0; i + 1 < path.points.size(); ++i) {
+    const double len = (path.points[i + 1] - path.points[i]).norm();
+    if (arc_m <= len) return path.points[i] + (path.points[i + 1] - path.points[i]) * (arc_m / len);
+    arc_m -= len;
+  }
+  return path.points.back();
+}
+
+std::pair<Eigen::Vector2d, Eigen::Vector2d> StartLine::ends(double half_length_m) const {
+  const Eigen::Vector2d normal(-direction.y(), direction.x());
+  return {origin - half_length_m * normal, origin + half_length_m * normal};
+}
+
+StartLine start_line(const Path& path) {
+  StartLine line;
+  line.origin = path.points.front();
+  line.direction = (path.points[1] - path.points[0]).normalized();
+  return line;
+}
+
+}  // namespace ceac::tasks

@@ -1,0 +1,42 @@
+#pragma once
+// The prosthetic elbow (Hosmer E-TWO) behind a small hardware interface, ros2_control style:
+//   configure -> activate -> { read -> (controller update) -> write }* -> deactivate
+// Convention: flexion angle in degrees (0 = straight); the command is an EXTENSION velocity
+// (deg/s, + extends = flexion decreases), as the control law produces it.
+#include <memory>
+#include <optional>
+#include <string>
+
+namespace ceac::hw {
+
+struct ElbowReading {
+  double flexion_deg = 0.0;               ///< measured flexion (deg)
+  double extension_velocity_deg_s = 0.0;  ///< measured extension velocity (deg/s)
+  bool fault = false;                     ///< drive / sensor fault
+  std::string fault_detail;
+};
+
+/// Limits the interface enforces on every write, whatever the backend.
+struct ElbowLimits {
+  double max_velocity_deg_s = 50.0;  ///< E-TWO: about 50 deg/s flexing against gravity
+  double min_flexion_deg = 5.0;      ///< soft ROM limit, extension side (deg)
+  double max_flexion_deg = 135.0;    ///< soft ROM limit, flexion side (deg)
+};
+
+class ElbowInterface {
+ public:
+  virtual ~ElbowInterface() = default;
+  /// Opens the device. Errors at start-up: returns the reason (the service exits non-zero).
+  virtual std::optional<std::string> configure() = 0;
+  /// Enables the motor (stopped).
+  virtual std::optional<std::string> activate() = 0;
+  /// Stops and disables the motor. Must be safe to call at any time, more than once.
+  virtual void deactivate() = 0;
+  /// Reads the joint. false on a read failure (the caller stops the motor).
+  virtual bool read(ElbowReading& out) = 0;
+  /// Applies an extension velocity (deg/s), already limited by the caller. false on failure.
+  virtual bool write(double extension_velocity_deg_s) = 0;
+  virtual const char* backend() const = 0;
+};
+
+}  // namespace ceac::hw

@@ -1,0 +1,191 @@
+#include "pwm/pwm_elbow.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "pwm/sysfs_io.hpp"
+#include "util/clock.hpp"
+#include "util/config.hpp"
+
+namespace ceac::hw {
+
+PwmElbowConfig pwm_config_from(const util::ConfigReader& r, PwmElbowConfig c) {
+  r.reject_unknown("", {"pwm_root", "pwm_chip", "pwm_channel", "period_ns", "max_velocity_deg_s",
+                        "direction_driver", "gpio_chip", "gpio_line", "gpio_sysfs_root",
+                        "extend_level", "limits", "initial_flexion_deg", "position_file",
+                        "adc_counts_per_deg", "adc_offset", "export_timeout_ms"});
+  const auto non_negative_int = [](const int& v) -> std::optional<std::string> {
+    if (v < 0) return std::string("must be >= 0");
+    return std::nullopt;
+  };
+  c.pwm_root = r.get<std::string>("pwm_root", c.pwm_root);
+  c.pwm_chip = r.get<int>("pwm_chip", c.pwm_chip, non_negative_int);
+  c.pwm_channel = r.get<int>("pwm_channel", c.pwm_channel, non_negative_int);
+  c.period_ns = static_cast<int64_t>(
+      r.get<double>("period_ns", static_cast<double>(c.period_ns), util::in_range(1000, 1e9)));
+  c.max_velocity_deg_s = r.get("max_velocity_deg_s", c.max_velocity_deg_s, util::positive());
+  c.direction_driver =
+      r.get<std::string>("direction_driver", c.direction_driver, util::one_of({"gpiod", "sysfs"}));
+  c.gpio_chip = r.get<std::string>("gpio_chip", c.gpio_chip);
+  c.gpio_line = r.get<unsigned>("gpio_line", c.gpio_line);
+  c.gpio_sysfs_root = r.get<std::string>("gpio_sysfs_root", c.gpio_sysfs_root);
+  c.extend_level =
+      r.get<int>("extend_level", c.extend_level, [](const int& v) -> std::optional<std::string> {
+        if (v != 0 && v != 1) return std::string("must be 0 or 1");
+        return std::nullopt;
+      });
+  c.limits.max_velocity_deg_s =
+      r.get("limits.max_velocity_deg_s", c.limits.max_velocity_deg_s, util::positive());
+  c.limits.min_flexion_deg = r.get("limits.min_flexion_deg", c.limits.min_flexion_deg);
+  c.limits.max_flexion_deg = r.get("limits.max_flexion_deg", c.limits.max_flexion_deg);
+  if (!(c.limits.min_flexion_deg < c.limits.max_flexion_deg))
+    throw util::ConfigError(r.source() + ": key 'limits.min_flexion_deg' must be below " +
+                            "'limits.max_flexion_deg'");
+  c.initial_flexion_deg = r.get("initial_flexion_deg", c.initial_flexion_deg);
+  c.position_file = r.get<std::string>("position_file", c.position_file);
+  c.adc_counts_per_deg = r.get<double>("adc_counts_per_deg", c.adc_counts_per_deg,
+                                       [](const double& v) -> std::optional<std::string> {
+                                         if (v == 0.0 || !std::isfinite(v))
+                                           return std::string("must be non-zero");
+                                         return std::nullopt;
+                                       });
+  c.adc_offset = r.get("adc_offset", c.adc_offset);
+  c.export_timeout_ms = r.get<int>("export_timeout_ms", c.export_timeout_ms, non_negative_int);
+  return c;
+}
+
+PwmElbow::PwmElbow(PwmElbowConfig config, std::unique_ptr<pwm::DirectionPin> pin)
+    : cfg_(std::move(config)),
+      pwm_(cfg_.pwm_root, cfg_.pwm_chip, cfg_.pwm_channel),
+      pin_(std::move(pin)) {
+  if (!pin_) {
+    if (cfg_.direction_driver == "sysfs")
+      pin_ = std::make_unique<pwm::SysfsDirectionPin>(cfg_.gpio_sysfs_root, cfg_.gpio_line,
+                                                      cfg_.export_timeout_ms);
+    else
+      pin_ = std::make_unique<pwm::GpiodDirectionPin>(cfg_.gpio_chip, cfg_.gpio_line);
+  }
+}
+
+PwmElbow::~PwmElbow() {
+  deactivate();
+  if (pin_) pin_->release();
+}
+
+std::optional<std::string> PwmElbow::configure() {
+  if (!(cfg_.max_velocity_deg_s > 0.0)) return std::string("pwm: max_velocity_deg_s must be > 0");
+  if (cfg_.period_ns <= 0) return std::string("pwm: period_ns must be > 0");
+  if (auto err = pwm_.open(cfg_.period_ns, cfg_.export_timeout_ms)) return "pwm: " + *err;
+  if (auto err = pin_->open()) return "pwm: direction pin: " + *err;
+  direction_ = 0;
+  if (!cfg_.position_file.empty() && !pwm::read_attr(cfg_.position_file))
+    return "pwm: cannot read the position sensor file '" + cfg_.position_file + "'";
+  estimate_deg_ = std::clamp(cfg_.initial_flexion_deg, cfg_.limits.min_flexion_deg,
+                             cfg_.limits.max_flexion_deg);
+  estimate_t_ns_ = util::monotonic_ns();
+  applied_v_ = 0.0;
+  configured_ = true;
+  return std::nullopt;
+}
+
+std::optional<std::string> PwmElbow::activate() {
+  if (!configured_) return std::string("pwm: activate() before a successful configure()");
+  integrate(util::monotonic_ns());
+  if (!pwm_.set_duty_ns(0) || !pwm_.enable(true)) return "pwm: " + pwm_.last_error();
+  applied_v_ = 0.0;
+  active_ = true;
+  return std::nullopt;
+}
+
+void PwmElbow::deactivate() {
+  const bool was = active_;
+  active_ = false;
+  if (!configured_) return;
+  if (was) integrate(util::monotonic_ns());
+  applied_v_ = 0.0;
+  // Best effort, both: a failed duty write must not prevent disabling the output.
+  pwm_.set_duty_ns(0);
+  pwm_.enable(false);
+}
+
+void PwmElbow::integrate(int64_t now_ns) {
+  const double dt = util::ns_to_s(now_ns - estimate_t_ns_);
+  estimate_t_ns_ = now_ns;
+  if (dt <= 0.0) return;
+  // Extension velocity: flexion decreases. Hard stops end the motion at the ROM.
+  estimate_deg_ = std::clamp(estimate_deg_ - applied_v_ * dt, cfg_.limits.min_flexion_deg,
+                             cfg_.limits.max_flexion_deg);
+}
+
+bool PwmElbow::read(ElbowReading& out) {
+  if (!configured_) return false;
+  const int64_t now = util::monotonic_ns();
+  integrate(now);
+  out.fault = false;
+  out.fault_detail.clear();
+  if (cfg_.position_file.empty()) {
+    out.flexion_deg = estimate_deg_;
+    const bool at_stop = (applied_v_ > 0.0 && estimate_deg_ <= cfg_.limits.min_flexion_deg) ||
+                         (applied_v_ < 0.0 && estimate_deg_ >= cfg_.limits.max_flexion_deg);
+    out.extension_velocity_deg_s = at_stop ? 0.0 : applied_v_;
+    return true;
+  }
+  const auto text = pwm::read_attr(cfg_.position_file);
+  double raw = 0.0;
+  try {
+    if (!text) throw std::runtime_error("unreadable");
+    raw = std::stod(*text);
+  } catch (const std::exception&) {
+    last_error_ = "cannot read a number from " + cfg_.position_file;
+    return false;
+  }
+  const double flexion = (raw - cfg_.adc_offset) / cfg_.adc_counts_per_deg;
+  out.flexion_deg = flexion;
+  out.extension_velocity_deg_s =
+      have_measurement_ && now > last_measured_t_ns_
+          ? -(flexion - last_measured_deg_) / util::ns_to_s(now - last_measured_t_ns_)
+          : 0.0;
+  last_measured_deg_ = flexion;
+  last_measured_t_ns_ = now;
+  have_measurement_ = true;
+  estimate_deg_ = flexion;  // the soft ROM below uses the measurement when there is one
+  return true;
+}
+
+bool PwmElbow::write(double extension_velocity_deg_s) {
+  if (!active_) return false;
+  integrate(util::monotonic_ns());
+  double v = std::isfinite(extension_velocity_deg_s) ? extension_velocity_deg_s : 0.0;
+  const double vmax = std::min(cfg_.max_velocity_deg_s, cfg_.limits.max_velocity_deg_s);
+  v = std::clamp(v, -vmax, vmax);
+  // Soft ROM on the estimate (or the last measurement): never drive further past a limit.
+  if ((v > 0.0 && estimate_deg_ <= cfg_.limits.min_flexion_deg) ||
+      (v < 0.0 && estimate_deg_ >= cfg_.limits.max_flexion_deg))
+    v = 0.0;
+  const auto duty = static_cast<int64_t>(
+      std::llround(std::abs(v) / cfg_.max_velocity_deg_s * static_cast<double>(pwm_.period_ns())));
+  const int want = v > 0.0 ? +1 : (v < 0.0 ? -1 : direction_);
+  if (want != 0 && want != direction_) {
+    // Reverse with the bridge unpowered: duty 0 first, then the direction pin.
+    if (!pwm_.set_duty_ns(0)) {
+      last_error_ = pwm_.last_error();
+      return false;
+    }
+    applied_v_ = 0.0;
+    const bool level = (want > 0) == (cfg_.extend_level == 1);
+    if (!pin_->set(level)) {
+      last_error_ = "cannot set the direction pin " + pin_->describe();
+      direction_ = 0;
+      return false;
+    }
+    direction_ = want;
+  }
+  if (!pwm_.set_duty_ns(duty)) {
+    last_error_ = pwm_.last_error();
+    return false;
+  }
+  applied_v_ = v;
+  return true;
+}
+
+}  // namespace ceac::hw

@@ -1,0 +1,235 @@
+#include "roboclaw/roboclaw_client.hpp"
+
+#include "roboclaw/crc16.hpp"
+#include "util/clock.hpp"
+
+namespace ceac::hw::roboclaw {
+
+namespace {
+// Splits what is left of the caller's budget evenly over the attempts left, so that a lost
+// reply still leaves time for a retry and the whole call never outlives the caller's deadline.
+int64_t attempt_deadline(int64_t deadline_ns, int attempt, int max_attempts) {
+  const int64_t now = util::monotonic_ns();
+  const int64_t left = deadline_ns - now;
+  if (left <= 0) return deadline_ns;
+  return now + left / (max_attempts - attempt);
+}
+}  // namespace
+
+namespace status {
+std::string describe(uint32_t bits) {
+  static const struct {
+    uint32_t bit;
+    const char* name;
+  } kNames[] = {{0x000001, "E-Stop"},
+                {0x000002, "Temperature Error"},
+                {0x000004, "Temperature 2 Error"},
+                {0x000008, "Main Voltage High Error"},
+                {0x000010, "Logic Voltage High Error"},
+                {0x000020, "Logic Voltage Low Error"},
+                {0x000040, "M1 Driver Fault Error"},
+                {0x000080, "M2 Driver Fault Error"},
+                {0x000100, "M1 Speed Error"},
+                {0x000200, "M2 Speed Error"},
+                {0x000400, "M1 Position Error"},
+                {0x000800, "M2 Position Error"},
+                {0x001000, "M1 Current Error"},
+                {0x002000, "M2 Current Error"},
+                {0x010000, "M1 Over Current Warning"},
+                {0x020000, "M2 Over Current Warning"},
+                {0x040000, "Main Voltage High Warning"},
+                {0x080000, "Main Voltage Low Warning"},
+                {0x100000, "Temperature Warning"},
+                {0x200000, "Temperature 2 Warning"}};
+  std::string out;
+  for (const auto& n : kNames)
+    if (bits & n.bit) out += (out.empty() ? "" : ", ") + std::string(n.name);
+  if (out.empty() && bits != 0) out = "status 0x" + std::to_string(bits);
+  return out;
+}
+}  // namespace status
+
+void put_u32(std::vector<uint8_t>& out, uint32_t v) {
+  out.push_back(static_cast<uint8_t>(v >> 24));
+  out.push_back(static_cast<uint8_t>(v >> 16));
+  out.push_back(static_cast<uint8_t>(v >> 8));
+  out.push_back(static_cast<uint8_t>(v));
+}
+
+uint32_t get_u32(const uint8_t* p) {
+  return (static_cast<uint32_t>(p[0]) << 24) | (static_cast<uint32_t>(p[1]) << 16) |
+         (static_cast<uint32_t>(p[2]) << 8) | static_cast<uint32_t>(p[3]);
+}
+
+bool Client::write_command(uint8_t command, const std::vector<uint8_t>& data, int64_t deadline_ns) {
+  std::vector<uint8_t> packet{address_, command};
+  packet.insert(packet.end(), data.begin(), data.end());
+  const uint16_t crc = crc16(packet.data(), packet.size());
+  packet.push_back(static_cast<uint8_t>(crc >> 8));
+  packet.push_back(static_cast<uint8_t>(crc));
+  for (int attempt = 0; attempt < max_attempts_; ++attempt) {
+    if (attempt > 0) ++stats_.retries;
+    if (util::monotonic_ns() >= deadline_ns) break;
+    port_.flush_input();
+    const int64_t until = attempt_deadline(deadline_ns, attempt, max_attempts_);
+    if (!port_.write_all(packet.data(), packet.size(), until)) {
+      fail("cannot write command " + std::to_string(command) + " to " + port_.device());
+      return false;
+    }
+    uint8_t ack = 0;
+    if (port_.read_exact(&ack, 1, until) != 1) {
+      ++stats_.timeouts;
+      fail("no acknowledge to command " + std::to_string(command) + " from " + port_.device() +
+           " within the deadline");
+      continue;
+    }
+    if (ack != kAck) {
+      // Out of sync (a late reply of an earlier request): flushed and retried.
+      fail("unexpected byte " + std::to_string(ack) + " instead of the acknowledge to command " +
+           std::to_string(command));
+      continue;
+    }
+    ++stats_.transactions;
+    return true;
+  }
+  return false;
+}
+
+bool Client::read_command(uint8_t command, size_t n, std::vector<uint8_t>& data,
+                          int64_t deadline_ns) {
+  const uint8_t request[2] = {address_, command};
+  data.assign(n + 2, 0);
+  for (int attempt = 0; attempt < max_attempts_; ++attempt) {
+    if (attempt > 0) ++stats_.retries;
+    if (util::monotonic_ns() >= deadline_ns) break;
+    port_.flush_input();
+    const int64_t until = attempt_deadline(deadline_ns, attempt, max_attempts_);
+    if (!port_.write_all(request, 2, until)) {
+      fail("cannot write command " + std::to_string(command) + " to " + port_.device());
+      return false;
+    }
+    const size_t got = port_.read_exact(data.data(), n + 2, until);
+    if (got != n + 2) {
+      ++stats_.timeouts;
+      fail((got == 0 ? "no reply"
+                     : "short reply (" + std::to_string(got) + " of " + std::to_string(n + 2) +
+                           " bytes)") +
+           std::string(" to command ") + std::to_string(command) + " from " + port_.device() +
+           " within the deadline");
+      continue;
+    }
+    uint16_t crc = crc16(request, 2);
+    crc = crc16_update(crc, data.data(), n);
+    const uint16_t received = static_cast<uint16_t>((data[n] << 8) | data[n + 1]);
+    if (crc != received) {
+      ++stats_.crc_errors;
+      fail("CRC mismatch in the reply to command " + std::to_string(command) + " from " +
+           port_.device());
+      continue;
+    }
+    data.resize(n);
+    ++stats_.transactions;
+    return true;
+  }
+  return false;
+}
+
+bool Client::read_encoder_m1(int32_t& count, uint8_t& status_byte, int64_t deadline_ns) {
+  std::vector<uint8_t> d;
+  if (!read_command(kReadEncoderM1, 5, d, deadline_ns)) return false;
+  count = static_cast<int32_t>(get_u32(d.data()));
+  status_byte = d[4];
+  return true;
+}
+
+bool Client::read_speed_m1(int32_t& qpps, int64_t deadline_ns) {
+  std::vector<uint8_t> d;
+  if (!read_command(kReadSpeedM1, 5, d, deadline_ns)) return false;
+  const int32_t raw = static_cast<int32_t>(get_u32(d.data()));
+  // Older firmware reports the magnitude and the direction in the 5th byte; newer reports a
+  // signed value and the same direction byte. Apply the byte only to a positive magnitude.
+  qpps = (d[4] == 1 && raw > 0) ? -raw : raw;
+  return true;
+}
+
+bool Client::read_status(uint32_t& bits, int status_bytes, int64_t deadline_ns) {
+  std::vector<uint8_t> d;
+  const size_t n = status_bytes == 2 ? 2 : 4;
+  if (!read_command(kReadStatus, n, d, deadline_ns)) return false;
+  bits = n == 2 ? static_cast<uint32_t>((d[0] << 8) | d[1]) : get_u32(d.data());
+  return true;
+}
+
+bool Client::read_firmware_version(std::string& text, int64_t deadline_ns) {
+  // Variable length: text up to 48 bytes, terminated by 0, then CRC. Read byte by byte.
+  const uint8_t request[2] = {address_, kReadFirmwareVersion};
+  for (int attempt = 0; attempt < max_attempts_; ++attempt) {
+    if (attempt > 0) ++stats_.retries;
+    if (util::monotonic_ns() >= deadline_ns) break;
+    port_.flush_input();
+    const int64_t until = attempt_deadline(deadline_ns, attempt, max_attempts_);
+    if (!port_.write_all(request, 2, until)) {
+      fail("cannot write to " + port_.device());
+      return false;
+    }
+    uint16_t crc = crc16(request, 2);
+    std::string s;
+    bool terminated = false;
+    for (int i = 0; i < 48; ++i) {
+      uint8_t b = 0;
+      if (port_.read_exact(&b, 1, until) != 1) break;
+      crc = crc16_update(crc, &b, 1);
+      if (b == 0) {
+        terminated = true;
+        break;
+      }
+      if (b != '\n') s.push_back(static_cast<char>(b));
+    }
+    uint8_t c[2];
+    if (!terminated || port_.read_exact(c, 2, until) != 2) {
+      ++stats_.timeouts;
+      fail("no complete firmware version reply from " + port_.device() +
+           " within the deadline (is it in packet serial mode, at this baud and address?)");
+      continue;
+    }
+    if (static_cast<uint16_t>((c[0] << 8) | c[1]) != crc) {
+      ++stats_.crc_errors;
+      fail("CRC mismatch in the firmware version reply from " + port_.device());
+      continue;
+    }
+    text = s;
+    ++stats_.transactions;
+    return true;
+  }
+  return false;
+}
+
+bool Client::set_serial_timeout(uint8_t tenths_s, int64_t deadline_ns) {
+  return write_command(kSetSerialTimeout, {tenths_s}, deadline_ns);
+}
+
+bool Client::drive_m1_speed(int32_t qpps, int64_t deadline_ns) {
+  std::vector<uint8_t> d;
+  put_i32(d, qpps);
+  return write_command(kDriveM1Speed, d, deadline_ns);
+}
+
+bool Client::drive_m1_speed_accel(uint32_t accel_qpps2, int32_t qpps, int64_t deadline_ns) {
+  std::vector<uint8_t> d;
+  put_u32(d, accel_qpps2);
+  put_i32(d, qpps);
+  return write_command(kDriveM1SpeedAccel, d, deadline_ns);
+}
+
+bool Client::drive_m1_position(uint32_t accel_qpps2, uint32_t speed_qpps, uint32_t deccel_qpps2,
+                               int32_t position, uint8_t buffer, int64_t deadline_ns) {
+  std::vector<uint8_t> d;
+  put_u32(d, accel_qpps2);
+  put_u32(d, speed_qpps);
+  put_u32(d, deccel_qpps2);
+  put_i32(d, position);
+  d.push_back(buffer);
+  return write_command(kDriveM1SpeedAccelDeccelPosition, d, deadline_ns);
+}
+
+}  // namespace ceac::hw::roboclaw

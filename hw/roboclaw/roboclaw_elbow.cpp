@@ -1,0 +1,190 @@
+#include "roboclaw/roboclaw_elbow.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "util/clock.hpp"
+#include "util/config.hpp"
+
+namespace ceac::hw {
+
+using roboclaw::Client;
+
+RoboclawElbowConfig roboclaw_config_from(const util::ConfigReader& r, RoboclawElbowConfig c) {
+  r.reject_unknown(
+      "", {"device", "baud", "address", "counts_per_deg", "offset_counts", "encoder_sign",
+           "max_qpps", "accel_deg_s2", "limits", "timeout_ms", "max_attempts", "command_mode",
+           "drive_serial_timeout_s", "status_every", "status_bytes"});
+  c.device = r.get<std::string>("device", c.device);
+  c.baud = r.get<int>("baud", c.baud, [](const int& b) -> std::optional<std::string> {
+    try {
+      roboclaw::SerialPort::baud_constant(b);
+    } catch (const roboclaw::SerialError& e) {
+      return std::string("is not a RoboClaw baud rate");
+    }
+    return std::nullopt;
+  });
+  c.address = r.get<int>("address", c.address, [](const int& a) -> std::optional<std::string> {
+    if (a < 0x80 || a > 0x87) return std::string("must be in [128, 135] (0x80..0x87)");
+    return std::nullopt;
+  });
+  c.counts_per_deg = r.get("counts_per_deg", c.counts_per_deg, util::positive());
+  c.offset_counts = r.get<int>("offset_counts", c.offset_counts);
+  c.encoder_sign =
+      r.get<int>("encoder_sign", c.encoder_sign, [](const int& s) -> std::optional<std::string> {
+        if (s != 1 && s != -1) return std::string("must be 1 or -1");
+        return std::nullopt;
+      });
+  c.max_qpps = r.get("max_qpps", c.max_qpps, util::positive());
+  c.accel_deg_s2 = r.get("accel_deg_s2", c.accel_deg_s2, util::positive());
+  c.limits.max_velocity_deg_s =
+      r.get("limits.max_velocity_deg_s", c.limits.max_velocity_deg_s, util::positive());
+  c.limits.min_flexion_deg = r.get("limits.min_flexion_deg", c.limits.min_flexion_deg);
+  c.limits.max_flexion_deg = r.get("limits.max_flexion_deg", c.limits.max_flexion_deg);
+  if (!(c.limits.min_flexion_deg < c.limits.max_flexion_deg))
+    throw util::ConfigError(r.source() + ": key 'limits.min_flexion_deg' must be below " +
+                            "'limits.max_flexion_deg'");
+  const auto positive_int = [](const int& v) -> std::optional<std::string> {
+    if (v <= 0) return std::string("must be > 0");
+    return std::nullopt;
+  };
+  c.timeout_ms = r.get<int>("timeout_ms", c.timeout_ms, positive_int);
+  c.max_attempts = r.get<int>("max_attempts", c.max_attempts, positive_int);
+  c.command_mode =
+      r.get<std::string>("command_mode", c.command_mode, util::one_of({"position", "speed"}));
+  c.drive_serial_timeout_s =
+      r.get("drive_serial_timeout_s", c.drive_serial_timeout_s, util::in_range(0.0, 25.5));
+  c.status_every = r.get<int>("status_every", c.status_every, positive_int);
+  c.status_bytes =
+      r.get<int>("status_bytes", c.status_bytes, [](const int& v) -> std::optional<std::string> {
+        if (v != 2 && v != 4) return std::string("must be 2 or 4");
+        return std::nullopt;
+      });
+  return c;
+}
+
+RoboclawElbow::RoboclawElbow(RoboclawElbowConfig config)
+    : cfg_(std::move(config)),
+      client_(port_, static_cast<uint8_t>(cfg_.address), cfg_.max_attempts) {}
+
+RoboclawElbow::~RoboclawElbow() { deactivate(); }
+
+int64_t RoboclawElbow::deadline() const {
+  return util::monotonic_ns() + static_cast<int64_t>(cfg_.timeout_ms) * 1'000'000;
+}
+
+int32_t RoboclawElbow::deg_to_counts(double flexion_deg) const {
+  return static_cast<int32_t>(
+      std::lround(cfg_.offset_counts + cfg_.encoder_sign * cfg_.counts_per_deg * flexion_deg));
+}
+
+double RoboclawElbow::counts_to_deg(int32_t counts) const {
+  return (static_cast<double>(counts) - cfg_.offset_counts) /
+         (cfg_.encoder_sign * cfg_.counts_per_deg);
+}
+
+std::optional<std::string> RoboclawElbow::configure() {
+  if (!(cfg_.counts_per_deg > 0.0)) return std::string("roboclaw: counts_per_deg must be > 0");
+  if (cfg_.encoder_sign != 1 && cfg_.encoder_sign != -1)
+    return std::string("roboclaw: encoder_sign must be 1 or -1");
+  if (!(cfg_.limits.min_flexion_deg < cfg_.limits.max_flexion_deg))
+    return std::string("roboclaw: min_flexion_deg must be below max_flexion_deg");
+  try {
+    port_.open(cfg_.device, cfg_.baud);
+  } catch (const roboclaw::SerialError& e) {
+    return std::string("roboclaw: ") + e.what();
+  }
+  // Start-up is not time-critical: give the first exchange a generous budget.
+  const int64_t budget_ns = std::max<int64_t>(200, cfg_.timeout_ms) * 1'000'000;
+  if (!client_.read_firmware_version(firmware_, util::monotonic_ns() + budget_ns)) {
+    std::ostringstream why;
+    why << "roboclaw: no answer from address 0x" << std::hex << cfg_.address << std::dec << " on "
+        << cfg_.device << " at " << cfg_.baud << " baud: " << client_.last_error();
+    port_.close();
+    return why.str();
+  }
+  configured_ = true;
+  return std::nullopt;
+}
+
+std::optional<std::string> RoboclawElbow::activate() {
+  if (!configured_) return std::string("roboclaw: activate() before a successful configure()");
+  const int64_t budget = util::monotonic_ns() + std::max<int64_t>(200, cfg_.timeout_ms) * 1'000'000;
+  if (cfg_.drive_serial_timeout_s > 0.0) {
+    const auto tenths =
+        static_cast<uint8_t>(std::clamp(std::lround(cfg_.drive_serial_timeout_s * 10.0), 1L, 255L));
+    if (!client_.set_serial_timeout(tenths, budget))
+      return "roboclaw: cannot set the drive serial timeout: " + client_.last_error();
+  }
+  if (!client_.drive_m1_speed(0, budget))
+    return "roboclaw: cannot stop motor 1: " + client_.last_error();
+  uint32_t bits = 0;
+  if (!client_.read_status(bits, cfg_.status_bytes, budget))
+    return "roboclaw: cannot read the drive status: " + client_.last_error();
+  last_status_ = bits;
+  if (bits & roboclaw::status::kErrorMask)
+    return "roboclaw: drive reports " +
+           roboclaw::status::describe(bits & roboclaw::status::kErrorMask);
+  active_ = true;
+  return std::nullopt;
+}
+
+void RoboclawElbow::deactivate() {
+  active_ = false;
+  if (!port_.is_open()) return;
+  // Speed 0 without a ramp: stop at once. Best effort within the usual budget.
+  client_.drive_m1_speed(0, deadline());
+}
+
+bool RoboclawElbow::read(ElbowReading& out) {
+  if (!configured_) return false;
+  const int64_t until = deadline();
+  int32_t count = 0;
+  uint8_t enc_status = 0;
+  int32_t qpps = 0;
+  if (!client_.read_encoder_m1(count, enc_status, until)) return false;
+  if (!client_.read_speed_m1(qpps, until)) return false;
+  if (reads_++ % static_cast<unsigned>(cfg_.status_every) == 0) {
+    uint32_t bits = 0;
+    if (!client_.read_status(bits, cfg_.status_bytes, until)) return false;
+    last_status_ = bits;
+  }
+  out.flexion_deg = counts_to_deg(count);
+  // Flexion rate = counts rate / (sign * cpd); extension velocity is its opposite.
+  out.extension_velocity_deg_s =
+      -static_cast<double>(qpps) / (cfg_.encoder_sign * cfg_.counts_per_deg);
+  const uint32_t errors = last_status_ & roboclaw::status::kErrorMask;
+  out.fault = errors != 0;
+  out.fault_detail = errors ? roboclaw::status::describe(errors) : std::string();
+  last_flexion_deg_ = out.flexion_deg;
+  have_reading_ = true;
+  return true;
+}
+
+bool RoboclawElbow::write(double extension_velocity_deg_s) {
+  if (!active_) return false;
+  const int64_t until = deadline();
+  double v = extension_velocity_deg_s;
+  if (!std::isfinite(v)) v = 0.0;
+  v = std::clamp(v, -cfg_.limits.max_velocity_deg_s, cfg_.limits.max_velocity_deg_s);
+  const double counts_rate =
+      std::clamp(cfg_.encoder_sign * cfg_.counts_per_deg * -v, -cfg_.max_qpps, cfg_.max_qpps);
+  auto qpps = static_cast<int32_t>(std::lround(counts_rate));
+  const auto accel = static_cast<uint32_t>(std::lround(cfg_.accel_deg_s2 * cfg_.counts_per_deg));
+  if (cfg_.command_mode == "speed" && have_reading_) {
+    // Software ROM: refuse to drive further out of range from the last measured position.
+    if ((v > 0.0 && last_flexion_deg_ <= cfg_.limits.min_flexion_deg) ||
+        (v < 0.0 && last_flexion_deg_ >= cfg_.limits.max_flexion_deg))
+      qpps = 0;
+  }
+  if (qpps == 0) return client_.drive_m1_speed_accel(accel, 0, until);
+  if (cfg_.command_mode == "speed") return client_.drive_m1_speed_accel(accel, qpps, until);
+  // Position mode: move at |qpps| towards the ROM end we are heading to; the drive decelerates
+  // and holds there on its own.
+  const double target_deg = v > 0.0 ? cfg_.limits.min_flexion_deg : cfg_.limits.max_flexion_deg;
+  return client_.drive_m1_position(accel, static_cast<uint32_t>(std::abs(qpps)), accel,
+                                   deg_to_counts(target_deg), roboclaw::kExecuteImmediately, until);
+}
+
+}  // namespace ceac::hw

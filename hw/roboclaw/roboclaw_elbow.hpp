@@ -1,0 +1,82 @@
+#pragma once
+// The E-TWO / Hosmer elbow driven by a Basicmicro RoboClaw (motor 1, quadrature encoder) over
+// packet serial on the Pi's UART.
+//
+// Mapping: encoder counts = offset_counts + encoder_sign * counts_per_deg * flexion_deg.
+// Commands: in "position" mode (default) every non-zero velocity is sent as command 65, a
+// speed-limited move towards the ROM limit in the direction of motion, so the DRIVE stops the
+// joint at the limit even if the Pi stops talking; zero is sent as command 38 (decelerate to 0).
+// In "speed" mode velocities go as command 38 and the ROM is enforced here from the last read.
+// The drive's own serial timeout (command 14) stops the motor if packets stop arriving.
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "elbow/elbow_interface.hpp"
+#include "roboclaw/roboclaw_client.hpp"
+#include "roboclaw/serial_port.hpp"
+
+namespace ceac::util {
+class ConfigReader;
+}
+
+namespace ceac::hw {
+
+struct RoboclawElbowConfig {
+  std::string device = "/dev/serial0";    ///< UART device (Pi: /dev/serial0 = GPIO14/15)
+  int baud = 115200;                      ///< packet serial baud set on the drive
+  int address = 0x80;                     ///< packet serial address set on the drive (0x80..0x87)
+  double counts_per_deg = 10.0;           ///< encoder counts per degree of flexion (calibrate)
+  int32_t offset_counts = 0;              ///< encoder count at flexion 0 deg (straight)
+  int encoder_sign = 1;                   ///< +1: counts increase with flexion, -1: decrease
+  double max_qpps = 2000.0;               ///< speed ceiling in counts/s (the drive's QPPS setting)
+  double accel_deg_s2 = 600.0;            ///< acceleration/deceleration of every move (deg/s^2)
+  ElbowLimits limits;                     ///< ROM limits sent to the drive as move targets
+  int timeout_ms = 20;                    ///< budget of one read()/write(), retries included (ms)
+  int max_attempts = 3;                   ///< tries of one request on CRC error / no reply
+  std::string command_mode = "position";  ///< "position" (drive enforces ROM) or "speed"
+  double drive_serial_timeout_s = 0.5;    ///< drive stops if no packet for this long; 0 = off
+  int status_every = 10;                  ///< read the status word every N read() calls
+  int status_bytes = 4;  ///< width of the command 90 reply (4; 2 on firmware < 4.1)
+};
+
+/// Reads the keys of a `roboclaw:` section (see docs/hardware.md). Throws util::ConfigError.
+RoboclawElbowConfig roboclaw_config_from(const util::ConfigReader& reader,
+                                         RoboclawElbowConfig defaults = {});
+
+class RoboclawElbow : public ElbowInterface {
+ public:
+  explicit RoboclawElbow(RoboclawElbowConfig config);
+  ~RoboclawElbow() override;
+
+  std::optional<std::string> configure() override;
+  std::optional<std::string> activate() override;
+  void deactivate() override;
+  bool read(ElbowReading& out) override;
+  bool write(double extension_velocity_deg_s) override;
+  const char* backend() const override { return "roboclaw"; }
+
+  const std::string& firmware_version() const { return firmware_; }
+  const roboclaw::ClientStats& stats() const { return client_.stats(); }
+  /// Why the last read()/write() failed.
+  const std::string& last_error() const { return client_.last_error(); }
+
+  int32_t deg_to_counts(double flexion_deg) const;
+  double counts_to_deg(int32_t counts) const;
+
+ private:
+  int64_t deadline() const;
+
+  RoboclawElbowConfig cfg_;
+  roboclaw::SerialPort port_;
+  roboclaw::Client client_;
+  std::string firmware_;
+  bool configured_ = false;
+  bool active_ = false;
+  unsigned reads_ = 0;
+  uint32_t last_status_ = 0;
+  double last_flexion_deg_ = 0.0;
+  bool have_reading_ = false;
+};
+
+}  // namespace ceac::hw

@@ -1,0 +1,89 @@
+#include "tracker/pose.hpp"
+
+#include <cmath>
+
+#include "kinematics/trunk_angle.hpp"
+#include "util/csv.hpp"
+
+namespace ceac::hw {
+
+const char* to_string(Rejection r) {
+  switch (r) {
+    case Rejection::kUnparsable:
+      return "rejected_unparsable";
+    case Rejection::kNonFinite:
+      return "rejected_non_finite";
+    case Rejection::kDegenerateQuaternion:
+      return "rejected_degenerate_quaternion";
+    case Rejection::kTimeBackwards:
+      return "rejected_time_backwards";
+    case Rejection::kJump:
+      return "rejected_jump";
+  }
+  return "rejected_other";
+}
+
+std::vector<std::string> split_rows(const std::string& datagram) {
+  std::vector<std::string> rows;
+  size_t start = 0;
+  while (start <= datagram.size()) {
+    size_t end = datagram.find('\n', start);
+    if (end == std::string::npos) end = datagram.size();
+    std::string row = datagram.substr(start, end - start);
+    if (!row.empty() && row.back() == '\r') row.pop_back();
+    if (!row.empty()) rows.push_back(std::move(row));
+    start = end + 1;
+  }
+  return rows;
+}
+
+std::optional<PoseSample> parse_pose_row(const std::string& row) {
+  if (row.size() > 512) return std::nullopt;  // no legitimate row is this long
+  const auto cells = util::split_csv_line(row);
+  if (cells.size() != 9) return std::nullopt;
+  double v[9];
+  for (int i = 0; i < 9; ++i) {
+    // strtod accepts "nan"/"inf": parse leniently here so that non-finite values are counted as
+    // their own kind of rejection, not as garbage.
+    const std::string& c = cells[i];
+    if (c.empty()) return std::nullopt;
+    char* end = nullptr;
+    v[i] = std::strtod(c.c_str(), &end);
+    if (end != c.c_str() + c.size()) return std::nullopt;
+  }
+  PoseSample s;
+  s.index = std::isfinite(v[0]) && v[0] >= 0 && v[0] < 1.8e19 ? static_cast<uint64_t>(v[0]) : 0;
+  s.device_time_s = v[1];
+  s.position_m = {v[2], v[3], v[4]};
+  s.q_wxyz = {v[5], v[6], v[7], v[8]};
+  return s;
+}
+
+std::optional<Rejection> PoseValidator::check(PoseSample& s) {
+  if (!std::isfinite(s.device_time_s)) return Rejection::kNonFinite;
+  for (double x : s.position_m)
+    if (!std::isfinite(x)) return Rejection::kNonFinite;
+  for (double x : s.q_wxyz)
+    if (!std::isfinite(x)) return Rejection::kNonFinite;
+  const auto q = kinematics::normalised_quaternion(s.q_wxyz[0], s.q_wxyz[1], s.q_wxyz[2],
+                                                   s.q_wxyz[3], config_.quaternion_norm_tolerance);
+  if (!q) return Rejection::kDegenerateQuaternion;
+  s.q_wxyz = {q->w(), q->x(), q->y(), q->z()};
+  if (have_last_) {
+    if (s.device_time_s < last_.device_time_s) return Rejection::kTimeBackwards;
+    double d2 = 0;
+    for (int i = 0; i < 3; ++i) d2 += std::pow(s.position_m[i] - last_.position_m[i], 2);
+    double dot = 0;
+    for (int i = 0; i < 4; ++i) dot += s.q_wxyz[i] * last_.q_wxyz[i];
+    const double angle_deg = 2.0 * std::acos(std::fmin(1.0, std::fabs(dot))) * 180.0 / M_PI;
+    if (std::sqrt(d2) > config_.max_jump_m || angle_deg > config_.max_jump_deg) {
+      last_ = s;  // a relocalisation: compare the next sample with this one
+      return Rejection::kJump;
+    }
+  }
+  last_ = s;
+  have_last_ = true;
+  return std::nullopt;
+}
+
+}  // namespace ceac::hw

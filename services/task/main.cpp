@@ -1,0 +1,370 @@
+// ceac-task: the drawing / reaching task server. Pen-tip frames in (ceac/mocap/frame), commands
+// from the protocol runner (ceac/task/command: load, start, abort), the participant's screen out
+// (a full-screen window, or headless PNG snapshots + an MJPG video per trial), the task state on
+// ceac/task/state, a heartbeat on ceac/health/heartbeat.
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <condition_variable>
+#include <cstdio>
+#include <deque>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <optional>
+
+#include "dds/endpoint.hpp"
+#include "dds/health.hpp"
+#include "task_config.hpp"
+#include "tasks/calibration.hpp"
+#include "tasks/render.hpp"
+#include "tasks/session.hpp"
+#include "util/clock.hpp"
+#include "util/config.hpp"
+#include "util/logging.hpp"
+#include "util/loop_stats.hpp"
+#include "util/signals.hpp"
+
+namespace ceac {
+namespace {
+
+msg::TaskPhase to_msg(tasks::Phase p) {
+  switch (p) {
+    case tasks::Phase::kIdle:
+      return msg::TASK_IDLE;
+    case tasks::Phase::kLoaded:
+      return msg::TASK_LOADED;
+    case tasks::Phase::kWaiting:
+      return msg::TASK_WAITING;
+    case tasks::Phase::kRunning:
+      return msg::TASK_RUNNING;
+    case tasks::Phase::kFinished:
+      return msg::TASK_FINISHED;
+    case tasks::Phase::kAborted:
+      return msg::TASK_ABORTED;
+  }
+  return msg::TASK_IDLE;
+}
+
+msg::TaskState to_msg(const tasks::Status& s) {
+  msg::TaskState m;
+  m.request_id(s.request_id);
+  m.time_ns(util::wall_ns());
+  m.trial_id(s.trial_id);
+  m.task(s.task);
+  m.phase(to_msg(s.phase));
+  m.elapsed_s(s.elapsed_s);
+  m.in_zone(s.in_zone);
+  m.distance_to_path_m(s.distance_to_path_m);
+  m.pen_down(s.pen_down);
+  m.active_target(s.active_target);
+  m.dwell_remaining_s(s.dwell_remaining_s);
+  m.event(s.event);
+  return m;
+}
+
+/// Sample-in -> frame-out latencies (ms), summarised as percentiles.
+class Latency {
+ public:
+  void add(double ms) {
+    if (values_.size() < 200000) values_.push_back(ms);
+  }
+  size_t size() const { return values_.size(); }
+  double percentile(double q) const {
+    if (values_.empty()) return 0.0;
+    std::vector<double> v = values_;
+    const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5));
+    std::nth_element(v.begin(), v.begin() + k, v.end());
+    return v[k];
+  }
+  std::string json() const {
+    char buffer[256];
+    std::snprintf(buffer, sizeof buffer,
+                  "{\"count\": %zu, \"p50\": %.3f, \"p95\": %.3f, \"p99\": %.3f, \"max\": %.3f}",
+                  values_.size(), percentile(0.5), percentile(0.95), percentile(0.99),
+                  percentile(1.0));
+    return buffer;
+  }
+
+ private:
+  std::vector<double> values_;
+};
+
+struct QueuedFrame {
+  msg::MocapFrame frame;
+  int64_t received_mono_ns;
+};
+
+int run(int argc, char** argv) {
+  CLI::App app{
+      "ceac-task: drawing / reaching task server (mocap frames in, screen + task state out)"};
+  std::string config_path, output_dir, latency_report, log_level;
+  int domain = -1;
+  bool headless = false, fullscreen = false, windowed = false;
+  double duration_s = 0.0;
+  dds::ParticipantOptions dds_options = dds::options_from_environment();
+  app.add_option("--config", config_path, "YAML configuration (deploy/task.yaml)");
+  app.add_option("--domain", domain, "DDS domain id");
+  app.add_flag("--headless", headless, "No window: PNG snapshots and an MJPG video per trial");
+  app.add_option("--output", output_dir, "Headless output folder");
+  app.add_flag("--fullscreen", fullscreen, "Full-screen window on the lab display");
+  app.add_flag("--window", windowed, "Normal (not full-screen) window");
+  app.add_option("--latency-report", latency_report,
+                 "Write the pen-to-feedback latency summary (JSON) to this file at exit");
+  app.add_option("--duration", duration_s, "Exit after this many seconds (0 = until SIGINT)");
+  app.add_option("--profiles", dds_options.profiles_file, "Fast DDS XML profiles file");
+  app.add_option("--participant-profile", dds_options.profile, "Participant profile name");
+  app.add_option("--log-level", log_level, "Log level (overrides the config)");
+  CLI11_PARSE(app, argc, argv);
+
+  task::TaskServiceConfig cfg =
+      config_path.empty() ? task::default_config() : task::load_config(config_path);
+  if (headless) cfg.headless = true;
+  if (fullscreen || windowed) {
+    cfg.headless = false;
+    cfg.fullscreen = fullscreen;
+  }
+  if (!output_dir.empty()) cfg.output_dir = output_dir;
+  if (!log_level.empty()) cfg.log_level = log_level;
+  if (domain >= 0) dds_options.domain_id = domain;
+  dds_options.name = "ceac-task";
+  auto log = util::setup_logging("ceac-task", {cfg.log_level, ""});
+  if (cfg.headless && cfg.output_dir.empty())
+    throw util::ConfigError("headless mode needs --output DIR (or output.dir in the config)");
+
+  std::optional<tasks::Calibration> calibration;
+  if (!cfg.calibration_points.empty()) {
+    calibration = tasks::fit_calibration(tasks::load_calibration_points(cfg.calibration_points),
+                                         cfg.calibration);
+    log->info("screen calibration: {} points, RMS residual {:.2f} mm (max {:.2f} mm)",
+              calibration->points, calibration->rms_residual_m * 1e3,
+              calibration->max_residual_m * 1e3);
+  }
+
+  tasks::TaskSession session(cfg.session);
+  tasks::Renderer renderer(cfg.display);
+  std::unique_ptr<tasks::HeadlessOutput> headless_out;
+  std::unique_ptr<tasks::WindowOutput> window_out;
+  if (cfg.headless) {
+    headless_out = std::make_unique<tasks::HeadlessOutput>(cfg.output_dir, cfg.video_fps);
+  } else {
+    window_out = std::make_unique<tasks::WindowOutput>("ceac-task", cfg.fullscreen);
+  }
+
+  dds::Participant participant(dds_options);
+  dds::Writer<dds::TaskStateTopic> state_out(participant);
+  dds::HealthReporter health(participant, "ceac-task", cfg.heartbeat_period_s);
+
+  std::mutex mutex;
+  std::condition_variable wake;
+  std::deque<QueuedFrame> frames;
+  std::deque<msg::TaskCommand> commands;
+  uint64_t dropped_frames = 0, foreign_frames = 0;
+  constexpr size_t kMaxQueued = 256;  // ~4 s at 60 Hz: a stalled renderer must not grow memory
+  dds::Reader<dds::MocapFrameTopic> frame_in(
+      participant, [&](const msg::MocapFrame& f, const dds::fdds::SampleInfo&) {
+        const int64_t now = util::monotonic_ns();
+        std::lock_guard<std::mutex> lock(mutex);
+        if (!cfg.mocap_source_id.empty() && f.source_id() != cfg.mocap_source_id) {
+          ++foreign_frames;
+          return;
+        }
+        if (frames.size() >= kMaxQueued) {
+          frames.pop_front();
+          ++dropped_frames;
+        }
+        frames.push_back({f, now});
+        wake.notify_one();
+      });
+  dds::Reader<dds::TaskCommandTopic> command_in(
+      participant, [&](const msg::TaskCommand& c, const dds::fdds::SampleInfo&) {
+        std::lock_guard<std::mutex> lock(mutex);
+        commands.push_back(c);
+        wake.notify_one();
+      });
+
+  util::install_stop_handlers();
+  log->info("domain {}, {} output{}, paths {}, layouts {}", dds_options.domain_id,
+            cfg.headless ? "headless" : (cfg.fullscreen ? "full-screen" : "window"),
+            cfg.headless ? " to " + cfg.output_dir : "", cfg.session.paths_dir,
+            cfg.session.layouts_dir);
+  health.set_status(msg::SERVICE_OK, "idle");
+
+  Latency receive_to_frame, publish_to_frame;
+  util::LoopStats loop_stats(0.0);
+  uint64_t n_frames_in = 0, n_invalid = 0, n_commands = 0, n_rejected = 0, n_states = 0,
+           n_rendered = 0;
+  cv::Mat image;
+  const int64_t start_mono = util::monotonic_ns();
+  int64_t last_frame_mono = start_mono, last_health_ns = 0;
+  std::string video_trial;
+  bool dirty = true;
+
+  auto publish = [&](const tasks::Status& s) {
+    if (state_out.write(to_msg(s))) ++n_states;
+  };
+  auto snapshot = [&](const std::string& name) {
+    if (!headless_out || !cfg.snapshots) return;
+    renderer.render(session, image);
+    headless_out->snapshot(session.status().trial_id + "_" + name, image);
+  };
+  auto on_event = [&](const tasks::Status& s, int acquired_count) {
+    if (s.event.empty()) return;
+    if (s.event == "rejected") {
+      ++n_rejected;
+      log->warn("command rejected: {}", s.error);
+      return;
+    }
+    log->info("trial {} ({}): {}{}", s.trial_id, s.task, s.event,
+              s.event == "finished" ? fmt::format(" after {:.3f} s", s.elapsed_s) : "");
+    if (s.event == "loaded" && headless_out) {
+      if (cfg.video) {
+        if (!headless_out->begin_trial(s.trial_id, {cfg.display.width_px, cfg.display.height_px}))
+          log->warn("cannot open the video of trial {} in {}", s.trial_id, cfg.output_dir);
+      }
+      video_trial = s.trial_id;
+    }
+    if (s.event == "target_acquired")
+      snapshot("target_" + std::to_string(acquired_count));
+    else
+      snapshot(s.event);
+    if ((s.event == "finished" || s.event == "aborted") && headless_out) {
+      headless_out->end_trial();
+      video_trial.clear();
+    }
+    health.publish_now();
+  };
+  int acquired = 0;
+
+  while (!util::stop_requested()) {
+    std::deque<QueuedFrame> batch;
+    std::deque<msg::TaskCommand> batch_commands;
+    {
+      std::unique_lock<std::mutex> lock(mutex);
+      wake.wait_for(lock, std::chrono::milliseconds(50),
+                    [&] { return !frames.empty() || !commands.empty(); });
+      batch.swap(frames);
+      batch_commands.swap(commands);
+    }
+    const int64_t now_mono = util::monotonic_ns();
+    if (duration_s > 0 && util::ns_to_s(now_mono - start_mono) >= duration_s) break;
+
+    for (const auto& c : batch_commands) {
+      ++n_commands;
+      tasks::Command cmd{c.request_id(), c.action(), c.trial_id(),     c.task(),
+                         c.path(),       c.speed(),  c.zone_feedback()};
+      if (cmd.action == "load") acquired = 0;
+      const tasks::Status s = session.handle(cmd, util::wall_ns());
+      publish(s);
+      on_event(s, acquired);
+      dirty = true;
+    }
+
+    std::optional<QueuedFrame> newest;
+    for (const auto& q : batch) {
+      ++n_frames_in;
+      last_frame_mono = q.received_mono_ns;
+      tasks::PenSample sample;
+      sample.t_ns = q.frame.sample_time_ns();
+      sample.valid = q.frame.pen_valid();
+      sample.pen_m = {q.frame.pen_m()[0], q.frame.pen_m()[1], q.frame.pen_m()[2]};
+      if (!sample.pen_m.allFinite()) sample.valid = false;
+      if (!sample.valid) ++n_invalid;
+      if (calibration && sample.valid) sample.pen_m = calibration->apply(sample.pen_m);
+      const auto statuses = session.update(sample);
+      for (const auto& s : statuses) {
+        if (s.event == "target_acquired") ++acquired;
+        if (!s.event.empty()) {
+          publish(s);
+          on_event(s, acquired);
+        }
+      }
+      newest = q;
+    }
+    if (newest) {
+      // One regular state per batch (the event states went out above).
+      if (session.phase() != tasks::Phase::kIdle) publish(session.status());
+      dirty = true;
+    }
+
+    if (dirty) {
+      loop_stats.tick(now_mono);
+      renderer.render(session, image);
+      if (headless_out) {
+        if (!video_trial.empty()) headless_out->frame(image);
+      } else {
+        const int key = window_out->show(image);
+        if (key == 27) log->info("ESC pressed on the task window (ignored: stop with SIGINT)");
+      }
+      ++n_rendered;
+      dirty = false;
+      if (newest) {
+        // The frame is now written (headless) or handed to the window system (window mode).
+        receive_to_frame.add((util::monotonic_ns() - newest->received_mono_ns) * 1e-6);
+        if (newest->frame.publish_time_ns() > 0)
+          publish_to_frame.add((util::wall_ns() - newest->frame.publish_time_ns()) * 1e-6);
+      }
+    }
+
+    const int64_t now_ns = util::monotonic_ns();
+    if (now_ns - last_health_ns > util::s_to_ns(0.25)) {
+      last_health_ns = now_ns;
+      const bool live =
+          session.phase() == tasks::Phase::kWaiting || session.phase() == tasks::Phase::kRunning;
+      const double silent_s = util::ns_to_s(now_ns - last_frame_mono);
+      if (live && silent_s > cfg.mocap_stale_s)
+        health.set_status(msg::SERVICE_DEGRADED,
+                          fmt::format("no mocap frame for {:.1f} s during a trial", silent_s));
+      else
+        health.set_status(msg::SERVICE_OK,
+                          std::string("phase ") + tasks::phase_name(session.phase()));
+      uint64_t dropped, foreign;
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        dropped = dropped_frames;
+        foreign = foreign_frames;
+      }
+      health.set_counter("mocap_frames", n_frames_in);
+      health.set_counter("mocap_invalid", n_invalid);
+      health.set_counter("mocap_dropped", dropped);
+      health.set_counter("mocap_foreign", foreign);
+      health.set_counter("commands", n_commands);
+      health.set_counter("commands_rejected", n_rejected);
+      health.set_counter("states_published", n_states);
+      health.set_counter("frames_rendered", n_rendered);
+      health.set_counter("latency_p50_us",
+                         static_cast<uint64_t>(receive_to_frame.percentile(0.5) * 1e3));
+      health.set_counter("latency_p99_us",
+                         static_cast<uint64_t>(receive_to_frame.percentile(0.99) * 1e3));
+      health.set_loop(loop_stats.snapshot());
+    }
+  }
+
+  log->info(
+      "stopping: {} frames in, {} rendered, {} states out; latency sample->frame p50 {:.2f} ms, "
+      "p99 {:.2f} ms",
+      n_frames_in, n_rendered, n_states, receive_to_frame.percentile(0.5),
+      receive_to_frame.percentile(0.99));
+  if (!latency_report.empty()) {
+    std::ofstream out(latency_report);
+    if (!out) throw std::runtime_error("cannot write the latency report '" + latency_report + "'");
+    out << "{\"mode\": \"" << (cfg.headless ? "headless" : "window")
+        << "\", \"width_px\": " << cfg.display.width_px
+        << ", \"height_px\": " << cfg.display.height_px
+        << ", \"video\": " << (cfg.headless && cfg.video ? "true" : "false")
+        << ",\n \"receive_to_frame_ms\": " << receive_to_frame.json()
+        << ",\n \"publish_to_frame_ms\": " << publish_to_frame.json() << "}\n";
+  }
+  return 0;
+}
+
+}  // namespace
+}  // namespace ceac
+
+int main(int argc, char** argv) {
+  try {
+    return ceac::run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "ceac-task: error: " << e.what() << "\n";
+    return 1;
+  }
+}

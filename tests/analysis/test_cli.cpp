@@ -1,0 +1,115 @@
+// `ceac analyze` and `ceac stats` through the real executable: contract keys, malformed input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <sstream>
+
+#include "support.hpp"
+#include "util/csv.hpp"
+
+using ceac::test::bin;
+using ceac::test::run;
+using ceac::test::TempDir;
+using ceac::test::write_file;
+
+namespace {
+/// A drawing trial along the line path y = 0 offset by 2 mm, 60 Hz, with an extra column.
+std::string drawing_csv() {
+  std::ostringstream s;
+  s.precision(12);
+  s << "t,pen_x,pen_y,pen_z,trunk_deg,shoulder_deg,elbow_deg,target,note\n";
+  for (int i = 0; i <= 600; ++i) {
+    const double t = i / 60.0;
+    const double x = t < 1 ? -0.002 : (t < 9 ? 0.2 * (1 - std::cos(M_PI * (t - 1) / 8)) / 2 : 0.2);
+    s << t << "," << x << ",0.002,0," << 5 * std::sin(t) << "," << 20 + t << "," << 90 - 2 * t
+      << ",0,n" << i << "\n";
+  }
+  return s.str();
+}
+}  // namespace
+
+TEST(AnalyzeCli, DrawingPrintsTheContractKeys) {
+  TempDir dir;
+  write_file(dir.file("trial.csv"), drawing_csv());
+  write_file(dir.file("path.csv"), "x,y\n0,0\n0.2,0\n");
+  auto r = run(bin("ceac") + " analyze --task drawing --path " + dir.file("path.csv") +
+               " --filtered-out " + dir.file("f.csv") + " " + dir.file("trial.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* key :
+       {"\"completion_time_s\"", "\"sparc\"", "\"sparc_paper\"", "\"precision_mm\": 2",
+        "\"rom_deg\": {\"trunk\"", "\"shoulder\"", "\"elbow\"", "\"total_movement_deg\""})
+    EXPECT_NE(r.output.find(key), std::string::npos) << key << " in " << r.output;
+  const auto f = ceac::util::read_csv(dir.file("f.csv"));
+  EXPECT_EQ(f.rows.size(), 601u);
+  ASSERT_TRUE(f.find("note"));
+  EXPECT_EQ(f.rows[5][*f.find("note")], "n5");
+}
+
+TEST(AnalyzeCli, ReachingPrintsPlrAndSjvi) {
+  TempDir dir;
+  write_file(dir.file("trial.csv"), drawing_csv());
+  auto r = run(bin("ceac") + " analyze --task reaching " + dir.file("trial.csv"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("\"path_length_ratio\": null"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("\"sjvi\""), std::string::npos);
+}
+
+namespace {
+void expect_error(const std::string& csv, const std::string& where, const std::string& what) {
+  TempDir dir;
+  write_file(dir.file("trial.csv"), csv);
+  auto r = run(bin("ceac") + " analyze --task reaching " + dir.file("trial.csv"));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find(dir.file("trial.csv") + where), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(what), std::string::npos) << r.output;
+}
+
+std::string rows(int n, int bad_row = -1, const std::string& bad = "") {
+  std::ostringstream s;
+  s << "t,pen_x,pen_y,pen_z,trunk_deg,shoulder_deg,elbow_deg,target\n";
+  for (int i = 0; i < n; ++i) {
+    if (i == bad_row)
+      s << bad << "\n";
+    else
+      s << i / 60.0 << ",0,0,0,0,0,0,0\n";
+  }
+  return s.str();
+}
+}  // namespace
+
+TEST(AnalyzeCli, MalformedInputNamesFileLineColumn) {
+  expect_error("t,pen_x,pen_y,pen_z,trunk_deg,elbow_deg,target\n0,0,0,0,0,0,0\n",
+               ":1:", "shoulder_deg");
+  expect_error(rows(40, 3, "0.05,0,abc,0,0,0,0,0"), ":5:3:", "pen_y");  // header = line 1
+  expect_error(rows(40, 10, "0.01,0,0,0,0,0,0,0"), ":12:1:", "does not increase");
+  expect_error(rows(5), ":6:1:", "only 5 samples");
+}
+
+TEST(AnalyzeCli, DrawingNeedsAPath) {
+  TempDir dir;
+  write_file(dir.file("trial.csv"), drawing_csv());
+  auto r = run(bin("ceac") + " analyze --task drawing " + dir.file("trial.csv"));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("--path"), std::string::npos) << r.output;
+}
+
+TEST(StatsCli, JsonAndTable) {
+  TempDir dir;
+  write_file(dir.file("m.csv"),
+             "arm,size,t\nnatural,L,1\nnatural,L,2\nnatural,L,3\nnatural,L,4\nnatural,L,5\n"
+             "prosthesis,L,2\nprosthesis,L,4\nprosthesis,L,6\nprosthesis,L,8\nprosthesis,L,10\n");
+  auto r =
+      run(bin("ceac") + " stats " + dir.file("m.csv") + " --metric t --group arm --by size --json");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* key : {"\"size\": \"L\"", "\"groups\": [\"natural\", \"prosthesis\"]",
+                          "\"n\": [5, 5]", "\"mean\": [3, 6]", "\"t\": -1.8973665961",
+                          "\"df\": 5.88235294", "\"p\": 0.10753", "\"stars\": \"ns\""})
+    EXPECT_NE(r.output.find(key), std::string::npos) << key << " in " << r.output;
+  auto table = run(bin("ceac") + " stats " + dir.file("m.csv") + " --metric t --group arm");
+  ASSERT_EQ(table.exit_code, 0) << table.output;
+  EXPECT_NE(table.output.find("ns"), std::string::npos) << table.output;
+  auto missing = run(bin("ceac") + " stats " + dir.file("m.csv") + " --metric x --group arm");
+  EXPECT_NE(missing.exit_code, 0);
+  EXPECT_NE(missing.output.find("m.csv:1: missing column 'x'"), std::string::npos)
+      << missing.output;
+}

@@ -1,0 +1,104 @@
+// `ceac report` end to end on a small exported study: two sessions (natural, prosthesis).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+
+#include "analysis/trial.hpp"
+#include "support.hpp"
+#include "util/csv.hpp"
+
+using ceac::test::bin;
+using ceac::test::run;
+using ceac::test::TempDir;
+using ceac::test::write_file;
+
+namespace {
+ceac::analysis::Trial synthetic(bool reaching, double slowness, double offset_m) {
+  ceac::analysis::Trial t;
+  const double duration = reaching ? 37.0 : 6.0 * slowness;
+  for (int i = 0; i < static_cast<int>(duration * 60); ++i) {
+    const double time = i / 60.0;
+    const double s = std::clamp((time - 0.5) / (duration - 1.5), 0.0, 1.0);
+    const int target =
+        reaching ? (time < 1 ? 0 : std::min(9, 1 + static_cast<int>((time - 1) / 4))) : 0;
+    t.t_s.push_back(time);
+    t.x_m.push_back(reaching ? 0.05 * target : 0.2 * (1 - std::cos(M_PI * s)) / 2 - 0.002);
+    t.y_m.push_back(offset_m + (reaching ? 0.01 * std::sin(time) : 0.0));
+    t.z_m.push_back(reaching ? 0.2 : 0.0);
+    t.trunk_deg.push_back(5 * std::sin(time / slowness));
+    t.shoulder_deg.push_back(20 + 10 * s);
+    t.elbow_deg.push_back(90 - 30 * s);
+    t.target.push_back(target);
+    t.extra_cells.emplace_back();
+  }
+  return t;
+}
+
+void make_session(const std::filesystem::path& dir, const std::string& arm, double offset_m) {
+  std::filesystem::create_directories(dir / "trials");
+  write_file((dir / "session.json").string(),
+             "{\"participant\": \"P01\", \"arm\": \"" + arm + "\"}\n");
+  write_file((dir / "path.csv").string(), "x,y\n0,0\n0.2,0\n");
+  std::string list = "trial_id,participant,arm,task,size,speed,repetition,path\n";
+  int k = 0;
+  for (const char* speed : {"SLOW", "MEDIUM", "FAST"})
+    for (int rep = 1; rep <= 3; ++rep) {
+      const std::string id = arm + "_d" + std::to_string(k++);
+      const double slowness = speed[0] == 'S' ? 3 : speed[0] == 'M' ? 2 : 1;
+      ceac::analysis::write_trial((dir / "trials" / (id + ".csv")).string(),
+                                  synthetic(false, slowness + 0.1 * rep, offset_m + 0.0002 * rep));
+      list += id + ",P01," + arm + ",drawing,large," + speed + "," + std::to_string(rep) +
+              ",path.csv\n";
+    }
+  ceac::analysis::write_trial((dir / "trials" / (arm + "_r1.csv")).string(), synthetic(true, 1, 0));
+  list += arm + "_r1,P01," + arm + ",reaching,,,1,\n";
+  write_file((dir / "trials.csv").string(), list);
+}
+}  // namespace
+
+TEST(ReportCli, MetricsStatsFiguresAndPage) {
+  TempDir dir;
+  make_session(dir.path() / "nat", "natural", 0.001);
+  make_session(dir.path() / "pro", "prosthesis", 0.003);
+  const auto out = dir.path() / "out";
+  auto r = run(bin("ceac") + " report --out " + out.string() + " " + (dir.path() / "nat").string() +
+               " " + (dir.path() / "pro").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("20/20"), std::string::npos) << r.output;  // the progress bar
+  const auto metrics = ceac::util::read_csv((out / "metrics.csv").string());
+  ASSERT_EQ(metrics.rows.size(), 20u);
+  // Drawing precision is the y offset: 1.2..1.6 mm natural, 3.2..3.6 mm prosthesis.
+  const size_t arm = *metrics.find("arm"), precision = *metrics.find("precision_mm");
+  for (size_t i = 0; i < metrics.rows.size(); ++i) {
+    if (metrics.rows[i][precision].empty()) continue;
+    const double p = metrics.number(i, precision);
+    if (metrics.rows[i][arm] == "natural")
+      EXPECT_NEAR(p, 1.4, 0.25);
+    else
+      EXPECT_NEAR(p, 3.4, 0.25);
+  }
+  const auto stats = ceac::test::read_file((out / "stats.json").string());
+  EXPECT_NE(stats.find("\"precision_mm\": ["), std::string::npos) << stats;
+  EXPECT_NE(stats.find("\"stars\": \"***\""), std::string::npos);
+  const auto html = ceac::test::read_file((out / "index.html").string());
+  size_t images = 0;
+  for (size_t pos = 0; (pos = html.find("<img src=\"", pos)) != std::string::npos; ++pos) {
+    const size_t start = pos + 10;
+    const auto png = out / html.substr(start, html.find('"', start) - start);
+    EXPECT_GT(std::filesystem::file_size(png), 1000u) << png;
+    ++images;
+  }
+  EXPECT_GE(images, 10u);
+}
+
+TEST(ReportCli, MalformedTrialListNamesFileAndLine) {
+  TempDir dir;
+  make_session(dir.path() / "s", "natural", 0.001);
+  write_file(
+      (dir.path() / "s" / "trials.csv").string(),
+      "trial_id,participant,arm,task,size,speed,repetition,path\nx,P,natural,draw,L,S,1,p\n");
+  auto r = run(bin("ceac") + " report --no-figures --out " + dir.file("o") + " " + dir.file("s"));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("trials.csv:2:4"), std::string::npos) << r.output;
+}

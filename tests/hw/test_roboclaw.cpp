@@ -1,0 +1,338 @@
+// The RoboClaw backend against a fake RoboClaw on a pseudo-terminal.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <thread>
+
+#include "fake_roboclaw.hpp"
+#include "roboclaw/crc16.hpp"
+#include "roboclaw/roboclaw_client.hpp"
+#include "roboclaw/roboclaw_elbow.hpp"
+#include "util/clock.hpp"
+#include "util/config.hpp"
+
+using ceac::hw::ElbowReading;
+using ceac::hw::RoboclawElbow;
+using ceac::hw::RoboclawElbowConfig;
+using ceac::test::FakeRoboclaw;
+namespace rc = ceac::hw::roboclaw;
+
+namespace {
+
+RoboclawElbowConfig config_for(const FakeRoboclaw& fake, const std::string& mode = "position") {
+  RoboclawElbowConfig c;
+  c.device = fake.slave_path();
+  c.counts_per_deg = 20.0;
+  c.max_qpps = 5000.0;
+  c.command_mode = mode;
+  c.timeout_ms = 30;
+  return c;
+}
+
+double ms_since(int64_t t0) { return (ceac::util::monotonic_ns() - t0) * 1e-6; }
+
+// Drives the elbow at `v` for `duration_ms`, writing every 5 ms like a control loop.
+void drive_for(RoboclawElbow& elbow, double v, int duration_ms) {
+  const int64_t t0 = ceac::util::monotonic_ns();
+  while (ms_since(t0) < duration_ms) {
+    ASSERT_TRUE(elbow.write(v)) << elbow.last_error();
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
+}  // namespace
+
+TEST(RoboclawCrc, KnownVectors) {
+  const uint8_t check[] = {'1', '2', '3', '4', '5', '6', '7', '8', '9'};
+  EXPECT_EQ(rc::crc16(check, sizeof check), 0x31C3);  // CRC-16/XMODEM check value
+  const uint8_t a[] = {'A'};
+  EXPECT_EQ(rc::crc16(a, 1), 0x58E5);
+  EXPECT_EQ(rc::crc16(nullptr, 0), 0x0000);
+  // A real packet: address 0x80, command 35 (drive M1 speed), +1000 qpps.
+  const uint8_t speed[] = {0x80, 35, 0x00, 0x00, 0x03, 0xE8};
+  EXPECT_EQ(rc::crc16(speed, sizeof speed), 0x1B33);
+  // Incremental = one shot.
+  EXPECT_EQ(rc::crc16_update(rc::crc16(speed, 2), speed + 2, 4), 0x1B33);
+}
+
+TEST(Roboclaw, ConfigureReadsFirmwareAndEncoder) {
+  FakeRoboclaw fake;
+  fake.set_encoder(1800);  // 90 deg at 20 counts/deg
+  RoboclawElbow elbow(config_for(fake));
+  ASSERT_EQ(elbow.configure(), std::nullopt);
+  EXPECT_EQ(elbow.firmware_version(), "Fake RoboClaw 2x7A v4.2.8");
+  ElbowReading r;
+  ASSERT_TRUE(elbow.read(r)) << elbow.last_error();
+  EXPECT_DOUBLE_EQ(r.flexion_deg, 90.0);
+  EXPECT_DOUBLE_EQ(r.extension_velocity_deg_s, 0.0);
+  EXPECT_FALSE(r.fault);
+}
+
+TEST(Roboclaw, EncoderMappingOffsetAndSign) {
+  FakeRoboclaw fake;
+  auto c = config_for(fake);
+  c.offset_counts = 1000;
+  c.encoder_sign = -1;
+  fake.set_encoder(1000 - 20 * 45);  // counts fall with flexion: 45 deg
+  RoboclawElbow elbow(c);
+  ASSERT_EQ(elbow.configure(), std::nullopt);
+  ElbowReading r;
+  ASSERT_TRUE(elbow.read(r));
+  EXPECT_NEAR(r.flexion_deg, 45.0, 1e-9);
+  EXPECT_EQ(elbow.deg_to_counts(45.0), 100);
+  EXPECT_NEAR(elbow.counts_to_deg(elbow.deg_to_counts(12.5)), 12.5, 1e-9);
+}
+
+TEST(Roboclaw, ActivateStopsAndArmsTheDriveSerialTimeout) {
+  FakeRoboclaw fake;
+  RoboclawElbow elbow(config_for(fake));
+  ASSERT_EQ(elbow.configure(), std::nullopt);
+  ASSERT_EQ(elbow.activate(), std::nullopt);
+  EXPECT_EQ(fake.serial_timeout_tenths(), 5);
+  EXPECT_EQ(fake.commanded_qpps(), 0);
+}
+
+TEST(Roboclaw, SpeedCommandRoundTrip) {
+  FakeRoboclaw fake;
+  fake.set_encoder(1800);
+  RoboclawElbow elbow(config_for(fake, "speed"));
+  ASSERT_EQ(elbow.configure(), std::nullopt);
+  ASSERT_EQ(elbow.activate(), std::nullopt);
+  // -10 deg/s extension = flexing at 10 deg/s = +200 counts/s with sign +1.
+  ASSERT_TRUE(elbow.write(-10.0)) << elbow.last_error();
+  EXPECT_EQ(fake.commanded_qpps(), 200);
+  EXPECT_EQ(fake.commands().back(), rc::kDriveM1SpeedAccel);
+  ElbowReading r;
+  ASSERT_TRUE(elbow.read(r));
+  EXPECT_DOUBLE_EQ(r.extension_velocity_deg_s, -10.0);
+  ASSERT_TRUE(elbow.write(25.0));
+  EXPECT_EQ(fake.commanded_qpps(), -500);
+  ASSERT_TRUE(elbow.read(r));
+  EXPECT_DOUBLE_EQ(r.extension_velocity_deg_s, 25.0);
+  // Clamped to the velocity limit (50 deg/s) and to max_qpps.
+  ASSERT_TRUE(elbow.write(500.0));
+  EXPECT_EQ(fake.commanded_qpps(), -1000);
+}
+
+TEST(Roboclaw, ElbowMovesInTheCommandedDirection) {
+  FakeRoboclaw fake;
+  fake.set_encoder(1800);
+  RoboclawElbow elbow(config_for(fake));
+  ASSERT_EQ(elbow.configure(), std::nullopt);
+  ASSERT_EQ(elbow.activate(), std::nullopt);
+  ElbowReading r;
+  drive_for(elbow, +40.0, 150);  // extend
+  ASSERT_TRUE(elbow.read(r));
+  EXPECT_LT(r.flexion_deg, 90.0 - 3.0);
+  EXPECT_TRUE(fake.position_move());
+  EXPECT_EQ(fake.target(), elbow.deg_to_counts(5.0));  // heading for the extension ROM limit
+  const double after_extend = r.flexion_deg;
+  drive_for(elbow, -40.0, 150);  // flex
+  ASSERT_TRUE(elbow.read(r));
+  EXPECT_GT(r.flexion_deg, after_extend + 3.0);
+  EXPECT_EQ(fake.target(), elbow.deg_to_counts(135.0));
+}
+
+TEST(Roboclaw, DriveStopsAtTheRomLimitOnItsOwn) {
+  FakeRoboclaw fake;
+  fake.set_encoder(20 * 7);  // 7 deg, 2 deg from the 5 deg limit
+  RoboclawElbow elbow(config_for(fake));
+  ASSERT_EQ(elbow.configure(), std::nullopt);
+  ASSERT_EQ(elbow.activate(), std::nullopt);
+  // One command, then silence from the Pi: the drive's move ends at the limit.
+  ASSERT_TRUE(elbow.write(50.0));
+  std::this_thread::sleep_for(std::chrono::milliseconds(120));
+  ElbowReading r;
+  ASSERT_TRUE(elbow.read(r));
+  EXPECT_DOUBLE_EQ(r.flexion_deg, 5.0);
+  EXPECT_DOUBLE_EQ(r.extension_velocity_deg_s, 0.0);
+}
+
+TEST(Roboclaw, SpeedModeRefusesToLeaveTheRom) {
+  FakeRoboclaw fake;
+  fake.set_encoder(20 * 4);  // 4 deg: beyond the 5 deg soft limit
+  RoboclawElbow elbow(config_for(fake, "speed"));
+  ASSERT_EQ(elbow.configure(), std::nullopt);
+  ASSERT_EQ(elbow.activate(), std::nullopt);
+  ElbowReading r;
+  ASSERT_TRUE(elbow.read(r));
+  ASSERT_TRUE(elbow.write(20.0));  // extending further: refused, speed 0
+  EXPECT_EQ(fake.commanded_qpps(), 0);
+  ASSERT_TRUE(elbow.write(-20.0));  // back into range: allowed
+  EXPECT_EQ(fake.commanded_qpps(), 400);
+}
+
+TEST(Roboclaw, DeactivateStopsTheMotor) {
+  FakeRoboclaw fake;
+  fake.set_encoder(1800);
+  RoboclawElbow elbow(config_for(fake, "speed"));
+  ASSERT_EQ(elbow.configure(), std::nullopt);
+  ASSERT_EQ(elbow.activate(), std::nullopt);
+  ASSERT_TRUE(elbow.write(30.0));
+  ASSERT_NE(fake.commanded_qpps(), 0);
+  elbow.deactivate();
+  EXPECT_EQ(fake.commanded_qpps(), 0);
+  EXPECT_EQ(fake.commands().back(), rc::kDriveM1Speed);
+  const int32_t stopped_at = fake.encoder();
+  std::this_thread::sleep_for(std::chrono::milliseconds(30));
+  EXPECT_EQ(fake.encoder(), stopped_at);
+  EXPECT_FALSE(elbow.write(30.0));  // inactive: refused, nothing sent
+  EXPECT_EQ(fake.commanded_qpps(), 0);
+  elbow.deactivate();  // twice is fine
+}
+
+TEST(Roboclaw, CorruptReplyIsRetried) {
+  FakeRoboclaw fake;
+  fake.set_encoder(1800);
+  RoboclawElbow elbow(config_for(fake));
+  ASSERT_EQ(elbow.configure(), std::nullopt);
+  fake.corrupt_next(1);
+  ElbowReading r;
+  ASSERT_TRUE(elbow.read(r)) << elbow.last_error();
+  EXPECT_DOUBLE_EQ(r.flexion_deg, 90.0);
+  EXPECT_EQ(elbow.stats().crc_errors, 1u);
+  EXPECT_GE(elbow.stats().retries, 1u);
+  // A lost acknowledge: the write is retried within its budget and succeeds.
+  ASSERT_EQ(elbow.activate(), std::nullopt);
+  const auto retries = elbow.stats().retries;
+  fake.corrupt_next(1);
+  const int64_t t0 = ceac::util::monotonic_ns();
+  ASSERT_TRUE(elbow.write(-10.0)) << elbow.last_error();
+  EXPECT_LT(ms_since(t0), 30 + 20);
+  EXPECT_EQ(elbow.stats().retries, retries + 1);
+  EXPECT_EQ(elbow.stats().timeouts, 1u);
+}
+
+TEST(Roboclaw, PersistentCorruptionFailsCleanly) {
+  FakeRoboclaw fake;
+  RoboclawElbow elbow(config_for(fake));
+  ASSERT_EQ(elbow.configure(), std::nullopt);
+  ASSERT_EQ(elbow.activate(), std::nullopt);
+  fake.corrupt_next(1000);
+  ElbowReading r;
+  const int64_t t0 = ceac::util::monotonic_ns();
+  EXPECT_FALSE(elbow.read(r));
+  EXPECT_NE(elbow.last_error().find("CRC"), std::string::npos) << elbow.last_error();
+  EXPECT_EQ(elbow.stats().crc_errors, 3u);  // max_attempts
+  EXPECT_FALSE(elbow.write(10.0));          // lost acks too
+  EXPECT_LT(ms_since(t0), 2 * 30 + 20);
+}
+
+TEST(Roboclaw, SilentDriveTimesOutWithinTheBudget) {
+  FakeRoboclaw fake;
+  RoboclawElbow elbow(config_for(fake));
+  ASSERT_EQ(elbow.configure(), std::nullopt);
+  ASSERT_EQ(elbow.activate(), std::nullopt);
+  fake.set_silent(true);
+  ElbowReading r;
+  int64_t t0 = ceac::util::monotonic_ns();
+  EXPECT_FALSE(elbow.read(r));
+  EXPECT_LT(ms_since(t0), 30 + 20);  // timeout_ms = 30, retries included (+ scheduling slack)
+  EXPECT_GE(ms_since(t0), 25);
+  EXPECT_NE(elbow.last_error().find("no reply"), std::string::npos) << elbow.last_error();
+  t0 = ceac::util::monotonic_ns();
+  EXPECT_FALSE(elbow.write(10.0));
+  EXPECT_LT(ms_since(t0), 30 + 20);
+  // The drive answers again: so does the backend.
+  fake.set_silent(false);
+  EXPECT_TRUE(elbow.read(r)) << elbow.last_error();
+  EXPECT_TRUE(elbow.write(10.0)) << elbow.last_error();
+}
+
+TEST(Roboclaw, DriveFaultIsReported) {
+  FakeRoboclaw fake;
+  RoboclawElbow elbow(config_for(fake));
+  ASSERT_EQ(elbow.configure(), std::nullopt);
+  fake.set_status(rc::status::kEStop);
+  auto err = elbow.activate();
+  ASSERT_TRUE(err.has_value());
+  EXPECT_NE(err->find("E-Stop"), std::string::npos) << *err;
+  fake.set_status(rc::status::kM1OverCurrentWarning);  // a warning does not block
+  ASSERT_EQ(elbow.activate(), std::nullopt);
+  fake.set_status(rc::status::kM1DriverFault);
+  ElbowReading r;
+  ASSERT_TRUE(elbow.read(r));  // first read() polls the status
+  EXPECT_TRUE(r.fault);
+  EXPECT_NE(r.fault_detail.find("M1 Driver Fault"), std::string::npos) << r.fault_detail;
+}
+
+TEST(Roboclaw, FakeRejectsAPacketWithABadCrc) {
+  FakeRoboclaw fake;
+  rc::SerialPort port;
+  port.open(fake.slave_path(), 115200);
+  const int64_t deadline = ceac::util::monotonic_ns() + 50'000'000;
+  uint8_t packet[] = {0x80, 35, 0, 0, 0x03, 0xE8, 0x1B, 0x34};  // CRC off by one
+  ASSERT_TRUE(port.write_all(packet, sizeof packet, deadline));
+  uint8_t ack = 0;
+  EXPECT_EQ(port.read_exact(&ack, 1, deadline), 0u);  // no ack for a corrupt packet
+  EXPECT_EQ(fake.bad_crc_packets(), 1);
+  EXPECT_EQ(fake.commanded_qpps(), 0);
+  packet[7] = 0x33;  // the right CRC
+  ASSERT_TRUE(port.write_all(packet, sizeof packet, deadline + 50'000'000));
+  ASSERT_EQ(port.read_exact(&ack, 1, deadline + 50'000'000), 1u);
+  EXPECT_EQ(ack, rc::kAck);
+  EXPECT_EQ(fake.commanded_qpps(), 1000);
+}
+
+TEST(Roboclaw, UnopenableDeviceGivesAClearError) {
+  RoboclawElbowConfig c;
+  c.device = "/dev/does-not-exist-ttyCEAC";
+  RoboclawElbow elbow(c);
+  auto err = elbow.configure();
+  ASSERT_TRUE(err.has_value());
+  EXPECT_NE(err->find("/dev/does-not-exist-ttyCEAC"), std::string::npos) << *err;
+  EXPECT_NE(err->find("No such file"), std::string::npos) << *err;
+  EXPECT_TRUE(elbow.activate().has_value());
+  ElbowReading r;
+  EXPECT_FALSE(elbow.read(r));
+  EXPECT_FALSE(elbow.write(1.0));
+  elbow.deactivate();  // safe without a device
+}
+
+TEST(Roboclaw, NotATerminalGivesAClearError) {
+  RoboclawElbowConfig c;
+  c.device = "/dev/null";
+  auto err = RoboclawElbow(c).configure();
+  ASSERT_TRUE(err.has_value());
+  EXPECT_NE(err->find("'/dev/null' is not a terminal"), std::string::npos) << *err;
+}
+
+TEST(Roboclaw, NoAnswerAtConfigureNamesDeviceAndAddress) {
+  FakeRoboclaw fake(0x81);  // answers another address only
+  auto c = config_for(fake);
+  RoboclawElbow elbow(c);
+  const int64_t t0 = ceac::util::monotonic_ns();
+  auto err = elbow.configure();
+  EXPECT_LT(ms_since(t0), 300);
+  ASSERT_TRUE(err.has_value());
+  EXPECT_NE(err->find("address 0x80"), std::string::npos) << *err;
+  EXPECT_NE(err->find(fake.slave_path()), std::string::npos) << *err;
+}
+
+TEST(Roboclaw, ConfigFromYaml) {
+  ceac::util::ConfigReader r(YAML::Load("device: /dev/ttyAMA0\nbaud: 460800\naddress: 129\n"
+                                        "counts_per_deg: 12.5\nencoder_sign: -1\n"
+                                        "limits: {min_flexion_deg: 10, max_flexion_deg: 120}\n"
+                                        "command_mode: speed\n"),
+                             "elbow.yaml");
+  const auto c = ceac::hw::roboclaw_config_from(r);
+  EXPECT_EQ(c.device, "/dev/ttyAMA0");
+  EXPECT_EQ(c.baud, 460800);
+  EXPECT_EQ(c.address, 0x81);
+  EXPECT_DOUBLE_EQ(c.counts_per_deg, 12.5);
+  EXPECT_EQ(c.encoder_sign, -1);
+  EXPECT_DOUBLE_EQ(c.limits.min_flexion_deg, 10.0);
+  EXPECT_EQ(c.command_mode, "speed");
+  const auto bad = [](const std::string& yaml) {
+    try {
+      ceac::hw::roboclaw_config_from(ceac::util::ConfigReader(YAML::Load(yaml), "elbow.yaml"));
+    } catch (const ceac::util::ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(bad("baud: 12345").find("'baud'"), std::string::npos);
+  EXPECT_NE(bad("encoder_sign: 2").find("must be 1 or -1"), std::string::npos);
+  EXPECT_NE(bad("adress: 128").find("adress"), std::string::npos);
+  EXPECT_NE(bad("command_mode: torque").find("must be one of"), std::string::npos);
+}

@@ -1,0 +1,87 @@
+#pragma once
+// Shared set-up of the control-loop service tests: the real ceac-tracker and ceac-controller
+// processes on the test's own DDS domain, and a test participant that watches their topics.
+#include <gtest/gtest.h>
+
+#include <mutex>
+#include <sstream>
+#include <vector>
+
+#include "dds/endpoint.hpp"
+#include "support.hpp"
+
+namespace ceac::test {
+
+namespace cdds = ceac::dds;
+
+/// Collects every sample of a topic (thread-safe copies).
+template <typename TopicT>
+class Collector {
+ public:
+  using Sample = typename TopicT::type;
+  explicit Collector(cdds::Participant& p)
+      : reader_(p, [this](const Sample& s, const cdds::fdds::SampleInfo&) {
+          std::lock_guard<std::mutex> lock(mutex_);
+          samples_.push_back(s);
+        }) {}
+  std::vector<Sample> all() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return samples_;
+  }
+  size_t size() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return samples_.size();
+  }
+  void clear() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    samples_.clear();
+  }
+  int32_t matched() const { return reader_.matched(); }
+
+ private:
+  mutable std::mutex mutex_;
+  std::vector<Sample> samples_;
+  cdds::Reader<TopicT> reader_;
+};
+
+class LoopTest : public ::testing::Test {
+ protected:
+  int domain() const { return test_domain(); }
+  int udp_port() const { return 21000 + domain() * 10; }
+  std::string domain_arg() const { return std::to_string(domain()); }
+
+  cdds::ParticipantOptions options() const {
+    cdds::ParticipantOptions o;
+    o.domain_id = domain();
+    o.name = "test";
+    return o;
+  }
+
+  std::unique_ptr<Process> start_tracker(std::vector<std::string> extra = {}) {
+    std::vector<std::string> args{"--domain", domain_arg(), "--log-level", "debug"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return std::make_unique<Process>(bin("ceac-tracker"), args, dir_.file("tracker.log"));
+  }
+  std::unique_ptr<Process> start_controller(std::vector<std::string> extra = {}) {
+    std::vector<std::string> args{"--domain", domain_arg(), "--sim"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return std::make_unique<Process>(bin("ceac-controller"), args, dir_.file("controller.log"));
+  }
+  std::string logs() const {
+    return "--- tracker ---\n" + read_file(dir_.file("tracker.log")) + "--- controller ---\n" +
+           read_file(dir_.file("controller.log"));
+  }
+
+  /// A pose row as the lab's reader writes it: index,time,x,y,z,qw,qx,qy,qz, flexion phi (deg).
+  static std::string row(uint64_t index, double t, double phi_deg, double x = 0.0) {
+    const double h = phi_deg * M_PI / 360.0;
+    std::ostringstream s;
+    s.precision(12);
+    s << index << "," << t << "," << x << ",1.4,0," << std::cos(h) << "," << -std::sin(h) << ",0,0";
+    return s.str();
+  }
+
+  TempDir dir_;
+};
+
+}  // namespace ceac::test

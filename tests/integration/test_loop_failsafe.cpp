@@ -1,0 +1,151 @@
+// SIGKILL of the tracker mid-motion: the controller commands omega = 0 within one deadline
+// period, the monitor reports the missed deadline; a restarted tracker resumes control without a
+// jump. Also: SIGTERM stops the motor before exit; a stalled loop trips the watchdog.
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "loop_fixture.hpp"
+
+using namespace ceac::test;
+using namespace std::chrono_literals;
+
+namespace {
+// Sine trunk motion, large enough to keep the elbow moving.
+const std::vector<std::string> kMoving{"--sim", "--profile", "sine"};
+}  // namespace
+
+TEST_F(LoopTest, KilledTrackerStopsTheElbowWithinADeadlineAndRestartResumesWithoutAJump) {
+  cdds::Participant participant(options());
+  Collector<cdds::ElbowCommandTopic> commands(participant);
+  auto controller = start_controller({"--deadline", "0.05"});
+  auto tracker = start_tracker(kMoving);
+  // Wait for the elbow to be driven.
+  ASSERT_TRUE(eventually(
+      [&] {
+        for (const auto& c : commands.all())
+          if (c.enabled() && std::fabs(c.extension_velocity_deg_s()) > 1.0) return true;
+        return false;
+      },
+      20s))
+      << logs();
+  // The monitor watches while the tracker dies.
+  auto monitor = std::make_unique<Process>(
+      bin("ceac"), std::vector<std::string>{"monitor", "--domain", domain_arg(), "--json", "--duration", "6"},
+      dir_.file("monitor.json"));
+  std::this_thread::sleep_for(3000ms);  // discovery + a few heartbeats of every service
+  commands.clear();
+  tracker->kill(SIGKILL);
+  tracker->wait();
+  std::this_thread::sleep_for(500ms);
+
+  // From the controller's own clock: last moving command -> first stop command.
+  const auto after_kill = commands.all();
+  int64_t last_moving_ns = 0, first_stop_ns = 0;
+  for (const auto& c : after_kill) {
+    if (c.enabled() && c.extension_velocity_deg_s() != 0.0) {
+      last_moving_ns = c.time_ns();
+    } else if (!c.enabled() && last_moving_ns != 0 && first_stop_ns == 0) {
+      first_stop_ns = c.time_ns();
+    }
+  }
+  ASSERT_NE(last_moving_ns, 0) << "no moving command before the kill";
+  ASSERT_NE(first_stop_ns, 0) << "the elbow was never stopped\n" << logs();
+  const double gap_s = (first_stop_ns - last_moving_ns) * 1e-9;
+  // One deadline (50 ms) plus one loop period (5 ms) plus scheduling on a loaded 2-core machine.
+  EXPECT_LT(gap_s, 0.05 + 0.005 + 0.045) << "stop took " << gap_s << " s";
+  // After the stop, every command is zero.
+  bool stopped = false;
+  for (const auto& c : after_kill) {
+    if (c.time_ns() >= first_stop_ns) stopped = true;
+    if (stopped) EXPECT_EQ(c.extension_velocity_deg_s(), 0.0);
+  }
+
+  ASSERT_EQ(monitor->wait(10s), 0) << monitor->log();
+  const std::string text = monitor->log();
+  const auto json = nlohmann::json::parse(text.substr(text.find('{')));
+  bool deadline_reported = false;
+  for (const auto& t : json["topics"])
+    if (t["topic"] == "ceac/trunk/angle" && t["deadline_missed"].get<int>() >= 1) deadline_reported = true;
+  EXPECT_TRUE(deadline_reported) << text;
+  bool tracker_missing = false;
+  for (const auto& s : json["services"])
+    if (s["service"] == "ceac-tracker" && s["status"] == "missing") tracker_missing = true;
+  EXPECT_TRUE(tracker_missing) << text;
+  for (const auto& s : json["services"])
+    if (s["service"] == "ceac-controller") EXPECT_EQ(s["status"], "degraded") << text;
+
+  // Restart: control resumes, the first commands grow from zero (re-seeded, no jump).
+  commands.clear();
+  auto restarted = start_tracker(kMoving);
+  ASSERT_TRUE(eventually(
+      [&] {
+        for (const auto& c : commands.all())
+          if (c.enabled()) return true;
+        return false;
+      },
+      20s))
+      << logs();
+  std::this_thread::sleep_for(300ms);
+  double previous = 0.0;
+  bool resumed = false;
+  for (const auto& c : commands.all()) {
+    if (!c.enabled()) continue;
+    if (!resumed) {
+      EXPECT_EQ(c.extension_velocity_deg_s(), 0.0) << "first command after resume must be 0";
+      resumed = true;
+    }
+    // The law output is continuous: no step larger than a slow ramp gives in one iteration.
+    EXPECT_LT(std::fabs(c.extension_velocity_deg_s() - previous), 5.0);
+    previous = c.extension_velocity_deg_s();
+  }
+  EXPECT_TRUE(controller->running());
+}
+
+TEST_F(LoopTest, SigtermStopsTheMotorBeforeExit) {
+  cdds::Participant participant(options());
+  Collector<cdds::ElbowCommandTopic> commands(participant);
+  auto controller = start_controller();
+  auto tracker = start_tracker(kMoving);
+  ASSERT_TRUE(eventually(
+      [&] {
+        for (const auto& c : commands.all())
+          if (c.enabled() && std::fabs(c.extension_velocity_deg_s()) > 1.0) return true;
+        return false;
+      },
+      20s))
+      << logs();
+  controller->kill(SIGTERM);
+  EXPECT_EQ(controller->wait(5s), 0) << logs();
+  std::this_thread::sleep_for(100ms);
+  const auto all = commands.all();
+  ASSERT_FALSE(all.empty());
+  EXPECT_FALSE(all.back().enabled());
+  EXPECT_EQ(all.back().extension_velocity_deg_s(), 0.0);
+  EXPECT_NE(read_file(dir_.file("controller.log")).find("motor disabled"), std::string::npos) << logs();
+}
+
+TEST_F(LoopTest, StalledLoopTripsTheWatchdogWhichStopsTheMotor) {
+  cdds::Participant participant(options());
+  Collector<cdds::ElbowCommandTopic> commands(participant);
+  Collector<cdds::HeartbeatTopic> beats(participant);
+  auto controller = start_controller();
+  auto tracker = start_tracker(kMoving);
+  ASSERT_TRUE(eventually([&] { return commands.size() > 50; }, 20s)) << logs();
+  commands.clear();
+  controller->kill(SIGUSR1);  // test hook: the loop stalls for 5 watchdog periods
+  ASSERT_TRUE(eventually(
+      [&] {
+        for (const auto& b : beats.all())
+          if (b.service() == "ceac-controller" && b.status() == ceac::msg::SERVICE_FAULT &&
+              b.detail().find("watchdog") != std::string::npos)
+            return true;
+        return false;
+      },
+      5s))
+      << logs();
+  bool stop_seen = false;
+  for (const auto& c : commands.all())
+    if (!c.enabled() && c.extension_velocity_deg_s() == 0.0) stop_seen = true;
+  EXPECT_TRUE(stop_seen);
+  EXPECT_NE(read_file(dir_.file("controller.log")).find("watchdog"), std::string::npos);
+}

@@ -1,0 +1,65 @@
+// Live parameters: invalid ones are refused and reported, never applied; valid ones take effect.
+#include <cmath>
+
+#include "loop_fixture.hpp"
+
+using namespace ceac::test;
+using namespace std::chrono_literals;
+
+TEST_F(LoopTest, InvalidLiveParametersAreRefusedValidOnesTakeEffect) {
+  cdds::Participant participant(options());
+  Collector<cdds::ControllerStateTopic> states(participant);
+  cdds::Writer<cdds::ControllerParametersTopic> params(participant);
+  auto controller = start_controller();
+  auto tracker = start_tracker({"--sim", "--profile", "still"});
+  ASSERT_TRUE(eventually([&] { return params.matched() > 0 && states.size() > 10; }, 10s)) << logs();
+
+  auto last_for = [&](uint64_t id) -> std::optional<ceac::msg::ControllerState> {
+    auto all = states.all();
+    for (auto it = all.rbegin(); it != all.rend(); ++it)
+      if (it->parameters_request_id() == id) return *it;
+    return std::nullopt;
+  };
+
+  ceac::msg::ControllerParameters bad;
+  bad.request_id(1);
+  bad.mode("ceac");
+  bad.deadzone_deg(2.0);
+  bad.cutoff_hz(-1.0);
+  bad.gain_per_s(3.0);
+  params.write(bad);
+  ASSERT_TRUE(eventually([&] { return last_for(1).has_value(); }, 5s)) << logs();
+  auto s = *last_for(1);
+  EXPECT_FALSE(s.parameters_accepted());
+  EXPECT_NE(s.parameters_message().find("cutoff_hz"), std::string::npos) << s.parameters_message();
+  EXPECT_DOUBLE_EQ(s.cutoff_hz(), 0.1);  // unchanged
+
+  ceac::msg::ControllerParameters bad_mode = bad;
+  bad_mode.request_id(2);
+  bad_mode.cutoff_hz(0.2);
+  bad_mode.mode("turbo");
+  params.write(bad_mode);
+  ASSERT_TRUE(eventually([&] { return last_for(2).has_value(); }, 5s)) << logs();
+  s = *last_for(2);
+  EXPECT_FALSE(s.parameters_accepted());
+  EXPECT_NE(s.parameters_message().find("turbo"), std::string::npos);
+  EXPECT_DOUBLE_EQ(s.cutoff_hz(), 0.1);
+  EXPECT_EQ(s.mode(), "ceac");
+
+  ceac::msg::ControllerParameters good;
+  good.request_id(3);
+  good.mode("ccc");
+  good.deadzone_deg(1.0);
+  good.cutoff_hz(0.2);
+  good.gain_per_s(2.5);
+  params.write(good);
+  ASSERT_TRUE(eventually([&] { return last_for(3).has_value(); }, 5s)) << logs();
+  std::this_thread::sleep_for(50ms);
+  s = *last_for(3);
+  EXPECT_TRUE(s.parameters_accepted()) << s.parameters_message();
+  EXPECT_EQ(s.mode(), "ccc");
+  EXPECT_DOUBLE_EQ(s.deadzone_deg(), 1.0);
+  EXPECT_DOUBLE_EQ(s.cutoff_hz(), 0.2);
+  EXPECT_DOUBLE_EQ(s.gain_per_s(), 2.5);
+  EXPECT_NE(read_file(dir_.file("controller.log")).find("refused"), std::string::npos);
+}

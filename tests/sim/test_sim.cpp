@@ -1,0 +1,189 @@
+// The simulated participant: the paper's demonstrations as assertions (issue 4).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "elbow/sim_elbow.hpp"
+#include "kinematics/trunk_angle.hpp"
+#include "sim/offline.hpp"
+#include "util/clock.hpp"
+
+using namespace ceac;
+using namespace ceac::sim;
+
+namespace {
+ParticipantConfig prosthesis(control::Mode law) {
+  ParticipantConfig c;
+  c.arm = ArmCondition::kProsthesis;
+  c.law = law;
+  return c;
+}
+
+// The control loop alone (controller + simulated E-TWO on simulated time) for a trunk signal.
+double elbow_change_deg(const std::function<double(double)>& phi_deg, double duration_s,
+                        control::Parameters params) {
+  int64_t now = 0;
+  hw::EtwoModelParams m;
+  m.position_noise_deg = 0.0;
+  m.initial_flexion_deg = 100.0;
+  hw::SimElbow elbow(m, [&now] { return now; });
+  elbow.configure();
+  elbow.activate();
+  control::TrunkController c(params);
+  const double dt = 1.0 / 90.0;
+  for (double t = 0; t <= duration_s; t += dt) {
+    now = util::s_to_ns(t);
+    elbow.write(c.update(phi_deg(t), dt).omega_deg_s);
+  }
+  return 100.0 - elbow.true_flexion_deg();  // extension
+}
+}  // namespace
+
+TEST(Anthropometry, ScalesWithStatureAndRefusesOutliers) {
+  const Segments a = segments_for_stature(1.70), b = segments_for_stature(1.96);
+  EXPECT_NEAR(a.upper_arm_m, 0.186 * 1.70, 1e-12);
+  EXPECT_NEAR(b.forearm_m / a.forearm_m, 1.96 / 1.70, 1e-12);
+  EXPECT_THROW(segments_for_stature(3.0), std::invalid_argument);
+}
+
+TEST(Body, StartPostureTouchesTheTableForBothArms) {
+  for (ArmCondition arm : {ArmCondition::kNatural, ArmCondition::kProsthesis}) {
+    ParticipantConfig c;
+    c.arm = arm;
+    SimulatedParticipant p(c);
+    p.start_trial(line_trial(0.2, 0.05));
+    const StepOutput o = p.step(0.005, {p.prosthesis_start_flexion_deg(), 0, true});
+    EXPECT_LT(o.pen_true_m.norm(), 0.003) << to_string(arm);
+  }
+  ParticipantConfig c;
+  EXPECT_DOUBLE_EQ(
+      SimulatedParticipant(prosthesis(control::Mode::kCeac)).prosthesis_start_flexion_deg(),
+      c.geometry.natural_elbow_block_deg - 35.0);
+}
+
+TEST(Participant, TrackerOrientationGivesTheTrunkFlexion) {
+  SimulatedParticipant p(prosthesis(control::Mode::kCeac));
+  p.start_trial(line_trial(0.2, 0.1));
+  kinematics::TrunkAngleEstimator est;
+  StepOutput first = p.step(0.005, {55, 0, true});
+  est.calibrate(first.tracker_to_world);
+  for (int i = 0; i < 400; ++i) {
+    const StepOutput o = p.step(0.005, {55, 0, true});
+    const double rel = o.trunk_flexion_deg - first.trunk_flexion_deg;
+    // Axial rotation of the flexed trunk couples in at second order (a few % of the flexion).
+    ASSERT_NEAR(*est.flexion_deg(o.tracker_to_world), rel, 0.01 + 0.03 * std::fabs(rel));
+  }
+}
+
+TEST(Loop, ElbowChangeIsLambdaTauTimesTrunkExcursion) {
+  control::Parameters p;  // paper: zeta 2, f_c 0.1, lambda 3
+  p.deadzone_deg = 0.0;
+  const double dphi = 8.0;
+  const double dtheta =
+      elbow_change_deg([&](double t) { return std::min(t / 0.5, 1.0) * dphi; }, 20.0, p);
+  EXPECT_NEAR(dtheta, p.gain_per_s * p.tau_s() * dphi, 0.03 * p.gain_per_s * p.tau_s() * dphi);
+  // With the deadzone only the part outside it counts: for a fast step
+  // dtheta = lambda tau (dphi - zeta - zeta ln(dphi / zeta)).
+  control::Parameters q;
+  const double expected = q.gain_per_s * q.tau_s() * (dphi - 2.0 - 2.0 * std::log(dphi / 2.0));
+  const double got =
+      elbow_change_deg([&](double t) { return std::min(t / 0.05, 1.0) * dphi; }, 20.0, q);
+  EXPECT_NEAR(got, expected, 0.06 * expected);
+}
+
+TEST(Loop, NoElbowMotionBelowTheNoEffectTrunkSpeed) {
+  control::Parameters p;
+  const double no_effect = 2.0 * M_PI * p.cutoff_hz * p.deadzone_deg;  // ~1.26 deg/s
+  const double slow = elbow_change_deg([&](double t) { return 0.8 * no_effect * t; }, 12.0, p);
+  EXPECT_NEAR(slow, 0.0, 1e-9);  // 12 deg of trunk excursion, no elbow motion
+  const double fast = elbow_change_deg([&](double t) { return 2.0 * no_effect * t; }, 6.0, p);
+  EXPECT_GT(fast, 3.0);
+}
+
+TEST(LineDemo, CccNeedsBackwardBendingCeacStaysForwardAndReachesFurther) {
+  ParticipantConfig c;
+  const LineMetrics natural = line_demo(c, *parse_arm("natural"));
+  const LineMetrics ccc = line_demo(c, *parse_arm("ccc"));
+  const LineMetrics ceac = line_demo(c, *parse_arm("ceac"));
+  const double zeta = c.law_params.deadzone_deg;
+  ASSERT_TRUE(natural.line.completed && ccc.line.completed && ceac.line.completed);
+  // CCC: the return needs the trunk bent backwards beyond the deadzone.
+  EXPECT_LT(ccc.trunk_min_rel_start_deg, -zeta);
+  // CEAC: never bent back beyond the deadzone; the trunk stays forward at B.
+  EXPECT_GT(ceac.trunk_min_rel_start_deg, -zeta);
+  EXPECT_GT(ceac.trunk_at_b_rel_start_deg, 2 * zeta);
+  EXPECT_GT(ceac.trunk_at_b_rel_start_deg, ccc.trunk_at_b_rel_start_deg + 2 * zeta);
+  EXPECT_LT(ceac.overshoot_at_b_m, 0.005);
+  // The extended target B' is reached with CEAC and the natural arm, not with CCC.
+  EXPECT_TRUE(ceac.reached_b_prime);
+  EXPECT_TRUE(natural.reached_b_prime);
+  EXPECT_FALSE(ccc.reached_b_prime);
+  EXPECT_LT(ccc.reach_m, ceac.reach_m);
+}
+
+TEST(LineDemo, FiveSpeedsFixedGainsElbowInactiveOnlyAtTheSlowest) {
+  const double speeds[] = {0.015, 0.03, 0.075, 0.15, 0.30};
+  for (double v : speeds) {
+    SimulatedParticipant p(prosthesis(control::Mode::kCeac));
+    const TrialResult r = run_trial(p, line_trial(0.20, v));
+    ASSERT_TRUE(r.completed) << v;
+    if (v < 0.02)
+      EXPECT_LT(r.elbow_active_fraction, 0.05) << v;
+    else
+      EXPECT_GT(r.elbow_active_fraction, 0.2) << v;
+  }
+}
+
+TEST(Tasks, DrawingBothSizesThreeSpeedsBothArms) {
+  SpeedTable speeds;
+  for (double side : {0.30, 0.21}) {
+    double natural_s[3], prosthesis_s[3];
+    for (int k = 0; k < 3; ++k) {
+      for (bool pros : {false, true}) {
+        ParticipantConfig c = pros ? prosthesis(control::Mode::kCeac) : ParticipantConfig{};
+        SimulatedParticipant p(c);
+        TrialSpec spec;
+        spec.path = square_path(side);
+        spec.speed_m_s = speeds.of(static_cast<Speed>(k));
+        const TrialResult r = run_trial(p, spec);
+        ASSERT_TRUE(r.completed) << side << " " << k << " " << pros;
+        EXPECT_LT(r.precision_mm, 5.0);
+        EXPECT_GT(r.pen_down_fraction, 0.8);
+        (pros ? prosthesis_s : natural_s)[k] = r.completion_time_s;
+      }
+    }
+    EXPECT_GT(natural_s[0], natural_s[1]);
+    EXPECT_GT(natural_s[1], natural_s[2]);
+    EXPECT_GT(prosthesis_s[2], natural_s[2]) << side;  // FAST
+    EXPECT_GE(prosthesis_s[1], natural_s[1]) << side;  // MEDIUM
+  }
+}
+
+TEST(Tasks, NineTargetReachingCompletesWithBothArms) {
+  SimulatedParticipant natural(ParticipantConfig{});
+  SimulatedParticipant pros(prosthesis(control::Mode::kCeac));
+  const TrialResult a = run_trial(natural, reaching_trial());
+  const TrialResult b = run_trial(pros, reaching_trial());
+  ASSERT_TRUE(a.completed);
+  ASSERT_TRUE(b.completed);
+  EXPECT_EQ(a.targets_acquired, 9);
+  EXPECT_GT(a.completion_time_s, 9 * 2.0);  // nine 2 s holds
+  EXPECT_LT(a.completion_time_s, 60.0);
+  EXPECT_GT(b.completion_time_s, a.completion_time_s);
+}
+
+TEST(Offline, SameSeedSameResultOtherSeedOtherResult) {
+  auto run = [](uint64_t seed) {
+    ParticipantConfig c = prosthesis(control::Mode::kCeac);
+    c.seed = seed;
+    SimulatedParticipant p(c);
+    return run_trial(p, line_trial(0.2, 0.08));
+  };
+  const TrialResult a = run(7), b = run(7), c = run(8);
+  ASSERT_EQ(a.rows.size(), b.rows.size());
+  for (size_t i = 0; i < a.rows.size(); ++i) {
+    ASSERT_EQ(a.rows[i].pen_m, b.rows[i].pen_m);
+    ASSERT_EQ(a.rows[i].elbow_deg, b.rows[i].elbow_deg);
+  }
+  EXPECT_NE(a.rows[100].pen_m, c.rows[100].pen_m);
+}

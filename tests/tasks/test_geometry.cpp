@@ -1,0 +1,258 @@
+// Task geometry and logic: distance to the path, zone, start line, trial start / end, dwell,
+// calibration, the shipped path and layout files, the session state machine.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+
+#include "support.hpp"
+#include "tasks/calibration.hpp"
+#include "tasks/drawing.hpp"
+#include "tasks/reaching.hpp"
+#include "tasks/session.hpp"
+
+using namespace ceac::tasks;
+using Eigen::Vector2d;
+using Eigen::Vector3d;
+
+namespace {
+Path square_path() {  // 0.2 m square, start mid bottom edge, counter-clockwise, closed
+  return parse_path("x,y\n0,-0.1\n0.1,-0.1\n0.1,0.1\n-0.1,0.1\n-0.1,-0.1\n0,-0.1\n", "sq.csv");
+}
+constexpr int64_t kFrame = 16'666'667;
+}  // namespace
+
+TEST(Path, DistanceToPolylineSegmentsAndVertices) {
+  const Path p = square_path();
+  EXPECT_TRUE(p.closed);
+  EXPECT_NEAR(p.length_m(), 0.8, 1e-12);
+  EXPECT_NEAR(distance_to_path(p, {0.05, -0.1}), 0.0, 1e-12);
+  EXPECT_NEAR(distance_to_path(p, {0.05, -0.13}), 0.03, 1e-12);  // below the bottom edge
+  EXPECT_NEAR(distance_to_path(p, {0.0, 0.0}), 0.1, 1e-12);      // centre
+  EXPECT_NEAR(distance_to_path(p, {0.13, -0.14}), 0.05, 1e-12);  // off the corner (3-4-5)
+  const Projection proj = project(p, {0.1, 0.05});
+  EXPECT_NEAR(proj.arc_m, 0.1 + 0.15, 1e-12);
+}
+
+TEST(Path, ZoneMembershipAtOneCentimetre) {
+  const Path p = square_path();
+  EXPECT_TRUE(in_zone(p, {0.0, -0.091}, 0.01));
+  EXPECT_TRUE(in_zone(p, {0.0, -0.110}, 0.01));
+  EXPECT_FALSE(in_zone(p, {0.0, -0.1101}, 0.01));
+  EXPECT_FALSE(in_zone(p, {0.0, -0.08}, 0.01));
+}
+
+TEST(Path, StartLineIsPerpendicularToTheFirstSegmentAndCrossingsAreSigned) {
+  const StartLine line = start_line(square_path());
+  EXPECT_NEAR(line.direction.x(), 1.0, 1e-12);
+  EXPECT_NEAR(line.signed_distance({0.02, 0.5}), 0.02, 1e-12);
+  EXPECT_TRUE(line.crossed_forward({-0.001, -0.1}, {0.001, -0.1}));
+  EXPECT_FALSE(line.crossed_forward({0.001, -0.1}, {0.002, -0.1}));
+  EXPECT_TRUE(line.crossed_backward({0.001, -0.1}, {-0.001, -0.1}));
+  const auto ends = line.ends(0.02);
+  EXPECT_NEAR((ends.first - ends.second).dot(line.direction), 0.0, 1e-12);
+}
+
+TEST(Path, FileErrorsNameFileLineAndColumn) {
+  try {
+    parse_path("x,y\n0,0\n0.1,abc\n", "bad.csv");
+    FAIL();
+  } catch (const TaskFileError& e) {
+    EXPECT_NE(std::string(e.what()).find("bad.csv:3:2"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(parse_path("x,y\n0,0\n", "one.csv"), TaskFileError);
+  EXPECT_THROW(parse_path("x,y\n0,0\n0,0\n", "dup.csv"), TaskFileError);
+  EXPECT_THROW(load_path("/nonexistent/path.csv"), TaskFileError);
+}
+
+TEST(Path, ShippedPathsHaveThePaperSizes) {
+  const Path large = load_path(ceac::test::source("experiment/paths/experimental_large.csv"));
+  const Path small = load_path(ceac::test::source("experiment/paths/experimental_small.csv"));
+  EXPECT_NEAR(large.extent_m().x(), 0.40, 0.002);
+  EXPECT_NEAR(large.extent_m().y(), 0.40, 0.002);
+  EXPECT_NEAR(small.extent_m().x(), 0.28, 0.002);
+  EXPECT_NEAR(small.extent_m().y(), 0.28, 0.002);
+  EXPECT_TRUE(large.closed);
+  EXPECT_NEAR(small.points[0].norm() / large.points[0].norm(), 0.7, 0.01);
+  for (const char* name : {"square", "circle", "ellipse", "racetrack_a", "racetrack_b"}) {
+    const Path p = load_path(ceac::test::source(std::string("experiment/paths/") + name + ".csv"));
+    EXPECT_TRUE(p.closed) << name;
+    EXPECT_GT(p.length_m(), 0.5) << name;
+  }
+}
+
+TEST(Layout, MainLayoutHasThePaperDepthsInSequence) {
+  const Layout main = load_layout(ceac::test::source("experiment/layouts/reaching_main.csv"));
+  ASSERT_EQ(main.targets.size(), 9u);
+  const double depth_cm[9] = {5, 0, 0, 15, 10, 20, 15, 20, 0};  // targets 1..9
+  for (int i = 0; i < 9; ++i) {
+    EXPECT_EQ(main.targets[i].id, i + 1);
+    EXPECT_NEAR(main.targets[i].depth_m, depth_cm[i] / 100.0, 1e-12) << "target " << i + 1;
+  }
+  const Layout practice =
+      load_layout(ceac::test::source("experiment/layouts/reaching_practice.csv"));
+  ASSERT_EQ(practice.targets.size(), 9u);
+  EXPECT_NE(practice.targets[0].id, 1);  // another order
+  EXPECT_THROW(parse_layout("target,x,y,depth_m\n1,0,0,0\n1,0.1,0,0\n", "d.csv"), TaskFileError);
+  EXPECT_THROW(parse_layout("target,x,y,depth_m\n1,0,0,-0.1\n", "n.csv"), TaskFileError);
+}
+
+namespace {
+/// Drives the detector round the square at 10 cm/s, pen down; returns the event times.
+struct DrawRun {
+  int64_t started = -1, finished = -1;
+  int64_t t = 0;
+  void feed(DrawingTrialDetector& d, const Vector2d& p, bool down = true) {
+    t += kFrame;
+    const DrawingEvent e = d.update(t, p, down);
+    if (e == DrawingEvent::kStarted) started = t;
+    if (e == DrawingEvent::kFinished) finished = t;
+  }
+};
+}  // namespace
+
+TEST(DrawingDetector, StartsBeyondTheLineAndEndsOnImmobileReturn) {
+  const Path p = square_path();
+  DrawingTrialDetector d(p);
+  DrawRun run;
+  for (int i = 0; i < 30; ++i) run.feed(d, p.points[0]);  // resting on the start: no start
+  EXPECT_EQ(d.phase(), DrawingPhase::kWaiting);
+  for (int i = 0; i < 30; ++i) run.feed(d, p.points[0] - Vector2d(0.01, 0));  // behind the line
+  EXPECT_EQ(d.phase(), DrawingPhase::kWaiting);
+  run.feed(d, p.points[0] + Vector2d(0.004, 0), /*down=*/false);  // pen up: does not count
+  EXPECT_EQ(d.phase(), DrawingPhase::kWaiting);
+  const double v = 0.10 / 60.0;
+  int64_t start_expected = 0;
+  for (double s = 0; s <= p.length_m(); s += v) {
+    run.feed(d, point_at(p, s));
+    if (start_expected == 0 && d.phase() == DrawingPhase::kRunning) start_expected = run.t;
+  }
+  EXPECT_EQ(run.started, start_expected);
+  EXPECT_EQ(d.phase(), DrawingPhase::kRunning);  // back at the line but still moving
+  const int64_t arrival = run.t;
+  for (int i = 0; i < 20; ++i) run.feed(d, p.points.back());  // 0.33 s still: not yet
+  EXPECT_EQ(d.phase(), DrawingPhase::kRunning);
+  for (int i = 0; i < 20; ++i) run.feed(d, p.points.back());
+  ASSERT_EQ(d.phase(), DrawingPhase::kFinished);
+  EXPECT_EQ(d.end_ns(), arrival + kFrame);
+  EXPECT_NEAR(d.completion_s(), 0.8 / 0.10, 0.1);
+}
+
+TEST(DrawingDetector, APauseNearTheStartDoesNotEndTheTrial) {
+  const Path p = square_path();
+  DrawingTrialDetector d(p);
+  DrawRun run;
+  for (double s = 0; s < 0.02; s += 0.001) run.feed(d, point_at(p, s));
+  ASSERT_EQ(d.phase(), DrawingPhase::kRunning);
+  for (int i = 0; i < 120; ++i) run.feed(d, point_at(p, 0.01));  // 2 s still, 1 cm from start
+  EXPECT_EQ(d.phase(), DrawingPhase::kRunning);
+  EXPECT_LT(d.coverage(), 0.1);
+}
+
+TEST(Reaching, DwellCountdownResetsOnLeavingAndAdvancesAfterTwoSeconds) {
+  const Layout layout =
+      parse_layout("target,x,y,depth_m\n1,0,0,0.05\n2,0.1,0,0\n3,-0.1,0.1,0.2\n", "three.csv");
+  ReachingRound round(layout);
+  int64_t t = 0;
+  round.start(t);
+  EXPECT_EQ(round.active_target(), 1);
+  const Vector3d top1 = layout.targets[0].centre_m();
+  EXPECT_EQ(round.update(t += kFrame, top1 + Vector3d(0, 0, 0.011)), ReachingEvent::kNone);
+  EXPECT_EQ(round.update(t += kFrame, top1 + Vector3d(0, 0, 0.009)), ReachingEvent::kEntered);
+  for (int i = 0; i < 60; ++i) EXPECT_EQ(round.update(t += kFrame, top1), ReachingEvent::kNone);
+  EXPECT_NEAR(round.dwell_remaining_s(), 1.0, 0.001);
+  EXPECT_EQ(round.update(t += kFrame, top1 + Vector3d(0.02, 0, 0)), ReachingEvent::kLeft);
+  EXPECT_DOUBLE_EQ(round.dwell_remaining_s(), 2.0);  // reset
+  EXPECT_EQ(round.update(t += kFrame, top1), ReachingEvent::kEntered);
+  ReachingEvent e = ReachingEvent::kNone;
+  int frames = 0;
+  while (e == ReachingEvent::kNone) e = round.update(t += kFrame, top1), ++frames;
+  EXPECT_EQ(e, ReachingEvent::kAcquired);
+  EXPECT_EQ(frames, 120);  // 2 s at 60 Hz
+  EXPECT_EQ(round.active_target(), 2);
+  for (size_t k = 1; k < 3; ++k) {
+    e = ReachingEvent::kNone;
+    while (e == ReachingEvent::kNone || e == ReachingEvent::kEntered)
+      e = round.update(t += kFrame, layout.targets[k].centre_m());
+  }
+  EXPECT_EQ(e, ReachingEvent::kFinished);
+  EXPECT_TRUE(round.finished());
+  EXPECT_EQ(round.active_target(), 0);
+}
+
+TEST(Calibration, RecoversARigidTransformAndReportsTheResidual) {
+  Eigen::Isometry3d truth = Eigen::Isometry3d::Identity();
+  truth.rotate(Eigen::AngleAxisd(0.3, Eigen::Vector3d(0.2, 1.0, 0.1).normalized()));
+  truth.pretranslate(Eigen::Vector3d(0.5, -1.2, 0.8));
+  std::vector<CalibrationPoint> pts;
+  const double xs[] = {-0.3, 0.3, 0.3, -0.3, 0.0};
+  const double ys[] = {-0.2, -0.2, 0.2, 0.2, 0.0};
+  for (int i = 0; i < 5; ++i) {
+    CalibrationPoint p;
+    p.screen_m = {xs[i], ys[i]};
+    const double noise = (i % 2 ? 1 : -1) * 0.0005;
+    p.mocap_m = truth.inverse() * Vector3d(xs[i] + noise, ys[i], 0.0);
+    pts.push_back(p);
+  }
+  const Calibration cal = fit_calibration(pts);
+  EXPECT_EQ(cal.points, 5u);
+  EXPECT_GT(cal.rms_residual_m, 0.0);
+  EXPECT_LT(cal.rms_residual_m, 0.001);
+  const Vector3d probe = truth.inverse() * Vector3d(0.1, 0.05, 0.02);
+  EXPECT_NEAR((cal.apply(probe) - Vector3d(0.1, 0.05, 0.02)).norm(), 0.0, 0.001);
+}
+
+TEST(Calibration, RefusesTooFewCollinearOrInconsistentPoints) {
+  auto point = [](double x, double y, double dz = 0) {
+    CalibrationPoint p;
+    p.screen_m = {x, y};
+    p.mocap_m = {x, y, dz};
+    return p;
+  };
+  EXPECT_THROW(fit_calibration({point(0, 0), point(0.3, 0), point(0, 0.3)}), CalibrationError);
+  try {
+    fit_calibration({point(0, 0), point(0.1, 0.001), point(0.2, 0), point(0.3, 0.001)});
+    FAIL();
+  } catch (const CalibrationError& e) {
+    EXPECT_NE(std::string(e.what()).find("collinear"), std::string::npos);
+  }
+  try {  // one point touched 2 cm off: the fit cannot explain it
+    fit_calibration({point(-0.3, -0.2), point(0.3, -0.2), point(0.3, 0.2), point(-0.3, 0.2, 0.02)});
+    FAIL();
+  } catch (const CalibrationError& e) {
+    EXPECT_NE(std::string(e.what()).find("RMS residual"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Session, DrawingTrialLifecycleAndRejectedCommands) {
+  SessionConfig cfg;
+  cfg.paths_dir = ceac::test::source("experiment/paths");
+  TaskSession s(cfg);
+  EXPECT_EQ(s.handle({1, "start", "t1", "", "", "", true}, 0).event, "rejected");
+  EXPECT_EQ(s.handle({2, "load", "t1", "drawing", "nope", "SLOW", true}, 0).event, "rejected");
+  EXPECT_EQ(s.handle({3, "load", "t1", "juggling", "square", "SLOW", true}, 0).event, "rejected");
+  const Status loaded = s.handle({4, "load", "t1", "drawing", "square", "SLOW", true}, 0);
+  EXPECT_EQ(loaded.event, "loaded");
+  EXPECT_EQ(loaded.phase, Phase::kLoaded);
+  EXPECT_EQ(s.handle({5, "start", "t1", "", "", "", true}, 0).phase, Phase::kWaiting);
+  const Path& p = *s.path();
+  int64_t t = 0;
+  std::vector<std::string> events;
+  auto feed = [&](const Vector3d& pen) {
+    for (const auto& st : s.update({t += kFrame, pen, true}))
+      if (!st.event.empty()) events.push_back(st.event);
+  };
+  for (double a = 0; a <= p.length_m(); a += 0.002) {
+    const Vector2d xy = point_at(p, a);
+    feed({xy.x(), xy.y(), a > 0.3 && a < 0.4 ? 0.01 : 0.0});  // a pen lift on the way
+  }
+  EXPECT_TRUE(s.background_green());
+  EXPECT_EQ(s.strokes().size(), 2u);
+  feed({0.0, 0.0, 0.0});  // centre of the square: 15 cm off the path
+  EXPECT_FALSE(s.background_green());
+  for (int i = 0; i < 60; ++i) feed({p.points.back().x(), p.points.back().y(), 0.0});
+  EXPECT_EQ(events, (std::vector<std::string>{"started", "finished"}));
+  EXPECT_EQ(s.phase(), Phase::kFinished);
+  EXPECT_GT(s.status().elapsed_s, 1.0);
+  EXPECT_EQ(s.handle({6, "abort", "t1", "", "", "", true}, t).event, "rejected");
+}

@@ -1,0 +1,243 @@
+// The real ceac-task executable over DDS with a simulated pen: commands and mocap frames from
+// this process, the TaskState sequence, heartbeat, headless video / PNG and latency report checked.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+#include "dds/endpoint.hpp"
+#include "support.hpp"
+#include "tasks/geometry.hpp"
+#include "tasks/reaching.hpp"
+#include "util/clock.hpp"
+
+namespace cdds = ceac::dds;
+namespace msg = ceac::msg;
+using namespace std::chrono_literals;
+
+namespace {
+template <typename Pred>
+bool wait_for(Pred pred, std::chrono::milliseconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(5ms);
+  }
+  return pred();
+}
+
+class TaskServer {
+ public:
+  TaskServer(const std::string& config, const std::string& out, const std::string& latency,
+             int domain) {
+    pid_ = fork();
+    if (pid_ == 0) {
+      const std::string exe = ceac::test::bin("ceac-task"), d = std::to_string(domain);
+      execl(exe.c_str(), exe.c_str(), "--config", config.c_str(), "--domain", d.c_str(),
+            "--headless", "--output", out.c_str(), "--latency-report", latency.c_str(),
+            "--log-level", "warn", static_cast<char*>(nullptr));
+      _exit(127);
+    }
+  }
+  /// SIGTERM and wait; the exit code.
+  int stop() {
+    if (pid_ <= 0) return -1;
+    kill(pid_, SIGTERM);
+    int status = 0;
+    waitpid(pid_, &status, 0);
+    pid_ = -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  }
+  ~TaskServer() {
+    if (pid_ > 0) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+  }
+
+ private:
+  pid_t pid_ = -1;
+};
+
+struct States {
+  std::mutex mutex;
+  std::vector<msg::TaskState> all;
+  std::vector<std::string> events(const std::string& trial) {
+    std::lock_guard<std::mutex> lock(mutex);
+    std::vector<std::string> e;
+    for (const auto& s : all)
+      if (s.trial_id() == trial && !s.event().empty()) e.push_back(s.event());
+    return e;
+  }
+  bool has(const std::string& trial, const std::string& event, uint64_t request = 0) {
+    std::lock_guard<std::mutex> lock(mutex);
+    for (const auto& s : all)
+      if (s.trial_id() == trial && s.event() == event &&
+          (request == 0 || s.request_id() == request))
+        return true;
+    return false;
+  }
+  template <typename Pred>
+  bool any(Pred pred) {
+    std::lock_guard<std::mutex> lock(mutex);
+    for (const auto& s : all)
+      if (pred(s)) return true;
+    return false;
+  }
+};
+}  // namespace
+
+TEST(TaskService, DrawingAndReachingTrialsOverDds) {
+  ceac::test::TempDir dir;
+  const std::string out = dir.file("out");
+  // A small square (0.1 m) keeps the simulated drawing short; a short dwell keeps reaching short.
+  ceac::test::write_file(dir.file("small_square.csv"),
+                         "x,y\n0,-0.05\n0.05,-0.05\n0.05,0.05\n-0.05,0.05\n-0.05,-0.05\n0,-0.05\n");
+  ceac::test::write_file(
+      dir.file("task.yaml"),
+      "paths_dir: " + dir.path().string() +
+          "\nlayouts_dir: " + ceac::test::source("experiment/layouts") +
+          "\nreaching:\n  dwell_s: 0.2\ndisplay:\n  width_px: 320\n  height_px: 240\n"
+          "  px_per_m: 500\nheartbeat_period_s: 0.2\n");
+
+  cdds::ParticipantOptions options;
+  options.domain_id = ceac::test::test_domain(40);
+  options.name = "test-runner";
+  cdds::Participant participant(options);
+  cdds::Writer<cdds::MocapFrameTopic> frames(participant);
+  cdds::Writer<cdds::TaskCommandTopic> commands(participant);
+  States states;
+  cdds::Reader<cdds::TaskStateTopic> state_in(
+      participant, [&](const msg::TaskState& s, const cdds::fdds::SampleInfo&) {
+        std::lock_guard<std::mutex> lock(states.mutex);
+        states.all.push_back(s);
+      });
+  std::atomic<int> beats{0};
+  cdds::Reader<cdds::HeartbeatTopic> health_in(
+      participant, [&](const msg::Heartbeat& h, const cdds::fdds::SampleInfo&) {
+        if (h.service() == "ceac-task") ++beats;
+      });
+
+  TaskServer server(dir.file("task.yaml"), out, dir.file("latency.json"), options.domain_id);
+  ASSERT_TRUE(wait_for(
+      [&] { return commands.matched() > 0 && state_in.matched() > 0 && frames.matched() > 0; },
+      15s))
+      << "ceac-task did not come up on domain " << options.domain_id;
+  ASSERT_TRUE(wait_for([&] { return beats.load() > 0; }, 5s)) << "no heartbeat from ceac-task";
+
+  uint64_t request = 0;
+  auto command = [&](const std::string& action, const std::string& trial, const std::string& task,
+                     const std::string& path) {
+    msg::TaskCommand c;
+    c.request_id(++request);
+    c.action(action);
+    c.trial_id(trial);
+    c.task(task);
+    c.path(path);
+    c.speed(task == "drawing" ? "MEDIUM" : "");
+    c.zone_feedback(true);
+    commands.write(c);
+    return request;
+  };
+  int64_t t_ns = ceac::util::wall_ns();
+  uint64_t frame_no = 0;
+  auto pen = [&](double x, double y, double z) {
+    msg::MocapFrame f;
+    f.source_id("sim");
+    f.frame(++frame_no);
+    t_ns += 16'666'667;  // 60 Hz sample clock, sent faster than real time
+    f.sample_time_ns(t_ns);
+    f.publish_time_ns(ceac::util::wall_ns());
+    f.pen_m({x, y, z});
+    f.pen_valid(true);
+    frames.write(f);
+    std::this_thread::sleep_for(3ms);
+  };
+
+  // --- drawing ---
+  const uint64_t load = command("load", "d1", "drawing", "small_square");
+  ASSERT_TRUE(wait_for([&] { return states.has("d1", "loaded", load); }, 5s));
+  const uint64_t start = command("start", "d1", "", "");
+  ASSERT_TRUE(wait_for(
+      [&] {
+        return states.any([&](const msg::TaskState& s) {
+          return s.request_id() == start && s.phase() == msg::TASK_WAITING;
+        });
+      },
+      5s));
+  const ceac::tasks::Path square =
+      ceac::tasks::parse_path(ceac::test::read_file(dir.file("small_square.csv")), "sq.csv");
+  for (int i = 0; i < 10; ++i) pen(0.0, -0.05, 0.0);  // resting on the start
+  for (double a = 0; a <= square.length_m(); a += 0.002) {
+    const Eigen::Vector2d xy = ceac::tasks::point_at(square, a);
+    // An excursion 3 cm outside the zone half-way round (on the top edge, y = 0.05).
+    const double off_y = (a > 0.19 && a < 0.21) ? 0.03 : 0.0;
+    pen(xy.x(), xy.y() + off_y, 0.0);
+  }
+  for (int i = 0; i < 60; ++i) pen(0.0, -0.05, 0.0);  // back at the line, still for 1 s
+  ASSERT_TRUE(wait_for([&] { return states.has("d1", "finished"); }, 5s))
+      << "no finished state; events seen: " << testing::PrintToString(states.events("d1"));
+  EXPECT_EQ(states.events("d1"), (std::vector<std::string>{"loaded", "started", "finished"}));
+  EXPECT_TRUE(states.any([](const msg::TaskState& s) {
+    return s.trial_id() == "d1" && s.phase() == msg::TASK_RUNNING && s.in_zone() &&
+           s.distance_to_path_m() < 0.01 && s.pen_down();
+  }));
+  EXPECT_TRUE(states.any([](const msg::TaskState& s) {
+    return s.trial_id() == "d1" && s.phase() == msg::TASK_RUNNING && !s.in_zone() &&
+           s.distance_to_path_m() > 0.02;
+  }));
+  EXPECT_TRUE(states.any([](const msg::TaskState& s) {
+    // 0.4 m at 2 mm per 60 Hz sample: ~3.3 s of sample time.
+    return s.trial_id() == "d1" && s.event() == "finished" && s.phase() == msg::TASK_FINISHED &&
+           s.elapsed_s() > 3.0 && s.elapsed_s() < 3.6;
+  }));
+
+  // --- reaching: nine targets, dwell 0.2 s each ---
+  const uint64_t rload = command("load", "r1", "reaching", "reaching_main");
+  ASSERT_TRUE(wait_for([&] { return states.has("r1", "loaded", rload); }, 5s));
+  command("start", "r1", "", "");
+  ASSERT_TRUE(wait_for([&] { return states.has("r1", "started"); }, 5s));
+  EXPECT_TRUE(states.any([](const msg::TaskState& s) {
+    return s.trial_id() == "r1" && s.event() == "started" && s.active_target() == 1;
+  }));
+  const auto layout =
+      ceac::tasks::load_layout(ceac::test::source("experiment/layouts/reaching_main.csv"));
+  for (const auto& target : layout.targets) {
+    const Eigen::Vector3d c = target.centre_m();
+    for (int i = 0; i < 20; ++i) pen(c.x() + 0.003, c.y(), c.z());  // 0.33 s inside the sphere
+    pen(c.x(), c.y(), c.z() + 0.05);                                // lift away
+  }
+  ASSERT_TRUE(wait_for([&] { return states.has("r1", "finished"); }, 5s))
+      << testing::PrintToString(states.events("r1"));
+  std::vector<std::string> expected{"loaded", "started"};
+  for (int i = 0; i < 9; ++i) expected.push_back("target_acquired");
+  expected.push_back("finished");
+  EXPECT_EQ(states.events("r1"), expected);
+  EXPECT_TRUE(states.any([](const msg::TaskState& s) {
+    return s.trial_id() == "r1" && s.active_target() == 5 && s.dwell_remaining_s() > 0 &&
+           s.dwell_remaining_s() < 0.2;
+  }));
+
+  // --- abort, and a rejected command ---
+  command("load", "d2", "drawing", "small_square");
+  command("start", "d2", "", "");
+  const uint64_t abort = command("abort", "d2", "", "");
+  ASSERT_TRUE(wait_for([&] { return states.has("d2", "aborted", abort); }, 5s));
+  const uint64_t bad = command("load", "d3", "drawing", "no_such_path");
+  ASSERT_TRUE(wait_for(
+      [&] { return states.has("", "rejected", bad) || states.has("d2", "rejected", bad); }, 5s));
+
+  EXPECT_EQ(server.stop(), 0);
+  EXPECT_GT(std::filesystem::file_size(out + "/d1.avi"), 1000u);
+  EXPECT_TRUE(std::filesystem::exists(out + "/d1_finished.png"));
+  EXPECT_TRUE(std::filesystem::exists(out + "/r1_target_9.png"));
+  const std::string report = ceac::test::read_file(dir.file("latency.json"));
+  EXPECT_NE(report.find("\"receive_to_frame_ms\""), std::string::npos) << report;
+  EXPECT_EQ(report.find("\"count\": 0,"), std::string::npos) << report;
+}

@@ -1,0 +1,135 @@
+// The controller node's guards: stale / invalid input stops at once, resume re-seeds, dt guard,
+// actuator clamp, soft ROM limits.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "control/control_loop.hpp"
+
+using namespace ceac::control;
+
+namespace {
+LoopInput sample(uint64_t seq, double phi, double t, bool valid = true, double flexion = 90.0) {
+  LoopInput in;
+  in.sample = TrunkSample{seq, phi, t, valid};
+  in.elbow_flexion_deg = flexion;
+  return in;
+}
+LoopInput nothing(bool stale, double flexion = 90.0) {
+  LoopInput in;
+  in.input_stale = stale;
+  in.elbow_flexion_deg = flexion;
+  return in;
+}
+// Drives the loop to a moving state: upright, then a lean.
+void lean(ControlLoop& loop, double& t, double phi = 15.0) {
+  loop.step(sample(0, 0.0, t));
+  for (int i = 1; i <= 5; ++i) loop.step(sample(i, phi, t += 0.01));
+}
+}  // namespace
+
+TEST(ControlLoop, NoSampleYetMeansNoMotion) {
+  ControlLoop loop(TrunkController{});
+  auto d = loop.step(nothing(false));
+  EXPECT_EQ(d.status, LoopStatus::kNoInput);
+  EXPECT_EQ(d.command_deg_s, 0.0);
+}
+
+TEST(ControlLoop, RunsAndHoldsTheCommandBetweenSamples) {
+  ControlLoop loop(TrunkController{});
+  double t = 0;
+  lean(loop, t);
+  auto d = loop.step(nothing(false));
+  EXPECT_EQ(d.status, LoopStatus::kRunning);
+  EXPECT_GT(d.command_deg_s, 0.0);
+}
+
+TEST(ControlLoop, StaleInputStopsAtOnceAndResumeReseedsWithoutJump) {
+  ControlLoop loop(TrunkController{});
+  double t = 0;
+  lean(loop, t);
+  auto d = loop.step(nothing(true));
+  EXPECT_EQ(d.status, LoopStatus::kNoInput);
+  EXPECT_EQ(d.command_deg_s, 0.0);
+  // The user leaned further meanwhile: resuming does not turn that into motion.
+  d = loop.step(sample(6, 30.0, t += 1.0));
+  EXPECT_TRUE(d.reseeded);
+  EXPECT_EQ(d.command_deg_s, 0.0);
+  EXPECT_EQ(d.status, LoopStatus::kRunning);
+  d = loop.step(sample(7, 40.0, t += 0.01));
+  EXPECT_GT(d.command_deg_s, 0.0);  // and it reacts to new motion again
+}
+
+TEST(ControlLoop, InvalidSampleStopsAtOnce) {
+  ControlLoop loop(TrunkController{});
+  double t = 0;
+  lean(loop, t);
+  for (auto bad : {sample(9, 15.0, t + 0.01, false), sample(9, NAN, t + 0.01), sample(9, 15.0, INFINITY)}) {
+    auto d = loop.step(bad);
+    EXPECT_EQ(d.status, LoopStatus::kInvalidInput);
+    EXPECT_EQ(d.command_deg_s, 0.0);
+  }
+  auto d = loop.step(sample(10, 20.0, t += 0.02));
+  EXPECT_TRUE(d.reseeded);
+  EXPECT_EQ(d.command_deg_s, 0.0);
+}
+
+TEST(ControlLoop, TimeGoingBackwardsOrLongGapsAreDropoutsNotHugeSteps) {
+  ControlLoop loop(TrunkController{});
+  double t = 10;
+  lean(loop, t);
+  auto d = loop.step(sample(6, 25.0, t - 5.0));  // source restarted its clock
+  EXPECT_TRUE(d.reseeded);
+  EXPECT_EQ(d.command_deg_s, 0.0);
+  d = loop.step(sample(7, 25.0, t + 100.0));  // 105 s gap
+  EXPECT_TRUE(d.reseeded);
+  EXPECT_EQ(d.command_deg_s, 0.0);
+}
+
+TEST(ControlLoop, CommandClampedToTheActuatorMaximum) {
+  LoopConfig cfg;
+  cfg.max_velocity_deg_s = 50.0;
+  ControlLoop loop(TrunkController{Parameters{0.0, 0.1, 30.0}}, cfg);
+  double t = 0;
+  loop.step(sample(0, 0.0, t));
+  auto d = loop.step(sample(1, 40.0, t += 0.01));
+  EXPECT_GT(d.law.omega_deg_s, 50.0);  // the law is not saturated ...
+  EXPECT_DOUBLE_EQ(d.command_deg_s, 50.0);  // ... the command is
+  d = loop.step(sample(2, -40.0, t += 0.01));
+  EXPECT_DOUBLE_EQ(d.command_deg_s, -50.0);
+}
+
+TEST(ControlLoop, SoftRomLimitsStopMotionIntoThemButAllowLeaving) {
+  LoopConfig cfg;
+  cfg.min_flexion_deg = 5.0;
+  cfg.max_flexion_deg = 135.0;
+  ControlLoop loop(TrunkController{}, cfg);
+  double t = 0;
+  loop.step(sample(0, 0.0, t, true, 5.0));
+  auto d = loop.step(sample(1, 15.0, t += 0.01, true, 4.0));  // extending at the extension limit
+  EXPECT_EQ(d.command_deg_s, 0.0);
+  EXPECT_TRUE(d.at_soft_limit);
+  ControlLoop loop2(TrunkController{}, cfg);
+  loop2.step(sample(0, 0.0, 0.0, true, 136.0));
+  d = loop2.step(sample(1, 15.0, 0.01, true, 136.0));  // extending away from the flexion limit
+  EXPECT_GT(d.command_deg_s, 0.0);
+  EXPECT_FALSE(d.at_soft_limit);
+  d = loop2.step(sample(2, -15.0, 0.02, true, 136.0));  // flexing into it
+  EXPECT_EQ(d.command_deg_s, 0.0);
+}
+
+TEST(ControlLoop, ElbowFaultStopsAndLockedModeHolds) {
+  ControlLoop loop(TrunkController{});
+  double t = 0;
+  lean(loop, t);
+  LoopInput in = nothing(false);
+  in.elbow_ok = false;
+  auto d = loop.step(in);
+  EXPECT_EQ(d.status, LoopStatus::kElbowFault);
+  EXPECT_EQ(d.command_deg_s, 0.0);
+  ControlLoop locked(TrunkController{Parameters{}, Mode::kLocked});
+  locked.step(sample(0, 0.0, 0.0));
+  d = locked.step(sample(1, 30.0, 0.01));
+  EXPECT_EQ(d.status, LoopStatus::kLocked);
+  EXPECT_EQ(d.command_deg_s, 0.0);
+}

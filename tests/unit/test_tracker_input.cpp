@@ -1,0 +1,109 @@
+// Tracker input: the lab's row format, validation by kind, simulated profiles; the E-TWO model.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "elbow/sim_elbow.hpp"
+#include "kinematics/trunk_angle.hpp"
+#include "tracker/pose.hpp"
+#include "tracker/sources.hpp"
+
+using namespace ceac::hw;
+
+TEST(PoseRow, ParsesTheLabLayout) {
+  auto p = parse_pose_row("17,12.5,0.1,1.4,-0.2,0.9998,-0.0175,0,0");
+  ASSERT_TRUE(p);
+  EXPECT_EQ(p->index, 17u);
+  EXPECT_DOUBLE_EQ(p->device_time_s, 12.5);
+  EXPECT_DOUBLE_EQ(p->position_m[2], -0.2);
+  EXPECT_DOUBLE_EQ(p->q_wxyz[1], -0.0175);
+  EXPECT_FALSE(parse_pose_row("1,2,3"));
+  EXPECT_FALSE(parse_pose_row("a,b,c,d,e,f,g,h,i"));
+  EXPECT_FALSE(parse_pose_row("1,2,3,4,5,6,7,8,9,10"));
+  EXPECT_FALSE(parse_pose_row(std::string(600, '1')));
+  auto rows = split_rows("1,2\r\n\n3,4\n");
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0], "1,2");
+}
+
+TEST(PoseValidator, RejectsEachKind) {
+  PoseValidator v;
+  auto good = *parse_pose_row("0,1.0,0,1.4,0,1,0,0,0");
+  EXPECT_FALSE(v.check(good));
+  auto nan = *parse_pose_row("1,1.01,nan,1.4,0,1,0,0,0");
+  EXPECT_EQ(v.check(nan), Rejection::kNonFinite);
+  auto degenerate = *parse_pose_row("1,1.02,0,1.4,0,0,0,0,0");
+  EXPECT_EQ(v.check(degenerate), Rejection::kDegenerateQuaternion);
+  auto back = *parse_pose_row("1,0.5,0,1.4,0,1,0,0,0");
+  EXPECT_EQ(v.check(back), Rejection::kTimeBackwards);
+  auto jump = *parse_pose_row("1,1.03,2.0,1.4,0,1,0,0,0");
+  EXPECT_EQ(v.check(jump), Rejection::kJump);
+  // A relocalisation: the next consistent sample is accepted (the consumer re-seeds).
+  auto after = *parse_pose_row("1,1.04,2.01,1.4,0,1,0,0,0");
+  EXPECT_FALSE(v.check(after));
+  auto turn = *parse_pose_row("1,1.05,2.01,1.4,0,0.7071,0.7071,0,0");  // 90 deg in one sample
+  EXPECT_EQ(v.check(turn), Rejection::kJump);
+  auto slightly = *parse_pose_row("1,1.06,2.01,1.4,0,0.7142,0.7142,0,0");  // |q| = 1.01
+  EXPECT_FALSE(v.check(slightly));
+  EXPECT_NEAR(std::hypot(slightly.q_wxyz[0], slightly.q_wxyz[1]), 1.0, 1e-12);  // normalised
+}
+
+TEST(SimSource, ProfilesAndPosesGiveTheIntendedFlexion) {
+  SimProfile p;
+  p.kind = "step";
+  p.sway_deg = 0.0;
+  p.start_s = 1.0;
+  p.amplitude_deg = 12.0;
+  p.period_s = 0.0;
+  EXPECT_DOUBLE_EQ(sim_profile_deg(p, 0.5), 0.0);
+  EXPECT_DOUBLE_EQ(sim_profile_deg(p, 1.5), 12.0);
+  p.kind = "ramp";
+  p.ramp_deg_s = 4.0;
+  EXPECT_DOUBLE_EQ(sim_profile_deg(p, 2.0), 4.0);
+  EXPECT_DOUBLE_EQ(sim_profile_deg(p, 10.0), 12.0);
+  ceac::kinematics::TrunkAngleEstimator est;
+  auto upright = pose_for_flexion(0.0);
+  est.calibrate(Eigen::Quaterniond(upright.q_wxyz[0], upright.q_wxyz[1], upright.q_wxyz[2], upright.q_wxyz[3]));
+  auto bent = pose_for_flexion(23.0);
+  EXPECT_NEAR(*est.flexion_deg(Eigen::Quaterniond(bent.q_wxyz[0], bent.q_wxyz[1], bent.q_wxyz[2], bent.q_wxyz[3])),
+              23.0, 1e-9);
+  p.kind = "spiral";
+  EXPECT_THROW(make_sim_source(p), std::invalid_argument);
+}
+
+TEST(EtwoModel, LagSaturationAndHardStops) {
+  EtwoModelParams params;
+  params.position_noise_deg = 0.0;
+  params.initial_flexion_deg = 90.0;
+  EtwoModel m(params);
+  m.step(0.05, 30.0);  // one time constant: 63 % of the command
+  EXPECT_NEAR(m.extension_velocity_deg_s(), 30.0 * (1 - std::exp(-1.0)), 1e-9);
+  for (int i = 0; i < 200; ++i) m.step(0.005, -500.0);  // flexing against gravity: capped at 50
+  EXPECT_NEAR(m.extension_velocity_deg_s(), -50.0, 1e-6);
+  for (int i = 0; i < 2000; ++i) m.step(0.005, -50.0);
+  EXPECT_DOUBLE_EQ(m.flexion_deg(), params.hard_max_flexion_deg);  // hard stop
+  for (int i = 0; i < 4000; ++i) m.step(0.005, 60.0);
+  EXPECT_DOUBLE_EQ(m.flexion_deg(), params.hard_min_flexion_deg);
+}
+
+TEST(SimElbow, FollowsCommandsThroughTheInterfaceAndStopsWhenDeactivated) {
+  int64_t now = 0;
+  EtwoModelParams params;
+  params.position_noise_deg = 0.0;
+  SimElbow elbow(params, [&] { return now; });
+  ASSERT_FALSE(elbow.configure());
+  EXPECT_FALSE(elbow.write(10.0));  // not active yet
+  ASSERT_FALSE(elbow.activate());
+  ASSERT_TRUE(elbow.write(20.0));
+  now += 1'000'000'000;
+  ElbowReading r;
+  ASSERT_TRUE(elbow.read(r));
+  EXPECT_NEAR(r.flexion_deg, 90.0 - 20.0 * (1.0 - 0.05), 0.2);  // 1 s at 20 deg/s, minus the lag
+  elbow.deactivate();
+  const double at_stop = elbow.true_flexion_deg();
+  now += 1'000'000'000;
+  EXPECT_NEAR(elbow.true_flexion_deg(), at_stop, 1.1);  // only the lag's coast remains
+  elbow.inject_fault(true);
+  EXPECT_FALSE(elbow.read(r));
+  EXPECT_TRUE(r.fault);
+}
