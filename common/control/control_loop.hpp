@@ -56,6 +56,9 @@ class ControlLoop {
   const LoopConfig& config() const { return config_; }
   /// Recalibrates on the next valid sample (operator request).
   void recalibrate() { controller_.reset(); }
+  /// Treats the next sample as a resume after a dropout (e.g. the motor was stopped by the
+  /// watchdog): re-seeds the law so that nothing jumps.
+  void force_reseed() { need_reseed_ = true; }
 
  private:
   double limit(double omega, double flexion_deg, bool* at_limit) const;

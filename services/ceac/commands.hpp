@@ -12,6 +12,8 @@ using Run = std::function<int()>;
 void add_replay_command(CLI::App& app, Run& run);
 /// `monitor`: topic rates / jitter / latency / deadlines and service heartbeats.
 void add_monitor_command(CLI::App& app, Run& run);
+/// `launch`: a deployment's services from one YAML file.
+void add_launch_command(CLI::App& app, Run& run);
 /// `analyze` (one trial's metrics as JSON) and `stats` (Welch t-tests over a metrics CSV).
 void add_analyze_command(CLI::App& app, Run& run);
 void add_stats_command(CLI::App& app, Run& run);

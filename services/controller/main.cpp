@@ -203,6 +203,7 @@ int run(int argc, char** argv) {
       command_out.write(stop);
       health.add_counter("watchdog_trips");
       health.set_status(msg::SERVICE_FAULT, "watchdog: control loop stalled, motor stopped");
+      // Cleared by the loop itself when it runs again (it re-seeds: no jump on resume).
       spdlog::get("ceac-controller")->critical("watchdog: loop stalled > {} s, motor stopped", cfg.watchdog_s);
     }
   });
@@ -247,6 +248,12 @@ int run(int argc, char** argv) {
     if (g_stall_request.exchange(false)) std::this_thread::sleep_for(std::chrono::duration<double>(cfg.watchdog_s * 5));
     const int64_t now_mono = util::monotonic_ns();
     last_iteration_mono = now_mono;
+    if (watchdog_tripped.exchange(false)) {
+      // The loop runs again after a stall: resume as after an input dropout (re-seed, no jump).
+      loop.force_reseed();
+      previous_status = control::LoopStatus::kElbowFault;  // forces a fresh status report below
+      log->warn("loop running again after a watchdog stop; control re-seeded");
+    }
     loop_stats.tick(now_mono);
     ++iteration;
 
@@ -293,7 +300,7 @@ int run(int argc, char** argv) {
       }
     }
     // write
-    const double command = watchdog_tripped ? 0.0 : d.command_deg_s;
+    const double command = d.command_deg_s;
     if (!elbow->write(command)) ++writes_failed;
     hw_lock.unlock();
     const int64_t applied_ns = util::wall_ns();
@@ -310,7 +317,7 @@ int run(int argc, char** argv) {
     cmd.input_sample_time_ns(input_sample_time_ns);
     cmd.input_sequence_number(input_sequence);
     cmd.extension_velocity_deg_s(command);
-    cmd.enabled(d.status == control::LoopStatus::kRunning && !watchdog_tripped);
+    cmd.enabled(d.status == control::LoopStatus::kRunning);
     command_out.write(cmd);
 
     msg::ElbowState es;
@@ -347,7 +354,7 @@ int run(int argc, char** argv) {
     st.parameters_message(last_param_message);
     state_out.write(st);
 
-    if (d.status != previous_status && !watchdog_tripped) {
+    if (d.status != previous_status) {
       health.set_status(d.status == control::LoopStatus::kRunning ? msg::SERVICE_OK : msg::SERVICE_DEGRADED,
                         d.status == control::LoopStatus::kRunning ? "control running" : d.detail);
     }

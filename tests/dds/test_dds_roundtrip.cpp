@@ -8,6 +8,7 @@
 
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include "support.hpp"
 
 namespace cdds = ceac::dds;
@@ -106,4 +107,65 @@ TEST(DdsParticipant, BadDomainOrProfileIsAClearError) {
   o = options("bad");
   o.profiles_file = "/nonexistent/profiles.xml";
   EXPECT_THROW(cdds::Participant{o}, cdds::DdsError);
+}
+
+namespace {
+template <typename TopicT>
+void expect_profile_matches_table(cdds::Participant& p) {
+  namespace f = cdds::fdds;
+  f::DataWriterQos w;
+  ASSERT_EQ(p.publisher()->get_datawriter_qos_from_profile(TopicT::name, w), ceac::dds::ReturnCode_t::RETCODE_OK)
+      << TopicT::name;
+  const auto& t = TopicT::qos;
+  EXPECT_EQ(w.reliability().kind == f::RELIABLE_RELIABILITY_QOS, t.reliable) << TopicT::name;
+  EXPECT_EQ(w.durability().kind == f::TRANSIENT_LOCAL_DURABILITY_QOS, t.transient_local) << TopicT::name;
+  if (t.history_depth == 0) {
+    EXPECT_EQ(w.history().kind, f::KEEP_ALL_HISTORY_QOS) << TopicT::name;
+  } else {
+    EXPECT_EQ(w.history().depth, t.history_depth) << TopicT::name;
+  }
+  if (t.deadline_s > 0) {
+    EXPECT_NEAR(w.deadline().period.seconds + w.deadline().period.nanosec * 1e-9, t.deadline_s, 1e-9)
+        << TopicT::name;
+  } else {
+    EXPECT_EQ(w.deadline().period, eprosima::fastrtps::c_TimeInfinite) << TopicT::name;
+  }
+  f::DataReaderQos r;
+  ASSERT_EQ(p.subscriber()->get_datareader_qos_from_profile(TopicT::name, r), ceac::dds::ReturnCode_t::RETCODE_OK);
+  EXPECT_EQ(r.reliability().kind, w.reliability().kind) << TopicT::name;
+}
+}  // namespace
+
+TEST(DdsProfiles, ShippedProfilesParseAndTheirTopicQosIsTheTable) {
+  auto* factory = cdds::fdds::DomainParticipantFactory::get_instance();
+  for (const char* file : {"deploy/profiles/laptop.xml", "deploy/profiles/pi.xml", "deploy/profiles/sim.xml"})
+    ASSERT_EQ(factory->load_XML_profiles_file(ceac::test::source(file)), ceac::dds::ReturnCode_t::RETCODE_OK)
+        << file;
+  cdds::ParticipantOptions o = options("from-profile");
+  o.profile = "ceac_sim";
+  cdds::Participant from_xml(o);
+  expect_profile_matches_table<cdds::TrackerPoseTopic>(from_xml);
+  expect_profile_matches_table<cdds::TrunkAngleTopic>(from_xml);
+  expect_profile_matches_table<cdds::TrackerCommandTopic>(from_xml);
+  expect_profile_matches_table<cdds::ElbowCommandTopic>(from_xml);
+  expect_profile_matches_table<cdds::ElbowStateTopic>(from_xml);
+  expect_profile_matches_table<cdds::ControllerStateTopic>(from_xml);
+  expect_profile_matches_table<cdds::ControllerParametersTopic>(from_xml);
+  expect_profile_matches_table<cdds::HeartbeatTopic>(from_xml);
+  expect_profile_matches_table<cdds::MocapFrameTopic>(from_xml);
+  expect_profile_matches_table<cdds::TaskCommandTopic>(from_xml);
+  expect_profile_matches_table<cdds::TaskStateTopic>(from_xml);
+  expect_profile_matches_table<cdds::SessionEventTopic>(from_xml);
+
+  // A participant from the sim profile talks to one with the built-in loopback set-up.
+  cdds::Participant built_in(options("built-in"));
+  std::atomic<int> received{0};
+  cdds::Reader<cdds::TaskStateTopic> reader(
+      built_in, [&](const msg::TaskState&, const cdds::fdds::SampleInfo&) { ++received; }, {}, "test/profile/state");
+  cdds::Writer<cdds::TaskStateTopic> writer(from_xml, {}, "test/profile/state");
+  ASSERT_TRUE(wait_for([&] { return writer.matched() > 0; }, 10s));
+  msg::TaskState s;
+  s.trial_id("t1");
+  for (int i = 0; i < 5; ++i) writer.write(s);
+  EXPECT_TRUE(wait_for([&] { return received.load() == 5; }, 5s));  // reliable: all of them
 }

@@ -148,4 +148,14 @@ TEST_F(LoopTest, StalledLoopTripsTheWatchdogWhichStopsTheMotor) {
     if (!c.enabled() && c.extension_velocity_deg_s() == 0.0) stop_seen = true;
   EXPECT_TRUE(stop_seen);
   EXPECT_NE(read_file(dir_.file("controller.log")).find("watchdog"), std::string::npos);
+  // Once the loop runs again, control resumes (re-seeded: the first command is 0).
+  commands.clear();
+  ASSERT_TRUE(eventually(
+      [&] {
+        for (const auto& c : commands.all())
+          if (c.enabled()) return true;
+        return false;
+      },
+      5s))
+      << logs();
 }

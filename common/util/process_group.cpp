@@ -1,0 +1,153 @@
+#include "util/process_group.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstring>
+#include <stdexcept>
+#include <thread>
+
+namespace ceac::util {
+
+ProcessGroup::~ProcessGroup() { stop_all(2.0); }
+
+void ProcessGroup::start(const ProcessSpec& spec) {
+  if (spec.command.empty()) throw std::runtime_error("process '" + spec.name + "' has no command");
+  if (spec.start_delay_s > 0)
+    std::this_thread::sleep_for(std::chrono::duration<double>(spec.start_delay_s));
+  int pipe_fd[2];
+  if (pipe2(pipe_fd, O_CLOEXEC) != 0) throw std::runtime_error("pipe: " + std::string(strerror(errno)));
+  const pid_t pid = fork();
+  if (pid < 0) throw std::runtime_error("fork: " + std::string(strerror(errno)));
+  if (pid == 0) {
+    setpgid(0, 0);  // its own group: a Ctrl-C in the terminal goes to us, we stop it in order
+    dup2(pipe_fd[1], 1);
+    dup2(pipe_fd[1], 2);
+    for (const auto& [k, v] : spec.env) setenv(k.c_str(), v.c_str(), 1);
+    std::vector<char*> argv;
+    std::vector<std::string> copy = spec.command;
+    for (auto& a : copy) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execvp(argv[0], argv.data());
+    fprintf(stderr, "cannot start '%s': %s\n", spec.command[0].c_str(), strerror(errno));
+    _exit(127);
+  }
+  close(pipe_fd[1]);
+  fcntl(pipe_fd[0], F_SETFL, O_NONBLOCK);
+  Child c;
+  c.spec = spec;
+  c.pid = pid;
+  c.out_fd = pipe_fd[0];
+  out_ << "[launch] started " << spec.name << " (pid " << pid << "):";
+  for (const auto& a : spec.command) out_ << " " << a;
+  out_ << std::endl;
+  children_.push_back(std::move(c));
+}
+
+void ProcessGroup::pump(Child& c) {
+  if (c.out_fd < 0) return;
+  char buffer[4096];
+  for (;;) {
+    const ssize_t n = read(c.out_fd, buffer, sizeof(buffer));
+    if (n > 0) {
+      c.partial.append(buffer, static_cast<size_t>(n));
+      size_t nl;
+      while ((nl = c.partial.find('\n')) != std::string::npos) {
+        out_ << "[" << c.spec.name << "] " << c.partial.substr(0, nl) << "\n";
+        c.partial.erase(0, nl + 1);
+      }
+      continue;
+    }
+    if (n == 0) {  // EOF: the child closed its output
+      if (!c.partial.empty()) out_ << "[" << c.spec.name << "] " << c.partial << "\n";
+      c.partial.clear();
+      close(c.out_fd);
+      c.out_fd = -1;
+    }
+    break;
+  }
+  out_.flush();
+}
+
+void ProcessGroup::reap() {
+  for (auto& c : children_) {
+    if (c.exited) continue;
+    int status = 0;
+    if (waitpid(c.pid, &status, WNOHANG) == c.pid) {
+      c.exited = true;
+      c.status = status;
+      pump(c);
+      if (WIFEXITED(status))
+        out_ << "[launch] " << c.spec.name << " exited with status " << WEXITSTATUS(status) << std::endl;
+      else if (WIFSIGNALED(status))
+        out_ << "[launch] " << c.spec.name << " killed by signal " << WTERMSIG(status) << std::endl;
+    }
+  }
+}
+
+std::string ProcessGroup::poll(int timeout_ms) {
+  std::vector<pollfd> fds;
+  std::vector<Child*> owners;
+  for (auto& c : children_)
+    if (c.out_fd >= 0) {
+      fds.push_back({c.out_fd, POLLIN, 0});
+      owners.push_back(&c);
+    }
+  if (!fds.empty()) {
+    if (::poll(fds.data(), fds.size(), timeout_ms) > 0)
+      for (size_t i = 0; i < fds.size(); ++i)
+        if (fds[i].revents) pump(*owners[i]);
+  } else {
+    std::this_thread::sleep_for(std::chrono::milliseconds(timeout_ms));
+  }
+  std::vector<bool> before;
+  for (const auto& c : children_) before.push_back(c.exited);
+  reap();
+  for (size_t i = 0; i < children_.size(); ++i)
+    if (!before[i] && children_[i].exited && children_[i].spec.required) return children_[i].spec.name;
+  return "";
+}
+
+size_t ProcessGroup::running() const {
+  size_t n = 0;
+  for (const auto& c : children_) n += c.exited ? 0 : 1;
+  return n;
+}
+
+bool ProcessGroup::stop_all(double timeout_s) {
+  bool clean = true;
+  for (auto it = children_.rbegin(); it != children_.rend(); ++it) {
+    if (it->exited) {
+      if (!WIFEXITED(it->status) || WEXITSTATUS(it->status) != 0) clean = false;
+      continue;
+    }
+    kill(it->pid, SIGTERM);
+  }
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  while (running() > 0 && std::chrono::steady_clock::now() < end) poll(20);
+  for (auto& c : children_) {
+    if (c.exited) continue;
+    out_ << "[launch] " << c.spec.name << " did not stop in " << timeout_s << " s: SIGKILL" << std::endl;
+    kill(c.pid, SIGKILL);
+    waitpid(c.pid, &c.status, 0);
+    c.exited = true;
+    clean = false;
+  }
+  for (auto& c : children_) {
+    pump(c);
+    if (c.out_fd >= 0) {
+      close(c.out_fd);
+      c.out_fd = -1;
+    }
+    if (!WIFEXITED(c.status) || WEXITSTATUS(c.status) != 0) clean = false;
+  }
+  children_.clear();
+  return clean;
+}
+
+}  // namespace ceac::util

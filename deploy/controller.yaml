@@ -1,0 +1,22 @@
+# ceac-controller configuration (docs/deployment.md, docs/control.md, docs/hardware.md).
+mode: ceac                    # ceac | ccc | locked
+law:
+  deadzone_deg: 2.0           # zeta
+  cutoff_hz: 0.1              # f_c (tau = 1 / (2 pi f_c) = 1.59 s)
+  gain_per_s: 3.0             # lambda
+limits:
+  max_velocity_deg_s: 50.0    # E-TWO: ~50 deg/s flexing against gravity
+  min_flexion_deg: 5.0        # soft ROM limits
+  max_flexion_deg: 135.0
+input:
+  deadline_s: 0.05            # trunk input older than this stops the elbow (~4 tracker periods at 90 Hz)
+  max_dt_s: 0.2               # a longer gap between samples is a dropout (re-seed)
+loop:
+  period_s: 0.005             # the loop also runs on every sample
+  watchdog_s: 0.1             # loop stalled longer than this: motor stopped, FAULT (latched)
+elbow:
+  backend: sim                # sim | roboclaw | pwm
+  sim:
+    initial_flexion_deg: 90.0
+    position_noise_deg: 0.1
+    motor_time_constant_s: 0.05

@@ -1,0 +1,27 @@
+# ceac-tracker configuration (docs/deployment.md). Command-line flags override these keys.
+source_id: vive-back          # key of the published samples
+source: udp                   # udp | csv | sim
+udp:
+  bind: 127.0.0.1             # 0.0.0.0 on the Pi to hear the lab's tracker PC
+  port: 5005
+csv:
+  path: deploy/data/trunk_demo.csv
+  speed: 1.0                  # timing factor (<= 0: as fast as possible)
+  loop: false
+sim:
+  profile: still              # still | step | ramp | sine
+  rate_hz: 90
+  sway_deg: 0.8
+  sway_hz: 0.25
+  start_s: 2.0
+  amplitude_deg: 10.0
+  ramp_deg_s: 5.0
+  period_s: 8.0
+  noise_deg: 0.05
+axes:                         # tracking universe (OpenVR standing universe)
+  up: [0, 1, 0]
+  forward: [0, 0, -1]
+validation:
+  max_jump_m: 0.15            # SLAM relocalisation guard
+  max_jump_deg: 30.0
+  quaternion_norm_tolerance: 0.05

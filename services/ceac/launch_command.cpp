@@ -1,0 +1,118 @@
+// ceac launch FILE: starts the services of a deployment from one YAML file, prefixes their logs,
+// and stops them all cleanly on Ctrl-C / SIGTERM (or after --duration). See docs/deployment.md.
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <thread>
+
+#include "commands.hpp"
+#include "util/config.hpp"
+#include "util/process_group.hpp"
+#include "util/signals.hpp"
+
+namespace ceac::cli {
+
+namespace {
+struct LaunchArgs {
+  std::string file;
+  int domain = -1;
+  double duration_s = 0.0;
+  bool dry_run = false;
+};
+
+/// Programs of the platform are taken from the directory of this `ceac` binary (build/bin).
+std::string resolve(const std::string& program) {
+  if (program.find('/') != std::string::npos) return program;
+  std::error_code ec;
+  const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const auto candidate = self.parent_path() / program;
+    if (std::filesystem::exists(candidate)) return candidate.string();
+  }
+  return program;  // on PATH
+}
+
+std::vector<util::ProcessSpec> load_launch_file(const std::string& path, int domain, double* stop_timeout_s) {
+  auto r = util::ConfigReader::from_file(path);
+  r.reject_unknown("", {"description", "env", "processes", "stop_timeout_s"});
+  *stop_timeout_s = r.get<double>("stop_timeout_s", 5.0, util::positive());
+  std::map<std::string, std::string> env;
+  if (auto e = r.node("env"); e && e.IsMap())
+    for (const auto& kv : e) env[kv.first.as<std::string>()] = kv.second.as<std::string>();
+  if (domain >= 0) env["CEAC_DDS_DOMAIN"] = std::to_string(domain);
+  const YAML::Node list = r.node("processes");
+  if (!list || !list.IsSequence() || list.size() == 0)
+    throw util::ConfigError(path + ": key 'processes' must be a non-empty list");
+  std::vector<util::ProcessSpec> specs;
+  for (size_t i = 0; i < list.size(); ++i) {
+    const std::string key = "processes[" + std::to_string(i) + "]";
+    util::ConfigReader p(list[i], path);
+    p.reject_unknown("", {"name", "command", "env", "required", "start_delay_s"});
+    util::ProcessSpec s;
+    s.name = p.get<std::string>("name", "");
+    if (s.name.empty()) throw util::ConfigError(path + ": " + key + ": missing 'name'");
+    try {
+      s.command = list[i]["command"].as<std::vector<std::string>>();
+    } catch (const YAML::Exception&) {
+      throw util::ConfigError(path + ": " + key + ".command: must be a list of strings");
+    }
+    if (s.command.empty()) throw util::ConfigError(path + ": " + key + ".command: empty");
+    s.command[0] = resolve(s.command[0]);
+    s.env = env;
+    if (auto e = list[i]["env"]; e && e.IsMap())
+      for (const auto& kv : e) s.env[kv.first.as<std::string>()] = kv.second.as<std::string>();
+    s.required = p.get<bool>("required", true);
+    s.start_delay_s = p.get<double>("start_delay_s", 0.0, util::non_negative());
+    specs.push_back(std::move(s));
+  }
+  return specs;
+}
+}  // namespace
+
+void add_launch_command(CLI::App& app, Run& run) {
+  auto args = std::make_shared<LaunchArgs>();
+  CLI::App* cmd = app.add_subcommand("launch", "Start a deployment's services from one YAML file (deploy/sim.yaml)");
+  cmd->add_option("file", args->file, "Launch file")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--domain", args->domain, "DDS domain for every process (CEAC_DDS_DOMAIN)");
+  cmd->add_option("--duration", args->duration_s, "Stop everything after S seconds (0 = until Ctrl-C)");
+  cmd->add_flag("--dry-run", args->dry_run, "Print what would be started");
+  cmd->callback([args, &run] {
+    run = [args]() -> int {
+      double stop_timeout_s = 5.0;
+      const auto specs = load_launch_file(args->file, args->domain, &stop_timeout_s);
+      if (args->dry_run) {
+        for (const auto& s : specs) {
+          std::cout << s.name << ":";
+          for (const auto& c : s.command) std::cout << " " << c;
+          std::cout << "\n";
+        }
+        return 0;
+      }
+      util::install_stop_handlers();
+      util::ProcessGroup group(std::cout);
+      for (const auto& s : specs) group.start(s);
+      const auto start = std::chrono::steady_clock::now();
+      int code = 0;
+      while (!util::stop_requested()) {
+        const std::string died = group.poll(50);
+        if (!died.empty()) {
+          std::cout << "[launch] required process " << died << " stopped: stopping all" << std::endl;
+          code = 1;
+          break;
+        }
+        if (args->duration_s > 0 &&
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() >= args->duration_s)
+          break;
+      }
+      std::cout << "[launch] stopping " << group.running() << " processes" << std::endl;
+      const bool clean = group.stop_all(stop_timeout_s);
+      std::cout << "[launch] all stopped" << (clean ? " cleanly" : " (some did not exit cleanly)") << std::endl;
+      return code != 0 ? code : (clean ? 0 : 1);
+    };
+  });
+}
+
+}  // namespace ceac::cli
