@@ -61,6 +61,10 @@ double min_jerk_rate(double tau) { return 30.0 * tau * tau * (1.0 - tau) * (1.0 
 const Eigen::Matrix3d kWorldToVr = (Eigen::Matrix3d() << 1, 0, 0, 0, 0, 1, 0, -1, 0).finished();
 }  // namespace
 
+Eigen::Quaterniond tracker_orientation(const Body& body, const JointVector& q_rad) {
+  return Eigen::Quaterniond(kWorldToVr * body.trunk_rotation(q_rad) * kWorldToVr.transpose());
+}
+
 SimulatedParticipant::SimulatedParticipant(ParticipantConfig config)
     : config_(std::move(config)),
       body_(segments_for_stature(config_.stature_m), config_.arm, config_.geometry),
@@ -421,8 +425,7 @@ StepOutput SimulatedParticipant::step(double dt, const ElbowFeedback& elbow, con
   const JointVector qb = body_q();
   out.q_deg = qb * (180.0 / kPi);
   out.trunk_flexion_deg = out.q_deg[kTrunkFlexion];
-  out.tracker_to_world =
-      Eigen::Quaterniond(kWorldToVr * body_.trunk_rotation(qb) * kWorldToVr.transpose());
+  out.tracker_to_world = tracker_orientation(body_, qb);
   out.pen_true_m = body_.pen(qb) - task_origin_;
   constexpr double kMocapPenSd = 0.0003, kMocapAngleSd = 0.3;
   out.pen_m = out.pen_true_m + Eigen::Vector3d(gauss(), gauss(), gauss()) * kMocapPenSd;

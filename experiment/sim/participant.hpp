@@ -60,6 +60,10 @@ struct TrialSpec {
 /// Where the pen rests at the start posture, in the task frame (the participant places itself).
 Eigen::Vector3d start_point(const TrialSpec& spec);
 
+/// The VIVE tracker on the back for body joints q (rad): trunk orientation in OpenVR axes
+/// (x right, +y up, -z forward), the quaternion a tracker row carries.
+Eigen::Quaterniond tracker_orientation(const Body& body, const JointVector& q_rad);
+
 /// The user's parameters. Defaults: a trained, able-bodied participant.
 struct UserParams {
   double delay_s = 0.12;           ///< visuomotor delay of what the user perceives (s)
@@ -164,6 +168,8 @@ class SimulatedParticipant {
   /// Task frame origin in W (m).
   const Eigen::Vector3d& task_origin() const { return task_origin_; }
   double time_s() const { return t_s_; }
+  /// The start posture of the current trial (rad; the prosthesis elbow at its start flexion).
+  const JointVector& start_posture() const { return q_pref_; }
   /// The user's belief of the law (trained-user knowledge, with its per-participant error).
   const control::Parameters& belief() const { return belief_; }
 

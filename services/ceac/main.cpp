@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   ceac::cli::add_replay_command(app, run);
   ceac::cli::add_monitor_command(app, run);
   ceac::cli::add_launch_command(app, run);
+  ceac::cli::add_bench_command(app, run);
   ceac::cli::add_analyze_command(app, run);
   ceac::cli::add_stats_command(app, run);
   ceac::cli::add_report_command(app, run);

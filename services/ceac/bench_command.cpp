@@ -1,0 +1,279 @@
+// ceac bench latency: the control path's latency across processes on loopback, from a UDP
+// datagram's arrival at ceac-tracker to the command applied at ceac-controller's elbow interface
+// (both stamps taken inside the services, CLOCK_REALTIME of this machine), next to a raw-UDP
+// C++ baseline with the same number of hops (datagram -> process A -> UDP -> process B, stamped
+// at the same two points), measured in the same run. Prints one JSON document.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+
+#include "commands.hpp"
+#include "dds/endpoint.hpp"
+#include "util/clock.hpp"
+#include "util/process_group.hpp"
+
+namespace ceac::cli {
+
+namespace {
+
+struct BenchArgs {
+  std::vector<double> rates_hz{90.0, 1000.0};
+  int samples = 10000;
+  int domain = 199;
+  int port = 47000;
+};
+
+struct Stats {
+  size_t n = 0;
+  double p50_us = 0, p99_us = 0, max_us = 0;
+};
+
+Stats summarise(std::vector<double> us) {
+  Stats s;
+  s.n = us.size();
+  if (us.empty()) return s;
+  std::sort(us.begin(), us.end());
+  s.p50_us = us[us.size() / 2];
+  s.p99_us = us[std::min(us.size() - 1, static_cast<size_t>(0.99 * us.size()))];
+  s.max_us = us.back();
+  return s;
+}
+
+nlohmann::json to_json(const Stats& s, size_t sent) {
+  return {{"samples", s.n}, {"sent", sent}, {"p50_us", s.p50_us}, {"p99_us", s.p99_us}, {"max_us", s.max_us}};
+}
+
+int udp_socket(int bind_port) {
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  if (bind_port > 0) {
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<uint16_t>(bind_port));
+    inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
+    if (bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)) != 0)
+      throw std::runtime_error("cannot bind 127.0.0.1:" + std::to_string(bind_port));
+  }
+  return fd;
+}
+
+void send_to(int fd, int port, const std::string& text) {
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(static_cast<uint16_t>(port));
+  inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
+  sendto(fd, text.data(), text.size(), 0, reinterpret_cast<sockaddr*>(&a), sizeof(a));
+}
+
+std::string pose_row(int i, double rate) {
+  char row[160];
+  const double phi = 10.0 * std::sin(i / rate);
+  const double h = phi * M_PI / 360.0;
+  std::snprintf(row, sizeof(row), "%d,%.6f,0,1.4,0,%.9f,%.9f,0,0", i, i / rate, std::cos(h), -std::sin(h));
+  return row;
+}
+
+/// Sends `samples` pose rows at `rate` to `port`, paced on the monotonic clock.
+void pace(int fd, int port, int samples, double rate) {
+  const int64_t start = util::monotonic_ns();
+  const int64_t period = static_cast<int64_t>(1e9 / rate);
+  for (int i = 0; i < samples; ++i) {
+    const int64_t due = start + i * period;
+    while (util::monotonic_ns() < due) {
+      const int64_t left = due - util::monotonic_ns();
+      if (left > 200'000) std::this_thread::sleep_for(std::chrono::nanoseconds(left - 100'000));
+    }
+    send_to(fd, port, pose_row(i, rate));
+  }
+}
+
+/// The baseline: two forked processes relaying over raw UDP, stamping where the services do.
+Stats run_baseline(int port, int samples, double rate) {
+  const int a_port = port + 1, b_port = port + 2, report_port = port + 3;
+  const int report = udp_socket(report_port);
+  auto child = [](int in_port, auto handle) {
+    const pid_t pid = fork();
+    if (pid == 0) {
+      const int fd = udp_socket(in_port);
+      char buf[512];
+      for (;;) {
+        const ssize_t n = recv(fd, buf, sizeof(buf) - 1, 0);
+        if (n <= 0) continue;
+        buf[n] = 0;
+        if (std::strcmp(buf, "quit") == 0) _exit(0);
+        handle(fd, buf);
+      }
+    }
+    return pid;
+  };
+  // A: like the tracker, stamps the arrival and parses the row, then forwards.
+  const pid_t a = child(a_port, [b_port](int fd, const char* row) {
+    const int64_t arrival = util::wall_ns();
+    double v[9];
+    std::sscanf(row, "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5], &v[6], &v[7], &v[8]);
+    char out[128];
+    std::snprintf(out, sizeof(out), "%lld,%.0f", static_cast<long long>(arrival), v[0]);
+    send_to(fd, b_port, out);
+  });
+  // B: like the controller, stamps when it "applies" the command, then reports.
+  const pid_t b = child(b_port, [report_port](int fd, const char* msg) {
+    const int64_t applied = util::wall_ns();
+    char out[160];
+    std::snprintf(out, sizeof(out), "%s,%lld", msg, static_cast<long long>(applied));
+    send_to(fd, report_port, out);
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  std::vector<double> us;
+  std::thread collector([&] {
+    char buf[256];
+    pollfd p{report, POLLIN, 0};
+    while (poll(&p, 1, 1000) > 0) {
+      const ssize_t n = recv(report, buf, sizeof(buf) - 1, 0);
+      if (n <= 0) break;
+      buf[n] = 0;
+      long long arrival = 0, applied = 0;
+      double seq = 0;
+      if (std::sscanf(buf, "%lld,%lf,%lld", &arrival, &seq, &applied) == 3)
+        us.push_back(static_cast<double>(applied - arrival) * 1e-3);
+    }
+  });
+  const int sender = udp_socket(0);
+  pace(sender, a_port, samples, rate);
+  collector.join();
+  send_to(sender, a_port, "quit");
+  send_to(sender, b_port, "quit");
+  waitpid(a, nullptr, 0);
+  waitpid(b, nullptr, 0);
+  close(sender);
+  close(report);
+  return summarise(us);
+}
+
+std::string sibling(const std::string& program) {
+  std::error_code ec;
+  const auto self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  return ec ? program : (self.parent_path() / program).string();
+}
+
+/// The platform: ceac-tracker (UDP source) -> DDS -> ceac-controller (sim elbow).
+Stats run_platform(int domain, int port, int samples, double rate, std::string* log) {
+  std::ostringstream out;
+  util::ProcessGroup group(out);
+  const std::string d = std::to_string(domain);
+  // Deadline above the slowest rate's period: this measures latency, not stall handling.
+  group.start({"controller", {sibling("ceac-controller"), "--sim", "--domain", d, "--deadline", "1.0", "--log-level", "warn"}, {}, true, 0});
+  group.start({"tracker", {sibling("ceac-tracker"), "--source", "udp", "--port", std::to_string(port), "--domain", d, "--log-level", "warn"}, {}, true, 0});
+
+  dds::ParticipantOptions options;
+  options.domain_id = domain;
+  options.name = "ceac-bench";
+  dds::Participant participant(options);
+  std::mutex mutex;
+  std::map<uint64_t, double> latency_by_seq;
+  dds::Reader<dds::ElbowCommandTopic> commands(
+      participant, [&](const msg::ElbowCommand& c, const dds::fdds::SampleInfo&) {
+        if (c.input_sample_time_ns() == 0) return;
+        std::lock_guard<std::mutex> lock(mutex);
+        latency_by_seq.emplace(c.input_sequence_number(),
+                               static_cast<double>(c.time_ns() - c.input_sample_time_ns()) * 1e-3);
+      },
+      dds::EndpointOptions{-1, 0, -1});
+  // Warm-up: until samples flow end to end.
+  const int sender = udp_socket(0);
+  const auto warm_end = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+  int warm = 0;
+  while (std::chrono::steady_clock::now() < warm_end) {
+    send_to(sender, port, pose_row(warm++, rate));
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    group.poll(0);
+    std::lock_guard<std::mutex> lock(mutex);
+    if (latency_by_seq.size() > 20) break;
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    latency_by_seq.clear();
+  }
+  // The timed run restarts the device clock above the warm-up's, so dt stays positive.
+  const int64_t start = util::monotonic_ns();
+  const int64_t period = static_cast<int64_t>(1e9 / rate);
+  for (int i = 0; i < samples; ++i) {
+    const int64_t due = start + i * period;
+    while (util::monotonic_ns() < due) {
+      const int64_t left = due - util::monotonic_ns();
+      if (left > 200'000) std::this_thread::sleep_for(std::chrono::nanoseconds(left - 100'000));
+    }
+    char row[160];
+    const int seq = 1'000'000 + i;
+    const double t = warm / 100.0 + 1.0 + i / rate;
+    const double phi = 10.0 * std::sin(i / rate), h = phi * M_PI / 360.0;
+    std::snprintf(row, sizeof(row), "%d,%.6f,0,1.4,0,%.9f,%.9f,0,0", seq, t, std::cos(h), -std::sin(h));
+    send_to(sender, port, row);
+    if (i % 256 == 0) group.poll(0);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  close(sender);
+  std::vector<double> us;
+  {
+    std::lock_guard<std::mutex> lock(mutex);
+    for (const auto& [seq, l] : latency_by_seq)
+      if (seq >= 1'000'000) us.push_back(l);
+  }
+  group.stop_all(5.0);
+  *log = out.str();
+  return summarise(us);
+}
+
+}  // namespace
+
+void add_bench_command(CLI::App& app, Run& run) {
+  auto args = std::make_shared<BenchArgs>();
+  CLI::App* bench = app.add_subcommand("bench", "Benchmarks that need the real processes");
+  CLI::App* latency = bench->add_subcommand("latency", "UDP datagram at the tracker -> command at the elbow, vs raw UDP");
+  latency->add_option("--rates", args->rates_hz, "Pose rates (Hz)")->delimiter(',');
+  latency->add_option("--samples", args->samples, "Samples per rate")->check(CLI::Range(100, 10000000));
+  latency->add_option("--domain", args->domain, "DDS domain for the run");
+  latency->add_option("--port", args->port, "First of 4 UDP ports on 127.0.0.1");
+  bench->require_subcommand(1);
+  latency->callback([args, &run] {
+    run = [args]() -> int {
+      nlohmann::json report;
+      report["benchmark"] = "control-path latency, UDP arrival at ceac-tracker -> command applied in ceac-controller";
+      report["samples_per_rate"] = args->samples;
+      report["runs"] = nlohmann::json::array();
+      for (double rate : args->rates_hz) {
+        std::cerr << "ceac bench latency: " << rate << " Hz, " << args->samples << " samples ("
+                  << args->samples / rate << " s each for the baseline and the platform)" << std::endl;
+        const Stats baseline = run_baseline(args->port, args->samples, rate);
+        std::string log;
+        const Stats platform = run_platform(args->domain, args->port, args->samples, rate, &log);
+        nlohmann::json r;
+        r["rate_hz"] = rate;
+        r["udp_baseline"] = to_json(baseline, args->samples);
+        r["platform"] = to_json(platform, args->samples);
+        r["p50_ratio"] = baseline.p50_us > 0 ? platform.p50_us / baseline.p50_us : 0.0;
+        r["p99_ratio"] = baseline.p99_us > 0 ? platform.p99_us / baseline.p99_us : 0.0;
+        if (platform.n == 0) r["platform_log"] = log;
+        report["runs"].push_back(r);
+      }
+      std::cout << report.dump(2) << std::endl;
+      return 0;
+    };
+  });
+}
+
+}  // namespace ceac::cli

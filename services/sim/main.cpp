@@ -1,0 +1,383 @@
+// ceac-sim: the simulated participant in real time (docs/simulation.md, "Real time over DDS").
+// The model of experiment/sim (the same SimulatedParticipant as `ceac simulate`) is stepped at a
+// fixed rate on the wall clock; it feeds the real services unchanged:
+//   tracker rows (index,time,x,y,z,qw,qx,qy,qz) over UDP to 127.0.0.1:P -> ceac-tracker --source
+//   udp MocapFrame (pen tip, trunk / shoulder / elbow) on ceac/mocap/frame -> ceac-task, the logger
+//   ElbowState (flexion_deg) from ceac-controller --sim -> the prosthesis' elbow (closing the loop)
+//   TaskCommand load + TaskState on ceac/task/* -> which trial to perform, when, which target
+// and publishes its heartbeat (ceac-sim) with counters.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <cmath>
+#include <deque>
+#include <iostream>
+#include <mutex>
+#include <random>
+#include <thread>
+#include <variant>
+
+#include "dds/endpoint.hpp"
+#include "dds/health.hpp"
+#include "sim/live.hpp"
+#include "sim/offline.hpp"
+#include "tasks/geometry.hpp"
+#include "tasks/reaching.hpp"
+#include "tasks/session.hpp"
+#include "util/clock.hpp"
+#include "util/config.hpp"
+#include "util/logging.hpp"
+#include "util/loop_stats.hpp"
+#include "util/signals.hpp"
+
+namespace ceac {
+namespace {
+
+struct SimServiceConfig {
+  uint64_t seed = 1;                    ///< the participant's seed (model noise, belief errors)
+  double stature_m = 1.80;              ///< stature (m), 1.70-1.96 in the paper
+  std::string arm = "prosthesis";       ///< natural | prosthesis
+  std::string mode = "ceac";            ///< the law the user was trained with: ceac | ccc
+  control::Parameters law;              ///< the law parameters the user believes (paper defaults)
+  double physics_rate_hz = 200.0;       ///< model steps per second (offline default dt = 5 ms)
+  int tracker_port = 5005;              ///< UDP port of ceac-tracker on 127.0.0.1
+  double tracker_rate_hz = 90.0;        ///< tracker rows per second (VIVE: 90 Hz)
+  double tracker_noise_deg = 0.05;      ///< tracker orientation noise about the flexion axis (deg)
+  double mocap_rate_hz = 60.0;          ///< MocapFrames per second (OptiTrack in the paper: 60 Hz)
+  std::string mocap_source_id = "sim";  ///< MocapFrame.source_id
+  double elbow_stale_s = 0.2;           ///< ElbowState older than this is not used (s)
+  double return_s = 1.5;                ///< return to rest after a trial (s)
+  std::string paths_dir = std::string(CEAC_SOURCE_DIR) + "/experiment/paths";      ///< as ceac-task
+  std::string layouts_dir = std::string(CEAC_SOURCE_DIR) + "/experiment/layouts";  ///< as ceac-task
+  double heartbeat_period_s = 0.5;  ///< heartbeat period (s)
+  double max_catch_up_s = 0.1;      ///< further behind than this, steps are skipped, not caught up
+};
+
+SimServiceConfig load(const std::string& path) {
+  SimServiceConfig c;
+  if (path.empty()) return c;
+  auto r = util::ConfigReader::from_file(path);
+  r.reject_unknown("", {"seed", "stature_m", "arm", "mode", "law", "physics", "tracker", "mocap",
+                        "elbow", "return_s", "paths_dir", "layouts_dir", "heartbeat_period_s"});
+  if (r.has("law")) r.reject_unknown("law", {"deadzone_deg", "cutoff_hz", "gain_per_s"});
+  if (r.has("physics")) r.reject_unknown("physics", {"rate_hz", "max_catch_up_s"});
+  if (r.has("tracker")) r.reject_unknown("tracker", {"port", "rate_hz", "noise_deg"});
+  if (r.has("mocap")) r.reject_unknown("mocap", {"rate_hz", "source_id"});
+  if (r.has("elbow")) r.reject_unknown("elbow", {"stale_s"});
+  c.seed = static_cast<uint64_t>(r.get<int64_t>("seed", static_cast<int64_t>(c.seed)));
+  c.stature_m = r.get<double>("stature_m", c.stature_m, util::in_range(1.4, 2.2));
+  c.arm = r.get<std::string>("arm", c.arm, util::one_of({"natural", "prosthesis"}));
+  c.mode = r.get<std::string>("mode", c.mode, util::one_of({"ceac", "ccc"}));
+  c.law.deadzone_deg = r.get<double>("law.deadzone_deg", c.law.deadzone_deg);
+  c.law.cutoff_hz = r.get<double>("law.cutoff_hz", c.law.cutoff_hz);
+  c.law.gain_per_s = r.get<double>("law.gain_per_s", c.law.gain_per_s);
+  if (auto e = control::validate(c.law)) throw util::ConfigError(path + ": law: " + *e);
+  c.physics_rate_hz = r.get<double>("physics.rate_hz", c.physics_rate_hz, util::in_range(20, 2000));
+  c.max_catch_up_s =
+      r.get<double>("physics.max_catch_up_s", c.max_catch_up_s, util::in_range(0.001, 5));
+  c.tracker_port = r.get<int>("tracker.port", c.tracker_port);
+  c.tracker_rate_hz = r.get<double>("tracker.rate_hz", c.tracker_rate_hz, util::in_range(1, 1000));
+  c.tracker_noise_deg =
+      r.get<double>("tracker.noise_deg", c.tracker_noise_deg, util::non_negative());
+  c.mocap_rate_hz = r.get<double>("mocap.rate_hz", c.mocap_rate_hz, util::in_range(1, 1000));
+  c.mocap_source_id = r.get<std::string>("mocap.source_id", c.mocap_source_id);
+  c.elbow_stale_s = r.get<double>("elbow.stale_s", c.elbow_stale_s, util::in_range(0.005, 5));
+  c.return_s = r.get<double>("return_s", c.return_s, util::in_range(0.05, 30));
+  c.paths_dir = r.get<std::string>("paths_dir", c.paths_dir);
+  c.layouts_dir = r.get<std::string>("layouts_dir", c.layouts_dir);
+  c.heartbeat_period_s =
+      r.get<double>("heartbeat_period_s", c.heartbeat_period_s, util::in_range(0.05, 10));
+  return c;
+}
+
+sim::TaskPhase to_phase(msg::TaskPhase p) {
+  switch (p) {
+    case msg::TASK_IDLE:
+      return sim::TaskPhase::kIdle;
+    case msg::TASK_LOADED:
+      return sim::TaskPhase::kLoaded;
+    case msg::TASK_WAITING:
+      return sim::TaskPhase::kWaiting;
+    case msg::TASK_RUNNING:
+      return sim::TaskPhase::kRunning;
+    case msg::TASK_FINISHED:
+      return sim::TaskPhase::kFinished;
+    case msg::TASK_ABORTED:
+      return sim::TaskPhase::kAborted;
+  }
+  return sim::TaskPhase::kIdle;
+}
+
+/// The trial's file, read with the task server's own reader and name resolution.
+sim::TrialLoader make_loader(const SimServiceConfig& cfg) {
+  return [cfg](const sim::TaskLoad& load) {
+    sim::LoadedTrial trial;
+    if (load.task == "drawing") {
+      const auto speed = sim::parse_speed(load.speed);
+      if (!speed)
+        throw std::runtime_error("speed '" + load.speed + "' is not SLOW, MEDIUM or FAST");
+      const tasks::Path path =
+          tasks::load_path(tasks::TaskSession::resolve(cfg.paths_dir, load.path));
+      trial.spec = sim::drawing_trial(path.points, *speed);
+    } else if (load.task == "reaching") {
+      const tasks::Layout layout =
+          tasks::load_layout(tasks::TaskSession::resolve(cfg.layouts_dir, load.path));
+      std::vector<Eigen::Vector3d> centres;
+      for (const auto& t : layout.targets) {
+        centres.push_back(t.centre_m());
+        trial.target_ids.push_back(t.id);
+      }
+      trial.spec = sim::reaching_trial(centres);
+    } else {
+      throw std::runtime_error("task '" + load.task + "' is not drawing or reaching");
+    }
+    return trial;
+  };
+}
+
+/// Tracker rows to 127.0.0.1:port, one datagram per row (the lab reader's format).
+class TrackerLink {
+ public:
+  explicit TrackerLink(int port) {
+    if (port <= 0 || port > 65535)
+      throw std::invalid_argument("tracker port " + std::to_string(port) + " is not 1..65535");
+    fd_ = socket(AF_INET, SOCK_DGRAM, 0);
+    if (fd_ < 0) throw std::runtime_error("cannot open a UDP socket");
+    addr_.sin_family = AF_INET;
+    addr_.sin_port = htons(static_cast<uint16_t>(port));
+    inet_pton(AF_INET, "127.0.0.1", &addr_.sin_addr);
+  }
+  ~TrackerLink() { close(fd_); }
+  bool send(uint64_t index, double time_s, const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+    char row[256];
+    const int n = std::snprintf(row, sizeof row, "%llu,%.6f,%.6f,%.6f,%.6f,%.9f,%.9f,%.9f,%.9f\n",
+                                static_cast<unsigned long long>(index), time_s, p.x(), p.y(), p.z(),
+                                q.w(), q.x(), q.y(), q.z());
+    return sendto(fd_, row, static_cast<size_t>(n), 0, reinterpret_cast<const sockaddr*>(&addr_),
+                  sizeof addr_) == n;
+  }
+
+ private:
+  int fd_ = -1;
+  sockaddr_in addr_{};
+};
+
+/// What the DDS threads hand to the loop, in arrival order.
+using Inbound = std::variant<sim::TaskLoad, sim::TaskStateView>;
+
+int run(int argc, char** argv) {
+  CLI::App app{"ceac-sim: the simulated participant in real time (tracker UDP + mocap on DDS)"};
+  std::string config_path, arm, log_level = "info", log_file;
+  int domain = -1, port = -1;
+  int64_t seed = -1;
+  double stature = -1, duration_s = 0;
+  dds::ParticipantOptions dds_options = dds::options_from_environment();
+  app.add_option("--config", config_path, "YAML configuration (services/sim/sim.yaml)");
+  app.add_option("--domain", domain, "DDS domain id");
+  app.add_option("--seed", seed, "Participant seed (same seed, same participant as offline)");
+  app.add_option("--stature", stature, "Stature (m)");
+  app.add_option("--arm", arm, "natural | prosthesis")
+      ->check(CLI::IsMember({"natural", "prosthesis"}));
+  app.add_option("--tracker-port", port, "UDP port of ceac-tracker on 127.0.0.1");
+  app.add_option("--duration", duration_s, "Exit after this many seconds (0 = until SIGINT)");
+  app.add_option("--profiles", dds_options.profiles_file, "Fast DDS XML profiles file");
+  app.add_option("--participant-profile", dds_options.profile, "Participant profile name");
+  app.add_option("--log-level", log_level, "Log level");
+  app.add_option("--log-file", log_file, "Rotating log file");
+  CLI11_PARSE(app, argc, argv);
+
+  auto log = util::setup_logging("ceac-sim", {log_level, log_file});
+  SimServiceConfig cfg = load(config_path);
+  if (seed >= 0) cfg.seed = static_cast<uint64_t>(seed);
+  if (stature > 0) cfg.stature_m = stature;
+  if (!arm.empty()) cfg.arm = arm;
+  if (port >= 0) cfg.tracker_port = port;
+  if (domain >= 0) dds_options.domain_id = domain;
+  dds_options.name = "ceac-sim";
+  const bool prosthesis = cfg.arm == "prosthesis";
+
+  sim::ParticipantConfig pc;
+  pc.stature_m = cfg.stature_m;
+  pc.seed = cfg.seed;
+  pc.arm = prosthesis ? sim::ArmCondition::kProsthesis : sim::ArmCondition::kNatural;
+  pc.law = *control::parse_mode(cfg.mode);
+  pc.law_params = cfg.law;
+  sim::LiveParticipant live(pc);
+  sim::TaskFollower follower(live, make_loader(cfg));
+  TrackerLink tracker(cfg.tracker_port);
+
+  dds::Participant participant(dds_options);
+  dds::Writer<dds::MocapFrameTopic> mocap_out(participant);
+  dds::HealthReporter health(participant, "ceac-sim", cfg.heartbeat_period_s);
+  std::mutex mutex;
+  std::deque<Inbound> inbound;
+  struct {
+    sim::ElbowFeedback feedback;
+    int64_t arrival_mono = 0;
+    uint64_t count = 0;
+  } elbow_slot;
+  dds::Reader<dds::TaskCommandTopic> command_in(
+      participant, [&](const msg::TaskCommand& c, const dds::fdds::SampleInfo&) {
+        if (c.action() != "load") return;  // start / abort: the task server's state says it
+        std::lock_guard<std::mutex> lock(mutex);
+        if (inbound.size() < 1024)
+          inbound.emplace_back(sim::TaskLoad{c.trial_id(), c.task(), c.path(), c.speed()});
+      });
+  dds::Reader<dds::TaskStateTopic> state_in(
+      participant, [&](const msg::TaskState& s, const dds::fdds::SampleInfo&) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (inbound.size() < 1024)
+          inbound.emplace_back(sim::TaskStateView{s.trial_id(), to_phase(s.phase()),
+                                                  static_cast<int>(s.active_target()), s.event()});
+      });
+  std::unique_ptr<dds::Reader<dds::ElbowStateTopic>> elbow_in;
+  if (prosthesis) {
+    elbow_in = std::make_unique<dds::Reader<dds::ElbowStateTopic>>(
+        participant, [&](const msg::ElbowState& e, const dds::fdds::SampleInfo&) {
+          std::lock_guard<std::mutex> lock(mutex);
+          elbow_slot.feedback = {e.flexion_deg(), e.extension_velocity_deg_s(), !e.fault()};
+          elbow_slot.arrival_mono = util::monotonic_ns();
+          ++elbow_slot.count;
+        });
+  }
+
+  util::install_stop_handlers();
+  log->info(
+      "{} arm (user trained with {}), stature {} m, seed {}, tracker rows to 127.0.0.1:{} at "
+      "{} Hz, mocap at {} Hz, model at {} Hz, domain {}",
+      cfg.arm, cfg.mode, cfg.stature_m, cfg.seed, cfg.tracker_port, cfg.tracker_rate_hz,
+      cfg.mocap_rate_hz, cfg.physics_rate_hz, dds_options.domain_id);
+  health.set_status(msg::SERVICE_OK, "rest");
+
+  const double dt_s = 1.0 / cfg.physics_rate_hz;
+  const int64_t dt_ns = util::s_to_ns(dt_s);
+  const int64_t tracker_ns = util::s_to_ns(1.0 / cfg.tracker_rate_hz);
+  const int64_t mocap_ns = util::s_to_ns(1.0 / cfg.mocap_rate_hz);
+  const int64_t catch_up_ns = util::s_to_ns(cfg.max_catch_up_s);
+  const int64_t stale_ns = util::s_to_ns(cfg.elbow_stale_s);
+  std::mt19937_64 rng(cfg.seed ^ 0x9e3779b97f4a7c15ull);  // tracker noise, as offline
+  std::normal_distribution<double> normal(0.0, 1.0);
+  util::LoopStats loop_stats(dt_s);
+
+  const int64_t t0 = util::monotonic_ns();
+  int64_t next_step = t0, next_row = t0, next_frame = t0, last_health = 0;
+  uint64_t steps = 0, skipped = 0, rows = 0, row_failures = 0, frames = 0, stale_steps = 0;
+  sim::LiveOutput out = live.step(dt_s, {});
+  std::string last_detail;
+  std::deque<Inbound> batch;
+
+  while (!util::stop_requested()) {
+    int64_t now = util::monotonic_ns();
+    if (duration_s > 0 && util::ns_to_s(now - t0) >= duration_s) break;
+    sim::ElbowFeedback elbow;
+    uint64_t elbow_count = 0;
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      batch.swap(inbound);
+      if (elbow_slot.arrival_mono != 0 && now - elbow_slot.arrival_mono <= stale_ns)
+        elbow = elbow_slot.feedback;
+      elbow_count = elbow_slot.count;
+    }
+    for (const Inbound& in : batch) {
+      if (const auto* c = std::get_if<sim::TaskLoad>(&in)) {
+        follower.on_command(*c);
+      } else {
+        const auto& s = std::get<sim::TaskStateView>(in);
+        const uint64_t errors = follower.counters().load_errors;
+        follower.on_state(s);
+        if (follower.counters().load_errors != errors)
+          log->error("cannot perform trial: {}", follower.last_error());
+      }
+    }
+    batch.clear();
+
+    // Physics on a fixed grid; behind by more than max_catch_up_s, the grid is moved (counted).
+    if (now - next_step > catch_up_ns) {
+      skipped += static_cast<uint64_t>((now - next_step) / dt_ns);
+      next_step = now;
+    }
+    if (next_step <= now) loop_stats.tick(now);
+    while (next_step <= now) {
+      if (prosthesis && !elbow.valid) ++stale_steps;
+      out = live.step(dt_s, elbow);
+      ++steps;
+      next_step += dt_ns;
+    }
+    if (next_row <= now) {
+      const Eigen::Quaterniond noisy =
+          Eigen::AngleAxisd(sim::rad(cfg.tracker_noise_deg * normal(rng)),
+                            Eigen::Vector3d::UnitX()) *
+          out.tracker_to_world;
+      if (!tracker.send(++rows, util::ns_to_s(now - t0), out.tracker_position_m,
+                        noisy.normalized()))
+        ++row_failures;
+      next_row += tracker_ns;
+      if (now - next_row > catch_up_ns) next_row = now + tracker_ns;
+    }
+    if (next_frame <= now) {
+      msg::MocapFrame f;
+      f.source_id(cfg.mocap_source_id);
+      f.frame(++frames);
+      f.sample_time_ns(util::wall_ns());
+      f.pen_m({out.pen_m.x(), out.pen_m.y(), out.pen_m.z()});
+      f.pen_valid(true);
+      f.trunk_deg(out.trunk_deg);
+      f.shoulder_deg(out.shoulder_deg);
+      f.elbow_deg(out.elbow_deg);
+      f.publish_time_ns(util::wall_ns());
+      mocap_out.write(f);
+      next_frame += mocap_ns;
+      if (now - next_frame > catch_up_ns) next_frame = now + mocap_ns;
+    }
+
+    if (now - last_health > util::s_to_ns(0.25)) {
+      last_health = now;
+      const auto& fc = follower.counters();
+      health.set_counter("physics_steps", steps);
+      health.set_counter("physics_skipped_steps", skipped);
+      health.set_counter("tracker_rows", rows);
+      health.set_counter("tracker_send_failures", row_failures);
+      health.set_counter("mocap_frames", frames);
+      health.set_counter("elbow_states", elbow_count);
+      health.set_counter("elbow_stale_steps", stale_steps);
+      health.set_counter("task_commands", fc.commands);
+      health.set_counter("task_states", fc.states);
+      health.set_counter("trials_loaded", fc.trials_loaded);
+      health.set_counter("trials_started", fc.trials_started);
+      health.set_counter("trials_ended", fc.trials_ended);
+      health.set_counter("load_errors", fc.load_errors);
+      health.set_loop(loop_stats.snapshot());
+      std::string detail = std::string(sim::to_string(live.phase()));
+      if (!follower.current_trial().empty() && live.phase() != sim::LivePhase::kRest)
+        detail += " " + follower.current_trial();
+      const bool degraded = prosthesis && !elbow.valid;
+      if (degraded) detail = "no ElbowState from ceac-controller (elbow held); " + detail;
+      if (detail != last_detail) {
+        health.set_status(degraded ? msg::SERVICE_DEGRADED : msg::SERVICE_OK, detail);
+        log->info("{}", detail);
+        last_detail = detail;
+      }
+    }
+    now = util::monotonic_ns();
+    const int64_t wake = std::min({next_step, next_row, next_frame});
+    if (wake > now) std::this_thread::sleep_for(std::chrono::nanoseconds(wake - now));
+  }
+  log->info("stopping: {} model steps ({} skipped), {} tracker rows, {} mocap frames", steps,
+            skipped, rows, frames);
+  return 0;
+}
+
+}  // namespace
+}  // namespace ceac
+
+int main(int argc, char** argv) {
+  try {
+    return ceac::run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "ceac-sim: error: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,64 @@
+// The simulated participant with the natural arm over DDS: ceac-tracker, ceac-task --headless and
+// ceac-sim --arm natural (no controller). A reaching round of the paper's nine targets finishes.
+#include "simrt_fixture.hpp"
+
+namespace msg = ceac::msg;
+namespace cdds = ceac::dds;
+using namespace std::chrono_literals;
+using ceac::test::Recorder;
+using ceac::test::StackTest;
+
+TEST_F(StackTest, NaturalArmReachingRoundOfNineTargetsFinishes) {
+  cdds::Participant participant(options());
+  cdds::Writer<cdds::TaskCommandTopic> commands(participant);
+  Recorder<cdds::TaskStateTopic> states(participant);
+  Recorder<cdds::MocapFrameTopic> frames(participant);
+
+  start_stack("natural", /*dwell_s=*/1.0);  // a shorter countdown keeps the round under 60 s
+  ASSERT_TRUE(
+      ceac::test::eventually([&] { return commands.matched() >= 2 && frames.matched() > 0; }, 20s))
+      << logs();
+
+  msg::TaskCommand load;
+  load.request_id(1);
+  load.action("load");
+  load.trial_id("natural-reaching-1");
+  load.task("reaching");
+  load.path("reaching_main");  // resolved by name in both ceac-task and ceac-sim
+  commands.write(load);
+  ASSERT_TRUE(ceac::test::eventually(
+      [&] { return states.any([](const msg::TaskState& s) { return s.event() == "loaded"; }); },
+      5s))
+      << logs();
+  std::this_thread::sleep_for(300ms);
+  msg::TaskCommand start = load;
+  start.request_id(2);
+  start.action("start");
+  commands.write(start);
+
+  ASSERT_TRUE(ceac::test::eventually(
+      [&] { return states.any([](const msg::TaskState& s) { return s.event() == "finished"; }); },
+      50s))
+      << "the reaching round did not finish\n"
+      << logs();
+  int acquired = 0;
+  double completion_s = 0;
+  std::vector<int> cued;
+  for (const auto& e : states.all()) {
+    if (e.sample.event() == "target_acquired") ++acquired;
+    if (e.sample.event() == "finished") completion_s = e.sample.elapsed_s();
+    const int t = static_cast<int>(e.sample.active_target());
+    if (t > 0 && (cued.empty() || cued.back() != t)) cued.push_back(t);
+  }
+  EXPECT_EQ(acquired, 9);
+  EXPECT_EQ(cued, (std::vector<int>{1, 2, 3, 4, 5, 6, 7, 8, 9}));
+  // 9 x (transport + 1 s countdown): well above 9 s, well below the timeout.
+  EXPECT_GT(completion_s, 10.0);
+  EXPECT_LT(completion_s, 45.0);
+  // Targets up to 20 cm above the screen: the pen left the surface.
+  double max_z = 0;
+  for (const auto& e : frames.all()) max_z = std::max(max_z, e.sample.pen_m()[2]);
+  EXPECT_GT(max_z, 0.15);
+  std::printf("reaching round: %d targets, completion %.2f s, max pen height %.3f m\n", acquired,
+              completion_s, max_z);
+}
