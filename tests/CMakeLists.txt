@@ -60,6 +60,7 @@ add_subdirectory(hw)
 add_subdirectory(analysis)
 add_subdirectory(tasks)
 add_subdirectory(sim)
+add_subdirectory(protocol)
 add_subdirectory(simrt)
 
 if(CEAC_BUILD_BENCHMARKS)

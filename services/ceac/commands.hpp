@@ -25,5 +25,7 @@ void add_report_command(CLI::App& app, Run& run);
 void add_snapshots_command(CLI::App& app, Run& run);
 /// `simulate`: the simulated participant offline: line / drawing / reaching / block.
 void add_simulate_command(CLI::App& app, Run& run);
+/// `session`: run / resume a participant's protocol session through ceac-task (docs/protocol.md).
+void add_session_command(CLI::App& app, Run& run);
 
 }  // namespace ceac::cli

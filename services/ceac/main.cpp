@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   ceac::cli::add_report_command(app, run);
   ceac::cli::add_snapshots_command(app, run);
   ceac::cli::add_simulate_command(app, run);
+  ceac::cli::add_session_command(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,277 @@
+#include "protocol/session_store.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace ceac::protocol {
+namespace {
+
+std::string errno_text() { return std::strerror(errno); }
+
+json read_json(const std::string& file) {
+  std::ifstream in(file);
+  if (!in) throw ProtocolError(file + ": cannot open");
+  try {
+    return json::parse(in);
+  } catch (const json::exception& e) {
+    throw ProtocolError(file + ": not valid JSON: " + e.what());
+  }
+}
+
+json controller_json(const ControllerSettings& c) {
+  return {{"mode", c.mode},
+          {"deadzone_deg", c.deadzone_deg},
+          {"cutoff_hz", c.cutoff_hz},
+          {"gain_per_s", c.gain_per_s}};
+}
+
+}  // namespace
+
+bool is_finished(const std::string& status) { return status == "done" || status == "skipped"; }
+
+std::string iso8601_utc_now() {
+  const auto now = std::chrono::system_clock::now();
+  const std::time_t t = std::chrono::system_clock::to_time_t(now);
+  const auto ms =
+      std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000;
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[40];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%S", &tm);
+  char out[48];
+  std::snprintf(out, sizeof out, "%s.%03dZ", buf, static_cast<int>(ms));
+  return out;
+}
+
+std::string session_id_for(const std::string& participant, const Protocol& protocol) {
+  if (participant.empty()) throw ProtocolError("participant id must not be empty");
+  for (const char c : participant)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.'))
+      throw ProtocolError("participant id '" + participant +
+                          "': only letters, digits, '-', '_' and '.' are allowed");
+  return participant + "-" + protocol.name;
+}
+
+void write_file_atomic(const std::string& file, const std::string& text) {
+  const fs::path target(file);
+  const std::string tmp =
+      (target.parent_path() / ("." + target.filename().string() + ".tmp")).string();
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd < 0) throw std::runtime_error(tmp + ": cannot create: " + errno_text());
+  size_t off = 0;
+  while (off < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + off, text.size() - off);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const std::string why = errno_text();
+      ::close(fd);
+      ::unlink(tmp.c_str());
+      throw std::runtime_error(tmp + ": cannot write: " + why);
+    }
+    off += static_cast<size_t>(n);
+  }
+  // fsync before rename: otherwise a power cut can leave the new name on empty content.
+  if (::fsync(fd) != 0 || ::close(fd) != 0) {
+    const std::string why = errno_text();
+    ::unlink(tmp.c_str());
+    throw std::runtime_error(tmp + ": cannot flush: " + why);
+  }
+  if (::rename(tmp.c_str(), file.c_str()) != 0) {
+    const std::string why = errno_text();
+    ::unlink(tmp.c_str());
+    throw std::runtime_error(file + ": cannot replace: " + why);
+  }
+  const std::string dir = target.parent_path().empty() ? "." : target.parent_path().string();
+  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+  if (dfd >= 0) {
+    ::fsync(dfd);
+    ::close(dfd);
+  }
+}
+
+json trial_json(const Trial& t, const std::string& participant) {
+  return {{"trial_id", t.id}, {"participant", participant}, {"arm", t.arm},
+          {"task", t.task},   {"block", t.block},           {"size", t.size},
+          {"speed", t.speed}, {"repetition", t.repetition}, {"path", t.path}};
+}
+
+SessionStore SessionStore::open(const SessionRequest& req, const Protocol& protocol) {
+  SessionStore s;
+  s.session_id_ =
+      req.session_id.empty() ? session_id_for(req.participant, protocol) : req.session_id;
+  s.dir_ = (fs::path(req.sessions_root) / s.session_id_).string();
+  const std::string session_file = s.dir_ + "/session.json";
+  const std::string progress_file = s.dir_ + "/progress.json";
+  std::error_code ec;
+  if (fs::exists(session_file, ec)) {
+    s.resumed_ = true;
+    s.session_ = read_json(session_file);
+    auto refuse = [&](const std::string& field, const std::string& stored, const std::string& now) {
+      throw ProtocolError("cannot resume session '" + s.session_id_ + "' (" + session_file +
+                          "): " + field + " is '" + stored + "' there, '" + now +
+                          "' now; use another --sessions directory or the original " + field);
+    };
+    const std::string participant = s.session_.value("participant", "");
+    if (participant != req.participant) refuse("participant", participant, req.participant);
+    const double stature = s.session_.value("stature_m", 0.0);
+    if (std::fabs(stature - req.stature_m) > 1e-6) {
+      std::ostringstream a, b;
+      a << stature;
+      b << req.stature_m;
+      refuse("stature_m", a.str(), b.str());
+    }
+    s.arm_order_ = s.session_.value("arm_order", std::vector<std::string>{});
+    if (!req.arm_order.empty() && req.arm_order != s.arm_order_) {
+      auto j = [](const std::vector<std::string>& v) {
+        return v.size() == 2 ? v[0] + "," + v[1] : std::string("?");
+      };
+      refuse("arm_order", j(s.arm_order_), j(req.arm_order));
+    }
+  } else {
+    s.arm_order_ = arm_order_for(protocol, req.participant, req.arm_order);
+  }
+  s.trials_ = expand(protocol, s.arm_order_);
+
+  if (s.resumed_) {
+    std::vector<std::string> stored_ids;
+    for (const auto& t : s.session_.value("trials", json::array()))
+      stored_ids.push_back(t.value("trial_id", ""));
+    std::vector<std::string> ids;
+    for (const auto& t : s.trials_) ids.push_back(t.id);
+    if (ids != stored_ids)
+      throw ProtocolError("cannot resume session '" + s.session_id_ + "': the protocol " +
+                          req.protocol_file +
+                          " now expands to other trials than when the session "
+                          "was created (" +
+                          std::to_string(stored_ids.size()) + " stored, " +
+                          std::to_string(ids.size()) + " now); start a new session");
+    if (fs::exists(progress_file, ec)) {
+      const json p = read_json(progress_file);
+      const json entries = p.value("trials", json::object());  // a named copy: items() views it
+      for (const auto& [id, entry] : entries.items()) {
+        TrialProgress tp;
+        tp.status = entry.value("status", "pending");
+        tp.reason = entry.value("reason", "");
+        tp.attempts = entry.value("attempts", 0);
+        tp.completion_time_s = entry.value("completion_time_s", -1.0);
+        tp.updated = entry.value("updated", "");
+        s.progress_[id] = tp;
+      }
+    }
+    s.session_["updated"] = iso8601_utc_now();
+    s.session_["resumes"] = s.session_.value("resumes", 0) + 1;
+  } else {
+    fs::create_directories(s.dir_, ec);
+    if (ec) throw ProtocolError(s.dir_ + ": cannot create the session directory: " + ec.message());
+    const std::string now = iso8601_utc_now();
+    json trials = json::array();
+    for (const auto& t : s.trials_) {
+      json j = trial_json(t, req.participant);
+      j["zone_feedback"] = t.zone_feedback;
+      j["duration_s"] = t.duration_s;
+      trials.push_back(j);
+    }
+    s.session_ = {{"session_id", s.session_id_},
+                  {"participant", req.participant},
+                  {"stature_m", req.stature_m},
+                  {"arm_order", s.arm_order_},
+                  {"protocol",
+                   {{"file", req.protocol_file},
+                    {"name", protocol.name},
+                    {"description", protocol.description},
+                    {"content", req.protocol_text}}},
+                  {"controller",
+                   {{"prosthesis", controller_json(protocol.prosthesis)},
+                    {"natural", controller_json(protocol.natural)}}},
+                  {"software_version", CEAC_VERSION},
+                  {"created", now},
+                  {"updated", now},
+                  {"resumes", 0},
+                  {"trials", trials}};
+  }
+  for (const auto& t : s.trials_) s.progress_.try_emplace(t.id);
+  s.save_session();
+  s.save_progress();
+  return s;
+}
+
+size_t SessionStore::first_unfinished() const {
+  for (size_t i = 0; i < trials_.size(); ++i)
+    if (!is_finished(progress_.at(trials_[i].id).status)) return i;
+  return trials_.size();
+}
+
+size_t SessionStore::count(const std::string& status) const {
+  size_t n = 0;
+  for (const auto& t : trials_) n += progress_.at(t.id).status == status ? 1 : 0;
+  return n;
+}
+
+const TrialProgress& SessionStore::progress(const std::string& trial_id) const {
+  auto it = progress_.find(trial_id);
+  if (it == progress_.end()) throw ProtocolError("unknown trial id '" + trial_id + "'");
+  return it->second;
+}
+
+void SessionStore::begin_attempt(const std::string& trial_id) {
+  auto& p = progress_.at(trial_id);
+  ++p.attempts;
+  p.updated = iso8601_utc_now();
+  save_progress();
+}
+
+void SessionStore::mark(const std::string& trial_id, const std::string& status,
+                        const std::string& reason, double completion_time_s) {
+  auto& p = progress_.at(trial_id);
+  p.status = status;
+  p.reason = reason;
+  if (completion_time_s >= 0 || status != "done") p.completion_time_s = completion_time_s;
+  p.updated = iso8601_utc_now();
+  save_progress();
+}
+
+json SessionStore::progress_json() const {
+  json trials = json::object();
+  json order = json::array();
+  for (const auto& t : trials_) {
+    const auto& p = progress_.at(t.id);
+    json e = {{"status", p.status},
+              {"reason", p.reason},
+              {"attempts", p.attempts},
+              {"updated", p.updated}};
+    if (p.completion_time_s >= 0) e["completion_time_s"] = p.completion_time_s;
+    trials[t.id] = e;
+    order.push_back(t.id);
+  }
+  return {
+      {"session_id", session_id_},
+      {"updated", iso8601_utc_now()},
+      {"total", trials_.size()},
+      {"done", count("done")},
+      {"skipped", count("skipped")},
+      {"next", first_unfinished() < trials_.size() ? json(trials_[first_unfinished()].id) : json()},
+      {"order", order},
+      {"trials", trials}};
+}
+
+void SessionStore::save_progress() const {
+  write_file_atomic(dir_ + "/progress.json", progress_json().dump(2) + "\n");
+}
+
+void SessionStore::save_session() const {
+  write_file_atomic(dir_ + "/session.json", session_.dump(2) + "\n");
+}
+
+}  // namespace ceac::protocol

@@ -1,0 +1,268 @@
+// The protocol library: the shipped protocols' expansion, the arm-order alternation, validation
+// errors naming key and reason, and the session directory's create / resume / progress.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <set>
+
+#include "protocol/protocol.hpp"
+#include "protocol/session_store.hpp"
+#include "support.hpp"
+
+namespace proto = ceac::protocol;
+using ceac::test::source;
+
+namespace {
+proto::Protocol paper() { return proto::load_protocol(source("deploy/protocols/paper.yaml")); }
+
+const char* kTiny = R"(name: tiny
+arms: {order: fixed, first: [prosthesis, natural]}
+drawing:
+  sizes:
+    - {size: small, path: experiment/paths/experimental_small.csv}
+  speeds: [FAST]
+  repetitions: 2
+reaching:
+  recorded: {layout: experiment/layouts/reaching_main.csv, rounds: 1}
+)";
+
+// The error text of parsing `yaml`, "" if it parses.
+std::string error_of(const std::string& yaml) {
+  try {
+    proto::parse_protocol(yaml, "bad.yaml", source(""));
+  } catch (const proto::ProtocolError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+std::string with(const std::string& from, const std::string& to) {
+  std::string s = kTiny;
+  const auto at = s.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  return s.replace(at, from.size(), to);
+}
+}  // namespace
+
+TEST(Protocol, PaperExpandsToTheStudyDesign) {
+  const auto p = paper();
+  EXPECT_EQ(p.prosthesis.mode, "ceac");
+  EXPECT_DOUBLE_EQ(p.prosthesis.deadzone_deg, 2.0);
+  EXPECT_DOUBLE_EQ(p.prosthesis.cutoff_hz, 0.1);
+  EXPECT_DOUBLE_EQ(p.prosthesis.gain_per_s, 3.0);
+  EXPECT_EQ(p.natural.mode, "locked");
+  const auto trials = proto::expand(p, {"natural", "prosthesis"});
+  std::set<std::string> ids;
+  std::map<std::string, int> drawing, practice, recorded, training;
+  double drawing_training_s = 0, reaching_training_s = 0;
+  for (const auto& t : trials) {
+    EXPECT_TRUE(ids.insert(t.id).second) << "duplicate id " << t.id;
+    EXPECT_TRUE(std::filesystem::exists(t.file)) << t.file;
+    if (t.block == "drawing") ++drawing[t.arm];
+    if (t.block == "reaching_practice") ++practice[t.arm];
+    if (t.block == "reaching") ++recorded[t.arm];
+    if (t.block == "training") {
+      ++training[t.arm];
+      (t.task == "drawing" ? drawing_training_s : reaching_training_s) += t.duration_s;
+    }
+  }
+  for (const std::string arm : {"natural", "prosthesis"}) {
+    EXPECT_EQ(drawing[arm], 24) << arm;
+    EXPECT_GE(practice[arm], 1);
+    EXPECT_LE(practice[arm], 2);
+    EXPECT_EQ(recorded[arm], 3);
+    EXPECT_EQ(training[arm], 6);
+  }
+  // 10-15 min drawing and 5 min reaching practice per arm.
+  EXPECT_GE(drawing_training_s / 2, 600.0);
+  EXPECT_LE(drawing_training_s / 2, 900.0);
+  EXPECT_DOUBLE_EQ(reaching_training_s / 2, 300.0);
+
+  // Order inside an arm: training, then large SLOW x4, MEDIUM x4, FAST x4, small ..., reaching.
+  EXPECT_EQ(trials.front().id, "natural-training-drawing-square-1");
+  EXPECT_EQ(trials[6].id, "natural-drawing-large-SLOW-1");
+  EXPECT_EQ(trials[9].id, "natural-drawing-large-SLOW-4");
+  EXPECT_EQ(trials[10].id, "natural-drawing-large-MEDIUM-1");
+  EXPECT_EQ(trials[18].id, "natural-drawing-small-SLOW-1");
+  EXPECT_EQ(trials[18].path, "experiment/paths/experimental_small.csv");
+  EXPECT_EQ(trials[30].block, "reaching_practice");
+  EXPECT_EQ(trials[30].path, "experiment/layouts/reaching_practice.csv");
+  EXPECT_EQ(trials[32].id, "natural-reaching-1");
+  EXPECT_EQ(trials[32].path, "experiment/layouts/reaching_main.csv");
+  EXPECT_EQ(trials[32].size, "");
+  EXPECT_EQ(trials[35].arm, "prosthesis");
+  EXPECT_EQ(trials.size(), 70u);
+  const auto& t = trials[35 + 6 + 4 + 1];  // prosthesis large MEDIUM 2
+  EXPECT_EQ(t.id, "prosthesis-drawing-large-MEDIUM-2");
+  EXPECT_EQ(t.speed, "MEDIUM");
+  EXPECT_EQ(t.repetition, 2);
+}
+
+TEST(Protocol, DemoIsShort) {
+  const auto p = proto::load_protocol(source("deploy/protocols/demo.yaml"));
+  const auto trials = proto::expand(p, proto::arm_order_for(p, "P01"));
+  ASSERT_EQ(trials.size(), 6u);
+  std::vector<std::string> ids;
+  for (const auto& t : trials) ids.push_back(t.id);
+  EXPECT_EQ(
+      ids, (std::vector<std::string>{"natural-drawing-small-FAST-1", "natural-drawing-small-FAST-2",
+                                     "natural-reaching-1", "prosthesis-drawing-small-FAST-1",
+                                     "prosthesis-drawing-small-FAST-2", "prosthesis-reaching-1"}));
+}
+
+TEST(Protocol, ArmOrderAlternatesByParticipantNumber) {
+  const auto p = paper();
+  using V = std::vector<std::string>;
+  EXPECT_EQ(proto::arm_order_for(p, "P01"), (V{"natural", "prosthesis"}));
+  EXPECT_EQ(proto::arm_order_for(p, "P02"), (V{"prosthesis", "natural"}));
+  EXPECT_EQ(proto::arm_order_for(p, "S-13"), (V{"natural", "prosthesis"}));
+  EXPECT_EQ(proto::arm_order_for(p, "P02", {"natural", "prosthesis"}),
+            (V{"natural", "prosthesis"}));
+  EXPECT_THROW(proto::arm_order_for(p, "alice"), proto::ProtocolError);
+  EXPECT_EQ(proto::participant_number("P007"), 7);
+  EXPECT_FALSE(proto::participant_number("P").has_value());
+  // Fixed: the same order for everybody.
+  const auto fixed = proto::parse_protocol(kTiny, "tiny.yaml", source(""));
+  EXPECT_EQ(proto::arm_order_for(fixed, "P02"), (V{"prosthesis", "natural"}));
+  EXPECT_EQ(proto::arm_order_for(fixed, "alice"), (V{"prosthesis", "natural"}));
+  // Ids depend on the arm, not on its position: the same trial has the same id in both orders.
+  const auto a = proto::expand(fixed, {"natural", "prosthesis"});
+  const auto b = proto::expand(fixed, {"prosthesis", "natural"});
+  EXPECT_EQ(a[0].id, b[3].id);
+  EXPECT_EQ(proto::parse_arm_order("prosthesis, natural"), (V{"prosthesis", "natural"}));
+  EXPECT_THROW(proto::parse_arm_order("natural"), proto::ProtocolError);
+  EXPECT_THROW(proto::parse_arm_order("natural,natural"), proto::ProtocolError);
+  EXPECT_THROW(proto::parse_arm_order("natural,robot"), proto::ProtocolError);
+}
+
+TEST(Protocol, InvalidFilesNameKeyAndReason) {
+  EXPECT_EQ(error_of(kTiny), "");
+  struct Case {
+    std::string yaml, key, reason;
+  };
+  const std::vector<Case> cases{
+      {with("repetitions: 2", "repetitons: 2"), "drawing.repetitons", "unknown key"},
+      {std::string(kTiny) + "extra: 1\n", "extra", "unknown key"},
+      {with("[FAST]", "[FAST, QUICK]"), "drawing.speeds[1]", "must be one of: SLOW, MEDIUM, FAST"},
+      {with("[FAST]", "[FAST, FAST]"), "drawing.speeds[1]", "listed twice"},
+      {with("[FAST]", "[]"), "drawing.speeds", "must not be empty"},
+      {with("repetitions: 2", "repetitions: 0"), "drawing.repetitions", "must be >= 1"},
+      {with("repetitions: 2", "repetitions: two"), "drawing.repetitions", "not a valid integer"},
+      {with("experimental_small.csv", "nope.csv"), "drawing.sizes[0].path", "file not found"},
+      {with("size: small", "size: medium"), "drawing.sizes[0].size",
+       "must be one of: large, small"},
+      {with("rounds: 1", "rounds: 0"), "reaching.recorded.rounds", "must be >= 1"},
+      {with("reaching_main.csv", "missing_layout.csv"), "reaching.recorded.layout",
+       "file not found"},
+      {with("first: [prosthesis, natural]", "first: [prosthesis]"), "arms.first", "both arms"},
+      {with("order: fixed", "order: random"), "arms.order", "must be one of: alternate, fixed"},
+      {with("name: tiny", "name: \"my protocol\""), "name", "non-empty word"},
+      {with("name: tiny\n", ""), "name", "missing required key"},
+      {std::string(kTiny) + "controller:\n  prosthesis: {mode: fast}\n",
+       "controller.prosthesis.mode", "must be one of: ceac, ccc, locked"},
+      {std::string(kTiny) + "controller:\n  prosthesis: {cutoff_hz: 0}\n",
+       "controller.prosthesis.cutoff_hz", "must be > 0"},
+      {std::string(kTiny) + "training:\n  drawing:\n    - {path: experiment/paths/square.csv}\n",
+       "training.drawing[0].duration_s", "missing required key"},
+      {std::string(kTiny) +
+           "training:\n  drawing:\n    - {path: deploy/protocols/demo.yaml, duration_s: 5}\n",
+       "training.drawing[0].path", "unreadable path"},
+  };
+  for (const auto& c : cases) {
+    const std::string e = error_of(c.yaml);
+    EXPECT_NE(e.find("bad.yaml: key '" + c.key + "'"), std::string::npos) << c.key << ": " << e;
+    EXPECT_NE(e.find(c.reason), std::string::npos) << c.key << ": " << e;
+  }
+  EXPECT_NE(error_of("name: x\n").find("no trials"), std::string::npos);
+  EXPECT_NE(error_of("name: [x\n").find("YAML syntax error"), std::string::npos);
+  EXPECT_THROW(proto::load_protocol("/no/such/protocol.yaml"), proto::ProtocolError);
+}
+
+TEST(SessionStore, CreatesResumesAndRefusesMismatches) {
+  ceac::test::TempDir dir;
+  const auto p = proto::parse_protocol(kTiny, "tiny.yaml", source(""));
+  proto::SessionRequest req;
+  req.sessions_root = dir.file("sessions");
+  req.participant = "P03";
+  req.stature_m = 1.78;
+  req.protocol_file = "tiny.yaml";
+  req.protocol_text = kTiny;
+  std::vector<std::string> ids;
+  {
+    auto s = proto::SessionStore::open(req, p);
+    EXPECT_FALSE(s.resumed());
+    EXPECT_EQ(s.session_id(), "P03-tiny");
+    ASSERT_EQ(s.trials().size(), 6u);
+    for (const auto& t : s.trials()) ids.push_back(t.id);
+    EXPECT_EQ(s.first_unfinished(), 0u);
+    s.begin_attempt(ids[0]);
+    s.mark(ids[0], "done", "", 4.5);
+    s.begin_attempt(ids[1]);
+    s.mark(ids[1], "aborted", "timeout after 20 s");
+    s.begin_attempt(ids[1]);
+    s.mark(ids[1], "done", "", 5.0);
+    s.mark(ids[2], "skipped", "pen battery empty");
+    s.begin_attempt(ids[3]);  // killed in the middle of trial 4: still pending
+  }
+  const std::string session_dir = dir.file("sessions/P03-tiny");
+  // Nothing half-written left behind by the atomic writes.
+  for (const auto& e : std::filesystem::directory_iterator(session_dir))
+    EXPECT_EQ(e.path().filename().string().rfind(".", 0), std::string::npos) << e.path();
+  const auto meta = nlohmann::json::parse(ceac::test::read_file(session_dir + "/session.json"));
+  EXPECT_EQ(meta["participant"], "P03");
+  EXPECT_DOUBLE_EQ(meta["stature_m"].get<double>(), 1.78);
+  EXPECT_EQ(meta["arm_order"], (nlohmann::json{"prosthesis", "natural"}));
+  EXPECT_EQ(meta["protocol"]["content"], kTiny);
+  EXPECT_EQ(meta["controller"]["prosthesis"]["mode"], "ceac");
+  EXPECT_EQ(meta["trials"].size(), 6u);
+  EXPECT_FALSE(meta["software_version"].get<std::string>().empty());
+  {
+    auto s = proto::SessionStore::open(req, p);
+    EXPECT_TRUE(s.resumed());
+    EXPECT_EQ(s.first_unfinished(), 3u);
+    EXPECT_EQ(s.progress(ids[1]).attempts, 2);
+    EXPECT_EQ(s.progress(ids[1]).status, "done");
+    EXPECT_DOUBLE_EQ(s.progress(ids[1]).completion_time_s, 5.0);
+    EXPECT_EQ(s.progress(ids[2]).reason, "pen battery empty");
+    EXPECT_EQ(s.progress(ids[3]).attempts, 1);
+    EXPECT_EQ(s.progress(ids[3]).status, "pending");
+    s.mark(ids[0], "redo", "operator redo");  // a redone trial is unfinished again
+    EXPECT_EQ(s.first_unfinished(), 0u);
+  }
+  const auto progress =
+      nlohmann::json::parse(ceac::test::read_file(session_dir + "/progress.json"));
+  EXPECT_EQ(progress["trials"][ids[0]]["status"], "redo");
+  EXPECT_EQ(progress["trials"][ids[1]]["attempts"], 2);
+  EXPECT_EQ(progress["order"].size(), 6u);
+  EXPECT_EQ(progress["next"], ids[0]);
+
+  auto refused = [&](proto::SessionRequest r, const proto::Protocol& prot,
+                     const std::string& what) {
+    try {
+      proto::SessionStore::open(r, prot);
+      ADD_FAILURE() << "resume accepted, expected refusal on " << what;
+    } catch (const proto::ProtocolError& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  auto r = req;
+  r.stature_m = 1.60;
+  refused(r, p, "stature_m");
+  r = req;
+  r.arm_order = {"natural", "prosthesis"};
+  refused(r, p, "arm_order");
+  std::string more = kTiny;
+  more.replace(more.find("repetitions: 2"), 14, "repetitions: 3");
+  refused(req, proto::parse_protocol(more, "tiny.yaml", source("")), "other trials");
+  EXPECT_THROW(proto::session_id_for("P 1/..", p), proto::ProtocolError);
+}
+
+TEST(SessionStore, AtomicWriteReplacesWholeFile) {
+  ceac::test::TempDir dir;
+  const std::string f = dir.file("x.json");
+  proto::write_file_atomic(f, std::string(100000, 'a'));
+  proto::write_file_atomic(f, "short");
+  EXPECT_EQ(ceac::test::read_file(f), "short");
+  EXPECT_THROW(proto::write_file_atomic(dir.file("no/such/dir/x.json"), "x"), std::runtime_error);
+}

@@ -1,0 +1,326 @@
+// `ceac session --sim` as a real process against the real `ceac-task --headless`, with a fake
+// participant in this process drawing the loaded path and touching the cued targets. Checks the
+// session events of every trial, progress.json, resume after SIGINT and after SIGKILL (no trial
+// done twice), and the refusal of a malformed protocol.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <map>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <thread>
+
+#include "dds/endpoint.hpp"
+#include "dds/health.hpp"
+#include "support.hpp"
+#include "tasks/geometry.hpp"
+#include "tasks/reaching.hpp"
+#include "util/clock.hpp"
+
+namespace cdds = ceac::dds;
+namespace msg = ceac::msg;
+using namespace std::chrono_literals;
+using nlohmann::json;
+
+namespace {
+
+struct Event {
+  std::string kind, trial_id;
+  json detail;
+};
+
+// Draws the loaded path when a drawing trial waits for its start; sits in the cued target.
+class FakeParticipant {
+ public:
+  explicit FakeParticipant(cdds::Participant& p)
+      : frames_(p),
+        commands_in_(p,
+                     [this](const msg::TaskCommand& c, const cdds::fdds::SampleInfo&) {
+                       if (c.action() != "load") return;
+                       std::lock_guard<std::mutex> lock(mutex_);
+                       files_[c.trial_id()] = c.path();
+                     }),
+        states_in_(p,
+                   [this](const msg::TaskState& s, const cdds::fdds::SampleInfo&) {
+                     std::lock_guard<std::mutex> lock(mutex_);
+                     if (s.task() == "drawing" && s.phase() == msg::TASK_WAITING &&
+                         done_starts_.insert(s.request_id()).second)
+                       pending_drawing_ = s.trial_id();
+                     if (s.task() == "reaching" && s.phase() == msg::TASK_RUNNING) {
+                       reaching_trial_ = s.trial_id();
+                       target_ = static_cast<int>(s.active_target());
+                     }
+                     if (s.phase() != msg::TASK_RUNNING && s.trial_id() == reaching_trial_)
+                       target_ = 0;
+                   }),
+        health_(p, "ceac-sim", 0.2),
+        thread_([this] { run(); }) {}
+  ~FakeParticipant() {
+    stop_ = true;
+    thread_.join();
+  }
+  bool matched() const { return frames_.matched() > 0 && states_in_.matched() > 0; }
+
+ private:
+  void pen(double x, double y, double z) {
+    msg::MocapFrame f;
+    f.source_id("sim");
+    f.frame(++frame_);
+    t_ns_ = std::max(t_ns_ + 16'666'667, ceac::util::wall_ns());
+    f.sample_time_ns(t_ns_);
+    f.publish_time_ns(ceac::util::wall_ns());
+    f.pen_m({x, y, z});
+    f.pen_valid(true);
+    frames_.write(f);
+    std::this_thread::sleep_for(3ms);
+  }
+  void run() {
+    while (!stop_) {
+      std::string drawing, file;
+      int target = 0;
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        drawing.swap(pending_drawing_);
+        if (!drawing.empty()) file = files_[drawing];
+        target = target_;
+        if (target > 0) file = files_[reaching_trial_];
+      }
+      if (file.empty()) {  // a load this participant did not see: nothing it can do
+        pen(0, -0.3, 0.05);
+      } else if (!drawing.empty()) {
+        // A straight, fast traversal: 2 mm per 60 Hz frame, then still on the end point.
+        const auto path = ceac::tasks::load_path(file);
+        const Eigen::Vector2d s = ceac::tasks::point_at(path, 0);
+        for (int i = 0; i < 10; ++i) pen(s.x(), s.y(), 0);
+        for (double a = 0; a <= path.length_m() && !stop_; a += 0.002) {
+          const Eigen::Vector2d xy = ceac::tasks::point_at(path, a);
+          pen(xy.x(), xy.y(), 0);
+        }
+        for (int i = 0; i < 60; ++i) pen(s.x(), s.y(), 0);
+      } else if (target > 0) {
+        const auto layout = ceac::tasks::load_layout(file);
+        const Eigen::Vector3d c = layout.targets.at(target - 1).centre_m();
+        pen(c.x() + 0.003, c.y(), c.z());
+      } else {
+        pen(0, -0.3, 0.05);  // hovering away from everything
+        std::this_thread::sleep_for(10ms);
+      }
+    }
+  }
+
+  cdds::Writer<cdds::MocapFrameTopic> frames_;
+  std::mutex mutex_;
+  std::map<std::string, std::string> files_;
+  std::set<uint64_t> done_starts_;
+  std::string pending_drawing_, reaching_trial_;
+  int target_ = 0;
+  cdds::Reader<cdds::TaskCommandTopic> commands_in_;
+  cdds::Reader<cdds::TaskStateTopic> states_in_;
+  cdds::HealthReporter health_;  // `ceac session --sim` waits for the simulated participant's beat
+  std::atomic<bool> stop_{false};
+  uint64_t frame_ = 0;
+  int64_t t_ns_ = 0;
+  std::thread thread_;
+};
+
+class Events {
+ public:
+  explicit Events(cdds::Participant& p)
+      : reader_(p, [this](const msg::SessionEvent& e, const cdds::fdds::SampleInfo&) {
+          std::lock_guard<std::mutex> lock(mutex_);
+          all_.push_back({e.kind(), e.trial_id(), json::parse(e.detail())});
+        }) {}
+  std::vector<Event> all() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return all_;
+  }
+  size_t count(const std::string& kind) {
+    size_t n = 0;
+    for (const auto& e : all()) n += e.kind == kind;
+    return n;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<Event> all_;
+  cdds::Reader<cdds::SessionEventTopic> reader_;
+};
+
+const char* kProtocol = R"(name: tiny
+root: ROOT
+arms: {order: fixed, first: [prosthesis, natural]}
+controller:
+  prosthesis: {mode: ceac, deadzone_deg: 2, cutoff_hz: 0.1, gain_per_s: 3}
+drawing:
+  sizes:
+    - {size: small, path: square.csv}
+  speeds: [FAST, SLOW]
+  repetitions: 2
+reaching:
+  recorded: {layout: three.csv, rounds: 1}
+trial_timeout_s: 30
+)";
+
+}  // namespace
+
+TEST(SessionRun, RunsEveryTrialAndResumesAfterInterrupts) {
+  ceac::test::TempDir dir;
+  const auto root = dir.path().string();
+  ceac::test::write_file(dir.file("square.csv"),
+                         "x,y\n0,-0.05\n0.05,-0.05\n0.05,0.05\n-0.05,0.05\n-0.05,-0.05\n0,-0.05\n");
+  ceac::test::write_file(dir.file("three.csv"),
+                         "target,x,y,depth_m\n1,0.0,0.0,0.0\n2,0.1,0.0,0.05\n3,-0.1,0.05,0.0\n");
+  std::string protocol = kProtocol;
+  protocol.replace(protocol.find("ROOT"), 4, root);
+  ceac::test::write_file(dir.file("tiny.yaml"), protocol);
+  ceac::test::write_file(dir.file("task.yaml"),
+                         "paths_dir: " + root + "\nlayouts_dir: " + root +
+                             "\nreaching:\n  dwell_s: 0.2\ndisplay:\n  width_px: 320\n"
+                             "  height_px: 240\n  px_per_m: 500\noutput:\n  video: false\n");
+
+  const int domain = ceac::test::test_domain(70);
+  cdds::ParticipantOptions options;
+  options.domain_id = domain;
+  options.name = "test-session";
+  cdds::Participant participant(options);
+  Events events(participant);
+  FakeParticipant fake(participant);
+  ceac::test::Process task(ceac::test::bin("ceac-task"),
+                           {"--config", dir.file("task.yaml"), "--domain", std::to_string(domain),
+                            "--headless", "--output", dir.file("out"), "--log-level", "warn"},
+                           dir.file("task.log"));
+  ASSERT_TRUE(ceac::test::eventually([&] { return fake.matched(); }, 15s)) << task.log();
+
+  const std::vector<std::string> args{"session",
+                                      "--protocol",
+                                      dir.file("tiny.yaml"),
+                                      "--participant",
+                                      "P01",
+                                      "--stature",
+                                      "1.75",
+                                      "--sessions",
+                                      dir.file("sessions"),
+                                      "--domain",
+                                      std::to_string(domain),
+                                      "--sim",
+                                      "--trial-timeout",
+                                      "20"};
+  const std::vector<std::string> order{
+      "prosthesis-drawing-small-FAST-1", "prosthesis-drawing-small-FAST-2",
+      "prosthesis-drawing-small-SLOW-1", "prosthesis-drawing-small-SLOW-2",
+      "prosthesis-reaching-1",           "natural-drawing-small-FAST-1",
+      "natural-drawing-small-FAST-2",    "natural-drawing-small-SLOW-1",
+      "natural-drawing-small-SLOW-2",    "natural-reaching-1"};
+  const std::string progress_file = dir.file("sessions/P01-tiny/progress.json");
+  auto done_in_progress = [&] {
+    const json p = json::parse(ceac::test::read_file(progress_file));
+    size_t n = 0;
+    for (const auto& id : order) n += p["trials"][id]["status"] == "done";
+    return n;
+  };
+
+  // Run 1: SIGINT after two trials: a clean stop, exit 130.
+  {
+    ceac::test::Process session(ceac::test::bin("ceac"), args, dir.file("session1.log"));
+    ASSERT_TRUE(ceac::test::eventually([&] { return events.count("trial_end") >= 2; }, 40s))
+        << ceac::test::read_file(dir.file("session1.log"));
+    session.kill(SIGINT);
+    EXPECT_EQ(session.wait(10s), 130) << ceac::test::read_file(dir.file("session1.log"));
+  }
+  const size_t after1 = events.count("trial_end");
+  EXPECT_EQ(done_in_progress(), after1);
+  // Run 2: SIGKILL after one more trial (no chance to clean up).
+  {
+    ceac::test::Process session(ceac::test::bin("ceac"), args, dir.file("session2.log"));
+    ASSERT_TRUE(
+        ceac::test::eventually([&] { return events.count("trial_end") >= after1 + 1; }, 40s))
+        << ceac::test::read_file(dir.file("session2.log"));
+    session.kill(SIGKILL);
+    session.wait(5s);
+  }
+  const size_t after2 = events.count("trial_end");
+  EXPECT_EQ(done_in_progress(), after2);
+  const size_t events_before_3 = events.all().size();
+  // Run 3: to the end.
+  {
+    ceac::test::Process session(ceac::test::bin("ceac"), args, dir.file("session3.log"));
+    EXPECT_EQ(session.wait(90s), 0) << ceac::test::read_file(dir.file("session3.log"));
+  }
+  ASSERT_TRUE(ceac::test::eventually([&] { return events.count("session_end") >= 2; }, 5s));
+
+  const auto all = events.all();
+  std::map<std::string, int> ends, starts;
+  for (const auto& e : all) {
+    if (e.kind == "trial_end") ++ends[e.trial_id];
+    if (e.kind == "trial_start") ++starts[e.trial_id];
+  }
+  for (const auto& id : order) {
+    EXPECT_EQ(ends[id], 1) << id << " must be done exactly once";
+    EXPECT_GE(starts[id], 1) << id;
+  }
+  EXPECT_EQ(ends.size(), order.size());
+  // Run 3 resumed at the first unfinished trial, in protocol order.
+  std::vector<std::string> run3_starts;
+  for (size_t i = events_before_3; i < all.size(); ++i)
+    if (all[i].kind == "trial_start") run3_starts.push_back(all[i].trial_id);
+  EXPECT_EQ(run3_starts,
+            std::vector<std::string>(order.begin() + static_cast<long>(after2), order.end()));
+  for (size_t i = events_before_3; i < all.size(); ++i)
+    if (all[i].kind == "session_start") {
+      EXPECT_TRUE(all[i].detail["resumed"].get<bool>());
+      EXPECT_EQ(all[i].detail["next_trial"], order[after2]);
+    }
+  EXPECT_EQ(all.back().kind, "session_end");
+  EXPECT_EQ(all.back().detail["status"], "complete");
+
+  // The contract's detail keys.
+  for (const auto& e : all) {
+    if (e.kind != "trial_end" || e.trial_id != "natural-drawing-small-SLOW-2") continue;
+    EXPECT_EQ(e.detail["participant"], "P01");
+    EXPECT_EQ(e.detail["arm"], "natural");
+    EXPECT_EQ(e.detail["task"], "drawing");
+    EXPECT_EQ(e.detail["block"], "drawing");
+    EXPECT_EQ(e.detail["size"], "small");
+    EXPECT_EQ(e.detail["speed"], "SLOW");
+    EXPECT_EQ(e.detail["repetition"], 2);
+    EXPECT_EQ(e.detail["path"], "square.csv");
+    EXPECT_GE(e.detail["attempt"].get<int>(), 1);
+    EXPECT_EQ(e.detail["result"], "finished");
+    // 0.4 m at 2 mm per 60 Hz frame: ~3.3 s of sample time.
+    EXPECT_GT(e.detail["completion_time_s"].get<double>(), 2.5);
+    EXPECT_LT(e.detail["completion_time_s"].get<double>(), 4.5);
+  }
+  const json progress = json::parse(ceac::test::read_file(progress_file));
+  for (const auto& id : order) EXPECT_EQ(progress["trials"][id]["status"], "done") << id;
+  EXPECT_EQ(progress["done"], order.size());
+  EXPECT_TRUE(progress["next"].is_null());
+  const json meta = json::parse(ceac::test::read_file(dir.file("sessions/P01-tiny/session.json")));
+  EXPECT_EQ(meta["resumes"], 2);
+  EXPECT_EQ(meta["arm_order"], (json{"prosthesis", "natural"}));
+
+  // A finished session run again does nothing and succeeds.
+  const auto again =
+      ceac::test::run(ceac::test::bin("ceac") + " session --protocol " + dir.file("tiny.yaml") +
+                      " --participant P01 --stature 1.75 --sessions " + dir.file("sessions") +
+                      " --domain " + std::to_string(domain) + " --sim");
+  EXPECT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_NE(again.output.find("all done"), std::string::npos) << again.output;
+}
+
+TEST(SessionRun, MalformedProtocolIsRefused) {
+  ceac::test::TempDir dir;
+  ceac::test::write_file(dir.file("bad.yaml"),
+                         "name: bad\ndrawing:\n  sizes:\n    - {size: small, path: "
+                         "experiment/paths/experimental_small.csv}\n  speeds: [FAST, QUICK]\n");
+  const auto r =
+      ceac::test::run(ceac::test::bin("ceac") + " session --protocol " + dir.file("bad.yaml") +
+                      " --participant P01 --stature 1.7 --sessions " + dir.file("s") +
+                      " --sim --connect-timeout 1");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("key 'drawing.speeds[1]'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("'QUICK'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("must be one of: SLOW, MEDIUM, FAST"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("s"))) << "no session created for a bad protocol";
+}
