@@ -62,6 +62,7 @@ add_subdirectory(tasks)
 add_subdirectory(sim)
 add_subdirectory(protocol)
 add_subdirectory(simrt)
+add_subdirectory(recording)
 
 if(CEAC_BUILD_BENCHMARKS)
   add_subdirectory(bench)

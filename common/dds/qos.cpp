@@ -20,8 +20,10 @@ void apply(Qos& q, const TopicQos& qos, const EndpointOptions& options) {
   const int depth = options.history_depth < 0 ? qos.history_depth : options.history_depth;
   if (depth == 0) {
     q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+    // Fast DDS requires max_samples >= max_instances * max_samples_per_instance.
+    q.resource_limits().max_instances = 100;
+    q.resource_limits().max_samples_per_instance = 1000;
     q.resource_limits().max_samples = 100000;
-    q.resource_limits().max_samples_per_instance = 100000;
     q.resource_limits().allocated_samples = 1000;
   } else {
     q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;

@@ -25,6 +25,9 @@ void add_report_command(CLI::App& app, Run& run);
 void add_snapshots_command(CLI::App& app, Run& run);
 /// `simulate`: the simulated participant offline: line / drawing / reaching / block.
 void add_simulate_command(CLI::App& app, Run& run);
+/// `play` (republish a recording on DDS) and `export` (recording -> trial CSVs + JSON).
+void add_play_command(CLI::App& app, Run& run);
+void add_export_command(CLI::App& app, Run& run);
 /// `session`: run / resume a participant's protocol session through ceac-task (docs/protocol.md).
 void add_session_command(CLI::App& app, Run& run);
 

@@ -17,6 +17,8 @@ int main(int argc, char** argv) {
   ceac::cli::add_report_command(app, run);
   ceac::cli::add_snapshots_command(app, run);
   ceac::cli::add_simulate_command(app, run);
+  ceac::cli::add_play_command(app, run);
+  ceac::cli::add_export_command(app, run);
   ceac::cli::add_session_command(app, run);
   try {
     app.parse(argc, argv);

@@ -1,0 +1,338 @@
+#include "recording/export.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
+#include <sstream>
+
+#include "recording/codec.hpp"
+#include "recording/store.hpp"
+
+namespace ceac::recording {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+struct TrialSpan {
+  std::string trial_id;
+  int64_t start_ns = 0, end_ns = 0;
+  json detail;  // trial_start detail, updated with trial_end's keys
+};
+
+json parse_detail(const std::string& text) {
+  if (text.empty()) return json::object();
+  json j = json::parse(text, nullptr, false);
+  return j.is_object() ? j : json::object();
+}
+
+std::string str(const json& j, const char* key) {
+  auto it = j.find(key);
+  if (it == j.end() || it->is_null()) return "";
+  if (it->is_string()) return it->get<std::string>();
+  return it->dump();
+}
+
+// CSV cells: no quoting in the trial format, so commas / newlines are replaced.
+std::string cell(std::string s) {
+  for (char& c : s)
+    if (c == ',' || c == '\n' || c == '\r') c = ';';
+  return s;
+}
+
+std::string fmt(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.9g", v);
+  return b;
+}
+
+std::string iso_now() {
+  const std::time_t t = std::time(nullptr);
+  char b[32];
+  std::strftime(b, sizeof b, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return b;
+}
+
+void write_text(const fs::path& p, const std::string& text) {
+  std::ofstream out(p);
+  out << text;
+  if (!out) throw std::runtime_error("cannot write '" + p.string() + "'");
+}
+
+}  // namespace
+
+ExportResult export_session(const ExportOptions& options) {
+  ExportResult result;
+  const fs::path dir(options.session_dir);
+  const std::string db_path =
+      options.db_path.empty() ? (dir / "recording.db").string() : options.db_path;
+  StoreReader store(db_path);
+
+  // ---- session events -> trials ----
+  Codec<dds::SessionEventTopic> event_codec;
+  std::map<std::string, TrialSpan> open;  // trial_id -> its latest trial_start
+  std::vector<TrialSpan> done;
+  json not_exported = json::array();
+  std::string session_id, participant;
+  std::vector<std::string> arms_seen;
+  SampleQuery events_query;
+  events_query.topics = {dds::SessionEventTopic::name};
+  events_query.order_by_receipt = false;
+  store.for_each(events_query, [&](const TopicRow&, const Record& r) {
+    msg::SessionEvent e;
+    if (!event_codec.deserialize(r.payload, e)) {
+      result.warnings.push_back("undecodable SessionEvent (writer " + r.writer_guid + ", seq " +
+                                std::to_string(r.seq) + ")");
+      return true;
+    }
+    if (session_id.empty()) session_id = e.session_id();
+    json detail = parse_detail(e.detail());
+    std::string id = e.trial_id().empty() ? str(detail, "trial_id") : e.trial_id();
+    if (participant.empty()) participant = str(detail, "participant");
+    const std::string& kind = e.kind();
+    if (kind == "trial_start") {
+      open[id] = TrialSpan{id, r.source_ns, 0, detail};
+      const std::string arm = str(detail, "arm");
+      if (!arm.empty() && std::find(arms_seen.begin(), arms_seen.end(), arm) == arms_seen.end())
+        arms_seen.push_back(arm);
+    } else if (kind == "trial_end") {
+      auto it = open.find(id);
+      if (it == open.end()) {
+        result.warnings.push_back("trial_end of '" + id + "' without trial_start");
+        return true;
+      }
+      TrialSpan span = it->second;
+      open.erase(it);
+      span.end_ns = r.source_ns;
+      for (auto& [k, v] : detail.items()) span.detail[k] = v;
+      // A redone trial (same id ended again) replaces the earlier recording.
+      for (auto d = done.begin(); d != done.end(); ++d)
+        if (d->trial_id == id) {
+          done.erase(d);
+          result.warnings.push_back("trial '" + id +
+                                    "' ended more than once; the last is exported");
+          break;
+        }
+      done.push_back(std::move(span));
+    } else if (kind == "trial_abort" || kind == "trial_skip") {
+      open.erase(id);
+      not_exported.push_back({{"trial_id", id},
+                              {"kind", kind},
+                              {"reason", str(detail, "reason")},
+                              {"attempt", detail.value("attempt", json())},
+                              {"time_ns", r.source_ns}});
+    }
+    return true;
+  });
+  for (auto& [id, span] : open)
+    not_exported.push_back({{"trial_id", id},
+                            {"kind", "unfinished"},
+                            {"reason", "trial_start without trial_end in the recording"},
+                            {"attempt", span.detail.value("attempt", json())},
+                            {"time_ns", span.start_ns}});
+  std::set<std::string> exported_ids;
+  for (const auto& d : done) exported_ids.insert(d.trial_id);
+  for (const auto& n : not_exported)
+    if (!exported_ids.count(n["trial_id"].get<std::string>()))
+      result.not_exported.push_back(n["trial_id"].get<std::string>());
+
+  // ---- per trial: frames, with the latest task and controller state ----
+  fs::create_directories(dir / "trials");
+  Codec<dds::MocapFrameTopic> frame_codec;
+  Codec<dds::TaskStateTopic> task_codec;
+  Codec<dds::ControllerStateTopic> controller_codec;
+  std::ostringstream index;
+  index << "trial_id,participant,arm,task,block,size,speed,repetition,path,layout,attempt,"
+           "completion_time_s,samples,start_ns,end_ns\n";
+  json trials_json = json::array();
+  for (const TrialSpan& span : done) {
+    const std::string task = str(span.detail, "task");
+    SampleQuery q;
+    q.topics = {dds::MocapFrameTopic::name, dds::TaskStateTopic::name,
+                dds::ControllerStateTopic::name};
+    q.order_by_receipt = false;
+    q.from_source_ns = span.start_ns - static_cast<int64_t>(options.state_lookback_s * 1e9);
+    q.to_source_ns = span.end_ns;
+    // Pass 1: the mocap source with most frames (one source per trial CSV, time must increase).
+    std::map<std::string, size_t> per_source;
+    store.for_each(q, [&](const TopicRow& t, const Record& r) {
+      if (t.name != dds::MocapFrameTopic::name || r.source_ns < span.start_ns) return true;
+      msg::MocapFrame f;
+      if (frame_codec.deserialize(r.payload, f)) ++per_source[f.source_id()];
+      return true;
+    });
+    std::string source;
+    size_t best = 0;
+    for (auto& [s, n] : per_source)
+      if (n > best) best = n, source = s;
+    if (per_source.size() > 1)
+      result.warnings.push_back("trial '" + span.trial_id + "': several mocap sources, '" + source +
+                                "' exported");
+
+    ExportedTrial out{span.trial_id, 0, 0};
+    std::ostringstream csv;
+    csv << "t,pen_x,pen_y,pen_z,trunk_deg,shoulder_deg,elbow_deg,target,elbow_active,phi_deg,"
+           "phi_ref_deg,omega_deg_s,in_zone\n";
+    std::optional<msg::TaskState> task_state;
+    std::optional<msg::ControllerState> controller_state;
+    double last_t = -1e300;
+    store.for_each(q, [&](const TopicRow& t, const Record& r) {
+      if (t.name == dds::TaskStateTopic::name) {
+        msg::TaskState s;
+        if (task_codec.deserialize(r.payload, s)) task_state = s;
+        return true;
+      }
+      if (t.name == dds::ControllerStateTopic::name) {
+        msg::ControllerState s;
+        if (controller_codec.deserialize(r.payload, s)) controller_state = s;
+        return true;
+      }
+      if (r.source_ns < span.start_ns) return true;
+      msg::MocapFrame f;
+      if (!frame_codec.deserialize(r.payload, f) || f.source_id() != source) return true;
+      int64_t time_ns = f.sample_time_ns();
+      if (time_ns <= 0 ||
+          std::fabs(static_cast<double>(time_ns - r.source_ns)) > options.max_clock_offset_s * 1e9)
+        time_ns = r.source_ns;
+      const double t_s = static_cast<double>(time_ns - span.start_ns) * 1e-9;
+      const double values[] = {f.pen_m()[0],  f.pen_m()[1],     f.pen_m()[2],
+                               f.trunk_deg(), f.shoulder_deg(), f.elbow_deg()};
+      bool finite = std::isfinite(t_s);
+      for (double v : values) finite = finite && std::isfinite(v);
+      if (!finite || t_s <= last_t) {
+        ++out.skipped_frames;
+        return true;
+      }
+      last_t = t_s;
+      const long target = (task == "drawing" || !task_state) ? 0 : task_state->active_target();
+      csv << fmt(t_s);
+      for (double v : values) csv << ',' << fmt(v);
+      csv << ',' << target;
+      if (controller_state)
+        csv << ',' << (std::fabs(controller_state->omega_command_deg_s()) > 0 ? 1 : 0) << ','
+            << fmt(controller_state->phi_deg()) << ',' << fmt(controller_state->phi_ref_deg())
+            << ',' << fmt(controller_state->omega_command_deg_s());
+      else
+        csv << ",0,,,";
+      csv << ',' << (task_state ? (task_state->in_zone() ? "1" : "0") : "") << '\n';
+      ++out.rows;
+      return true;
+    });
+    write_text(dir / "trials" / (span.trial_id + ".csv"), csv.str());
+    if (out.skipped_frames)
+      result.warnings.push_back("trial '" + span.trial_id +
+                                "': " + std::to_string(out.skipped_frames) +
+                                " frames skipped (non-finite values or time not increasing)");
+
+    // Drawing paths are copied next to the export: trials.csv paths are relative to it.
+    std::string path_rel, layout;
+    const std::string path = str(span.detail, "path");
+    if (task == "drawing" && !path.empty()) {
+      fs::path src =
+          fs::path(path).is_absolute() ? fs::path(path) : fs::path(options.source_dir) / path;
+      if (fs::exists(dir / path)) {
+        path_rel = path;
+      } else if (fs::exists(src)) {
+        fs::create_directories(dir / "paths");
+        fs::copy_file(src, dir / "paths" / src.filename(), fs::copy_options::overwrite_existing);
+        path_rel = "paths/" + src.filename().string();
+      } else {
+        path_rel = path;
+        result.warnings.push_back("trial '" + span.trial_id + "': path file '" + src.string() +
+                                  "' not found");
+      }
+    } else {
+      layout = path;
+    }
+    index << cell(span.trial_id) << ',' << cell(str(span.detail, "participant")) << ','
+          << cell(str(span.detail, "arm")) << ',' << cell(task) << ','
+          << cell(str(span.detail, "block")) << ',' << cell(str(span.detail, "size")) << ','
+          << cell(str(span.detail, "speed")) << ',' << cell(str(span.detail, "repetition")) << ','
+          << cell(path_rel) << ',' << cell(layout) << ',' << cell(str(span.detail, "attempt"))
+          << ',' << cell(str(span.detail, "completion_time_s")) << ',' << out.rows << ','
+          << span.start_ns << ',' << span.end_ns << '\n';
+    trials_json.push_back({{"trial_id", span.trial_id},
+                           {"rows", out.rows},
+                           {"skipped_frames", out.skipped_frames},
+                           {"duration_s", (span.end_ns - span.start_ns) * 1e-9},
+                           {"conditions", span.detail}});
+    result.trials.push_back(out);
+  }
+  write_text(dir / "trials.csv", index.str());
+
+  // ---- metadata ----
+  json session = nullptr;
+  const fs::path session_json = dir / "session.json";
+  if (fs::exists(session_json)) {
+    std::ifstream in(session_json);
+    session = json::parse(in, nullptr, false);
+    if (session.is_discarded()) {
+      result.warnings.push_back("session.json is not valid JSON");
+      session = nullptr;
+    }
+  } else {
+    // `ceac report` needs session.json; a recording made without `ceac session` gets a minimal one.
+    json minimal = {{"session_id", session_id},
+                    {"participant", participant},
+                    {"software_version", CEAC_VERSION},
+                    {"generated_by", "ceac export (no session.json found)"}};
+    write_text(session_json, minimal.dump(2) + "\n");
+    result.warnings.push_back("no session.json: a minimal one was written");
+  }
+  // The last controller parameter request recorded (the prosthesis condition's parameters).
+  json recorded_parameters = nullptr;
+  {
+    Codec<dds::ControllerParametersTopic> codec;
+    SampleQuery q;
+    q.topics = {dds::ControllerParametersTopic::name};
+    store.for_each(q, [&](const TopicRow&, const Record& r) {
+      msg::ControllerParameters p;
+      if (codec.deserialize(r.payload, p))
+        recorded_parameters = {{"request_id", p.request_id()},
+                               {"mode", p.mode()},
+                               {"deadzone_deg", p.deadzone_deg()},
+                               {"cutoff_hz", p.cutoff_hz()},
+                               {"gain_per_s", p.gain_per_s()}};
+      return true;
+    });
+  }
+  json topic_counts = json::object();
+  for (const auto& t : store.topics()) topic_counts[t.name] = store.count(t.name);
+  json meta = json::object();
+  for (const auto& [k, v] : store.meta()) meta[k] = v;
+  json conditions = {{"arms", arms_seen}};
+  if (session.is_object()) {
+    if (session.contains("arm_order")) conditions["arm_order"] = session["arm_order"];
+    if (session.contains("stature_m")) conditions["stature_m"] = session["stature_m"];
+  }
+  json parameters = {{"recorded_controller_parameters", recorded_parameters}};
+  if (session.is_object())
+    for (const char* key : {"controller_parameters", "controller", "parameters"})
+      if (session.contains(key)) parameters["session"] = session[key];
+  if (participant.empty() && session.is_object()) participant = str(session, "participant");
+  if (session_id.empty() && session.is_object()) session_id = str(session, "session_id");
+  json doc = {{"software_version", CEAC_VERSION},
+              {"exported_at", iso_now()},
+              {"session_id", session_id},
+              {"participant", participant},
+              {"conditions", conditions},
+              {"parameters", parameters},
+              {"session", session},
+              {"recording", {{"db", db_path}, {"meta", meta}, {"samples_per_topic", topic_counts}}},
+              {"trials", trials_json},
+              {"not_exported", not_exported},
+              {"warnings", result.warnings}};
+  write_text(dir / "export.json", doc.dump(2) + "\n");
+  return result;
+}
+
+}  // namespace ceac::recording

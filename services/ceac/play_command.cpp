@@ -1,0 +1,78 @@
+// ceac play: republishes a recording (SESSION_DIR or a .db) on DDS at its original timing, or
+// faster, so a session can be re-watched on the monitor or re-run through a controller.
+#include <iostream>
+#include <memory>
+#include <sstream>
+
+#include "commands.hpp"
+#include "recording/player.hpp"
+#include "recording/store.hpp"
+#include "util/signals.hpp"
+
+namespace ceac::cli {
+
+namespace {
+struct PlayArgs {
+  std::string source;
+  double speed = 1.0;
+  int domain = -1;
+  std::string topics;
+  double wait_s = 1.0;
+  std::string profiles, profile;
+};
+
+std::vector<std::string> split(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  std::string item;
+  while (std::getline(in, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+}  // namespace
+
+void add_play_command(CLI::App& app, Run& run) {
+  auto args = std::make_shared<PlayArgs>();
+  CLI::App* cmd = app.add_subcommand("play", "Republish a recording on DDS at its original timing");
+  cmd->add_option("SESSION_OR_DB", args->source, "Session directory (its recording.db) or database")
+      ->required();
+  cmd->add_option("--speed", args->speed, "Time scale: 2 = twice as fast, 0 = as fast as possible")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--domain", args->domain, "DDS domain id (default: CEAC_DDS_DOMAIN or 0)");
+  cmd->add_option("--topics", args->topics,
+                  "Comma-separated topic names (default: all recorded but heartbeats)");
+  cmd->add_option("--wait", args->wait_s, "Seconds to let readers match before playing")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--profiles", args->profiles, "Fast DDS XML profiles file");
+  cmd->add_option("--participant-profile", args->profile, "Participant profile name");
+  cmd->callback([args, &run] {
+    run = [args]() -> int {
+      dds::ParticipantOptions options = dds::options_from_environment();
+      if (args->domain >= 0) options.domain_id = args->domain;
+      if (!args->profiles.empty()) options.profiles_file = args->profiles;
+      if (!args->profile.empty()) options.profile = args->profile;
+      options.name = "ceac-play";
+      recording::PlayOptions play;
+      play.speed = args->speed;
+      play.topics = split(args->topics);
+      play.discovery_wait_s = args->wait_s;
+      const std::string db = recording::resolve_db_path(args->source);
+      dds::Participant participant(options);
+      util::install_stop_handlers();
+      const auto result =
+          recording::play(participant, db, play, [] { return util::stop_requested(); });
+      uint64_t total = 0;
+      for (const auto& [topic, n] : result.published) {
+        std::cout << topic << ": " << n << "\n";
+        total += n;
+      }
+      std::cout << "published " << total << " samples in " << result.duration_s << " s";
+      if (result.undecodable) std::cout << ", " << result.undecodable << " undecodable";
+      if (result.write_failures) std::cout << ", " << result.write_failures << " write failures";
+      std::cout << std::endl;
+      return (result.undecodable || result.write_failures) ? 3 : 0;
+    };
+  });
+}
+
+}  // namespace ceac::cli

@@ -1,0 +1,55 @@
+#pragma once
+// The real ceac-logger under test, and its heartbeat counters seen on DDS.
+#include <map>
+#include <mutex>
+#include <optional>
+
+#include "dds/endpoint.hpp"
+#include "support.hpp"
+
+namespace ceac::test {
+
+/// Latest ceac-logger heartbeat (status, detail, counters).
+class LoggerHealth {
+ public:
+  explicit LoggerHealth(dds::Participant& p)
+      : reader_(p, [this](const msg::Heartbeat& b, const dds::fdds::SampleInfo&) {
+          if (b.service() != "ceac-logger") return;
+          std::lock_guard<std::mutex> lock(mutex_);
+          last_ = b;
+          for (const auto& c : b.counters()) counters_[c.name()] = c.value();
+        }) {}
+  uint64_t counter(const std::string& name) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    auto it = counters_.find(name);
+    return it == counters_.end() ? 0 : it->second;
+  }
+  std::optional<msg::Heartbeat> last() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return last_;
+  }
+  bool ok() const {
+    auto b = last();
+    return b && b->status() == msg::SERVICE_OK;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::optional<msg::Heartbeat> last_;
+  std::map<std::string, uint64_t> counters_;
+  dds::Reader<dds::HeartbeatTopic> reader_;
+};
+
+inline dds::Participant make_participant(const std::string& name) {
+  dds::ParticipantOptions o;
+  o.domain_id = test_domain();
+  o.name = name;
+  return dds::Participant(o);
+}
+
+template <typename W>
+bool matched(const W& writer) {
+  return eventually([&] { return writer.matched() >= 1; }, std::chrono::seconds(10));
+}
+
+}  // namespace ceac::test

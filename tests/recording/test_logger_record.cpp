@@ -1,0 +1,122 @@
+// The real ceac-logger records a synthetic session published on DDS: every sample of the reliable
+// topics, and on loopback at a modest rate every best-effort sample too; then `ceac export` and
+// `ceac report` read it.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "logger_harness.hpp"
+#include "recording/codec.hpp"
+#include "recording/store.hpp"
+#include "synthetic.hpp"
+#include "util/clock.hpp"
+
+namespace ceac {
+namespace {
+using dds::ReturnCode_t;
+
+TEST(Logger, RecordsEverySampleAndExports) {
+  test::TempDir dir;
+  const std::string session = dir.file("S-P01");
+  test::Process logger(test::bin("ceac-logger"),
+                       {"--session-dir", session, "--domain", std::to_string(test::test_domain())},
+                       dir.file("logger.log"));
+  dds::Participant p = test::make_participant("test-session");
+  test::LoggerHealth health(p);
+  dds::Writer<dds::SessionEventTopic> events(p);
+  dds::Writer<dds::MocapFrameTopic> frames(p);
+  dds::Writer<dds::TaskStateTopic> states(p);
+  dds::Writer<dds::ControllerStateTopic> controller(p);
+  dds::Writer<dds::TaskCommandTopic> commands(p);
+  ASSERT_TRUE(test::matched(events) && test::matched(frames) && test::matched(states) &&
+              test::matched(controller) && test::matched(commands))
+      << logger.log();
+  ASSERT_TRUE(test::eventually([&] { return health.ok(); }, std::chrono::seconds(5)));
+
+  const std::string trial = "prosthesis-drawing-large-MEDIUM-2";
+  constexpr int kFrames = 400;  // 400 Hz for 1 s: "modest" for best effort on loopback
+  msg::TaskCommand cmd;
+  cmd.request_id(1);
+  cmd.action("start");
+  cmd.trial_id(trial);
+  ASSERT_TRUE(commands.write(cmd));
+  ASSERT_TRUE(events.write(test::trial_event("trial_start", trial, util::wall_ns())));
+  std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  for (int i = 0; i < kFrames; ++i) {
+    const int64_t now = util::wall_ns();
+    ASSERT_TRUE(states.write(test::task_state(i, now, 0)));
+    ASSERT_TRUE(controller.write(test::controller_state(i, now, i % 3 ? 10.0 : 0.0)));
+    ASSERT_TRUE(frames.write(test::circle_frame(i, now)));
+    std::this_thread::sleep_for(std::chrono::microseconds(2500));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_TRUE(events.write(test::trial_event(
+      "trial_end", trial, util::wall_ns(), {{"completion_time_s", 1.0}, {"result", "finished"}})));
+  ASSERT_TRUE(events.write(test::trial_event("trial_skip", "prosthesis-drawing-large-FAST-1",
+                                             util::wall_ns(), {{"reason", "fatigue"}})));
+  // Reliable: acknowledged = in the logger's reader; best effort: give loopback a moment.
+  for (auto* w : {events.native(), states.native(), commands.native()})
+    EXPECT_EQ(w->wait_for_acknowledgments(dds::to_duration(5.0)), ReturnCode_t::RETCODE_OK);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const uint64_t published = 1 + 2 + 3 * kFrames + 1;  // command, events, samples, skip
+  EXPECT_TRUE(test::eventually([&] { return health.counter("committed") >= published; },
+                               std::chrono::seconds(5)))
+      << "committed " << health.counter("committed");
+  logger.kill(SIGINT);
+  EXPECT_EQ(logger.wait(), 0) << logger.log();
+  EXPECT_EQ(health.counter("lost"), 0u);
+  EXPECT_EQ(health.counter("rejected"), 0u);
+  EXPECT_EQ(health.counter("dropped_queue_full"), 0u);
+  EXPECT_EQ(health.counter("write_errors"), 0u);
+
+  recording::StoreReader store(session + "/recording.db");
+  EXPECT_EQ(store.integrity_check(), "ok");
+  // Reliable topics: exactly what was written. Best effort: equal on loopback at this rate.
+  EXPECT_EQ(store.count(dds::TaskCommandTopic::name), 1u);
+  EXPECT_EQ(store.count(dds::SessionEventTopic::name), 3u);
+  EXPECT_EQ(store.count(dds::TaskStateTopic::name), static_cast<uint64_t>(kFrames));
+  EXPECT_EQ(store.count(dds::MocapFrameTopic::name), static_cast<uint64_t>(kFrames));
+  EXPECT_EQ(store.count(dds::ControllerStateTopic::name), static_cast<uint64_t>(kFrames));
+  EXPECT_GT(store.count(dds::HeartbeatTopic::name), 0u);  // the logger's own, at least
+  EXPECT_EQ(store.topics().size(), 12u);
+  // Samples carry the writer identity, sequence numbers and both timestamps.
+  recording::Codec<dds::TaskStateTopic> codec;
+  recording::SampleQuery q;
+  q.topics = {dds::TaskStateTopic::name};
+  int64_t expected_seq = 1;
+  std::string guid;
+  store.for_each(q, [&](const recording::TopicRow&, const recording::Record& r) {
+    msg::TaskState s;
+    EXPECT_TRUE(codec.deserialize(r.payload, s));
+    EXPECT_EQ(s.request_id(), static_cast<uint64_t>(expected_seq - 1));
+    EXPECT_EQ(r.seq, expected_seq++);
+    EXPECT_EQ(r.writer_guid.size(), 32u);
+    if (guid.empty()) guid = r.writer_guid;
+    EXPECT_EQ(r.writer_guid, guid);
+    EXPECT_GT(r.source_ns, 0);
+    EXPECT_GE(r.receipt_ns, r.source_ns - 1'000'000);
+    return true;
+  });
+
+  // Export and report.
+  const auto exported = test::run(test::bin("ceac") + " export " + session);
+  ASSERT_EQ(exported.exit_code, 0) << exported.output;
+  std::ifstream csv(session + "/trials/" + trial + ".csv");
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line.rfind("t,pen_x,pen_y,pen_z,trunk_deg,shoulder_deg,elbow_deg,target,", 0), 0u);
+  size_t rows = 0;
+  while (std::getline(csv, line)) ++rows;
+  EXPECT_EQ(rows, static_cast<size_t>(kFrames));
+  const std::string index = test::read_file(session + "/trials.csv");
+  EXPECT_NE(index.find(trial + ",P01,prosthesis,drawing"), std::string::npos) << index;
+  EXPECT_EQ(index.find("FAST-1"), std::string::npos) << "skipped trials are not exported";
+  EXPECT_NE(test::read_file(session + "/export.json").find("fatigue"), std::string::npos);
+  const auto report = test::run(test::bin("ceac") + " report --no-figures --out " +
+                                dir.file("report") + " " + session);
+  EXPECT_TRUE(report.exit_code == 0 || report.exit_code == 3) << report.output;
+  EXPECT_NE(test::read_file(dir.file("report/metrics.csv")).find(trial), std::string::npos);
+}
+
+}  // namespace
+}  // namespace ceac
