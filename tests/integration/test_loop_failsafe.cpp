@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "loop_fixture.hpp"
+#include "util/clock.hpp"
 
 using namespace ceac::test;
 using namespace std::chrono_literals;
@@ -33,32 +34,36 @@ TEST_F(LoopTest, KilledTrackerStopsTheElbowWithinADeadlineAndRestartResumesWitho
       bin("ceac"), std::vector<std::string>{"monitor", "--domain", domain_arg(), "--json", "--duration", "6"},
       dir_.file("monitor.json"));
   std::this_thread::sleep_for(3000ms);  // discovery + a few heartbeats of every service
-  commands.clear();
+  // Kill while the elbow is moving.
+  ASSERT_TRUE(eventually(
+      [&] {
+        const auto all = commands.all();
+        return !all.empty() && all.back().enabled() && std::fabs(all.back().extension_velocity_deg_s()) > 1.0;
+      },
+      20s))
+      << logs();
+  const int64_t kill_ns = ceac::util::wall_ns();
   tracker->kill(SIGKILL);
   tracker->wait();
   std::this_thread::sleep_for(500ms);
 
-  // From the controller's own clock: last moving command -> first stop command.
-  const auto after_kill = commands.all();
+  // From the controller's own stamps: the first stop after the kill, the last motion before it.
+  const auto all = commands.all();
   int64_t last_moving_ns = 0, first_stop_ns = 0;
-  for (const auto& c : after_kill) {
-    if (c.enabled() && c.extension_velocity_deg_s() != 0.0) {
-      last_moving_ns = c.time_ns();
-    } else if (!c.enabled() && last_moving_ns != 0 && first_stop_ns == 0) {
-      first_stop_ns = c.time_ns();
-    }
+  for (const auto& c : all) {
+    if (first_stop_ns == 0 && c.time_ns() > kill_ns && !c.enabled()) first_stop_ns = c.time_ns();
+    if (first_stop_ns == 0 && c.enabled() && c.extension_velocity_deg_s() != 0.0) last_moving_ns = c.time_ns();
   }
-  ASSERT_NE(last_moving_ns, 0) << "no moving command before the kill";
   ASSERT_NE(first_stop_ns, 0) << "the elbow was never stopped\n" << logs();
+  ASSERT_NE(last_moving_ns, 0);
+  const double since_kill_s = (first_stop_ns - kill_ns) * 1e-9;
   const double gap_s = (first_stop_ns - last_moving_ns) * 1e-9;
   // One deadline (50 ms) plus one loop period (5 ms) plus scheduling on a loaded 2-core machine.
-  EXPECT_LT(gap_s, 0.05 + 0.005 + 0.045) << "stop took " << gap_s << " s";
+  EXPECT_LT(since_kill_s, 0.05 + 0.005 + 0.045) << "stop came " << since_kill_s << " s after the kill";
+  EXPECT_LT(gap_s, 0.05 + 0.005 + 0.045) << "last motion " << gap_s << " s before the stop";
   // After the stop, every command is zero.
-  bool stopped = false;
-  for (const auto& c : after_kill) {
-    if (c.time_ns() >= first_stop_ns) stopped = true;
-    if (stopped) EXPECT_EQ(c.extension_velocity_deg_s(), 0.0);
-  }
+  for (const auto& c : all)
+    if (c.time_ns() >= first_stop_ns) EXPECT_EQ(c.extension_velocity_deg_s(), 0.0);
 
   ASSERT_EQ(monitor->wait(10s), 0) << monitor->log();
   const std::string text = monitor->log();
