@@ -1,0 +1,104 @@
+#pragma once
+// The ceac-mocap bridge logic, without DDS: NatNet datagrams (or CSV rows) -> pen-tip samples in
+// the task frame, with every refused datagram counted by kind. The UDP socket is a thin wrapper
+// here because the bridge needs each datagram's parse outcome (NatNetSource only counts a total).
+#include <Eigen/Geometry>
+#include <array>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+
+#include "mocap/mocap_source.hpp"
+#include "mocap/natnet.hpp"
+
+namespace ceac::mocap {
+
+/// Why a datagram was refused (heartbeat counters "bad_packets_<kind>").
+enum class BadPacket {
+  kShortHeader,     ///< fewer than the 4 header bytes
+  kLengthMismatch,  ///< header announces more payload than the datagram holds
+  kTruncated,       ///< a section runs past the payload (or a name is unterminated)
+  kBadCount,        ///< a negative count or one whose elements cannot fit
+  kOther,           ///< any other refusal of the parser
+};
+constexpr size_t kBadPacketKinds = 5;
+const char* to_string(BadPacket kind);
+/// Maps a parser refusal (NatNetParse::error) to its kind.
+BadPacket classify_natnet_error(const std::string& error);
+
+struct BridgeOptions {
+  int natnet_major = 3;                       ///< bitstream version Motive streams
+  int pen_rigid_body_id = 1;                  ///< Motive's streaming id of the pen rigid body
+  Eigen::Vector3d pen_tip_offset_m{0, 0, 0};  ///< pen tip in the pen body frame (m)
+  /// Fixed rigid transform motion-capture frame -> task (screen) frame, applied to the pen tip.
+  Eigen::Isometry3d mocap_to_task = Eigen::Isometry3d::Identity();
+};
+
+/// Counters of the bridge (monotonic, for the heartbeat).
+struct BridgeCounters {
+  uint64_t datagrams = 0;       ///< every datagram received
+  uint64_t frames_in = 0;       ///< valid frames of data (or CSV rows)
+  uint64_t other_messages = 0;  ///< well-formed NatNet messages of another id (ignored)
+  uint64_t bad_packets = 0;     ///< refused datagrams, all kinds
+  std::array<uint64_t, kBadPacketKinds> bad_by_kind{};
+  uint64_t pen_missing = 0;    ///< frames whose pen body is absent or untracked (pen_valid false)
+  uint64_t pen_untracked = 0;  ///< ... of which the body was present but not tracked
+  std::string last_error;      ///< the last refusal, for the log
+
+  std::map<std::string, uint64_t> as_map() const;
+};
+
+class Bridge {
+ public:
+  explicit Bridge(BridgeOptions options);
+
+  /// One NatNet datagram received at arrival_wall_ns; a sample in the task frame if it was a
+  /// frame of data (pen_valid false when the pen is missing), nullopt otherwise (counted).
+  std::optional<hw::mocap::MocapSample> ingest_datagram(const uint8_t* data, size_t size,
+                                                        int64_t arrival_wall_ns);
+  /// A sample from another source (CSV replay) into the task frame (counted as a frame in).
+  hw::mocap::MocapSample ingest_sample(hw::mocap::MocapSample sample);
+
+  const BridgeCounters& counters() const { return counters_; }
+  const BridgeOptions& options() const { return options_; }
+
+ private:
+  BridgeOptions options_;
+  BridgeCounters counters_;
+};
+
+/// Paces replayed samples at `speed` x real time (speed <= 0: as fast as possible) and rebases
+/// their sample time onto the wall clock at which they are due, so sample and publish times agree.
+class ReplayPacer {
+ public:
+  explicit ReplayPacer(double speed) : speed_(speed) {}
+  /// Monotonic time (ns) at which the sample is due; rewrites sample.sample_time_ns.
+  int64_t schedule(hw::mocap::MocapSample& sample, int64_t now_mono_ns, int64_t now_wall_ns);
+
+ private:
+  double speed_;
+  bool started_ = false;
+  int64_t first_sample_ns_ = 0, start_mono_ns_ = 0, start_wall_ns_ = 0;
+};
+
+/// A UDP socket for NatNet data (unicast, or joined to a multicast group). Start-up errors throw
+/// std::runtime_error naming the address.
+class UdpReceiver {
+ public:
+  UdpReceiver(const std::string& bind_address, int port, const std::string& multicast_group = {},
+              const std::string& multicast_interface = "0.0.0.0");
+  ~UdpReceiver();
+  UdpReceiver(const UdpReceiver&) = delete;
+  UdpReceiver& operator=(const UdpReceiver&) = delete;
+
+  /// Waits up to timeout_s for one datagram; its size, or -1 on timeout / interruption.
+  long receive(uint8_t* buffer, size_t capacity, double timeout_s);
+  int bound_port() const { return bound_port_; }
+
+ private:
+  int socket_ = -1;
+  int bound_port_ = 0;
+};
+
+}  // namespace ceac::mocap

@@ -1,0 +1,208 @@
+// ceac-mocap: motion capture -> DDS. OptiTrack NatNet frames of data (UDP unicast or multicast) or
+// a CSV recording -> pen tip in the task frame -> MocapFrame on ceac/mocap/frame, with a heartbeat.
+// Bad datagrams are counted by kind and dropped; the loop never throws on input.
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <iostream>
+#include <limits>
+#include <memory>
+#include <thread>
+#include <vector>
+
+#include "bridge.hpp"
+#include "dds/endpoint.hpp"
+#include "dds/health.hpp"
+#include "mocap/csv_replay.hpp"
+#include "mocap_config.hpp"
+#include "util/clock.hpp"
+#include "util/config.hpp"
+#include "util/logging.hpp"
+#include "util/signals.hpp"
+
+namespace ceac {
+namespace {
+
+msg::MocapFrame to_msg(const hw::mocap::MocapSample& s, const std::string& source_id) {
+  msg::MocapFrame f;
+  f.source_id(source_id);
+  f.frame(s.frame);
+  f.sample_time_ns(s.sample_time_ns);
+  f.pen_m({s.pen_m.x(), s.pen_m.y(), s.pen_m.z()});
+  f.pen_valid(s.pen_valid);
+  f.trunk_deg(s.trunk_deg);
+  f.shoulder_deg(s.shoulder_deg);
+  f.elbow_deg(s.elbow_deg);
+  f.publish_time_ns(util::wall_ns());
+  return f;
+}
+
+int run(int argc, char** argv) {
+  CLI::App app{"ceac-mocap: motion capture (OptiTrack NatNet / CSV replay) -> ceac/mocap/frame"};
+  std::string config_path, source, csv, bind, group, source_id, log_level, log_file;
+  int domain = -1, port = -1, pen_id = std::numeric_limits<int>::min();
+  double speed = std::numeric_limits<double>::quiet_NaN();
+  bool loop = false;
+  dds::ParticipantOptions dds_options = dds::options_from_environment();
+  app.add_option("--config", config_path, "YAML configuration (deploy/mocap.yaml)");
+  app.add_option("--domain", domain, "DDS domain id");
+  app.add_option("--source", source, "natnet | csv")->check(CLI::IsMember({"natnet", "csv"}));
+  app.add_option("--csv", csv, "Recording to replay (implies --source csv)");
+  app.add_option("--speed", speed, "CSV replay speed factor (<= 0: as fast as possible)");
+  app.add_flag("--loop", loop, "Replay the CSV forever");
+  app.add_option("--port", port, "NatNet data port (Motive default 1511)");
+  app.add_option("--bind", bind, "Local address to bind (127.0.0.1; 0.0.0.0 in the lab)");
+  app.add_option("--multicast-group", group, "Join this multicast group (Motive: 239.255.42.99)");
+  app.add_option("--pen-rigid-body-id", pen_id, "Motive streaming id of the pen rigid body");
+  app.add_option("--source-id", source_id, "MocapFrame.source_id (default optitrack / replay)");
+  app.add_option("--profiles", dds_options.profiles_file, "Fast DDS XML profiles file");
+  app.add_option("--participant-profile", dds_options.profile, "Participant profile name");
+  app.add_option("--log-level", log_level, "Log level (default: config or info)");
+  app.add_option("--log-file", log_file, "Rotating log file");
+  CLI11_PARSE(app, argc, argv);
+
+  mocap::MocapConfig cfg = mocap::load_mocap_config(config_path);
+  const bool source_id_configured = !config_path.empty() && cfg.source_id != "optitrack";
+  if (!csv.empty()) {
+    cfg.source = "csv";
+    cfg.csv_path = csv;
+  }
+  if (!source.empty()) cfg.source = source;
+  if (!std::isnan(speed)) cfg.csv_speed = speed;
+  if (loop) cfg.csv_loop = true;
+  if (port >= 0) cfg.port = port;
+  if (!bind.empty()) cfg.bind = bind;
+  if (!group.empty()) cfg.multicast_group = group;
+  if (pen_id != std::numeric_limits<int>::min()) cfg.pen_rigid_body_id = pen_id;
+  if (!source_id.empty()) {
+    cfg.source_id = source_id;
+  } else if (cfg.source == "csv" && !source_id_configured) {
+    cfg.source_id = "replay";  // the IDL's name for a recording
+  }
+  if (!log_level.empty()) cfg.log_level = log_level;
+  if (domain >= 0) dds_options.domain_id = domain;
+  dds_options.name = "ceac-mocap";
+  auto log = util::setup_logging("ceac-mocap", {cfg.log_level, log_file});
+
+  mocap::BridgeOptions bridge_options;
+  bridge_options.natnet_major = cfg.natnet_major;
+  bridge_options.pen_rigid_body_id = cfg.pen_rigid_body_id;
+  bridge_options.pen_tip_offset_m = cfg.pen_tip_offset_m;
+  bridge_options.mocap_to_task = cfg.mocap_to_task;
+  mocap::Bridge bridge(bridge_options);
+
+  // Inputs first: a bad file or a busy port is a start-up error (exit 1), before DDS comes up.
+  std::unique_ptr<mocap::UdpReceiver> udp;
+  std::unique_ptr<hw::mocap::CsvReplaySource> replay;
+  std::string input;
+  if (cfg.source == "natnet") {
+    udp = std::make_unique<mocap::UdpReceiver>(cfg.bind, cfg.port, cfg.multicast_group,
+                                               cfg.multicast_interface);
+    input = "NatNet " + cfg.bind + ":" + std::to_string(udp->bound_port()) +
+            (cfg.multicast_group.empty() ? " (unicast)" : " group " + cfg.multicast_group) +
+            ", pen rigid body " + std::to_string(cfg.pen_rigid_body_id);
+  } else {
+    if (cfg.csv_path.empty()) throw util::ConfigError("source csv needs csv.path or --csv FILE");
+    // Rows are taken as fast as asked; ReplayPacer paces them at csv_speed.
+    replay = std::make_unique<hw::mocap::CsvReplaySource>(
+        cfg.csv_path, hw::mocap::CsvReplayOptions{false, cfg.csv_loop});
+    input = "CSV " + cfg.csv_path + " (" + std::to_string(replay->size()) + " rows, speed " +
+            std::to_string(cfg.csv_speed) + ")";
+  }
+
+  dds::Participant participant(dds_options);
+  dds::Writer<dds::MocapFrameTopic> out(participant);
+  dds::HealthReporter health(participant, "ceac-mocap", cfg.heartbeat_period_s);
+  util::install_stop_handlers();
+  log->info("reading {} -> ceac/mocap/frame (domain {}), source id '{}', mocap->task: {}", input,
+            dds_options.domain_id, cfg.source_id, cfg.transform_description);
+  health.set_status(msg::SERVICE_OK, "waiting for frames from " + input);
+
+  uint64_t published = 0, write_failures = 0;
+  util::LoopStats loop_stats(0.0);
+  int64_t last_health_ns = 0, last_frame_mono = 0;
+  bool stale_reported = false;
+  uint64_t bad_logged = 0;
+  auto report = [&] {
+    for (const auto& [name, value] : bridge.counters().as_map()) health.set_counter(name, value);
+    health.set_counter("frames_published", published);
+    health.set_counter("write_failures", write_failures);
+    health.set_loop(loop_stats.snapshot());
+  };
+  auto publish = [&](const hw::mocap::MocapSample& s) {
+    if (out.write(to_msg(s, cfg.source_id))) {
+      ++published;
+    } else {
+      ++write_failures;
+    }
+    last_frame_mono = util::monotonic_ns();
+    loop_stats.tick(last_frame_mono);
+  };
+
+  if (replay) {
+    // A replay nobody hears is lost: give the subscribers a moment to match first.
+    const int64_t until = util::monotonic_ns() + util::s_to_ns(cfg.wait_for_reader_s);
+    while (out.matched() == 0 && util::monotonic_ns() < until && !util::stop_requested())
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    if (out.matched() == 0) log->warn("no subscriber on ceac/mocap/frame; replaying anyway");
+  }
+
+  mocap::ReplayPacer pacer(cfg.csv_speed);
+  std::vector<uint8_t> buffer(65536);
+  while (!util::stop_requested()) {
+    if (udp) {
+      const long n = udp->receive(buffer.data(), buffer.size(), 0.05);
+      if (n >= 0) {
+        if (auto s = bridge.ingest_datagram(buffer.data(), static_cast<size_t>(n), util::wall_ns()))
+          publish(*s);
+      }
+      if (bridge.counters().bad_packets > bad_logged) {
+        bad_logged = bridge.counters().bad_packets;
+        log->debug("bad NatNet datagram ({} so far): {}", bad_logged, bridge.counters().last_error);
+      }
+    } else {
+      auto row = replay->next(0.0);
+      if (!row) {
+        log->info("end of recording {}", cfg.csv_path);
+        break;
+      }
+      hw::mocap::MocapSample s = bridge.ingest_sample(*row);
+      const int64_t due = pacer.schedule(s, util::monotonic_ns(), util::wall_ns());
+      // Sleep in short slices so a stop request is honoured during long gaps of a recording.
+      while (!util::stop_requested()) {
+        const int64_t left = due - util::monotonic_ns();
+        if (left <= 0) break;
+        std::this_thread::sleep_for(std::chrono::nanoseconds(std::min<int64_t>(left, 50'000'000)));
+      }
+      publish(s);
+    }
+    const int64_t now = util::monotonic_ns();
+    const bool stale = last_frame_mono != 0 && now - last_frame_mono > 500'000'000;
+    if (stale != stale_reported) {
+      health.set_status(stale ? msg::SERVICE_DEGRADED : msg::SERVICE_OK,
+                        stale ? "no frame for 0.5 s" : "publishing frames");
+      stale_reported = stale;
+    }
+    if (now - last_health_ns > 200'000'000) {
+      last_health_ns = now;
+      report();
+    }
+  }
+  report();
+  health.publish_now();
+  const auto& c = bridge.counters();
+  log->info("stopping: {} frames in, {} published, {} bad datagrams, {} without pen", c.frames_in,
+            published, c.bad_packets, c.pen_missing);
+  return 0;
+}
+
+}  // namespace
+}  // namespace ceac
+
+int main(int argc, char** argv) {
+  try {
+    return ceac::run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "ceac-mocap: error: " << e.what() << "\n";
+    return 1;
+  }
+}
