@@ -63,6 +63,7 @@ add_subdirectory(sim)
 add_subdirectory(protocol)
 add_subdirectory(simrt)
 add_subdirectory(recording)
+add_subdirectory(demo)
 add_subdirectory(mocap)
 
 if(CEAC_BUILD_BENCHMARKS)

@@ -10,6 +10,7 @@
 #include <mutex>
 #include <thread>
 
+#include "util/guarded_main.hpp"
 #include "control/control_loop.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
@@ -395,11 +396,4 @@ int run(int argc, char** argv) {
 }  // namespace
 }  // namespace ceac
 
-int main(int argc, char** argv) {
-  try {
-    return ceac::run(argc, argv);
-  } catch (const std::exception& e) {
-    std::cerr << "ceac-controller: error: " << e.what() << "\n";
-    return 1;
-  }
-}
+int main(int argc, char** argv) { return ceac::util::guarded_main("ceac-controller", ceac::run, argc, argv); }

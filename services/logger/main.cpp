@@ -12,6 +12,7 @@
 #include <thread>
 #include <vector>
 
+#include "util/guarded_main.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
 #include "recording/codec.hpp"
@@ -88,18 +89,16 @@ class TopicReader : public AnyTopicReader, private dds::fdds::DataReaderListener
   /// a late-starting logger their history (duplicates are ignored by the store). The resource
   /// limits are set here because KEEP_ALL needs max_samples >= max_instances x per-instance
   /// (keyed topics: several mocap sources, one heartbeat instance per service). An XML
-  /// data_reader profile named like the topic still wins.
+  /// data_reader profile named like the topic gives reliability and durability (to match the
+  /// deployment's writers), but never the history or the deadline: the logger keeps everything.
   static dds::fdds::DataReaderQos qos(dds::Participant& p) {
-    dds::fdds::DataReaderQos q;
-    if (p.subscriber()->get_datareader_qos_from_profile(TopicT::name, q) ==
-        ReturnCode_t::RETCODE_OK)
-      return q;
     dds::EndpointOptions o;
     o.deadline_s = 0.0;
     o.history_depth = 1;
     o.reliable = TopicT::qos.reliable ? 1 : 0;
-    q = dds::reader_qos(p, TopicT::name, TopicT::qos, o);
+    dds::fdds::DataReaderQos q = dds::reader_qos(p, TopicT::name, TopicT::qos, o);
     q.history().kind = dds::fdds::KEEP_ALL_HISTORY_QOS;
+    q.deadline().period = eprosima::fastrtps::c_TimeInfinite;
     q.resource_limits().max_instances = 100;
     q.resource_limits().max_samples_per_instance = 2000;
     q.resource_limits().max_samples = 200000;
@@ -267,11 +266,4 @@ int run(int argc, char** argv) {
 }  // namespace
 }  // namespace ceac
 
-int main(int argc, char** argv) {
-  try {
-    return ceac::run(argc, argv);
-  } catch (const std::exception& e) {
-    std::cerr << "ceac-logger: error: " << e.what() << "\n";
-    return 1;
-  }
-}
+int main(int argc, char** argv) { return ceac::util::guarded_main("ceac-logger", ceac::run, argc, argv); }

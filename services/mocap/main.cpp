@@ -9,6 +9,7 @@
 #include <thread>
 #include <vector>
 
+#include "util/guarded_main.hpp"
 #include "bridge.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
@@ -198,11 +199,4 @@ int run(int argc, char** argv) {
 }  // namespace
 }  // namespace ceac
 
-int main(int argc, char** argv) {
-  try {
-    return ceac::run(argc, argv);
-  } catch (const std::exception& e) {
-    std::cerr << "ceac-mocap: error: " << e.what() << "\n";
-    return 1;
-  }
-}
+int main(int argc, char** argv) { return ceac::util::guarded_main("ceac-mocap", ceac::run, argc, argv); }

@@ -12,6 +12,7 @@
 #include <mutex>
 #include <optional>
 
+#include "util/guarded_main.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
 #include "task_config.hpp"
@@ -360,11 +361,4 @@ int run(int argc, char** argv) {
 }  // namespace
 }  // namespace ceac
 
-int main(int argc, char** argv) {
-  try {
-    return ceac::run(argc, argv);
-  } catch (const std::exception& e) {
-    std::cerr << "ceac-task: error: " << e.what() << "\n";
-    return 1;
-  }
-}
+int main(int argc, char** argv) { return ceac::util::guarded_main("ceac-task", ceac::run, argc, argv); }

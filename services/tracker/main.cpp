@@ -6,6 +6,7 @@
 #include <iostream>
 #include <mutex>
 
+#include "util/guarded_main.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
 #include "kinematics/trunk_angle.hpp"
@@ -221,11 +222,4 @@ int run(int argc, char** argv) {
 }  // namespace
 }  // namespace ceac
 
-int main(int argc, char** argv) {
-  try {
-    return ceac::run(argc, argv);
-  } catch (const std::exception& e) {
-    std::cerr << "ceac-tracker: error: " << e.what() << "\n";
-    return 1;
-  }
-}
+int main(int argc, char** argv) { return ceac::util::guarded_main("ceac-tracker", ceac::run, argc, argv); }

@@ -1,0 +1,316 @@
+// The simulated study end to end with the real processes (docs/demo.md): ceac-logger, ceac-tracker
+// --source udp, ceac-controller --sim, ceac-task --headless and ceac-sim, then `ceac session --sim`
+// on a two-trial protocol (one small-path FAST drawing trial per arm) and `ceac export`.
+// Asserts: the session completes; every trial has its trial_start and trial_end in the recording;
+// the export has both trial CSVs with rows; nothing was lost between DDS and the store (the
+// logger's own `received` counter equals the rows in its database, and every reliable topic's
+// samples, as this process counted them on DDS, are the rows of the database, writer by writer,
+// with no gap in the writers' sequence numbers); ceac-sim switched its arm from the session events
+// (the controller moved the elbow only in the prosthesis trial).
+#include <gtest/gtest.h>
+
+#include <map>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "dds/endpoint.hpp"
+#include "recording/codec.hpp"
+#include "recording/store.hpp"
+#include "support.hpp"
+#include "util/clock.hpp"
+
+namespace ceac::test {
+namespace {
+
+namespace cdds = ceac::dds;
+using namespace std::chrono_literals;
+
+std::string guid_of(const cdds::fdds::SampleInfo& info) {
+  const auto& g = info.sample_identity.writer_guid();
+  std::ostringstream s;
+  for (int i = 0; i < 12; ++i)
+    s << "0123456789abcdef"[g.guidPrefix.value[i] >> 4]
+      << "0123456789abcdef"[g.guidPrefix.value[i] & 15];
+  for (int i = 0; i < 4; ++i)
+    s << "0123456789abcdef"[g.entityId.value[i] >> 4]
+      << "0123456789abcdef"[g.entityId.value[i] & 15];
+  return s.str();
+}
+
+/// Counts every sample of a reliable topic per writer GUID, with a KEEP_ALL reader as the logger's.
+template <typename TopicT>
+class Counter {
+ public:
+  explicit Counter(cdds::Participant& p)
+      : reader_(
+            p,
+            [this](const typename TopicT::type&, const cdds::fdds::SampleInfo& info) {
+              std::lock_guard<std::mutex> lock(mutex_);
+              ++per_writer_[guid_of(info)];
+            },
+            keep_all()) {}
+  std::map<std::string, uint64_t> per_writer() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return per_writer_;
+  }
+
+ private:
+  static cdds::EndpointOptions keep_all() {
+    cdds::EndpointOptions o;
+    o.history_depth = 0;
+    o.deadline_s = 0.0;
+    return o;
+  }
+  mutable std::mutex mutex_;
+  std::map<std::string, uint64_t> per_writer_;
+  cdds::Reader<TopicT> reader_;
+};
+
+/// The latest heartbeat of each service.
+class Heartbeats {
+ public:
+  explicit Heartbeats(cdds::Participant& p)
+      : reader_(p, [this](const msg::Heartbeat& h, const cdds::fdds::SampleInfo&) {
+          std::lock_guard<std::mutex> lock(mutex_);
+          latest_[h.service()] = h;
+        }) {}
+  std::optional<msg::Heartbeat> latest(const std::string& service) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = latest_.find(service);
+    if (it == latest_.end()) return std::nullopt;
+    return it->second;
+  }
+  static uint64_t counter(const msg::Heartbeat& h, const std::string& name) {
+    for (const auto& c : h.counters())
+      if (c.name() == name) return c.value();
+    return UINT64_MAX;  // missing: never equal to a real count
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::map<std::string, msg::Heartbeat> latest_;
+  cdds::Reader<cdds::HeartbeatTopic> reader_;
+};
+
+std::vector<std::map<std::string, std::string>> read_csv(const std::string& path) {
+  std::vector<std::map<std::string, std::string>> rows;
+  std::istringstream in(read_file(path));
+  std::string line;
+  std::vector<std::string> header;
+  auto split = [](const std::string& l) {
+    std::vector<std::string> cells;
+    std::stringstream s(l);
+    std::string c;
+    while (std::getline(s, c, ',')) cells.push_back(c);
+    if (!l.empty() && l.back() == ',') cells.emplace_back();
+    return cells;
+  };
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (header.empty()) {
+      header = split(line);
+      continue;
+    }
+    const auto cells = split(line);
+    std::map<std::string, std::string> row;
+    for (size_t i = 0; i < header.size() && i < cells.size(); ++i) row[header[i]] = cells[i];
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+TEST(DemoSession, RecordedAndExportedWithNoSampleLost) {
+  TempDir dir;
+  const int domain = test_domain(80);
+  const std::string d = std::to_string(domain);
+  const std::string port = std::to_string(23000 + domain * 10);  // as the simrt tests: unique
+  const std::string sessions = dir.file("sessions");
+  const std::string session_dir = sessions + "/demo01-demotest";
+  write_file(dir.file("protocol.yaml"),
+             "name: demotest\n"
+             "root: " +
+                 source("") +
+                 "\n"
+                 "arms: {order: fixed, first: [natural, prosthesis]}\n"
+                 "controller:\n"
+                 "  prosthesis: {mode: ceac, deadzone_deg: 2.0, cutoff_hz: 0.1, gain_per_s: 3.0}\n"
+                 "  natural: {mode: locked}\n"
+                 "drawing:\n"
+                 "  sizes:\n"
+                 "    - {size: small, path: experiment/paths/experimental_small.csv}\n"
+                 "  speeds: [FAST]\n"
+                 "  repetitions: 1\n"
+                 "trial_timeout_s: 80\n");
+  // A small headless display without video: the rendering must not starve the 2 cores.
+  write_file(dir.file("task.yaml"),
+             "display:\n  width_px: 320\n  height_px: 240\n  px_per_m: 500\n"
+             "output:\n  video: false\n");
+
+  cdds::ParticipantOptions o;
+  o.domain_id = domain;
+  o.name = "test-demo";
+  cdds::Participant participant(o);
+  Heartbeats heartbeats(participant);
+  Counter<cdds::SessionEventTopic> events_on_dds(participant);
+  Counter<cdds::TaskCommandTopic> commands_on_dds(participant);
+  Counter<cdds::TaskStateTopic> states_on_dds(participant);
+  Counter<cdds::ControllerParametersTopic> parameters_on_dds(participant);
+
+  // The logger first: every other writer starts after it is recording.
+  auto logger = std::make_unique<Process>(
+      bin("ceac-logger"), std::vector<std::string>{"--session-dir", session_dir, "--domain", d},
+      dir.file("logger.log"));
+  ASSERT_TRUE(eventually([&] { return heartbeats.latest("ceac-logger").has_value(); }, 15s))
+      << read_file(dir.file("logger.log"));
+  std::vector<std::unique_ptr<Process>> services;
+  services.push_back(std::make_unique<Process>(
+      bin("ceac-tracker"),
+      std::vector<std::string>{"--config", source("deploy/tracker.yaml"), "--source", "udp",
+                               "--port", port, "--domain", d},
+      dir.file("tracker.log")));
+  services.push_back(std::make_unique<Process>(
+      bin("ceac-controller"),
+      std::vector<std::string>{"--config", source("deploy/controller.yaml"), "--sim", "--domain",
+                               d},
+      dir.file("controller.log")));
+  services.push_back(std::make_unique<Process>(
+      bin("ceac-task"),
+      std::vector<std::string>{"--config", dir.file("task.yaml"), "--headless", "--output",
+                               dir.file("task"), "--domain", d},
+      dir.file("task.log")));
+  // --arm prosthesis, but the first trial is natural: the session events must switch it.
+  services.push_back(std::make_unique<Process>(
+      bin("ceac-sim"),
+      std::vector<std::string>{"--config", source("services/sim/sim.yaml"), "--arm", "prosthesis",
+                               "--tracker-port", port, "--domain", d, "--seed", "1"},
+      dir.file("sim.log")));
+  auto logs = [&] {
+    std::string s;
+    for (const char* name : {"logger", "tracker", "controller", "task", "sim", "session"})
+      s += std::string("--- ") + name + " ---\n" + read_file(dir.file(std::string(name) + ".log"));
+    return s;
+  };
+  ASSERT_TRUE(eventually(
+      [&] {
+        return heartbeats.latest("ceac-controller").has_value() &&
+               heartbeats.latest("ceac-tracker").has_value();
+      },
+      20s))
+      << logs();
+
+  const auto session = run(bin("ceac") + " session --protocol " + dir.file("protocol.yaml") +
+                           " --participant demo01 --stature 1.80 --sim --sessions " + sessions +
+                           " --domain " + d + " --connect-timeout 30 2>" + dir.file("session.log"));
+  ASSERT_EQ(session.exit_code, 0) << session.output << logs();
+
+  // ceac-sim: both trials performed, with two arm switches (prosthesis -> natural -> prosthesis).
+  ASSERT_TRUE(eventually(
+      [&] {
+        const auto h = heartbeats.latest("ceac-sim");
+        return h && Heartbeats::counter(*h, "trials_ended") == 2;
+      },
+      5s))
+      << logs();
+  const auto sim_hb = *heartbeats.latest("ceac-sim");
+  EXPECT_EQ(Heartbeats::counter(sim_hb, "arm_switches"), 2u);
+  EXPECT_EQ(Heartbeats::counter(sim_hb, "arm_prosthesis"), 1u);
+  EXPECT_EQ(Heartbeats::counter(sim_hb, "load_errors"), 0u);
+
+  // Stop the writers first (the task server publishes states as long as it runs), so that the
+  // counts of this process and of the logger cover the same samples; then the logger, cleanly:
+  // it commits its queue and publishes its final counters (STOPPING).
+  for (auto& p : services) p->kill(SIGTERM);
+  for (auto& p : services) EXPECT_EQ(p->wait(10s), 0) << logs();
+  std::this_thread::sleep_for(300ms);
+  logger->kill(SIGINT);
+  ASSERT_EQ(logger->wait(10s), 0) << logs();
+  ASSERT_TRUE(eventually(
+      [&] {
+        const auto h = heartbeats.latest("ceac-logger");
+        return h && h->status() == msg::SERVICE_STOPPING;
+      },
+      3s));
+  const auto logger_hb = *heartbeats.latest("ceac-logger");
+  for (const char* zero : {"lost", "rejected", "dropped_queue_full", "write_errors", "unstored",
+                           "serialize_errors", "duplicates", "queued"})
+    EXPECT_EQ(Heartbeats::counter(logger_hb, zero), 0u) << zero;
+
+  // ---- the store ----
+  recording::StoreReader store(session_dir + "/recording.db");
+  EXPECT_EQ(store.integrity_check(), "ok");
+  const uint64_t rows = store.count();
+  EXPECT_EQ(Heartbeats::counter(logger_hb, "received"), rows);
+  EXPECT_EQ(Heartbeats::counter(logger_hb, "committed"), rows);
+  EXPECT_GT(store.count(cdds::MocapFrameTopic::name), 600u);  // >= 10 s of 60 Hz frames
+
+  // Reliable topics: per writer, the rows are exactly what this process received on DDS, and the
+  // writer's sequence numbers are 1..N without a gap.
+  std::map<std::string, std::map<std::string, std::vector<int64_t>>>
+      seqs;  // topic -> writer -> seq
+  std::vector<msg::SessionEvent> events;
+  recording::Codec<cdds::SessionEventTopic> codec;
+  store.for_each({}, [&](const recording::TopicRow& t, const recording::Record& r) {
+    seqs[t.name][r.writer_guid].push_back(r.seq);
+    if (t.name == cdds::SessionEventTopic::name) {
+      msg::SessionEvent e;
+      EXPECT_TRUE(codec.deserialize(r.payload, e));
+      events.push_back(e);
+    }
+    return true;
+  });
+  auto check_topic = [&](const char* topic, const std::map<std::string, uint64_t>& on_dds) {
+    SCOPED_TRACE(topic);
+    EXPECT_FALSE(on_dds.empty());
+    std::map<std::string, uint64_t> in_store;
+    for (auto& [writer, s] : seqs[topic]) {
+      std::sort(s.begin(), s.end());
+      in_store[writer] = s.size();
+      EXPECT_EQ(s.front(), 1) << writer;
+      EXPECT_EQ(s.back(), static_cast<int64_t>(s.size())) << writer << ": a gap";
+    }
+    EXPECT_EQ(in_store, on_dds);
+  };
+  check_topic(cdds::SessionEventTopic::name, events_on_dds.per_writer());
+  check_topic(cdds::TaskCommandTopic::name, commands_on_dds.per_writer());
+  check_topic(cdds::TaskStateTopic::name, states_on_dds.per_writer());
+  check_topic(cdds::ControllerParametersTopic::name, parameters_on_dds.per_writer());
+
+  const std::vector<std::string> trials = {"natural-drawing-small-FAST-1",
+                                           "prosthesis-drawing-small-FAST-1"};
+  std::map<std::string, std::vector<std::string>> kinds;  // trial -> kinds in order
+  for (const auto& e : events)
+    if (!e.trial_id().empty()) kinds[e.trial_id()].push_back(e.kind());
+  for (const auto& id : trials)
+    EXPECT_EQ(kinds[id], (std::vector<std::string>{"trial_start", "trial_end"})) << id;
+  ASSERT_GE(events.size(), 2u);
+  EXPECT_EQ(events.front().kind(), "session_start");
+  EXPECT_EQ(events.back().kind(), "session_end");
+
+  // ---- the export ----
+  const auto exported = run(bin("ceac") + " export " + session_dir);
+  ASSERT_EQ(exported.exit_code, 0) << exported.output;
+  const auto index = read_csv(session_dir + "/trials.csv");
+  ASSERT_EQ(index.size(), 2u) << read_file(session_dir + "/trials.csv");
+  for (const auto& id : trials) {
+    SCOPED_TRACE(id);
+    const std::string file = session_dir + "/trials/" + id + ".csv";
+    const std::string text = read_file(file);
+    ASSERT_EQ(text.rfind("t,pen_x,pen_y,pen_z,trunk_deg,shoulder_deg,elbow_deg,target", 0), 0u)
+        << text.substr(0, 200);
+    const auto frames = read_csv(file);
+    EXPECT_GT(frames.size(), 120u);  // > 2 s at 60 Hz
+    int active = 0;
+    for (const auto& f : frames) active += f.at("elbow_active") == "1";
+    // The natural arm's controller is locked; the prosthesis trial is done with the elbow moving.
+    if (id.rfind("natural", 0) == 0)
+      EXPECT_EQ(active, 0);
+    else
+      EXPECT_GT(active, 10);
+  }
+}
+
+}  // namespace
+}  // namespace ceac::test
