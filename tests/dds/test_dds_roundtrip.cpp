@@ -16,16 +16,6 @@ namespace msg = ceac::msg;
 using namespace std::chrono_literals;
 
 namespace {
-template <typename Pred>
-bool wait_for(Pred pred, std::chrono::milliseconds timeout) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(5ms);
-  }
-  return pred();
-}
-
 cdds::ParticipantOptions options(const char* name) {
   cdds::ParticipantOptions o;
   o.domain_id = ceac::test::test_domain();
@@ -53,7 +43,7 @@ TEST(DdsRoundTrip, SamplesArriveAndDeadlineMissFiresWhenTheWriterStops) {
   cdds::Writer<cdds::TrunkAngleTopic> writer(pub, deadline, "test/roundtrip/angle",
                                            [&](uint32_t total) { writer_missed = total; });
 
-  ASSERT_TRUE(wait_for([&] { return writer.matched() > 0 && reader.matched() > 0; }, 10s))
+  ASSERT_TRUE(ceac::test::eventually([&] { return writer.matched() > 0 && reader.matched() > 0; }, 10s))
       << "participants did not discover each other on loopback";
 
   msg::TrunkAngle sample;
@@ -65,13 +55,13 @@ TEST(DdsRoundTrip, SamplesArriveAndDeadlineMissFiresWhenTheWriterStops) {
     EXPECT_TRUE(writer.write(sample));
     std::this_thread::sleep_for(10ms);  // 100 Hz, well inside the 50 ms deadline
   }
-  ASSERT_TRUE(wait_for([&] { return received.load() >= 35; }, 2s)) << received.load();
+  ASSERT_TRUE(ceac::test::eventually([&] { return received.load() >= 35; }, 2s)) << received.load();
   EXPECT_DOUBLE_EQ(last_phi.load(), 19.5);
   const uint32_t missed_while_writing = reader_missed.load();
 
   // The writer stops: both sides report missed deadlines within a few periods.
-  ASSERT_TRUE(wait_for([&] { return reader_missed.load() > missed_while_writing; }, 2s));
-  ASSERT_TRUE(wait_for([&] { return writer_missed.load() > 0; }, 2s));
+  ASSERT_TRUE(ceac::test::eventually([&] { return reader_missed.load() > missed_while_writing; }, 2s));
+  ASSERT_TRUE(ceac::test::eventually([&] { return writer_missed.load() > 0; }, 2s));
   EXPECT_GE(reader.counters().deadline_missed.load(), 1u);
   EXPECT_EQ(missed_while_writing, 0u);
 }
@@ -92,7 +82,7 @@ TEST(DdsRoundTrip, HeartbeatsCarryStatusAndCounters) {
   cdds::HealthReporter health(a, "test-svc", 0.05);
   health.set_counter("rejected_nan", 3);
   health.set_status(msg::SERVICE_DEGRADED, "no input");
-  ASSERT_TRUE(wait_for([&] { return saw_counter && saw_degraded && beats > 3; }, 10s));
+  ASSERT_TRUE(ceac::test::eventually([&] { return saw_counter && saw_degraded && beats > 3; }, 10s));
 }
 
 TEST(DdsParticipant, BadDomainOrProfileIsAClearError) {
@@ -163,9 +153,9 @@ TEST(DdsProfiles, ShippedProfilesParseAndTheirTopicQosIsTheTable) {
   cdds::Reader<cdds::TaskStateTopic> reader(
       built_in, [&](const msg::TaskState&, const cdds::fdds::SampleInfo&) { ++received; }, {}, "test/profile/state");
   cdds::Writer<cdds::TaskStateTopic> writer(from_xml, {}, "test/profile/state");
-  ASSERT_TRUE(wait_for([&] { return writer.matched() > 0; }, 10s));
+  ASSERT_TRUE(ceac::test::eventually([&] { return writer.matched() > 0; }, 10s));
   msg::TaskState s;
   s.trial_id("t1");
   for (int i = 0; i < 5; ++i) writer.write(s);
-  EXPECT_TRUE(wait_for([&] { return received.load() == 5; }, 5s));  // reliable: all of them
+  EXPECT_TRUE(ceac::test::eventually([&] { return received.load() == 5; }, 5s));  // reliable: all of them
 }
