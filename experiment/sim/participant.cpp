@@ -96,6 +96,8 @@ void SimulatedParticipant::start_trial(const TrialSpec& spec) {
   if (!solved) throw std::invalid_argument("no shoulder flexion puts the pen on the table");
   q_ = *solved;
   q_pref_ = q_;
+  plan_q_ = q_;
+  pen_lag_m_ = 0.0;
   elbow_flexion_rad_ = q_[kElbow];
   elbow_ext_rad_s_ = 0.0;
   // The participant stands so that the pen rests on the task's start point.
@@ -171,6 +173,7 @@ SimulatedParticipant::Reference SimulatedParticipant::reference(double dt,
   const double lag =
       (Eigen::Vector2d(ref_p_.x(), ref_p_.y()) - Eigen::Vector2d(pen.x(), pen.y())).norm();
   const double lag3 = (ref_p_ - pen).norm();
+  pen_lag_m_ = spec_.kind == TaskKind::kDrawing ? lag : lag3;
   if (spec_.kind == TaskKind::kDrawing) {
     const double g =
         std::clamp(1.0 - (lag - u.lag_tolerance_m) / (u.lag_stop_m - u.lag_tolerance_m), 0.0, 1.0);
@@ -270,27 +273,56 @@ JointVector SimulatedParticipant::natural_command(const JointVector& q, const Ei
   return solve_ik<kJointCount>(j, w, u.damping_m, v, posture);
 }
 
-JointVector SimulatedParticipant::prosthesis_command(double dt, const JointVector& q,
-                                                     double elbow_ext_obs_rad_s,
-                                                     const Eigen::Vector3d& v,
-                                                     const Eigen::Vector3d& v_intended,
-                                                     double phi_est_deg) {
+JointVector SimulatedParticipant::prosthesis_command(
+    double dt, const JointVector& q, double elbow_ext_obs_rad_s, const Eigen::Vector3d& v,
+    const Eigen::Vector3d& v_intended, const Eigen::Vector3d& aim, double phi_est_deg) {
   const UserParams& u = config_.user;
   const auto j = body_.jacobian(q);
-  // 1. Plan with the arm it is used to: how fast should the elbow move now?
-  const JointVector w_plan = u.weights.cwiseProduct(limit_weights(q, true));
-  const JointVector plan = weighted_pinv<kJointCount>(j, w_plan, u.damping_m) * v;
-  const double want_deg_s = -deg(plan[kElbow]);  // + = extension
+  // 1. Plan with the arm it is used to: an internal, noise-free arm with a free elbow follows the
+  //    reference with the natural arm's posture preferences (the motor plan). The wanted elbow
+  //    speed is the plan's, plus a pull towards the plan's elbow angle (position-level, so that
+  //    the elbow comes back with the pen on the return instead of being left where the reach put
+  //    it, the shoulder and trunk then doing the return alone).
+  const JointVector w_plan = u.weights.cwiseProduct(limit_weights(plan_q_, true));
+  const Eigen::Vector3d plan_pen = body_.pen(plan_q_) - task_origin_;
+  const Eigen::Vector3d plan_v = v_intended + u.pen_gain_per_s * (aim - plan_pen);
+  const JointVector plan_posture =
+      -u.posture_gain_per_s * u.posture_emphasis.cwiseProduct(plan_q_ - q_pref_);
+  JointVector plan_qdot =
+      solve_ik<kJointCount>(body_.jacobian(plan_q_), w_plan, u.damping_m, plan_v, plan_posture);
+  for (int i = 0; i < kJointCount; ++i) {
+    const double m = rad(i == kElbow ? u.max_elbow_request_deg_s : u.max_speed_deg_s[i]);
+    plan_qdot[i] = std::clamp(plan_qdot[i], -m, m);
+  }
+  plan_q_ += plan_qdot * dt;
+  plan_q_[kElbow] = std::clamp(plan_q_[kElbow], rad(5.0), rad(135.0));  // E-TWO soft ROM
+  const double plan_error_deg = deg(q[kElbow] - plan_q_[kElbow]);       // + = needs extension
+  const double want_deg_s = -deg(plan_qdot[kElbow]) + u.plan_pull_per_s * plan_error_deg;
   intent_deg_s_ += (want_deg_s - intent_deg_s_) * (1.0 - std::exp(-dt / u.intent_smoothing_s));
-  // Whether a release is worth it is decided on the intended movement (the path, not the
-  // corrections of small errors, which the shoulder makes).
-  const double intended_deg_s =
-      -deg((weighted_pinv<kJointCount>(j, w_plan, u.damping_m) * v_intended)[kElbow]);
+  // Whether a release is worth it is decided on the plan's elbow speed: slow elbow motions, and
+  //    offsets from the plan, are left to the shoulder and trunk (compensation) as long as they
+  //    keep the pen on the reference; an elbow far off the plan while the pen falls behind (the
+  //    posture no longer suits the path) is brought back.
+  const bool recover = std::fabs(plan_error_deg) > u.plan_tolerance_deg &&
+                       pen_lag_m_ > 0.5 * (u.lag_tolerance_m + u.lag_stop_m);
+  const double intended_deg_s = recover ? want_deg_s
+                                : v_intended.norm() < u.min_release_pen_speed_m_s
+                                    ? 0.0
+                                    : -deg(plan_qdot[kElbow]);
   const bool can_drive = config_.law != control::Mode::kLocked;
-  if (!engaged_ && std::fabs(intended_deg_s) > u.engage_deg_s &&
-      std::fabs(intent_deg_s_) > u.engage_deg_s && can_drive)
+  // With CEAC a steady elbow speed r needs the trunk to keep moving at (zeta + r / lambda) / tau
+  // (the reference chases it): slow elbow motions cost a lot of trunk per degree of elbow, so the
+  // user drives the elbow only when that cost is below release_trunk_per_elbow (the paper: at
+  // 1.5 cm/s the task became compensatory). With CCC a held lean drives the elbow at no such cost.
+  double engage = u.engage_deg_s;
+  if (config_.law == control::Mode::kCeac) {
+    const double k = u.release_trunk_per_elbow * belief_.tau_s() - 1.0 / belief_.gain_per_s;
+    engage = std::max(engage, k > 0 ? belief_.deadzone_deg / k : 1e9);
+  }
+  if (!engaged_ && std::fabs(intended_deg_s) > engage && std::fabs(intent_deg_s_) > engage &&
+      can_drive)
     engaged_ = true;
-  if (engaged_ && std::fabs(intent_deg_s_) < 0.5 * u.engage_deg_s) engaged_ = false;
+  if (engaged_ && std::fabs(intent_deg_s_) < 0.5 * engage) engaged_ = false;
   const double request =
       engaged_ ? std::clamp(intent_deg_s_, -u.max_elbow_request_deg_s, u.max_elbow_request_deg_s)
                : 0.0;
@@ -396,7 +428,7 @@ StepOutput SimulatedParticipant::step(double dt, const ElbowFeedback& elbow, con
   if (v_des.norm() > u.max_pen_speed_m_s) v_des *= u.max_pen_speed_m_s / v_des.norm();
 
   JointVector cmd = prosthesis ? prosthesis_command(dt, q_est, seen.elbow_ext_rad_s, v_des, ref.v,
-                                                    deg(q_est[kTrunkFlexion]))
+                                                    aim, deg(q_est[kTrunkFlexion]))
                                : natural_command(q_est, v_des);
   for (int i = 0; i < kJointCount; ++i) {
     const double m = rad(u.max_speed_deg_s[i]);

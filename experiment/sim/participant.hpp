@@ -89,16 +89,21 @@ struct UserParams {
   double lag_tolerance_m = 0.004;        ///< reference waits when the pen lags more than this ...
   double lag_stop_m = 0.015;             ///< ... and stops when it lags this much (m)
   // With the prosthesis (release-catch).
-  double engage_deg_s = 2.0;            ///< elbow speed worth a release; slower is compensated
+  double engage_deg_s = 2.0;             ///< elbow speed worth a release; slower is compensated
+  double release_trunk_per_elbow = 0.5;  ///< CEAC: most trunk deg/s per elbow deg/s worth a release
+  double min_release_pen_speed_m_s = 0.02;  ///< slower paths are drawn by compensation alone
   double catch_margin = 0.4;            ///< catch: keep |phi - phi_ref| below this fraction of zeta
   double trunk_gain_per_s = 4.0;        ///< trunk position loop (1/s)
   double max_elbow_request_deg_s = 40;  ///< the user never asks for more (E-TWO: ~50 deg/s)
   double intent_smoothing_s = 0.2;      ///< planned elbow speed is smoothed over this (s)
-  double elbow_feedback_per_s = 1.5;    ///< seeing the elbow too slow / fast corrects the lean
-  double elbow_compensation = 0.5;      ///< share of the seen elbow motion the shoulder offsets
-  double elbow_extrapolation = 0.0;     ///< share of the delay the seen elbow is extrapolated
-  double slow_trunk_fraction = 0.8;     ///< compensating trunk speed, share of 2 pi f_c zeta
-  double belief_error_sd = 0.08;        ///< relative error of the user's zeta, lambda, tau
+  double plan_pull_per_s = 1.0;         ///< elbow off the motor plan -> wanted elbow speed (1/s)
+  double plan_tolerance_deg =
+      10.0;  ///< elbow off the plan by more than this, pen lagging: bring it back
+  double elbow_feedback_per_s = 1.5;  ///< seeing the elbow too slow / fast corrects the lean
+  double elbow_compensation = 0.8;    ///< share of the seen elbow motion the shoulder offsets
+  double elbow_extrapolation = 0.0;   ///< share of the delay the seen elbow is extrapolated
+  double slow_trunk_fraction = 0.8;   ///< compensating trunk speed, share of 2 pi f_c zeta
+  double belief_error_sd = 0.08;      ///< relative error of the user's zeta, lambda, tau
 };
 
 /// Posture the participant starts from (deg); shoulder flexion is then solved for the table.
@@ -190,7 +195,7 @@ class SimulatedParticipant {
   JointVector natural_command(const JointVector& q_est, const Eigen::Vector3d& v_des);
   JointVector prosthesis_command(double dt_s, const JointVector& q_est, double elbow_ext_est,
                                  const Eigen::Vector3d& v_des, const Eigen::Vector3d& v_intended,
-                                 double phi_est);
+                                 const Eigen::Vector3d& aim, double phi_est);
   JointVector limit_weights(const JointVector& q, bool prosthesis_elbow) const;
   double gauss() { return normal_(rng_); }
 
@@ -204,6 +209,7 @@ class SimulatedParticipant {
   Eigen::Vector3d task_origin_{0, 0, 0};
   JointVector q_;  // user joints (no sway), rad; [kElbow] natural only
   JointVector q_pref_;
+  JointVector plan_q_;  // prosthesis: the motor plan, an internal arm with a free elbow (rad)
   JointVector efference_ = JointVector::Zero();
   JointVector motor_noise_ = JointVector::Zero();
   double sway_rad_ = 0.0;
@@ -233,6 +239,7 @@ class SimulatedParticipant {
   bool engaged_ = false;
   double lean_correction_deg_ = 0.0;
   double last_request_deg_s_ = 0.0;
+  double pen_lag_m_ = 0.0;  // how far the perceived pen is behind the reference point (m)
 };
 
 }  // namespace ceac::sim

@@ -64,14 +64,21 @@ TEST(Body, StartPostureTouchesTheTableForBothArms) {
 TEST(Participant, TrackerOrientationGivesTheTrunkFlexion) {
   SimulatedParticipant p(prosthesis(control::Mode::kCeac));
   p.start_trial(line_trial(0.2, 0.1));
+  JointVector q = p.start_posture();
   kinematics::TrunkAngleEstimator est;
-  StepOutput first = p.step(0.005, {55, 0, true});
-  est.calibrate(first.tracker_to_world);
-  for (int i = 0; i < 400; ++i) {
-    const StepOutput o = p.step(0.005, {55, 0, true});
-    const double rel = o.trunk_flexion_deg - first.trunk_flexion_deg;
-    // Axial rotation of the flexed trunk couples in at second order (a few % of the flexion).
-    ASSERT_NEAR(*est.flexion_deg(o.tracker_to_world), rel, 0.01 + 0.03 * std::fabs(rel));
+  est.calibrate(tracker_orientation(p.body(), q));
+  const double start_deg = q[kTrunkFlexion] * 180.0 / M_PI;
+  for (double flexion_deg : {-10.0, 0.0, 5.0, 15.0, 30.0, 45.0}) {
+    for (double rotation_deg : {0.0, 5.0, -10.0}) {
+      q[kTrunkFlexion] = rad(start_deg + flexion_deg);
+      q[kTrunkRotation] = rad(rotation_deg);
+      const double got = *est.flexion_deg(tracker_orientation(p.body(), q));
+      // Exact without axial rotation; rotation of the flexed trunk (flexed from vertical, not from
+      // the calibration) couples in at second order.
+      const double tol =
+          rotation_deg == 0.0 ? 1e-9 : 0.01 + 0.03 * std::fabs(start_deg + flexion_deg);
+      EXPECT_NEAR(got, flexion_deg, tol) << flexion_deg << " " << rotation_deg;
+    }
   }
 }
 
