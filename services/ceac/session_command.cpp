@@ -163,7 +163,11 @@ class Runner {
                          }
                        }),
         health_in_(participant, [this](const msg::Heartbeat& h, const dds::fdds::SampleInfo&) {
-          if (h.service() == "ceac-sim") sim_seen_ = true;
+          if (h.service() != "ceac-sim") return;
+          sim_seen_ = true;
+          std::lock_guard<std::mutex> lock(sim_mutex_);
+          sim_detail_ = h.detail();
+          ++sim_heartbeats_;
         }) {
     // Request ids unique across runs of the session: stale states of a killed run never match.
     request_ = static_cast<uint64_t>(util::wall_ns() / 1000);
@@ -422,6 +426,33 @@ class Runner {
     return s && s->event() == "loaded";
   }
 
+  // --sim: an operator starts a trial once the participant is in place. The simulated one first
+  // finishes its return from the previous trial, then places itself at the new start and says so
+  // in its heartbeat ("ready <trial id>", published on change). Without this wait the recorded
+  // trial would begin with that return and placement. Not ready in time: warn and start anyway.
+  void wait_until_participant_placed(const proto::Trial& t, double timeout_s = 10.0) {
+    const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
+    uint64_t seen_at_load;
+    {
+      std::lock_guard<std::mutex> lock(sim_mutex_);
+      seen_at_load = sim_heartbeats_;
+    }
+    const std::string ready = "ready " + t.id;
+    while (Clock::now() < deadline && !util::stop_requested()) {
+      {
+        std::lock_guard<std::mutex> lock(sim_mutex_);
+        // A heartbeat sent after the load (an earlier attempt of this trial may have said it too).
+        if (sim_heartbeats_ > seen_at_load && sim_detail_.size() >= ready.size() &&
+            sim_detail_.compare(sim_detail_.size() - ready.size(), ready.size(), ready) == 0)
+          return;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    if (!util::stop_requested())
+      std::fprintf(stderr, "  warning: ceac-sim not placed for %s after %.0f s; starting anyway\n",
+                   t.id.c_str(), timeout_s);
+  }
+
   TrialResult end_aborted(const proto::Trial& t, const std::string& reason, Outcome outcome) {
     store_.mark(t.id, "aborted", reason);
     json d = detail(t);
@@ -439,6 +470,7 @@ class Runner {
                  store_.trials().size(), t.id.c_str(), describe(t).c_str(),
                  store_.progress(t.id).attempts, hms(seconds_since(started_)).c_str());
     if (!load(t)) return end_aborted(t, "ceac-task did not load " + t.file, Outcome::kAborted);
+    if (args_.sim) wait_until_participant_placed(t);
     publish_event("trial_start", t.id, detail(t));
     const auto trial_begin = Clock::now();
     const bool timed = t.duration_s > 0;
@@ -525,6 +557,9 @@ class Runner {
   std::string parameters_message_;
   dds::Reader<dds::ControllerStateTopic> controller_in_;
   std::atomic<bool> sim_seen_{false};
+  std::mutex sim_mutex_;
+  std::string sim_detail_;      // the latest ceac-sim heartbeat detail ("<phase> [trial id]")
+  uint64_t sim_heartbeats_ = 0;  // ceac-sim heartbeats received
   dds::Reader<dds::HeartbeatTopic> health_in_;
   uint64_t request_ = 0;
   double timeout_s_ = 180;

@@ -10,15 +10,16 @@
 #include <mutex>
 #include <thread>
 
-#include "util/guarded_main.hpp"
 #include "control/control_loop.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
+#include "dds/service_options.hpp"
 #include "elbow/sim_elbow.hpp"
 #include "pwm/pwm_elbow.hpp"
 #include "roboclaw/roboclaw_elbow.hpp"
 #include "util/clock.hpp"
 #include "util/config.hpp"
+#include "util/guarded_main.hpp"
 #include "util/logging.hpp"
 #include "util/signals.hpp"
 
@@ -26,16 +27,16 @@ namespace ceac {
 namespace {
 
 struct ControllerConfig {
-  std::string mode = "ceac";            ///< ceac | ccc | locked
-  control::Parameters law;              ///< zeta, f_c, lambda (paper defaults)
-  control::LoopConfig limits;           ///< actuator max, soft ROM limits, max dt
-  double input_deadline_s = 0.05;       ///< trunk input older than this stops the elbow (s)
-  double loop_period_s = 0.005;         ///< loop runs at least this often, and on every sample (s)
-  double watchdog_s = 0.1;              ///< loop stalled longer than this: motor stopped (s)
-  std::string backend = "sim";          ///< elbow backend: sim (roboclaw, pwm: see docs/hardware.md)
-  hw::EtwoModelParams sim;              ///< simulated E-TWO
-  hw::RoboclawElbowConfig roboclaw;     ///< elbow.roboclaw (docs/hardware.md)
-  hw::PwmElbowConfig pwm;               ///< elbow.pwm (docs/hardware.md)
+  std::string mode = "ceac";         ///< ceac | ccc | locked
+  control::Parameters law;           ///< zeta, f_c, lambda (paper defaults)
+  control::LoopConfig limits;        ///< actuator max, soft ROM limits, max dt
+  double input_deadline_s = 0.05;    ///< trunk input older than this stops the elbow (s)
+  double loop_period_s = 0.005;      ///< loop runs at least this often, and on every sample (s)
+  double watchdog_s = 0.1;           ///< loop stalled longer than this: motor stopped (s)
+  std::string backend = "sim";       ///< elbow backend: sim (roboclaw, pwm: see docs/hardware.md)
+  hw::EtwoModelParams sim;           ///< simulated E-TWO
+  hw::RoboclawElbowConfig roboclaw;  ///< elbow.roboclaw (docs/hardware.md)
+  hw::PwmElbowConfig pwm;            ///< elbow.pwm (docs/hardware.md)
 };
 
 ControllerConfig load(const std::string& path) {
@@ -48,19 +49,25 @@ ControllerConfig load(const std::string& path) {
   c.law.cutoff_hz = r.get<double>("law.cutoff_hz", c.law.cutoff_hz);
   c.law.gain_per_s = r.get<double>("law.gain_per_s", c.law.gain_per_s);
   if (auto e = control::validate(c.law)) throw util::ConfigError(path + ": law: " + *e);
-  c.limits.max_velocity_deg_s = r.get<double>("limits.max_velocity_deg_s", c.limits.max_velocity_deg_s, util::positive());
+  c.limits.max_velocity_deg_s =
+      r.get<double>("limits.max_velocity_deg_s", c.limits.max_velocity_deg_s, util::positive());
   c.limits.min_flexion_deg = r.get<double>("limits.min_flexion_deg", c.limits.min_flexion_deg);
   c.limits.max_flexion_deg = r.get<double>("limits.max_flexion_deg", c.limits.max_flexion_deg);
   if (!(c.limits.min_flexion_deg < c.limits.max_flexion_deg))
     throw util::ConfigError(path + ": limits.min_flexion_deg must be below limits.max_flexion_deg");
   c.limits.max_dt_s = r.get<double>("input.max_dt_s", c.limits.max_dt_s, util::positive());
-  c.input_deadline_s = r.get<double>("input.deadline_s", c.input_deadline_s, util::in_range(0.001, 5));
+  c.input_deadline_s =
+      r.get<double>("input.deadline_s", c.input_deadline_s, util::in_range(0.001, 5));
   c.loop_period_s = r.get<double>("loop.period_s", c.loop_period_s, util::in_range(0.0002, 0.1));
   c.watchdog_s = r.get<double>("loop.watchdog_s", c.watchdog_s, util::in_range(0.005, 5));
-  c.backend = r.get<std::string>("elbow.backend", c.backend, util::one_of({"sim", "roboclaw", "pwm"}));
-  c.sim.initial_flexion_deg = r.get<double>("elbow.sim.initial_flexion_deg", c.sim.initial_flexion_deg);
-  c.sim.position_noise_deg = r.get<double>("elbow.sim.position_noise_deg", c.sim.position_noise_deg, util::non_negative());
-  c.sim.motor_time_constant_s = r.get<double>("elbow.sim.motor_time_constant_s", c.sim.motor_time_constant_s, util::positive());
+  c.backend =
+      r.get<std::string>("elbow.backend", c.backend, util::one_of({"sim", "roboclaw", "pwm"}));
+  c.sim.initial_flexion_deg =
+      r.get<double>("elbow.sim.initial_flexion_deg", c.sim.initial_flexion_deg);
+  c.sim.position_noise_deg =
+      r.get<double>("elbow.sim.position_noise_deg", c.sim.position_noise_deg, util::non_negative());
+  c.sim.motor_time_constant_s = r.get<double>("elbow.sim.motor_time_constant_s",
+                                              c.sim.motor_time_constant_s, util::positive());
   if (r.has("elbow.roboclaw")) c.roboclaw = hw::roboclaw_config_from(r.child("elbow.roboclaw"));
   if (r.has("elbow.pwm")) c.pwm = hw::pwm_config_from(r.child("elbow.pwm"));
   return c;
@@ -115,29 +122,24 @@ std::atomic<bool> g_stall_request{false};  // SIGUSR1: test hook that stalls the
 
 int run(int argc, char** argv) {
   CLI::App app{"ceac-controller: the CEAC / CCC elbow controller"};
-  std::string config_path, mode, log_level = "info", log_file;
-  int domain = -1;
+  std::string config_path, mode;
   bool sim = false;
   double deadline = -1;
-  dds::ParticipantOptions dds_options = dds::options_from_environment();
+  dds::ServiceOptions service;
   app.add_option("--config", config_path, "YAML configuration (deploy/controller.yaml)");
   app.add_flag("--sim", sim, "Simulated E-TWO elbow (same as elbow.backend: sim)");
-  app.add_option("--mode", mode, "ceac | ccc | locked")->check(CLI::IsMember({"ceac", "ccc", "locked"}));
+  app.add_option("--mode", mode, "ceac | ccc | locked")
+      ->check(CLI::IsMember({"ceac", "ccc", "locked"}));
   app.add_option("--deadline", deadline, "Trunk input deadline (s)");
-  app.add_option("--domain", domain, "DDS domain id");
-  app.add_option("--profiles", dds_options.profiles_file, "Fast DDS XML profiles file");
-  app.add_option("--participant-profile", dds_options.profile, "Participant profile name");
-  app.add_option("--log-level", log_level, "Log level");
-  app.add_option("--log-file", log_file, "Rotating log file");
+  dds::add_service_options(app, service);
   CLI11_PARSE(app, argc, argv);
 
-  auto log = util::setup_logging("ceac-controller", {log_level, log_file});
+  auto log = util::setup_logging("ceac-controller", {service.level_or("info"), service.log_file});
   ControllerConfig cfg = load(config_path);
   if (sim) cfg.backend = "sim";
   if (!mode.empty()) cfg.mode = mode;
   if (deadline > 0) cfg.input_deadline_s = deadline;
-  if (domain >= 0) dds_options.domain_id = domain;
-  dds_options.name = "ceac-controller";
+  const dds::ParticipantOptions dds_options = service.participant("ceac-controller");
 
   control::ControlLoop loop(control::TrunkController(cfg.law, *control::parse_mode(cfg.mode)),
                             cfg.limits);
@@ -205,15 +207,17 @@ int run(int argc, char** argv) {
       health.add_counter("watchdog_trips");
       health.set_status(msg::SERVICE_FAULT, "watchdog: control loop stalled, motor stopped");
       // Cleared by the loop itself when it runs again (it re-seeds: no jump on resume).
-      spdlog::get("ceac-controller")->critical("watchdog: loop stalled > {} s, motor stopped", cfg.watchdog_s);
+      spdlog::get("ceac-controller")
+          ->critical("watchdog: loop stalled > {} s, motor stopped", cfg.watchdog_s);
     }
   });
 
   util::install_stop_handlers();
   std::signal(SIGUSR1, [](int) { g_stall_request = true; });
-  log->info("mode {} (zeta {} deg, f_c {} Hz, lambda {} 1/s), backend {}, input deadline {} s, domain {}",
-            cfg.mode, cfg.law.deadzone_deg, cfg.law.cutoff_hz, cfg.law.gain_per_s, elbow->backend(),
-            cfg.input_deadline_s, dds_options.domain_id);
+  log->info(
+      "mode {} (zeta {} deg, f_c {} Hz, lambda {} 1/s), backend {}, input deadline {} s, domain {}",
+      cfg.mode, cfg.law.deadzone_deg, cfg.law.cutoff_hz, cfg.law.gain_per_s, elbow->backend(),
+      cfg.input_deadline_s, dds_options.domain_id);
   health.set_status(msg::SERVICE_DEGRADED, "waiting for trunk input");
 
   util::LoopStats loop_stats(cfg.loop_period_s);
@@ -242,11 +246,13 @@ int run(int argc, char** argv) {
       const int64_t now = util::monotonic_ns();
       const bool deadline_event = slot.deadline_missed != handled_deadline_missed;
       handled_deadline_missed = slot.deadline_missed;
-      in.input_stale = samples.empty() && (slot.last_arrival_mono == 0 ||
-                                           now - slot.last_arrival_mono > deadline_ns || deadline_event);
+      in.input_stale =
+          samples.empty() && (slot.last_arrival_mono == 0 ||
+                              now - slot.last_arrival_mono > deadline_ns || deadline_event);
       requests.swap(slot.parameter_requests);
     }
-    if (g_stall_request.exchange(false)) std::this_thread::sleep_for(std::chrono::duration<double>(cfg.watchdog_s * 5));
+    if (g_stall_request.exchange(false))
+      std::this_thread::sleep_for(std::chrono::duration<double>(cfg.watchdog_s * 5));
     const int64_t now_mono = util::monotonic_ns();
     last_iteration_mono = now_mono;
     if (watchdog_tripped.exchange(false)) {
@@ -305,10 +311,12 @@ int run(int argc, char** argv) {
     if (!elbow->write(command)) ++writes_failed;
     hw_lock.unlock();
     const int64_t applied_ns = util::wall_ns();
-    if (d.status != control::LoopStatus::kRunning && previous_status == control::LoopStatus::kRunning) {
+    if (d.status != control::LoopStatus::kRunning &&
+        previous_status == control::LoopStatus::kRunning) {
       ++stops;
       log->warn("elbow stopped: {}", d.detail);
-    } else if (d.status == control::LoopStatus::kRunning && previous_status != control::LoopStatus::kRunning) {
+    } else if (d.status == control::LoopStatus::kRunning &&
+               previous_status != control::LoopStatus::kRunning) {
       log->info("control running");
     }
 
@@ -356,8 +364,9 @@ int run(int argc, char** argv) {
     state_out.write(st);
 
     if (d.status != previous_status) {
-      health.set_status(d.status == control::LoopStatus::kRunning ? msg::SERVICE_OK : msg::SERVICE_DEGRADED,
-                        d.status == control::LoopStatus::kRunning ? "control running" : d.detail);
+      health.set_status(
+          d.status == control::LoopStatus::kRunning ? msg::SERVICE_OK : msg::SERVICE_DEGRADED,
+          d.status == control::LoopStatus::kRunning ? "control running" : d.detail);
     }
     previous_status = d.status;
     if (now_mono - last_health_ns > 200'000'000) {
@@ -396,4 +405,6 @@ int run(int argc, char** argv) {
 }  // namespace
 }  // namespace ceac
 
-int main(int argc, char** argv) { return ceac::util::guarded_main("ceac-controller", ceac::run, argc, argv); }
+int main(int argc, char** argv) {
+  return ceac::util::guarded_main("ceac-controller", ceac::run, argc, argv);
+}

@@ -12,13 +12,14 @@
 #include <thread>
 #include <vector>
 
-#include "util/guarded_main.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
+#include "dds/service_options.hpp"
 #include "recording/codec.hpp"
 #include "recording/recorder.hpp"
 #include "util/clock.hpp"
 #include "util/config.hpp"
+#include "util/guarded_main.hpp"
 #include "util/logging.hpp"
 #include "util/signals.hpp"
 
@@ -154,26 +155,21 @@ class TopicReader : public AnyTopicReader, private dds::fdds::DataReaderListener
 
 int run(int argc, char** argv) {
   CLI::App app{"ceac-logger: records every topic into one SQLite database per session"};
-  std::string config_path, db_path, session_dir, log_level;
-  int domain = -1;
+  std::string config_path, db_path, session_dir;
   double duration_s = 0.0;
-  dds::ParticipantOptions dds_options = dds::options_from_environment();
+  dds::ServiceOptions service;
   app.add_option("--config", config_path, "YAML configuration (keys: docs/recording.md)");
-  app.add_option("--domain", domain, "DDS domain id (default: CEAC_DDS_DOMAIN or 0)");
   auto* db_opt = app.add_option("--db", db_path, "SQLite database to record into");
   app.add_option("--session-dir", session_dir, "Session directory: records into DIR/recording.db")
       ->excludes(db_opt);
   app.add_option("--duration", duration_s, "Exit after this many seconds (0 = until SIGINT)");
-  app.add_option("--profiles", dds_options.profiles_file, "Fast DDS XML profiles file");
-  app.add_option("--participant-profile", dds_options.profile, "Participant profile name");
-  app.add_option("--log-level", log_level, "Log level (overrides the config)");
+  dds::add_service_options(app, service);
   CLI11_PARSE(app, argc, argv);
 
   LoggerConfig cfg = config_path.empty() ? LoggerConfig{} : load_config(config_path);
-  if (!log_level.empty()) cfg.log_level = log_level;
-  if (domain >= 0) dds_options.domain_id = domain;
-  dds_options.name = "ceac-logger";
-  auto log = util::setup_logging("ceac-logger", {cfg.log_level, ""});
+  cfg.log_level = service.level_or(cfg.log_level);
+  const dds::ParticipantOptions dds_options = service.participant("ceac-logger");
+  auto log = util::setup_logging("ceac-logger", {cfg.log_level, service.log_file});
   if (db_path.empty() && session_dir.empty())
     throw std::runtime_error("give --db PATH or --session-dir DIR");
   if (!session_dir.empty()) {
@@ -266,4 +262,6 @@ int run(int argc, char** argv) {
 }  // namespace
 }  // namespace ceac
 
-int main(int argc, char** argv) { return ceac::util::guarded_main("ceac-logger", ceac::run, argc, argv); }
+int main(int argc, char** argv) {
+  return ceac::util::guarded_main("ceac-logger", ceac::run, argc, argv);
+}

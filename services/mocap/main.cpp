@@ -9,14 +9,15 @@
 #include <thread>
 #include <vector>
 
-#include "util/guarded_main.hpp"
 #include "bridge.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
+#include "dds/service_options.hpp"
 #include "mocap/csv_replay.hpp"
 #include "mocap_config.hpp"
 #include "util/clock.hpp"
 #include "util/config.hpp"
+#include "util/guarded_main.hpp"
 #include "util/logging.hpp"
 #include "util/signals.hpp"
 
@@ -39,13 +40,12 @@ msg::MocapFrame to_msg(const hw::mocap::MocapSample& s, const std::string& sourc
 
 int run(int argc, char** argv) {
   CLI::App app{"ceac-mocap: motion capture (OptiTrack NatNet / CSV replay) -> ceac/mocap/frame"};
-  std::string config_path, source, csv, bind, group, source_id, log_level, log_file;
-  int domain = -1, port = -1, pen_id = std::numeric_limits<int>::min();
+  std::string config_path, source, csv, bind, group, source_id;
+  int port = -1, pen_id = std::numeric_limits<int>::min();
   double speed = std::numeric_limits<double>::quiet_NaN();
   bool loop = false;
-  dds::ParticipantOptions dds_options = dds::options_from_environment();
+  dds::ServiceOptions service;
   app.add_option("--config", config_path, "YAML configuration (deploy/mocap.yaml)");
-  app.add_option("--domain", domain, "DDS domain id");
   app.add_option("--source", source, "natnet | csv")->check(CLI::IsMember({"natnet", "csv"}));
   app.add_option("--csv", csv, "Recording to replay (implies --source csv)");
   app.add_option("--speed", speed, "CSV replay speed factor (<= 0: as fast as possible)");
@@ -55,10 +55,7 @@ int run(int argc, char** argv) {
   app.add_option("--multicast-group", group, "Join this multicast group (Motive: 239.255.42.99)");
   app.add_option("--pen-rigid-body-id", pen_id, "Motive streaming id of the pen rigid body");
   app.add_option("--source-id", source_id, "MocapFrame.source_id (default optitrack / replay)");
-  app.add_option("--profiles", dds_options.profiles_file, "Fast DDS XML profiles file");
-  app.add_option("--participant-profile", dds_options.profile, "Participant profile name");
-  app.add_option("--log-level", log_level, "Log level (default: config or info)");
-  app.add_option("--log-file", log_file, "Rotating log file");
+  dds::add_service_options(app, service);
   CLI11_PARSE(app, argc, argv);
 
   mocap::MocapConfig cfg = mocap::load_mocap_config(config_path);
@@ -79,10 +76,9 @@ int run(int argc, char** argv) {
   } else if (cfg.source == "csv" && !source_id_configured) {
     cfg.source_id = "replay";  // the IDL's name for a recording
   }
-  if (!log_level.empty()) cfg.log_level = log_level;
-  if (domain >= 0) dds_options.domain_id = domain;
-  dds_options.name = "ceac-mocap";
-  auto log = util::setup_logging("ceac-mocap", {cfg.log_level, log_file});
+  cfg.log_level = service.level_or(cfg.log_level);
+  const dds::ParticipantOptions dds_options = service.participant("ceac-mocap");
+  auto log = util::setup_logging("ceac-mocap", {cfg.log_level, service.log_file});
 
   mocap::BridgeOptions bridge_options;
   bridge_options.natnet_major = cfg.natnet_major;
@@ -199,4 +195,6 @@ int run(int argc, char** argv) {
 }  // namespace
 }  // namespace ceac
 
-int main(int argc, char** argv) { return ceac::util::guarded_main("ceac-mocap", ceac::run, argc, argv); }
+int main(int argc, char** argv) {
+  return ceac::util::guarded_main("ceac-mocap", ceac::run, argc, argv);
+}

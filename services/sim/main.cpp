@@ -26,6 +26,7 @@
 
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
+#include "dds/service_options.hpp"
 #include "sim/live.hpp"
 #include "sim/offline.hpp"
 #include "tasks/geometry.hpp"
@@ -236,33 +237,28 @@ class TrialMemory {
 
 int run(int argc, char** argv) {
   CLI::App app{"ceac-sim: the simulated participant in real time (tracker UDP + mocap on DDS)"};
-  std::string config_path, arm, log_level = "info", log_file;
-  int domain = -1, port = -1;
+  std::string config_path, arm;
+  int port = -1;
   int64_t seed = -1;
   double stature = -1, duration_s = 0;
-  dds::ParticipantOptions dds_options = dds::options_from_environment();
+  dds::ServiceOptions service;
   app.add_option("--config", config_path, "YAML configuration (services/sim/sim.yaml)");
-  app.add_option("--domain", domain, "DDS domain id");
   app.add_option("--seed", seed, "Participant seed (same seed, same participant as offline)");
   app.add_option("--stature", stature, "Stature (m)");
   app.add_option("--arm", arm, "natural | prosthesis")
       ->check(CLI::IsMember({"natural", "prosthesis"}));
   app.add_option("--tracker-port", port, "UDP port of ceac-tracker on 127.0.0.1");
   app.add_option("--duration", duration_s, "Exit after this many seconds (0 = until SIGINT)");
-  app.add_option("--profiles", dds_options.profiles_file, "Fast DDS XML profiles file");
-  app.add_option("--participant-profile", dds_options.profile, "Participant profile name");
-  app.add_option("--log-level", log_level, "Log level");
-  app.add_option("--log-file", log_file, "Rotating log file");
+  dds::add_service_options(app, service);
   CLI11_PARSE(app, argc, argv);
 
-  auto log = util::setup_logging("ceac-sim", {log_level, log_file});
+  auto log = util::setup_logging("ceac-sim", {service.level_or("info"), service.log_file});
   SimServiceConfig cfg = load(config_path);
   if (seed >= 0) cfg.seed = static_cast<uint64_t>(seed);
   if (stature > 0) cfg.stature_m = stature;
   if (!arm.empty()) cfg.arm = arm;
   if (port >= 0) cfg.tracker_port = port;
-  if (domain >= 0) dds_options.domain_id = domain;
-  dds_options.name = "ceac-sim";
+  const dds::ParticipantOptions dds_options = service.participant("ceac-sim");
   // The --arm / config arm until a session's trial_start names one (then the event's, per trial).
   bool prosthesis = cfg.arm == "prosthesis";
 

@@ -12,15 +12,16 @@
 #include <mutex>
 #include <optional>
 
-#include "util/guarded_main.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
+#include "dds/service_options.hpp"
 #include "task_config.hpp"
 #include "tasks/calibration.hpp"
 #include "tasks/render.hpp"
 #include "tasks/session.hpp"
 #include "util/clock.hpp"
 #include "util/config.hpp"
+#include "util/guarded_main.hpp"
 #include "util/logging.hpp"
 #include "util/loop_stats.hpp"
 #include "util/signals.hpp"
@@ -98,13 +99,11 @@ struct QueuedFrame {
 int run(int argc, char** argv) {
   CLI::App app{
       "ceac-task: drawing / reaching task server (mocap frames in, screen + task state out)"};
-  std::string config_path, output_dir, latency_report, log_level;
-  int domain = -1;
+  std::string config_path, output_dir, latency_report;
   bool headless = false, fullscreen = false, windowed = false;
   double duration_s = 0.0;
-  dds::ParticipantOptions dds_options = dds::options_from_environment();
+  dds::ServiceOptions service;
   app.add_option("--config", config_path, "YAML configuration (deploy/task.yaml)");
-  app.add_option("--domain", domain, "DDS domain id");
   app.add_flag("--headless", headless, "No window: PNG snapshots and an MJPG video per trial");
   app.add_option("--output", output_dir, "Headless output folder");
   app.add_flag("--fullscreen", fullscreen, "Full-screen window on the lab display");
@@ -112,9 +111,7 @@ int run(int argc, char** argv) {
   app.add_option("--latency-report", latency_report,
                  "Write the pen-to-feedback latency summary (JSON) to this file at exit");
   app.add_option("--duration", duration_s, "Exit after this many seconds (0 = until SIGINT)");
-  app.add_option("--profiles", dds_options.profiles_file, "Fast DDS XML profiles file");
-  app.add_option("--participant-profile", dds_options.profile, "Participant profile name");
-  app.add_option("--log-level", log_level, "Log level (overrides the config)");
+  dds::add_service_options(app, service);
   CLI11_PARSE(app, argc, argv);
 
   task::TaskServiceConfig cfg =
@@ -125,10 +122,9 @@ int run(int argc, char** argv) {
     cfg.fullscreen = fullscreen;
   }
   if (!output_dir.empty()) cfg.output_dir = output_dir;
-  if (!log_level.empty()) cfg.log_level = log_level;
-  if (domain >= 0) dds_options.domain_id = domain;
-  dds_options.name = "ceac-task";
-  auto log = util::setup_logging("ceac-task", {cfg.log_level, ""});
+  cfg.log_level = service.level_or(cfg.log_level);
+  const dds::ParticipantOptions dds_options = service.participant("ceac-task");
+  auto log = util::setup_logging("ceac-task", {cfg.log_level, service.log_file});
   if (cfg.headless && cfg.output_dir.empty())
     throw util::ConfigError("headless mode needs --output DIR (or output.dir in the config)");
 
@@ -361,4 +357,6 @@ int run(int argc, char** argv) {
 }  // namespace
 }  // namespace ceac
 
-int main(int argc, char** argv) { return ceac::util::guarded_main("ceac-task", ceac::run, argc, argv); }
+int main(int argc, char** argv) {
+  return ceac::util::guarded_main("ceac-task", ceac::run, argc, argv);
+}

@@ -6,14 +6,15 @@
 #include <iostream>
 #include <mutex>
 
-#include "util/guarded_main.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
+#include "dds/service_options.hpp"
 #include "kinematics/trunk_angle.hpp"
 #include "tracker/pose.hpp"
 #include "tracker/sources.hpp"
 #include "util/clock.hpp"
 #include "util/config.hpp"
+#include "util/guarded_main.hpp"
 #include "util/logging.hpp"
 #include "util/signals.hpp"
 
@@ -34,7 +35,8 @@ struct TrackerConfig {
   bool exit_at_end = true;              ///< csv: exit when the recording ends
 };
 
-Eigen::Vector3d vec3(const util::ConfigReader& r, const std::string& key, const Eigen::Vector3d& d) {
+Eigen::Vector3d vec3(const util::ConfigReader& r, const std::string& key,
+                     const Eigen::Vector3d& d) {
   if (!r.has(key)) return d;
   auto v = r.get<std::vector<double>>(key, {});
   if (v.size() != 3) throw util::ConfigError(r.source() + ": key '" + key + "' must be [x, y, z]");
@@ -53,7 +55,8 @@ TrackerConfig load(const std::string& path) {
   c.csv_path = r.get<std::string>("csv.path", c.csv_path);
   c.csv_speed = r.get<double>("csv.speed", c.csv_speed);
   c.csv_loop = r.get<bool>("csv.loop", c.csv_loop);
-  c.sim.kind = r.get<std::string>("sim.profile", c.sim.kind, util::one_of({"still", "step", "ramp", "sine"}));
+  c.sim.kind = r.get<std::string>("sim.profile", c.sim.kind,
+                                  util::one_of({"still", "step", "ramp", "sine"}));
   c.sim.rate_hz = r.get<double>("sim.rate_hz", c.sim.rate_hz, util::in_range(1, 10000));
   c.sim.sway_deg = r.get<double>("sim.sway_deg", c.sim.sway_deg, util::non_negative());
   c.sim.sway_hz = r.get<double>("sim.sway_hz", c.sim.sway_hz, util::non_negative());
@@ -64,35 +67,36 @@ TrackerConfig load(const std::string& path) {
   c.sim.noise_deg = r.get<double>("sim.noise_deg", c.sim.noise_deg, util::non_negative());
   c.axes.up = vec3(r, "axes.up", c.axes.up);
   c.axes.forward = vec3(r, "axes.forward", c.axes.forward);
-  c.validation.max_jump_m = r.get<double>("validation.max_jump_m", c.validation.max_jump_m, util::positive());
-  c.validation.max_jump_deg = r.get<double>("validation.max_jump_deg", c.validation.max_jump_deg, util::positive());
-  c.validation.quaternion_norm_tolerance = r.get<double>(
-      "validation.quaternion_norm_tolerance", c.validation.quaternion_norm_tolerance, util::in_range(0, 0.5));
+  c.validation.max_jump_m =
+      r.get<double>("validation.max_jump_m", c.validation.max_jump_m, util::positive());
+  c.validation.max_jump_deg =
+      r.get<double>("validation.max_jump_deg", c.validation.max_jump_deg, util::positive());
+  c.validation.quaternion_norm_tolerance =
+      r.get<double>("validation.quaternion_norm_tolerance", c.validation.quaternion_norm_tolerance,
+                    util::in_range(0, 0.5));
   return c;
 }
 
 int run(int argc, char** argv) {
-  CLI::App app{"ceac-tracker: trunk tracker ingestion (UDP / CSV / simulated) -> trunk angle on DDS"};
-  std::string config_path, source, csv, profile, log_level = "info", log_file;
-  int domain = -1, port = -1;
+  CLI::App app{
+      "ceac-tracker: trunk tracker ingestion (UDP / CSV / simulated) -> trunk angle on DDS"};
+  std::string config_path, source, csv, profile;
+  int port = -1;
   double speed = -1;
   bool sim = false;
-  dds::ParticipantOptions dds_options = dds::options_from_environment();
+  dds::ServiceOptions service;
   app.add_option("--config", config_path, "YAML configuration (deploy/tracker.yaml)");
   app.add_flag("--sim", sim, "Simulated trunk motion (same as --source sim)");
-  app.add_option("--source", source, "udp | csv | sim")->check(CLI::IsMember({"udp", "csv", "sim"}));
+  app.add_option("--source", source, "udp | csv | sim")
+      ->check(CLI::IsMember({"udp", "csv", "sim"}));
   app.add_option("--port", port, "UDP port");
   app.add_option("--csv", csv, "Recording to replay (implies --source csv)");
   app.add_option("--speed", speed, "CSV replay speed factor (<= 0: as fast as possible)");
   app.add_option("--profile", profile, "Sim profile: still | step | ramp | sine");
-  app.add_option("--domain", domain, "DDS domain id");
-  app.add_option("--profiles", dds_options.profiles_file, "Fast DDS XML profiles file");
-  app.add_option("--participant-profile", dds_options.profile, "Participant profile name");
-  app.add_option("--log-level", log_level, "Log level");
-  app.add_option("--log-file", log_file, "Rotating log file");
+  dds::add_service_options(app, service);
   CLI11_PARSE(app, argc, argv);
 
-  auto log = util::setup_logging("ceac-tracker", {log_level, log_file});
+  auto log = util::setup_logging("ceac-tracker", {service.level_or("info"), service.log_file});
   TrackerConfig cfg = load(config_path);
   if (sim) cfg.source = "sim";
   if (!csv.empty()) {
@@ -103,8 +107,7 @@ int run(int argc, char** argv) {
   if (port >= 0) cfg.udp_port = port;
   if (speed >= 0 || speed < -0.5) cfg.csv_speed = speed;
   if (!profile.empty()) cfg.sim.kind = profile;
-  if (domain >= 0) dds_options.domain_id = domain;
-  dds_options.name = "ceac-tracker";
+  const dds::ParticipantOptions dds_options = service.participant("ceac-tracker");
 
   std::unique_ptr<hw::PoseSource> input;
   if (cfg.source == "udp") {
@@ -222,4 +225,6 @@ int run(int argc, char** argv) {
 }  // namespace
 }  // namespace ceac
 
-int main(int argc, char** argv) { return ceac::util::guarded_main("ceac-tracker", ceac::run, argc, argv); }
+int main(int argc, char** argv) {
+  return ceac::util::guarded_main("ceac-tracker", ceac::run, argc, argv);
+}

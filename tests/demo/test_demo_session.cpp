@@ -9,6 +9,8 @@
 // (the controller moved the elbow only in the prosthesis trial).
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <map>
 #include <memory>
 #include <mutex>
@@ -302,6 +304,18 @@ TEST(DemoSession, RecordedAndExportedWithNoSampleLost) {
         << text.substr(0, 200);
     const auto frames = read_csv(file);
     EXPECT_GT(frames.size(), 120u);  // > 2 s at 60 Hz
+    // The participant is in place when the trial starts (the session waits for it), so the
+    // recording holds no return from the previous trial and no placement jump: frame to frame
+    // (60 Hz) the pen moves < 2 cm and the elbow < 3 deg (the E-TWO: ~50 deg/s, 0.8 deg/frame).
+    for (size_t i = 1; i < frames.size(); ++i) {
+      const auto& a = frames[i - 1];
+      const auto& b = frames[i];
+      const double dx = std::stod(b.at("pen_x")) - std::stod(a.at("pen_x"));
+      const double dy = std::stod(b.at("pen_y")) - std::stod(a.at("pen_y"));
+      ASSERT_LT(std::hypot(dx, dy), 0.02) << "pen jump at t = " << b.at("t");
+      ASSERT_LT(std::fabs(std::stod(b.at("elbow_deg")) - std::stod(a.at("elbow_deg"))), 3.0)
+          << "elbow jump at t = " << b.at("t");
+    }
     int active = 0;
     for (const auto& f : frames) active += f.at("elbow_active") == "1";
     // The natural arm's controller is locked; the prosthesis trial is done with the elbow moving.

@@ -25,6 +25,11 @@ class NatNetBytes {
     b.insert(b.end(), raw, raw + sizeof(T));
     return *this;
   }
+  /// A NUL-terminated string, as NatNet sends names.
+  NatNetBytes& str(const char* s) {
+    b.insert(b.end(), s, s + std::strlen(s) + 1);
+    return *this;
+  }
   std::vector<uint8_t> b;
 };
 

@@ -35,7 +35,8 @@ struct Event {
 class FakeParticipant {
  public:
   explicit FakeParticipant(cdds::Participant& p)
-      : frames_(p),
+      : health_(p, "ceac-sim", 0.2),
+        frames_(p),
         commands_in_(p,
                      [this](const msg::TaskCommand& c, const cdds::fdds::SampleInfo&) {
                        if (c.action() != "load") return;
@@ -45,6 +46,9 @@ class FakeParticipant {
         states_in_(p,
                    [this](const msg::TaskState& s, const cdds::fdds::SampleInfo&) {
                      std::lock_guard<std::mutex> lock(mutex_);
+                     // Placed at once (as ceac-sim says once it is at the trial's start).
+                     if (s.phase() == msg::TASK_LOADED)
+                       health_.set_status(msg::SERVICE_OK, "ready " + s.trial_id());
                      if (s.task() == "drawing" && s.phase() == msg::TASK_WAITING &&
                          done_starts_.insert(s.request_id()).second)
                        pending_drawing_ = s.trial_id();
@@ -55,7 +59,6 @@ class FakeParticipant {
                      if (s.phase() != msg::TASK_RUNNING && s.trial_id() == reaching_trial_)
                        target_ = 0;
                    }),
-        health_(p, "ceac-sim", 0.2),
         thread_([this] { run(); }) {}
   ~FakeParticipant() {
     stop_ = true;
@@ -110,6 +113,9 @@ class FakeParticipant {
     }
   }
 
+  // `ceac session --sim` waits for the simulated participant's beat ("ready <trial>" per trial);
+  // constructed first: the readers' callbacks use it.
+  cdds::HealthReporter health_;
   cdds::Writer<cdds::MocapFrameTopic> frames_;
   std::mutex mutex_;
   std::map<std::string, std::string> files_;
@@ -118,7 +124,6 @@ class FakeParticipant {
   int target_ = 0;
   cdds::Reader<cdds::TaskCommandTopic> commands_in_;
   cdds::Reader<cdds::TaskStateTopic> states_in_;
-  cdds::HealthReporter health_;  // `ceac session --sim` waits for the simulated participant's beat
   std::atomic<bool> stop_{false};
   uint64_t frame_ = 0;
   int64_t t_ns_ = 0;

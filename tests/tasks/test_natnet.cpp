@@ -10,26 +10,16 @@
 
 #include "mocap/csv_replay.hpp"
 #include "mocap/natnet.hpp"
+#include "mocap/natnet_packets.hpp"
 #include "mocap/natnet_source.hpp"
 #include "support.hpp"
 
 using namespace ceac::hw::mocap;
 
 namespace {
-struct Bytes {
-  std::vector<uint8_t> b;
-  template <typename T>
-  Bytes& put(T v) {
-    uint8_t raw[sizeof(T)];
-    std::memcpy(raw, &v, sizeof(T));
-    b.insert(b.end(), raw, raw + sizeof(T));
-    return *this;
-  }
-  Bytes& str(const char* s) {
-    b.insert(b.end(), s, s + std::strlen(s) + 1);
-    return *this;
-  }
-};
+// The byte builder shared with the ceac-mocap service test; this file's frame fills every
+// section of the 3.x frame of data, to exercise the whole parser.
+using Bytes = ceac::test::NatNetBytes;
 
 void rigid_body(Bytes& p, int32_t id, float x, float y, float z, float qx, float qy, float qz,
                 float qw, bool tracked) {

@@ -22,16 +22,6 @@ namespace msg = ceac::msg;
 using namespace std::chrono_literals;
 
 namespace {
-template <typename Pred>
-bool wait_for(Pred pred, std::chrono::milliseconds timeout) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(5ms);
-  }
-  return pred();
-}
-
 class TaskServer {
  public:
   TaskServer(const std::string& config, const std::string& out, const std::string& latency,
@@ -125,11 +115,12 @@ TEST(TaskService, DrawingAndReachingTrialsOverDds) {
       });
 
   TaskServer server(dir.file("task.yaml"), out, dir.file("latency.json"), options.domain_id);
-  ASSERT_TRUE(wait_for(
+  ASSERT_TRUE(ceac::test::eventually(
       [&] { return commands.matched() > 0 && state_in.matched() > 0 && frames.matched() > 0; },
       15s))
       << "ceac-task did not come up on domain " << options.domain_id;
-  ASSERT_TRUE(wait_for([&] { return beats.load() > 0; }, 5s)) << "no heartbeat from ceac-task";
+  ASSERT_TRUE(ceac::test::eventually([&] { return beats.load() > 0; }, 5s))
+      << "no heartbeat from ceac-task";
 
   uint64_t request = 0;
   auto command = [&](const std::string& action, const std::string& trial, const std::string& task,
@@ -162,9 +153,9 @@ TEST(TaskService, DrawingAndReachingTrialsOverDds) {
 
   // --- drawing ---
   const uint64_t load = command("load", "d1", "drawing", "small_square");
-  ASSERT_TRUE(wait_for([&] { return states.has("d1", "loaded", load); }, 5s));
+  ASSERT_TRUE(ceac::test::eventually([&] { return states.has("d1", "loaded", load); }, 5s));
   const uint64_t start = command("start", "d1", "", "");
-  ASSERT_TRUE(wait_for(
+  ASSERT_TRUE(ceac::test::eventually(
       [&] {
         return states.any([&](const msg::TaskState& s) {
           return s.request_id() == start && s.phase() == msg::TASK_WAITING;
@@ -181,7 +172,7 @@ TEST(TaskService, DrawingAndReachingTrialsOverDds) {
     pen(xy.x(), xy.y() + off_y, 0.0);
   }
   for (int i = 0; i < 60; ++i) pen(0.0, -0.05, 0.0);  // back at the line, still for 1 s
-  ASSERT_TRUE(wait_for([&] { return states.has("d1", "finished"); }, 5s))
+  ASSERT_TRUE(ceac::test::eventually([&] { return states.has("d1", "finished"); }, 5s))
       << "no finished state; events seen: " << testing::PrintToString(states.events("d1"));
   EXPECT_EQ(states.events("d1"), (std::vector<std::string>{"loaded", "started", "finished"}));
   EXPECT_TRUE(states.any([](const msg::TaskState& s) {
@@ -200,9 +191,9 @@ TEST(TaskService, DrawingAndReachingTrialsOverDds) {
 
   // --- reaching: nine targets, dwell 0.2 s each ---
   const uint64_t rload = command("load", "r1", "reaching", "reaching_main");
-  ASSERT_TRUE(wait_for([&] { return states.has("r1", "loaded", rload); }, 5s));
+  ASSERT_TRUE(ceac::test::eventually([&] { return states.has("r1", "loaded", rload); }, 5s));
   command("start", "r1", "", "");
-  ASSERT_TRUE(wait_for([&] { return states.has("r1", "started"); }, 5s));
+  ASSERT_TRUE(ceac::test::eventually([&] { return states.has("r1", "started"); }, 5s));
   EXPECT_TRUE(states.any([](const msg::TaskState& s) {
     return s.trial_id() == "r1" && s.event() == "started" && s.active_target() == 1;
   }));
@@ -213,7 +204,7 @@ TEST(TaskService, DrawingAndReachingTrialsOverDds) {
     for (int i = 0; i < 20; ++i) pen(c.x() + 0.003, c.y(), c.z());  // 0.33 s inside the sphere
     pen(c.x(), c.y(), c.z() + 0.05);                                // lift away
   }
-  ASSERT_TRUE(wait_for([&] { return states.has("r1", "finished"); }, 5s))
+  ASSERT_TRUE(ceac::test::eventually([&] { return states.has("r1", "finished"); }, 5s))
       << testing::PrintToString(states.events("r1"));
   std::vector<std::string> expected{"loaded", "started"};
   for (int i = 0; i < 9; ++i) expected.push_back("target_acquired");
@@ -228,9 +219,9 @@ TEST(TaskService, DrawingAndReachingTrialsOverDds) {
   command("load", "d2", "drawing", "small_square");
   command("start", "d2", "", "");
   const uint64_t abort = command("abort", "d2", "", "");
-  ASSERT_TRUE(wait_for([&] { return states.has("d2", "aborted", abort); }, 5s));
+  ASSERT_TRUE(ceac::test::eventually([&] { return states.has("d2", "aborted", abort); }, 5s));
   const uint64_t bad = command("load", "d3", "drawing", "no_such_path");
-  ASSERT_TRUE(wait_for(
+  ASSERT_TRUE(ceac::test::eventually(
       [&] { return states.has("", "rejected", bad) || states.has("d2", "rejected", bad); }, 5s));
 
   EXPECT_EQ(server.stop(), 0);
