@@ -3,10 +3,12 @@
 // tip is the body position plus a fixed offset in the body frame. Bad packets are counted and
 // dropped.
 #include <Eigen/Core>
+#include <memory>
 #include <string>
 
 #include "mocap/mocap_source.hpp"
 #include "mocap/natnet.hpp"
+#include "mocap/udp_receiver.hpp"
 
 namespace ceac::hw::mocap {
 
@@ -32,13 +34,12 @@ class NatNetSource : public MocapSource {
   std::optional<MocapSample> next(double timeout_s) override;
   std::string id() const override { return "optitrack"; }
   std::map<std::string, uint64_t> counters() const override;
-  int bound_port() const { return bound_port_; }
+  int bound_port() const;
   const std::string& last_error() const { return last_error_; }
 
  private:
   NatNetOptions options_;
-  int socket_ = -1;
-  int bound_port_ = 0;
+  std::unique_ptr<UdpReceiver> udp_;
   uint64_t packets_ = 0, frames_ = 0, bad_packets_ = 0, other_messages_ = 0, pen_missing_ = 0;
   std::string last_error_;
 };

@@ -14,6 +14,8 @@
 #include "dds/health.hpp"
 #include "dds/service_options.hpp"
 #include "mocap/csv_replay.hpp"
+#include "mocap/udp_receiver.hpp"
+#include "mocap/udp_receiver.hpp"
 #include "mocap_config.hpp"
 #include "util/clock.hpp"
 #include "util/config.hpp"
@@ -88,12 +90,12 @@ int run(int argc, char** argv) {
   mocap::Bridge bridge(bridge_options);
 
   // Inputs first: a bad file or a busy port is a start-up error (exit 1), before DDS comes up.
-  std::unique_ptr<mocap::UdpReceiver> udp;
+  std::unique_ptr<hw::mocap::UdpReceiver> udp;
   std::unique_ptr<hw::mocap::CsvReplaySource> replay;
   std::string input;
   if (cfg.source == "natnet") {
-    udp = std::make_unique<mocap::UdpReceiver>(cfg.bind, cfg.port, cfg.multicast_group,
-                                               cfg.multicast_interface);
+    udp = std::make_unique<hw::mocap::UdpReceiver>(cfg.bind, cfg.port, cfg.multicast_group,
+                                                   cfg.multicast_interface);
     input = "NatNet " + cfg.bind + ":" + std::to_string(udp->bound_port()) +
             (cfg.multicast_group.empty() ? " (unicast)" : " group " + cfg.multicast_group) +
             ", pen rigid body " + std::to_string(cfg.pen_rigid_body_id);

@@ -6,7 +6,9 @@
 #include "elbow/sim_elbow.hpp"
 #include "kinematics/trunk_angle.hpp"
 #include "sim/offline.hpp"
+#include "support.hpp"
 #include "util/clock.hpp"
+#include "util/csv.hpp"
 
 using namespace ceac;
 using namespace ceac::sim;
@@ -193,4 +195,38 @@ TEST(Offline, SameSeedSameResultOtherSeedOtherResult) {
     ASSERT_EQ(a.rows[i].elbow_deg, b.rows[i].elbow_deg);
   }
   EXPECT_NE(a.rows[100].pen_m, c.rows[100].pen_m);
+}
+
+// The paper's drawing result on the experimental paths: the CEAC prosthesis completes every
+// trial, slower than the natural arm at MEDIUM and FAST, on the large path at MEDIUM within the
+// paper's spread (26.6 +- 4.7 s), with a precision of a few mm.
+TEST(Tasks, ExperimentalPathsPaperOrdering) {
+  auto load = [](const std::string& name) {
+    const util::CsvTable t = util::read_csv(test::source("experiment/paths/" + name + ".csv"));
+    const size_t x = t.require("x"), y = t.require("y");
+    std::vector<Eigen::Vector2d> path;
+    for (size_t r = 0; r < t.rows.size(); ++r) path.emplace_back(t.number(r, x), t.number(r, y));
+    return path;
+  };
+  const SpeedTable speeds;
+  for (const std::string name : {"experimental_large", "experimental_small"}) {
+    for (Speed speed : {Speed::kMedium, Speed::kFast}) {
+      SCOPED_TRACE(name + " " + to_string(speed));
+      TrialSpec spec;
+      spec.path = load(name);
+      spec.speed_m_s = speeds.of(speed);
+      SimulatedParticipant natural(ParticipantConfig{});
+      SimulatedParticipant pros(prosthesis(control::Mode::kCeac));
+      const TrialResult a = run_trial(natural, spec), b = run_trial(pros, spec);
+      ASSERT_TRUE(a.completed);
+      ASSERT_TRUE(b.completed);
+      EXPECT_GT(b.completion_time_s, a.completion_time_s);
+      EXPECT_LT(b.completion_time_s, 2.5 * a.completion_time_s);
+      EXPECT_LT(b.precision_mm, 6.0);
+      if (name == "experimental_large" && speed == Speed::kMedium) {
+        EXPECT_GT(b.completion_time_s, 26.6 - 2 * 4.7);
+        EXPECT_LT(b.completion_time_s, 26.6 + 2 * 4.7);
+      }
+    }
+  }
 }
