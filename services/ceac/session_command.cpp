@@ -469,6 +469,9 @@ class Runner {
     std::fprintf(stderr, "[%zu/%zu] %s (%s), attempt %d, session %s\n", position(index),
                  store_.trials().size(), t.id.c_str(), describe(t).c_str(),
                  store_.progress(t.id).attempts, hms(seconds_since(started_)).c_str());
+    // Announces the trial (with its arm) before the load, so that the performer - the simulated
+    // participant switches arm on it - is placed for it with the right arm before trial_start.
+    publish_event("trial_load", t.id, detail(t));
     if (!load(t)) return end_aborted(t, "ceac-task did not load " + t.file, Outcome::kAborted);
     if (args_.sim) wait_until_participant_placed(t);
     publish_event("trial_start", t.id, detail(t));
@@ -558,7 +561,7 @@ class Runner {
   dds::Reader<dds::ControllerStateTopic> controller_in_;
   std::atomic<bool> sim_seen_{false};
   std::mutex sim_mutex_;
-  std::string sim_detail_;      // the latest ceac-sim heartbeat detail ("<phase> [trial id]")
+  std::string sim_detail_;       // the latest ceac-sim heartbeat detail ("<phase> [trial id]")
   uint64_t sim_heartbeats_ = 0;  // ceac-sim heartbeats received
   dds::Reader<dds::HeartbeatTopic> health_in_;
   uint64_t request_ = 0;

@@ -5,7 +5,8 @@
 //   udp MocapFrame (pen tip, trunk / shoulder / elbow) on ceac/mocap/frame -> ceac-task, the logger
 //   ElbowState (flexion_deg) from ceac-controller --sim -> the prosthesis' elbow (closing the loop)
 //   TaskCommand load + TaskState on ceac/task/* -> which trial to perform, when, which target
-//   SessionEvent trial_start (detail.arm) on ceac/session/events -> which arm performs the trial
+//   SessionEvent trial_load / trial_start (detail.arm) on ceac/session/events -> which arm performs
+//   the trial
 // and publishes its heartbeat (ceac-sim) with counters.
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -179,9 +180,11 @@ struct ArmRequest {
 /// What the DDS threads hand to the loop, in arrival order.
 using Inbound = std::variant<sim::TaskLoad, sim::TaskStateView, ArmRequest>;
 
-/// The arm of a trial_start event's detail ("natural" | "prosthesis"), or nothing.
+/// The arm of a trial_load / trial_start event's detail ("natural" | "prosthesis"), or nothing.
 std::optional<bool> arm_of(const msg::SessionEvent& e) {
-  if (e.kind() != "trial_start") return std::nullopt;
+  // trial_load comes before the task server's load (the participant places itself with that
+  // arm); trial_start names it too (sessions recorded before trial_load existed).
+  if (e.kind() != "trial_load" && e.kind() != "trial_start") return std::nullopt;
   const auto j = nlohmann::json::parse(e.detail(), nullptr, false);
   if (!j.is_object() || !j.contains("arm") || !j["arm"].is_string()) return std::nullopt;
   const std::string arm = j["arm"].get<std::string>();

@@ -10,7 +10,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-
 #include <map>
 #include <memory>
 #include <mutex>
@@ -286,7 +285,8 @@ TEST(DemoSession, RecordedAndExportedWithNoSampleLost) {
   for (const auto& e : events)
     if (!e.trial_id().empty()) kinds[e.trial_id()].push_back(e.kind());
   for (const auto& id : trials)
-    EXPECT_EQ(kinds[id], (std::vector<std::string>{"trial_start", "trial_end"})) << id;
+    EXPECT_EQ(kinds[id], (std::vector<std::string>{"trial_load", "trial_start", "trial_end"}))
+        << id;
   ASSERT_GE(events.size(), 2u);
   EXPECT_EQ(events.front().kind(), "session_start");
   EXPECT_EQ(events.back().kind(), "session_end");
