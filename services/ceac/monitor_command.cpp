@@ -8,36 +8,32 @@
 
 #include "commands.hpp"
 #include "dds/monitor.hpp"
+#include "dds/service_options.hpp"
 #include "util/signals.hpp"
 
 namespace ceac::cli {
 
 namespace {
 struct MonitorArgs {
-  int domain = -1;
+  dds::DdsFlags dds;
   double duration_s = 0.0;
   double refresh_s = 1.0;
   bool json = false;
-  std::string profiles, profile;
 };
 }  // namespace
 
 void add_monitor_command(CLI::App& app, Run& run) {
   auto args = std::make_shared<MonitorArgs>();
-  CLI::App* cmd = app.add_subcommand("monitor", "Watch topic rates, jitter, latency, deadlines and service heartbeats");
-  cmd->add_option("--domain", args->domain, "DDS domain id (default: CEAC_DDS_DOMAIN or 0)");
+  CLI::App* cmd = app.add_subcommand(
+      "monitor", "Watch topic rates, jitter, latency, deadlines and service heartbeats");
+  dds::add_dds_flags(*cmd, args->dds);
   cmd->add_option("--duration", args->duration_s, "Stop after S seconds (0 = until Ctrl-C)");
-  cmd->add_option("--refresh", args->refresh_s, "Table refresh period (s)")->check(CLI::PositiveNumber);
+  cmd->add_option("--refresh", args->refresh_s, "Table refresh period (s)")
+      ->check(CLI::PositiveNumber);
   cmd->add_flag("--json", args->json, "Print one JSON document at the end instead of a live table");
-  cmd->add_option("--profiles", args->profiles, "Fast DDS XML profiles file");
-  cmd->add_option("--participant-profile", args->profile, "Participant profile name");
   cmd->callback([args, &run] {
     run = [args]() -> int {
-      dds::ParticipantOptions options = dds::options_from_environment();
-      if (args->domain >= 0) options.domain_id = args->domain;
-      if (!args->profiles.empty()) options.profiles_file = args->profiles;
-      if (!args->profile.empty()) options.profile = args->profile;
-      options.name = "ceac-monitor";
+      const dds::ParticipantOptions options = args->dds.participant("ceac-monitor");
       if (args->json && args->duration_s <= 0) args->duration_s = 5.0;
       dds::Participant participant(options);
       dds::Monitor monitor(participant);
@@ -49,7 +45,8 @@ void add_monitor_command(CLI::App& app, Run& run) {
       auto next_refresh = start;
       while (!util::stop_requested() && (args->duration_s <= 0 || elapsed() < args->duration_s)) {
         if (!args->json && std::chrono::steady_clock::now() >= next_refresh) {
-          std::cout << "\033[2J\033[H" << "ceac monitor - domain " << options.domain_id << " - "
+          std::cout << "\033[2J\033[H"
+                    << "ceac monitor - domain " << options.domain_id << " - "
                     << static_cast<int>(elapsed()) << " s\n\n"
                     << monitor.to_table() << std::flush;
           next_refresh += std::chrono::duration_cast<std::chrono::steady_clock::duration>(

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "dds/service_options.hpp"
 #include "recording/player.hpp"
 #include "recording/store.hpp"
 #include "util/signals.hpp"
@@ -15,10 +16,9 @@ namespace {
 struct PlayArgs {
   std::string source;
   double speed = 1.0;
-  int domain = -1;
+  dds::DdsFlags dds;
   std::string topics;
   double wait_s = 1.0;
-  std::string profiles, profile;
 };
 
 std::vector<std::string> split(const std::string& s) {
@@ -38,20 +38,14 @@ void add_play_command(CLI::App& app, Run& run) {
       ->required();
   cmd->add_option("--speed", args->speed, "Time scale: 2 = twice as fast, 0 = as fast as possible")
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--domain", args->domain, "DDS domain id (default: CEAC_DDS_DOMAIN or 0)");
+  dds::add_dds_flags(*cmd, args->dds);
   cmd->add_option("--topics", args->topics,
                   "Comma-separated topic names (default: all recorded but heartbeats)");
   cmd->add_option("--wait", args->wait_s, "Seconds to let readers match before playing")
       ->check(CLI::NonNegativeNumber);
-  cmd->add_option("--profiles", args->profiles, "Fast DDS XML profiles file");
-  cmd->add_option("--participant-profile", args->profile, "Participant profile name");
   cmd->callback([args, &run] {
     run = [args]() -> int {
-      dds::ParticipantOptions options = dds::options_from_environment();
-      if (args->domain >= 0) options.domain_id = args->domain;
-      if (!args->profiles.empty()) options.profiles_file = args->profiles;
-      if (!args->profile.empty()) options.profile = args->profile;
-      options.name = "ceac-play";
+      const dds::ParticipantOptions options = args->dds.participant("ceac-play");
       recording::PlayOptions play;
       play.speed = args->speed;
       play.topics = split(args->topics);

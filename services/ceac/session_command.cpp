@@ -23,6 +23,7 @@
 
 #include "commands.hpp"
 #include "dds/endpoint.hpp"
+#include "dds/service_options.hpp"
 #include "protocol/protocol.hpp"
 #include "protocol/session_store.hpp"
 #include "util/clock.hpp"
@@ -43,7 +44,7 @@ struct SessionArgs {
   std::string arm_order;  // "" = the protocol's rule
   std::string sessions_root = "runs/sessions";
   std::string session_id;  // "" = <participant>-<protocol name>
-  int domain = -1;
+  dds::DdsFlags dds;
   bool sim = false;
   double trial_timeout_s = 0.0;  // 0 = the protocol's trial_timeout_s
   double connect_timeout_s = 20.0;
@@ -588,7 +589,7 @@ void add_session_command(CLI::App& app, Run& run) {
       ->capture_default_str();
   cmd->add_option("--session-id", args->session_id,
                   "Session id (default <participant>-<protocol name>)");
-  cmd->add_option("--domain", args->domain, "DDS domain id (default: CEAC_DDS_DOMAIN or 0)");
+  dds::add_dds_flags(*cmd, args->dds);
   cmd->add_flag("--sim", args->sim,
                 "Unattended: the simulated participant (ceac-sim) performs every trial");
   cmd->add_option("--trial-timeout", args->trial_timeout_s,
@@ -613,10 +614,7 @@ void add_session_command(CLI::App& app, Run& run) {
       request.protocol_text = text.str();
       proto::SessionStore store = proto::SessionStore::open(request, protocol);
 
-      dds::ParticipantOptions options = dds::options_from_environment();
-      if (args->domain >= 0) options.domain_id = args->domain;
-      options.name = "ceac-session";
-      dds::Participant participant(options);
+      dds::Participant participant(args->dds.participant("ceac-session"));
       util::install_stop_handlers();
       Keyboard keys(!args->sim && isatty(STDIN_FILENO));
       Runner runner(*args, protocol, store, participant, keys);
