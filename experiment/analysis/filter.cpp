@@ -54,14 +54,24 @@ Iir butter_lowpass(int order, double wn) {
   return f;
 }
 
-std::vector<double> lfilter(const Iir& f, const std::vector<double>& x, std::vector<double> zi) {
+namespace {
+// b and a padded to the same length and divided by a[0] (as SciPy's lfilter / lfilter_zi do).
+Iir normalized(const Iir& f) {
   const size_t n = std::max(f.a.size(), f.b.size());
-  std::vector<double> b(f.b), a(f.a);
-  b.resize(n, 0.0);
-  a.resize(n, 0.0);
-  const double a0 = a[0];
-  for (double& v : b) v /= a0;
-  for (double& v : a) v /= a0;
+  Iir g = f;
+  g.b.resize(n, 0.0);
+  g.a.resize(n, 0.0);
+  const double a0 = g.a[0];
+  for (double& v : g.b) v /= a0;
+  for (double& v : g.a) v /= a0;
+  return g;
+}
+}  // namespace
+
+std::vector<double> lfilter(const Iir& f, const std::vector<double>& x, std::vector<double> zi) {
+  const Iir g = normalized(f);
+  const std::vector<double>&b = g.b, &a = g.a;
+  const size_t n = b.size();
   std::vector<double> z(n - 1, 0.0);
   for (size_t i = 0; i < zi.size() && i < z.size(); ++i) z[i] = zi[i];
   std::vector<double> y(x.size());
@@ -77,14 +87,9 @@ std::vector<double> lfilter(const Iir& f, const std::vector<double>& x, std::vec
 
 std::vector<double> lfilter_zi(const Iir& f) {
   // SciPy: zi = solve(I - companion(a).T, b[1:] - a[1:] * b[0]) after normalising a[0] = 1.
-  const size_t n = std::max(f.a.size(), f.b.size());
-  std::vector<double> b(f.b), a(f.a);
-  b.resize(n, 0.0);
-  a.resize(n, 0.0);
-  const double a0 = a[0];
-  for (double& v : b) v /= a0;
-  for (double& v : a) v /= a0;
-  const size_t m = n - 1;
+  const Iir g = normalized(f);
+  const std::vector<double>&b = g.b, &a = g.a;
+  const size_t m = b.size() - 1;
   if (m == 0) return {};
   // companion(a): first row -a[1:]/a[0], sub-diagonal ones. Its transpose: first column -a[1:],
   // super-diagonal ones. M = I - C^T.
