@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <functional>
 #include <cstring>
 #include <filesystem>
 #include <iostream>
@@ -79,16 +80,21 @@ void send_to(int fd, int port, const std::string& text) {
   sendto(fd, text.data(), text.size(), 0, reinterpret_cast<sockaddr*>(&a), sizeof(a));
 }
 
-std::string pose_row(int i, double rate) {
+/// A tracker row `index,time,x,y,z,qw,qx,qy,qz` of a trunk flexed by phi_deg about the x axis.
+std::string pose_row(int seq, double t_s, double phi_deg) {
   char row[160];
-  const double phi = 10.0 * std::sin(i / rate);
-  const double h = phi * M_PI / 360.0;
-  std::snprintf(row, sizeof(row), "%d,%.6f,0,1.4,0,%.9f,%.9f,0,0", i, i / rate, std::cos(h), -std::sin(h));
+  const double h = phi_deg * M_PI / 360.0;
+  std::snprintf(row, sizeof(row), "%d,%.6f,0,1.4,0,%.9f,%.9f,0,0", seq, t_s, std::cos(h), -std::sin(h));
   return row;
 }
 
-/// Sends `samples` pose rows at `rate` to `port`, paced on the monotonic clock.
-void pace(int fd, int port, int samples, double rate) {
+/// The bench's trunk motion: 10 deg sine at 1/(2 pi) Hz in sample time.
+double bench_phi_deg(int i, double rate) { return 10.0 * std::sin(i / rate); }
+
+/// Sends `samples` rows row(i) at `rate` to `port`, paced on the monotonic clock (the same pacing
+/// for the baseline and the services); after_send(i) runs after each.
+void pace(int fd, int port, int samples, double rate, const std::function<std::string(int)>& row,
+          const std::function<void(int)>& after_send = {}) {
   const int64_t start = util::monotonic_ns();
   const int64_t period = static_cast<int64_t>(1e9 / rate);
   for (int i = 0; i < samples; ++i) {
@@ -97,7 +103,8 @@ void pace(int fd, int port, int samples, double rate) {
       const int64_t left = due - util::monotonic_ns();
       if (left > 200'000) std::this_thread::sleep_for(std::chrono::nanoseconds(left - 100'000));
     }
-    send_to(fd, port, pose_row(i, rate));
+    send_to(fd, port, row(i));
+    if (after_send) after_send(i);
   }
 }
 
@@ -152,7 +159,8 @@ Stats run_baseline(int port, int samples, double rate) {
     }
   });
   const int sender = udp_socket(0);
-  pace(sender, a_port, samples, rate);
+  pace(sender, a_port, samples, rate,
+       [rate](int i) { return pose_row(i, i / rate, bench_phi_deg(i, rate)); });
   collector.join();
   send_to(sender, a_port, "quit");
   send_to(sender, b_port, "quit");
@@ -197,7 +205,8 @@ Stats run_platform(int domain, int port, int samples, double rate, std::string* 
   const auto warm_end = std::chrono::steady_clock::now() + std::chrono::seconds(20);
   int warm = 0;
   while (std::chrono::steady_clock::now() < warm_end) {
-    send_to(sender, port, pose_row(warm++, rate));
+    send_to(sender, port, pose_row(warm, warm / rate, bench_phi_deg(warm, rate)));
+    ++warm;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
     group.poll(0);
     std::lock_guard<std::mutex> lock(mutex);
@@ -209,22 +218,14 @@ Stats run_platform(int domain, int port, int samples, double rate, std::string* 
     latency_by_seq.clear();
   }
   // The timed run restarts the device clock above the warm-up's, so dt stays positive.
-  const int64_t start = util::monotonic_ns();
-  const int64_t period = static_cast<int64_t>(1e9 / rate);
-  for (int i = 0; i < samples; ++i) {
-    const int64_t due = start + i * period;
-    while (util::monotonic_ns() < due) {
-      const int64_t left = due - util::monotonic_ns();
-      if (left > 200'000) std::this_thread::sleep_for(std::chrono::nanoseconds(left - 100'000));
-    }
-    char row[160];
-    const int seq = 1'000'000 + i;
-    const double t = warm / 100.0 + 1.0 + i / rate;
-    const double phi = 10.0 * std::sin(i / rate), h = phi * M_PI / 360.0;
-    std::snprintf(row, sizeof(row), "%d,%.6f,0,1.4,0,%.9f,%.9f,0,0", seq, t, std::cos(h), -std::sin(h));
-    send_to(sender, port, row);
-    if (i % 256 == 0) group.poll(0);
-  }
+  pace(
+      sender, port, samples, rate,
+      [&](int i) {
+        return pose_row(1'000'000 + i, warm / 100.0 + 1.0 + i / rate, bench_phi_deg(i, rate));
+      },
+      [&](int i) {
+        if (i % 256 == 0) group.poll(0);
+      });
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   close(sender);
   std::vector<double> us;
