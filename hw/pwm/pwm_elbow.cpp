@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "elbow/elbow_limits_config.hpp"
 #include "pwm/sysfs_io.hpp"
 #include "util/clock.hpp"
 #include "util/config.hpp"
@@ -34,13 +35,7 @@ PwmElbowConfig pwm_config_from(const util::ConfigReader& r, PwmElbowConfig c) {
         if (v != 0 && v != 1) return std::string("must be 0 or 1");
         return std::nullopt;
       });
-  c.limits.max_velocity_deg_s =
-      r.get("limits.max_velocity_deg_s", c.limits.max_velocity_deg_s, util::positive());
-  c.limits.min_flexion_deg = r.get("limits.min_flexion_deg", c.limits.min_flexion_deg);
-  c.limits.max_flexion_deg = r.get("limits.max_flexion_deg", c.limits.max_flexion_deg);
-  if (!(c.limits.min_flexion_deg < c.limits.max_flexion_deg))
-    throw util::ConfigError(r.source() + ": key 'limits.min_flexion_deg' must be below " +
-                            "'limits.max_flexion_deg'");
+  hw::read_elbow_limits(r, c.limits);
   c.initial_flexion_deg = r.get("initial_flexion_deg", c.initial_flexion_deg);
   c.position_file = r.get<std::string>("position_file", c.position_file);
   c.adc_counts_per_deg = r.get<double>("adc_counts_per_deg", c.adc_counts_per_deg,

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "elbow/elbow_limits_config.hpp"
 #include "util/clock.hpp"
 #include "util/config.hpp"
 
@@ -38,13 +39,7 @@ RoboclawElbowConfig roboclaw_config_from(const util::ConfigReader& r, RoboclawEl
       });
   c.max_qpps = r.get("max_qpps", c.max_qpps, util::positive());
   c.accel_deg_s2 = r.get("accel_deg_s2", c.accel_deg_s2, util::positive());
-  c.limits.max_velocity_deg_s =
-      r.get("limits.max_velocity_deg_s", c.limits.max_velocity_deg_s, util::positive());
-  c.limits.min_flexion_deg = r.get("limits.min_flexion_deg", c.limits.min_flexion_deg);
-  c.limits.max_flexion_deg = r.get("limits.max_flexion_deg", c.limits.max_flexion_deg);
-  if (!(c.limits.min_flexion_deg < c.limits.max_flexion_deg))
-    throw util::ConfigError(r.source() + ": key 'limits.min_flexion_deg' must be below " +
-                            "'limits.max_flexion_deg'");
+  hw::read_elbow_limits(r, c.limits);
   const auto positive_int = [](const int& v) -> std::optional<std::string> {
     if (v <= 0) return std::string("must be > 0");
     return std::nullopt;

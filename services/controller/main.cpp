@@ -14,6 +14,7 @@
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
 #include "dds/service_options.hpp"
+#include "elbow/elbow_limits_config.hpp"
 #include "elbow/sim_elbow.hpp"
 #include "pwm/pwm_elbow.hpp"
 #include "roboclaw/roboclaw_elbow.hpp"
@@ -49,12 +50,7 @@ ControllerConfig load(const std::string& path) {
   c.law.cutoff_hz = r.get<double>("law.cutoff_hz", c.law.cutoff_hz);
   c.law.gain_per_s = r.get<double>("law.gain_per_s", c.law.gain_per_s);
   if (auto e = control::validate(c.law)) throw util::ConfigError(path + ": law: " + *e);
-  c.limits.max_velocity_deg_s =
-      r.get<double>("limits.max_velocity_deg_s", c.limits.max_velocity_deg_s, util::positive());
-  c.limits.min_flexion_deg = r.get<double>("limits.min_flexion_deg", c.limits.min_flexion_deg);
-  c.limits.max_flexion_deg = r.get<double>("limits.max_flexion_deg", c.limits.max_flexion_deg);
-  if (!(c.limits.min_flexion_deg < c.limits.max_flexion_deg))
-    throw util::ConfigError(path + ": limits.min_flexion_deg must be below limits.max_flexion_deg");
+  hw::read_elbow_limits(r, c.limits);
   c.limits.max_dt_s = r.get<double>("input.max_dt_s", c.limits.max_dt_s, util::positive());
   c.input_deadline_s =
       r.get<double>("input.deadline_s", c.input_deadline_s, util::in_range(0.001, 5));

@@ -1,0 +1,22 @@
+#pragma once
+// Reads the `limits:` section every elbow-facing configuration has (the controller's and each
+// backend's): velocity clamp and soft ROM, with the same keys, rules and errors everywhere.
+#include "util/config.hpp"
+
+namespace ceac::hw {
+
+/// Fills limits.max_velocity_deg_s (> 0), limits.min_flexion_deg < limits.max_flexion_deg from
+/// `r`, keeping the given values as defaults. Works for any struct with those fields
+/// (hw::ElbowLimits, control::Limits). Throws util::ConfigError naming the file and keys.
+template <typename Limits>
+void read_elbow_limits(const util::ConfigReader& r, Limits& limits) {
+  limits.max_velocity_deg_s =
+      r.get<double>("limits.max_velocity_deg_s", limits.max_velocity_deg_s, util::positive());
+  limits.min_flexion_deg = r.get<double>("limits.min_flexion_deg", limits.min_flexion_deg);
+  limits.max_flexion_deg = r.get<double>("limits.max_flexion_deg", limits.max_flexion_deg);
+  if (!(limits.min_flexion_deg < limits.max_flexion_deg))
+    throw util::ConfigError(r.source() + ": key 'limits.min_flexion_deg' must be below " +
+                            "'limits.max_flexion_deg'");
+}
+
+}  // namespace ceac::hw
