@@ -13,6 +13,13 @@ using namespace std::chrono_literals;
 namespace {
 // Sine trunk motion, large enough to keep the elbow moving.
 const std::vector<std::string> kMoving{"--sim", "--profile", "sine"};
+
+// The controller has commanded the enabled elbow to move (> 1 deg/s).
+bool elbow_driven(const Collector<cdds::ElbowCommandTopic>& commands) {
+  for (const auto& c : commands.all())
+    if (c.enabled() && std::fabs(c.extension_velocity_deg_s()) > 1.0) return true;
+  return false;
+}
 }  // namespace
 
 TEST_F(LoopTest, KilledTrackerStopsTheElbowWithinADeadlineAndRestartResumesWithoutAJump) {
@@ -21,24 +28,19 @@ TEST_F(LoopTest, KilledTrackerStopsTheElbowWithinADeadlineAndRestartResumesWitho
   auto controller = start_controller({"--deadline", "0.05"});
   auto tracker = start_tracker(kMoving);
   // Wait for the elbow to be driven.
-  ASSERT_TRUE(eventually(
-      [&] {
-        for (const auto& c : commands.all())
-          if (c.enabled() && std::fabs(c.extension_velocity_deg_s()) > 1.0) return true;
-        return false;
-      },
-      20s))
-      << logs();
+  ASSERT_TRUE(eventually([&] { return elbow_driven(commands); }, 20s)) << logs();
   // The monitor watches while the tracker dies.
   auto monitor = std::make_unique<Process>(
-      bin("ceac"), std::vector<std::string>{"monitor", "--domain", domain_arg(), "--json", "--duration", "6"},
+      bin("ceac"),
+      std::vector<std::string>{"monitor", "--domain", domain_arg(), "--json", "--duration", "6"},
       dir_.file("monitor.json"));
   std::this_thread::sleep_for(3000ms);  // discovery + a few heartbeats of every service
   // Kill while the elbow is moving.
   ASSERT_TRUE(eventually(
       [&] {
         const auto all = commands.all();
-        return !all.empty() && all.back().enabled() && std::fabs(all.back().extension_velocity_deg_s()) > 1.0;
+        return !all.empty() && all.back().enabled() &&
+               std::fabs(all.back().extension_velocity_deg_s()) > 1.0;
       },
       20s))
       << logs();
@@ -52,32 +54,39 @@ TEST_F(LoopTest, KilledTrackerStopsTheElbowWithinADeadlineAndRestartResumesWitho
   int64_t last_moving_ns = 0, first_stop_ns = 0;
   for (const auto& c : all) {
     if (first_stop_ns == 0 && c.time_ns() > kill_ns && !c.enabled()) first_stop_ns = c.time_ns();
-    if (first_stop_ns == 0 && c.enabled() && c.extension_velocity_deg_s() != 0.0) last_moving_ns = c.time_ns();
+    if (first_stop_ns == 0 && c.enabled() && c.extension_velocity_deg_s() != 0.0)
+      last_moving_ns = c.time_ns();
   }
   ASSERT_NE(first_stop_ns, 0) << "the elbow was never stopped\n" << logs();
   ASSERT_NE(last_moving_ns, 0);
   const double since_kill_s = (first_stop_ns - kill_ns) * 1e-9;
   const double gap_s = (first_stop_ns - last_moving_ns) * 1e-9;
   // One deadline (50 ms) plus one loop period (5 ms) plus scheduling on a loaded 2-core machine.
-  EXPECT_LT(since_kill_s, 0.05 + 0.005 + 0.045) << "stop came " << since_kill_s << " s after the kill";
+  EXPECT_LT(since_kill_s, 0.05 + 0.005 + 0.045)
+      << "stop came " << since_kill_s << " s after the kill";
   EXPECT_LT(gap_s, 0.05 + 0.005 + 0.045) << "last motion " << gap_s << " s before the stop";
   // After the stop, every command is zero.
   for (const auto& c : all)
-    if (c.time_ns() >= first_stop_ns) EXPECT_EQ(c.extension_velocity_deg_s(), 0.0);
+    if (c.time_ns() >= first_stop_ns) {
+      EXPECT_EQ(c.extension_velocity_deg_s(), 0.0);
+    }
 
   ASSERT_EQ(monitor->wait(10s), 0) << monitor->log();
   const std::string text = monitor->log();
   const auto json = nlohmann::json::parse(text.substr(text.find('{')));
   bool deadline_reported = false;
   for (const auto& t : json["topics"])
-    if (t["topic"] == "ceac/trunk/angle" && t["deadline_missed"].get<int>() >= 1) deadline_reported = true;
+    if (t["topic"] == "ceac/trunk/angle" && t["deadline_missed"].get<int>() >= 1)
+      deadline_reported = true;
   EXPECT_TRUE(deadline_reported) << text;
   bool tracker_missing = false;
   for (const auto& s : json["services"])
     if (s["service"] == "ceac-tracker" && s["status"] == "missing") tracker_missing = true;
   EXPECT_TRUE(tracker_missing) << text;
   for (const auto& s : json["services"])
-    if (s["service"] == "ceac-controller") EXPECT_EQ(s["status"], "degraded") << text;
+    if (s["service"] == "ceac-controller") {
+      EXPECT_EQ(s["status"], "degraded") << text;
+    }
 
   // Restart: control resumes, the first commands grow from zero (re-seeded, no jump).
   commands.clear();
@@ -111,14 +120,7 @@ TEST_F(LoopTest, SigtermStopsTheMotorBeforeExit) {
   Collector<cdds::ElbowCommandTopic> commands(participant);
   auto controller = start_controller();
   auto tracker = start_tracker(kMoving);
-  ASSERT_TRUE(eventually(
-      [&] {
-        for (const auto& c : commands.all())
-          if (c.enabled() && std::fabs(c.extension_velocity_deg_s()) > 1.0) return true;
-        return false;
-      },
-      20s))
-      << logs();
+  ASSERT_TRUE(eventually([&] { return elbow_driven(commands); }, 20s)) << logs();
   controller->kill(SIGTERM);
   EXPECT_EQ(controller->wait(5s), 0) << logs();
   std::this_thread::sleep_for(100ms);
@@ -126,7 +128,8 @@ TEST_F(LoopTest, SigtermStopsTheMotorBeforeExit) {
   ASSERT_FALSE(all.empty());
   EXPECT_FALSE(all.back().enabled());
   EXPECT_EQ(all.back().extension_velocity_deg_s(), 0.0);
-  EXPECT_NE(read_file(dir_.file("controller.log")).find("motor disabled"), std::string::npos) << logs();
+  EXPECT_NE(read_file(dir_.file("controller.log")).find("motor disabled"), std::string::npos)
+      << logs();
 }
 
 TEST_F(LoopTest, StalledLoopTripsTheWatchdogWhichStopsTheMotor) {
