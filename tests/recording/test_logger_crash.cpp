@@ -23,10 +23,18 @@ TEST(LoggerCrash, KillNineKeepsEveryCommittedBatch) {
   test::LoggerHealth health(p);
   dds::Writer<dds::TaskStateTopic> states(p);
   ASSERT_TRUE(test::matched(states)) << logger.log();
+  // One sample first, until it is in the store: the writer may see the logger's reader before the
+  // reader sees the writer, and a burst in that window overflows the writer's history (depth 16)
+  // before the reader can ask for a resend - a discovery race, not what this test is about.
+  ASSERT_TRUE(states.write(test::task_state(0, util::wall_ns(), 0)));
+  ASSERT_TRUE(test::eventually(
+      [&] { return recording::StoreReader(db).count(dds::TaskStateTopic::name) >= 1; },
+      std::chrono::seconds(10)))
+      << logger.log();
   std::atomic<bool> stop{false};
-  std::atomic<uint64_t> written{0};
+  std::atomic<uint64_t> written{1};
   std::thread publisher([&] {
-    for (uint64_t i = 0; !stop; ++i) {
+    for (uint64_t i = 1; !stop; ++i) {
       if (states.write(test::task_state(i, util::wall_ns(), 0))) ++written;
       std::this_thread::sleep_for(std::chrono::microseconds(500));
     }
