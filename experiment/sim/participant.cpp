@@ -5,6 +5,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "elbow/elbow_interface.hpp"
+
 namespace ceac::sim {
 
 const char* to_string(Speed speed) {
@@ -31,6 +33,8 @@ Eigen::Vector3d start_point(const TrialSpec& spec) {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
+// The E-TWO's soft ROM as the controller service applies it by default; the user has learnt it.
+const hw::ElbowLimits kEtwoSoftRom{};
 
 // Weighted, damped pseudo-inverse: minimises sum w_i qdot_i^2 + |J qdot - v|^2 / mu^2.
 template <int N>
@@ -255,8 +259,8 @@ JointVector SimulatedParticipant::limit_weights(const JointVector& q, bool prost
   for (int i = 0; i < kJointCount; ++i) {
     double lo = config_.limits.min_deg[i], hi = config_.limits.max_deg[i];
     if (i == kElbow && prosthesis_elbow) {
-      lo = 5.0;  // the E-TWO's soft ROM (hw::ElbowLimits)
-      hi = 135.0;
+      lo = kEtwoSoftRom.min_flexion_deg;
+      hi = kEtwoSoftRom.max_flexion_deg;
     }
     const double d = std::min(deg(q[i]) - lo, hi - deg(q[i]));
     const double m = config_.user.limit_margin_deg;
@@ -295,8 +299,13 @@ JointVector SimulatedParticipant::prosthesis_command(
     plan_qdot[i] = std::clamp(plan_qdot[i], -m, m);
   }
   plan_q_ += plan_qdot * dt;
-  plan_q_[kElbow] = std::clamp(plan_q_[kElbow], rad(5.0), rad(135.0));  // E-TWO soft ROM
-  const double plan_error_deg = deg(q[kElbow] - plan_q_[kElbow]);       // + = needs extension
+  // The plan respects the same ranges as the body: the user's joint limits, the E-TWO's soft ROM.
+  for (int i = 0; i < kJointCount; ++i)
+    plan_q_[i] = i == kElbow ? std::clamp(plan_q_[i], rad(kEtwoSoftRom.min_flexion_deg),
+                                          rad(kEtwoSoftRom.max_flexion_deg))
+                             : std::clamp(plan_q_[i], rad(config_.limits.min_deg[i]),
+                                          rad(config_.limits.max_deg[i]));
+  const double plan_error_deg = deg(q[kElbow] - plan_q_[kElbow]);  // + = needs extension
   const double want_deg_s = -deg(plan_qdot[kElbow]) + u.plan_pull_per_s * plan_error_deg;
   intent_deg_s_ += (want_deg_s - intent_deg_s_) * (1.0 - std::exp(-dt / u.intent_smoothing_s));
   // Whether a release is worth it is decided on the plan's elbow speed: slow elbow motions, and

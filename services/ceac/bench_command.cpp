@@ -12,9 +12,9 @@
 
 #include <algorithm>
 #include <chrono>
-#include <functional>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -56,7 +56,11 @@ Stats summarise(std::vector<double> us) {
 }
 
 nlohmann::json to_json(const Stats& s, size_t sent) {
-  return {{"samples", s.n}, {"sent", sent}, {"p50_us", s.p50_us}, {"p99_us", s.p99_us}, {"max_us", s.max_us}};
+  return {{"samples", s.n},
+          {"sent", sent},
+          {"p50_us", s.p50_us},
+          {"p99_us", s.p99_us},
+          {"max_us", s.max_us}};
 }
 
 int udp_socket(int bind_port) {
@@ -84,7 +88,8 @@ void send_to(int fd, int port, const std::string& text) {
 std::string pose_row(int seq, double t_s, double phi_deg) {
   char row[160];
   const double h = phi_deg * M_PI / 360.0;
-  std::snprintf(row, sizeof(row), "%d,%.6f,0,1.4,0,%.9f,%.9f,0,0", seq, t_s, std::cos(h), -std::sin(h));
+  std::snprintf(row, sizeof(row), "%d,%.6f,0,1.4,0,%.9f,%.9f,0,0", seq, t_s, std::cos(h),
+                -std::sin(h));
   return row;
 }
 
@@ -131,7 +136,8 @@ Stats run_baseline(int port, int samples, double rate) {
   const pid_t a = child(a_port, [b_port](int fd, const char* row) {
     const int64_t arrival = util::wall_ns();
     double v[9];
-    std::sscanf(row, "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5], &v[6], &v[7], &v[8]);
+    std::sscanf(row, "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &v[0], &v[1], &v[2], &v[3], &v[4],
+                &v[5], &v[6], &v[7], &v[8]);
     char out[128];
     std::snprintf(out, sizeof(out), "%lld,%.0f", static_cast<long long>(arrival), v[0]);
     send_to(fd, b_port, out);
@@ -140,7 +146,7 @@ Stats run_baseline(int port, int samples, double rate) {
   const pid_t b = child(b_port, [report_port](int fd, const char* msg) {
     const int64_t applied = util::wall_ns();
     char out[160];
-    std::snprintf(out, sizeof(out), "%s,%lld", msg, static_cast<long long>(applied));
+    std::snprintf(out, sizeof(out), "%.127s,%lld", msg, static_cast<long long>(applied));
     send_to(fd, report_port, out);
   });
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
@@ -183,8 +189,18 @@ Stats run_platform(int domain, int port, int samples, double rate, std::string* 
   util::ProcessGroup group(out);
   const std::string d = std::to_string(domain);
   // Deadline above the slowest rate's period: this measures latency, not stall handling.
-  group.start({"controller", {sibling("ceac-controller"), "--sim", "--domain", d, "--deadline", "1.0", "--log-level", "warn"}, {}, true, 0});
-  group.start({"tracker", {sibling("ceac-tracker"), "--source", "udp", "--port", std::to_string(port), "--domain", d, "--log-level", "warn"}, {}, true, 0});
+  group.start({"controller",
+               {sibling("ceac-controller"), "--sim", "--domain", d, "--deadline", "1.0",
+                "--log-level", "warn"},
+               {},
+               true,
+               0});
+  group.start({"tracker",
+               {sibling("ceac-tracker"), "--source", "udp", "--port", std::to_string(port),
+                "--domain", d, "--log-level", "warn"},
+               {},
+               true,
+               0});
 
   dds::ParticipantOptions options;
   options.domain_id = domain;
@@ -193,7 +209,8 @@ Stats run_platform(int domain, int port, int samples, double rate, std::string* 
   std::mutex mutex;
   std::map<uint64_t, double> latency_by_seq;
   dds::Reader<dds::ElbowCommandTopic> commands(
-      participant, [&](const msg::ElbowCommand& c, const dds::fdds::SampleInfo&) {
+      participant,
+      [&](const msg::ElbowCommand& c, const dds::fdds::SampleInfo&) {
         if (c.input_sample_time_ns() == 0) return;
         std::lock_guard<std::mutex> lock(mutex);
         latency_by_seq.emplace(c.input_sequence_number(),
@@ -244,21 +261,25 @@ Stats run_platform(int domain, int port, int samples, double rate, std::string* 
 void add_bench_command(CLI::App& app, Run& run) {
   auto args = std::make_shared<BenchArgs>();
   CLI::App* bench = app.add_subcommand("bench", "Benchmarks that need the real processes");
-  CLI::App* latency = bench->add_subcommand("latency", "UDP datagram at the tracker -> command at the elbow, vs raw UDP");
+  CLI::App* latency = bench->add_subcommand(
+      "latency", "UDP datagram at the tracker -> command at the elbow, vs raw UDP");
   latency->add_option("--rates", args->rates_hz, "Pose rates (Hz)")->delimiter(',');
-  latency->add_option("--samples", args->samples, "Samples per rate")->check(CLI::Range(100, 10000000));
+  latency->add_option("--samples", args->samples, "Samples per rate")
+      ->check(CLI::Range(100, 10000000));
   latency->add_option("--domain", args->domain, "DDS domain for the run");
   latency->add_option("--port", args->port, "First of 4 UDP ports on 127.0.0.1");
   bench->require_subcommand(1);
   latency->callback([args, &run] {
     run = [args]() -> int {
       nlohmann::json report;
-      report["benchmark"] = "control-path latency, UDP arrival at ceac-tracker -> command applied in ceac-controller";
+      report["benchmark"] =
+          "control-path latency, UDP arrival at ceac-tracker -> command applied in ceac-controller";
       report["samples_per_rate"] = args->samples;
       report["runs"] = nlohmann::json::array();
       for (double rate : args->rates_hz) {
         std::cerr << "ceac bench latency: " << rate << " Hz, " << args->samples << " samples ("
-                  << args->samples / rate << " s each for the baseline and the platform)" << std::endl;
+                  << args->samples / rate << " s each for the baseline and the platform)"
+                  << std::endl;
         const Stats baseline = run_baseline(args->port, args->samples, rate);
         std::string log;
         const Stats platform = run_platform(args->domain, args->port, args->samples, rate, &log);
