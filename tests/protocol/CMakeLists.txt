@@ -3,3 +3,6 @@ ceac_add_unit_test(test_protocol SOURCES test_protocol.cpp LIBS ceac_protocol ce
 ceac_add_dds_test(test_session_run DOMAIN 70 TIMEOUT 150 SOURCES test_session_run.cpp
                   LIBS ceac_dds ceac_tasks ceac_test_support nlohmann_json::nlohmann_json)
 add_dependencies(test_session_run ceac ceac-task)
+ceac_add_dds_test(test_session_keys DOMAIN 71 TIMEOUT 120 SOURCES test_session_keys.cpp
+                  LIBS ceac_dds ceac_tasks ceac_test_support nlohmann_json::nlohmann_json)
+add_dependencies(test_session_keys ceac ceac-task)
