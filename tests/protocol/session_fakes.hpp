@@ -14,6 +14,7 @@
 
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
+#include "support.hpp"
 #include "tasks/geometry.hpp"
 #include "tasks/reaching.hpp"
 #include "util/clock.hpp"
@@ -158,6 +159,54 @@ class Events {
   std::mutex mutex_;
   std::vector<Event> all_;
   cdds::Reader<cdds::SessionEventTopic> reader_;
+};
+
+/// A protocol whose drawing block is the square of kSquarePathCsv (dir/square.csv), prosthesis
+/// first; `speeds` is a YAML list, `more` is appended (reaching, trial_timeout_s, ...).
+inline std::string square_protocol(const std::string& name, const std::string& dir,
+                                   const std::string& speeds, int repetitions,
+                                   const std::string& more) {
+  return "name: " + name + "\nroot: " + dir +
+         "\narms: {order: fixed, first: [prosthesis, natural]}\n"
+         "controller:\n  prosthesis: {mode: ceac, deadzone_deg: 2, cutoff_hz: 0.1, gain_per_s: 3}\n"
+         "drawing:\n  sizes:\n    - {size: small, path: square.csv}\n  speeds: " +
+         speeds + "\n  repetitions: " + std::to_string(repetitions) + "\n" + more;
+}
+
+/// A 10 cm closed square, drawn from the middle of its near side (task frame, m).
+inline const char* kSquarePathCsv =
+    "x,y\n0,-0.05\n0.05,-0.05\n0.05,0.05\n-0.05,0.05\n-0.05,-0.05\n0,-0.05\n";
+
+/// What `ceac session` talks to in these tests: the real `ceac-task --headless` (configured by
+/// dir/task.yaml) and, in this process, the fake participant and the event recorder.
+class SessionRig {
+ public:
+  SessionRig(const TempDir& dir, int domain, const std::string& name)
+      : participant_(options(domain, name)),
+        events(participant_),
+        fake(participant_),
+        task(bin("ceac-task"),
+             {"--config", dir.file("task.yaml"), "--domain", std::to_string(domain), "--headless",
+              "--output", dir.file("out"), "--log-level", "warn"},
+             dir.file("task.log")) {}
+  /// The fake participant and ceac-task see each other.
+  bool ready() {
+    return eventually([&] { return fake.matched(); }, std::chrono::seconds(15));
+  }
+
+ private:
+  static cdds::ParticipantOptions options(int domain, const std::string& name) {
+    cdds::ParticipantOptions o;
+    o.domain_id = domain;
+    o.name = name;
+    return o;
+  }
+  cdds::Participant participant_;
+
+ public:
+  Events events;
+  FakeParticipant fake;
+  Process task;
 };
 
 }  // namespace ceac::test

@@ -7,26 +7,12 @@
 #include "session_fakes.hpp"
 #include "support.hpp"
 
-namespace cdds = ceac::dds;
 using namespace std::chrono_literals;
 using ceac::test::Events;
 using ceac::test::FakeParticipant;
 using nlohmann::json;
 
 namespace {
-
-const char* kProtocol = R"(name: keys
-root: ROOT
-arms: {order: fixed, first: [prosthesis, natural]}
-controller:
-  prosthesis: {mode: ceac, deadzone_deg: 2, cutoff_hz: 0.1, gain_per_s: 3}
-drawing:
-  sizes:
-    - {size: small, path: square.csv}
-  speeds: [FAST]
-  repetitions: 3
-trial_timeout_s: 60
-)";
 
 std::vector<std::string> kinds_of(const std::vector<ceac::test::Event>& events,
                                   const std::string& trial) {
@@ -41,28 +27,20 @@ std::vector<std::string> kinds_of(const std::vector<ceac::test::Event>& events,
 TEST(SessionKeys, OperatorStartsAbortsRedoesSkipsAndQuits) {
   ceac::test::TempDir dir;
   const auto root = dir.path().string();
-  ceac::test::write_file(dir.file("square.csv"),
-                         "x,y\n0,-0.05\n0.05,-0.05\n0.05,0.05\n-0.05,0.05\n-0.05,-0.05\n0,-0.05\n");
-  std::string protocol = kProtocol;
-  protocol.replace(protocol.find("ROOT"), 4, root);
-  ceac::test::write_file(dir.file("keys.yaml"), protocol);
+  ceac::test::write_file(dir.file("square.csv"), ceac::test::kSquarePathCsv);
+  ceac::test::write_file(
+      dir.file("keys.yaml"),
+      ceac::test::square_protocol("keys", root, "[FAST]", 3, "trial_timeout_s: 60\n"));
   ceac::test::write_file(dir.file("task.yaml"),
                          "paths_dir: " + root +
                              "\ndisplay:\n  width_px: 320\n  height_px: 240\n  px_per_m: 500\n"
                              "output:\n  video: false\n");
 
   const int domain = ceac::test::test_domain(71);
-  cdds::ParticipantOptions options;
-  options.domain_id = domain;
-  options.name = "test-session-keys";
-  cdds::Participant participant(options);
-  Events events(participant);
-  FakeParticipant fake(participant);
-  ceac::test::Process task(ceac::test::bin("ceac-task"),
-                           {"--config", dir.file("task.yaml"), "--domain", std::to_string(domain),
-                            "--headless", "--output", dir.file("out"), "--log-level", "warn"},
-                           dir.file("task.log"));
-  ASSERT_TRUE(ceac::test::eventually([&] { return fake.matched(); }, 15s)) << task.log();
+  ceac::test::SessionRig rig(dir, domain, "test-session-keys");
+  ASSERT_TRUE(rig.ready()) << rig.task.log();
+  Events& events = rig.events;
+  FakeParticipant& fake = rig.fake;
 
   const std::string t1 = "prosthesis-drawing-small-FAST-1", t2 = "prosthesis-drawing-small-FAST-2",
                     t3 = "prosthesis-drawing-small-FAST-3";

@@ -7,58 +7,29 @@
 #include "session_fakes.hpp"
 #include "support.hpp"
 
-namespace cdds = ceac::dds;
 using namespace std::chrono_literals;
 using ceac::test::Events;
-using ceac::test::FakeParticipant;
 using nlohmann::json;
-
-namespace {
-
-const char* kProtocol = R"(name: tiny
-root: ROOT
-arms: {order: fixed, first: [prosthesis, natural]}
-controller:
-  prosthesis: {mode: ceac, deadzone_deg: 2, cutoff_hz: 0.1, gain_per_s: 3}
-drawing:
-  sizes:
-    - {size: small, path: square.csv}
-  speeds: [FAST, SLOW]
-  repetitions: 2
-reaching:
-  recorded: {layout: three.csv, rounds: 1}
-trial_timeout_s: 30
-)";
-
-}  // namespace
 
 TEST(SessionRun, RunsEveryTrialAndResumesAfterInterrupts) {
   ceac::test::TempDir dir;
   const auto root = dir.path().string();
-  ceac::test::write_file(dir.file("square.csv"),
-                         "x,y\n0,-0.05\n0.05,-0.05\n0.05,0.05\n-0.05,0.05\n-0.05,-0.05\n0,-0.05\n");
+  ceac::test::write_file(dir.file("square.csv"), ceac::test::kSquarePathCsv);
   ceac::test::write_file(dir.file("three.csv"),
                          "target,x,y,depth_m\n1,0.0,0.0,0.0\n2,0.1,0.0,0.05\n3,-0.1,0.05,0.0\n");
-  std::string protocol = kProtocol;
-  protocol.replace(protocol.find("ROOT"), 4, root);
-  ceac::test::write_file(dir.file("tiny.yaml"), protocol);
+  ceac::test::write_file(dir.file("tiny.yaml"),
+                         ceac::test::square_protocol("tiny", root, "[FAST, SLOW]", 2,
+                                                     "reaching:\n  recorded: {layout: three.csv, "
+                                                     "rounds: 1}\ntrial_timeout_s: 30\n"));
   ceac::test::write_file(dir.file("task.yaml"),
                          "paths_dir: " + root + "\nlayouts_dir: " + root +
                              "\nreaching:\n  dwell_s: 0.2\ndisplay:\n  width_px: 320\n"
                              "  height_px: 240\n  px_per_m: 500\noutput:\n  video: false\n");
 
   const int domain = ceac::test::test_domain(70);
-  cdds::ParticipantOptions options;
-  options.domain_id = domain;
-  options.name = "test-session";
-  cdds::Participant participant(options);
-  Events events(participant);
-  FakeParticipant fake(participant);
-  ceac::test::Process task(ceac::test::bin("ceac-task"),
-                           {"--config", dir.file("task.yaml"), "--domain", std::to_string(domain),
-                            "--headless", "--output", dir.file("out"), "--log-level", "warn"},
-                           dir.file("task.log"));
-  ASSERT_TRUE(ceac::test::eventually([&] { return fake.matched(); }, 15s)) << task.log();
+  ceac::test::SessionRig rig(dir, domain, "test-session");
+  ASSERT_TRUE(rig.ready()) << rig.task.log();
+  Events& events = rig.events;
 
   const std::vector<std::string> args{"session",
                                       "--protocol",
