@@ -7,7 +7,7 @@ drawing:
   feedback_requires_pen_down: true    # green only while the pen is also down
   start_threshold_m: 0.003            # displacement beyond the start line that starts a trial
   start_radius_m: 0.05                # ... counted only this close to the start point
-  end_radius_m: 0.015                 # return: within this distance of the end point
+  end_radius_m: 0.01                  # return: within this of the end point (paper: 1 cm)
   immobile_radius_m: 0.003            # immobility: pen stays within this radius
   immobile_s: 0.5                     # ... for this long
   min_coverage: 0.8                   # fraction of the path passed before a return counts

@@ -30,10 +30,18 @@ DrawingEvent DrawingTrialDetector::update(int64_t t_ns, const Eigen::Vector2d& p
       return DrawingEvent::kNone;
     case DrawingPhase::kRunning: {
       if (pen_is_down) {
-        const Projection proj = project(path_, pen);
+        // Coverage follows the pen along the path: the part ahead of how far it has come, the
+        // nearer along the path where two parts are about as close, so that a path that runs
+        // over itself (out and back) is covered in order. A pen put down elsewhere is found on
+        // the whole path.
+        constexpr double kTieM = 0.001;
+        Projection proj = project_within(path_, pen, progress_m_,
+                                         progress_m_ + config_.coverage_lookahead_m, kTieM);
+        if (proj.distance_m > config_.coverage_radius_m) proj = project(path_, pen);
         if (proj.distance_m <= config_.coverage_radius_m) {
           const auto bin = static_cast<size_t>(proj.arc_m / length_m_ * visited_.size());
           visited_[std::min(bin, visited_.size() - 1)] = true;
+          progress_m_ = std::max(progress_m_, proj.arc_m);
         }
       }
       // Immobility: a window anchored at the first sample of the current still period.

@@ -18,8 +18,10 @@ struct DrawingDetectorConfig {
   /// The start only counts this close to the start point (m): elsewhere on a closed contour the
   /// pen is also "beyond" the line.
   double start_radius_m = 0.05;
-  /// Return: the pen within this distance of the path's end point (m).
-  double end_radius_m = 0.015;
+  /// Return: the pen within this distance of the path's end point (m). The paper's 1 cm tolerance,
+  /// as the analysis's return_radius_m, so that a trial the server ends is one the analysis can
+  /// time.
+  double end_radius_m = 0.01;
   /// Immobility: the pen stays within this radius (m) for immobile_s.
   double immobile_radius_m = 0.003;
   double immobile_s = 0.5;  ///< how long the pen must stay still at the line (s)
@@ -27,7 +29,9 @@ struct DrawingDetectorConfig {
   /// ends the trial; keeps a pause just after the start from ending it.
   double min_coverage = 0.8;
   double coverage_radius_m = 0.03;  ///< a bin counts as passed when the pen comes this close (m)
-  int coverage_bins = 40;           ///< arc-length bins of the coverage test
+  /// Coverage looks for the pen this far ahead of how far along the path it has come (m).
+  double coverage_lookahead_m = 0.10;
+  int coverage_bins = 40;  ///< arc-length bins of the coverage test
 };
 
 enum class DrawingPhase { kWaiting, kRunning, kFinished };
@@ -54,6 +58,7 @@ class DrawingTrialDetector {
   DrawingPhase phase_ = DrawingPhase::kWaiting;
   int64_t start_ns_ = 0, end_ns_ = 0;
   std::vector<bool> visited_;
+  double progress_m_ = 0.0;  // furthest arc length the pen has covered (m)
   bool have_anchor_ = false;
   Eigen::Vector2d anchor_{0, 0};
   int64_t anchor_ns_ = 0;

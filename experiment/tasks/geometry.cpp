@@ -61,6 +61,12 @@ std::string read_text_file(const std::string& file, const char* what) {
 Path load_path(const std::string& file) { return parse_path(read_text_file(file, "path"), file); }
 
 Projection project(const Path& path, const Eigen::Vector2d& p) {
+  return project_within(path, p, -std::numeric_limits<double>::infinity(),
+                        std::numeric_limits<double>::infinity());
+}
+
+Projection project_within(const Path& path, const Eigen::Vector2d& p, double from_m, double to_m,
+                          double tie_m) {
   Projection best;
   best.distance_m = std::numeric_limits<double>::infinity();
   double arc = 0.0;
@@ -68,15 +74,19 @@ Projection project(const Path& path, const Eigen::Vector2d& p) {
     const Eigen::Vector2d& a = path.points[i];
     const Eigen::Vector2d ab = path.points[i + 1] - a;
     const double len2 = ab.squaredNorm();
-    const double u = std::clamp((p - a).dot(ab) / len2, 0.0, 1.0);
-    const Eigen::Vector2d q = a + u * ab;
-    const double d = (p - q).norm();
     const double len = std::sqrt(len2);
-    if (d < best.distance_m) {
-      best.distance_m = d;
-      best.closest = q;
-      best.segment = i;
-      best.arc_m = arc + u * len;
+    if (arc + len >= from_m && arc <= to_m) {
+      // The segment's part inside [from_m, to_m], as fractions of the segment.
+      const double lo = std::max(0.0, (from_m - arc) / len), hi = std::min(1.0, (to_m - arc) / len);
+      const double u = std::clamp((p - a).dot(ab) / len2, lo, hi);
+      const Eigen::Vector2d q = a + u * ab;
+      const double d = (p - q).norm();
+      if (d < best.distance_m - tie_m) {  // segments come in arc order: ties keep the first
+        best.distance_m = d;
+        best.closest = q;
+        best.segment = i;
+        best.arc_m = arc + u * len;
+      }
     }
     arc += len;
   }

@@ -41,6 +41,11 @@ struct Projection {
 
 /// Closest point of the polyline to `p` (O(segments); ~600 segments per path).
 Projection project(const Path& path, const Eigen::Vector2d& p);
+/// Closest point of the part of the polyline between arc lengths from_m and to_m: where a path
+/// runs over itself (an out-and-back line), the part the pen is drawing now. Points no more than
+/// tie_m farther than the closest count as equally close; the first along the path wins.
+Projection project_within(const Path& path, const Eigen::Vector2d& p, double from_m, double to_m,
+                          double tie_m = 0.0);
 inline double distance_to_path(const Path& path, const Eigen::Vector2d& p) {
   return project(path, p).distance_m;
 }

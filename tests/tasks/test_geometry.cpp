@@ -149,6 +149,39 @@ TEST(DrawingDetector, APauseNearTheStartDoesNotEndTheTrial) {
   EXPECT_LT(d.coverage(), 0.1);
 }
 
+TEST(DrawingDetector, AnOutAndBackLineIsCoveredInOrderAndEnds) {
+  // The paper's line demonstration: 20 cm out and back over the same track. Nearest-point
+  // coverage alone would credit the outbound stroke to the first half only and never end.
+  Path p;
+  p.points = {{0.0, 0.0}, {0.0, 0.20}, {0.0, 0.0}};
+  p.closed = true;
+  DrawingTrialDetector d(p);
+  DrawRun run;
+  const double v = 0.10 / 60.0;
+  for (double s = 0; s <= 0.20; s += v) run.feed(d, point_at(p, s));
+  EXPECT_NEAR(d.coverage(), 0.5, 0.05);                         // out: the first half only
+  for (int i = 0; i < 60; ++i) run.feed(d, point_at(p, 0.20));  // a hold at B: not the end
+  EXPECT_EQ(d.phase(), DrawingPhase::kRunning);
+  for (double s = 0.20; s <= p.length_m(); s += v) run.feed(d, point_at(p, s));
+  EXPECT_GT(d.coverage(), 0.95);
+  for (int i = 0; i < 40; ++i) run.feed(d, p.points.back());
+  ASSERT_EQ(d.phase(), DrawingPhase::kFinished);
+  EXPECT_NEAR(d.completion_s(), 0.40 / 0.10 + 1.0, 0.1);
+}
+
+TEST(Geometry, ProjectWithinKeepsToThePartOfAPathThatRunsOverItself) {
+  Path p;
+  p.points = {{0.0, 0.0}, {0.0, 0.20}, {0.0, 0.0}};
+  const Vector2d pen(0.001, 0.05);
+  EXPECT_NEAR(project(p, pen).arc_m, 0.05, 1e-9);  // the whole path: the outbound stroke wins
+  const Projection back = project_within(p, pen, 0.30, 0.40);
+  EXPECT_NEAR(back.arc_m, 0.35, 1e-9);
+  EXPECT_NEAR(back.distance_m, 0.001, 1e-9);
+  const Projection clipped = project_within(p, pen, 0.0, 0.02);  // the window's end
+  EXPECT_NEAR(clipped.arc_m, 0.02, 1e-9);
+  EXPECT_NEAR(clipped.distance_m, std::hypot(0.001, 0.03), 1e-9);
+}
+
 TEST(Reaching, DwellCountdownResetsOnLeavingAndAdvancesAfterTwoSeconds) {
   const Layout layout =
       parse_layout("target,x,y,depth_m\n1,0,0,0.05\n2,0.1,0,0\n3,-0.1,0.1,0.2\n", "three.csv");
