@@ -1,6 +1,6 @@
 # The simulated participant (digital twin): body model, user controller, offline trial runner.
-# Pure: Eigen, the control core and the simulated E-TWO; no DDS.
+# Pure: Eigen, the control core, the simulated E-TWO and the task logic; no DDS.
 add_library(ceac_sim STATIC body.cpp participant.cpp offline.cpp live.cpp)
 target_include_directories(ceac_sim PUBLIC ${CMAKE_SOURCE_DIR}/experiment)
-target_link_libraries(ceac_sim PUBLIC ceac_control ceac_kinematics ceac_hw_elbow ceac_util
+target_link_libraries(ceac_sim PUBLIC ceac_control ceac_kinematics ceac_hw_elbow ceac_tasks ceac_util
                                       Eigen3::Eigen)

@@ -2,12 +2,12 @@
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
 #include <fstream>
 #include <random>
 #include <stdexcept>
 
 #include "kinematics/trunk_angle.hpp"
+#include "tasks/geometry.hpp"
 #include "util/clock.hpp"
 
 namespace ceac::sim {
@@ -83,12 +83,30 @@ TrialResult run_trial(SimulatedParticipant& participant, const TrialSpec& spec,
   control::Output ctrl;
   double omega = 0.0, tracker_acc = 1e9, record_acc = 1e9;
   const double tracker_period = 1.0 / opt.tracker_rate_hz, record_period = 1.0 / opt.record_rate_hz;
-  const Eigen::Vector2d first_dir =
-      spec.kind == TaskKind::kDrawing ? Eigen::Vector2d((spec.path[1] - spec.path[0]).normalized())
-                                      : Eigen::Vector2d(0, 1);
-  double t_moved = -1, still_since = -1, first_cue_t = -1, inside_s = 0, inside_since = -1;
-  std::deque<Eigen::Vector3d> pen_window;
-  const size_t window_steps = static_cast<size_t>(std::ceil(0.1 / opt.dt_s)) + 1;
+  // The task as the task server runs it: its own detector and reaching round, fed with the pen
+  // as the motion capture reports it, at the mocap rate.
+  tasks::Path task_path;
+  tasks::Layout layout;
+  std::unique_ptr<tasks::DrawingTrialDetector> detector;
+  std::unique_ptr<tasks::ReachingRound> round;
+  if (spec.kind == TaskKind::kDrawing) {
+    task_path.name = "simulated";
+    task_path.points = spec.path;
+    task_path.closed = (spec.path.front() - spec.path.back()).norm() < 1e-9;
+    detector = std::make_unique<tasks::DrawingTrialDetector>(task_path, opt.drawing);
+  } else {
+    layout.name = "simulated";
+    for (size_t i = 0; i < spec.targets.size(); ++i) {
+      tasks::Target target;
+      target.id = static_cast<int>(i + 1);
+      target.screen_m = spec.targets[i].head<2>();
+      target.depth_m = spec.targets[i].z();
+      layout.targets.push_back(target);
+    }
+    round = std::make_unique<tasks::ReachingRound>(layout, opt.reaching);
+  }
+  const double mocap_period = 1.0 / opt.mocap_rate_hz;
+  double mocap_acc = 1e9;
   double last_elbow = std::nan(""), active_s = 0;
   size_t pen_down = 0, rows_drawing = 0;
   double err_sum = 0;
@@ -124,54 +142,28 @@ TrialResult run_trial(SimulatedParticipant& participant, const TrialSpec& spec,
     if (!std::isnan(last_elbow)) result.elbow_excursion_deg += std::fabs(elbow_true - last_elbow);
     last_elbow = elbow_true;
 
-    // The task as the task server would run it.
+    // The task, on each motion-capture frame.
     bool finished = false;
-    // Pen speed over the last 0.1 s (a per-step difference is all motor noise).
-    pen_window.push_back(Eigen::Vector3d(out.pen_true_m.x(), out.pen_true_m.y(), 0.0));
-    if (pen_window.size() > window_steps) pen_window.pop_front();
-    const double speed = (pen_window.back() - pen_window.front()).norm() /
-                         (opt.dt_s * std::max<size_t>(1, pen_window.size() - 1));
-    if (spec.kind == TaskKind::kDrawing) {
-      const Eigen::Vector2d p(out.pen_m.x(), out.pen_m.y());
-      if (t_moved < 0 && (p - spec.path[0]).dot(first_dir) > 0.002) t_moved = t;
-      const Eigen::Vector2d end = spec.path.back();
-      const bool at_end = out.reference_done && (p - end).norm() < opt.end_radius_m &&
-                          speed < opt.end_still_speed_m_s;
-      if (at_end) {
-        if (still_since < 0) still_since = t;
-        if (t - still_since >= opt.end_still_s) {
-          finished = true;
-          result.completed = true;
-          result.completion_time_s = still_since - std::max(t_moved, 0.0);
+    mocap_acc += opt.dt_s;
+    if (mocap_acc >= mocap_period - 1e-9) {
+      mocap_acc = 0.0;
+      if (detector) {
+        const bool down = out.pen_m.z() <= opt.pen_down_m;
+        if (detector->update(now_ns, out.pen_m.head<2>(), down) == tasks::DrawingEvent::kFinished) {
+          finished = result.completed = true;
+          result.completion_time_s = detector->completion_s();
         }
       } else {
-        still_since = -1;
-      }
-    } else {
-      if (cue.active_target == 0 && t >= opt.reach_first_cue_s) {
-        cue.active_target = 1;
-        first_cue_t = t;
-      }
-      if (cue.active_target > 0) {
-        const Eigen::Vector3d goal = spec.targets[cue.active_target - 1];
-        if ((out.pen_m - goal).norm() <= opt.reach_radius_m) {
-          if (inside_since < 0) inside_since = t;
-          inside_s += opt.dt_s;
-        } else {
-          inside_s = 0;
-          inside_since = -1;
-        }
-        if (inside_s >= opt.reach_dwell_s) {
-          ++result.targets_acquired;
-          inside_s = 0;
-          if (cue.active_target == static_cast<int>(spec.targets.size())) {
-            result.completed = finished = true;
-            cue.finished = true;
-            result.completion_time_s = inside_since - first_cue_t;
-          } else {
-            ++cue.active_target;
+        if (!round->started() && t >= opt.reach_first_cue_s) round->start(now_ns);
+        if (round->started()) {
+          const tasks::ReachingEvent e = round->update(now_ns, out.pen_m);
+          if (e == tasks::ReachingEvent::kAcquired || e == tasks::ReachingEvent::kFinished)
+            ++result.targets_acquired;
+          if (e == tasks::ReachingEvent::kFinished) {
+            finished = result.completed = cue.finished = true;
+            result.completion_time_s = round->completion_s();
           }
-          inside_since = -1;
+          if (!round->finished()) cue.active_target = round->active_target();
         }
       }
     }

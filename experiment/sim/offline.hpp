@@ -11,6 +11,8 @@
 #include "elbow/elbow_interface.hpp"
 #include "elbow/sim_elbow.hpp"
 #include "sim/participant.hpp"
+#include "tasks/drawing.hpp"
+#include "tasks/reaching.hpp"
 
 namespace ceac::sim {
 
@@ -30,19 +32,19 @@ using ElbowFactory = std::function<std::unique_ptr<hw::ElbowInterface>(
 ElbowFactory sim_elbow_factory(hw::EtwoModelParams model = {});
 
 struct OfflineOptions {
-  double dt_s = 0.005;                ///< simulation step (s)
-  double tracker_rate_hz = 90.0;      ///< VIVE tracker samples -> controller updates (Hz)
-  double tracker_noise_deg = 0.05;    ///< tracker orientation noise (deg, about the flexion axis)
-  double record_rate_hz = 100.0;      ///< rows written to the trial (Hz)
-  double max_duration_s = 120.0;      ///< a trial not finished by then is cut (completed = false)
-  hw::ElbowLimits limits;             ///< velocity and soft ROM limits applied before each write
-  double reach_radius_m = 0.01;       ///< reaching: tolerance sphere radius (paper: 1 cm)
-  double reach_dwell_s = 2.0;         ///< reaching: hold inside the sphere (paper: 2 s)
-  double reach_first_cue_s = 0.5;     ///< reaching: first target lit after this (s)
-  double end_radius_m = 0.006;        ///< drawing: back at the start line within this ...
-  double end_still_speed_m_s = 0.01;  ///< ... and slower than this ...
-  double end_still_s = 0.4;           ///< ... for this long = the end (s)
-  double pen_down_m = 0.002;          ///< drawing: pen down within 2 mm of the surface
+  double dt_s = 0.005;              ///< simulation step (s)
+  double tracker_rate_hz = 90.0;    ///< VIVE tracker samples -> controller updates (Hz)
+  double tracker_noise_deg = 0.05;  ///< tracker orientation noise (deg, about the flexion axis)
+  double record_rate_hz = 100.0;    ///< rows written to the trial (Hz)
+  double max_duration_s = 120.0;    ///< a trial not finished by then is cut (completed = false)
+  hw::ElbowLimits limits;           ///< velocity and soft ROM limits applied before each write
+  double mocap_rate_hz = 60.0;      ///< pen samples to the task logic (Hz), as the mocap sends
+  double reach_first_cue_s = 0.5;   ///< reaching: first target lit after this (s)
+  double pen_down_m = 0.002;        ///< drawing: pen down within 2 mm of the surface
+  /// The task server's own logic decides start, end and targets (experiment/tasks): the drawing
+  /// trial's start / end detection and the reaching round (1 cm sphere, 2 s dwell).
+  tasks::DrawingDetectorConfig drawing;
+  tasks::ReachingConfig reaching;
 };
 
 /// One row of a trial: the analysis trial format plus the controller's signals.
@@ -63,8 +65,10 @@ struct TrialResult {
   std::vector<TrialRow> rows;
   bool completed = false;
   double duration_s = 0.0;         ///< simulated time
-  double completion_time_s = 0.0;  ///< drawing: first move beyond the start to the end;
-                                   ///< reaching: first cue to the last target's acquisition
+  double completion_time_s = 0.0;  ///< as the task server reports it (the paper's definition):
+                                   ///< drawing: first displacement beyond the start line to the
+                                   ///< final return and immobility at it; reaching: first cue
+                                   ///< to the stable contact with the last target
   double precision_mm = 0.0;       ///< drawing: mean distance of pen-down samples to the path
   double max_error_mm = 0.0;       ///< drawing: worst pen-down distance to the path
   double pen_down_fraction = 0.0;  ///< drawing: share of samples with the pen down
