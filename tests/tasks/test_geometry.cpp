@@ -169,6 +169,19 @@ TEST(DrawingDetector, AnOutAndBackLineIsCoveredInOrderAndEnds) {
   EXPECT_NEAR(d.completion_s(), 0.40 / 0.10 + 1.0, 0.1);
 }
 
+TEST(DrawingDetector, TheReturnCountsOnlyInsideTheOneCentimetreZone) {
+  // The analysis times the return within 1 cm (AnalysisConfig::return_radius_m): a trial the task
+  // server ends must be one the analysis can time.
+  const Path p = square_path();
+  for (double off : {0.012, 0.008}) {
+    DrawingTrialDetector d(p);
+    DrawRun run;
+    for (double s = 0; s <= p.length_m(); s += 0.10 / 60.0) run.feed(d, point_at(p, s));
+    for (int i = 0; i < 60; ++i) run.feed(d, p.points.back() + Vector2d(0, -off));  // 1 s still
+    EXPECT_EQ(d.phase(), off > 0.01 ? DrawingPhase::kRunning : DrawingPhase::kFinished) << off;
+  }
+}
+
 TEST(Geometry, ProjectWithinKeepsToThePartOfAPathThatRunsOverItself) {
   Path p;
   p.points = {{0.0, 0.0}, {0.0, 0.20}, {0.0, 0.0}};
