@@ -9,6 +9,7 @@ DrawingTrialDetector::DrawingTrialDetector(const Path& path, DrawingDetectorConf
       config_(config),
       line_(start_line(path)),
       length_m_(path.length_m()),
+      arcs_(segment_start_arcs(path)),
       visited_(static_cast<size_t>(std::max(1, config.coverage_bins)), false) {}
 
 double DrawingTrialDetector::coverage() const {
@@ -35,7 +36,7 @@ DrawingEvent DrawingTrialDetector::update(int64_t t_ns, const Eigen::Vector2d& p
         // over itself (out and back) is covered in order. A pen put down elsewhere is found on
         // the whole path.
         constexpr double kTieM = 0.001;
-        Projection proj = project_within(path_, pen, progress_m_,
+        Projection proj = project_within(path_, arcs_, pen, progress_m_,
                                          progress_m_ + config_.coverage_lookahead_m, kTieM);
         if (proj.distance_m > config_.coverage_radius_m) proj = project(path_, pen);
         if (proj.distance_m <= config_.coverage_radius_m) {

@@ -55,6 +55,7 @@ class DrawingTrialDetector {
   DrawingDetectorConfig config_;
   StartLine line_;
   double length_m_;
+  std::vector<double> arcs_;  // arc length at each path point (m), for the windowed projection
   DrawingPhase phase_ = DrawingPhase::kWaiting;
   int64_t start_ns_ = 0, end_ns_ = 0;
   std::vector<bool> visited_;

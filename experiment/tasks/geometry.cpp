@@ -65,31 +65,67 @@ Projection project(const Path& path, const Eigen::Vector2d& p) {
                         std::numeric_limits<double>::infinity());
 }
 
+namespace {
+// Segment i (from arc_m, length len_m) clipped to [from_m, to_m]: replaces `best` if clearly
+// closer (by more than tie_m; segments come in arc order, so ties keep the first).
+void consider_segment(const Path& path, size_t i, double arc_m, double len_m,
+                      const Eigen::Vector2d& p, double from_m, double to_m, double tie_m,
+                      Projection& best) {
+  if (arc_m + len_m < from_m || arc_m > to_m || len_m <= 0.0) return;
+  const Eigen::Vector2d& a = path.points[i];
+  const Eigen::Vector2d ab = path.points[i + 1] - a;
+  const double lo = std::max(0.0, (from_m - arc_m) / len_m);
+  const double hi = std::min(1.0, (to_m - arc_m) / len_m);
+  const double u = std::clamp((p - a).dot(ab) / (len_m * len_m), lo, hi);
+  const Eigen::Vector2d q = a + u * ab;
+  const double d = (p - q).norm();
+  if (d < best.distance_m - tie_m) {
+    best.distance_m = d;
+    best.closest = q;
+    best.segment = i;
+    best.arc_m = arc_m + u * len_m;
+  }
+}
+
+Projection none() {
+  Projection p;
+  p.distance_m = std::numeric_limits<double>::infinity();
+  return p;
+}
+}  // namespace
+
 Projection project_within(const Path& path, const Eigen::Vector2d& p, double from_m, double to_m,
                           double tie_m) {
-  Projection best;
-  best.distance_m = std::numeric_limits<double>::infinity();
+  Projection best = none();
   double arc = 0.0;
   for (size_t i = 0; i + 1 < path.points.size(); ++i) {
-    const Eigen::Vector2d& a = path.points[i];
-    const Eigen::Vector2d ab = path.points[i + 1] - a;
-    const double len2 = ab.squaredNorm();
-    const double len = std::sqrt(len2);
-    if (arc + len >= from_m && arc <= to_m) {
-      // The segment's part inside [from_m, to_m], as fractions of the segment.
-      const double lo = std::max(0.0, (from_m - arc) / len), hi = std::min(1.0, (to_m - arc) / len);
-      const double u = std::clamp((p - a).dot(ab) / len2, lo, hi);
-      const Eigen::Vector2d q = a + u * ab;
-      const double d = (p - q).norm();
-      if (d < best.distance_m - tie_m) {  // segments come in arc order: ties keep the first
-        best.distance_m = d;
-        best.closest = q;
-        best.segment = i;
-        best.arc_m = arc + u * len;
-      }
-    }
+    const double len = (path.points[i + 1] - path.points[i]).norm();
+    consider_segment(path, i, arc, len, p, from_m, to_m, tie_m, best);
     arc += len;
   }
+  return best;
+}
+
+std::vector<double> segment_start_arcs(const Path& path) {
+  std::vector<double> arcs;
+  double arc = 0.0;
+  for (size_t i = 0; i + 1 < path.points.size(); ++i) {
+    arcs.push_back(arc);
+    arc += (path.points[i + 1] - path.points[i]).norm();
+  }
+  arcs.push_back(arc);  // the end
+  return arcs;
+}
+
+Projection project_within(const Path& path, const std::vector<double>& arcs,
+                          const Eigen::Vector2d& p, double from_m, double to_m, double tie_m) {
+  Projection best = none();
+  if (arcs.size() != path.points.size()) return project_within(path, p, from_m, to_m, tie_m);
+  // The first segment that ends at or after from_m, then on until one starts after to_m.
+  size_t i = static_cast<size_t>(std::lower_bound(arcs.begin() + 1, arcs.end(), from_m) -
+                                 (arcs.begin() + 1));
+  for (; i + 1 < path.points.size() && arcs[i] <= to_m; ++i)
+    consider_segment(path, i, arcs[i], arcs[i + 1] - arcs[i], p, from_m, to_m, tie_m, best);
   return best;
 }
 

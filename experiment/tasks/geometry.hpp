@@ -46,6 +46,12 @@ Projection project(const Path& path, const Eigen::Vector2d& p);
 /// tie_m farther than the closest count as equally close; the first along the path wins.
 Projection project_within(const Path& path, const Eigen::Vector2d& p, double from_m, double to_m,
                           double tie_m = 0.0);
+/// Arc length at each point of the path (m): the index project_within() uses to visit only the
+/// segments inside its window.
+std::vector<double> segment_start_arcs(const Path& path);
+/// project_within() over the segments inside the window only; `arcs` from segment_start_arcs().
+Projection project_within(const Path& path, const std::vector<double>& arcs,
+                          const Eigen::Vector2d& p, double from_m, double to_m, double tie_m = 0.0);
 inline double distance_to_path(const Path& path, const Eigen::Vector2d& p) {
   return project(path, p).distance_m;
 }

@@ -186,25 +186,28 @@ int run(int argc, char** argv) {
     while (running) {
       std::this_thread::sleep_for(std::chrono::duration<double>(cfg.watchdog_s / 4));
       if (util::monotonic_ns() - last_iteration_mono.load() <= limit_ns) continue;
-      if (watchdog_tripped.exchange(true)) continue;
-      // The loop is stuck: stop the motor from here. If the loop holds the hardware (stuck in a
-      // driver call), deactivate() is the backend's last resort, safe from any thread.
-      if (elbow_mutex.try_lock_for(std::chrono::milliseconds(20))) {
-        elbow->write(0.0);
-        elbow_mutex.unlock();
-      } else {
-        elbow->deactivate();
+      if (!watchdog_tripped.exchange(true)) {
+        // The loop is stuck: stop the motor from here. If the loop holds the hardware (stuck in
+        // a driver call), deactivate() is the backend's last resort, safe from any thread.
+        if (elbow_mutex.try_lock_for(std::chrono::milliseconds(20))) {
+          elbow->write(0.0);
+          elbow_mutex.unlock();
+        } else {
+          elbow->deactivate();
+        }
+        health.add_counter("watchdog_trips");
+        health.set_status(msg::SERVICE_FAULT, "watchdog: control loop stalled, motor stopped");
+        // Cleared by the loop itself when it runs again (it re-seeds: no jump on resume).
+        spdlog::get("ceac-controller")
+            ->critical("watchdog: loop stalled > {} s, motor stopped", cfg.watchdog_s);
       }
+      // Said again every tick while the loop stays stalled: the command topic is best effort,
+      // and a monitor or logger that lost one sample must still see the elbow stopped.
       msg::ElbowCommand stop;
       stop.time_ns(util::wall_ns());
       stop.extension_velocity_deg_s(0.0);
       stop.enabled(false);
       command_out.write(stop);
-      health.add_counter("watchdog_trips");
-      health.set_status(msg::SERVICE_FAULT, "watchdog: control loop stalled, motor stopped");
-      // Cleared by the loop itself when it runs again (it re-seeds: no jump on resume).
-      spdlog::get("ceac-controller")
-          ->critical("watchdog: loop stalled > {} s, motor stopped", cfg.watchdog_s);
     }
   });
 

@@ -151,10 +151,18 @@ TEST_F(LoopTest, StalledLoopTripsTheWatchdogWhichStopsTheMotor) {
       },
       5s))
       << logs();
-  bool stop_seen = false;
-  for (const auto& c : commands.all())
-    if (!c.enabled() && c.extension_velocity_deg_s() == 0.0) stop_seen = true;
-  EXPECT_TRUE(stop_seen);
+  // The watchdog's stop on the (best-effort) command topic, repeated while the loop is stalled.
+  size_t stops = 0;
+  EXPECT_TRUE(eventually(
+      [&] {
+        stops = 0;
+        for (const auto& c : commands.all())
+          stops += !c.enabled() && c.extension_velocity_deg_s() == 0.0;
+        return stops >= 2;
+      },
+      2s))
+      << stops << " stop command(s) seen\n"
+      << logs();
   EXPECT_NE(read_file(dir_.file("controller.log")).find("watchdog"), std::string::npos);
   // Once the loop runs again, control resumes (re-seeded: the first command is 0).
   commands.clear();

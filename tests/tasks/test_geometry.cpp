@@ -190,6 +190,11 @@ TEST(Geometry, ProjectWithinKeepsToThePartOfAPathThatRunsOverItself) {
   const Projection back = project_within(p, pen, 0.30, 0.40);
   EXPECT_NEAR(back.arc_m, 0.35, 1e-9);
   EXPECT_NEAR(back.distance_m, 0.001, 1e-9);
+  // The indexed form visits only the window's segments and agrees.
+  const std::vector<double> arcs = segment_start_arcs(p);
+  EXPECT_EQ(arcs, (std::vector<double>{0.0, 0.20, 0.40}));
+  EXPECT_NEAR(project_within(p, arcs, pen, 0.30, 0.40).arc_m, 0.35, 1e-9);
+  EXPECT_NEAR(project_within(p, arcs, pen, 0.0, 0.40, 0.001).arc_m, 0.05, 1e-9);  // tie: first
   const Projection clipped = project_within(p, pen, 0.0, 0.02);  // the window's end
   EXPECT_NEAR(clipped.arc_m, 0.02, 1e-9);
   EXPECT_NEAR(clipped.distance_m, std::hypot(0.001, 0.03), 1e-9);
