@@ -12,7 +12,8 @@
 
 #include "commands.hpp"
 #include "sim/offline.hpp"
-#include "util/csv.hpp"
+#include "tasks/geometry.hpp"
+#include "tasks/reaching.hpp"
 
 namespace ceac::cli {
 
@@ -31,23 +32,16 @@ struct SimArgs {
   std::string output;
 };
 
+// Paths and layouts are read by the task library, as ceac-task reads them (same checks, same
+// file:line:col errors).
 std::vector<Eigen::Vector2d> load_path(const std::string& file) {
-  const util::CsvTable t = util::read_csv(file);
-  const size_t x = t.require("x"), y = t.require("y");
-  std::vector<Eigen::Vector2d> out;
-  for (size_t r = 0; r < t.rows.size(); ++r) out.emplace_back(t.number(r, x), t.number(r, y));
-  if (out.size() < 2) throw std::invalid_argument(file + ": a path needs at least 2 points");
-  return out;
+  return tasks::load_path(file).points;
 }
 
 std::vector<Eigen::Vector3d> load_layout(const std::string& file) {
   if (file.empty()) return sim::default_reaching_targets();
-  const util::CsvTable t = util::read_csv(file);
-  const size_t x = t.require("x"), y = t.require("y"), d = t.require("depth_m");
   std::vector<Eigen::Vector3d> out;
-  for (size_t r = 0; r < t.rows.size(); ++r)
-    out.emplace_back(t.number(r, x), t.number(r, y), t.number(r, d));
-  if (out.empty()) throw std::invalid_argument(file + ": no targets");
+  for (const tasks::Target& t : tasks::load_layout(file).targets) out.push_back(t.centre_m());
   return out;
 }
 

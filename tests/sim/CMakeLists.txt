@@ -1,2 +1,5 @@
 # The simulated participant (issue 4).
 ceac_add_unit_test(test_sim SOURCES test_sim.cpp LIBS ceac_sim ceac_analysis ceac_test_support)
+ceac_add_unit_test(test_simulate_cli SOURCES test_simulate_cli.cpp
+                   LIBS ceac_sim ceac_test_support nlohmann_json::nlohmann_json)
+add_dependencies(test_simulate_cli ceac)

@@ -1,0 +1,92 @@
+// `ceac simulate`, the front-end a person looks at: the real executable. The line demonstration's
+// printed figures are the library's (same seed, same result in-process and from the command
+// line), every trial is written in the analysis trial format, runs are reproducible by seed, and
+// bad input is refused by name.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "sim/offline.hpp"
+#include "support.hpp"
+
+using namespace ceac;
+using nlohmann::json;
+
+namespace {
+// The last line of a command's output (the JSON summary).
+json last_json_line(const std::string& output) {
+  const size_t end = output.find_last_not_of('\n');
+  const size_t start = output.rfind('\n', end);
+  return json::parse(output.substr(start == std::string::npos ? 0 : start + 1));
+}
+
+const char* kTrialHeader = "t,pen_x,pen_y,pen_z,trunk_deg,shoulder_deg,elbow_deg,target";
+}  // namespace
+
+TEST(SimulateCli, LineDemonstrationPrintsTheLibrarysFigures) {
+  test::TempDir dir;
+  const auto r = test::run(test::bin("ceac") + " simulate line --output " + dir.file("line"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("overshoot_B_mm"), std::string::npos) << r.output;  // the table
+  const json j = last_json_line(r.output);
+  ASSERT_EQ(j["arms"].size(), 3u);
+  const char* arms[] = {"natural", "ccc", "ceac"};
+  for (size_t i = 0; i < 3; ++i) {
+    SCOPED_TRACE(arms[i]);
+    const json& a = j["arms"][i];
+    EXPECT_EQ(a["arm"], arms[i]);
+    const sim::LineMetrics m = sim::line_demo(sim::ParticipantConfig{}, *sim::parse_arm(arms[i]));
+    EXPECT_NEAR(a["trunk_min_rel_start_deg"].get<double>(), m.trunk_min_rel_start_deg, 1e-3);
+    EXPECT_NEAR(a["trunk_at_b_rel_start_deg"].get<double>(), m.trunk_at_b_rel_start_deg, 1e-3);
+    EXPECT_NEAR(a["overshoot_at_b_m"].get<double>(), m.overshoot_at_b_m, 1e-4);
+    EXPECT_NEAR(a["reach_m"].get<double>(), m.reach_m, 1e-4);
+    EXPECT_EQ(a["reached_b_prime"].get<bool>(), m.reached_b_prime);
+    for (const char* key : {"line_file", "extended_file"}) {
+      const std::string text = test::read_file(a[key].get<std::string>());
+      EXPECT_EQ(text.rfind(kTrialHeader, 0), 0u) << key;
+      EXPECT_GT(std::count(text.begin(), text.end(), '\n'), 300) << key;  // > 3 s at 100 Hz
+    }
+  }
+}
+
+TEST(SimulateCli, SameSeedSameTrialFileOtherSeedOther) {
+  test::TempDir dir;
+  const std::string path = test::source("experiment/paths/experimental_small.csv");
+  auto simulate = [&](int seed, const std::string& out) {
+    const auto r =
+        test::run(test::bin("ceac") + " simulate drawing --arm ceac --speed FAST --path " + path +
+                  " --seed " + std::to_string(seed) + " --output " + out);
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    const json j = last_json_line(r.output);
+    EXPECT_TRUE(j["completed"].get<bool>());
+    return test::read_file(j["file"].get<std::string>());
+  };
+  const std::string a = simulate(5, dir.file("a")), b = simulate(5, dir.file("b"));
+  const std::string c = simulate(6, dir.file("c"));
+  EXPECT_EQ(a.rfind(kTrialHeader, 0), 0u);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, c);
+}
+
+TEST(SimulateCli, BadInputIsRefusedByName) {
+  test::TempDir dir;
+  test::write_file(dir.file("bad.csv"), "x,y\n0,0\n0,abc\n");
+  const std::string ceac = test::bin("ceac") + " simulate ";
+  const std::string out = " --output " + dir.file("out");
+  const std::string small = test::source("experiment/paths/experimental_small.csv");
+  const struct {
+    std::string args, message;
+  } cases[] = {
+      {"line --arm elbow" + out, "--arm 'elbow' is not natural, ccc or ceac"},
+      {"drawing --path " + small + " --speed QUICK" + out, "--speed 'QUICK'"},
+      {"drawing --path " + dir.file("missing.csv") + out, "missing.csv: cannot open path file"},
+      {"drawing --path " + dir.file("bad.csv") + out, "bad.csv:3:2: column 'y'"},
+      {"reaching --layout " + dir.file("missing.csv") + out, "missing.csv"},
+      {"drawing --path " + small + " --stature 2.5" + out, "stature_m = 2.5"},
+  };
+  for (const auto& c : cases) {
+    const auto r = test::run(ceac + c.args);
+    EXPECT_EQ(r.exit_code, 1) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.message), std::string::npos) << c.args << "\n" << r.output;
+  }
+}
