@@ -101,4 +101,16 @@ void HealthReporter::run() {
   }
 }
 
+void InputHealth::update(int64_t last_sample_mono_ns, int64_t now_mono_ns) {
+  if (last_sample_mono_ns == 0) return;
+  const State state =
+      now_mono_ns - last_sample_mono_ns > quiet_after_ns_ ? State::kQuiet : State::kFlowing;
+  if (state == state_) return;
+  state_ = state;
+  if (state == State::kQuiet)
+    health_.set_status(msg::SERVICE_DEGRADED, quiet_);
+  else
+    health_.set_status(msg::SERVICE_OK, flowing_);
+}
+
 }  // namespace ceac::dds

@@ -53,4 +53,26 @@ class HealthReporter {
   std::thread thread_;
 };
 
+/// The status of a service that relays an input stream: `flowing` (OK) once samples arrive,
+/// `quiet` (DEGRADED) while none has come for quiet_after_ns. Before the first sample the
+/// start-up status stays. Sets the status on changes only, so it can be updated every iteration.
+class InputHealth {
+ public:
+  InputHealth(HealthReporter& health, std::string flowing, std::string quiet,
+              int64_t quiet_after_ns = 500'000'000)
+      : health_(health),
+        flowing_(std::move(flowing)),
+        quiet_(std::move(quiet)),
+        quiet_after_ns_(quiet_after_ns) {}
+  /// last_sample_mono_ns: when the newest sample arrived (0 = none yet).
+  void update(int64_t last_sample_mono_ns, int64_t now_mono_ns);
+
+ private:
+  enum class State { kNone, kFlowing, kQuiet };
+  HealthReporter& health_;
+  std::string flowing_, quiet_;
+  int64_t quiet_after_ns_;
+  State state_ = State::kNone;
+};
+
 }  // namespace ceac::dds

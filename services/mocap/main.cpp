@@ -15,7 +15,6 @@
 #include "dds/service_options.hpp"
 #include "mocap/csv_replay.hpp"
 #include "mocap/udp_receiver.hpp"
-#include "mocap/udp_receiver.hpp"
 #include "mocap_config.hpp"
 #include "util/clock.hpp"
 #include "util/config.hpp"
@@ -119,7 +118,7 @@ int run(int argc, char** argv) {
   uint64_t published = 0, write_failures = 0;
   util::LoopStats loop_stats(0.0);
   int64_t last_health_ns = 0, last_frame_mono = 0;
-  bool stale_reported = false;
+  dds::InputHealth input_health(health, "publishing frames", "no frame for 0.5 s");
   uint64_t bad_logged = 0;
   auto report = [&] {
     for (const auto& [name, value] : bridge.counters().as_map()) health.set_counter(name, value);
@@ -175,12 +174,7 @@ int run(int argc, char** argv) {
       publish(s);
     }
     const int64_t now = util::monotonic_ns();
-    const bool stale = last_frame_mono != 0 && now - last_frame_mono > 500'000'000;
-    if (stale != stale_reported) {
-      health.set_status(stale ? msg::SERVICE_DEGRADED : msg::SERVICE_OK,
-                        stale ? "no frame for 0.5 s" : "publishing frames");
-      stale_reported = stale;
-    }
+    input_health.update(last_frame_mono, now);
     if (now - last_health_ns > 200'000'000) {
       last_health_ns = now;
       report();

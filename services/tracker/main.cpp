@@ -141,7 +141,7 @@ int run(int argc, char** argv) {
   uint32_t calibration_id = 0;
   util::LoopStats loop_stats(cfg.source == "sim" ? 1.0 / cfg.sim.rate_hz : 0.0);
   int64_t last_health_ns = 0, last_pose_mono = 0;
-  bool stale_reported = false;
+  dds::InputHealth input_health(health, "receiving poses", "no valid pose for 0.5 s");
   std::vector<hw::SourceEvent> events;
 
   while (!util::stop_requested()) {
@@ -196,12 +196,7 @@ int run(int argc, char** argv) {
       break;
     }
     // Loop health: a source that went quiet is reported (the controller stops on its deadline).
-    const bool stale = last_pose_mono != 0 && now_mono - last_pose_mono > 500'000'000;
-    if (stale != stale_reported) {
-      health.set_status(stale ? msg::SERVICE_DEGRADED : msg::SERVICE_OK,
-                        stale ? "no valid pose for 0.5 s" : "receiving poses");
-      stale_reported = stale;
-    }
+    input_health.update(last_pose_mono, now_mono);
     if (now_mono - last_health_ns > 200'000'000) {
       last_health_ns = now_mono;
       health.set_counter("received", received);
@@ -210,8 +205,6 @@ int run(int argc, char** argv) {
         health.set_counter(hw::to_string(static_cast<hw::Rejection>(k)), counts[k]);
       health.set_counter("calibrations", calibration_id);
       health.set_loop(loop_stats.snapshot());
-      if (!stale && last_pose_mono != 0 && health.status() != msg::SERVICE_OK)
-        health.set_status(msg::SERVICE_OK, "receiving poses");
     }
   }
   health.set_counter("received", received);

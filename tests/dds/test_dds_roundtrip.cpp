@@ -4,11 +4,11 @@
 
 #include <atomic>
 #include <chrono>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <thread>
 
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include "support.hpp"
 
 namespace cdds = ceac::dds;
@@ -41,9 +41,10 @@ TEST(DdsRoundTrip, SamplesArriveAndDeadlineMissFiresWhenTheWriterStops) {
   callbacks.on_deadline_missed = [&](uint32_t total) { reader_missed = total; };
   cdds::Reader<cdds::TrunkAngleTopic> reader(sub, callbacks, deadline, "test/roundtrip/angle");
   cdds::Writer<cdds::TrunkAngleTopic> writer(pub, deadline, "test/roundtrip/angle",
-                                           [&](uint32_t total) { writer_missed = total; });
+                                             [&](uint32_t total) { writer_missed = total; });
 
-  ASSERT_TRUE(ceac::test::eventually([&] { return writer.matched() > 0 && reader.matched() > 0; }, 10s))
+  ASSERT_TRUE(
+      ceac::test::eventually([&] { return writer.matched() > 0 && reader.matched() > 0; }, 10s))
       << "participants did not discover each other on loopback";
 
   msg::TrunkAngle sample;
@@ -60,7 +61,8 @@ TEST(DdsRoundTrip, SamplesArriveAndDeadlineMissFiresWhenTheWriterStops) {
   const uint32_t missed_while_writing = reader_missed.load();
 
   // The writer stops: both sides report missed deadlines within a few periods.
-  ASSERT_TRUE(ceac::test::eventually([&] { return reader_missed.load() > missed_while_writing; }, 2s));
+  ASSERT_TRUE(
+      ceac::test::eventually([&] { return reader_missed.load() > missed_while_writing; }, 2s));
   ASSERT_TRUE(ceac::test::eventually([&] { return writer_missed.load() > 0; }, 2s));
   EXPECT_GE(reader.counters().deadline_missed.load(), 1u);
   EXPECT_EQ(missed_while_writing, 0u);
@@ -82,7 +84,31 @@ TEST(DdsRoundTrip, HeartbeatsCarryStatusAndCounters) {
   cdds::HealthReporter health(a, "test-svc", 0.05);
   health.set_counter("rejected_nan", 3);
   health.set_status(msg::SERVICE_DEGRADED, "no input");
-  ASSERT_TRUE(ceac::test::eventually([&] { return saw_counter && saw_degraded && beats > 3; }, 10s));
+  ASSERT_TRUE(
+      ceac::test::eventually([&] { return saw_counter && saw_degraded && beats > 3; }, 10s));
+}
+
+TEST(DdsHealth, InputHealthKeepsTheStartStatusThenReportsFlowingAndQuietOnChanges) {
+  cdds::Participant a(options("svc-input"));
+  cdds::HealthReporter health(a, "test-input", 10.0);  // no periodic beat during the test
+  ASSERT_TRUE(ceac::test::eventually([&] { return health.beats() >= 1; }, 5s));  // the first one
+  health.set_status(msg::SERVICE_OK, "waiting");
+  cdds::InputHealth input(health, "flowing", "quiet", 500);
+  const uint64_t beats0 = health.beats();
+  input.update(0, 1000);  // nothing received yet: the start-up status stays
+  EXPECT_EQ(health.status(), msg::SERVICE_OK);
+  EXPECT_EQ(health.beats(), beats0);
+  input.update(900, 1000);  // a sample 100 ns ago: flowing, one beat for the change
+  EXPECT_EQ(health.status(), msg::SERVICE_OK);
+  EXPECT_EQ(health.beats(), beats0 + 1);
+  input.update(950, 1100);  // still flowing: no new beat
+  EXPECT_EQ(health.beats(), beats0 + 1);
+  input.update(950, 1500);  // 550 ns without a sample: quiet
+  EXPECT_EQ(health.status(), msg::SERVICE_DEGRADED);
+  EXPECT_EQ(health.beats(), beats0 + 2);
+  input.update(1600, 1700);  // back
+  EXPECT_EQ(health.status(), msg::SERVICE_OK);
+  EXPECT_EQ(health.beats(), beats0 + 3);
 }
 
 TEST(DdsParticipant, BadDomainOrProfileIsAClearError) {
@@ -104,32 +130,38 @@ template <typename TopicT>
 void expect_profile_matches_table(cdds::Participant& p) {
   namespace f = cdds::fdds;
   f::DataWriterQos w;
-  ASSERT_EQ(p.publisher()->get_datawriter_qos_from_profile(TopicT::name, w), ceac::dds::ReturnCode_t::RETCODE_OK)
+  ASSERT_EQ(p.publisher()->get_datawriter_qos_from_profile(TopicT::name, w),
+            ceac::dds::ReturnCode_t::RETCODE_OK)
       << TopicT::name;
   const auto& t = TopicT::qos;
   EXPECT_EQ(w.reliability().kind == f::RELIABLE_RELIABILITY_QOS, t.reliable) << TopicT::name;
-  EXPECT_EQ(w.durability().kind == f::TRANSIENT_LOCAL_DURABILITY_QOS, t.transient_local) << TopicT::name;
+  EXPECT_EQ(w.durability().kind == f::TRANSIENT_LOCAL_DURABILITY_QOS, t.transient_local)
+      << TopicT::name;
   if (t.history_depth == 0) {
     EXPECT_EQ(w.history().kind, f::KEEP_ALL_HISTORY_QOS) << TopicT::name;
   } else {
     EXPECT_EQ(w.history().depth, t.history_depth) << TopicT::name;
   }
   if (t.deadline_s > 0) {
-    EXPECT_NEAR(w.deadline().period.seconds + w.deadline().period.nanosec * 1e-9, t.deadline_s, 1e-9)
+    EXPECT_NEAR(w.deadline().period.seconds + w.deadline().period.nanosec * 1e-9, t.deadline_s,
+                1e-9)
         << TopicT::name;
   } else {
     EXPECT_EQ(w.deadline().period, eprosima::fastrtps::c_TimeInfinite) << TopicT::name;
   }
   f::DataReaderQos r;
-  ASSERT_EQ(p.subscriber()->get_datareader_qos_from_profile(TopicT::name, r), ceac::dds::ReturnCode_t::RETCODE_OK);
+  ASSERT_EQ(p.subscriber()->get_datareader_qos_from_profile(TopicT::name, r),
+            ceac::dds::ReturnCode_t::RETCODE_OK);
   EXPECT_EQ(r.reliability().kind, w.reliability().kind) << TopicT::name;
 }
 }  // namespace
 
 TEST(DdsProfiles, ShippedProfilesParseAndTheirTopicQosIsTheTable) {
   auto* factory = cdds::fdds::DomainParticipantFactory::get_instance();
-  for (const char* file : {"deploy/profiles/laptop.xml", "deploy/profiles/pi.xml", "deploy/profiles/sim.xml"})
-    ASSERT_EQ(factory->load_XML_profiles_file(ceac::test::source(file)), ceac::dds::ReturnCode_t::RETCODE_OK)
+  for (const char* file :
+       {"deploy/profiles/laptop.xml", "deploy/profiles/pi.xml", "deploy/profiles/sim.xml"})
+    ASSERT_EQ(factory->load_XML_profiles_file(ceac::test::source(file)),
+              ceac::dds::ReturnCode_t::RETCODE_OK)
         << file;
   cdds::ParticipantOptions o = options("from-profile");
   o.profile = "ceac_sim";
@@ -151,11 +183,13 @@ TEST(DdsProfiles, ShippedProfilesParseAndTheirTopicQosIsTheTable) {
   cdds::Participant built_in(options("built-in"));
   std::atomic<int> received{0};
   cdds::Reader<cdds::TaskStateTopic> reader(
-      built_in, [&](const msg::TaskState&, const cdds::fdds::SampleInfo&) { ++received; }, {}, "test/profile/state");
+      built_in, [&](const msg::TaskState&, const cdds::fdds::SampleInfo&) { ++received; }, {},
+      "test/profile/state");
   cdds::Writer<cdds::TaskStateTopic> writer(from_xml, {}, "test/profile/state");
   ASSERT_TRUE(ceac::test::eventually([&] { return writer.matched() > 0; }, 10s));
   msg::TaskState s;
   s.trial_id("t1");
   for (int i = 0; i < 5; ++i) writer.write(s);
-  EXPECT_TRUE(ceac::test::eventually([&] { return received.load() == 5; }, 5s));  // reliable: all of them
+  EXPECT_TRUE(
+      ceac::test::eventually([&] { return received.load() == 5; }, 5s));  // reliable: all of them
 }
