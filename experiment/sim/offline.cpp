@@ -32,17 +32,6 @@ ElbowFactory sim_elbow_factory(hw::EtwoModelParams model) {
   };
 }
 
-double distance_to_polyline(const std::vector<Eigen::Vector2d>& path, const Eigen::Vector2d& p) {
-  double best = path.empty() ? 0.0 : (p - path[0]).norm();
-  for (size_t i = 1; i < path.size(); ++i) {
-    const Eigen::Vector2d a = path[i - 1], ab = path[i] - a;
-    const double len2 = ab.squaredNorm();
-    const double f = len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
-    best = std::min(best, (p - (a + f * ab)).norm());
-  }
-  return best;
-}
-
 namespace {
 // What the controller loop of the prosthesis does before every write (the service's limiter).
 double limit_command(double omega, const hw::ElbowReading& r, const hw::ElbowLimits& l) {
@@ -189,7 +178,7 @@ TrialResult run_trial(SimulatedParticipant& participant, const TrialSpec& spec,
         ++rows_drawing;
         if (out.pen_m.z() <= opt.pen_down_m) {
           ++pen_down;
-          const double e = distance_to_polyline(spec.path, {out.pen_m.x(), out.pen_m.y()});
+          const double e = tasks::distance_to_path(task_path, out.pen_m.head<2>());
           err_sum += e;
           result.max_error_mm = std::max(result.max_error_mm, 1000 * e);
         }

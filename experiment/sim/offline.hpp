@@ -81,9 +81,6 @@ struct TrialResult {
 TrialResult run_trial(SimulatedParticipant& participant, const TrialSpec& spec,
                       const OfflineOptions& options = {}, const ElbowFactory& elbow = {});
 
-/// Distance from p to a polyline (m).
-double distance_to_polyline(const std::vector<Eigen::Vector2d>& path, const Eigen::Vector2d& p);
-
 /// Writes the trial CSV: t,pen_x,pen_y,pen_z,trunk_deg,shoulder_deg,elbow_deg,target, then
 /// phi_deg,phi_ref_deg,omega_deg_s,elbow_active,ref_x,ref_y,ref_z. Throws std::runtime_error.
 void write_trial_csv(const std::string& file, const TrialResult& trial);

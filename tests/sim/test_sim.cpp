@@ -9,8 +9,8 @@
 #include "kinematics/trunk_angle.hpp"
 #include "sim/offline.hpp"
 #include "support.hpp"
+#include "tasks/geometry.hpp"
 #include "util/clock.hpp"
-#include "util/csv.hpp"
 
 using namespace ceac;
 using namespace ceac::sim;
@@ -204,11 +204,7 @@ TEST(Offline, SameSeedSameResultOtherSeedOtherResult) {
 // paper's spread (26.6 +- 4.7 s), with a precision of a few mm.
 TEST(Tasks, ExperimentalPathsPaperOrdering) {
   auto load = [](const std::string& name) {
-    const util::CsvTable t = util::read_csv(test::source("experiment/paths/" + name + ".csv"));
-    const size_t x = t.require("x"), y = t.require("y");
-    std::vector<Eigen::Vector2d> path;
-    for (size_t r = 0; r < t.rows.size(); ++r) path.emplace_back(t.number(r, x), t.number(r, y));
-    return path;
+    return tasks::load_path(test::source("experiment/paths/" + name + ".csv")).points;
   };
   const SpeedTable speeds;
   for (const std::string name : {"experimental_large", "experimental_small"}) {
