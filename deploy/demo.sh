@@ -105,13 +105,13 @@ done
 grep -q "recording .* topics into" "$LOGS/launch.log" || fail "the logger did not start in 30 s"
 echo "logger recording into $SESSION_DIR/recording.db"
 
-banner "running the session: ceac session --protocol $PROTOCOL --participant $PARTICIPANT --sim"
+banner "running the session: ceac session --protocol $PROTOCOL --participant $PARTICIPANT --sim --require-logger"
 echo "(2 small-path FAST drawing trials and 1 reaching round per arm; the simulated participant"
 echo " performs them in real time - about 2 minutes; progress below)"
 FAIL_LOG=$LOGS/session.log
 session_rc=0
 "$BIN/ceac" session --protocol "$PROTOCOL" --participant "$PARTICIPANT" --stature 1.80 --sim \
-  --sessions "$OUT/sessions" --domain "$DOMAIN" 2>&1 | tee "$FAIL_LOG" || session_rc=$?
+  --require-logger --sessions "$OUT/sessions" --domain "$DOMAIN" 2>&1 | tee "$FAIL_LOG" || session_rc=$?
 [ "$session_rc" -eq 0 ] || fail "ceac session exited with $session_rc (2: trials left unfinished)"
 kill -0 "$LAUNCH_PID" 2>/dev/null || fail "a service stopped during the session"
 

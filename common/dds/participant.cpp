@@ -1,11 +1,12 @@
 #include "dds/participant.hpp"
 
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
-#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 
 #include <cstdlib>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <set>
 
 namespace ceac::dds {
 
@@ -26,9 +27,11 @@ fdds::DomainParticipantQos loopback_qos(const ParticipantOptions& options) {
   fdds::DomainParticipantQos qos;
   qos.name(options.name);
   auto& transport = qos.transport();
+  // UDPv4 on 127.0.0.1 only, and no shared-memory transport: Fast DDS 2.9 guards its shared
+  // memory with boost interprocess mutexes locked with a 1 s timeout, and a peer killed while
+  // holding one (or a wall-clock jump) makes that lock throw in a Fast DDS thread of a healthy
+  // process, which std::terminate()s it. Loopback UDP costs microseconds; the loop has 5 ms.
   transport.use_builtin_transports = false;
-  transport.user_transports.push_back(
-      std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
   auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
   udp->interfaceWhiteList.emplace_back("127.0.0.1");
   transport.user_transports.push_back(udp);
@@ -52,6 +55,57 @@ fdds::DomainParticipantQos loopback_qos(const ParticipantOptions& options) {
 
 }  // namespace
 
+/// Remote participants by GUID prefix, remote readers by GUID. Callbacks run on Fast DDS's
+/// discovery thread; queries on the caller's.
+class Participant::DiscoveryRecord : public fdds::DomainParticipantListener {
+ public:
+  std::vector<std::string> readers_of(const std::string& topic) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<std::string> names;
+    for (const auto& [guid, reader] : readers_)
+      if (reader.topic == topic) {
+        const auto it = participants_.find(reader.participant);
+        names.push_back(it == participants_.end() ? std::string() : it->second);
+      }
+    return names;
+  }
+
+  void on_participant_discovery(
+      fdds::DomainParticipant*,
+      eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    using Info = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo;
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto& prefix = info.info.m_guid.guidPrefix;
+    if (info.status == Info::REMOVED_PARTICIPANT || info.status == Info::DROPPED_PARTICIPANT) {
+      participants_.erase(prefix);
+      for (auto it = readers_.begin(); it != readers_.end();)
+        it = it->second.participant == prefix ? readers_.erase(it) : std::next(it);
+    } else {
+      participants_[prefix] = info.info.m_participantName.to_string();
+    }
+  }
+
+  void on_subscriber_discovery(fdds::DomainParticipant*,
+                               eprosima::fastrtps::rtps::ReaderDiscoveryInfo&& info) override {
+    using Info = eprosima::fastrtps::rtps::ReaderDiscoveryInfo;
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto& guid = info.info.guid();
+    if (info.status == Info::REMOVED_READER)
+      readers_.erase(guid);
+    else
+      readers_[guid] = Reader{guid.guidPrefix, info.info.topicName().to_string()};
+  }
+
+ private:
+  struct Reader {
+    eprosima::fastrtps::rtps::GuidPrefix_t participant;
+    std::string topic;
+  };
+  mutable std::mutex mutex_;
+  std::map<eprosima::fastrtps::rtps::GuidPrefix_t, std::string> participants_;
+  std::map<eprosima::fastrtps::rtps::GUID_t, Reader> readers_;
+};
+
 ParticipantOptions options_from_environment(ParticipantOptions base) {
   if (const char* v = std::getenv("CEAC_DDS_DOMAIN")) base.domain_id = std::atoi(v);
   if (const char* v = std::getenv("CEAC_DDS_PROFILES")) base.profiles_file = v;
@@ -60,6 +114,10 @@ ParticipantOptions options_from_environment(ParticipantOptions base) {
 }
 
 Participant::Participant(const ParticipantOptions& options) : domain_id_(options.domain_id) {
+  if (options.track_discovery) discovery_ = std::make_unique<DiscoveryRecord>();
+  // Discovery callbacks only (StatusMask::none): no data-status callback reaches a participant
+  // listener, so every writer with a deadline keeps its own listener (the 2.9.1 pitfall).
+  const auto mask = fdds::StatusMask::none();
   if (options.domain_id < 0 || options.domain_id > 232)
     throw DdsError("DDS domain " + std::to_string(options.domain_id) + " is out of range 0..232");
   auto* factory = fdds::DomainParticipantFactory::get_instance();
@@ -67,14 +125,17 @@ Participant::Participant(const ParticipantOptions& options) : domain_id_(options
       factory->load_XML_profiles_file(options.profiles_file) != ReturnCode_t::RETCODE_OK)
     throw DdsError("cannot load Fast DDS profiles file '" + options.profiles_file + "'");
   if (!options.profile.empty()) {
-    participant_ = factory->create_participant_with_profile(options.domain_id, options.profile);
+    participant_ = factory->create_participant_with_profile(options.domain_id, options.profile,
+                                                            discovery_.get(), mask);
     if (participant_ == nullptr)
       throw DdsError("cannot create DDS participant from profile '" + options.profile +
                      "' on domain " + std::to_string(options.domain_id));
   } else {
-    participant_ = factory->create_participant(options.domain_id, loopback_qos(options));
+    participant_ = factory->create_participant(options.domain_id, loopback_qos(options),
+                                               discovery_.get(), mask);
     if (participant_ == nullptr)
-      throw DdsError("cannot create DDS participant on domain " + std::to_string(options.domain_id));
+      throw DdsError("cannot create DDS participant on domain " +
+                     std::to_string(options.domain_id));
   }
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
@@ -85,8 +146,13 @@ Participant::Participant(const ParticipantOptions& options) : domain_id_(options
   }
 }
 
+std::vector<std::string> Participant::remote_readers(const std::string& topic) const {
+  return discovery_ ? discovery_->readers_of(topic) : std::vector<std::string>{};
+}
+
 Participant::~Participant() {
   if (participant_ == nullptr) return;
+  participant_->set_listener(nullptr);
   participant_->delete_contained_entities();
   fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
 }

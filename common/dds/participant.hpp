@@ -5,11 +5,12 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
-
 #include <map>
+#include <memory>
 #include <mutex>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace ceac::dds {
 
@@ -28,9 +29,13 @@ struct ParticipantOptions {
   std::string profiles_file;
   /// Participant profile in that file; empty = the built-in loopback set-up below.
   std::string profile;
-  /// Built-in loopback set-up: shared memory + UDPv4 on 127.0.0.1 only, unicast discovery with
-  /// initial peers for this many participants on the host (no multicast leaves the machine).
+  /// Built-in loopback set-up: UDPv4 on 127.0.0.1 only (no shared memory: participant.cpp),
+  /// unicast discovery with initial peers for this many participants on the host (no multicast
+  /// leaves the machine).
   int max_local_participants = 48;
+  /// Keep a record of the remote participants and readers this one discovers, for
+  /// Participant::remote_readers() (the session runner waits for the logger with it).
+  bool track_discovery = false;
 };
 
 /// Reads CEAC_DDS_DOMAIN / CEAC_DDS_PROFILES / CEAC_DDS_PROFILE from the environment into options
@@ -50,6 +55,11 @@ class Participant {
   fdds::Subscriber* subscriber() const { return subscriber_; }
   int domain_id() const { return domain_id_; }
 
+  /// The participant names of the remote readers of `topic` discovered so far, one entry per
+  /// reader ("" while a reader's participant is not known by name). Readers that went away are
+  /// dropped. Always empty unless ParticipantOptions::track_discovery.
+  std::vector<std::string> remote_readers(const std::string& topic) const;
+
   /// The topic `name` of type `PubSub`, registering the type and creating the topic once.
   template <typename PubSub>
   fdds::Topic* topic(const std::string& name) {
@@ -60,13 +70,16 @@ class Participant {
     if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK &&
         participant_->find_type(type.get_type_name()).empty())
       throw DdsError("cannot register type " + type.get_type_name());
-    fdds::Topic* topic = participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    fdds::Topic* topic =
+        participant_->create_topic(name, type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
     if (topic == nullptr) throw DdsError("cannot create topic " + name);
     topics_.emplace(name, topic);
     return topic;
   }
 
  private:
+  class DiscoveryRecord;
+  std::unique_ptr<DiscoveryRecord> discovery_;  // outlives participant_ (declared first)
   fdds::DomainParticipant* participant_ = nullptr;
   fdds::Publisher* publisher_ = nullptr;
   fdds::Subscriber* subscriber_ = nullptr;

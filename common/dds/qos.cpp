@@ -14,7 +14,8 @@ namespace {
 template <typename Qos>
 void apply(Qos& q, const TopicQos& qos, const EndpointOptions& options) {
   const bool reliable = options.reliable < 0 ? qos.reliable : options.reliable == 1;
-  q.reliability().kind = reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
+  q.reliability().kind =
+      reliable ? fdds::RELIABLE_RELIABILITY_QOS : fdds::BEST_EFFORT_RELIABILITY_QOS;
   q.durability().kind =
       qos.transient_local ? fdds::TRANSIENT_LOCAL_DURABILITY_QOS : fdds::VOLATILE_DURABILITY_QOS;
   const int depth = options.history_depth < 0 ? qos.history_depth : options.history_depth;
@@ -38,20 +39,25 @@ fdds::DataWriterQos writer_qos(const Participant& participant, const char* topic
                                const TopicQos& qos, const EndpointOptions& options) {
   fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
   // An XML <data_writer profile_name="TOPIC"> wins over the table, when one is loaded.
-  if (participant.publisher()->get_datawriter_qos_from_profile(topic, q) == ReturnCode_t::RETCODE_OK)
-    return q;
-  apply(q, qos, options);
-  // Writers must not block the control loop: a bounded, short blocking time for reliable ones.
-  q.reliability().max_blocking_time = to_duration(0.01);
+  if (participant.publisher()->get_datawriter_qos_from_profile(topic, q) !=
+      ReturnCode_t::RETCODE_OK) {
+    apply(q, qos, options);
+    // Writers must not block the control loop: a bounded, short blocking time for reliable ones.
+    q.reliability().max_blocking_time = to_duration(0.01);
+  }
+  // Never data sharing, whatever a profile says: it is shared memory, with the killed-peer
+  // failure of the SHM transport (participant.cpp).
+  q.data_sharing().off();
   return q;
 }
 
 fdds::DataReaderQos reader_qos(const Participant& participant, const char* topic,
                                const TopicQos& qos, const EndpointOptions& options) {
   fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
-  if (participant.subscriber()->get_datareader_qos_from_profile(topic, q) == ReturnCode_t::RETCODE_OK)
-    return q;
-  apply(q, qos, options);
+  if (participant.subscriber()->get_datareader_qos_from_profile(topic, q) !=
+      ReturnCode_t::RETCODE_OK)
+    apply(q, qos, options);
+  q.data_sharing().off();  // see writer_qos
   return q;
 }
 

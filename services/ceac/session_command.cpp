@@ -7,6 +7,7 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -48,6 +49,7 @@ struct SessionArgs {
   bool sim = false;
   double trial_timeout_s = 0.0;  // 0 = the protocol's trial_timeout_s
   double connect_timeout_s = 20.0;
+  bool require_logger = false;  // wait for a ceac-logger before the first command
 };
 
 /// Raw keys from an interactive stdin: no line buffering, no echo; Ctrl-C still signals.
@@ -149,6 +151,7 @@ class Runner {
         protocol_(protocol),
         store_(store),
         keys_(keys),
+        participant_(participant),
         commands_(participant),
         events_(participant),
         parameters_(participant),
@@ -173,6 +176,49 @@ class Runner {
     // Request ids unique across runs of the session: stale states of a killed run never match.
     request_ = static_cast<uint64_t>(util::wall_ns() / 1000);
     timeout_s_ = args.trial_timeout_s > 0 ? args.trial_timeout_s : protocol.trial_timeout_s;
+  }
+
+  /// Before the first command: every reader of ceac/task/command discovered so far (the logger's
+  /// above all) must have matched this session's writer, for 250 ms on end (participants that
+  /// were already running are discovered in one burst), or the session's first commands would be
+  /// missing from the recording: the topic is volatile, and a reader that matches late never gets
+  /// what was written before. With --require-logger, a ceac-logger must be among them. Returns 0,
+  /// or 130 on Ctrl-C; throws on timeout.
+  template <typename TimePoint>
+  int wait_for_recorders(TimePoint deadline) {
+    const int domain = commands_.native()->get_topic()->get_participant()->get_domain_id();
+    if (args_.require_logger)
+      std::fprintf(stderr, "ceac session: waiting for ceac-logger on DDS domain %d ...\n", domain);
+    constexpr auto kSettled = std::chrono::milliseconds(250);
+    auto ready_since = Clock::now();
+    bool was_ready = false;
+    while (true) {
+      const auto readers = participant_.remote_readers(dds::TaskCommandTopic::name);
+      const bool logger = std::find(readers.begin(), readers.end(), "ceac-logger") != readers.end();
+      const bool all_matched = commands_.matched() >= static_cast<int32_t>(readers.size());
+      const bool ready = all_matched && (logger || !args_.require_logger);
+      if (ready && !was_ready) ready_since = Clock::now();
+      was_ready = ready;
+      if (ready && Clock::now() - ready_since >= kSettled) {
+        if (!logger)
+          std::fprintf(stderr,
+                       "ceac session: warning: no ceac-logger on DDS domain %d; this session is "
+                       "not being recorded (--require-logger waits for one)\n",
+                       domain);
+        return 0;
+      }
+      if (util::stop_requested()) return 130;
+      if (Clock::now() > deadline)
+        throw std::runtime_error(
+            args_.require_logger && !logger
+                ? "--require-logger: no ceac-logger found on DDS domain " + std::to_string(domain) +
+                      " within " + std::to_string(static_cast<int>(args_.connect_timeout_s)) +
+                      " s (start it first: ceac-logger --session-dir ...)"
+                : "the readers of ceac/task/command discovered on DDS domain " +
+                      std::to_string(domain) + " did not all match within " +
+                      std::to_string(static_cast<int>(args_.connect_timeout_s)) + " s");
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
   }
 
   int run() {
@@ -204,6 +250,7 @@ class Runner {
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(300));
     }
+    if (const int rc = wait_for_recorders(deadline); rc != 0) return rc;
     const auto& trials = store_.trials();
     const size_t first = store_.first_unfinished();
     publish_event("session_start", "",
@@ -549,6 +596,7 @@ class Runner {
   const proto::Protocol& protocol_;
   proto::SessionStore& store_;
   Keyboard& keys_;
+  const dds::Participant& participant_;
   dds::Writer<dds::TaskCommandTopic> commands_;
   dds::Writer<dds::SessionEventTopic> events_;
   dds::Writer<dds::ControllerParametersTopic> parameters_;
@@ -596,8 +644,12 @@ void add_session_command(CLI::App& app, Run& run) {
                   "Abort a trial not finished after S s (default: the protocol's trial_timeout_s)")
       ->check(CLI::PositiveNumber);
   cmd->add_option("--connect-timeout", args->connect_timeout_s,
-                  "Give up if ceac-task is not found within S s")
+                  "Give up if ceac-task (or, with --require-logger, ceac-logger) is not found "
+                  "within S s")
       ->capture_default_str();
+  cmd->add_flag("--require-logger", args->require_logger,
+                "Start only once a ceac-logger records this session's commands (without it, a "
+                "session with no logger on the domain runs unrecorded, with a warning)");
   cmd->callback([args, &run] {
     run = [args]() -> int {
       const proto::Protocol protocol = proto::load_protocol(args->protocol_file);
@@ -614,7 +666,9 @@ void add_session_command(CLI::App& app, Run& run) {
       request.protocol_text = text.str();
       proto::SessionStore store = proto::SessionStore::open(request, protocol);
 
-      dds::Participant participant(args->dds.participant("ceac-session"));
+      dds::ParticipantOptions participant_options = args->dds.participant("ceac-session");
+      participant_options.track_discovery = true;  // wait_for_recorders()
+      dds::Participant participant(participant_options);
       util::install_stop_handlers();
       Keyboard keys(!args->sim && isatty(STDIN_FILENO));
       Runner runner(*args, protocol, store, participant, keys);

@@ -1,11 +1,15 @@
 // A real Fast DDS round trip between two participants on loopback, with a deadline QoS whose
 // missed-deadline callbacks fire on both sides once the writer stops.
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <chrono>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <filesystem>
+#include <set>
 #include <thread>
+#include <vector>
 
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
@@ -153,6 +157,8 @@ void expect_profile_matches_table(cdds::Participant& p) {
   ASSERT_EQ(p.subscriber()->get_datareader_qos_from_profile(TopicT::name, r),
             ceac::dds::ReturnCode_t::RETCODE_OK);
   EXPECT_EQ(r.reliability().kind, w.reliability().kind) << TopicT::name;
+  EXPECT_EQ(w.data_sharing().kind(), f::OFF) << TopicT::name;
+  EXPECT_EQ(r.data_sharing().kind(), f::OFF) << TopicT::name;
 }
 }  // namespace
 
@@ -193,3 +199,60 @@ TEST(DdsProfiles, ShippedProfilesParseAndTheirTopicQosIsTheTable) {
   EXPECT_TRUE(
       ceac::test::eventually([&] { return received.load() == 5; }, 5s));  // reliable: all of them
 }
+
+namespace {
+// Fast DDS's shared-memory files: SHM transport segments and ports, data-sharing segments.
+std::set<std::string> fast_dds_shared_memory() {
+  std::set<std::string> names;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator("/dev/shm", ec)) {
+    const std::string n = e.path().filename().string();
+    if (n.rfind("fastrtps_", 0) == 0 || n.rfind("fast_datasharing_", 0) == 0 ||
+        n.rfind("sem.fastrtps_", 0) == 0)
+      names.insert(n);
+  }
+  return names;
+}
+}  // namespace
+
+// A peer killed while holding one of Fast DDS 2.9's shared-memory mutexes makes a healthy process
+// terminate (docs/deployment.md, "Transports"), so the platform uses neither the SHM transport
+// nor data sharing. ElbowCommand is a plain type, which Fast DDS would put on data sharing by
+// default.
+TEST(DdsTransport, SamplesFlowOverLoopbackUdpWithoutSharedMemory) {
+  const auto before = fast_dds_shared_memory();
+  cdds::Participant pub(options("udp-pub")), sub(options("udp-sub"));
+  const auto qos = pub.native()->get_qos();
+  EXPECT_FALSE(qos.transport().use_builtin_transports);
+  ASSERT_FALSE(qos.transport().user_transports.empty());
+  for (const auto& t : qos.transport().user_transports)
+    EXPECT_NE(std::dynamic_pointer_cast<eprosima::fastdds::rtps::UDPv4TransportDescriptor>(t),
+              nullptr)
+        << "a transport other than UDPv4";
+
+  std::atomic<int> received{0};
+  cdds::Reader<cdds::ElbowCommandTopic> reader(
+      sub, [&](const msg::ElbowCommand&, const cdds::fdds::SampleInfo&) { ++received; }, {},
+      "test/transport/command");
+  cdds::Writer<cdds::ElbowCommandTopic> writer(pub, {}, "test/transport/command");
+  EXPECT_EQ(writer.native()->get_qos().data_sharing().kind(), cdds::fdds::OFF);
+  EXPECT_EQ(reader.native()->get_qos().data_sharing().kind(), cdds::fdds::OFF);
+  ASSERT_TRUE(ceac::test::eventually([&] { return writer.matched() > 0; }, 10s));
+  msg::ElbowCommand c;
+  ASSERT_TRUE(ceac::test::eventually(
+      [&] {
+        writer.write(c);
+        std::this_thread::sleep_for(5ms);
+        return received.load() >= 5;
+      },
+      5s));
+
+  // Nothing of ours appeared in /dev/shm (every test process uses the same set-up, so a parallel
+  // test adds nothing either).
+  std::vector<std::string> created;
+  for (const auto& n : fast_dds_shared_memory())
+    if (!before.count(n)) created.push_back(n);
+  EXPECT_TRUE(created.empty()) << created.size() << " new shared-memory files, e.g. "
+                               << (created.empty() ? "" : created.front());
+}
+

@@ -203,7 +203,7 @@ TEST(DemoSession, RecordedAndExportedWithNoSampleLost) {
       << logs();
 
   const auto session = run(bin("ceac") + " session --protocol " + dir.file("protocol.yaml") +
-                           " --participant demo01 --stature 1.80 --sim --sessions " + sessions +
+                           " --participant demo01 --stature 1.80 --sim --require-logger --sessions " + sessions +
                            " --domain " + d + " --connect-timeout 30 2>" + dir.file("session.log"));
   ASSERT_EQ(session.exit_code, 0) << session.output << logs();
 

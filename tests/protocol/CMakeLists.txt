@@ -6,3 +6,7 @@ add_dependencies(test_session_run ceac ceac-task)
 ceac_add_dds_test(test_session_keys DOMAIN 71 TIMEOUT 120 SOURCES test_session_keys.cpp
                   LIBS ceac_dds ceac_tasks ceac_test_support nlohmann_json::nlohmann_json)
 add_dependencies(test_session_keys ceac ceac-task)
+ceac_add_dds_test(test_session_logger DOMAIN 72 TIMEOUT 150 SOURCES test_session_logger.cpp
+                  LIBS ceac_dds ceac_tasks ceac_recording ceac_test_support
+                       nlohmann_json::nlohmann_json)
+add_dependencies(test_session_logger ceac ceac-task ceac-logger)

@@ -66,6 +66,9 @@ TEST(SessionRun, RunsEveryTrialAndResumesAfterInterrupts) {
         << ceac::test::read_file(dir.file("session1.log"));
     session.kill(SIGINT);
     EXPECT_EQ(session.wait(10s), 130) << ceac::test::read_file(dir.file("session1.log"));
+    // No logger on the domain: the session says it is not recorded.
+    EXPECT_NE(ceac::test::read_file(dir.file("session1.log")).find("not being recorded"),
+              std::string::npos);
   }
   const size_t after1 = events.count("trial_end");
   EXPECT_EQ(done_in_progress(), after1);

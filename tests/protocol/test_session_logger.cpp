@@ -1,0 +1,110 @@
+// `ceac session --require-logger` against the real ceac-task and the real ceac-logger: the
+// session sends nothing until the logger records it, so that the recording holds the session's
+// commands from its first one (the topic is volatile: a reader that matches late never gets what
+// was written before it). Without a logger it gives up after --connect-timeout, naming the logger.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <map>
+
+#include "dds/topics.hpp"
+#include "recording/store.hpp"
+#include "session_fakes.hpp"
+#include "support.hpp"
+
+using namespace std::chrono_literals;
+namespace rec = ceac::recording;
+
+namespace {
+struct SessionFiles {
+  ceac::test::TempDir dir;
+  SessionFiles() {
+    const auto root = dir.path().string();
+    ceac::test::write_file(dir.file("square.csv"), ceac::test::kSquarePathCsv);
+    ceac::test::write_file(
+        dir.file("one.yaml"),
+        ceac::test::square_protocol("one", root, "[FAST]", 1, "trial_timeout_s: 30\n"));
+    ceac::test::write_file(dir.file("task.yaml"),
+                           "paths_dir: " + root + "\nlayouts_dir: " + root +
+                               "\ndisplay:\n  width_px: 320\n  height_px: 240\n  px_per_m: 500\n"
+                               "output:\n  video: false\n");
+  }
+  std::vector<std::string> session_args(const std::string& sessions, int domain,
+                                        const std::string& timeout_s) const {
+    return {"session",
+            "--protocol",
+            dir.file("one.yaml"),
+            "--participant",
+            "P01",
+            "--stature",
+            "1.75",
+            "--sessions",
+            sessions,
+            "--domain",
+            std::to_string(domain),
+            "--sim",
+            "--require-logger",
+            "--connect-timeout",
+            timeout_s};
+  }
+};
+}  // namespace
+
+TEST(SessionLogger, RequireLoggerWaitsForTheLoggerWhichThenRecordsTheFirstCommand) {
+  SessionFiles setup;
+  auto& dir = setup.dir;
+  const int domain = ceac::test::test_domain(72);
+  ceac::test::SessionRig rig(dir, domain, "test-session-logger");
+  ASSERT_TRUE(rig.ready()) << rig.task.log();
+
+  // No logger on the domain: refused after the timeout, with the logger named; nothing sent.
+  {
+    ceac::test::Process session(ceac::test::bin("ceac"),
+                                setup.session_args(dir.file("unrecorded"), domain, "2"),
+                                dir.file("refused.log"));
+    EXPECT_EQ(session.wait(20s), 1) << session.log();
+    EXPECT_NE(session.log().find("--require-logger: no ceac-logger found on DDS domain"),
+              std::string::npos)
+        << session.log();
+    EXPECT_EQ(rig.events.count("session_start"), 0u);
+  }
+
+  // The session first, the logger 1 s later: the session waits for it.
+  const std::string sessions = dir.file("sessions");
+  ceac::test::Process session(ceac::test::bin("ceac"), setup.session_args(sessions, domain, "30"),
+                              dir.file("session.log"));
+  ASSERT_TRUE(ceac::test::eventually(
+      [&] { return session.log().find("waiting for ceac-logger") != std::string::npos; }, 15s))
+      << session.log();
+  std::this_thread::sleep_for(1s);
+  EXPECT_EQ(rig.events.count("session_start"), 0u) << "the session started without its logger";
+  ASSERT_TRUE(session.running()) << session.log();
+
+  const std::string session_dir = sessions + "/P01-one";
+  ceac::test::Process logger(ceac::test::bin("ceac-logger"),
+                             {"--session-dir", session_dir, "--domain", std::to_string(domain)},
+                             dir.file("logger.log"));
+  ASSERT_EQ(session.wait(90s), 0) << session.log() << logger.log();
+  EXPECT_EQ(rig.events.count("trial_end"), 2u);
+  EXPECT_EQ(session.log().find("not being recorded"), std::string::npos) << session.log();
+  std::this_thread::sleep_for(300ms);  // the last commands reach the logger's next commit
+  logger.kill(SIGINT);
+  ASSERT_EQ(logger.wait(10s), 0) << logger.log();
+
+  // The session's command writer in the store: sequence numbers 1..N, no gap.
+  rec::StoreReader store(session_dir + "/recording.db");
+  std::map<std::string, std::vector<int64_t>> seqs;  // writer -> seq
+  size_t session_starts = 0;
+  store.for_each({}, [&](const rec::TopicRow& t, const rec::Record& r) {
+    if (t.name == ceac::dds::TaskCommandTopic::name) seqs[r.writer_guid].push_back(r.seq);
+    if (t.name == ceac::dds::SessionEventTopic::name) ++session_starts;
+    return true;
+  });
+  ASSERT_EQ(seqs.size(), 1u) << "one writer of task commands: the session";
+  auto& s = seqs.begin()->second;
+  std::sort(s.begin(), s.end());
+  EXPECT_EQ(s.front(), 1) << "the session's first command is missing from the recording";
+  EXPECT_EQ(s.back(), static_cast<int64_t>(s.size())) << "a gap";
+  EXPECT_GE(s.size(), 4u);  // load + start for each of the two trials, at least
+  EXPECT_GT(session_starts, 0u);
+}
