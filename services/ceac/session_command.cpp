@@ -182,24 +182,34 @@ class Runner {
   /// above all) must have matched this session's writer, for 250 ms on end (participants that
   /// were already running are discovered in one burst), or the session's first commands would be
   /// missing from the recording: the topic is volatile, and a reader that matches late never gets
-  /// what was written before. With --require-logger, a ceac-logger must be among them. Returns 0,
-  /// or 130 on Ctrl-C; throws on timeout.
+  /// what was written before. With --require-logger, a ceac-logger must be among them (up to
+  /// --connect-timeout, then an error). A discovered reader that never matches (incompatible QoS)
+  /// only delays the start by 3 s, with a warning. Returns 0, or 130 on Ctrl-C.
   template <typename TimePoint>
   int wait_for_recorders(TimePoint deadline) {
     const int domain = commands_.native()->get_topic()->get_participant()->get_domain_id();
     if (args_.require_logger)
       std::fprintf(stderr, "ceac session: waiting for ceac-logger on DDS domain %d ...\n", domain);
     constexpr auto kSettled = std::chrono::milliseconds(250);
-    auto ready_since = Clock::now();
-    bool was_ready = false;
+    constexpr auto kUnmatchedGrace = std::chrono::seconds(3);
+    std::optional<Clock::time_point> matched_since, logger_since;
     while (true) {
+      const auto now = Clock::now();
       const auto readers = participant_.remote_readers(dds::TaskCommandTopic::name);
       const bool logger = std::find(readers.begin(), readers.end(), "ceac-logger") != readers.end();
       const bool all_matched = commands_.matched() >= static_cast<int32_t>(readers.size());
-      const bool ready = all_matched && (logger || !args_.require_logger);
-      if (ready && !was_ready) ready_since = Clock::now();
-      was_ready = ready;
-      if (ready && Clock::now() - ready_since >= kSettled) {
+      const bool logger_ok = logger || !args_.require_logger;
+      matched_since =
+          all_matched ? matched_since.value_or(now) : std::optional<Clock::time_point>{};
+      logger_since = logger_ok ? logger_since.value_or(now) : std::optional<Clock::time_point>{};
+      const bool settled = matched_since && now - *matched_since >= kSettled;
+      const bool give_up_matching = logger_since && now - *logger_since >= kUnmatchedGrace;
+      if (logger_ok && (settled || give_up_matching)) {
+        if (!settled)
+          std::fprintf(stderr,
+                       "ceac session: warning: %zu readers of ceac/task/command discovered, %d "
+                       "matched (incompatible QoS?); starting anyway\n",
+                       readers.size(), commands_.matched());
         if (!logger)
           std::fprintf(stderr,
                        "ceac session: warning: no ceac-logger on DDS domain %d; this session is "
@@ -208,15 +218,11 @@ class Runner {
         return 0;
       }
       if (util::stop_requested()) return 130;
-      if (Clock::now() > deadline)
-        throw std::runtime_error(
-            args_.require_logger && !logger
-                ? "--require-logger: no ceac-logger found on DDS domain " + std::to_string(domain) +
-                      " within " + std::to_string(static_cast<int>(args_.connect_timeout_s)) +
-                      " s (start it first: ceac-logger --session-dir ...)"
-                : "the readers of ceac/task/command discovered on DDS domain " +
-                      std::to_string(domain) + " did not all match within " +
-                      std::to_string(static_cast<int>(args_.connect_timeout_s)) + " s");
+      if (!logger_ok && now > deadline)
+        throw std::runtime_error("--require-logger: no ceac-logger found on DDS domain " +
+                                 std::to_string(domain) + " within " +
+                                 std::to_string(static_cast<int>(args_.connect_timeout_s)) +
+                                 " s (start it first: ceac-logger --session-dir ...)");
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
   }

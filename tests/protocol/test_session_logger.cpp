@@ -1,12 +1,14 @@
 // `ceac session --require-logger` against the real ceac-task and the real ceac-logger: the
 // session sends nothing until the logger records it, so that the recording holds the session's
 // commands from its first one (the topic is volatile: a reader that matches late never gets what
-// was written before it). Without a logger it gives up after --connect-timeout, naming the logger.
+// was written before it). Without a logger it gives up after --connect-timeout, naming the logger;
+// a reader that can never match does not block the start.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <map>
 
+#include "dds/endpoint.hpp"
 #include "dds/topics.hpp"
 #include "recording/store.hpp"
 #include "session_fakes.hpp"
@@ -69,6 +71,17 @@ TEST(SessionLogger, RequireLoggerWaitsForTheLoggerWhichThenRecordsTheFirstComman
     EXPECT_EQ(rig.events.count("session_start"), 0u);
   }
 
+  // A reader of the commands that can never match (it requests a deadline the session's writer
+  // does not offer) delays the start by 3 s at most, with a warning; it does not block it.
+  ceac::dds::ParticipantOptions o;
+  o.domain_id = domain;
+  o.name = "incompatible-reader";
+  ceac::dds::Participant other(o);
+  ceac::dds::EndpointOptions too_strict;
+  too_strict.deadline_s = 0.1;
+  ceac::dds::Reader<ceac::dds::TaskCommandTopic> unmatched(
+      other, [](const ceac::msg::TaskCommand&, const ceac::dds::fdds::SampleInfo&) {}, too_strict);
+
   // The session first, the logger 1 s later: the session waits for it.
   const std::string sessions = dir.file("sessions");
   ceac::test::Process session(ceac::test::bin("ceac"), setup.session_args(sessions, domain, "30"),
@@ -87,6 +100,9 @@ TEST(SessionLogger, RequireLoggerWaitsForTheLoggerWhichThenRecordsTheFirstComman
   ASSERT_EQ(session.wait(90s), 0) << session.log() << logger.log();
   EXPECT_EQ(rig.events.count("trial_end"), 2u);
   EXPECT_EQ(session.log().find("not being recorded"), std::string::npos) << session.log();
+  EXPECT_NE(session.log().find("matched (incompatible QoS?); starting anyway"), std::string::npos)
+      << session.log();
+  EXPECT_EQ(unmatched.counters().received.load(), 0u);
   std::this_thread::sleep_for(300ms);  // the last commands reach the logger's next commit
   logger.kill(SIGINT);
   ASSERT_EQ(logger.wait(10s), 0) << logger.log();
