@@ -38,7 +38,9 @@ bench: build
 	./deploy/bench.sh $(BUILD_DIR)
 
 format:
-	find common hw experiment services tests -name '*.cpp' -o -name '*.hpp' | xargs clang-format -i
+	# tests/analysis/reference_data.hpp is generated (make_reference.py): left as written.
+	find common hw experiment services tests \( -name '*.cpp' -o -name '*.hpp' \) \
+	  ! -name reference_data.hpp | xargs clang-format -i
 
 clean:
 	rm -rf $(BUILD_DIR)

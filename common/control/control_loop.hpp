@@ -40,10 +40,10 @@ struct LoopInput {
 struct LoopDecision {
   double command_deg_s = 0.0;  ///< extension velocity to write (deg/s), after all limits
   LoopStatus status = LoopStatus::kNoInput;
-  std::string detail;          ///< why stopped (empty when running)
-  Output law;                  ///< the law's last output (omega before limits)
+  std::string detail;  ///< why stopped (empty when running)
+  Output law;          ///< the law's last output (omega before limits)
   bool at_soft_limit = false;
-  bool reseeded = false;       ///< this iteration re-seeded the law
+  bool reseeded = false;  ///< this iteration re-seeded the law
 };
 
 class ControlLoop {

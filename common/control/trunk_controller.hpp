@@ -40,10 +40,10 @@ std::optional<std::string> validate(const Parameters& params);
 double deadzone_law(double error_deg, const Parameters& params);
 
 struct Output {
-  double phi_deg = 0.0;        ///< input used (deg)
-  double phi_ref_deg = 0.0;    ///< reference after this step (deg)
-  double error_deg = 0.0;      ///< eps = phi - phi_ref (deg)
-  double omega_deg_s = 0.0;    ///< law output, + = extension (deg/s); no actuator limit applied
+  double phi_deg = 0.0;      ///< input used (deg)
+  double phi_ref_deg = 0.0;  ///< reference after this step (deg)
+  double error_deg = 0.0;    ///< eps = phi - phi_ref (deg)
+  double omega_deg_s = 0.0;  ///< law output, + = extension (deg/s); no actuator limit applied
   bool outside_deadzone = false;
   bool reference_frozen = false;  ///< the freeze stopped phi_ref at phi_ref0 this step
 };
@@ -72,10 +72,10 @@ class TrunkController {
   double phi_ref_deg() const { return phi_ref_deg_; }
 
   /// One control step. dt_s is the time since the previous sample (s); the reference update is
-  /// exact for a sample-and-hold input (the previous sample held over dt): alpha = 1 - exp(-dt/tau).
-  /// The first update after construction / reset() calibrates on its sample and returns omega = 0.
-  /// Non-finite phi or dt, or dt < 0, are not expected here (the caller guards its I/O edge); they
-  /// yield omega = 0 and leave the state unchanged.
+  /// exact for a sample-and-hold input (the previous sample held over dt): alpha = 1 -
+  /// exp(-dt/tau). The first update after construction / reset() calibrates on its sample and
+  /// returns omega = 0. Non-finite phi or dt, or dt < 0, are not expected here (the caller guards
+  /// its I/O edge); they yield omega = 0 and leave the state unchanged.
   Output update(double phi_deg, double dt_s);
 
  private:

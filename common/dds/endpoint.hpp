@@ -2,18 +2,18 @@
 // Typed, checked DDS writers and readers for the topics of topics.hpp.
 //
 //   Writer<TrunkAngleTopic> out(participant);            out.write(sample);
-//   Reader<TrunkAngleTopic> in(participant, [](const msg::TrunkAngle& s, const SampleInfo& i) {...});
+//   Reader<TrunkAngleTopic> in(participant, [](const msg::TrunkAngle& s, const SampleInfo& i)
+//   {...});
 //
 // Every writer has a DataWriterListener attached (Fast DDS 2.9.1 crashes on an offered deadline
 // miss with only a participant listener). Status events are counted and optionally handed to
 // callbacks, which run on a Fast DDS thread: keep them short and non-blocking.
+#include <atomic>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
-
-#include <atomic>
 #include <functional>
 #include <string>
 

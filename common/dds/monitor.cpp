@@ -84,7 +84,8 @@ struct Monitor::Impl {
       records[name].add(now, latency);
       on_sample(sample, now);
     };
-    auto reader = std::make_shared<Reader<TopicT>>(participant, callbacks, EndpointOptions{-1, 50, 0});
+    auto reader =
+        std::make_shared<Reader<TopicT>>(participant, callbacks, EndpointOptions{-1, 50, 0});
     fill.push_back([reader, name](TopicStats& s) {
       if (s.topic != name) return;
       s.deadline_missed = reader->counters().deadline_missed.load();
@@ -143,7 +144,8 @@ std::vector<TopicStats> Monitor::topics() const {
     s.topic = name;
     s.samples = r.samples;
     if (r.samples > 1 && r.last_ns > r.first_ns)
-      s.rate_hz = static_cast<double>(r.samples - 1) / (static_cast<double>(r.last_ns - r.first_ns) * 1e-9);
+      s.rate_hz =
+          static_cast<double>(r.samples - 1) / (static_cast<double>(r.last_ns - r.first_ns) * 1e-9);
     if (!r.inter_arrival_s.empty()) {
       double mean = 0;
       for (double x : r.inter_arrival_s) mean += x;
@@ -184,15 +186,16 @@ nlohmann::json Monitor::to_json() const {
   nlohmann::json j;
   j["topics"] = nlohmann::json::array();
   for (const auto& t : topics()) {
-    j["topics"].push_back({{"topic", t.topic},
-                           {"samples", t.samples},
-                           {"rate_hz", t.rate_hz},
-                           {"writers", t.writers},
-                           {"jitter_ms", {{"p50", t.jitter_p50_ms}, {"p99", t.jitter_p99_ms}}},
-                           {"latency_us",
-                            {{"p50", t.latency_p50_us}, {"p99", t.latency_p99_us}, {"max", t.latency_max_us}}},
-                           {"deadline_missed", t.deadline_missed},
-                           {"last_age_s", t.last_age_s}});
+    j["topics"].push_back(
+        {{"topic", t.topic},
+         {"samples", t.samples},
+         {"rate_hz", t.rate_hz},
+         {"writers", t.writers},
+         {"jitter_ms", {{"p50", t.jitter_p50_ms}, {"p99", t.jitter_p99_ms}}},
+         {"latency_us",
+          {{"p50", t.latency_p50_us}, {"p99", t.latency_p99_us}, {"max", t.latency_max_us}}},
+         {"deadline_missed", t.deadline_missed},
+         {"last_age_s", t.last_age_s}});
   }
   j["services"] = nlohmann::json::array();
   for (const auto& s : services()) {
@@ -228,8 +231,8 @@ std::string Monitor::to_table() const {
     out << line;
   }
   out << "\n";
-  std::snprintf(line, sizeof(line), "%-18s %-9s %6s %6s %10s %10s  %s\n", "SERVICE", "STATUS", "AGE_S",
-                "BEATS", "LOOP_P99_MS", "OVERRUNS", "DETAIL / COUNTERS");
+  std::snprintf(line, sizeof(line), "%-18s %-9s %6s %6s %10s %10s  %s\n", "SERVICE", "STATUS",
+                "AGE_S", "BEATS", "LOOP_P99_MS", "OVERRUNS", "DETAIL / COUNTERS");
   out << line;
   for (const auto& s : services()) {
     std::string counters;
@@ -238,7 +241,8 @@ std::string Monitor::to_table() const {
     std::snprintf(line, sizeof(line), "%-18s %-9s %6.1f %6llu %10.3f %10llu  %s%s\n",
                   s.service.c_str(), s.status.c_str(), s.age_s,
                   static_cast<unsigned long long>(s.beats), s.loop_period_p99_s * 1e3,
-                  static_cast<unsigned long long>(s.loop_overruns), s.detail.c_str(), counters.c_str());
+                  static_cast<unsigned long long>(s.loop_overruns), s.detail.c_str(),
+                  counters.c_str());
     out << line;
   }
   return out.str();

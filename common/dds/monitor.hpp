@@ -2,11 +2,10 @@
 // Loop-health monitor core: subscribes to every topic of the table and keeps, per topic, rate,
 // inter-arrival jitter, source-to-receipt latency and missed deadlines, and per service its last
 // heartbeat. Front-ends: `ceac monitor` (live table, or --json).
-#include <nlohmann/json.hpp>
-
 #include <map>
 #include <memory>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -17,15 +16,15 @@ namespace ceac::dds {
 struct TopicStats {
   std::string topic;
   uint64_t samples = 0;
-  uint64_t deadline_missed = 0;   ///< requested-deadline misses seen by the monitor's reader
-  double rate_hz = 0.0;           ///< over the observation window
-  double jitter_p50_ms = 0.0;     ///< |inter-arrival - mean inter-arrival|, percentiles (ms)
+  uint64_t deadline_missed = 0;  ///< requested-deadline misses seen by the monitor's reader
+  double rate_hz = 0.0;          ///< over the observation window
+  double jitter_p50_ms = 0.0;    ///< |inter-arrival - mean inter-arrival|, percentiles (ms)
   double jitter_p99_ms = 0.0;
-  double latency_p50_us = 0.0;    ///< DDS source timestamp -> receipt (us)
+  double latency_p50_us = 0.0;  ///< DDS source timestamp -> receipt (us)
   double latency_p99_us = 0.0;
   double latency_max_us = 0.0;
-  double last_age_s = -1.0;       ///< since the last sample (s); -1 if none
-  int32_t writers = 0;            ///< matched publications
+  double last_age_s = -1.0;  ///< since the last sample (s); -1 if none
+  int32_t writers = 0;       ///< matched publications
 };
 
 struct ServiceHealth {

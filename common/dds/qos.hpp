@@ -1,7 +1,6 @@
 #pragma once
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
-
 #include <string>
 
 #include "dds/participant.hpp"

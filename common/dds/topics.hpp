@@ -27,12 +27,12 @@ struct TopicQos {
   double deadline_s;     ///< default deadline period (s); 0 = none
 };
 
-#define CEAC_TOPIC(Tag, Type, Name, ...)                         \
-  struct Tag {                                                   \
-    using type = ::ceac::msg::Type;                              \
-    using pubsub = ::ceac::msg::Type##PubSubType;                \
-    static constexpr const char* name = Name;                    \
-    static constexpr TopicQos qos{__VA_ARGS__};                  \
+#define CEAC_TOPIC(Tag, Type, Name, ...)          \
+  struct Tag {                                    \
+    using type = ::ceac::msg::Type;               \
+    using pubsub = ::ceac::msg::Type##PubSubType; \
+    static constexpr const char* name = Name;     \
+    static constexpr TopicQos qos{__VA_ARGS__};   \
   }
 
 // Control path: best effort, latest sample wins (a late sample is worse than none); deadlines

@@ -68,7 +68,9 @@ YAML::Node ConfigReader::find(const std::string& dotted_key) const {
   return chain.back();
 }
 
-bool ConfigReader::has(const std::string& dotted_key) const { return static_cast<bool>(find(dotted_key)); }
+bool ConfigReader::has(const std::string& dotted_key) const {
+  return static_cast<bool>(find(dotted_key));
+}
 
 ConfigReader ConfigReader::child(const std::string& dotted_key) const {
   ConfigReader reader(find(dotted_key), source_);

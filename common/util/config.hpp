@@ -60,7 +60,9 @@ class ConfigReader {
 
  private:
   YAML::Node find(const std::string& dotted_key) const;
-  std::string full(const std::string& key) const { return prefix_.empty() ? key : prefix_ + "." + key; }
+  std::string full(const std::string& key) const {
+    return prefix_.empty() ? key : prefix_ + "." + key;
+  }
 
   template <typename T>
   T convert(const YAML::Node& node, const std::string& key, const Rule<T>& rule) const {
@@ -91,16 +93,28 @@ class ConfigReader {
 };
 
 template <>
-inline const char* ConfigReader::type_name<double>() { return "number"; }
+inline const char* ConfigReader::type_name<double>() {
+  return "number";
+}
 template <>
-inline const char* ConfigReader::type_name<int>() { return "integer"; }
+inline const char* ConfigReader::type_name<int>() {
+  return "integer";
+}
 template <>
-inline const char* ConfigReader::type_name<unsigned>() { return "non-negative integer"; }
+inline const char* ConfigReader::type_name<unsigned>() {
+  return "non-negative integer";
+}
 template <>
-inline const char* ConfigReader::type_name<bool>() { return "boolean (true/false)"; }
+inline const char* ConfigReader::type_name<bool>() {
+  return "boolean (true/false)";
+}
 template <>
-inline const char* ConfigReader::type_name<std::string>() { return "string"; }
+inline const char* ConfigReader::type_name<std::string>() {
+  return "string";
+}
 template <>
-inline const char* ConfigReader::type_name<std::vector<double>>() { return "list of numbers"; }
+inline const char* ConfigReader::type_name<std::vector<double>>() {
+  return "list of numbers";
+}
 
 }  // namespace ceac::util

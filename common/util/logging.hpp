@@ -8,8 +8,8 @@
 namespace ceac::util {
 
 struct LogOptions {
-  std::string level = "info";  ///< trace, debug, info, warn, error, critical, off
-  std::string file;            ///< rotating log file; empty = console only
+  std::string level = "info";                ///< trace, debug, info, warn, error, critical, off
+  std::string file;                          ///< rotating log file; empty = console only
   size_t max_file_bytes = 10 * 1024 * 1024;  ///< rotate after this size (bytes)
   size_t max_files = 3;                      ///< rotated files kept
 };

@@ -21,7 +21,8 @@ void ProcessGroup::start(const ProcessSpec& spec) {
   if (spec.start_delay_s > 0)
     std::this_thread::sleep_for(std::chrono::duration<double>(spec.start_delay_s));
   int pipe_fd[2];
-  if (pipe2(pipe_fd, O_CLOEXEC) != 0) throw std::runtime_error("pipe: " + std::string(strerror(errno)));
+  if (pipe2(pipe_fd, O_CLOEXEC) != 0)
+    throw std::runtime_error("pipe: " + std::string(strerror(errno)));
   const pid_t pid = fork();
   if (pid < 0) throw std::runtime_error("fork: " + std::string(strerror(errno)));
   if (pid == 0) {
@@ -83,7 +84,8 @@ void ProcessGroup::reap() {
       c.status = status;
       pump(c);
       if (WIFEXITED(status))
-        out_ << "[launch] " << c.spec.name << " exited with status " << WEXITSTATUS(status) << std::endl;
+        out_ << "[launch] " << c.spec.name << " exited with status " << WEXITSTATUS(status)
+             << std::endl;
       else if (WIFSIGNALED(status))
         out_ << "[launch] " << c.spec.name << " killed by signal " << WTERMSIG(status) << std::endl;
     }
@@ -109,7 +111,8 @@ std::string ProcessGroup::poll(int timeout_ms) {
   for (const auto& c : children_) before.push_back(c.exited);
   reap();
   for (size_t i = 0; i < children_.size(); ++i)
-    if (!before[i] && children_[i].exited && children_[i].spec.required) return children_[i].spec.name;
+    if (!before[i] && children_[i].exited && children_[i].spec.required)
+      return children_[i].spec.name;
   return "";
 }
 
@@ -132,7 +135,8 @@ bool ProcessGroup::stop_all(double timeout_s) {
   while (running() > 0 && std::chrono::steady_clock::now() < end) poll(20);
   for (auto& c : children_) {
     if (c.exited) continue;
-    out_ << "[launch] " << c.spec.name << " did not stop in " << timeout_s << " s: SIGKILL" << std::endl;
+    out_ << "[launch] " << c.spec.name << " did not stop in " << timeout_s << " s: SIGKILL"
+         << std::endl;
     kill(c.pid, SIGKILL);
     waitpid(c.pid, &c.status, 0);
     c.exited = true;

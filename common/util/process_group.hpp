@@ -12,11 +12,11 @@
 namespace ceac::util {
 
 struct ProcessSpec {
-  std::string name;                          ///< prefix of its log lines
-  std::vector<std::string> command;          ///< argv; argv[0] resolved on PATH or as given
-  std::map<std::string, std::string> env;    ///< added to the environment
-  bool required = true;                      ///< if it exits on its own, stop everything
-  double start_delay_s = 0.0;                ///< wait before starting it (s)
+  std::string name;                        ///< prefix of its log lines
+  std::vector<std::string> command;        ///< argv; argv[0] resolved on PATH or as given
+  std::map<std::string, std::string> env;  ///< added to the environment
+  bool required = true;                    ///< if it exits on its own, stop everything
+  double start_delay_s = 0.0;              ///< wait before starting it (s)
 };
 
 class ProcessGroup {

@@ -74,8 +74,9 @@ std::vector<ReplayRow> replay_file(const std::string& input_csv, const ReplayOpt
       if (!estimator.calibrated()) estimator.calibrate(*quat);
       const auto flexion = estimator.flexion_deg(*quat);
       if (!flexion)
-        throw util::CsvError(table.where(r, qcol[0]) +
-                             ": columns 'qw,qx,qy,qz': trunk flexion undefined (lying on its side)");
+        throw util::CsvError(
+            table.where(r, qcol[0]) +
+            ": columns 'qw,qx,qy,qz': trunk flexion undefined (lying on its side)");
       phi = *flexion;
     } else {
       phi = table.number(r, *phi_col);

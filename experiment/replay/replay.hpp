@@ -14,10 +14,10 @@
 namespace ceac::replay {
 
 struct ReplayOptions {
-  control::Parameters params;                     ///< law parameters
-  control::Mode mode = control::Mode::kCeac;      ///< ceac or ccc
-  kinematics::WorldAxes axes;                     ///< for pose input
-  double quaternion_norm_tolerance = 0.05;        ///< |‖q‖ - 1| accepted and normalised
+  control::Parameters params;                 ///< law parameters
+  control::Mode mode = control::Mode::kCeac;  ///< ceac or ccc
+  kinematics::WorldAxes axes;                 ///< for pose input
+  double quaternion_norm_tolerance = 0.05;    ///< |‖q‖ - 1| accepted and normalised
 };
 
 struct ReplayRow {

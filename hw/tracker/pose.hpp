@@ -13,12 +13,12 @@
 namespace ceac::hw {
 
 struct PoseSample {
-  uint64_t index = 0;              ///< source's sample counter
-  double device_time_s = 0.0;      ///< source's timestamp (s)
-  int64_t arrival_ns = 0;          ///< wall clock when it reached us (ns)
+  uint64_t index = 0;          ///< source's sample counter
+  double device_time_s = 0.0;  ///< source's timestamp (s)
+  int64_t arrival_ns = 0;      ///< wall clock when it reached us (ns)
   std::array<double, 3> position_m{};
   std::array<double, 4> q_wxyz{1, 0, 0, 0};
-  bool tracking_valid = true;      ///< the source says tracking is OK
+  bool tracking_valid = true;  ///< the source says tracking is OK
 };
 
 /// Why an input was refused. Each kind has its own counter in the heartbeat.
@@ -38,8 +38,9 @@ std::optional<PoseSample> parse_pose_row(const std::string& row);
 std::vector<std::string> split_rows(const std::string& datagram);
 
 struct PoseValidatorConfig {
-  double max_jump_m = 0.15;             ///< position change between samples beyond which it is a jump (m)
-  double max_jump_deg = 30.0;           ///< orientation change between samples beyond which it is a jump (deg)
+  double max_jump_m = 0.15;  ///< position change between samples beyond which it is a jump (m)
+  double max_jump_deg =
+      30.0;  ///< orientation change between samples beyond which it is a jump (deg)
   double quaternion_norm_tolerance = 0.05;  ///< |‖q‖ - 1| accepted (then normalised)
 };
 

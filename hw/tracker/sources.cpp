@@ -24,7 +24,8 @@ class UdpSource : public PoseSource {
  public:
   UdpSource(const std::string& address, int port) : where_(address + ":" + std::to_string(port)) {
     fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    if (fd_ < 0) throw std::runtime_error("cannot create UDP socket: " + std::string(strerror(errno)));
+    if (fd_ < 0)
+      throw std::runtime_error("cannot create UDP socket: " + std::string(strerror(errno)));
     int reuse = 1;
     ::setsockopt(fd_, SOL_SOCKET, SO_REUSEADDR, &reuse, sizeof(reuse));
     int rcvbuf = 1 << 20;  // bursts must not overflow the kernel buffer
@@ -72,7 +73,8 @@ class UdpSource : public PoseSource {
 
 class CsvSource : public PoseSource {
  public:
-  CsvSource(const std::string& path, double speed, bool loop) : path_(path), speed_(speed), loop_(loop) {
+  CsvSource(const std::string& path, double speed, bool loop)
+      : path_(path), speed_(speed), loop_(loop) {
     const util::CsvTable table = util::read_csv(path);
     const auto t_col = table.find("time") ? table.find("time") : table.find("t");
     if (!t_col) throw util::CsvError(path + ":1: missing column 'time' (or 't')");
@@ -84,8 +86,10 @@ class CsvSource : public PoseSource {
       PoseSample s;
       s.index = index ? static_cast<uint64_t>(table.number(r, *index)) : r;
       s.device_time_s = table.number(r, *t_col);
-      if (x && y && z) s.position_m = {table.number(r, *x), table.number(r, *y), table.number(r, *z)};
-      s.q_wxyz = {table.number(r, qw), table.number(r, qx), table.number(r, qy), table.number(r, qz)};
+      if (x && y && z)
+        s.position_m = {table.number(r, *x), table.number(r, *y), table.number(r, *z)};
+      s.q_wxyz = {table.number(r, qw), table.number(r, qx), table.number(r, qy),
+                  table.number(r, qz)};
       samples_.push_back(s);
     }
     if (samples_.empty()) throw util::CsvError(path + ": no data rows");
@@ -136,7 +140,8 @@ class CsvSource : public PoseSource {
 
 class SimSource : public PoseSource {
  public:
-  explicit SimSource(const SimProfile& p) : p_(p), rng_(p.seed), noise_(0.0, std::max(p.noise_deg, 0.0)) {}
+  explicit SimSource(const SimProfile& p)
+      : p_(p), rng_(p.seed), noise_(0.0, std::max(p.noise_deg, 0.0)) {}
 
   bool poll(int timeout_ms, std::vector<SourceEvent>& out) override {
     const int64_t now = util::monotonic_ns();
@@ -149,7 +154,8 @@ class SimSource : public PoseSource {
       if (due - now > cap) return true;
     }
     const double t = static_cast<double>(count_) / p_.rate_hz;
-    PoseSample s = pose_for_flexion(sim_profile_deg(p_, t) + (p_.noise_deg > 0 ? noise_(rng_) : 0.0));
+    PoseSample s =
+        pose_for_flexion(sim_profile_deg(p_, t) + (p_.noise_deg > 0 ? noise_(rng_) : 0.0));
     s.index = count_++;
     s.device_time_s = t;
     s.arrival_ns = util::wall_ns();
@@ -202,7 +208,8 @@ std::unique_ptr<PoseSource> make_csv_source(const std::string& path, double spee
 std::unique_ptr<PoseSource> make_sim_source(const SimProfile& profile) {
   if (profile.kind != "still" && profile.kind != "step" && profile.kind != "ramp" &&
       profile.kind != "sine")
-    throw std::invalid_argument("sim profile '" + profile.kind + "' is unknown (still, step, ramp, sine)");
+    throw std::invalid_argument("sim profile '" + profile.kind +
+                                "' is unknown (still, step, ramp, sine)");
   if (!(profile.rate_hz > 0 && profile.rate_hz <= 10000))
     throw std::invalid_argument("sim rate_hz must be in (0, 10000]");
   return std::make_unique<SimSource>(profile);

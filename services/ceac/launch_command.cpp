@@ -35,7 +35,8 @@ std::string resolve(const std::string& program) {
   return program;  // on PATH
 }
 
-std::vector<util::ProcessSpec> load_launch_file(const std::string& path, int domain, double* stop_timeout_s) {
+std::vector<util::ProcessSpec> load_launch_file(const std::string& path, int domain,
+                                                double* stop_timeout_s) {
   auto r = util::ConfigReader::from_file(path);
   r.reject_unknown("", {"description", "env", "processes", "stop_timeout_s"});
   *stop_timeout_s = r.get<double>("stop_timeout_s", 5.0, util::positive());
@@ -74,10 +75,12 @@ std::vector<util::ProcessSpec> load_launch_file(const std::string& path, int dom
 
 void add_launch_command(CLI::App& app, Run& run) {
   auto args = std::make_shared<LaunchArgs>();
-  CLI::App* cmd = app.add_subcommand("launch", "Start a deployment's services from one YAML file (deploy/sim.yaml)");
+  CLI::App* cmd = app.add_subcommand(
+      "launch", "Start a deployment's services from one YAML file (deploy/sim.yaml)");
   cmd->add_option("file", args->file, "Launch file")->required()->check(CLI::ExistingFile);
   cmd->add_option("--domain", args->domain, "DDS domain for every process (CEAC_DDS_DOMAIN)");
-  cmd->add_option("--duration", args->duration_s, "Stop everything after S seconds (0 = until Ctrl-C)");
+  cmd->add_option("--duration", args->duration_s,
+                  "Stop everything after S seconds (0 = until Ctrl-C)");
   cmd->add_flag("--dry-run", args->dry_run, "Print what would be started");
   cmd->callback([args, &run] {
     run = [args]() -> int {
@@ -99,17 +102,20 @@ void add_launch_command(CLI::App& app, Run& run) {
       while (!util::stop_requested()) {
         const std::string died = group.poll(50);
         if (!died.empty()) {
-          std::cout << "[launch] required process " << died << " stopped: stopping all" << std::endl;
+          std::cout << "[launch] required process " << died << " stopped: stopping all"
+                    << std::endl;
           code = 1;
           break;
         }
         if (args->duration_s > 0 &&
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() >= args->duration_s)
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() >=
+                args->duration_s)
           break;
       }
       std::cout << "[launch] stopping " << group.running() << " processes" << std::endl;
       const bool clean = group.stop_all(stop_timeout_s);
-      std::cout << "[launch] all stopped" << (clean ? " cleanly" : " (some did not exit cleanly)") << std::endl;
+      std::cout << "[launch] all stopped" << (clean ? " cleanly" : " (some did not exit cleanly)")
+                << std::endl;
       return code != 0 ? code : (clean ? 0 : 1);
     };
   });

@@ -76,9 +76,8 @@ void add_replay_command(CLI::App& app, Run& run) {
             "{\"controller\": \"%s\", \"samples\": %zu, \"duration_s\": %.3f, "
             "\"phi_range_deg\": [%.3f, %.3f], \"theta_range_deg\": [%.3f, %.3f], "
             "\"theta_final_deg\": %.3f, \"elbow_active_fraction\": %.4f, \"output\": \"%s\"}\n",
-            args->controller.c_str(), rows.size(), duration, phi_min, phi_max, theta_min,
-            theta_max, rows.back().theta_deg, duration > 0 ? active_s / duration : 0.0,
-            args->output.c_str());
+            args->controller.c_str(), rows.size(), duration, phi_min, phi_max, theta_min, theta_max,
+            rows.back().theta_deg, duration > 0 ? active_s / duration : 0.0, args->output.c_str());
       }
       return 0;
     };

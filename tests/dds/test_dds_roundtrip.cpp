@@ -255,4 +255,3 @@ TEST(DdsTransport, SamplesFlowOverLoopbackUdpWithoutSharedMemory) {
   EXPECT_TRUE(created.empty()) << created.size() << " new shared-memory files, e.g. "
                                << (created.empty() ? "" : created.front());
 }
-

@@ -202,9 +202,10 @@ TEST(DemoSession, RecordedAndExportedWithNoSampleLost) {
       20s))
       << logs();
 
-  const auto session = run(bin("ceac") + " session --protocol " + dir.file("protocol.yaml") +
-                           " --participant demo01 --stature 1.80 --sim --require-logger --sessions " + sessions +
-                           " --domain " + d + " --connect-timeout 30 2>" + dir.file("session.log"));
+  const auto session =
+      run(bin("ceac") + " session --protocol " + dir.file("protocol.yaml") +
+          " --participant demo01 --stature 1.80 --sim --require-logger --sessions " + sessions +
+          " --domain " + d + " --connect-timeout 30 2>" + dir.file("session.log"));
   ASSERT_EQ(session.exit_code, 0) << session.output << logs();
 
   // ceac-sim: both trials performed, with two arm switches (prosthesis -> natural -> prosthesis).

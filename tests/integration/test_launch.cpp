@@ -32,26 +32,30 @@ std::vector<int> started_pids(const std::string& log) {
 
 TEST(Launch, StartsPrefixesAndStopsCleanlyAfterDuration) {
   TempDir dir;
-  auto r = run(bin("ceac") + " launch " + launch_file(dir) + " --domain " + std::to_string(test_domain()) +
-               " --duration 3");
+  auto r = run(bin("ceac") + " launch " + launch_file(dir) + " --domain " +
+               std::to_string(test_domain()) + " --duration 3");
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("[controller] "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("[tracker] "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("control running"), std::string::npos) << r.output;  // they talked
   EXPECT_NE(r.output.find("all stopped cleanly"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("motor disabled"), std::string::npos) << r.output;
-  for (int pid : started_pids(r.output)) EXPECT_NE(kill(pid, 0), 0) << "pid " << pid << " still alive";
+  for (int pid : started_pids(r.output))
+    EXPECT_NE(kill(pid, 0), 0) << "pid " << pid << " still alive";
 }
 
 TEST(Launch, SigtermStopsEveryChild) {
   TempDir dir;
-  Process launch(bin("ceac"), {"launch", launch_file(dir), "--domain", std::to_string(test_domain())},
+  Process launch(bin("ceac"),
+                 {"launch", launch_file(dir), "--domain", std::to_string(test_domain())},
                  dir.file("launch.log"));
-  ASSERT_TRUE(eventually([&] { return started_pids(launch.log()).size() == 2; }, 10s)) << launch.log();
+  ASSERT_TRUE(eventually([&] { return started_pids(launch.log()).size() == 2; }, 10s))
+      << launch.log();
   std::this_thread::sleep_for(1s);
   launch.kill(SIGTERM);
   EXPECT_EQ(launch.wait(10s), 0) << launch.log();
-  for (int pid : started_pids(launch.log())) EXPECT_NE(kill(pid, 0), 0) << "pid " << pid << " still alive";
+  for (int pid : started_pids(launch.log()))
+    EXPECT_NE(kill(pid, 0), 0) << "pid " << pid << " still alive";
 }
 
 TEST(Launch, MalformedFilesAreRefusedNamingTheKey) {

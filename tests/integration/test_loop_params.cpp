@@ -12,7 +12,8 @@ TEST_F(LoopTest, InvalidLiveParametersAreRefusedValidOnesTakeEffect) {
   cdds::Writer<cdds::ControllerParametersTopic> params(participant);
   auto controller = start_controller();
   auto tracker = start_tracker({"--sim", "--profile", "still"});
-  ASSERT_TRUE(eventually([&] { return params.matched() > 0 && states.size() > 10; }, 10s)) << logs();
+  ASSERT_TRUE(eventually([&] { return params.matched() > 0 && states.size() > 10; }, 10s))
+      << logs();
 
   auto last_for = [&](uint64_t id) -> std::optional<ceac::msg::ControllerState> {
     auto all = states.all();

@@ -15,7 +15,8 @@ TEST_F(LoopTest, UdpPosesInElbowCommandsOutMatchTheOfflineReplay) {
   // A generous input deadline: this test is about the numbers, not about stalls of a loaded CI.
   auto controller = start_controller({"--deadline", "0.5"});
   auto tracker = start_tracker({"--source", "udp", "--port", std::to_string(udp_port())});
-  ASSERT_TRUE(eventually([&] { return states.matched() > 0 && states.size() > 10; }, std::chrono::seconds(10)))
+  ASSERT_TRUE(eventually([&] { return states.matched() > 0 && states.size() > 10; },
+                         std::chrono::seconds(10)))
       << logs();
 
   // Upright, then lean forward and back: the elbow extends, then flexes.
@@ -27,7 +28,8 @@ TEST_F(LoopTest, UdpPosesInElbowCommandsOutMatchTheOfflineReplay) {
   for (int i = 0; i < n; ++i) {
     const double t = 10.0 + i / rate;  // the tracker PC's own clock
     const double u = i / rate;
-    const double phi = u < 0.5 ? 0.0 : (u < 2.0 ? 15.0 * std::sin(M_PI * (u - 0.5) / 3.0) : 15.0 - 6 * (u - 2.0));
+    const double phi =
+        u < 0.5 ? 0.0 : (u < 2.0 ? 15.0 * std::sin(M_PI * (u - 0.5) / 3.0) : 15.0 - 6 * (u - 2.0));
     const std::string r = row(static_cast<uint64_t>(i), t, phi);
     udp.send(r);
     const double h = phi * M_PI / 360.0;
@@ -37,7 +39,8 @@ TEST_F(LoopTest, UdpPosesInElbowCommandsOutMatchTheOfflineReplay) {
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   write_file(dir_.file("same.csv"), csv.str());
-  auto r = run(bin("ceac") + " replay --input " + dir_.file("same.csv") + " --output " + dir_.file("replay.csv"));
+  auto r = run(bin("ceac") + " replay --input " + dir_.file("same.csv") + " --output " +
+               dir_.file("replay.csv"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   auto replay = ceac::util::read_csv(dir_.file("replay.csv"));
   const size_t omega_col = *replay.find("omega_deg_s"), phi_col = *replay.find("phi_deg");
@@ -57,6 +60,7 @@ TEST_F(LoopTest, UdpPosesInElbowCommandsOutMatchTheOfflineReplay) {
   }
   EXPECT_GT(moving, 50u) << "the profile should have moved the elbow";
   // The command actually applied is the law output, clamped to the actuator maximum.
-  for (const auto& c : commands.all()) EXPECT_LE(std::fabs(c.extension_velocity_deg_s()), 50.0 + 1e-9);
+  for (const auto& c : commands.all())
+    EXPECT_LE(std::fabs(c.extension_velocity_deg_s()), 50.0 + 1e-9);
   EXPECT_TRUE(tracker->running() && controller->running()) << logs();
 }

@@ -67,10 +67,10 @@ TEST(DeadzoneLaw, MatchesThePiecewiseDefinition) {
   Parameters p{2.0, 0.1, 3.0};
   using ceac::control::deadzone_law;
   EXPECT_DOUBLE_EQ(deadzone_law(0.0, p), 0.0);
-  EXPECT_DOUBLE_EQ(deadzone_law(2.0, p), 0.0);   // |eps| <= zeta
+  EXPECT_DOUBLE_EQ(deadzone_law(2.0, p), 0.0);  // |eps| <= zeta
   EXPECT_DOUBLE_EQ(deadzone_law(-2.0, p), 0.0);
-  EXPECT_DOUBLE_EQ(deadzone_law(5.0, p), 9.0);   // 3 * (5 - 2)
-  EXPECT_DOUBLE_EQ(deadzone_law(-5.0, p), -9.0); // 3 * (-5 + 2)
+  EXPECT_DOUBLE_EQ(deadzone_law(5.0, p), 9.0);    // 3 * (5 - 2)
+  EXPECT_DOUBLE_EQ(deadzone_law(-5.0, p), -9.0);  // 3 * (-5 + 2)
 }
 
 TEST(Ceac, FirstSampleCalibratesAndGivesNoMotion) {
@@ -86,7 +86,8 @@ TEST(Ceac, StepGivesDeltaThetaEqualLambdaTauDeltaPhiWithoutDeadzone) {
     Parameters p{0.0, 0.1, 3.0};
     TrunkController c(p);
     const double step = 10.0;
-    const double theta = integrate(c, [&](double t) { return t > 0 ? step : 0.0; }, 40.0, rate);
+    const double theta = integrate(
+        c, [&](double t) { return t > 0 ? step : 0.0; }, 40.0, rate);
     const double expected = p.gain_per_s * p.tau_s() * step;  // 47.7 deg
     EXPECT_NEAR(theta, expected, 0.01 * expected) << "rate " << rate;
   }
@@ -108,11 +109,13 @@ TEST(Ceac, TrunkSlowerThanNoEffectSpeedNeverMovesTheElbow) {
   const double no_effect = 2 * kPi * p.cutoff_hz * p.deadzone_deg;
   double max_omega = 0;
   TrunkController slow(p);
-  integrate(slow, [&](double t) { return 0.95 * no_effect * t; }, 60.0, 90.0, &max_omega);
+  integrate(
+      slow, [&](double t) { return 0.95 * no_effect * t; }, 60.0, 90.0, &max_omega);
   EXPECT_EQ(max_omega, 0.0);
   // ... and just above it the elbow does move (the bound is tight).
   TrunkController fast(p);
-  integrate(fast, [&](double t) { return 1.1 * no_effect * t; }, 60.0, 90.0, &max_omega);
+  integrate(
+      fast, [&](double t) { return 1.1 * no_effect * t; }, 60.0, 90.0, &max_omega);
   EXPECT_GT(max_omega, 0.0);
 }
 
@@ -121,7 +124,8 @@ TEST(Ceac, SwayInsideTheDeadzoneNeverMovesTheElbow) {
   // on backward ones), so the margin is amplitude + mean lift < zeta, not amplitude < zeta.
   double max_omega = 0;
   TrunkController c;
-  integrate(c, [](double t) { return 1.5 * std::sin(2 * kPi * 0.5 * t); }, 30.0, 90.0, &max_omega);
+  integrate(
+      c, [](double t) { return 1.5 * std::sin(2 * kPi * 0.5 * t); }, 30.0, 90.0, &max_omega);
   EXPECT_EQ(max_omega, 0.0);
 }
 
@@ -151,7 +155,7 @@ TEST(Ceac, ReferenceIsAFirstOrderLowPassExactForHeldInput) {
   Parameters p{0.0, 0.1, 3.0};
   TrunkController c(p);
   c.update(0.0, 0.0);
-  c.update(10.0, 0.0);  // the step arrives; held from here on
+  c.update(10.0, 0.0);     // the step arrives; held from here on
   const double dt = 0.37;  // variable, coarse dt: exactness does not depend on it
   c.update(10.0, dt);
   EXPECT_NEAR(c.phi_ref_deg(), 10.0 * (1 - std::exp(-dt / p.tau_s())), 1e-12);

@@ -64,7 +64,8 @@ TEST(ControlLoop, InvalidSampleStopsAtOnce) {
   ControlLoop loop(TrunkController{});
   double t = 0;
   lean(loop, t);
-  for (auto bad : {sample(9, 15.0, t + 0.01, false), sample(9, NAN, t + 0.01), sample(9, 15.0, INFINITY)}) {
+  for (auto bad :
+       {sample(9, 15.0, t + 0.01, false), sample(9, NAN, t + 0.01), sample(9, 15.0, INFINITY)}) {
     auto d = loop.step(bad);
     EXPECT_EQ(d.status, LoopStatus::kInvalidInput);
     EXPECT_EQ(d.command_deg_s, 0.0);
@@ -93,7 +94,7 @@ TEST(ControlLoop, CommandClampedToTheActuatorMaximum) {
   double t = 0;
   loop.step(sample(0, 0.0, t));
   auto d = loop.step(sample(1, 40.0, t += 0.01));
-  EXPECT_GT(d.law.omega_deg_s, 50.0);  // the law is not saturated ...
+  EXPECT_GT(d.law.omega_deg_s, 50.0);       // the law is not saturated ...
   EXPECT_DOUBLE_EQ(d.command_deg_s, 50.0);  // ... the command is
   d = loop.step(sample(2, -40.0, t += 0.01));
   EXPECT_DOUBLE_EQ(d.command_deg_s, -50.0);

@@ -79,13 +79,15 @@ TEST(ReplayCli, MalformedInputNamesFileLineAndColumn) {
   EXPECT_NE(r.output.find("phi_deg"), std::string::npos) << r.output;
 
   write_file(dir.file("back.csv"), "t,phi_deg\n0,0\n0.02,1\n0.01,1\n");
-  r = run(bin("ceac") + " replay --input " + dir.file("back.csv") + " --output " + dir.file("o.csv"));
+  r = run(bin("ceac") + " replay --input " + dir.file("back.csv") + " --output " +
+          dir.file("o.csv"));
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("back.csv:4:1"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("backwards"), std::string::npos) << r.output;
 
   write_file(dir.file("cols.csv"), "time,angle\n0,0\n");
-  r = run(bin("ceac") + " replay --input " + dir.file("cols.csv") + " --output " + dir.file("o.csv"));
+  r = run(bin("ceac") + " replay --input " + dir.file("cols.csv") + " --output " +
+          dir.file("o.csv"));
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("missing column 't'"), std::string::npos) << r.output;
 
@@ -95,7 +97,8 @@ TEST(ReplayCli, MalformedInputNamesFileLineAndColumn) {
   EXPECT_NE(r.output.find("q.csv:3:2"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("degenerate quaternion"), std::string::npos) << r.output;
 
-  r = run(bin("ceac") + " replay --input " + dir.file("missing.csv") + " --output " + dir.file("o.csv"));
+  r = run(bin("ceac") + " replay --input " + dir.file("missing.csv") + " --output " +
+          dir.file("o.csv"));
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("missing.csv"), std::string::npos) << r.output;
 }
@@ -103,8 +106,9 @@ TEST(ReplayCli, MalformedInputNamesFileLineAndColumn) {
 TEST(ReplayCli, InvalidParametersAreRefusedByName) {
   TempDir dir;
   write_file(dir.file("in.csv"), step_csv());
-  for (auto [flag, name] : {std::pair{"--zeta -1", "deadzone_deg"}, std::pair{"--fc 0", "cutoff_hz"},
-                            std::pair{"--gain -2", "gain_per_s"}, std::pair{"--fc nan", "cutoff_hz"}}) {
+  for (auto [flag, name] :
+       {std::pair{"--zeta -1", "deadzone_deg"}, std::pair{"--fc 0", "cutoff_hz"},
+        std::pair{"--gain -2", "gain_per_s"}, std::pair{"--fc nan", "cutoff_hz"}}) {
     auto r = run(bin("ceac") + " replay " + flag + " --input " + dir.file("in.csv") + " --output " +
                  dir.file("o.csv"));
     EXPECT_NE(r.exit_code, 0) << flag;

@@ -63,9 +63,11 @@ TEST(SimSource, ProfilesAndPosesGiveTheIntendedFlexion) {
   EXPECT_DOUBLE_EQ(sim_profile_deg(p, 10.0), 12.0);
   ceac::kinematics::TrunkAngleEstimator est;
   auto upright = pose_for_flexion(0.0);
-  est.calibrate(Eigen::Quaterniond(upright.q_wxyz[0], upright.q_wxyz[1], upright.q_wxyz[2], upright.q_wxyz[3]));
+  est.calibrate(Eigen::Quaterniond(upright.q_wxyz[0], upright.q_wxyz[1], upright.q_wxyz[2],
+                                   upright.q_wxyz[3]));
   auto bent = pose_for_flexion(23.0);
-  EXPECT_NEAR(*est.flexion_deg(Eigen::Quaterniond(bent.q_wxyz[0], bent.q_wxyz[1], bent.q_wxyz[2], bent.q_wxyz[3])),
+  EXPECT_NEAR(*est.flexion_deg(Eigen::Quaterniond(bent.q_wxyz[0], bent.q_wxyz[1], bent.q_wxyz[2],
+                                                  bent.q_wxyz[3])),
               23.0, 1e-9);
   p.kind = "spiral";
   EXPECT_THROW(make_sim_source(p), std::invalid_argument);

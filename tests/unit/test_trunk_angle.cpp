@@ -15,9 +15,7 @@ namespace {
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 // A tracker mounted at some arbitrary orientation on the back.
-Quaterniond mount() {
-  return Quaterniond(AngleAxisd(0.4, Vector3d(0.3, 0.8, -0.2).normalized()));
-}
+Quaterniond mount() { return Quaterniond(AngleAxisd(0.4, Vector3d(0.3, 0.8, -0.2).normalized())); }
 
 struct Body {
   Vector3d up{0, 1, 0}, forward{0, 0, -1};

@@ -33,7 +33,8 @@ TEST(Config, ReadsValuesWithDefaults) {
 
 TEST(Config, ErrorsNameTheKeyAndTheBadValue) {
   auto r = reader("controller:\n  zeta_deg: -1\n  fc_hz: fast\n  mode: wild\n");
-  std::string e = error_of([&] { r.get<double>("controller.zeta_deg", 2.0, ceac::util::non_negative()); });
+  std::string e =
+      error_of([&] { r.get<double>("controller.zeta_deg", 2.0, ceac::util::non_negative()); });
   EXPECT_NE(e.find("test.yaml"), std::string::npos) << e;
   EXPECT_NE(e.find("controller.zeta_deg"), std::string::npos) << e;
   EXPECT_NE(e.find("'-1'"), std::string::npos) << e;
