@@ -187,7 +187,7 @@ class Runner {
   /// only delays the start by 3 s, with a warning. Returns 0, or 130 on Ctrl-C.
   template <typename TimePoint>
   int wait_for_recorders(TimePoint deadline) {
-    const int domain = commands_.native()->get_topic()->get_participant()->get_domain_id();
+    const int domain = participant_.domain_id();
     if (args_.require_logger)
       std::fprintf(stderr, "ceac session: waiting for ceac-logger on DDS domain %d ...\n", domain);
     constexpr auto kSettled = std::chrono::milliseconds(250);
@@ -230,15 +230,14 @@ class Runner {
   int run() {
     const auto deadline = Clock::now() + std::chrono::duration<double>(args_.connect_timeout_s);
     std::fprintf(stderr, "ceac session: waiting for ceac-task on DDS domain %d ...\n",
-                 commands_.native()->get_topic()->get_participant()->get_domain_id());
+                 participant_.domain_id());
     while (!(commands_.matched() > 0 && states_in_.matched() > 0)) {
       if (util::stop_requested()) return 130;
       if (Clock::now() > deadline)
-        throw std::runtime_error(
-            "no ceac-task found on DDS domain " +
-            std::to_string(commands_.native()->get_topic()->get_participant()->get_domain_id()) +
-            " within " + std::to_string(static_cast<int>(args_.connect_timeout_s)) +
-            " s (start it first: ceac-task --headless ...)");
+        throw std::runtime_error("no ceac-task found on DDS domain " +
+                                 std::to_string(participant_.domain_id()) + " within " +
+                                 std::to_string(static_cast<int>(args_.connect_timeout_s)) +
+                                 " s (start it first: ceac-task --headless ...)");
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
     if (args_.sim) {
@@ -248,10 +247,9 @@ class Runner {
       while (!sim_seen_) {
         if (util::stop_requested()) return 130;
         if (Clock::now() > deadline)
-          throw std::runtime_error(
-              "--sim: no ceac-sim heartbeat on DDS domain " +
-              std::to_string(commands_.native()->get_topic()->get_participant()->get_domain_id()) +
-              " (start the simulated participant first)");
+          throw std::runtime_error("--sim: no ceac-sim heartbeat on DDS domain " +
+                                   std::to_string(participant_.domain_id()) +
+                                   " (start the simulated participant first)");
         std::this_thread::sleep_for(std::chrono::milliseconds(20));
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(300));

@@ -173,6 +173,13 @@ inline std::string square_protocol(const std::string& name, const std::string& d
          speeds + "\n  repetitions: " + std::to_string(repetitions) + "\n" + more;
 }
 
+/// ceac-task's config for these tests: paths and layouts from `dir`, a small headless display, no
+/// video; `more` (YAML lines, e.g. a reaching section) is inserted before the display.
+inline std::string task_yaml(const std::string& dir, const std::string& more = "") {
+  return "paths_dir: " + dir + "\nlayouts_dir: " + dir + "\n" + more +
+         "display:\n  width_px: 320\n  height_px: 240\n  px_per_m: 500\noutput:\n  video: false\n";
+}
+
 /// A 10 cm closed square, drawn from the middle of its near side (task frame, m).
 inline const char* kSquarePathCsv =
     "x,y\n0,-0.05\n0.05,-0.05\n0.05,0.05\n-0.05,0.05\n-0.05,-0.05\n0,-0.05\n";

@@ -31,10 +31,7 @@ TEST(SessionKeys, OperatorStartsAbortsRedoesSkipsAndQuits) {
   ceac::test::write_file(
       dir.file("keys.yaml"),
       ceac::test::square_protocol("keys", root, "[FAST]", 3, "trial_timeout_s: 60\n"));
-  ceac::test::write_file(dir.file("task.yaml"),
-                         "paths_dir: " + root +
-                             "\ndisplay:\n  width_px: 320\n  height_px: 240\n  px_per_m: 500\n"
-                             "output:\n  video: false\n");
+  ceac::test::write_file(dir.file("task.yaml"), ceac::test::task_yaml(root));
 
   const int domain = ceac::test::test_domain(71);
   ceac::test::SessionRig rig(dir, domain, "test-session-keys");

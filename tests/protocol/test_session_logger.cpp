@@ -26,10 +26,7 @@ struct SessionFiles {
     ceac::test::write_file(
         dir.file("one.yaml"),
         ceac::test::square_protocol("one", root, "[FAST]", 1, "trial_timeout_s: 30\n"));
-    ceac::test::write_file(dir.file("task.yaml"),
-                           "paths_dir: " + root + "\nlayouts_dir: " + root +
-                               "\ndisplay:\n  width_px: 320\n  height_px: 240\n  px_per_m: 500\n"
-                               "output:\n  video: false\n");
+    ceac::test::write_file(dir.file("task.yaml"), ceac::test::task_yaml(root));
   }
   std::vector<std::string> session_args(const std::string& sessions, int domain,
                                         const std::string& timeout_s) const {
@@ -110,10 +107,10 @@ TEST(SessionLogger, RequireLoggerWaitsForTheLoggerWhichThenRecordsTheFirstComman
   // The session's command writer in the store: sequence numbers 1..N, no gap.
   rec::StoreReader store(session_dir + "/recording.db");
   std::map<std::string, std::vector<int64_t>> seqs;  // writer -> seq
-  size_t session_starts = 0;
+  size_t session_events = 0;
   store.for_each({}, [&](const rec::TopicRow& t, const rec::Record& r) {
     if (t.name == ceac::dds::TaskCommandTopic::name) seqs[r.writer_guid].push_back(r.seq);
-    if (t.name == ceac::dds::SessionEventTopic::name) ++session_starts;
+    if (t.name == ceac::dds::SessionEventTopic::name) ++session_events;
     return true;
   });
   ASSERT_EQ(seqs.size(), 1u) << "one writer of task commands: the session";
@@ -122,5 +119,5 @@ TEST(SessionLogger, RequireLoggerWaitsForTheLoggerWhichThenRecordsTheFirstComman
   EXPECT_EQ(s.front(), 1) << "the session's first command is missing from the recording";
   EXPECT_EQ(s.back(), static_cast<int64_t>(s.size())) << "a gap";
   EXPECT_GE(s.size(), 4u);  // load + start for each of the two trials, at least
-  EXPECT_GT(session_starts, 0u);
+  EXPECT_GT(session_events, 0u);
 }

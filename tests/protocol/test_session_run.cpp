@@ -22,9 +22,7 @@ TEST(SessionRun, RunsEveryTrialAndResumesAfterInterrupts) {
                                                      "reaching:\n  recorded: {layout: three.csv, "
                                                      "rounds: 1}\ntrial_timeout_s: 30\n"));
   ceac::test::write_file(dir.file("task.yaml"),
-                         "paths_dir: " + root + "\nlayouts_dir: " + root +
-                             "\nreaching:\n  dwell_s: 0.2\ndisplay:\n  width_px: 320\n"
-                             "  height_px: 240\n  px_per_m: 500\noutput:\n  video: false\n");
+                         ceac::test::task_yaml(root, "reaching:\n  dwell_s: 0.2\n"));
 
   const int domain = ceac::test::test_domain(70);
   ceac::test::SessionRig rig(dir, domain, "test-session");
