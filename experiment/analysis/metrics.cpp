@@ -202,7 +202,9 @@ double drawing_completion_time_s(const Trial& trial, const Path& path, const Ana
       break;
     }
   if (start == n) return kNaN;
-  // Final return: after the last pen-down sample away from the start, the first still sample.
+  // Final return: after the last pen-down sample away from the start, the first still pen-down
+  // sample (a pen slowing in the air above the line has not returned to it; the task server's
+  // detector also ends only on the surface).
   size_t last_away = n;
   for (size_t i = n; i-- > start;)
     if (trial.z_m[i] <= cfg.pen_down_max_m &&
@@ -211,11 +213,24 @@ double drawing_completion_time_s(const Trial& trial, const Path& path, const Ana
       break;
     }
   if (last_away == n || last_away + 1 >= n) return kNaN;
+  // Immobility, as the task server's detector reads it: from a slow sample on, the pen stays down
+  // within still_radius_m of it for still_s, or until the recording stops (a task server stops
+  // it once the pen is still). The end is its first sample. Positions, not speeds, after the
+  // first sample: the filtered speed of a pen at rest is noise.
   const auto speed = tangential_speed(trial);
-  for (size_t i = last_away + 1; i < n; ++i)
-    if (speed[i] < cfg.still_speed_m_s &&
-        std::hypot(trial.x_m[i] - sx, trial.y_m[i] - sy) <= cfg.return_radius_m)
-      return trial.t_s[i] - trial.t_s[start];
+  auto in_zone = [&](size_t i) {
+    return trial.z_m[i] <= cfg.pen_down_max_m &&
+           std::hypot(trial.x_m[i] - sx, trial.y_m[i] - sy) <= cfg.return_radius_m;
+  };
+  size_t run = n;
+  for (size_t i = last_away + 1; i < n; ++i) {
+    if (run != n && (!in_zone(i) || std::hypot(trial.x_m[i] - trial.x_m[run],
+                                               trial.y_m[i] - trial.y_m[run]) > cfg.still_radius_m))
+      run = n;
+    if (run == n && in_zone(i) && speed[i] < cfg.still_speed_m_s) run = i;
+    if (run != n && (trial.t_s[i] - trial.t_s[run] >= cfg.still_s - 1e-9 || i + 1 == n))
+      return trial.t_s[run] - trial.t_s[start];
+  }
   return kNaN;
 }
 

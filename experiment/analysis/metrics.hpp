@@ -21,7 +21,9 @@ struct AnalysisConfig {
   double resample_step_m = 0.0005;     ///< drawn curve resampled every 0.5 mm of arc length
   double start_line_margin_m = 0.001;  ///< "beyond the start line": past it by this much
   double return_radius_m = 0.01;       ///< "return at that line": within the 1 cm tolerance
-  double still_speed_m_s = 0.02;       ///< "immobility": tangential speed below this
+  double still_speed_m_s = 0.02;       ///< "immobility": tangential speed below this ...
+  double still_s = 0.5;                ///< ... pen down, for this long (or to the recording's end)
+  double still_radius_m = 0.003;       ///< ... and within this of where the immobility began
   double hold_s = 2.0;                 ///< reaching: hold at the end of every phase, excluded
   double active_velocity_deg_s = 1.0;  ///< SJVI: a joint is active at |velocity| >= this
   int first_phase_target = 2;          ///< reaching phases: targets first_phase_target..last

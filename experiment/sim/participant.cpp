@@ -329,9 +329,12 @@ JointVector SimulatedParticipant::prosthesis_command(
     engage = std::max(engage, k > 0 ? belief_.deadzone_deg / k : 1e9);
   }
   if (!engaged_ && std::fabs(intended_deg_s) > engage && std::fabs(intent_deg_s_) > engage &&
-      can_drive)
+      can_drive && !path_finished_)
     engaged_ = true;
   if (engaged_ && std::fabs(intent_deg_s_) < 0.5 * engage) engaged_ = false;
+  // Back at the end of the path, the pen there, the user catches the elbow and holds: bringing
+  // the elbow on to where the plan has it would lift the pen off the line.
+  if (path_finished_) engaged_ = false;
   const double request =
       engaged_ ? std::clamp(intent_deg_s_, -u.max_elbow_request_deg_s, u.max_elbow_request_deg_s)
                : 0.0;
@@ -429,6 +432,8 @@ StepOutput SimulatedParticipant::step(double dt, const ElbowFeedback& elbow, con
   const Eigen::Vector3d pen_est = body_.pen(q_est) - task_origin_;
 
   const Reference ref = reference(dt, pen_est, cue);
+  path_finished_ =
+      spec_.kind == TaskKind::kDrawing && ref.done && pen_lag_m_ < config_.user.lag_tolerance_m;
   // Drawing: the user presses the pen slightly into the surface (skin and straps give way), so
   // that small errors do not lift it.
   const Eigen::Vector3d aim =

@@ -239,7 +239,8 @@ class SimulatedParticipant {
   bool engaged_ = false;
   double lean_correction_deg_ = 0.0;
   double last_request_deg_s_ = 0.0;
-  double pen_lag_m_ = 0.0;  // how far the perceived pen is behind the reference point (m)
+  double pen_lag_m_ = 0.0;      // how far the perceived pen is behind the reference point (m)
+  bool path_finished_ = false;  // drawing: the reference and the pen are at the end of the path
 };
 
 }  // namespace ceac::sim

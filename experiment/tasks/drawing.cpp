@@ -45,15 +45,22 @@ DrawingEvent DrawingTrialDetector::update(int64_t t_ns, const Eigen::Vector2d& p
           progress_m_ = std::max(progress_m_, proj.arc_m);
         }
       }
-      // Immobility: a window anchored at the first sample of the current still period.
+      // Immobility: a window anchored at the first sample of the current still period, pen
+      // down. A pen held in the air above the line has not returned to it (and the analysis,
+      // which reads immobility on the surface, could not time such an end).
+      // The whole still period is spent inside the end zone, as the analysis reads it.
+      const bool at_end = (pen - path_.points.back()).norm() <= config_.end_radius_m;
+      if (!pen_is_down || !at_end) {
+        have_anchor_ = false;
+        return DrawingEvent::kNone;
+      }
       if (!have_anchor_ || (pen - anchor_).norm() > config_.immobile_radius_m) {
         have_anchor_ = true;
         anchor_ = pen;
         anchor_ns_ = t_ns;
       }
-      const bool at_end = (pen - path_.points.back()).norm() <= config_.end_radius_m;
       const bool still = (t_ns - anchor_ns_) * 1e-9 >= config_.immobile_s;
-      if (at_end && still && coverage() >= config_.min_coverage) {
+      if (still && coverage() >= config_.min_coverage) {
         phase_ = DrawingPhase::kFinished;
         end_ns_ = anchor_ns_;
         return DrawingEvent::kFinished;

@@ -3,7 +3,7 @@
 // displacement beyond the start line to the final return and immobility at that line").
 //
 //   kWaiting --(pen down, near the start, > start_threshold_m beyond the line)--> kRunning
-//   kRunning --(path covered, pen back within end_radius_m of the end point, still for
+//   kRunning --(path covered, pen down within end_radius_m of the end point, still for
 //               immobile_s)--> kFinished
 #include <cstdint>
 #include <vector>
@@ -22,7 +22,7 @@ struct DrawingDetectorConfig {
   /// as the analysis's return_radius_m, so that a trial the server ends is one the analysis can
   /// time.
   double end_radius_m = 0.01;
-  /// Immobility: the pen stays within this radius (m) for immobile_s.
+  /// Immobility: the pen stays down, within this radius (m), for immobile_s.
   double immobile_radius_m = 0.003;
   double immobile_s = 0.5;  ///< how long the pen must stay still at the line (s)
   /// Fraction of the path (in arc-length bins) the pen must have passed near before a return

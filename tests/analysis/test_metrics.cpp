@@ -113,6 +113,22 @@ TEST(DrawingCompletion, FromCrossingTheStartLineToStillAtTheStart) {
   Trial never;
   for (int i = 0; i < 50; ++i) add(never, i * 0.01, -0.01, 0, 0);
   EXPECT_TRUE(std::isnan(drawing_completion_time_s(never, path)));
+  // Held still 1 cm above the start for a second, then put down at t = 12: the end is the
+  // put-down, not the moment the pen stopped in the air.
+  Trial hover = t;
+  for (size_t i = 0; i < hover.size(); ++i)
+    if (hover.t_s[i] > 11.0 && hover.t_s[i] < 12.0) hover.z_m[i] = 0.01;
+  EXPECT_NEAR(drawing_completion_time_s(hover, path), 11.0 - 0.02, 0.03);
+  // A 0.3 s stop at the start followed by a 1 s wobble on the surface is not yet the end.
+  Trial wobble = t;
+  for (size_t i = 0; i < wobble.size(); ++i)
+    if (wobble.t_s[i] > 11.3 && wobble.t_s[i] < 12.3)
+      wobble.x_m[i] = 0.004 * std::sin(2 * M_PI * 2 * (wobble.t_s[i] - 11.3));
+  EXPECT_NEAR(drawing_completion_time_s(wobble, path), 12.3 - 1.02, 0.05);
+  // A recording that stops 0.2 s into the immobility is timed from its start.
+  Trial cut;
+  for (size_t i = 0; i < 1121; ++i) add(cut, t.t_s[i], t.x_m[i], t.y_m[i], t.z_m[i]);
+  EXPECT_NEAR(drawing_completion_time_s(cut, path), 10.0, 0.03);
 }
 
 namespace {

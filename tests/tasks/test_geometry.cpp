@@ -182,6 +182,31 @@ TEST(DrawingDetector, TheReturnCountsOnlyInsideTheOneCentimetreZone) {
   }
 }
 
+TEST(DrawingDetector, APenHeldAboveTheEndDoesNotEndTheTrial) {
+  // Seen in a simulated CEAC trial: the pen back over the start but lifted, the E-TWO still
+  // flexing. Still in the screen's plane is not still on the screen.
+  const Path p = square_path();
+  DrawingTrialDetector d(p);
+  DrawRun run;
+  for (double s = 0; s <= p.length_m(); s += 0.10 / 60.0) run.feed(d, point_at(p, s));
+  for (int i = 0; i < 120; ++i) run.feed(d, p.points.back(), /*down=*/false);  // 2 s in the air
+  EXPECT_EQ(d.phase(), DrawingPhase::kRunning);
+  const int64_t down = run.t + kFrame;
+  for (int i = 0; i < 40; ++i) run.feed(d, p.points.back());  // put down: 0.67 s still
+  ASSERT_EQ(d.phase(), DrawingPhase::kFinished);
+  EXPECT_EQ(d.end_ns(), down);
+  // A lift during the still period starts it again.
+  DrawingTrialDetector e(p);
+  DrawRun again;
+  for (double s = 0; s <= p.length_m(); s += 0.10 / 60.0) again.feed(e, point_at(p, s));
+  for (int i = 0; i < 20; ++i) again.feed(e, p.points.back());
+  again.feed(e, p.points.back(), /*down=*/false);
+  for (int i = 0; i < 25; ++i) again.feed(e, p.points.back());  // 0.42 s since the lift
+  EXPECT_EQ(e.phase(), DrawingPhase::kRunning);
+  for (int i = 0; i < 10; ++i) again.feed(e, p.points.back());
+  EXPECT_EQ(e.phase(), DrawingPhase::kFinished);
+}
+
 TEST(Geometry, ProjectWithinKeepsToThePartOfAPathThatRunsOverItself) {
   Path p;
   p.points = {{0.0, 0.0}, {0.0, 0.20}, {0.0, 0.0}};
