@@ -202,9 +202,8 @@ double drawing_completion_time_s(const Trial& trial, const Path& path, const Ana
       break;
     }
   if (start == n) return kNaN;
-  // Final return: after the last pen-down sample away from the start, the first still pen-down
-  // sample (a pen slowing in the air above the line has not returned to it; the task server's
-  // detector also ends only on the surface).
+  // Final return: after the last pen-down sample away from the start, the first immobility on
+  // the surface at the start (a pen slowing in the air above the line has not returned to it).
   size_t last_away = n;
   for (size_t i = n; i-- > start;)
     if (trial.z_m[i] <= cfg.pen_down_max_m &&
