@@ -184,6 +184,21 @@ inline std::string task_yaml(const std::string& dir, const std::string& more = "
 inline const char* kSquarePathCsv =
     "x,y\n0,-0.05\n0.05,-0.05\n0.05,0.05\n-0.05,0.05\n-0.05,-0.05\n0,-0.05\n";
 
+/// The files of a session test in `dir`: square.csv, the protocol `<name>.yaml`
+/// (square_protocol) and ceac-task's task.yaml (task_yaml with `task_more`). Returns the
+/// protocol's path.
+inline std::string write_square_session(const TempDir& dir, const std::string& name,
+                                        const std::string& speeds, int repetitions,
+                                        const std::string& protocol_more,
+                                        const std::string& task_more = "") {
+  const std::string root = dir.path().string();
+  write_file(dir.file("square.csv"), kSquarePathCsv);
+  write_file(dir.file(name + ".yaml"),
+             square_protocol(name, root, speeds, repetitions, protocol_more));
+  write_file(dir.file("task.yaml"), task_yaml(root, task_more));
+  return dir.file(name + ".yaml");
+}
+
 /// What `ceac session` talks to in these tests: the real `ceac-task --headless` (configured by
 /// dir/task.yaml) and, in this process, the fake participant and the event recorder.
 class SessionRig {

@@ -26,12 +26,7 @@ std::vector<std::string> kinds_of(const std::vector<ceac::test::Event>& events,
 
 TEST(SessionKeys, OperatorStartsAbortsRedoesSkipsAndQuits) {
   ceac::test::TempDir dir;
-  const auto root = dir.path().string();
-  ceac::test::write_file(dir.file("square.csv"), ceac::test::kSquarePathCsv);
-  ceac::test::write_file(
-      dir.file("keys.yaml"),
-      ceac::test::square_protocol("keys", root, "[FAST]", 3, "trial_timeout_s: 60\n"));
-  ceac::test::write_file(dir.file("task.yaml"), ceac::test::task_yaml(root));
+  ceac::test::write_square_session(dir, "keys", "[FAST]", 3, "trial_timeout_s: 60\n");
 
   const int domain = ceac::test::test_domain(71);
   ceac::test::SessionRig rig(dir, domain, "test-session-keys");

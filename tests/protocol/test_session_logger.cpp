@@ -21,12 +21,7 @@ namespace {
 struct SessionFiles {
   ceac::test::TempDir dir;
   SessionFiles() {
-    const auto root = dir.path().string();
-    ceac::test::write_file(dir.file("square.csv"), ceac::test::kSquarePathCsv);
-    ceac::test::write_file(
-        dir.file("one.yaml"),
-        ceac::test::square_protocol("one", root, "[FAST]", 1, "trial_timeout_s: 30\n"));
-    ceac::test::write_file(dir.file("task.yaml"), ceac::test::task_yaml(root));
+    ceac::test::write_square_session(dir, "one", "[FAST]", 1, "trial_timeout_s: 30\n");
   }
   std::vector<std::string> session_args(const std::string& sessions, int domain,
                                         const std::string& timeout_s) const {

@@ -13,16 +13,12 @@ using nlohmann::json;
 
 TEST(SessionRun, RunsEveryTrialAndResumesAfterInterrupts) {
   ceac::test::TempDir dir;
-  const auto root = dir.path().string();
-  ceac::test::write_file(dir.file("square.csv"), ceac::test::kSquarePathCsv);
   ceac::test::write_file(dir.file("three.csv"),
                          "target,x,y,depth_m\n1,0.0,0.0,0.0\n2,0.1,0.0,0.05\n3,-0.1,0.05,0.0\n");
-  ceac::test::write_file(dir.file("tiny.yaml"),
-                         ceac::test::square_protocol("tiny", root, "[FAST, SLOW]", 2,
-                                                     "reaching:\n  recorded: {layout: three.csv, "
-                                                     "rounds: 1}\ntrial_timeout_s: 30\n"));
-  ceac::test::write_file(dir.file("task.yaml"),
-                         ceac::test::task_yaml(root, "reaching:\n  dwell_s: 0.2\n"));
+  ceac::test::write_square_session(
+      dir, "tiny", "[FAST, SLOW]", 2,
+      "reaching:\n  recorded: {layout: three.csv, rounds: 1}\ntrial_timeout_s: 30\n",
+      "reaching:\n  dwell_s: 0.2\n");
 
   const int domain = ceac::test::test_domain(70);
   ceac::test::SessionRig rig(dir, domain, "test-session");
