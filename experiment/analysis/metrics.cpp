@@ -204,10 +204,13 @@ double drawing_completion_time_s(const Trial& trial, const Path& path, const Ana
   if (start == n) return kNaN;
   // Final return: after the last pen-down sample away from the start, the first immobility on
   // the surface at the start (a pen slowing in the air above the line has not returned to it).
+  auto down = [&](size_t i) { return trial.z_m[i] <= cfg.pen_down_max_m; };
+  auto near_start = [&](size_t i) {
+    return std::hypot(trial.x_m[i] - sx, trial.y_m[i] - sy) <= cfg.return_radius_m;
+  };
   size_t last_away = n;
   for (size_t i = n; i-- > start;)
-    if (trial.z_m[i] <= cfg.pen_down_max_m &&
-        std::hypot(trial.x_m[i] - sx, trial.y_m[i] - sy) > cfg.return_radius_m) {
+    if (down(i) && !near_start(i)) {
       last_away = i;
       break;
     }
@@ -217,10 +220,7 @@ double drawing_completion_time_s(const Trial& trial, const Path& path, const Ana
   // it once the pen is still). The end is its first sample. Positions, not speeds, after the
   // first sample: the filtered speed of a pen at rest is noise.
   const auto speed = tangential_speed(trial);
-  auto in_zone = [&](size_t i) {
-    return trial.z_m[i] <= cfg.pen_down_max_m &&
-           std::hypot(trial.x_m[i] - sx, trial.y_m[i] - sy) <= cfg.return_radius_m;
-  };
+  auto in_zone = [&](size_t i) { return down(i) && near_start(i); };
   size_t run = n;
   for (size_t i = last_away + 1; i < n; ++i) {
     if (run != n && (!in_zone(i) || std::hypot(trial.x_m[i] - trial.x_m[run],

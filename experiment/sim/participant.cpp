@@ -329,7 +329,7 @@ JointVector SimulatedParticipant::prosthesis_command(
     engage = std::max(engage, k > 0 ? belief_.deadzone_deg / k : 1e9);
   }
   if (!engaged_ && std::fabs(intended_deg_s) > engage && std::fabs(intent_deg_s_) > engage &&
-      can_drive && !path_finished_)
+      can_drive)
     engaged_ = true;
   if (engaged_ && std::fabs(intent_deg_s_) < 0.5 * engage) engaged_ = false;
   // Back at the end of the path, the pen there, the user catches the elbow and holds: bringing

@@ -45,10 +45,9 @@ DrawingEvent DrawingTrialDetector::update(int64_t t_ns, const Eigen::Vector2d& p
           progress_m_ = std::max(progress_m_, proj.arc_m);
         }
       }
-      // Immobility: a window anchored at the first sample of the current still period, pen
-      // down. A pen held in the air above the line has not returned to it (and the analysis,
-      // which reads immobility on the surface, could not time such an end).
-      // The whole still period is spent inside the end zone, as the analysis reads it.
+      // Immobility: a window anchored at the first sample of the current still period, spent
+      // wholly pen down inside the end zone, as the analysis reads it. A pen held in the air
+      // above the line has not returned to it.
       const bool at_end = (pen - path_.points.back()).norm() <= config_.end_radius_m;
       if (!pen_is_down || !at_end) {
         have_anchor_ = false;
