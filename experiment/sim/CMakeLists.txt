@@ -1,6 +1,7 @@
 # The simulated participant (digital twin): body model, user controller, offline trial runner.
-# Pure: Eigen, the control core, the simulated E-TWO and the task logic; no DDS.
+# Pure: Eigen, the control core, the simulated E-TWO, the task logic and the analysis (the trial
+# summary's precision is the analysis'); no DDS.
 add_library(ceac_sim STATIC body.cpp participant.cpp offline.cpp live.cpp)
 target_include_directories(ceac_sim PUBLIC ${CMAKE_SOURCE_DIR}/experiment)
-target_link_libraries(ceac_sim PUBLIC ceac_control ceac_kinematics ceac_hw_elbow ceac_tasks ceac_util
+target_link_libraries(ceac_sim PUBLIC ceac_analysis ceac_control ceac_kinematics ceac_hw_elbow ceac_tasks ceac_util
                                       Eigen3::Eigen)

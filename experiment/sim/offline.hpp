@@ -69,8 +69,9 @@ struct TrialResult {
                                    ///< drawing: first displacement beyond the start line to the
                                    ///< final return and immobility at it; reaching: first cue
                                    ///< to the stable contact with the last target
-  double precision_mm = 0.0;       ///< drawing: mean distance of pen-down samples to the path
-  double max_error_mm = 0.0;       ///< drawing: worst pen-down distance to the path
+  double precision_mm = 0.0;       ///< drawing: the analysis' precision of this trial (filtered,
+                                   ///< pen-down stretches per arc length; = `ceac analyze`)
+  double max_error_mm = 0.0;       ///< drawing: worst raw pen-down sample's distance to the path
   double pen_down_fraction = 0.0;  ///< drawing: share of samples with the pen down
   int targets_acquired = 0;        ///< reaching
   double elbow_active_fraction = 0.0;

@@ -253,9 +253,9 @@ TEST(Offline, TheAnalysisTimesASimulatedTrialAsTheTaskServerDid) {
         // The server reads raw motion-capture frames, the analysis the filtered trajectory: a
         // pen that parks at the edge of the 1 cm zone or of the 3 mm window ends a few frames
         // apart (seeds 1-4, both paths, three speeds: within 0.5 s but for one trial at 1.2 s).
-        // Precision: per sample in the runner, per arc length in the analysis.
+        // The precision is the analysis' own, on the same rows (only the file's rounding differs).
         EXPECT_NEAR(m.completion_time_s, r.completion_time_s, 0.5);
-        EXPECT_NEAR(m.precision_mm, r.precision_mm, 0.35 * r.precision_mm + 0.1);
+        EXPECT_NEAR(m.precision_mm, r.precision_mm, 0.01);
       }
     }
   }
