@@ -4,7 +4,7 @@
 #   build/bin/ceac launch deploy/sim_study.yaml --domain 90 &
 #   build/bin/ceac session --protocol deploy/protocols/demo.yaml --participant demo01 \
 #       --stature 1.80 --sim --sessions runs/demo/sessions --domain 90
-# DDS: the built-in loopback set-up (shared memory + UDP on 127.0.0.1 only), no profile file:
+# DDS: the built-in loopback set-up (UDPv4 on 127.0.0.1 only, docs/deployment.md), no profile file:
 # deploy/profiles/sim.xml names data_reader profiles after the topics (KEEP_LAST 1), which would
 # override the logger's KEEP_ALL readers. Relative paths are relative to the repository root
 # (run from there, as `make demo` does).

@@ -5,10 +5,11 @@
 //   ceac simulate block    --arm A [--path-large P] [--path-small P] [--layout L] --output DIR
 // Each trial is written as DIR/<name>.csv in the analysis trial format; a JSON summary is printed.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
-#include <sstream>
+#include <nlohmann/json.hpp>
 
 #include "commands.hpp"
 #include "sim/offline.hpp"
@@ -65,50 +66,69 @@ std::string out_file(const SimArgs& a, const std::string& name) {
   return (std::filesystem::path(a.output) / (name + ".csv")).string();
 }
 
-std::string trial_json(const std::string& name, const sim::TrialResult& r,
-                       const std::string& file) {
-  char buf[512];
-  std::snprintf(buf, sizeof buf,
-                "{\"trial\": \"%s\", \"completed\": %s, \"completion_time_s\": %.3f, "
-                "\"duration_s\": %.3f, \"precision_mm\": %.3f, \"max_error_mm\": %.3f, "
-                "\"pen_down_fraction\": %.3f, \"targets_acquired\": %d, "
-                "\"elbow_active_fraction\": %.3f, \"file\": \"%s\"}",
-                name.c_str(), r.completed ? "true" : "false", r.completion_time_s, r.duration_s,
-                r.precision_mm, r.max_error_mm, r.pen_down_fraction, r.targets_acquired,
-                r.elbow_active_fraction, file.c_str());
-  return buf;
+using Json = nlohmann::ordered_json;
+
+// Summaries print figures to the resolution that means something (e.g. 0.001 mm, 1 ms).
+double rounded(double v, int decimals) {
+  const double k = std::pow(10.0, decimals);
+  return std::round(v * k) / k;
+}
+
+// The trial summary. A figure that does not apply to the task, or a completion time of a trial
+// that did not complete, is null (not 0, which would read as a value).
+Json trial_json(const std::string& name, const sim::TrialResult& r, bool drawing,
+                const std::string& file) {
+  Json j;
+  j["trial"] = name;
+  j["completed"] = r.completed;
+  const Json null;
+  j["completion_time_s"] = r.completed ? Json(rounded(r.completion_time_s, 3)) : null;
+  j["duration_s"] = rounded(r.duration_s, 3);
+  j["precision_mm"] = drawing ? Json(rounded(r.precision_mm, 3)) : null;
+  j["max_error_mm"] = drawing ? Json(rounded(r.max_error_mm, 3)) : null;
+  j["pen_down_fraction"] = drawing ? Json(rounded(r.pen_down_fraction, 3)) : null;
+  j["targets_acquired"] = drawing ? null : Json(r.targets_acquired);
+  j["elbow_active_fraction"] = rounded(r.elbow_active_fraction, 3);
+  j["file"] = file;
+  return j;
 }
 
 int run_line(const SimArgs& a) {
   std::vector<std::string> arms = {"natural", "ccc", "ceac"};
   if (a.arm != "all") arms = {a.arm};
-  std::ostringstream json;
-  json << "{\"task\": \"line\", \"length_m\": 0.20, \"b_prime_m\": 0.30, \"speed_cm_s\": "
-       << a.speed_cm_s << ", \"seed\": " << a.seed << ", \"arms\": [";
+  // All three first, so that bad input is refused before anything is printed.
+  std::vector<sim::LineMetrics> metrics;
+  for (const std::string& name : arms) {
+    const sim::ArmSetup arm = arm_of(name);
+    metrics.push_back(sim::line_demo(config_of(a, arm), arm, a.speed_cm_s / 100.0));
+  }
+  Json summary{{"task", "line"},    {"length_m", 0.20},
+               {"b_prime_m", 0.30}, {"speed_cm_s", a.speed_cm_s},
+               {"seed", a.seed},    {"arms", Json::array()}};
   std::printf("%-8s %22s %20s %16s %9s %11s %14s\n", "arm", "trunk_min_rel_start", "trunk_at_B_rel",
               "overshoot_B_mm", "reach_m", "reached_B'", "elbow_active");
   for (size_t i = 0; i < arms.size(); ++i) {
-    const sim::ArmSetup arm = arm_of(arms[i]);
-    const sim::LineMetrics m = sim::line_demo(config_of(a, arm), arm, a.speed_cm_s / 100.0);
+    const sim::LineMetrics& m = metrics[i];
     const std::string f1 = out_file(a, "line_" + arms[i]), f2 = out_file(a, "line_ext_" + arms[i]);
     sim::write_trial_csv(f1, m.line);
     sim::write_trial_csv(f2, m.extended);
     std::printf("%-8s %20.2f deg %16.2f deg %16.1f %9.3f %11s %14.2f\n", arms[i].c_str(),
                 m.trunk_min_rel_start_deg, m.trunk_at_b_rel_start_deg, 1000 * m.overshoot_at_b_m,
                 m.reach_m, m.reached_b_prime ? "yes" : "no", m.elbow_active_fraction);
-    char buf[512];
-    std::snprintf(buf, sizeof buf,
-                  "{\"arm\": \"%s\", \"trunk_min_rel_start_deg\": %.3f, "
-                  "\"trunk_at_b_rel_start_deg\": %.3f, \"overshoot_at_b_m\": %.4f, "
-                  "\"reach_m\": %.4f, \"reached_b_prime\": %s, \"elbow_active_fraction\": %.3f, "
-                  "\"max_pen_lift_mm\": %.2f, \"line_file\": \"%s\", \"extended_file\": \"%s\"}",
-                  arms[i].c_str(), m.trunk_min_rel_start_deg, m.trunk_at_b_rel_start_deg,
-                  m.overshoot_at_b_m, m.reach_m, m.reached_b_prime ? "true" : "false",
-                  m.elbow_active_fraction, m.max_pen_lift_mm, f1.c_str(), f2.c_str());
-    json << (i ? ", " : "") << buf;
+    Json arm;
+    arm["arm"] = arms[i];
+    arm["trunk_min_rel_start_deg"] = rounded(m.trunk_min_rel_start_deg, 3);
+    arm["trunk_at_b_rel_start_deg"] = rounded(m.trunk_at_b_rel_start_deg, 3);
+    arm["overshoot_at_b_m"] = rounded(m.overshoot_at_b_m, 4);
+    arm["reach_m"] = rounded(m.reach_m, 4);
+    arm["reached_b_prime"] = m.reached_b_prime;
+    arm["elbow_active_fraction"] = rounded(m.elbow_active_fraction, 3);
+    arm["max_pen_lift_mm"] = rounded(m.max_pen_lift_mm, 2);
+    arm["line_file"] = f1;
+    arm["extended_file"] = f2;
+    summary["arms"].push_back(arm);
   }
-  json << "]}";
-  std::printf("%s\n", json.str().c_str());
+  std::printf("%s\n", summary.dump().c_str());
   return 0;
 }
 
@@ -136,9 +156,7 @@ int run_block(const SimArgs& a) {
   const auto targets = load_layout(a.layout);
   const auto t0 = std::chrono::steady_clock::now();
   double simulated_s = 0;
-  std::ostringstream json;
-  json << "{\"task\": \"block\", \"arm\": \"" << a.arm << "\", \"seed\": " << a.seed
-       << ", \"trials\": [";
+  Json summary{{"task", "block"}, {"arm", a.arm}, {"seed", a.seed}, {"trials", Json::array()}};
   int n = 0;
   // The paper's fixed sequence: large path at the three speeds, then small; 4 repetitions each.
   for (int size = 0; size < 2; ++size)
@@ -153,7 +171,8 @@ int run_block(const SimArgs& a) {
                                  sim::to_string(speed) + "_" + std::to_string(rep);
         const std::string f = out_file(a, name);
         sim::write_trial_csv(f, r);
-        json << (n++ ? ", " : "") << trial_json(name, r, f);
+        summary["trials"].push_back(trial_json(name, r, true, f));
+        ++n;
       }
   for (int round = 1; round <= a.rounds; ++round) {
     sim::ParticipantConfig c = config_of(a, arm);
@@ -164,18 +183,22 @@ int run_block(const SimArgs& a) {
     const std::string name = "reaching_" + std::to_string(round);
     const std::string f = out_file(a, name);
     sim::write_trial_csv(f, r);
-    json << (n++ ? ", " : "") << trial_json(name, r, f);
+    summary["trials"].push_back(trial_json(name, r, false, f));
+    ++n;
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  json << "], \"simulated_s\": " << simulated_s << ", \"wall_s\": " << wall
-       << ", \"real_time_factor\": " << (wall > 0 ? simulated_s / wall : 0) << "}";
-  std::printf("%s\n", json.str().c_str());
+  summary["simulated_s"] = rounded(simulated_s, 3);
+  summary["wall_s"] = rounded(wall, 3);
+  summary["real_time_factor"] = rounded(wall > 0 ? simulated_s / wall : 0.0, 1);
+  std::printf("%s\n", summary.dump().c_str());
   return 0;
 }
 
 void common_options(CLI::App* cmd, SimArgs& a, bool arm_all) {
-  cmd->add_option("--arm", a.arm, arm_all ? "natural | ccc | ceac | all" : "natural | ccc | ceac")
-      ->capture_default_str();
+  CLI::Option* arm = cmd->add_option(
+      "--arm", a.arm,
+      arm_all ? "natural | ccc | ceac | all (default: all)" : "natural | ccc | ceac");
+  if (!arm_all) arm->capture_default_str();
   cmd->add_option("--seed", a.seed, "Random seed (same seed, same result)")->capture_default_str();
   cmd->add_option("--stature", a.stature_m, "Participant stature (m)")->capture_default_str();
   cmd->add_option("--output", a.output, "Output folder for the trial CSVs")->required();
@@ -191,7 +214,9 @@ void add_simulate_command(CLI::App& app, Run& run) {
   CLI::App* line =
       cmd->add_subcommand("line", "The 20 cm forward-and-back line: natural, CCC, CEAC");
   common_options(line, *a, true);
-  line->add_option("--speed-cm-s", a->speed_cm_s, "Instructed speed (cm/s)")->capture_default_str();
+  line->add_option("--speed-cm-s", a->speed_cm_s, "Instructed speed (cm/s)")
+      ->check(CLI::Range(0.1, 100.0))
+      ->capture_default_str();
   line->callback([a, line, &run] {
     if (line->count("--arm") == 0) a->arm = "all";  // the comparison is the point
     run = [a] { return run_line(*a); };
@@ -209,7 +234,7 @@ void add_simulate_command(CLI::App& app, Run& run) {
       const std::string name = "drawing_" + a->arm + "_" + sim::to_string(speed_of(a->speed));
       const std::string f = out_file(*a, name);
       sim::write_trial_csv(f, r);
-      std::printf("%s\n", trial_json(name, r, f).c_str());
+      std::printf("%s\n", trial_json(name, r, true, f).dump().c_str());
       return r.completed ? 0 : 3;
     };
   });
@@ -225,7 +250,7 @@ void add_simulate_command(CLI::App& app, Run& run) {
       const std::string name = "reaching_" + a->arm;
       const std::string f = out_file(*a, name);
       sim::write_trial_csv(f, r);
-      std::printf("%s\n", trial_json(name, r, f).c_str());
+      std::printf("%s\n", trial_json(name, r, false, f).dump().c_str());
       return r.completed ? 0 : 3;
     };
   });
@@ -236,7 +261,9 @@ void add_simulate_command(CLI::App& app, Run& run) {
   block->add_option("--path-large", a->path_large, "Large path CSV (default: experiment/paths)");
   block->add_option("--path-small", a->path_small, "Small path CSV (default: experiment/paths)");
   block->add_option("--layout", a->layout, "Reaching layout CSV (default: paper's)");
-  block->add_option("--rounds", a->rounds, "Reaching rounds")->capture_default_str();
+  block->add_option("--rounds", a->rounds, "Reaching rounds")
+      ->check(CLI::Range(0, 100))
+      ->capture_default_str();
   block->callback([a, &run] { run = [a] { return run_block(*a); }; });
 }
 

@@ -4,6 +4,7 @@
 // bad input is refused by name.
 #include <gtest/gtest.h>
 
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
 #include "sim/offline.hpp"
@@ -74,8 +75,12 @@ TEST(SimulateCli, BadInputIsRefusedByName) {
   const std::string ceac = test::bin("ceac") + " simulate ";
   const std::string out = " --output " + dir.file("out");
   const std::string small = test::source("experiment/paths/experimental_small.csv");
+  // Exit 1 for what the simulation refuses; CLI11's ValidationError code (105) for an option
+  // value outside its range, caught while parsing.
+  const int kRange = static_cast<int>(CLI::ExitCodes::ValidationError);
   const struct {
     std::string args, message;
+    int exit_code = 1;
   } cases[] = {
       {"line --arm elbow" + out, "--arm 'elbow' is not natural, ccc or ceac"},
       {"drawing --path " + small + " --speed QUICK" + out, "--speed 'QUICK'"},
@@ -83,10 +88,44 @@ TEST(SimulateCli, BadInputIsRefusedByName) {
       {"drawing --path " + dir.file("bad.csv") + out, "bad.csv:3:2: column 'y'"},
       {"reaching --layout " + dir.file("missing.csv") + out, "missing.csv"},
       {"drawing --path " + small + " --stature 2.5" + out, "stature_m = 2.5"},
+      {"line --stature 2.5" + out, "stature_m = 2.5"},
+      {"line --speed-cm-s 0" + out, "--speed-cm-s: Value 0 not in range", kRange},
+      {"line --speed-cm-s -1" + out, "--speed-cm-s: Value -1 not in range", kRange},
+      {"block --rounds -1" + out, "--rounds: Value -1 not in range", kRange},
   };
   for (const auto& c : cases) {
     const auto r = test::run(ceac + c.args);
-    EXPECT_EQ(r.exit_code, 1) << c.args << "\n" << r.output;
+    EXPECT_EQ(r.exit_code, c.exit_code) << c.args << "\n" << r.output;
     EXPECT_NE(r.output.find(c.message), std::string::npos) << c.args << "\n" << r.output;
+    // Refused before anything is printed: no half table of the line demonstration.
+    EXPECT_EQ(r.output.find("overshoot_B_mm"), std::string::npos) << c.args << "\n" << r.output;
+  }
+}
+
+// The summary says null for what does not apply to the task (a reaching round has no precision,
+// a drawing trial no targets) and for the completion time of a trial that did not complete.
+TEST(SimulateCli, FiguresThatDoNotApplyAreNull) {
+  test::TempDir dir;
+  const std::string ceac = test::bin("ceac") + " simulate ";
+  {
+    const auto r = test::run(ceac + "reaching --arm natural --output " + dir.file("reach"));
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const json j = last_json_line(r.output);
+    EXPECT_EQ(j["targets_acquired"], 9);
+    EXPECT_GT(j["completion_time_s"].get<double>(), 10.0);
+    for (const char* key : {"precision_mm", "max_error_mm", "pen_down_fraction"})
+      EXPECT_TRUE(j[key].is_null()) << key << ": " << j[key];
+  }
+  {
+    // A path running 1.5 m away from the participant: it cannot be drawn.
+    test::write_file(dir.file("far.csv"), "x,y\n0,0\n0,1.5\n");
+    const auto r = test::run(ceac + "drawing --arm natural --path " + dir.file("far.csv") +
+                             " --output " + dir.file("far"));
+    ASSERT_EQ(r.exit_code, 3) << r.output;
+    const json j = last_json_line(r.output);
+    EXPECT_FALSE(j["completed"].get<bool>());
+    EXPECT_TRUE(j["completion_time_s"].is_null()) << j["completion_time_s"];
+    EXPECT_TRUE(j["targets_acquired"].is_null()) << j["targets_acquired"];
+    EXPECT_TRUE(j["precision_mm"].is_number()) << j["precision_mm"];
   }
 }
