@@ -61,9 +61,12 @@ sim::ParticipantConfig config_of(const SimArgs& a, const sim::ArmSetup& arm) {
   return c;
 }
 
-std::string out_file(const SimArgs& a, const std::string& name) {
+// Writes the trial as DIR/<name>.csv in the trial format; returns the file's path.
+std::string save_trial(const SimArgs& a, const std::string& name, const sim::TrialResult& r) {
   std::filesystem::create_directories(a.output);
-  return (std::filesystem::path(a.output) / (name + ".csv")).string();
+  const std::string file = (std::filesystem::path(a.output) / (name + ".csv")).string();
+  sim::write_trial_csv(file, r);
+  return file;
 }
 
 using Json = nlohmann::ordered_json;
@@ -109,9 +112,8 @@ int run_line(const SimArgs& a) {
               "overshoot_B_mm", "reach_m", "reached_B'", "elbow_active");
   for (size_t i = 0; i < arms.size(); ++i) {
     const sim::LineMetrics& m = metrics[i];
-    const std::string f1 = out_file(a, "line_" + arms[i]), f2 = out_file(a, "line_ext_" + arms[i]);
-    sim::write_trial_csv(f1, m.line);
-    sim::write_trial_csv(f2, m.extended);
+    const std::string f1 = save_trial(a, "line_" + arms[i], m.line);
+    const std::string f2 = save_trial(a, "line_ext_" + arms[i], m.extended);
     std::printf("%-8s %20.2f deg %16.2f deg %16.1f %9.3f %11s %14.2f\n", arms[i].c_str(),
                 m.trunk_min_rel_start_deg, m.trunk_at_b_rel_start_deg, 1000 * m.overshoot_at_b_m,
                 m.reach_m, m.reached_b_prime ? "yes" : "no", m.elbow_active_fraction);
@@ -169,9 +171,7 @@ int run_block(const SimArgs& a) {
         simulated_s += r.duration_s;
         const std::string name = std::string("drawing_") + (size == 0 ? "large_" : "small_") +
                                  sim::to_string(speed) + "_" + std::to_string(rep);
-        const std::string f = out_file(a, name);
-        sim::write_trial_csv(f, r);
-        summary["trials"].push_back(trial_json(name, r, true, f));
+        summary["trials"].push_back(trial_json(name, r, true, save_trial(a, name, r)));
         ++n;
       }
   for (int round = 1; round <= a.rounds; ++round) {
@@ -181,9 +181,7 @@ int run_block(const SimArgs& a) {
     const auto r = sim::run_trial(p, sim::reaching_trial(targets));
     simulated_s += r.duration_s;
     const std::string name = "reaching_" + std::to_string(round);
-    const std::string f = out_file(a, name);
-    sim::write_trial_csv(f, r);
-    summary["trials"].push_back(trial_json(name, r, false, f));
+    summary["trials"].push_back(trial_json(name, r, false, save_trial(a, name, r)));
     ++n;
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -232,9 +230,7 @@ void add_simulate_command(CLI::App& app, Run& run) {
       sim::SimulatedParticipant p(config_of(*a, arm));
       const auto r = sim::run_trial(p, drawing_spec(load_path(a->path), speed_of(a->speed)));
       const std::string name = "drawing_" + a->arm + "_" + sim::to_string(speed_of(a->speed));
-      const std::string f = out_file(*a, name);
-      sim::write_trial_csv(f, r);
-      std::printf("%s\n", trial_json(name, r, true, f).dump().c_str());
+      std::printf("%s\n", trial_json(name, r, true, save_trial(*a, name, r)).dump().c_str());
       return r.completed ? 0 : 3;
     };
   });
@@ -248,9 +244,7 @@ void add_simulate_command(CLI::App& app, Run& run) {
       sim::SimulatedParticipant p(config_of(*a, arm));
       const auto r = sim::run_trial(p, sim::reaching_trial(load_layout(a->layout)));
       const std::string name = "reaching_" + a->arm;
-      const std::string f = out_file(*a, name);
-      sim::write_trial_csv(f, r);
-      std::printf("%s\n", trial_json(name, r, false, f).dump().c_str());
+      std::printf("%s\n", trial_json(name, r, false, save_trial(*a, name, r)).dump().c_str());
       return r.completed ? 0 : 3;
     };
   });
