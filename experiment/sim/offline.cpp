@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <optional>
 #include <random>
 #include <stdexcept>
 
@@ -34,6 +35,39 @@ ElbowFactory sim_elbow_factory(hw::EtwoModelParams model) {
 }
 
 namespace {
+// The precision as `ceac analyze` computes it from these rows (filtered, pen-down stretches per
+// arc length), so that the trial's summary and the analysis of its file agree. nullopt for a
+// trial too short to filter: the caller keeps its raw per-sample mean.
+std::optional<double> analysis_precision_mm(const std::vector<TrialRow>& rows,
+                                            const std::vector<Eigen::Vector2d>& path_points,
+                                            double pen_down_m) {
+  analysis::Trial trial;
+  trial.source = "simulated trial";
+  for (const TrialRow& row : rows) {
+    trial.t_s.push_back(row.t_s);
+    trial.x_m.push_back(row.pen_m.x());
+    trial.y_m.push_back(row.pen_m.y());
+    trial.z_m.push_back(row.pen_m.z());
+    trial.trunk_deg.push_back(row.trunk_deg);
+    trial.shoulder_deg.push_back(row.shoulder_deg);
+    trial.elbow_deg.push_back(row.elbow_deg);
+    trial.target.push_back(row.target);
+  }
+  analysis::Path path;
+  for (const Eigen::Vector2d& p : path_points) {
+    path.x_m.push_back(p.x());
+    path.y_m.push_back(p.y());
+  }
+  analysis::AnalysisConfig cfg;
+  cfg.pen_down_max_m = pen_down_m;
+  try {
+    const double precision_m = analysis::precision_m(analysis::filter_trial(trial, cfg), path, cfg);
+    if (std::isfinite(precision_m)) return 1000 * precision_m;
+  } catch (const std::invalid_argument&) {  // too few samples, or too low a rate, to filter
+  }
+  return std::nullopt;
+}
+
 // What the controller loop of the prosthesis does before every write (the service's limiter).
 double limit_command(double omega, const hw::ElbowReading& r, const hw::ElbowLimits& l) {
   omega = std::clamp(omega, -l.max_velocity_deg_s, l.max_velocity_deg_s);
@@ -190,37 +224,9 @@ TrialResult run_trial(SimulatedParticipant& participant, const TrialSpec& spec,
   if (elbow) elbow->deactivate();
   result.duration_s = result.rows.empty() ? 0.0 : result.rows.back().t_s;
   result.elbow_active_fraction = result.duration_s > 0 ? active_s / result.duration_s : 0.0;
-  if (pen_down > 0) result.precision_mm = 1000 * err_sum / static_cast<double>(pen_down);
-  if (spec.kind == TaskKind::kDrawing && pen_down > 0) {
-    // The precision as `ceac analyze` computes it from this very trial (filtered, per arc
-    // length): the summary and the analysis of the trial file then agree. The raw per-sample mean
-    // above stays only for a trial too short to filter.
-    analysis::Trial trial;
-    trial.source = "simulated trial";
-    for (const TrialRow& row : result.rows) {
-      trial.t_s.push_back(row.t_s);
-      trial.x_m.push_back(row.pen_m.x());
-      trial.y_m.push_back(row.pen_m.y());
-      trial.z_m.push_back(row.pen_m.z());
-      trial.trunk_deg.push_back(row.trunk_deg);
-      trial.shoulder_deg.push_back(row.shoulder_deg);
-      trial.elbow_deg.push_back(row.elbow_deg);
-      trial.target.push_back(row.target);
-    }
-    analysis::Path path;
-    for (const Eigen::Vector2d& p : spec.path) {
-      path.x_m.push_back(p.x());
-      path.y_m.push_back(p.y());
-    }
-    analysis::AnalysisConfig cfg;
-    cfg.pen_down_max_m = opt.pen_down_m;
-    try {
-      const double precision_m =
-          analysis::precision_m(analysis::filter_trial(trial, cfg), path, cfg);
-      if (std::isfinite(precision_m)) result.precision_mm = 1000 * precision_m;
-    } catch (const std::invalid_argument&) {
-    }
-  }
+  if (pen_down > 0)  // drawing only
+    result.precision_mm = analysis_precision_mm(result.rows, spec.path, opt.pen_down_m)
+                              .value_or(1000 * err_sum / static_cast<double>(pen_down));
   if (rows_drawing > 0) result.pen_down_fraction = double(pen_down) / double(rows_drawing);
   return result;
 }
