@@ -13,7 +13,7 @@ input:
   max_dt_s: 0.2               # a longer gap between samples is a dropout (re-seed)
 loop:
   period_s: 0.005             # the loop also runs on every sample
-  watchdog_s: 0.1             # loop stalled longer than this: motor stopped, FAULT (latched)
+  watchdog_s: 0.1             # loop stalled longer than this: motor stopped, FAULT until it runs again
 elbow:
   backend: sim                # sim | roboclaw | pwm
   sim:

@@ -32,6 +32,8 @@ class HealthReporter {
   void publish_now();
 
   uint64_t beats() const { return sequence_.load(); }
+  /// Heartbeat readers matched (e.g. a running `ceac monitor`).
+  int32_t matched() const { return writer_.matched(); }
 
  private:
   void run();

@@ -118,6 +118,7 @@ struct Monitor::Impl {
 Monitor::Monitor(Participant& participant) : impl_(std::make_unique<Impl>()) {
   impl_->watch<TrackerPoseTopic>(participant);
   impl_->watch<TrunkAngleTopic>(participant);
+  impl_->watch<TrackerCommandTopic>(participant);
   impl_->watch<ElbowCommandTopic>(participant);
   impl_->watch<ElbowStateTopic>(participant);
   impl_->watch<ControllerStateTopic>(participant);

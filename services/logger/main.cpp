@@ -180,26 +180,41 @@ int run(int argc, char** argv) {
                                "': " + ec.message());
     db_path = (std::filesystem::path(session_dir) / "recording.db").string();
   }
-  // An unwritable directory is a start-up error naming the path, before any DDS traffic.
-  const std::filesystem::path parent = std::filesystem::absolute(db_path).parent_path();
-  if (access(parent.c_str(), W_OK) != 0)
-    throw std::runtime_error("cannot record into '" + db_path + "': directory '" + parent.string() +
-                             "' is not writable");
-
-  recording::StoreWriter store(db_path);
-  store.set_meta("software_version", CEAC_VERSION);
-  store.set_meta("last_logger_start_ns", std::to_string(util::wall_ns()));
-  store.set_meta("domain", std::to_string(dds_options.domain_id));
-  store.limit_pages(cfg.test_max_db_pages);
-  std::vector<std::pair<std::string, int64_t>> topic_ids;
-  recording::for_each_topic([&](auto tag) {
-    using Tag = decltype(tag);
-    recording::Codec<Tag> codec;
-    topic_ids.emplace_back(Tag::name, store.topic_id(Tag::name, codec.type_name()));
-  });
-
   dds::Participant participant(dds_options);
   dds::HealthReporter health(participant, "ceac-logger", cfg.heartbeat_period_s);
+  // A recording that cannot be opened (unwritable directory, unreadable database) is a start-up
+  // error naming the path; it is also announced as a FAULT heartbeat, so that an operator watching
+  // `ceac monitor` sees why the logger went away.
+  std::unique_ptr<recording::StoreWriter> store_ptr;
+  std::vector<std::pair<std::string, int64_t>> topic_ids;
+  try {
+    const std::filesystem::path parent = std::filesystem::absolute(db_path).parent_path();
+    if (access(parent.c_str(), W_OK) != 0)
+      throw std::runtime_error("cannot record into '" + db_path + "': directory '" +
+                               parent.string() + "' is not writable");
+    store_ptr = std::make_unique<recording::StoreWriter>(db_path);
+    store_ptr->set_meta("software_version", CEAC_VERSION);
+    store_ptr->set_meta("last_logger_start_ns", std::to_string(util::wall_ns()));
+    store_ptr->set_meta("domain", std::to_string(dds_options.domain_id));
+    store_ptr->limit_pages(cfg.test_max_db_pages);
+    recording::for_each_topic([&](auto tag) {
+      using Tag = decltype(tag);
+      recording::Codec<Tag> codec;
+      topic_ids.emplace_back(Tag::name, store_ptr->topic_id(Tag::name, codec.type_name()));
+    });
+  } catch (const std::exception& e) {
+    health.set_status(msg::SERVICE_FAULT, e.what());
+    // The heartbeat is volatile: give a running monitor the time to match (discovery on a LAN
+    // takes well under a second), then repeat the alarm and leave.
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+    while (health.matched() == 0 && std::chrono::steady_clock::now() < until)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    health.publish_now();
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    throw;
+  }
+  recording::StoreWriter& store = *store_ptr;
+
   recording::RecorderConfig rcfg;
   rcfg.commit_period_s = cfg.commit_period_s;
   rcfg.max_queued = cfg.max_queued;

@@ -7,12 +7,15 @@
 #include <chrono>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <filesystem>
+#include <fstream>
+#include <regex>
 #include <set>
 #include <thread>
 #include <vector>
 
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
+#include "dds/monitor.hpp"
 #include "support.hpp"
 
 namespace cdds = ceac::dds;
@@ -254,4 +257,25 @@ TEST(DdsTransport, SamplesFlowOverLoopbackUdpWithoutSharedMemory) {
     if (!before.count(n)) created.push_back(n);
   EXPECT_TRUE(created.empty()) << created.size() << " new shared-memory files, e.g. "
                                << (created.empty() ? "" : created.front());
+}
+
+// `ceac monitor` subscribes to every topic of the table (docs/topics.md is its human-readable
+// copy): a topic added to the table but not to the monitor would be invisible to loop health.
+TEST(DdsMonitor, WatchesEveryTopicOfTheTable) {
+  std::ifstream doc(std::string(CEAC_SOURCE_DIR) + "/docs/topics.md");
+  ASSERT_TRUE(doc) << "docs/topics.md not found";
+  std::set<std::string> documented;
+  const std::regex row(R"(^\| `(ceac/[a-z/_]+)` \|)");
+  for (std::string line; std::getline(doc, line);) {
+    std::smatch m;
+    if (std::regex_search(line, m, row)) documented.insert(m[1]);
+  }
+  ASSERT_GE(documented.size(), 10u) << "the topic table in docs/topics.md was not parsed";
+
+  cdds::Participant participant(options("monitor"));
+  cdds::Monitor monitor(participant);
+  std::set<std::string> watched;
+  for (const auto& t : monitor.topics()) watched.insert(t.topic);
+  for (const auto& name : documented) EXPECT_TRUE(watched.count(name)) << name << " is not watched";
+  for (const auto& name : watched) EXPECT_TRUE(documented.count(name)) << name << " is not documented";
 }

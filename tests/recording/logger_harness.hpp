@@ -17,6 +17,7 @@ class LoggerHealth {
           if (b.service() != "ceac-logger") return;
           std::lock_guard<std::mutex> lock(mutex_);
           last_ = b;
+          if (b.status() == msg::SERVICE_FAULT) last_fault_ = b;
           for (const auto& c : b.counters()) counters_[c.name()] = c.value();
         }) {}
   uint64_t counter(const std::string& name) const {
@@ -28,6 +29,11 @@ class LoggerHealth {
     std::lock_guard<std::mutex> lock(mutex_);
     return last_;
   }
+  /// The newest FAULT heartbeat seen (a later STOPPING one does not hide it).
+  std::optional<msg::Heartbeat> last_fault() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return last_fault_;
+  }
   bool ok() const {
     auto b = last();
     return b && b->status() == msg::SERVICE_OK;
@@ -36,6 +42,7 @@ class LoggerHealth {
  private:
   mutable std::mutex mutex_;
   std::optional<msg::Heartbeat> last_;
+  std::optional<msg::Heartbeat> last_fault_;
   std::map<std::string, uint64_t> counters_;
   dds::Reader<dds::HeartbeatTopic> reader_;
 };

@@ -76,14 +76,21 @@ TEST(LoggerCrash, KillNineKeepsEveryCommittedBatch) {
   EXPECT_GE(recording::StoreReader(db).count(dds::TaskStateTopic::name), rows);
 }
 
-TEST(LoggerCrash, UnwritableDirectoryIsRefused) {
+TEST(LoggerCrash, UnwritableDirectoryIsRefusedAndAnnouncedAsAFault) {
   test::TempDir dir;
   test::write_file(dir.file("not-a-dir"), "x");
   const std::string bad = dir.file("not-a-dir") + "/sub/recording.db";
+  dds::Participant p = test::make_participant("test-unwritable");
+  test::LoggerHealth health(p);  // a monitor watching when the logger starts
   const auto r = test::run(test::bin("ceac-logger") + " --db " + bad + " --domain " +
                            std::to_string(test::test_domain()));
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find(bad), std::string::npos) << r.output;
+  ASSERT_TRUE(test::eventually([&] { return health.last_fault().has_value(); },
+                               std::chrono::seconds(3)))
+      << "no FAULT heartbeat from the logger";
+  EXPECT_NE(health.last_fault()->detail().find(bad), std::string::npos)
+      << health.last_fault()->detail();
   const auto s = test::run(test::bin("ceac-logger") + " --session-dir " + dir.file("not-a-dir") +
                            "/S1 --domain " + std::to_string(test::test_domain()));
   EXPECT_NE(s.exit_code, 0);
