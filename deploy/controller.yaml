@@ -4,13 +4,15 @@ law:
   deadzone_deg: 2.0           # zeta
   cutoff_hz: 0.1              # f_c (tau = 1 / (2 pi f_c) = 1.59 s)
   gain_per_s: 3.0             # lambda
-limits:
+limits:                       # with elbow.<backend>.limits, the tighter of the two applies
   max_velocity_deg_s: 50.0    # E-TWO: ~50 deg/s flexing against gravity
   min_flexion_deg: 5.0        # soft ROM limits
   max_flexion_deg: 135.0
 input:
   deadline_s: 0.05            # trunk input older than this stops the elbow (~4 tracker periods at 90 Hz)
   max_dt_s: 0.2               # a longer gap between samples is a dropout (re-seed)
+  source_id: ""               # follow only this TrunkAngle source; "" = the first one heard
+  max_abs_phi_deg: 120.0      # |phi| beyond this is refused as garbage (stop, re-seed)
 loop:
   period_s: 0.005             # the loop also runs on every sample
   watchdog_s: 0.1             # loop stalled longer than this: motor stopped, FAULT until it runs again

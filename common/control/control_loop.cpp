@@ -41,21 +41,27 @@ LoopDecision ControlLoop::step(const LoopInput& in) {
   d.law = last_law_;
   d.law.omega_deg_s = 0.0;
 
-  if (!in.elbow_ok) {
+  // A non-finite reading would silently pass both soft-limit comparisons.
+  if (!in.elbow_ok || !std::isfinite(in.elbow_flexion_deg)) {
     d.status = LoopStatus::kElbowFault;
-    d.detail = "elbow read failed";
-    need_reseed_ = true;
+    d.detail = in.elbow_ok ? "elbow reading is not a number" : "elbow read failed";
+    halt();
     return d;
   }
 
   if (in.sample) {
     const TrunkSample& s = *in.sample;
-    if (!s.valid || !std::isfinite(s.phi_deg) || !std::isfinite(s.device_time_s)) {
+    auto refuse = [&](std::string why) {
       d.status = LoopStatus::kInvalidInput;
-      d.detail = "invalid trunk sample";
-      need_reseed_ = true;
+      d.detail = std::move(why);
+      halt();
       return d;
-    }
+    };
+    if (!s.valid || !std::isfinite(s.phi_deg) || !std::isfinite(s.device_time_s))
+      return refuse("invalid trunk sample");
+    if (std::fabs(s.phi_deg) > config_.max_abs_phi_deg)
+      return refuse("trunk sample refused: phi " + std::to_string(s.phi_deg) +
+                    " deg is not a trunk angle");
     double dt = have_last_ ? s.device_time_s - last_.device_time_s : 0.0;
     if (have_last_ && (!(dt > 0.0) || dt > config_.max_dt_s)) need_reseed_ = true;
     last_ = s;
@@ -70,14 +76,15 @@ LoopDecision ControlLoop::step(const LoopInput& in) {
   } else if (in.input_stale || !have_last_) {
     d.status = LoopStatus::kNoInput;
     d.detail = have_last_ ? "trunk input stale (deadline missed)" : "no trunk sample yet";
-    need_reseed_ = true;
+    halt();
     return d;
   }
   if (in.input_stale) {  // a sample arrived but is late: still stop, and re-seed next time
     d.status = LoopStatus::kNoInput;
     d.detail = "trunk input stale (deadline missed)";
-    need_reseed_ = true;
     d.law = last_law_;
+    d.law.omega_deg_s = 0.0;
+    halt();
     return d;
   }
 

@@ -2,7 +2,10 @@
 // The controller node's decision for one iteration, with every guard of the I/O edge, kept pure
 // (no DDS, no hardware) so that each safety rule has a unit test:
 //   - no sample yet, a stale input (deadline missed / timeout) or an invalid sample: omega = 0
-//     at once, and the next valid sample re-seeds the law (no jump on resume);
+//     at once, and the next valid sample re-seeds the law (no jump on resume); invalid includes
+//     a trunk angle no trunk can have (garbage: one such sample would drag phi_ref far off);
+//   - a stop also clears the held command: between samples only a command computed after the
+//     stop is held;
 //   - dt from the source's timestamps, clamped: dt <= 0 or > max_dt is a dropout (re-seed);
 //   - the command is clamped to the actuator maximum and to the soft ROM limits.
 #include <cstdint>
@@ -18,6 +21,7 @@ struct LoopConfig {
   double min_flexion_deg = 5.0;      ///< soft ROM limit on the extension side (deg)
   double max_flexion_deg = 135.0;    ///< soft ROM limit on the flexion side (deg)
   double max_dt_s = 0.2;             ///< a gap between samples longer than this is a dropout (s)
+  double max_abs_phi_deg = 120.0;    ///< |phi| beyond this is not a trunk angle: refused (deg)
 };
 
 struct TrunkSample {
@@ -58,10 +62,15 @@ class ControlLoop {
   void recalibrate() { controller_.reset(); }
   /// Treats the next sample as a resume after a dropout (e.g. the motor was stopped by the
   /// watchdog): re-seeds the law so that nothing jumps.
-  void force_reseed() { need_reseed_ = true; }
+  void force_reseed() { halt(); }
 
  private:
   double limit(double omega, double flexion_deg, bool* at_limit) const;
+  /// Stops: the held command is cleared and the next valid sample re-seeds the law.
+  void halt() {
+    need_reseed_ = true;
+    last_law_.omega_deg_s = 0.0;
+  }
 
   TrunkController controller_;
   LoopConfig config_;

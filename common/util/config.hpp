@@ -6,10 +6,12 @@
 //   cfg.mode = r.require<std::string>("mode");                         // required
 #include <yaml-cpp/yaml.h>
 
+#include <cmath>
 #include <functional>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace ceac::util {
@@ -72,6 +74,13 @@ class ConfigReader {
     } catch (const YAML::Exception&) {
       throw ConfigError(source_ + ": key '" + full(key) + "': value '" + scalar_text(node) +
                         "' is not a valid " + type_name<T>());
+    }
+    // No setting of the platform means anything at .inf or .nan (YAML accepts both as floats);
+    // a limit of .inf would disable the limit.
+    if constexpr (std::is_floating_point_v<T>) {
+      if (!std::isfinite(value))
+        throw ConfigError(source_ + ": key '" + full(key) + "': value '" + scalar_text(node) +
+                          "' is not a finite number");
     }
     if (rule) {
       if (auto why = rule(value))

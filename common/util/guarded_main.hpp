@@ -4,16 +4,20 @@
 #include <exception>
 #include <iostream>
 
+#include "util/logging.hpp"
+
 namespace ceac::util {
 
 template <typename Run>
 int guarded_main(const char* service, Run run, int argc, char** argv) {
+  int code = 1;
   try {
-    return run(argc, argv);
+    code = run(argc, argv);
   } catch (const std::exception& e) {
     std::cerr << service << ": error: " << e.what() << "\n";
-    return 1;
   }
+  flush_logging();
+  return code;
 }
 
 }  // namespace ceac::util

@@ -1,5 +1,6 @@
 #include "util/logging.hpp"
 
+#include <spdlog/async.h>
 #include <spdlog/sinks/rotating_file_sink.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
 
@@ -24,7 +25,15 @@ std::shared_ptr<spdlog::logger> setup_logging(const std::string& name, const Log
       throw std::runtime_error("cannot open log file '" + options.file + "': " + e.what());
     }
   }
-  auto logger = std::make_shared<spdlog::logger>(name, sinks.begin(), sinks.end());
+  std::shared_ptr<spdlog::logger> logger;
+  if (options.non_blocking) {
+    if (!spdlog::thread_pool()) spdlog::init_thread_pool(8192, 1);
+    logger = std::make_shared<spdlog::async_logger>(name, sinks.begin(), sinks.end(),
+                                                    spdlog::thread_pool(),
+                                                    spdlog::async_overflow_policy::overrun_oldest);
+  } else {
+    logger = std::make_shared<spdlog::logger>(name, sinks.begin(), sinks.end());
+  }
   logger->set_level(level);
   logger->set_pattern("%Y-%m-%d %H:%M:%S.%e [%n] %^%l%$ %v");
   logger->flush_on(spdlog::level::warn);
@@ -32,6 +41,11 @@ std::shared_ptr<spdlog::logger> setup_logging(const std::string& name, const Log
   spdlog::register_logger(logger);
   spdlog::set_default_logger(logger);
   return logger;
+}
+
+void flush_logging() {
+  spdlog::apply_all([](const std::shared_ptr<spdlog::logger>& l) { l->flush(); });
+  spdlog::shutdown();  // joins the background thread once its queue is written
 }
 
 }  // namespace ceac::util

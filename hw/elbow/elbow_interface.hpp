@@ -30,7 +30,8 @@ class ElbowInterface {
   virtual std::optional<std::string> configure() = 0;
   /// Enables the motor (stopped).
   virtual std::optional<std::string> activate() = 0;
-  /// Stops and disables the motor. Must be safe to call at any time, more than once.
+  /// Stops and disables the motor. Must be safe to call at any time, more than once, and from
+  /// another thread while read() or write() runs (the controller's watchdog does).
   virtual void deactivate() = 0;
   /// Reads the joint. false on a read failure (the caller stops the motor).
   virtual bool read(ElbowReading& out) = 0;

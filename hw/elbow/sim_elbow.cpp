@@ -36,8 +36,10 @@ double EtwoModel::measured_flexion_deg() {
   return params_.position_noise_deg > 0 ? flexion_deg_ + noise_(rng_) : flexion_deg_;
 }
 
-SimElbow::SimElbow(EtwoModelParams params, Clock clock)
-    : model_(params), clock_(clock ? std::move(clock) : Clock(util::monotonic_ns)) {}
+SimElbow::SimElbow(EtwoModelParams params, Clock clock, ElbowLimits limits)
+    : model_(params),
+      clock_(clock ? std::move(clock) : Clock(util::monotonic_ns)),
+      limits_(limits) {}
 
 std::optional<std::string> SimElbow::configure() {
   std::lock_guard<std::mutex> lock(mutex_);
@@ -92,7 +94,12 @@ bool SimElbow::write(double extension_velocity_deg_s) {
   std::lock_guard<std::mutex> lock(mutex_);
   advance_locked();
   if (fault_ || !active_) return false;
-  command_ = std::isfinite(extension_velocity_deg_s) ? extension_velocity_deg_s : 0.0;
+  double v = std::isfinite(extension_velocity_deg_s) ? extension_velocity_deg_s : 0.0;
+  v = std::clamp(v, -limits_.max_velocity_deg_s, limits_.max_velocity_deg_s);
+  const double at = model_.flexion_deg();
+  if ((v > 0.0 && at <= limits_.min_flexion_deg) || (v < 0.0 && at >= limits_.max_flexion_deg))
+    v = 0.0;
+  command_ = v;
   return true;
 }
 

@@ -45,7 +45,9 @@ class EtwoModel {
 class SimElbow : public ElbowInterface {
  public:
   using Clock = std::function<int64_t()>;
-  explicit SimElbow(EtwoModelParams params = {}, Clock clock = {});
+  /// `limits` are enforced on every write, as every backend does (velocity clamp; no motion
+  /// further into a soft ROM limit from the model's position).
+  explicit SimElbow(EtwoModelParams params = {}, Clock clock = {}, ElbowLimits limits = {});
 
   std::optional<std::string> configure() override;
   std::optional<std::string> activate() override;
@@ -65,6 +67,7 @@ class SimElbow : public ElbowInterface {
   std::mutex mutex_;
   EtwoModel model_;
   Clock clock_;
+  ElbowLimits limits_;
   int64_t last_ns_ = 0;
   double command_ = 0.0;
   bool active_ = false;

@@ -68,6 +68,7 @@ PwmElbow::~PwmElbow() {
 }
 
 std::optional<std::string> PwmElbow::configure() {
+  std::lock_guard<std::mutex> lock(io_mutex_);
   if (!(cfg_.max_velocity_deg_s > 0.0)) return std::string("pwm: max_velocity_deg_s must be > 0");
   if (cfg_.period_ns <= 0) return std::string("pwm: period_ns must be > 0");
   if (auto err = pwm_.open(cfg_.period_ns, cfg_.export_timeout_ms)) return "pwm: " + *err;
@@ -84,6 +85,7 @@ std::optional<std::string> PwmElbow::configure() {
 }
 
 std::optional<std::string> PwmElbow::activate() {
+  std::lock_guard<std::mutex> lock(io_mutex_);
   if (!configured_) return std::string("pwm: activate() before a successful configure()");
   integrate(util::monotonic_ns());
   if (!pwm_.set_duty_ns(0) || !pwm_.enable(true)) return "pwm: " + pwm_.last_error();
@@ -93,6 +95,7 @@ std::optional<std::string> PwmElbow::activate() {
 }
 
 void PwmElbow::deactivate() {
+  std::lock_guard<std::mutex> lock(io_mutex_);
   const bool was = active_;
   active_ = false;
   if (!configured_) return;
@@ -113,6 +116,7 @@ void PwmElbow::integrate(int64_t now_ns) {
 }
 
 bool PwmElbow::read(ElbowReading& out) {
+  std::lock_guard<std::mutex> lock(io_mutex_);
   if (!configured_) return false;
   const int64_t now = util::monotonic_ns();
   integrate(now);
@@ -129,9 +133,13 @@ bool PwmElbow::read(ElbowReading& out) {
   double raw = 0.0;
   try {
     if (!text) throw std::runtime_error("unreadable");
-    raw = std::stod(*text);
+    raw = std::stod(*text);  // also accepts "nan" and "inf": refused below
   } catch (const std::exception&) {
     last_error_ = "cannot read a number from " + cfg_.position_file;
+    return false;
+  }
+  if (!std::isfinite(raw)) {
+    last_error_ = "the position sensor file " + cfg_.position_file + " reads '" + *text + "'";
     return false;
   }
   const double flexion = (raw - cfg_.adc_offset) / cfg_.adc_counts_per_deg;
@@ -148,6 +156,7 @@ bool PwmElbow::read(ElbowReading& out) {
 }
 
 bool PwmElbow::write(double extension_velocity_deg_s) {
+  std::lock_guard<std::mutex> lock(io_mutex_);
   if (!active_) return false;
   integrate(util::monotonic_ns());
   double v = std::isfinite(extension_velocity_deg_s) ? extension_velocity_deg_s : 0.0;

@@ -9,6 +9,7 @@
 // in_voltageN_raw file), read() measures flexion = (raw - adc_offset) / adc_counts_per_deg.
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 
@@ -67,6 +68,10 @@ class PwmElbow : public ElbowInterface {
   PwmElbowConfig cfg_;
   pwm::SysfsPwm pwm_;
   std::unique_ptr<pwm::DirectionPin> pin_;
+  // The controller's watchdog may call deactivate() while the loop is inside read() or write():
+  // every call holds this, so device exchanges never interleave (they are bounded by their own
+  // timeouts, so the wait is too).
+  std::mutex io_mutex_;
   bool configured_ = false;
   bool active_ = false;
   int direction_ = 0;          // last level written: +1 extend, -1 flex, 0 unknown

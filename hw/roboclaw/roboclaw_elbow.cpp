@@ -80,6 +80,7 @@ double RoboclawElbow::counts_to_deg(int32_t counts) const {
 }
 
 std::optional<std::string> RoboclawElbow::configure() {
+  std::lock_guard<std::mutex> lock(io_mutex_);
   if (!(cfg_.counts_per_deg > 0.0)) return std::string("roboclaw: counts_per_deg must be > 0");
   if (cfg_.encoder_sign != 1 && cfg_.encoder_sign != -1)
     return std::string("roboclaw: encoder_sign must be 1 or -1");
@@ -104,6 +105,7 @@ std::optional<std::string> RoboclawElbow::configure() {
 }
 
 std::optional<std::string> RoboclawElbow::activate() {
+  std::lock_guard<std::mutex> lock(io_mutex_);
   if (!configured_) return std::string("roboclaw: activate() before a successful configure()");
   const int64_t budget = util::monotonic_ns() + std::max<int64_t>(200, cfg_.timeout_ms) * 1'000'000;
   if (cfg_.drive_serial_timeout_s > 0.0) {
@@ -126,6 +128,7 @@ std::optional<std::string> RoboclawElbow::activate() {
 }
 
 void RoboclawElbow::deactivate() {
+  std::lock_guard<std::mutex> lock(io_mutex_);
   active_ = false;
   if (!port_.is_open()) return;
   // Speed 0 without a ramp: stop at once. Best effort within the usual budget.
@@ -133,6 +136,7 @@ void RoboclawElbow::deactivate() {
 }
 
 bool RoboclawElbow::read(ElbowReading& out) {
+  std::lock_guard<std::mutex> lock(io_mutex_);
   if (!configured_) return false;
   const int64_t until = deadline();
   int32_t count = 0;
@@ -158,6 +162,7 @@ bool RoboclawElbow::read(ElbowReading& out) {
 }
 
 bool RoboclawElbow::write(double extension_velocity_deg_s) {
+  std::lock_guard<std::mutex> lock(io_mutex_);
   if (!active_) return false;
   const int64_t until = deadline();
   double v = extension_velocity_deg_s;

@@ -9,6 +9,7 @@
 // In "speed" mode velocities go as command 38 and the ROM is enforced here from the last read.
 // The drive's own serial timeout (command 14) stops the motor if packets stop arriving.
 #include <cstdint>
+#include <mutex>
 #include <optional>
 #include <string>
 
@@ -71,6 +72,10 @@ class RoboclawElbow : public ElbowInterface {
   roboclaw::SerialPort port_;
   roboclaw::Client client_;
   std::string firmware_;
+  // The controller's watchdog may call deactivate() while the loop is inside read() or write():
+  // every call holds this, so device exchanges never interleave (they are bounded by their own
+  // timeouts, so the wait is too).
+  std::mutex io_mutex_;
   bool configured_ = false;
   bool active_ = false;
   unsigned reads_ = 0;

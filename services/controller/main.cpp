@@ -3,9 +3,11 @@
 // (fresh, valid), the law runs (common/control), limits apply, the command is written.
 // A missing, late or invalid input stops the elbow at once; a watchdog stops it if the loop stalls.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <condition_variable>
 #include <csignal>
 #include <deque>
+#include <functional>
 #include <iostream>
 #include <mutex>
 #include <thread>
@@ -15,6 +17,7 @@
 #include "dds/health.hpp"
 #include "dds/service_options.hpp"
 #include "elbow/elbow_limits_config.hpp"
+#include "elbow/elbow_supervisor.hpp"
 #include "elbow/sim_elbow.hpp"
 #include "pwm/pwm_elbow.hpp"
 #include "roboclaw/roboclaw_elbow.hpp"
@@ -32,6 +35,7 @@ struct ControllerConfig {
   control::Parameters law;           ///< zeta, f_c, lambda (paper defaults)
   control::LoopConfig limits;        ///< actuator max, soft ROM limits, max dt
   double input_deadline_s = 0.05;    ///< trunk input older than this stops the elbow (s)
+  std::string input_source_id;       ///< follow only this trunk source; empty = the first seen
   double loop_period_s = 0.005;      ///< loop runs at least this often, and on every sample (s)
   double watchdog_s = 0.1;           ///< loop stalled longer than this: motor stopped (s)
   std::string backend = "sim";       ///< elbow backend: sim (roboclaw, pwm: see docs/hardware.md)
@@ -54,6 +58,9 @@ ControllerConfig load(const std::string& path) {
   c.limits.max_dt_s = r.get<double>("input.max_dt_s", c.limits.max_dt_s, util::positive());
   c.input_deadline_s =
       r.get<double>("input.deadline_s", c.input_deadline_s, util::in_range(0.001, 5));
+  c.input_source_id = r.get<std::string>("input.source_id", c.input_source_id);
+  c.limits.max_abs_phi_deg =
+      r.get<double>("input.max_abs_phi_deg", c.limits.max_abs_phi_deg, util::in_range(10, 180));
   c.loop_period_s = r.get<double>("loop.period_s", c.loop_period_s, util::in_range(0.0002, 0.1));
   c.watchdog_s = r.get<double>("loop.watchdog_s", c.watchdog_s, util::in_range(0.005, 5));
   c.backend =
@@ -69,21 +76,30 @@ ControllerConfig load(const std::string& path) {
   return c;
 }
 
+/// The limits in force: the tighter of the top-level `limits:` and the backend's own
+/// `elbow.<backend>.limits:` (a ROM narrowed for one participant on either is kept). The
+/// controller and the drive then enforce the same ones.
+void apply_tighter_limits(ControllerConfig& c) {
+  hw::ElbowLimits* backend = c.backend == "roboclaw" ? &c.roboclaw.limits
+                             : c.backend == "pwm"    ? &c.pwm.limits
+                                                     : nullptr;
+  hw::ElbowLimits limits{c.limits.max_velocity_deg_s, c.limits.min_flexion_deg,
+                         c.limits.max_flexion_deg};
+  if (backend) limits = hw::tighter(limits, *backend, "limits and elbow." + c.backend + ".limits");
+  c.limits.max_velocity_deg_s = limits.max_velocity_deg_s;
+  c.limits.min_flexion_deg = limits.min_flexion_deg;
+  c.limits.max_flexion_deg = limits.max_flexion_deg;
+  c.roboclaw.limits = limits;
+  c.pwm.limits = limits;
+}
+
 std::unique_ptr<hw::ElbowInterface> make_elbow(const ControllerConfig& c) {
-  // The drive gets the same limits as the controller, so that it enforces them on its own too.
-  const hw::ElbowLimits limits{c.limits.max_velocity_deg_s, c.limits.min_flexion_deg,
-                               c.limits.max_flexion_deg};
-  if (c.backend == "roboclaw") {
-    auto rc = c.roboclaw;
-    rc.limits = limits;
-    return std::make_unique<hw::RoboclawElbow>(rc);
-  }
-  if (c.backend == "pwm") {
-    auto pwm = c.pwm;
-    pwm.limits = limits;
-    return std::make_unique<hw::PwmElbow>(pwm);
-  }
-  return std::make_unique<hw::SimElbow>(c.sim);
+  if (c.backend == "roboclaw") return std::make_unique<hw::RoboclawElbow>(c.roboclaw);
+  if (c.backend == "pwm") return std::make_unique<hw::PwmElbow>(c.pwm);
+  return std::make_unique<hw::SimElbow>(
+      c.sim, hw::SimElbow::Clock{},
+      hw::ElbowLimits{c.limits.max_velocity_deg_s, c.limits.min_flexion_deg,
+                      c.limits.max_flexion_deg});
 }
 
 msg::ControllerStatus to_msg(control::LoopStatus s) {
@@ -112,6 +128,11 @@ struct InputSlot {
   int64_t last_arrival_mono = 0;  // when the newest sample reached us
   uint64_t deadline_missed = 0;
   std::deque<msg::ControllerParameters> parameter_requests;
+  // One trunk source drives the elbow: samples of any other (a second tracker, a replay on the
+  // live domain) are dropped and counted, never mixed into the law.
+  std::string source_id;  // empty until the first sample when not configured
+  uint64_t foreign_samples = 0;
+  std::vector<std::string> foreign_sources_seen;
 };
 
 std::atomic<bool> g_stall_request{false};  // SIGUSR1: test hook that stalls the loop once
@@ -126,13 +147,17 @@ int run(int argc, char** argv) {
   app.add_flag("--sim", sim, "Simulated E-TWO elbow (same as elbow.backend: sim)");
   app.add_option("--mode", mode, "ceac | ccc | locked")
       ->check(CLI::IsMember({"ceac", "ccc", "locked"}));
-  app.add_option("--deadline", deadline, "Trunk input deadline (s)");
+  app.add_option("--deadline", deadline, "Trunk input deadline (s), as input.deadline_s")
+      ->check(CLI::Range(0.001, 5.0));
   dds::add_service_options(app, service);
   CLI11_PARSE(app, argc, argv);
 
-  auto log = util::setup_logging("ceac-controller", {service.level_or("info"), service.log_file});
+  util::LogOptions log_options{service.level_or("info"), service.log_file};
+  log_options.non_blocking = true;  // a stalled log pipe or disk must never stall the loop
+  auto log = util::setup_logging("ceac-controller", log_options);
   ControllerConfig cfg = load(config_path);
   if (sim) cfg.backend = "sim";
+  apply_tighter_limits(cfg);
   if (!mode.empty()) cfg.mode = mode;
   if (deadline > 0) cfg.input_deadline_s = deadline;
   const dds::ParticipantOptions dds_options = service.participant("ceac-controller");
@@ -149,8 +174,23 @@ int run(int argc, char** argv) {
   // the configured (possibly tighter) deadline.
   input_qos.deadline_s = std::max(cfg.input_deadline_s, dds::TrunkAngleTopic::qos.deadline_s);
   dds::Reader<dds::TrunkAngleTopic>::Callbacks on_trunk;
+  slot.source_id = cfg.input_source_id;
   on_trunk.on_sample = [&](const msg::TrunkAngle& s, const dds::fdds::SampleInfo&) {
     std::lock_guard<std::mutex> lock(slot.mutex);
+    if (slot.source_id.empty()) {
+      slot.source_id = s.source_id();
+      log->info("following trunk source '{}'", slot.source_id);
+    }
+    if (s.source_id() != slot.source_id) {
+      ++slot.foreign_samples;
+      auto& seen = slot.foreign_sources_seen;
+      if (std::find(seen.begin(), seen.end(), s.source_id()) == seen.end() && seen.size() < 16) {
+        seen.push_back(s.source_id());
+        log->warn("trunk samples from source '{}' ignored: following '{}'", s.source_id(),
+                  slot.source_id);
+      }
+      return;
+    }
     if (slot.pending.size() >= InputSlot::kMaxPending) slot.pending.pop_front();
     slot.pending.emplace_back(
         control::TrunkSample{s.sequence_number(), s.phi_deg(), s.device_time_s(), s.valid()},
@@ -180,6 +220,7 @@ int run(int argc, char** argv) {
   std::atomic<bool> watchdog_tripped{false};
   std::atomic<bool> running{true};
   if (auto e = elbow->activate()) throw std::runtime_error("elbow activate: " + *e);
+  hw::ElbowSupervisor supervisor(*elbow);
 
   std::thread watchdog([&] {
     const auto limit_ns = util::s_to_ns(cfg.watchdog_s);
@@ -194,6 +235,7 @@ int run(int argc, char** argv) {
           elbow_mutex.unlock();
         } else {
           elbow->deactivate();
+          supervisor.mark_deactivated();
         }
         health.add_counter("watchdog_trips");
         health.set_status(msg::SERVICE_FAULT, "watchdog: control loop stalled, motor stopped");
@@ -210,6 +252,22 @@ int run(int argc, char** argv) {
       command_out.write(stop);
     }
   });
+
+  // Whatever ends the loop (a stop signal, an exception), the motor is stopped and disabled.
+  bool motor_stopped = false;
+  auto stop_motor = [&] {
+    if (motor_stopped) return;
+    motor_stopped = true;
+    running = false;
+    if (watchdog.joinable()) watchdog.join();
+    std::lock_guard<std::timed_mutex> lock(elbow_mutex);
+    elbow->write(0.0);
+    elbow->deactivate();
+  };
+  struct StopOnExit {
+    std::function<void()> stop;
+    ~StopOnExit() { stop(); }
+  } stop_on_exit{stop_motor};
 
   util::install_stop_handlers();
   std::signal(SIGUSR1, [](int) { g_stall_request = true; });
@@ -230,6 +288,9 @@ int run(int argc, char** argv) {
   const auto period = std::chrono::duration<double>(cfg.loop_period_s);
   const int64_t deadline_ns = util::s_to_ns(cfg.input_deadline_s);
   int64_t last_health_ns = 0;
+  bool activation_error_logged = false;
+  uint64_t refused_samples = 0;
+  int64_t last_refusal_log_ns = 0;
 
   while (!util::stop_requested()) {
     control::LoopInput in;
@@ -287,6 +348,14 @@ int run(int argc, char** argv) {
     // read
     hw::ElbowReading reading;
     std::unique_lock<std::timed_mutex> hw_lock(elbow_mutex);
+    if (const auto service = supervisor.service(now_mono); service.reactivated) {
+      activation_error_logged = false;
+      loop.force_reseed();
+      log->warn("elbow re-activated; control re-seeded");
+    } else if (service.error && !activation_error_logged) {
+      activation_error_logged = true;
+      log->error("elbow re-activation failed (retrying every 0.5 s): {}", *service.error);
+    }
     in.elbow_ok = elbow->read(reading);
     if (!in.elbow_ok) ++reads_failed;
     in.elbow_flexion_deg = reading.flexion_deg;
@@ -301,13 +370,33 @@ int run(int argc, char** argv) {
         in.sample = sample;
         d = loop.step(in);
         if (d.reseeded) ++reseeds;
+        if (d.status == control::LoopStatus::kInvalidInput) {
+          // Counted each, said at most once a second (a flood must not flood the log).
+          ++refused_samples;
+          if (now_mono - last_refusal_log_ns > 1'000'000'000) {
+            last_refusal_log_ns = now_mono;
+            log->warn("{} (refused so far: {})", d.detail, refused_samples);
+          }
+        }
         input_sample_time_ns = arrival_ns;
         input_sequence = sample.sequence;
       }
     }
-    // write
+    // write. A disabled elbow (after a failure) gets nothing until it is re-activated; a failed
+    // write disables it, so that no backend is left applying its previous command.
+    if (supervisor.disabled()) {
+      d.command_deg_s = 0.0;
+      d.status = control::LoopStatus::kElbowFault;
+      d.detail = "elbow disabled after a failure; re-activating";
+    }
     const double command = d.command_deg_s;
-    if (!elbow->write(command)) ++writes_failed;
+    if (!supervisor.write(command, now_mono)) {
+      ++writes_failed;
+      loop.force_reseed();
+      d.status = control::LoopStatus::kElbowFault;
+      d.detail = "elbow write failed: motor disabled";
+      log->error("elbow write failed: motor disabled, re-activating in 0.5 s");
+    }
     hw_lock.unlock();
     const int64_t applied_ns = util::wall_ns();
     if (d.status != control::LoopStatus::kRunning &&
@@ -376,6 +465,11 @@ int run(int argc, char** argv) {
       health.set_counter("input_deadline_missed", handled_deadline_missed);
       health.set_counter("elbow_read_failures", reads_failed);
       health.set_counter("elbow_write_failures", writes_failed);
+      health.set_counter("input_refused", refused_samples);
+      {
+        std::lock_guard<std::mutex> lock(slot.mutex);
+        health.set_counter("input_foreign_source", slot.foreign_samples);
+      }
       health.set_counter("parameters_accepted", params_accepted);
       health.set_counter("parameters_refused", params_refused);
       health.set_loop(loop_stats.snapshot());
@@ -383,13 +477,7 @@ int run(int argc, char** argv) {
   }
 
   // SIGINT / SIGTERM: the motor is stopped before the process exits.
-  running = false;
-  watchdog.join();
-  {
-    std::lock_guard<std::timed_mutex> lock(elbow_mutex);
-    elbow->write(0.0);
-    elbow->deactivate();
-  }
+  stop_motor();
   msg::ElbowCommand stop;
   stop.sequence_number(iteration + 1);
   stop.time_ns(util::wall_ns());

@@ -277,5 +277,6 @@ TEST(DdsMonitor, WatchesEveryTopicOfTheTable) {
   std::set<std::string> watched;
   for (const auto& t : monitor.topics()) watched.insert(t.topic);
   for (const auto& name : documented) EXPECT_TRUE(watched.count(name)) << name << " is not watched";
-  for (const auto& name : watched) EXPECT_TRUE(documented.count(name)) << name << " is not documented";
+  for (const auto& name : watched)
+    EXPECT_TRUE(documented.count(name)) << name << " is not documented";
 }

@@ -307,6 +307,12 @@ TEST(Pwm, PotentiometerFileIsMeasured) {
   write_file(adc, "garbage");
   EXPECT_FALSE(elbow->read(r));
   EXPECT_NE(elbow->last_error().find(adc), std::string::npos);
+  // std::stod reads these as numbers; a NaN flexion would pass every soft-ROM comparison.
+  for (const char* text : {"nan\n", "inf\n", "-inf\n"}) {
+    write_file(adc, text);
+    EXPECT_FALSE(elbow->read(r)) << text;
+    EXPECT_NE(elbow->last_error().find(adc), std::string::npos) << elbow->last_error();
+  }
 }
 
 TEST(Pwm, SysfsDirectionPinExportsAndDrives) {

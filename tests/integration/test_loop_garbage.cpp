@@ -1,5 +1,9 @@
 // 10,000 random and malformed datagrams: the tracker keeps running, counts them by kind,
 // publishes nothing invalid, and the elbow does not move.
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <cmath>
 #include <random>
 
@@ -101,4 +105,102 @@ TEST_F(LoopTest, GarbageDatagramsAreCountedAndNeverMoveTheElbow) {
   for (const auto& c : commands.all()) EXPECT_EQ(c.extension_velocity_deg_s(), 0.0);
   EXPECT_NEAR(elbow.all().back().flexion_deg(), flexion_before, 1.0);
   EXPECT_TRUE(controller->running());
+}
+
+namespace {
+ceac::msg::TrunkAngle trunk(const std::string& source, uint64_t seq, double t, double phi) {
+  ceac::msg::TrunkAngle a;
+  a.source_id(source);
+  a.sequence_number(seq);
+  a.device_time_s(t);
+  a.phi_deg(phi);
+  a.valid(true);
+  return a;
+}
+}  // namespace
+
+// Straight onto the controller's input topic: one sample with a huge but finite phi (it used to
+// drag phi_ref thousands of degrees off and drive the elbow for seconds), then a second source
+// leaning 30 deg (a replay on the live domain, another tracker): neither moves the elbow.
+TEST_F(LoopTest, AGarbageAngleOrASecondSourceOnTheBusNeverMovesTheElbow) {
+  cdds::Participant participant(options());
+  Collector<cdds::ElbowCommandTopic> commands(participant);
+  Collector<cdds::HeartbeatTopic> beats(participant);
+  cdds::Writer<cdds::TrunkAngleTopic> angles(participant);
+  auto controller = start_controller();
+  ASSERT_TRUE(eventually([&] { return angles.matched() > 0 && commands.size() > 10; }, 10s))
+      << logs();
+  uint64_t seq = 0;
+  double t = 50.0;
+  auto stand = [&](int n, bool with_intruder) {
+    for (int i = 0; i < n; ++i) {
+      angles.write(trunk("vive-back", ++seq, t += 0.011, 0.0));
+      if (with_intruder) angles.write(trunk("intruder", seq, t, 30.0));
+      std::this_thread::sleep_for(11ms);
+    }
+  };
+  stand(50, false);  // calibrated upright, following "vive-back"
+  commands.clear();
+  angles.write(trunk("vive-back", ++seq, t += 0.011, 1e6));
+  stand(100, false);
+  stand(100, true);
+  std::this_thread::sleep_for(300ms);
+  ASSERT_GT(commands.size(), 100u) << logs();
+  for (const auto& c : commands.all())
+    ASSERT_EQ(c.extension_velocity_deg_s(), 0.0) << "the elbow was driven\n" << logs();
+  uint64_t foreign = 0;
+  for (const auto& b : beats.all())
+    if (b.service() == "ceac-controller")
+      for (const auto& c : b.counters())
+        if (c.name() == "input_foreign_source") foreign = std::max(foreign, c.value());
+  EXPECT_GE(foreign, 50u) << logs();
+  const std::string log = read_file(dir_.file("controller.log"));
+  EXPECT_NE(log.find("not a trunk angle"), std::string::npos) << log;
+  EXPECT_NE(log.find("'intruder' ignored"), std::string::npos) << log;
+}
+
+// The controller's log goes to a pipe nobody reads (a suspended launcher): once the pipe is
+// full, every log call used to block the loop, and then the watchdog in its own log call. The
+// loop must keep running, whatever the log does.
+TEST_F(LoopTest, AFullLogPipeNeverStallsTheLoop) {
+  const std::string fifo = dir_.file("stalled.log");
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0644), 0);
+  const int read_end = ::open(fifo.c_str(), O_RDONLY | O_NONBLOCK);  // opened, never read
+  ASSERT_GE(read_end, 0);
+  cdds::Participant participant(options());
+  Collector<cdds::ElbowCommandTopic> commands(participant);
+  cdds::Writer<cdds::ControllerParametersTopic> params(participant);
+  Process controller(bin("ceac-controller"), {"--domain", domain_arg(), "--sim"}, fifo);
+  ASSERT_TRUE(eventually([&] { return params.matched() > 0 && commands.size() > 10; }, 10s));
+  // Refused requests are logged with their 4 KB mode: 100 of them overfill the 64 KB pipe.
+  ceac::msg::ControllerParameters bad;
+  bad.mode(std::string(4096, 'x'));
+  bad.deadzone_deg(2.0);
+  bad.cutoff_hz(0.1);
+  bad.gain_per_s(3.0);
+  for (int i = 1; i <= 100; ++i) {
+    bad.request_id(i);
+    params.write(bad);
+    std::this_thread::sleep_for(2ms);
+  }
+  std::this_thread::sleep_for(500ms);
+  commands.clear();
+  std::this_thread::sleep_for(1s);
+  // The loop runs at >= 200 Hz: its own commands (sequence > 0; the watchdog's have none).
+  size_t from_the_loop = 0;
+  for (const auto& c : commands.all())
+    if (c.sequence_number() > 0) ++from_the_loop;
+  EXPECT_GT(from_the_loop, 100u) << "the loop stalled behind its log";
+  EXPECT_TRUE(controller.running());
+  ::close(read_end);
+}
+
+TEST_F(LoopTest, AnOutOfRangeDeadlineIsRefusedByName) {
+  for (const char* bad : {"100", "inf", "0"}) {
+    // (timeout: a controller that accepted the value would run until stopped)
+    const auto r = run("timeout 10 " + bin("ceac-controller") + " --sim --domain " + domain_arg() +
+                       " --deadline " + bad);
+    EXPECT_NE(r.exit_code, 0) << bad;
+    EXPECT_NE(r.output.find("--deadline"), std::string::npos) << r.output;
+  }
 }

@@ -86,8 +86,8 @@ TEST(LoggerCrash, UnwritableDirectoryIsRefusedAndAnnouncedAsAFault) {
                            std::to_string(test::test_domain()));
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find(bad), std::string::npos) << r.output;
-  ASSERT_TRUE(test::eventually([&] { return health.last_fault().has_value(); },
-                               std::chrono::seconds(3)))
+  ASSERT_TRUE(
+      test::eventually([&] { return health.last_fault().has_value(); }, std::chrono::seconds(3)))
       << "no FAULT heartbeat from the logger";
   EXPECT_NE(health.last_fault()->detail().find(bad), std::string::npos)
       << health.last_fault()->detail();

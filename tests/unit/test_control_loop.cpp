@@ -134,3 +134,63 @@ TEST(ControlLoop, ElbowFaultStopsAndLockedModeHolds) {
   EXPECT_EQ(d.status, LoopStatus::kLocked);
   EXPECT_EQ(d.command_deg_s, 0.0);
 }
+
+// One garbage sample with a huge but finite phi used to pass as valid: the low-pass dragged
+// phi_ref thousands of degrees off, and the elbow was driven for seconds (1e300: ~18 minutes).
+TEST(ControlLoop, AnAngleNoTrunkCanHaveIsRefusedAndLeavesNoTrace) {
+  for (double garbage : {1e6, -1e300, 121.0}) {
+    ControlLoop loop(TrunkController{});
+    double t = 0;
+    for (int i = 0; i < 10; ++i) loop.step(sample(i, 0.0, t += 0.011));  // standing still
+    auto d = loop.step(sample(10, garbage, t += 0.011));
+    EXPECT_EQ(d.status, LoopStatus::kInvalidInput) << garbage;
+    EXPECT_EQ(d.command_deg_s, 0.0) << garbage;
+    EXPECT_NE(d.detail.find("not a trunk angle"), std::string::npos) << d.detail;
+    // Standing still again: no motion at all afterwards, and the reference is where it was.
+    for (int i = 11; i < 200; ++i) {
+      d = loop.step(sample(i, 0.0, t += 0.011));
+      ASSERT_EQ(d.command_deg_s, 0.0) << garbage << " at sample " << i;
+    }
+    EXPECT_NEAR(d.law.phi_ref_deg, 0.0, 1e-9) << garbage;
+  }
+  // The bound itself is a trunk angle, and it is configurable.
+  LoopConfig cfg;
+  cfg.max_abs_phi_deg = 60.0;
+  ControlLoop loop(TrunkController{}, cfg);
+  loop.step(sample(0, 0.0, 0.0));
+  EXPECT_EQ(loop.step(sample(1, 59.0, 0.01)).status, LoopStatus::kRunning);
+  EXPECT_EQ(loop.step(sample(2, 61.0, 0.02)).status, LoopStatus::kInvalidInput);
+}
+
+TEST(ControlLoop, ANonFiniteElbowReadingStopsInsteadOfDisablingTheSoftRom) {
+  ControlLoop loop(TrunkController{});
+  double t = 0;
+  lean(loop, t);
+  for (double reading : {NAN, INFINITY, -INFINITY}) {
+    auto d = loop.step(sample(20, 15.0, t += 0.01, true, reading));
+    EXPECT_EQ(d.status, LoopStatus::kElbowFault) << reading;
+    EXPECT_EQ(d.command_deg_s, 0.0) << reading;
+  }
+}
+
+// After a stop (here: the watchdog's force_reseed) an iteration without a new sample must not
+// re-apply the command held from before the stop.
+TEST(ControlLoop, AStopClearsTheHeldCommand) {
+  ControlLoop loop(TrunkController{});
+  double t = 0;
+  lean(loop, t);
+  ASSERT_GT(loop.step(nothing(false)).command_deg_s, 0.0);
+  loop.force_reseed();
+  auto d = loop.step(nothing(false));
+  EXPECT_EQ(d.command_deg_s, 0.0);
+  // Also after a refused sample, with the input otherwise fresh.
+  ControlLoop loop2(TrunkController{});
+  t = 0;
+  lean(loop2, t);
+  loop2.step(sample(9, NAN, t += 0.01));
+  EXPECT_EQ(loop2.step(nothing(false)).command_deg_s, 0.0);
+  // And the next valid sample resumes without a jump.
+  d = loop2.step(sample(10, 15.0, t += 0.01));
+  EXPECT_TRUE(d.reseeded);
+  EXPECT_EQ(d.command_deg_s, 0.0);
+}

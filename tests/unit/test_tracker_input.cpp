@@ -3,6 +3,8 @@
 
 #include <cmath>
 
+#include "elbow/elbow_limits_config.hpp"
+#include "elbow/elbow_supervisor.hpp"
 #include "elbow/sim_elbow.hpp"
 #include "kinematics/trunk_angle.hpp"
 #include "tracker/pose.hpp"
@@ -108,4 +110,82 @@ TEST(SimElbow, FollowsCommandsThroughTheInterfaceAndStopsWhenDeactivated) {
   elbow.inject_fault(true);
   EXPECT_FALSE(elbow.read(r));
   EXPECT_TRUE(r.fault);
+}
+
+// The interface's promise: every backend enforces the limits on its own, the simulated one too
+// (it used to accept write(1000) and drive the model into its hard stop).
+TEST(SimElbow, EnforcesTheVelocityClampAndTheSoftRomOnItsOwn) {
+  int64_t now = 0;
+  EtwoModelParams params;
+  params.position_noise_deg = 0.0;
+  params.initial_flexion_deg = 10.0;
+  SimElbow elbow(
+      params, [&] { return now; }, ElbowLimits{30.0, 5.0, 135.0});
+  ASSERT_FALSE(elbow.configure());
+  ASSERT_FALSE(elbow.activate());
+  ASSERT_TRUE(elbow.write(1000.0));
+  EXPECT_DOUBLE_EQ(elbow.commanded_deg_s(), 30.0);
+  ASSERT_TRUE(elbow.write(-1000.0));
+  EXPECT_DOUBLE_EQ(elbow.commanded_deg_s(), -30.0);
+  // Extend into the 5 deg limit: the command is refused once the elbow is there.
+  for (int i = 0; i < 400; ++i) {
+    ASSERT_TRUE(elbow.write(30.0));
+    now += 5'000'000;
+  }
+  EXPECT_GT(elbow.true_flexion_deg(), 3.0);  // stopped near the soft limit, not the 0 deg stop
+  ASSERT_TRUE(elbow.write(30.0));
+  EXPECT_DOUBLE_EQ(elbow.commanded_deg_s(), 0.0);
+  ASSERT_TRUE(elbow.write(-10.0));  // leaving the limit is allowed
+  EXPECT_DOUBLE_EQ(elbow.commanded_deg_s(), -10.0);
+}
+
+// A failed write used to be only counted: a PWM output kept its last duty with enable=1. Now the
+// motor is disabled at once, nothing is written while it is, and re-activation is retried.
+TEST(ElbowSupervisor, AFailedWriteDisablesTheMotorUntilItCanBeReactivated) {
+  int64_t now = 0;
+  EtwoModelParams params;
+  params.position_noise_deg = 0.0;
+  SimElbow elbow(params, [&] { return now; });
+  ASSERT_FALSE(elbow.configure());
+  ASSERT_FALSE(elbow.activate());
+  ceac::hw::ElbowSupervisor supervisor(elbow, 500'000'000);
+  ASSERT_TRUE(supervisor.write(20.0, now));
+  EXPECT_DOUBLE_EQ(elbow.commanded_deg_s(), 20.0);
+
+  elbow.inject_fault(true);  // the cable is pulled
+  EXPECT_FALSE(supervisor.write(20.0, now));
+  EXPECT_TRUE(supervisor.disabled());
+  elbow.inject_fault(false);
+  now += 100'000'000;
+  EXPECT_FALSE(supervisor.service(now).reactivated);  // not yet due
+  EXPECT_TRUE(supervisor.write(20.0, now));           // nothing written while disabled ...
+  EXPECT_DOUBLE_EQ(elbow.commanded_deg_s(), 0.0);     // ... and the motor is off
+  now += 500'000'000;
+  EXPECT_TRUE(supervisor.service(now).reactivated);
+  EXPECT_FALSE(supervisor.disabled());
+  ASSERT_TRUE(supervisor.write(10.0, now));
+  EXPECT_DOUBLE_EQ(elbow.commanded_deg_s(), 10.0);
+
+  // Deactivated from another thread (the watchdog): the same path back.
+  elbow.deactivate();
+  supervisor.mark_deactivated();
+  EXPECT_TRUE(supervisor.service(now).reactivated);
+  ASSERT_TRUE(supervisor.write(5.0, now));
+  EXPECT_DOUBLE_EQ(elbow.commanded_deg_s(), 5.0);
+}
+
+// The controller combined its top-level limits with a backend's own by overwriting the latter:
+// a ROM narrowed for one participant under elbow.pwm.limits was silently lost.
+TEST(ElbowLimits, TheTighterOfTwoSetsApplies) {
+  const ElbowLimits top{50.0, 5.0, 135.0}, backend{40.0, 20.0, 150.0};
+  const ElbowLimits t = tighter(top, backend, "limits and elbow.pwm.limits");
+  EXPECT_DOUBLE_EQ(t.max_velocity_deg_s, 40.0);
+  EXPECT_DOUBLE_EQ(t.min_flexion_deg, 20.0);
+  EXPECT_DOUBLE_EQ(t.max_flexion_deg, 135.0);
+  try {
+    tighter(top, ElbowLimits{50.0, 140.0, 145.0}, "limits and elbow.pwm.limits");
+    ADD_FAILURE() << "disjoint ROMs accepted";
+  } catch (const ceac::util::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("elbow.pwm.limits"), std::string::npos) << e.what();
+  }
 }

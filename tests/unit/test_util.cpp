@@ -56,6 +56,18 @@ TEST(Config, ErrorsNameTheKeyAndTheBadValue) {
   EXPECT_NE(e.find("unknown key 'controller.mode'"), std::string::npos) << e;
 }
 
+// YAML reads .inf and .nan as floats; positive() alone let `max_velocity_deg_s: .inf` through,
+// which disabled the velocity clamp of the elbow.
+TEST(Config, NonFiniteNumbersAreRefusedByName) {
+  auto r = reader("limits:\n  max_velocity_deg_s: .inf\n  min_flexion_deg: -.inf\n  x: .nan\n");
+  for (const char* key : {"limits.max_velocity_deg_s", "limits.min_flexion_deg", "limits.x"}) {
+    const std::string e = error_of([&] { r.get<double>(key, 1.0, ceac::util::positive()); });
+    EXPECT_NE(e.find(key), std::string::npos) << e;
+    EXPECT_NE(e.find("not a finite number"), std::string::npos) << e;
+  }
+  EXPECT_DOUBLE_EQ(reader("v: 1e300\n").get<double>("v", 0.0), 1e300);  // large is finite
+}
+
 TEST(Config, FileErrorsNameTheFile) {
   std::string e = error_of([] { ConfigReader::from_file("/nonexistent/x.yaml"); });
   EXPECT_NE(e.find("/nonexistent/x.yaml"), std::string::npos);
