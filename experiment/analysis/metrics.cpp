@@ -103,8 +103,14 @@ class SegmentGrid {
   }
 
   double distance(double px, double py) const {
-    const long qx = static_cast<long>(std::floor((px - x0_) / cell_));
-    const long qy = static_cast<long>(std::floor((py - y0_) / cell_));
+    const double fx = std::floor((px - x0_) / cell_), fy = std::floor((py - y0_) / cell_);
+    // A query more than a cell outside the grid (a pen far off a small or degenerate path, a
+    // trial in other units): the ring search would walk ever larger empty squares, so every
+    // segment is tried instead (there are ~10^3 of them).
+    if (fx < -1 || fy < -1 || fx > static_cast<double>(nx_) || fy > static_cast<double>(ny_))
+      return brute_force(px, py);
+    const long qx = static_cast<long>(fx);
+    const long qy = static_cast<long>(fy);
     const long max_ring =
         std::max({std::labs(qx), std::labs(qx - nx_), std::labs(qy), std::labs(qy - ny_)}) + 1;
     double best = std::numeric_limits<double>::infinity();
@@ -124,6 +130,13 @@ class SegmentGrid {
   }
 
  private:
+  double brute_force(double px, double py) const {
+    double best = std::numeric_limits<double>::infinity();
+    for (size_t s = 0; s + 1 < path_.size(); ++s)
+      best = std::min(best, segment_distance(px, py, path_.x_m[s], path_.y_m[s], path_.x_m[s + 1],
+                                             path_.y_m[s + 1]));
+    return best;
+  }
   long cx(double x) const { return std::clamp(static_cast<long>((x - x0_) / cell_), 0L, nx_ - 1); }
   long cy(double y) const { return std::clamp(static_cast<long>((y - y0_) / cell_), 0L, ny_ - 1); }
   const Path& path_;
@@ -260,6 +273,7 @@ std::vector<Phase> reaching_phases(const Trial& trial, const AnalysisConfig& cfg
     if (!find_run(trial, target, begin, end, end_time)) continue;
     size_t kept = begin;
     while (kept < end && trial.t_s[kept] < end_time - cfg.hold_s) ++kept;
+    if (kept == begin) continue;  // shorter than the hold (a recording cut short): no transport
     phases.push_back({target, begin, kept});
   }
   return phases;
@@ -289,7 +303,31 @@ double reaching_completion_time_s(const Trial& trial, const AnalysisConfig& cfg)
   size_t begin, end;
   double end_time;
   if (first == trial.size() || !find_run(trial, cfg.last_target, begin, end, end_time)) return kNaN;
+  // The round ends with the hold on the final target; a recording that stops before a hold fits
+  // into that phase did not finish.
+  if (end_time - trial.t_s[begin] < cfg.hold_s) return kNaN;
   return end_time - cfg.hold_s - trial.t_s[first];
+}
+
+std::vector<std::string> sampling_warnings(const Trial& trial, double gap_factor) {
+  std::vector<std::string> out;
+  const size_t n = trial.t_s.size();
+  if (n < 3) return out;
+  std::vector<double> dt(n - 1);
+  for (size_t i = 0; i + 1 < n; ++i) dt[i] = trial.t_s[i + 1] - trial.t_s[i];
+  std::vector<double> sorted = dt;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  size_t gaps = 0;
+  for (size_t i = 0; i < dt.size(); ++i)
+    if (dt[i] > gap_factor * median) {
+      if (++gaps <= 5)
+        out.push_back("gap of " + format_number(dt[i]) +
+                      " s after t = " + format_number(trial.t_s[i]) + " s (sampling interval " +
+                      format_number(median) + " s): the filter and SPARC assume even sampling");
+    }
+  if (gaps > 5) out.push_back(std::to_string(gaps - 5) + " more gaps");
+  return out;
 }
 
 namespace {
@@ -303,9 +341,15 @@ void joint_metrics(const Trial& f, Metrics& m) {
 void common_metrics(const Trial& f, const AnalysisConfig& cfg, Metrics& m) {
   m.samples = f.size();
   m.sampling_rate_hz = sampling_rate_hz(f.t_s);
+  m.warnings = sampling_warnings(f);
   const auto speed = tangential_speed(f);
-  m.sparc = sparc(speed, m.sampling_rate_hz, cfg.sparc);
-  m.sparc_paper = sparc_paper(speed, m.sampling_rate_hz, cfg.sparc_paper);
+  // A pen that never moves has no smoothness: the spectrum of its (numerically zero) speed is
+  // rounding noise. 0.1 mm/s is far below any drawing or reaching movement.
+  constexpr double kStillSpeed_m_s = 1e-4;
+  const bool moved =
+      !speed.empty() && *std::max_element(speed.begin(), speed.end()) >= kStillSpeed_m_s;
+  m.sparc = moved ? sparc(speed, m.sampling_rate_hz, cfg.sparc) : kNaN;
+  m.sparc_paper = moved ? sparc_paper(speed, m.sampling_rate_hz, cfg.sparc_paper) : kNaN;
   joint_metrics(f, m);
 }
 }  // namespace
@@ -381,7 +425,20 @@ std::string to_json(const Metrics& m) {
     s += ", \"path_length_ratio\": " + format_number(m.path_length_ratio) +
          ", \"sjvi\": " + format_number(m.sjvi) + ", \"phases\": " + std::to_string(m.phases);
   s += ", \"rom_deg\": " + joints(m.rom_deg) +
-       ", \"total_movement_deg\": " + joints(m.total_movement_deg) + "}";
+       ", \"total_movement_deg\": " + joints(m.total_movement_deg);
+  if (!m.warnings.empty()) {
+    s += ", \"warnings\": [";
+    for (size_t i = 0; i < m.warnings.size(); ++i) {
+      std::string w;
+      for (char c : m.warnings[i]) {
+        if (c == '"' || c == '\\') w += '\\';
+        w += c;
+      }
+      s += std::string(i ? ", " : "") + "\"" + w + "\"";
+    }
+    s += "]";
+  }
+  s += "}";
   return s;
 }
 

@@ -43,12 +43,17 @@ struct Metrics {
   double completion_time_s = kNaN;  ///< NaN when the events are not found
   double sparc = kNaN, sparc_paper = kNaN;
   JointValues rom_deg, total_movement_deg;
-  double precision_mm = kNaN;       ///< drawing
-  size_t precision_points = 0;      ///< drawing: resampled points averaged
-  double path_length_ratio = kNaN;  ///< reaching
-  double sjvi = kNaN;               ///< reaching
-  size_t phases = 0;                ///< reaching: phases found among targets 2..9
+  double precision_mm = kNaN;         ///< drawing
+  size_t precision_points = 0;        ///< drawing: resampled points averaged
+  double path_length_ratio = kNaN;    ///< reaching
+  double sjvi = kNaN;                 ///< reaching
+  size_t phases = 0;                  ///< reaching: phases found among targets 2..9
+  std::vector<std::string> warnings;  ///< what makes the figures doubtful (gaps in the sampling)
 };
+
+/// Gaps in the time stamps longer than gap_factor times the median interval (frames dropped by
+/// the recording or the export): the filter and both SPARCs assume even sampling.
+std::vector<std::string> sampling_warnings(const Trial& trial, double gap_factor = 5.0);
 
 /// (N - 1) / (t_N - t_1).
 double sampling_rate_hz(const std::vector<double>& t_s);

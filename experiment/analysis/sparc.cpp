@@ -2,9 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 
 namespace ceac::analysis {
+
+namespace {
+constexpr double kUndefined = std::numeric_limits<double>::quiet_NaN();
+}  // namespace
 
 namespace {
 /// e^{-2 pi i k / n}, k < n/2, computed directly (not by repeated multiplication, to keep the
@@ -80,13 +85,14 @@ std::vector<double> magnitude(const std::vector<double>& x, size_t nfft, size_t 
 }  // namespace
 
 double sparc(const std::vector<double>& speed, double fs_hz, const SparcParams& p) {
-  if (speed.empty()) return 0.0;
+  // Undefined (NaN, reported null) for no movement at all, as in the reference (0 / 0).
+  if (speed.empty()) return kUndefined;
   const size_t nfft = sparc_nfft(speed.size(), p.pad_level);
   // The reference normalises by the maximum over the whole (two-sided) spectrum; for a real
   // signal that maximum lies in bins 0..nfft/2.
   auto mag = magnitude(speed, nfft, nfft / 2);
   const double peak = *std::max_element(mag.begin(), mag.end());
-  if (!(peak > 0)) return 0.0;
+  if (!(peak > 0)) return kUndefined;
   const double df = fs_hz / static_cast<double>(nfft);
   // f = arange(0, fs, fs/nfft); keep f <= fc.
   size_t n_sel = 0;
@@ -111,7 +117,7 @@ double sparc(const std::vector<double>& speed, double fs_hz, const SparcParams& 
 }
 
 double sparc_paper(const std::vector<double>& speed, double fs_hz, const SparcPaperParams& p) {
-  if (speed.size() < 2) return 0.0;
+  if (speed.size() < 2) return kUndefined;
   double mean = 0.0;
   for (double v : speed) mean += v;
   mean /= static_cast<double>(speed.size());
@@ -121,7 +127,7 @@ double sparc_paper(const std::vector<double>& speed, double fs_hz, const SparcPa
     v[i] = speed[i] - mean;
     energy += v[i] * v[i];
   }
-  if (!(energy > 0)) return 0.0;
+  if (!(energy > 0)) return kUndefined;
   const double scale = 1.0 / std::sqrt(energy);
   for (double& x : v) x *= scale;
   const size_t nfft = sparc_nfft(v.size(), p.pad_level);

@@ -28,20 +28,35 @@ double stddev(const std::vector<double>& x) {
   return std::sqrt(s / static_cast<double>(x.size() - 1));
 }
 
-WelchResult welch_t_test(const std::vector<double>& a, const std::vector<double>& b) {
+WelchResult welch_t_test(const std::vector<double>& a_in, const std::vector<double>& b_in) {
   WelchResult r{kNaN, kNaN, kNaN};
-  if (a.size() < 2 || b.size() < 2) return r;
+  if (a_in.size() < 2 || b_in.size() < 2) return r;
+  // t and df do not depend on the unit: scale both groups to |x| <= 1 first, so that squared
+  // variances neither underflow (values ~1e-90) nor overflow (~1e200).
+  double scale = 0.0;
+  for (const auto* g : {&a_in, &b_in})
+    for (double v : *g) scale = std::max(scale, std::fabs(v));
+  if (!(scale > 0) || !std::isfinite(scale)) scale = 1.0;
+  std::vector<double> a(a_in), b(b_in);
+  for (double& v : a) v /= scale;
+  for (double& v : b) v /= scale;
   const double va = std::pow(stddev(a), 2) / static_cast<double>(a.size());
   const double vb = std::pow(stddev(b), 2) / static_cast<double>(b.size());
   const double se2 = va + vb;
-  if (!(se2 > 0)) return r;  // SciPy returns nan here too
+  // No variance in either group: no test (SciPy would give t = +-inf, p = 0 if the means differ).
+  if (!(se2 > 0) || !std::isfinite(se2)) return r;
   r.t = (mean(a) - mean(b)) / std::sqrt(se2);
-  r.df =
-      se2 * se2 /
-      (va * va / static_cast<double>(a.size() - 1) + vb * vb / static_cast<double>(b.size() - 1));
-  const boost::math::students_t dist(r.df);
-  r.p = 2.0 * boost::math::cdf(boost::math::complement(dist, std::fabs(r.t)));
-  r.p = std::min(r.p, 1.0);
+  // Welch-Satterthwaite, written with the share of each group's variance (no fourth powers).
+  const double ka = va / se2, kb = vb / se2;
+  r.df = 1.0 / (ka * ka / static_cast<double>(a.size() - 1) +
+                kb * kb / static_cast<double>(b.size() - 1));
+  try {
+    const boost::math::students_t dist(r.df);
+    r.p = 2.0 * boost::math::cdf(boost::math::complement(dist, std::fabs(r.t)));
+    r.p = std::min(r.p, 1.0);
+  } catch (const std::exception&) {
+    r.p = kNaN;  // a degenerate df: reported as null, never an abort of the whole comparison
+  }
   return r;
 }
 

@@ -42,6 +42,8 @@ void add_analyze_command(CLI::App& app, Run& run) {
       else
         m = analysis::analyze_reaching(trial, cfg, &filtered);
       if (!args->filtered_out.empty()) analysis::write_trial(args->filtered_out, filtered);
+      for (const auto& w : m.warnings)
+        std::fprintf(stderr, "ceac analyze: warning: %s: %s\n", args->trial.c_str(), w.c_str());
       std::printf("%s\n", analysis::to_json(m).c_str());
       return 0;
     };

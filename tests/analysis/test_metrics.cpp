@@ -223,3 +223,64 @@ TEST(Json, AllContractKeysAndNullForUndefined) {
                           "\"precision_mm\"", "\"rom_deg\": {\"trunk\"", "\"total_movement_deg\""})
     EXPECT_NE(j.find(key), std::string::npos) << key << " in " << j;
 }
+
+// Found in review: the ring search of the segment grid walked ever larger squares for a pen far
+// off a small or degenerate path (two identical points, a 1 mm path, a trial in mm against a
+// path in m): minutes per trial. Such queries now try every segment.
+TEST(Precision, APenFarOffASmallOrDegeneratePathIsStillMeasured) {
+  const Path point{"point", {0.1, 0.1}, {0.2, 0.2}};
+  const Path tiny{"tiny", {0.0, 0.001}, {0.0, 0.0}};
+  for (const Path* path : {&point, &tiny}) {
+    Trial t;
+    for (int i = 0; i < 2000; ++i) add(t, i * 0.01, 0.3 + 1e-4 * i, 0.5, 0.0);  // 0.2 m long line
+    const double p = precision_m(t, *path);
+    double brute = 0;  // per arc length: the mean over the resampled line, brute force
+    const int n = 400;
+    for (int k = 0; k <= n; ++k)
+      brute += distance_to_polyline(*path, 0.3 + 0.1999 * k / n, 0.5) / (n + 1);
+    EXPECT_NEAR(p, brute, 1e-3 * brute) << path->source;
+  }
+}
+
+TEST(Reaching, ARecordingCutBeforeTheFinalHoldHasNoCompletionTime) {
+  const auto full = reaching_trial();
+  Trial cut;
+  for (size_t i = 0; i < full.size() && full.t_s[i] < 33.5; ++i)  // 0.5 s into target 9
+    add(cut, full.t_s[i], full.x_m[i], full.y_m[i], full.z_m[i], full.target[i],
+        full.shoulder_deg[i], full.elbow_deg[i]);
+  EXPECT_TRUE(std::isnan(reaching_completion_time_s(cut)));
+  const auto m = analyze_reaching(cut);
+  EXPECT_TRUE(std::isnan(m.completion_time_s));
+  EXPECT_EQ(m.phases, 7u);  // target 9's phase has no transport left once the hold is removed
+  // The complete round keeps its time and its eight phases.
+  EXPECT_FALSE(std::isnan(analyze_reaching(full).completion_time_s));
+  EXPECT_EQ(analyze_reaching(full).phases, 8u);
+}
+
+TEST(Sparc, APenThatNeverMovesHasNoSmoothness) {
+  for (double y : {0.0, -0.15}) {  // at the origin, and anywhere else
+    Trial t;
+    for (int i = 0; i < 200; ++i) add(t, i * 0.01, 0.0, y, 0.0);
+    const auto m = analyze_reaching(t);
+    EXPECT_TRUE(std::isnan(m.sparc)) << y << ": " << m.sparc;
+    EXPECT_TRUE(std::isnan(m.sparc_paper)) << y << ": " << m.sparc_paper;
+    EXPECT_NE(to_json(m).find("\"sparc\": null"), std::string::npos) << to_json(m);
+  }
+}
+
+TEST(Sampling, GapsInTheTimeStampsAreReported) {
+  Trial t;
+  double time = 0;
+  for (int i = 0; i < 300; ++i) {
+    time += (i == 150) ? 5.0 : 0.01;
+    add(t, time, 0.001 * i, 0.0, 0.0);
+  }
+  const auto m = analyze_reaching(t);
+  ASSERT_EQ(m.warnings.size(), 1u);
+  EXPECT_NE(m.warnings[0].find("gap of 5"), std::string::npos) << m.warnings[0];
+  EXPECT_NE(to_json(m).find("\"warnings\": [\"gap of 5"), std::string::npos) << to_json(m);
+  Trial even;
+  for (int i = 0; i < 300; ++i) add(even, i * 0.01, 0.001 * i, 0.0, 0.0);
+  EXPECT_TRUE(analyze_reaching(even).warnings.empty());
+  EXPECT_EQ(to_json(analyze_reaching(even)).find("warnings"), std::string::npos);
+}

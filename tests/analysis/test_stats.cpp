@@ -68,3 +68,15 @@ TEST(CompareGroups, PerConditionSortedGroupsSkippingEmptyCells) {
   const auto three = ceac::util::parse_csv("arm,time\na,1\nb,2\nc,3\n", "3.csv");
   EXPECT_THROW(compare_groups(three, {"time", "arm", {}}), std::invalid_argument);
 }
+
+// The squared variances under- or overflowed for tiny or huge values (df = 0/0, and Boost threw,
+// aborting the whole `ceac stats`); t, df and p do not depend on the unit.
+TEST(Welch, IndependentOfTheUnit) {
+  const auto ref = welch_t_test({1, 2, 3}, {2, 4, 6});
+  for (double unit : {1e-90, 1e-200, 1e200, 1e300}) {
+    const auto r = welch_t_test({1 * unit, 2 * unit, 3 * unit}, {2 * unit, 4 * unit, 6 * unit});
+    EXPECT_NEAR(r.t, ref.t, 1e-12 * std::fabs(ref.t)) << unit;
+    EXPECT_NEAR(r.df, ref.df, 1e-12 * ref.df) << unit;
+    EXPECT_NEAR(r.p, ref.p, 1e-12) << unit;
+  }
+}
