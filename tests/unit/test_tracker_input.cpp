@@ -90,12 +90,29 @@ TEST(EtwoModel, LagSaturationAndHardStops) {
   EXPECT_DOUBLE_EQ(m.flexion_deg(), params.hard_min_flexion_deg);
 }
 
-TEST(SimElbow, FollowsCommandsThroughTheInterfaceAndStopsWhenDeactivated) {
+namespace {
+/// A noise-free simulated E-TWO on a manual clock (`now`, ns), configured, not yet active.
+struct ManualSimElbow {
+  explicit ManualSimElbow(double initial_flexion_deg = 90.0, ElbowLimits limits = {})
+      : elbow(
+            params(initial_flexion_deg), [this] { return now; }, limits) {
+    EXPECT_FALSE(elbow.configure());
+  }
+  static EtwoModelParams params(double initial_flexion_deg) {
+    EtwoModelParams p;
+    p.position_noise_deg = 0.0;
+    p.initial_flexion_deg = initial_flexion_deg;
+    return p;
+  }
   int64_t now = 0;
-  EtwoModelParams params;
-  params.position_noise_deg = 0.0;
-  SimElbow elbow(params, [&] { return now; });
-  ASSERT_FALSE(elbow.configure());
+  SimElbow elbow;
+};
+}  // namespace
+
+TEST(SimElbow, FollowsCommandsThroughTheInterfaceAndStopsWhenDeactivated) {
+  ManualSimElbow sim;
+  int64_t& now = sim.now;
+  SimElbow& elbow = sim.elbow;
   EXPECT_FALSE(elbow.write(10.0));  // not active yet
   ASSERT_FALSE(elbow.activate());
   ASSERT_TRUE(elbow.write(20.0));
@@ -115,13 +132,9 @@ TEST(SimElbow, FollowsCommandsThroughTheInterfaceAndStopsWhenDeactivated) {
 // The interface's promise: every backend enforces the limits on its own, the simulated one too
 // (it used to accept write(1000) and drive the model into its hard stop).
 TEST(SimElbow, EnforcesTheVelocityClampAndTheSoftRomOnItsOwn) {
-  int64_t now = 0;
-  EtwoModelParams params;
-  params.position_noise_deg = 0.0;
-  params.initial_flexion_deg = 10.0;
-  SimElbow elbow(
-      params, [&] { return now; }, ElbowLimits{30.0, 5.0, 135.0});
-  ASSERT_FALSE(elbow.configure());
+  ManualSimElbow sim(10.0, ElbowLimits{30.0, 5.0, 135.0});
+  int64_t& now = sim.now;
+  SimElbow& elbow = sim.elbow;
   ASSERT_FALSE(elbow.activate());
   ASSERT_TRUE(elbow.write(1000.0));
   EXPECT_DOUBLE_EQ(elbow.commanded_deg_s(), 30.0);
@@ -142,11 +155,9 @@ TEST(SimElbow, EnforcesTheVelocityClampAndTheSoftRomOnItsOwn) {
 // A failed write used to be only counted: a PWM output kept its last duty with enable=1. Now the
 // motor is disabled at once, nothing is written while it is, and re-activation is retried.
 TEST(ElbowSupervisor, AFailedWriteDisablesTheMotorUntilItCanBeReactivated) {
-  int64_t now = 0;
-  EtwoModelParams params;
-  params.position_noise_deg = 0.0;
-  SimElbow elbow(params, [&] { return now; });
-  ASSERT_FALSE(elbow.configure());
+  ManualSimElbow sim;
+  int64_t& now = sim.now;
+  SimElbow& elbow = sim.elbow;
   ASSERT_FALSE(elbow.activate());
   ceac::hw::ElbowSupervisor supervisor(elbow, 500'000'000);
   ASSERT_TRUE(supervisor.write(20.0, now));
