@@ -64,6 +64,10 @@ LoopDecision ControlLoop::step(const LoopInput& in) {
                     " deg is not a trunk angle");
     double dt = have_last_ ? s.device_time_s - last_.device_time_s : 0.0;
     if (have_last_ && (!(dt > 0.0) || dt > config_.max_dt_s)) need_reseed_ = true;
+    if (have_last_ && s.calibration_id != last_.calibration_id) {
+      controller_.reset();  // phi_ref0 and phi_ref start again from this sample
+      need_reseed_ = true;
+    }
     last_ = s;
     have_last_ = true;
     if (need_reseed_ || !controller_.calibrated()) {

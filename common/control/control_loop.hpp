@@ -7,6 +7,8 @@
 //   - a stop also clears the held command: between samples only a command computed after the
 //     stop is held;
 //   - dt from the source's timestamps, clamped: dt <= 0 or > max_dt is a dropout (re-seed);
+//   - the source recalibrated (phi jumps to the new zero): the law recalibrates on that sample,
+//     omega = 0 (a calibration taken while leaning must not turn into elbow motion);
 //   - the command is clamped to the actuator maximum and to the soft ROM limits.
 #include <cstdint>
 #include <optional>
@@ -29,6 +31,7 @@ struct TrunkSample {
   double phi_deg = 0.0;        ///< trunk flexion (deg)
   double device_time_s = 0.0;  ///< source timestamp (s): dt is taken from it
   bool valid = false;
+  uint32_t calibration_id = 0;  ///< the source's calibration; a new one is a new start posture
 };
 
 enum class LoopStatus { kRunning, kNoInput, kInvalidInput, kLocked, kElbowFault };

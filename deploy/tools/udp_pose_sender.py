@@ -30,6 +30,9 @@ def main():
             sys.exit(f"{a.csv}:1: missing column '{key}'")
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     lap = 0
+    # Each lap continues the recording's clock (as ceac-tracker's CSV source does): resending the
+    # raw times would look like a tracker clock going backwards.
+    span = float(rows[-1][tkey]) - float(rows[0][tkey]) + 0.01
     while True:
         t0 = float(rows[0][tkey])
         start = time.monotonic()
@@ -40,7 +43,8 @@ def main():
                 if delay > 0:
                     time.sleep(delay)
             index = r.get("index", str(i + lap * len(rows)))
-            line = ",".join([index, r[tkey], r.get("x", "0"), r.get("y", "0"), r.get("z", "0"),
+            stamp = repr(float(r[tkey]) + lap * span) if lap else r[tkey]
+            line = ",".join([index, stamp, r.get("x", "0"), r.get("y", "0"), r.get("z", "0"),
                              r["qw"], r["qx"], r["qy"], r["qz"]])
             sock.sendto(line.encode(), (a.host, a.port))
         if not a.loop:

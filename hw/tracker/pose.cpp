@@ -19,6 +19,10 @@ const char* to_string(Rejection r) {
       return "rejected_time_backwards";
     case Rejection::kJump:
       return "rejected_jump";
+    case Rejection::kDuplicate:
+      return "rejected_duplicate";
+    case Rejection::kTimeJump:
+      return "rejected_time_jump";
   }
   return "rejected_other";
 }
@@ -59,6 +63,15 @@ std::optional<PoseSample> parse_pose_row(const std::string& row) {
   return s;
 }
 
+bool PoseValidator::far(const PoseSample& a, const PoseSample& b) const {
+  double d2 = 0;
+  for (int i = 0; i < 3; ++i) d2 += std::pow(a.position_m[i] - b.position_m[i], 2);
+  double dot = 0;
+  for (int i = 0; i < 4; ++i) dot += a.q_wxyz[i] * b.q_wxyz[i];
+  const double angle_deg = 2.0 * std::acos(std::fmin(1.0, std::fabs(dot))) * 180.0 / M_PI;
+  return std::sqrt(d2) > config_.max_jump_m || angle_deg > config_.max_jump_deg;
+}
+
 std::optional<Rejection> PoseValidator::check(PoseSample& s) {
   if (!std::isfinite(s.device_time_s)) return Rejection::kNonFinite;
   for (double x : s.position_m)
@@ -69,21 +82,42 @@ std::optional<Rejection> PoseValidator::check(PoseSample& s) {
                                                    s.q_wxyz[3], config_.quaternion_norm_tolerance);
   if (!q) return Rejection::kDegenerateQuaternion;
   s.q_wxyz = {q->w(), q->x(), q->y(), q->z()};
-  if (have_last_) {
-    if (s.device_time_s < last_.device_time_s) return Rejection::kTimeBackwards;
-    double d2 = 0;
-    for (int i = 0; i < 3; ++i) d2 += std::pow(s.position_m[i] - last_.position_m[i], 2);
-    double dot = 0;
-    for (int i = 0; i < 4; ++i) dot += s.q_wxyz[i] * last_.q_wxyz[i];
-    const double angle_deg = 2.0 * std::acos(std::fmin(1.0, std::fabs(dot))) * 180.0 / M_PI;
-    if (std::sqrt(d2) > config_.max_jump_m || angle_deg > config_.max_jump_deg) {
-      last_ = s;  // a relocalisation: compare the next sample with this one
-      return Rejection::kJump;
-    }
+  auto accept = [&] {
+    last_ = s;
+    have_last_ = true;
+    clock_candidates_ = 0;
+    have_pose_candidate_ = false;
+    return std::nullopt;
+  };
+  if (!have_last_) return accept();
+
+  const double dt = s.device_time_s - last_.device_time_s;
+  if (dt == 0.0) return Rejection::kDuplicate;
+  if (dt < 0.0 || dt > config_.max_time_gap_s) {
+    // A clock reset or jump, or one bad time stamp. Consecutive samples that agree with each
+    // other on a new time base become it; a lone outlier never does.
+    const double step = s.device_time_s - clock_candidate_.device_time_s;
+    const bool consistent = clock_candidates_ > 0 && step > 0.0 && step <= config_.max_time_gap_s &&
+                            !far(s, clock_candidate_);
+    clock_candidates_ = consistent ? clock_candidates_ + 1 : 1;
+    clock_candidate_ = s;
+    if (clock_candidates_ >= config_.rebase_samples) return accept();
+    return dt < 0.0 ? Rejection::kTimeBackwards : Rejection::kTimeJump;
   }
-  last_ = s;
-  have_last_ = true;
-  return std::nullopt;
+  clock_candidates_ = 0;
+
+  if (far(s, last_)) {
+    if (have_pose_candidate_ && !far(s, pose_candidate_)) {
+      if (s.device_time_s - pose_candidate_since_s_ >= config_.relocalisation_holdoff_s)
+        return accept();
+    } else {
+      pose_candidate_since_s_ = s.device_time_s;
+    }
+    have_pose_candidate_ = true;
+    pose_candidate_ = s;
+    return Rejection::kJump;
+  }
+  return accept();
 }
 
 }  // namespace ceac::hw

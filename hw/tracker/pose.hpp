@@ -28,8 +28,10 @@ enum class Rejection {
   kDegenerateQuaternion,  ///< norm far from 1
   kTimeBackwards,         ///< device time earlier than the previous sample's
   kJump,                  ///< position / orientation jump beyond the limit (SLAM relocalisation)
+  kDuplicate,             ///< the same device time as the previous sample (a resent datagram)
+  kTimeJump,              ///< device time more than max_time_gap_s ahead (a clock jump)
 };
-constexpr int kRejectionKinds = 5;
+constexpr int kRejectionKinds = 7;
 const char* to_string(Rejection r);  ///< counter name, e.g. "rejected_jump"
 
 /// Parses one row. nullopt = unparsable (the caller counts it).
@@ -42,22 +44,43 @@ struct PoseValidatorConfig {
   double max_jump_deg =
       30.0;  ///< orientation change between samples beyond which it is a jump (deg)
   double quaternion_norm_tolerance = 0.05;  ///< |‖q‖ - 1| accepted (then normalised)
+  /// A new pose after a jump is accepted once it has held this long (s). Longer than the
+  /// controller's input.max_dt_s (0.2 s), so that the controller re-seeds on the gap instead of
+  /// turning the jump into elbow motion.
+  double relocalisation_holdoff_s = 0.25;
+  double max_time_gap_s = 5.0;  ///< a device time further ahead than this is a clock jump (s)
+  int rebase_samples = 3;  ///< consecutive samples that establish a new time base after a reset
 };
 
-/// Stateful checks across samples. A rejected sample does not become the new reference, except
-/// after a jump: the new pose is the next comparison base, so a genuine relocalisation is
-/// accepted from the following sample on (the consumer re-seeds; nothing moves meanwhile).
+/// Stateful checks across samples. A rejected sample does not become the comparison base, with
+/// two exceptions, so that a source never gets stuck rejecting:
+///   - a jump (SLAM relocalisation): once the new pose has held for relocalisation_holdoff_s it
+///     is accepted (samples back at the old pose are accepted at once: a glitch);
+///   - a clock reset or jump: rebase_samples consecutive samples on a consistent new time base
+///     are accepted as the new base.
+/// Both end with a gap or a backward step in device time, on which the controller re-seeds.
 class PoseValidator {
  public:
   explicit PoseValidator(PoseValidatorConfig config = {}) : config_(config) {}
   /// nullopt if accepted (the quaternion is normalised in place), else the reason.
   std::optional<Rejection> check(PoseSample& sample);
-  void reset() { have_last_ = false; }
+  void reset() {
+    have_last_ = false;
+    clock_candidates_ = 0;
+    have_pose_candidate_ = false;
+  }
 
  private:
+  bool far(const PoseSample& a, const PoseSample& b) const;
+
   PoseValidatorConfig config_;
   bool have_last_ = false;
   PoseSample last_;
+  int clock_candidates_ = 0;  // consecutive samples on a new time base
+  PoseSample clock_candidate_;
+  bool have_pose_candidate_ = false;  // a pose after a jump, waiting for its hold-off
+  PoseSample pose_candidate_;
+  double pose_candidate_since_s_ = 0.0;
 };
 
 }  // namespace ceac::hw

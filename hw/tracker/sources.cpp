@@ -26,8 +26,8 @@ class UdpSource : public PoseSource {
     fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
     if (fd_ < 0)
       throw std::runtime_error("cannot create UDP socket: " + std::string(strerror(errno)));
-    int reuse = 1;
-    ::setsockopt(fd_, SOL_SOCKET, SO_REUSEADDR, &reuse, sizeof(reuse));
+    // No SO_REUSEADDR: a second tracker on the same port must fail to start, not silently take
+    // the datagrams.
     int rcvbuf = 1 << 20;  // bursts must not overflow the kernel buffer
     ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof(rcvbuf));
     sockaddr_in addr{};
@@ -48,13 +48,19 @@ class UdpSource : public PoseSource {
   bool poll(int timeout_ms, std::vector<SourceEvent>& out) override {
     pollfd p{fd_, POLLIN, 0};
     if (::poll(&p, 1, timeout_ms) <= 0) return true;
-    char buffer[2048];
-    // Drain everything that is queued, so a burst does not build latency.
-    for (;;) {
-      const ssize_t n = ::recv(fd_, buffer, sizeof(buffer), MSG_DONTWAIT);
+    static thread_local std::vector<char> buffer(65536);  // the largest UDP payload
+    // Drain what is queued, so a burst does not build latency, but at most kMaxDrain datagrams
+    // per call: under a flood the caller still publishes and reports its health.
+    constexpr int kMaxDrain = 256;
+    for (int k = 0; k < kMaxDrain; ++k) {
+      const ssize_t n = ::recv(fd_, buffer.data(), buffer.size(), MSG_DONTWAIT | MSG_TRUNC);
       if (n < 0) break;
       const int64_t arrival = util::wall_ns();
-      const auto rows = split_rows(std::string(buffer, static_cast<size_t>(n)));
+      if (static_cast<size_t>(n) > buffer.size()) {  // cut by the kernel: refuse it whole
+        out.push_back({std::nullopt});
+        continue;
+      }
+      const auto rows = split_rows(std::string(buffer.data(), static_cast<size_t>(n)));
       if (rows.empty()) out.push_back({std::nullopt});
       for (const auto& row : rows) {
         SourceEvent e{parse_pose_row(row)};

@@ -193,7 +193,8 @@ int run(int argc, char** argv) {
     }
     if (slot.pending.size() >= InputSlot::kMaxPending) slot.pending.pop_front();
     slot.pending.emplace_back(
-        control::TrunkSample{s.sequence_number(), s.phi_deg(), s.device_time_s(), s.valid()},
+        control::TrunkSample{s.sequence_number(), s.phi_deg(), s.device_time_s(), s.valid(),
+                             s.calibration_id()},
         s.sample_time_ns());
     slot.last_arrival_mono = util::monotonic_ns();
     slot.arrived.notify_one();

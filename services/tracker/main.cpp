@@ -47,11 +47,22 @@ TrackerConfig load(const std::string& path) {
   TrackerConfig c;
   if (path.empty()) return c;
   auto r = util::ConfigReader::from_file(path);
-  r.reject_unknown("", {"source_id", "source", "udp", "csv", "sim", "axes", "validation", "log"});
+  r.reject_unknown("", {"source_id", "source", "udp", "csv", "sim", "axes", "validation"});
+  // A mistyped key in a section must not silently keep its default either.
+  r.reject_unknown("udp", {"bind", "port"});
+  r.reject_unknown("csv", {"path", "speed", "loop"});
+  r.reject_unknown("sim", {"profile", "rate_hz", "sway_deg", "sway_hz", "start_s", "amplitude_deg",
+                           "ramp_deg_s", "period_s", "noise_deg"});
+  r.reject_unknown("axes", {"up", "forward"});
+  r.reject_unknown("validation", {"max_jump_m", "max_jump_deg", "quaternion_norm_tolerance",
+                                  "relocalisation_holdoff_s", "max_time_gap_s"});
   c.source_id = r.get<std::string>("source_id", c.source_id);
   c.source = r.get<std::string>("source", c.source, util::one_of({"udp", "csv", "sim"}));
   c.udp_bind = r.get<std::string>("udp.bind", c.udp_bind);
   c.udp_port = r.get<int>("udp.port", c.udp_port);
+  if (c.udp_port < 1 || c.udp_port > 65535)
+    throw util::ConfigError(path + ": key 'udp.port': value '" + std::to_string(c.udp_port) +
+                            "' must be in 1..65535");
   c.csv_path = r.get<std::string>("csv.path", c.csv_path);
   c.csv_speed = r.get<double>("csv.speed", c.csv_speed);
   c.csv_loop = r.get<bool>("csv.loop", c.csv_loop);
@@ -71,6 +82,11 @@ TrackerConfig load(const std::string& path) {
       r.get<double>("validation.max_jump_m", c.validation.max_jump_m, util::positive());
   c.validation.max_jump_deg =
       r.get<double>("validation.max_jump_deg", c.validation.max_jump_deg, util::positive());
+  c.validation.relocalisation_holdoff_s =
+      r.get<double>("validation.relocalisation_holdoff_s", c.validation.relocalisation_holdoff_s,
+                    util::in_range(0, 5));
+  c.validation.max_time_gap_s =
+      r.get<double>("validation.max_time_gap_s", c.validation.max_time_gap_s, util::positive());
   c.validation.quaternion_norm_tolerance =
       r.get<double>("validation.quaternion_norm_tolerance", c.validation.quaternion_norm_tolerance,
                     util::in_range(0, 0.5));
@@ -89,7 +105,7 @@ int run(int argc, char** argv) {
   app.add_flag("--sim", sim, "Simulated trunk motion (same as --source sim)");
   app.add_option("--source", source, "udp | csv | sim")
       ->check(CLI::IsMember({"udp", "csv", "sim"}));
-  app.add_option("--port", port, "UDP port");
+  app.add_option("--port", port, "UDP port")->check(CLI::Range(1, 65535));
   app.add_option("--csv", csv, "Recording to replay (implies --source csv)");
   app.add_option("--speed", speed, "CSV replay speed factor (<= 0: as fast as possible)");
   app.add_option("--profile", profile, "Sim profile: still | step | ramp | sine");
@@ -134,7 +150,8 @@ int run(int argc, char** argv) {
   util::install_stop_handlers();
   log->info("reading {} (domain {}), source id '{}'", input->describe(), dds_options.domain_id,
             cfg.source_id);
-  health.set_status(msg::SERVICE_OK, "waiting for poses from " + input->describe());
+  // Not OK before the first pose: an absent tracker must not look healthy.
+  health.set_status(msg::SERVICE_DEGRADED, "waiting for poses from " + input->describe());
 
   uint64_t counts[hw::kRejectionKinds] = {};
   uint64_t received = 0, published = 0;

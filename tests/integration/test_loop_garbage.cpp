@@ -204,3 +204,58 @@ TEST_F(LoopTest, AnOutOfRangeDeadlineIsRefusedByName) {
     EXPECT_NE(r.output.find("--deadline"), std::string::npos) << r.output;
   }
 }
+
+// The tracker's clock resets (or one row carries a wild time): the stream used to be rejected
+// for good. A datagram sent twice used to be published twice (the controller re-seeded on dt=0).
+TEST_F(LoopTest, TheTrackerSurvivesAClockResetAndPublishesADuplicateOnce) {
+  cdds::Participant participant(options());
+  Collector<cdds::TrunkAngleTopic> angles(participant);
+  auto tracker = start_tracker({"--source", "udp", "--port", std::to_string(udp_port())});
+  UdpSender udp(udp_port());
+  int i = 0;
+  ASSERT_TRUE(eventually(
+      [&] {
+        udp.send(row(i, 1000.0 + i * 0.011, 0.0));
+        ++i;
+        std::this_thread::sleep_for(5ms);
+        return angles.size() >= 5;
+      },
+      10s))
+      << logs();
+  const std::string twice = row(i, 1000.0 + i * 0.011, 0.0);
+  udp.send(twice);
+  udp.send(twice);
+  ++i;
+  udp.send(row(i, 1e12, 0.0));    // a wild time stamp
+  for (int k = 0; k < 20; ++k) {  // then the tracker PC's clock restarts at 0
+    udp.send(row(i + k, k * 0.011, 0.0));
+    std::this_thread::sleep_for(5ms);
+  }
+  ASSERT_TRUE(eventually(
+      [&] {
+        const auto all = angles.all();
+        return !all.empty() && all.back().device_time_s() < 1.0;
+      },
+      5s))
+      << "the stream did not recover after the clock reset\n"
+      << logs();
+  std::this_thread::sleep_for(200ms);
+  size_t copies = 0;
+  for (const auto& a : angles.all()) {
+    EXPECT_LT(a.device_time_s(), 1e11) << "the wild time stamp was published";
+    if (std::fabs(a.device_time_s() - (1000.0 + (i - 1) * 0.011)) < 1e-9) ++copies;
+  }
+  EXPECT_EQ(copies, 1u);
+}
+
+TEST_F(LoopTest, ASecondTrackerOnTheSamePortRefusesToStart) {
+  auto first = start_tracker({"--source", "udp", "--port", std::to_string(udp_port())});
+  ASSERT_TRUE(eventually(
+      [&] { return read_file(dir_.file("tracker.log")).find("reading") != std::string::npos; },
+      10s))
+      << logs();
+  const auto second = run("timeout 10 " + bin("ceac-tracker") + " --source udp --port " +
+                          std::to_string(udp_port()) + " --domain " + domain_arg());
+  EXPECT_NE(second.exit_code, 0);
+  EXPECT_NE(second.output.find(std::to_string(udp_port())), std::string::npos) << second.output;
+}

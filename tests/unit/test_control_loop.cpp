@@ -194,3 +194,26 @@ TEST(ControlLoop, AStopClearsTheHeldCommand) {
   EXPECT_TRUE(d.reseeded);
   EXPECT_EQ(d.command_deg_s, 0.0);
 }
+
+// The tracker recalibrated while the person leant 20 deg forward: phi jumps 20 -> 0 in one
+// sample, with a normal dt. That used to reverse the elbow (omega +42 -> -6 deg/s) although
+// nobody moved; the loop now recalibrates on the new calibration and stops.
+TEST(ControlLoop, ANewCalibrationOfTheSourceIsANewStartNotAMovement) {
+  ControlLoop loop(TrunkController{});
+  double t = 0;
+  loop.step(sample(0, 0.0, t));
+  LoopDecision d;
+  for (int i = 1; i <= 30; ++i) d = loop.step(sample(i, 20.0, t += 0.011));
+  ASSERT_GT(d.command_deg_s, 0.0);  // leaning: the elbow extends
+  LoopInput recalibrated = sample(31, 0.0, t += 0.011);
+  recalibrated.sample->calibration_id = 1;
+  d = loop.step(recalibrated);
+  EXPECT_TRUE(d.reseeded);
+  EXPECT_EQ(d.command_deg_s, 0.0);
+  EXPECT_NEAR(loop.controller().phi_ref0_deg(), 0.0, 1e-12);  // the new upright
+  for (int i = 32; i < 60; ++i) {
+    LoopInput in = sample(i, 0.0, t += 0.011);
+    in.sample->calibration_id = 1;
+    ASSERT_EQ(loop.step(in).command_deg_s, 0.0) << i;
+  }
+}

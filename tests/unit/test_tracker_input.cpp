@@ -40,14 +40,43 @@ TEST(PoseValidator, RejectsEachKind) {
   EXPECT_EQ(v.check(back), Rejection::kTimeBackwards);
   auto jump = *parse_pose_row("1,1.03,2.0,1.4,0,1,0,0,0");
   EXPECT_EQ(v.check(jump), Rejection::kJump);
-  // A relocalisation: the next consistent sample is accepted (the consumer re-seeds).
+  // A relocalisation: accepted once the new pose has held for the hold-off (0.25 s), so that
+  // the controller sees a gap longer than its max_dt and re-seeds.
   auto after = *parse_pose_row("1,1.04,2.01,1.4,0,1,0,0,0");
-  EXPECT_FALSE(v.check(after));
-  auto turn = *parse_pose_row("1,1.05,2.01,1.4,0,0.7071,0.7071,0,0");  // 90 deg in one sample
+  EXPECT_EQ(v.check(after), Rejection::kJump);
+  auto held = *parse_pose_row("1,1.29,2.01,1.4,0,1,0,0,0");
+  EXPECT_FALSE(v.check(held));
+  auto turn = *parse_pose_row("1,1.30,2.01,1.4,0,0.7071,0.7071,0,0");  // 90 deg in one sample
   EXPECT_EQ(v.check(turn), Rejection::kJump);
-  auto slightly = *parse_pose_row("1,1.06,2.01,1.4,0,0.7142,0.7142,0,0");  // |q| = 1.01
+  // Back at the pose before that glitch: accepted at once; |q| = 1.01 is normalised.
+  auto slightly = *parse_pose_row("1,1.31,2.01,1.4,0,1.01,0,0,0");
   EXPECT_FALSE(v.check(slightly));
-  EXPECT_NEAR(std::hypot(slightly.q_wxyz[0], slightly.q_wxyz[1]), 1.0, 1e-12);  // normalised
+  EXPECT_NEAR(slightly.q_wxyz[0], 1.0, 1e-12);
+  auto resent = slightly;
+  EXPECT_EQ(v.check(resent), Rejection::kDuplicate);  // a datagram sent twice
+}
+
+// Found in review: one bad time stamp, or a tracker PC whose clock reset, made every later pose
+// "time going backwards" for good (the sender tool's --loop did it on its own each lap).
+TEST(PoseValidator, RecoversFromAClockResetAndIgnoresALoneBadTimeStamp) {
+  PoseValidator v;
+  auto row = [](double t) {
+    return *parse_pose_row("0," + std::to_string(t) + ",0,1.4,0,1,0,0,0");
+  };
+  for (int i = 0; i < 10; ++i) {
+    auto p = row(1000.0 + 0.011 * i);
+    ASSERT_FALSE(v.check(p));
+  }
+  auto outlier = row(1e12);  // one wild time stamp: refused, and the stream goes on
+  EXPECT_EQ(v.check(outlier), Rejection::kTimeJump);
+  auto next = row(1000.2);
+  EXPECT_FALSE(v.check(next));
+  // The clock resets to 0: three consistent samples establish the new base.
+  auto a = row(0.0), b = row(0.011), c = row(0.022), d = row(0.033);
+  EXPECT_EQ(v.check(a), Rejection::kTimeBackwards);
+  EXPECT_EQ(v.check(b), Rejection::kTimeBackwards);
+  EXPECT_FALSE(v.check(c));
+  EXPECT_FALSE(v.check(d));
 }
 
 TEST(SimSource, ProfilesAndPosesGiveTheIntendedFlexion) {
