@@ -55,12 +55,23 @@ std::string iso8601_utc_now() {
   return out;
 }
 
-std::string session_id_for(const std::string& participant, const Protocol& protocol) {
-  if (participant.empty()) throw ProtocolError("participant id must not be empty");
-  for (const char c : participant)
+namespace {
+/// Ids become directory and file names: letters, digits, '-', '_', '.', no "..", no leading '.'.
+void require_file_name(const std::string& what, const std::string& id) {
+  if (id.empty()) throw ProtocolError(what + " must not be empty");
+  bool ok = id.front() != '.' && id.find("..") == std::string::npos && id.size() <= 128;
+  for (const char c : id)
     if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.'))
-      throw ProtocolError("participant id '" + participant +
-                          "': only letters, digits, '-', '_' and '.' are allowed");
+      ok = false;
+  if (!ok)
+    throw ProtocolError(what + " '" + id +
+                        "': only letters, digits, '-', '_' and '.' are allowed (no '..', no "
+                        "leading '.', at most 128)");
+}
+}  // namespace
+
+std::string session_id_for(const std::string& participant, const Protocol& protocol) {
+  require_file_name("participant id", participant);
   return participant + "-" + protocol.name;
 }
 
@@ -109,6 +120,10 @@ json trial_json(const Trial& t, const std::string& participant) {
 
 SessionStore SessionStore::open(const SessionRequest& req, const Protocol& protocol) {
   SessionStore s;
+  if (!req.session_id.empty()) {
+    require_file_name("session id", req.session_id);
+    require_file_name("participant id", req.participant);
+  }
   s.session_id_ =
       req.session_id.empty() ? session_id_for(req.participant, protocol) : req.session_id;
   s.dir_ = (fs::path(req.sessions_root) / s.session_id_).string();

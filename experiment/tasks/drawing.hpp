@@ -43,6 +43,9 @@ class DrawingTrialDetector {
 
   /// One pen sample (time in ns on any monotonic-enough clock, position in the screen frame).
   DrawingEvent update(int64_t t_ns, const Eigen::Vector2d& pen, bool pen_is_down);
+  /// The pen was not seen (untracked frames, a gap in time): the stillness at the end must be
+  /// observed again from the next frame on.
+  void lose_track() { have_anchor_ = false; }
 
   DrawingPhase phase() const { return phase_; }
   int64_t start_ns() const { return start_ns_; }  ///< first sample beyond the start line

@@ -51,6 +51,14 @@ Path parse_path(const std::string& csv_text, const std::string& source) {
 }
 
 std::string read_text_file(const std::string& file, const char* what) {
+  // A FIFO or a device (a command naming /dev/zero) would block or never end the read.
+  std::error_code ec;
+  if (!std::filesystem::exists(file, ec))
+    throw TaskFileError(file + ": cannot open " + std::string(what) + " file");
+  if (!std::filesystem::is_regular_file(file, ec))
+    throw TaskFileError(file + ": not a regular file (a " + std::string(what) + " file must be)");
+  if (std::filesystem::file_size(file, ec) > (64u << 20))
+    throw TaskFileError(file + ": larger than 64 MiB, not a " + std::string(what) + " file");
   std::ifstream in(file, std::ios::binary);
   if (!in) throw TaskFileError(file + ": cannot open " + what + " file");
   std::stringstream text;

@@ -43,6 +43,9 @@ class ReachingRound {
 
   /// Cues the first target at t_ns.
   void start(int64_t t_ns);
+  /// The pen was not seen (untracked frames, a gap in time): the dwell inside the sphere must be
+  /// observed again, from the next frame on.
+  void lose_track() { inside_ = false; }
   /// One pen-tip sample (x, y on the screen, z off it, m). kFinished replaces kAcquired for the
   /// last target.
   ReachingEvent update(int64_t t_ns, const Eigen::Vector3d& pen);

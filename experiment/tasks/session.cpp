@@ -1,5 +1,6 @@
 #include "tasks/session.hpp"
 
+#include <cctype>
 #include <exception>
 
 namespace ceac::tasks {
@@ -71,7 +72,9 @@ Status TaskSession::handle(const Command& command, int64_t t_ns) {
   const bool busy = phase_ == Phase::kWaiting || phase_ == Phase::kRunning;
   if (command.action == "load") {
     if (busy) return reject(command, "a trial is in progress (abort it first)");
-    if (command.trial_id.empty()) return reject(command, "empty trial_id");
+    if (!valid_trial_id(command.trial_id))
+      return reject(command, "trial_id '" + command.trial_id +
+                                 "' is not a file name (letters, digits, _ - ., at most 128)");
     std::unique_ptr<Path> path;
     std::unique_ptr<Layout> layout;
     try {
@@ -104,6 +107,7 @@ Status TaskSession::handle(const Command& command, int64_t t_ns) {
     distance_m_ = 0.0;
     final_elapsed_s_ = 0.0;
     phase_ = Phase::kLoaded;
+    clock_from_frames_ = false;
     request_id_ = command.request_id;
     last_ns_ = t_ns;
     Status s = status();
@@ -121,8 +125,11 @@ Status TaskSession::handle(const Command& command, int64_t t_ns) {
     was_down_ = false;
     if (round_) {
       // Reaching: the first target appears now; completion time counts from here.
+      // The round's clock is the frames' (the completion time ends on a frame time): it starts
+      // on the next frame, whose source may run on another host's clock.
       round_->start(t_ns);
       trial_start_ns_ = t_ns;
+      clock_from_frames_ = true;
       phase_ = Phase::kRunning;
       Status s = status();
       s.event = "started";
@@ -145,14 +152,36 @@ Status TaskSession::handle(const Command& command, int64_t t_ns) {
   return reject(command, "unknown action '" + command.action + "' (load, start, abort)");
 }
 
+bool valid_trial_id(const std::string& id) {
+  if (id.empty() || id.size() > 128 || id.front() == '.') return false;
+  for (char c : id)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'))
+      return false;
+  return id.find("..") == std::string::npos;
+}
+
 std::vector<Status> TaskSession::update(const PenSample& sample) {
   last_ns_ = sample.t_ns;
+  // Time the pen was not seen never counts as time inside the target or still at the end.
+  auto lose_track = [&] {
+    if (round_) round_->lose_track();
+    if (detector_) detector_->lose_track();
+  };
   if (!sample.valid) {
     // An untracked pen lifts the trace (no jump across the gap) and shows no feedback.
     was_down_ = false;
     pen_down_ = false;
     in_zone_ = false;
+    lose_track();
     return {status()};
+  }
+  const double gap_s = (sample.t_ns - last_valid_ns_) * 1e-9;
+  if (last_valid_ns_ != 0 && (gap_s < 0.0 || gap_s > config_.max_frame_gap_s)) lose_track();
+  last_valid_ns_ = sample.t_ns;
+  if (clock_from_frames_ && round_) {
+    round_->start(sample.t_ns);
+    trial_start_ns_ = sample.t_ns;
+    clock_from_frames_ = false;
   }
   pen_ = sample.pen_m;
   pen_down_ = pen_down(sample.pen_m.z(), config_.pen_down_m);

@@ -57,7 +57,14 @@ struct SessionConfig {
   bool feedback_requires_pen_down = true;
   DrawingDetectorConfig drawing;
   ReachingConfig reaching;
+  /// Frames further apart than this (or going back in time) are a gap: the dwell and the
+  /// stillness timers start again, as after untracked frames (s).
+  double max_frame_gap_s = 0.25;
 };
+
+/// A trial id is also a file name (task videos, snapshots, export files): letters, digits and
+/// `_ - .`, at most 128 characters, not starting with '.'.
+bool valid_trial_id(const std::string& id);
 
 class TaskSession {
  public:
@@ -109,6 +116,8 @@ class TaskSession {
   bool in_zone_ = false, pen_down_ = false;
   double distance_m_ = 0.0;
   int64_t trial_start_ns_ = 0, last_ns_ = 0;
+  int64_t last_valid_ns_ = 0;       // time of the last tracked frame (0: none yet)
+  bool clock_from_frames_ = false;  // reaching: start the round on the next frame's clock
   double final_elapsed_s_ = 0.0;
 };
 

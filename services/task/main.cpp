@@ -156,12 +156,16 @@ int run(int argc, char** argv) {
   std::deque<QueuedFrame> frames;
   std::deque<msg::TaskCommand> commands;
   uint64_t dropped_frames = 0, foreign_frames = 0;
+  std::string locked_source = cfg.mocap_source_id;  // guarded by `mutex`
   constexpr size_t kMaxQueued = 256;  // ~4 s at 60 Hz: a stalled renderer must not grow memory
   dds::Reader<dds::MocapFrameTopic> frame_in(
       participant, [&](const msg::MocapFrame& f, const dds::fdds::SampleInfo&) {
         const int64_t now = util::monotonic_ns();
         std::lock_guard<std::mutex> lock(mutex);
-        if (!cfg.mocap_source_id.empty() && f.source_id() != cfg.mocap_source_id) {
+        // One source drives the task: interleaved frames of two would reset the dwell on every
+        // frame. Empty source_id: the first source heard.
+        if (locked_source.empty()) locked_source = f.source_id();
+        if (f.source_id() != locked_source) {
           ++foreign_frames;
           return;
         }

@@ -39,9 +39,12 @@ class FakeExporter {
             std::lock_guard<std::mutex> lock(m_);
             exported_ = n;
           }
-          const fs::path node = dir_ / (prefix_ + n);
-          fs::create_directories(node);
-          for (const auto& a : attrs_) write_file((node / a).string(), "0\n");
+          // The node appears with its attributes in one step (a rename), as the driver's does:
+          // a node seen before its files were written had its period overwritten by "0".
+          const fs::path node = dir_ / (prefix_ + n), staging = dir_ / ("." + prefix_ + n);
+          fs::create_directories(staging);
+          for (const auto& a : attrs_) write_file((staging / a).string(), "0\n");
+          fs::rename(staging, node);
           ++exports_;
           write_file((dir_ / "export").string(), "");
         }

@@ -256,6 +256,18 @@ TEST(SessionStore, CreatesResumesAndRefusesMismatches) {
   more.replace(more.find("repetitions: 2"), 14, "repetitions: 3");
   refused(req, proto::parse_protocol(more, "tiny.yaml", source("")), "other trials");
   EXPECT_THROW(proto::session_id_for("P 1/..", p), proto::ProtocolError);
+  // --session-id and the participant are directory names too: no escaping the sessions root
+  // (found in review: "../../escaped" created a directory outside it).
+  for (const char* bad : {"../../escaped", "a/b", "..", ".hidden"}) {
+    r = req;
+    r.session_id = bad;
+    refused(r, p, "session id");
+  }
+  r = req;
+  r.session_id = "S1";
+  r.participant = "../etc";
+  refused(r, p, "participant id");
+  EXPECT_FALSE(std::filesystem::exists(dir.file("escaped")));
 }
 
 TEST(SessionStore, AtomicWriteReplacesWholeFile) {

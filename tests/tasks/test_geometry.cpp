@@ -1,6 +1,7 @@
 // Task geometry and logic: distance to the path, zone, start line, trial start / end, dwell,
 // calibration, the shipped path and layout files, the session state machine.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 
 #include <Eigen/Geometry>
 #include <cmath>
@@ -331,4 +332,54 @@ TEST(Session, DrawingTrialLifecycleAndRejectedCommands) {
   EXPECT_EQ(s.phase(), Phase::kFinished);
   EXPECT_GT(s.status().elapsed_s, 1.0);
   EXPECT_EQ(s.handle({6, "abort", "t1", "", "", "", true}, t).event, "rejected");
+}
+
+namespace {
+SessionConfig shipped_config() {
+  SessionConfig cfg;
+  cfg.paths_dir = ceac::test::source("experiment/paths");
+  cfg.layouts_dir = ceac::test::source("experiment/layouts");
+  return cfg;
+}
+}  // namespace
+
+// Found in review: untracked frames returned before the timers were updated, so 1.9 s without
+// a pen counted as dwell (a target acquired after 0.2 s seen inside); one frame stamped 2.5 s
+// ahead acquired a target 0.12 s after entry.
+TEST(Session, TimeWithoutThePenSeenIsNeverDwellTime) {
+  TaskSession s(shipped_config());
+  ASSERT_EQ(s.handle({1, "load", "r1", "reaching", "reaching_main", "", true}, 0).event, "loaded");
+  ASSERT_EQ(s.handle({2, "start", "r1", "", "", "", true}, 0).event, "started");
+  const Vector3d target = s.layout()->targets[0].centre_m();
+  int64_t t = 1'000'000'000;
+  std::vector<std::string> events;
+  auto feed = [&](const Vector3d& pen, bool valid) {
+    for (const auto& st : s.update({t += kFrame, pen, valid}))
+      if (!st.event.empty()) events.push_back(st.event);
+  };
+  for (int i = 0; i < 12; ++i) feed(target, true);    // 0.2 s inside
+  for (int i = 0; i < 114; ++i) feed(target, false);  // 1.9 s untracked
+  feed(target, true);
+  EXPECT_TRUE(std::find(events.begin(), events.end(), "target_acquired") == events.end());
+  t += 2'500'000'000;  // one frame from a clock 2.5 s ahead
+  feed(target, true);
+  t -= 2'500'000'000;
+  for (int i = 0; i < 10; ++i) feed(target, true);
+  EXPECT_TRUE(std::find(events.begin(), events.end(), "target_acquired") == events.end());
+  for (int i = 0; i < 130; ++i) feed(target, true);  // now 2 s seen inside
+  EXPECT_FALSE(std::find(events.begin(), events.end(), "target_acquired") == events.end());
+}
+
+TEST(Session, ATrialIdOrPathThatIsNotAFileIsRefused) {
+  TaskSession s(shipped_config());
+  for (const char* id : {"../../escape", "a/b", ".hidden", ""}) {
+    const Status st = s.handle({1, "load", id, "drawing", "square", "SLOW", true}, 0);
+    EXPECT_EQ(st.event, "rejected") << id;
+  }
+  ceac::test::TempDir dir;
+  const std::string fifo = dir.file("path.csv");
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0644), 0);
+  const Status st = s.handle({2, "load", "d1", "drawing", fifo, "SLOW", true}, 0);  // no hang
+  EXPECT_EQ(st.event, "rejected");
+  EXPECT_NE(st.error.find("not a regular"), std::string::npos) << st.error;
 }
