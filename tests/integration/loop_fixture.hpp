@@ -72,6 +72,22 @@ class LoopTest : public ::testing::Test {
            read_file(dir_.file("controller.log"));
   }
 
+  /// Upright rows at t0 + k dt until `want` angles are published end to end (discovery is not
+  /// instantaneous on both sides); `sent` counts the rows.
+  static bool send_upright_until_flowing(const UdpSender& udp,
+                                         const Collector<cdds::TrunkAngleTopic>& angles, double t0,
+                                         double dt, size_t want, int& sent) {
+    using namespace std::chrono_literals;
+    return eventually(
+        [&] {
+          udp.send(row(sent, t0 + sent * dt, 0.0));
+          ++sent;
+          std::this_thread::sleep_for(5ms);
+          return angles.size() >= want;
+        },
+        10s);
+  }
+
   /// A pose row as the lab's reader writes it: index,time,x,y,z,qw,qx,qy,qz, flexion phi (deg).
   static std::string row(uint64_t index, double t, double phi_deg, double x = 0.0) {
     const double h = phi_deg * M_PI / 360.0;

@@ -26,15 +26,7 @@ TEST_F(LoopTest, GarbageDatagramsAreCountedAndNeverMoveTheElbow) {
   // Good upright samples first (calibration; the time base for "backwards"), until they flow
   // end to end (discovery is not instantaneous on both sides).
   int good = 0;
-  ASSERT_TRUE(eventually(
-      [&] {
-        udp.send(row(good, 100.0 + good * 0.01, 0.0));
-        ++good;
-        std::this_thread::sleep_for(5ms);
-        return angles.size() >= 10;
-      },
-      10s))
-      << logs();
+  ASSERT_TRUE(send_upright_until_flowing(udp, angles, 100.0, 0.01, 10, good)) << logs();
   std::this_thread::sleep_for(100ms);
   const size_t good_published = angles.size();
   const double flexion_before = elbow.all().back().flexion_deg();
@@ -213,15 +205,7 @@ TEST_F(LoopTest, TheTrackerSurvivesAClockResetAndPublishesADuplicateOnce) {
   auto tracker = start_tracker({"--source", "udp", "--port", std::to_string(udp_port())});
   UdpSender udp(udp_port());
   int i = 0;
-  ASSERT_TRUE(eventually(
-      [&] {
-        udp.send(row(i, 1000.0 + i * 0.011, 0.0));
-        ++i;
-        std::this_thread::sleep_for(5ms);
-        return angles.size() >= 5;
-      },
-      10s))
-      << logs();
+  ASSERT_TRUE(send_upright_until_flowing(udp, angles, 1000.0, 0.011, 5, i)) << logs();
   const std::string twice = row(i, 1000.0 + i * 0.011, 0.0);
   udp.send(twice);
   udp.send(twice);
