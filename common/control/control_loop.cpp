@@ -86,9 +86,8 @@ LoopDecision ControlLoop::step(const LoopInput& in) {
   if (in.input_stale) {  // a sample arrived but is late: still stop, and re-seed next time
     d.status = LoopStatus::kNoInput;
     d.detail = "trunk input stale (deadline missed)";
+    halt();  // clears the held omega, which d.law reports
     d.law = last_law_;
-    d.law.omega_deg_s = 0.0;
-    halt();
     return d;
   }
 

@@ -12,6 +12,8 @@
 #include <fstream>
 #include <sstream>
 
+#include "util/names.hpp"
+
 namespace fs = std::filesystem;
 using nlohmann::json;
 
@@ -56,14 +58,10 @@ std::string iso8601_utc_now() {
 }
 
 namespace {
-/// Ids become directory and file names: letters, digits, '-', '_', '.', no "..", no leading '.'.
+/// Ids become directory and file names (util::is_safe_file_name).
 void require_file_name(const std::string& what, const std::string& id) {
   if (id.empty()) throw ProtocolError(what + " must not be empty");
-  bool ok = id.front() != '.' && id.find("..") == std::string::npos && id.size() <= 128;
-  for (const char c : id)
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '.'))
-      ok = false;
-  if (!ok)
+  if (!util::is_safe_file_name(id))
     throw ProtocolError(what + " '" + id +
                         "': only letters, digits, '-', '_' and '.' are allowed (no '..', no "
                         "leading '.', at most 128)");

@@ -1,7 +1,8 @@
 #include "tasks/session.hpp"
 
-#include <cctype>
 #include <exception>
+
+#include "util/names.hpp"
 
 namespace ceac::tasks {
 
@@ -72,7 +73,7 @@ Status TaskSession::handle(const Command& command, int64_t t_ns) {
   const bool busy = phase_ == Phase::kWaiting || phase_ == Phase::kRunning;
   if (command.action == "load") {
     if (busy) return reject(command, "a trial is in progress (abort it first)");
-    if (!valid_trial_id(command.trial_id))
+    if (!util::is_safe_file_name(command.trial_id))
       return reject(command, "trial_id '" + command.trial_id +
                                  "' is not a file name (letters, digits, _ - ., at most 128)");
     std::unique_ptr<Path> path;
@@ -150,14 +151,6 @@ Status TaskSession::handle(const Command& command, int64_t t_ns) {
     return s;
   }
   return reject(command, "unknown action '" + command.action + "' (load, start, abort)");
-}
-
-bool valid_trial_id(const std::string& id) {
-  if (id.empty() || id.size() > 128 || id.front() == '.') return false;
-  for (char c : id)
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == '.'))
-      return false;
-  return id.find("..") == std::string::npos;
 }
 
 std::vector<Status> TaskSession::update(const PenSample& sample) {

@@ -62,10 +62,6 @@ struct SessionConfig {
   double max_frame_gap_s = 0.25;
 };
 
-/// A trial id is also a file name (task videos, snapshots, export files): letters, digits and
-/// `_ - .`, at most 128 characters, not starting with '.'.
-bool valid_trial_id(const std::string& id);
-
 class TaskSession {
  public:
   explicit TaskSession(SessionConfig config) : config_(std::move(config)) {}

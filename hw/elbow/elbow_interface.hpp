@@ -3,6 +3,8 @@
 //   configure -> activate -> { read -> (controller update) -> write }* -> deactivate
 // Convention: flexion angle in degrees (0 = straight); the command is an EXTENSION velocity
 // (deg/s, + extends = flexion decreases), as the control law produces it.
+#include <algorithm>
+#include <cmath>
 #include <memory>
 #include <optional>
 #include <string>
@@ -22,6 +24,19 @@ struct ElbowLimits {
   double min_flexion_deg = 5.0;      ///< soft ROM limit, extension side (deg)
   double max_flexion_deg = 135.0;    ///< soft ROM limit, flexion side (deg)
 };
+
+/// The backend side of the limits, the same in every backend: NaN -> 0, clamp to
+/// ±max_velocity_deg_s, and 0 if it would drive further into a soft ROM limit from
+/// `flexion_deg` (leaving a limit is allowed).
+inline double limited_velocity(double extension_velocity_deg_s, double flexion_deg,
+                               const ElbowLimits& limits) {
+  double v = std::isfinite(extension_velocity_deg_s) ? extension_velocity_deg_s : 0.0;
+  v = std::clamp(v, -limits.max_velocity_deg_s, limits.max_velocity_deg_s);
+  if ((v > 0.0 && flexion_deg <= limits.min_flexion_deg) ||
+      (v < 0.0 && flexion_deg >= limits.max_flexion_deg))
+    return 0.0;
+  return v;
+}
 
 class ElbowInterface {
  public:

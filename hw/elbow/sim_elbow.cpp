@@ -94,12 +94,7 @@ bool SimElbow::write(double extension_velocity_deg_s) {
   std::lock_guard<std::mutex> lock(mutex_);
   advance_locked();
   if (fault_ || !active_) return false;
-  double v = std::isfinite(extension_velocity_deg_s) ? extension_velocity_deg_s : 0.0;
-  v = std::clamp(v, -limits_.max_velocity_deg_s, limits_.max_velocity_deg_s);
-  const double at = model_.flexion_deg();
-  if ((v > 0.0 && at <= limits_.min_flexion_deg) || (v < 0.0 && at >= limits_.max_flexion_deg))
-    v = 0.0;
-  command_ = v;
+  command_ = limited_velocity(extension_velocity_deg_s, model_.flexion_deg(), limits_);
   return true;
 }
 

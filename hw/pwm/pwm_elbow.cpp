@@ -159,13 +159,11 @@ bool PwmElbow::write(double extension_velocity_deg_s) {
   std::lock_guard<std::mutex> lock(io_mutex_);
   if (!active_) return false;
   integrate(util::monotonic_ns());
-  double v = std::isfinite(extension_velocity_deg_s) ? extension_velocity_deg_s : 0.0;
-  const double vmax = std::min(cfg_.max_velocity_deg_s, cfg_.limits.max_velocity_deg_s);
-  v = std::clamp(v, -vmax, vmax);
-  // Soft ROM on the estimate (or the last measurement): never drive further past a limit.
-  if ((v > 0.0 && estimate_deg_ <= cfg_.limits.min_flexion_deg) ||
-      (v < 0.0 && estimate_deg_ >= cfg_.limits.max_flexion_deg))
-    v = 0.0;
+  // The clamp is also the bridge's (100 % duty = max_velocity_deg_s); the soft ROM is on the
+  // estimate (or the last measurement).
+  ElbowLimits limits = cfg_.limits;
+  limits.max_velocity_deg_s = std::min(cfg_.max_velocity_deg_s, limits.max_velocity_deg_s);
+  const double v = limited_velocity(extension_velocity_deg_s, estimate_deg_, limits);
   const auto duty = static_cast<int64_t>(
       std::llround(std::abs(v) / cfg_.max_velocity_deg_s * static_cast<double>(pwm_.period_ns())));
   const int want = v > 0.0 ? +1 : (v < 0.0 ? -1 : direction_);

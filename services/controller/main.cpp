@@ -26,6 +26,7 @@
 #include "util/guarded_main.hpp"
 #include "util/logging.hpp"
 #include "util/signals.hpp"
+#include "util/source_lock.hpp"
 
 namespace ceac {
 namespace {
@@ -76,6 +77,10 @@ ControllerConfig load(const std::string& path) {
   return c;
 }
 
+hw::ElbowLimits elbow_limits(const control::LoopConfig& c) {
+  return {c.max_velocity_deg_s, c.min_flexion_deg, c.max_flexion_deg};
+}
+
 /// The limits in force: the tighter of the top-level `limits:` and the backend's own
 /// `elbow.<backend>.limits:` (a ROM narrowed for one participant on either is kept). The
 /// controller and the drive then enforce the same ones.
@@ -83,8 +88,7 @@ void apply_tighter_limits(ControllerConfig& c) {
   hw::ElbowLimits* backend = c.backend == "roboclaw" ? &c.roboclaw.limits
                              : c.backend == "pwm"    ? &c.pwm.limits
                                                      : nullptr;
-  hw::ElbowLimits limits{c.limits.max_velocity_deg_s, c.limits.min_flexion_deg,
-                         c.limits.max_flexion_deg};
+  hw::ElbowLimits limits = elbow_limits(c.limits);
   if (backend) limits = hw::tighter(limits, *backend, "limits and elbow." + c.backend + ".limits");
   c.limits.max_velocity_deg_s = limits.max_velocity_deg_s;
   c.limits.min_flexion_deg = limits.min_flexion_deg;
@@ -96,10 +100,7 @@ void apply_tighter_limits(ControllerConfig& c) {
 std::unique_ptr<hw::ElbowInterface> make_elbow(const ControllerConfig& c) {
   if (c.backend == "roboclaw") return std::make_unique<hw::RoboclawElbow>(c.roboclaw);
   if (c.backend == "pwm") return std::make_unique<hw::PwmElbow>(c.pwm);
-  return std::make_unique<hw::SimElbow>(
-      c.sim, hw::SimElbow::Clock{},
-      hw::ElbowLimits{c.limits.max_velocity_deg_s, c.limits.min_flexion_deg,
-                      c.limits.max_flexion_deg});
+  return std::make_unique<hw::SimElbow>(c.sim, hw::SimElbow::Clock{}, elbow_limits(c.limits));
 }
 
 msg::ControllerStatus to_msg(control::LoopStatus s) {
@@ -130,9 +131,7 @@ struct InputSlot {
   std::deque<msg::ControllerParameters> parameter_requests;
   // One trunk source drives the elbow: samples of any other (a second tracker, a replay on the
   // live domain) are dropped and counted, never mixed into the law.
-  std::string source_id;  // empty until the first sample when not configured
-  uint64_t foreign_samples = 0;
-  std::vector<std::string> foreign_sources_seen;
+  util::SourceLock source;
 };
 
 std::atomic<bool> g_stall_request{false};  // SIGUSR1: test hook that stalls the loop once
@@ -174,23 +173,16 @@ int run(int argc, char** argv) {
   // the configured (possibly tighter) deadline.
   input_qos.deadline_s = std::max(cfg.input_deadline_s, dds::TrunkAngleTopic::qos.deadline_s);
   dds::Reader<dds::TrunkAngleTopic>::Callbacks on_trunk;
-  slot.source_id = cfg.input_source_id;
+  slot.source = util::SourceLock(cfg.input_source_id);
   on_trunk.on_sample = [&](const msg::TrunkAngle& s, const dds::fdds::SampleInfo&) {
     std::lock_guard<std::mutex> lock(slot.mutex);
-    if (slot.source_id.empty()) {
-      slot.source_id = s.source_id();
-      log->info("following trunk source '{}'", slot.source_id);
-    }
-    if (s.source_id() != slot.source_id) {
-      ++slot.foreign_samples;
-      auto& seen = slot.foreign_sources_seen;
-      if (std::find(seen.begin(), seen.end(), s.source_id()) == seen.end() && seen.size() < 16) {
-        seen.push_back(s.source_id());
-        log->warn("trunk samples from source '{}' ignored: following '{}'", s.source_id(),
-                  slot.source_id);
-      }
-      return;
-    }
+    const auto verdict = slot.source.check(s.source_id());
+    if (verdict == util::SourceLock::Verdict::kLockedNow)
+      log->info("following trunk source '{}'", slot.source.source());
+    if (verdict == util::SourceLock::Verdict::kNewForeign)
+      log->warn("trunk samples from source '{}' ignored: following '{}'", s.source_id(),
+                slot.source.source());
+    if (!util::SourceLock::accepted(verdict)) return;
     if (slot.pending.size() >= InputSlot::kMaxPending) slot.pending.pop_front();
     slot.pending.emplace_back(
         control::TrunkSample{s.sequence_number(), s.phi_deg(), s.device_time_s(), s.valid(),
@@ -469,7 +461,7 @@ int run(int argc, char** argv) {
       health.set_counter("input_refused", refused_samples);
       {
         std::lock_guard<std::mutex> lock(slot.mutex);
-        health.set_counter("input_foreign_source", slot.foreign_samples);
+        health.set_counter("input_foreign_source", slot.source.foreign());
       }
       health.set_counter("parameters_accepted", params_accepted);
       health.set_counter("parameters_refused", params_refused);

@@ -25,6 +25,7 @@
 #include "util/logging.hpp"
 #include "util/loop_stats.hpp"
 #include "util/signals.hpp"
+#include "util/source_lock.hpp"
 
 namespace ceac {
 namespace {
@@ -155,20 +156,15 @@ int run(int argc, char** argv) {
   std::condition_variable wake;
   std::deque<QueuedFrame> frames;
   std::deque<msg::TaskCommand> commands;
-  uint64_t dropped_frames = 0, foreign_frames = 0;
-  std::string locked_source = cfg.mocap_source_id;  // guarded by `mutex`
+  uint64_t dropped_frames = 0;
+  // One source drives the task: interleaved frames of two would reset the dwell on every frame.
+  util::SourceLock source(cfg.mocap_source_id);  // guarded by `mutex`
   constexpr size_t kMaxQueued = 256;  // ~4 s at 60 Hz: a stalled renderer must not grow memory
   dds::Reader<dds::MocapFrameTopic> frame_in(
       participant, [&](const msg::MocapFrame& f, const dds::fdds::SampleInfo&) {
         const int64_t now = util::monotonic_ns();
         std::lock_guard<std::mutex> lock(mutex);
-        // One source drives the task: interleaved frames of two would reset the dwell on every
-        // frame. Empty source_id: the first source heard.
-        if (locked_source.empty()) locked_source = f.source_id();
-        if (f.source_id() != locked_source) {
-          ++foreign_frames;
-          return;
-        }
+        if (!util::SourceLock::accepted(source.check(f.source_id()))) return;
         if (frames.size() >= kMaxQueued) {
           frames.pop_front();
           ++dropped_frames;
@@ -322,7 +318,7 @@ int run(int argc, char** argv) {
       {
         std::lock_guard<std::mutex> lock(mutex);
         dropped = dropped_frames;
-        foreign = foreign_frames;
+        foreign = source.foreign();
       }
       health.set_counter("mocap_frames", n_frames_in);
       health.set_counter("mocap_invalid", n_invalid);

@@ -4,6 +4,8 @@
 #include "util/config.hpp"
 #include "util/csv.hpp"
 #include "util/loop_stats.hpp"
+#include "util/names.hpp"
+#include "util/source_lock.hpp"
 
 using ceac::util::ConfigError;
 using ceac::util::ConfigReader;
@@ -102,4 +104,28 @@ TEST(LoopStats, PeriodsAndOverruns) {
   EXPECT_NEAR(s.period_max_s, 0.03, 1e-12);
   EXPECT_NEAR(s.period_p99_s, 0.03, 1e-12);
   EXPECT_NEAR(s.period_mean_s, (49 * 0.01 + 0.03) / 50, 1e-12);
+}
+
+TEST(SourceLock, FollowsTheConfiguredOrTheFirstSourceAndCountsTheOthers) {
+  using ceac::util::SourceLock;
+  SourceLock first;
+  EXPECT_EQ(first.check("vive-back"), SourceLock::Verdict::kLockedNow);
+  EXPECT_EQ(first.check("vive-back"), SourceLock::Verdict::kFollowed);
+  EXPECT_EQ(first.check("intruder"), SourceLock::Verdict::kNewForeign);
+  EXPECT_EQ(first.check("intruder"), SourceLock::Verdict::kForeign);
+  EXPECT_FALSE(SourceLock::accepted(SourceLock::Verdict::kNewForeign));
+  EXPECT_EQ(first.foreign(), 2u);
+  EXPECT_EQ(first.source(), "vive-back");
+  SourceLock configured("optitrack");
+  EXPECT_EQ(configured.check("sim"), SourceLock::Verdict::kNewForeign);
+  EXPECT_EQ(configured.check("optitrack"), SourceLock::Verdict::kFollowed);
+}
+
+TEST(Names, SafeFileNamesStayInTheirFolder) {
+  using ceac::util::is_safe_file_name;
+  for (const char* ok : {"P03", "natural-drawing-small-FAST-1", "r1.v2"})
+    EXPECT_TRUE(is_safe_file_name(ok)) << ok;
+  for (const char* bad : {"", "../x", "a/b", "..", ".hidden", "a..b", "sp ace"})
+    EXPECT_FALSE(is_safe_file_name(bad)) << bad;
+  EXPECT_FALSE(is_safe_file_name(std::string(129, 'a')));
 }
