@@ -108,7 +108,7 @@ class SegmentGrid {
     // trial in other units): the ring search would walk ever larger empty squares, so every
     // segment is tried instead (there are ~10^3 of them).
     if (fx < -1 || fy < -1 || fx > static_cast<double>(nx_) || fy > static_cast<double>(ny_))
-      return brute_force(px, py);
+      return distance_to_polyline(path_, px, py);
     const long qx = static_cast<long>(fx);
     const long qy = static_cast<long>(fy);
     const long max_ring =
@@ -130,13 +130,6 @@ class SegmentGrid {
   }
 
  private:
-  double brute_force(double px, double py) const {
-    double best = std::numeric_limits<double>::infinity();
-    for (size_t s = 0; s + 1 < path_.size(); ++s)
-      best = std::min(best, segment_distance(px, py, path_.x_m[s], path_.y_m[s], path_.x_m[s + 1],
-                                             path_.y_m[s + 1]));
-    return best;
-  }
   long cx(double x) const { return std::clamp(static_cast<long>((x - x0_) / cell_), 0L, nx_ - 1); }
   long cy(double y) const { return std::clamp(static_cast<long>((y - y0_) / cell_), 0L, ny_ - 1); }
   const Path& path_;
@@ -407,6 +400,23 @@ std::string format_number(double v, const char* nan_text) {
   return buf;
 }
 
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", c);
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out + "\"";
+}
+
 std::string to_json(const Metrics& m) {
   auto joints = [](const JointValues& j) {
     return "{\"trunk\": " + format_number(j.trunk) +
@@ -428,14 +438,8 @@ std::string to_json(const Metrics& m) {
        ", \"total_movement_deg\": " + joints(m.total_movement_deg);
   if (!m.warnings.empty()) {
     s += ", \"warnings\": [";
-    for (size_t i = 0; i < m.warnings.size(); ++i) {
-      std::string w;
-      for (char c : m.warnings[i]) {
-        if (c == '"' || c == '\\') w += '\\';
-        w += c;
-      }
-      s += std::string(i ? ", " : "") + "\"" + w + "\"";
-    }
+    for (size_t i = 0; i < m.warnings.size(); ++i)
+      s += std::string(i ? ", " : "") + json_string(m.warnings[i]);
     s += "]";
   }
   s += "}";

@@ -113,4 +113,7 @@ std::string to_json(const Metrics& m);
 /// Formats a double for JSON / CSV: shortest round-trip-ish "%.12g", NaN -> `nan_text`.
 std::string format_number(double v, const char* nan_text = "null");
 
+/// A JSON string literal: quotes, backslashes and control characters escaped.
+std::string json_string(const std::string& s);
+
 }  // namespace ceac::analysis

@@ -9,9 +9,7 @@ namespace ceac::analysis {
 
 namespace {
 constexpr double kUndefined = std::numeric_limits<double>::quiet_NaN();
-}  // namespace
 
-namespace {
 /// e^{-2 pi i k / n}, k < n/2, computed directly (not by repeated multiplication, to keep the
 /// rounding at 1e-16) and cached per size: a session reuses the same few sizes many times.
 const std::vector<std::complex<double>>& twiddles(size_t n) {

@@ -125,41 +125,23 @@ std::vector<GroupComparison> compare_groups(const util::CsvTable& table, const S
   return out;
 }
 
-namespace {
-std::string quote(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += c;
-    } else if (static_cast<unsigned char>(c) < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      out += buf;
-    } else {
-      out += c;
-    }
-  }
-  return out + "\"";
-}
-}  // namespace
-
 std::string comparisons_json(const std::vector<GroupComparison>& rows, const StatsRequest& req) {
   std::string s = "[";
   for (size_t r = 0; r < rows.size(); ++r) {
     const auto& g = rows[r];
     s += r ? ",\n {" : "\n {";
     for (size_t i = 0; i < req.by.size(); ++i)
-      s += quote(req.by[i]) + ": " + quote(g.by_values[i]) + ", ";
-    s += "\"metric\": " + quote(req.metric) + ", ";
-    s += "\"groups\": [" + quote(g.groups[0]) + ", " + quote(g.groups[1]) + "], ";
+      s += json_string(req.by[i]) + ": " + json_string(g.by_values[i]) + ", ";
+    s += "\"metric\": " + json_string(req.metric) + ", ";
+    s += "\"groups\": [" + json_string(g.groups[0]) + ", " + json_string(g.groups[1]) + "], ";
     s += "\"n\": [" + std::to_string(g.n[0]) + ", " + std::to_string(g.n[1]) + "], ";
     s += "\"excluded\": [" + std::to_string(g.excluded[0]) + ", " + std::to_string(g.excluded[1]) +
          "], ";
     s += "\"mean\": [" + format_number(g.mean[0]) + ", " + format_number(g.mean[1]) + "], ";
     s += "\"sd\": [" + format_number(g.sd[0]) + ", " + format_number(g.sd[1]) + "], ";
     s += "\"t\": " + format_number(g.test.t) + ", \"df\": " + format_number(g.test.df) +
-         ", \"p\": " + format_number(g.test.p) + ", \"stars\": " + quote(stars(g.test.p)) + "}";
+         ", \"p\": " + format_number(g.test.p) + ", \"stars\": " + json_string(stars(g.test.p)) +
+         "}";
   }
   return s + (rows.empty() ? "]" : "\n]");
 }

@@ -48,19 +48,18 @@ class UdpSource : public PoseSource {
   bool poll(int timeout_ms, std::vector<SourceEvent>& out) override {
     pollfd p{fd_, POLLIN, 0};
     if (::poll(&p, 1, timeout_ms) <= 0) return true;
-    static thread_local std::vector<char> buffer(65536);  // the largest UDP payload
     // Drain what is queued, so a burst does not build latency, but at most kMaxDrain datagrams
     // per call: under a flood the caller still publishes and reports its health.
     constexpr int kMaxDrain = 256;
     for (int k = 0; k < kMaxDrain; ++k) {
-      const ssize_t n = ::recv(fd_, buffer.data(), buffer.size(), MSG_DONTWAIT | MSG_TRUNC);
+      const ssize_t n = ::recv(fd_, buffer_.data(), buffer_.size(), MSG_DONTWAIT | MSG_TRUNC);
       if (n < 0) break;
       const int64_t arrival = util::wall_ns();
-      if (static_cast<size_t>(n) > buffer.size()) {  // cut by the kernel: refuse it whole
+      if (static_cast<size_t>(n) > buffer_.size()) {  // cut by the kernel: refuse it whole
         out.push_back({std::nullopt});
         continue;
       }
-      const auto rows = split_rows(std::string(buffer.data(), static_cast<size_t>(n)));
+      const auto rows = split_rows(std::string(buffer_.data(), static_cast<size_t>(n)));
       if (rows.empty()) out.push_back({std::nullopt});
       for (const auto& row : rows) {
         SourceEvent e{parse_pose_row(row)};
@@ -75,6 +74,7 @@ class UdpSource : public PoseSource {
  private:
   int fd_ = -1;
   std::string where_;
+  std::vector<char> buffer_ = std::vector<char>(65536);  // the largest UDP payload
 };
 
 class CsvSource : public PoseSource {
