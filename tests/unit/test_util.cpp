@@ -129,3 +129,61 @@ TEST(Names, SafeFileNamesStayInTheirFolder) {
     EXPECT_FALSE(is_safe_file_name(bad)) << bad;
   EXPECT_FALSE(is_safe_file_name(std::string(129, 'a')));
 }
+
+// ---- InboundQueue / Doorbell: the callback -> loop hand-off of every service.
+#include <thread>
+
+#include "util/inbound_queue.hpp"
+
+TEST(InboundQueue, DrainsInOrderAndEmpties) {
+  ceac::util::InboundQueue<int> q(4);
+  for (int i = 1; i <= 3; ++i) EXPECT_TRUE(q.push(i));
+  std::vector<int> out;
+  EXPECT_EQ(q.drain(out), 3u);
+  EXPECT_EQ(out, (std::vector<int>{1, 2, 3}));
+  EXPECT_EQ(q.size(), 0u);
+  out.clear();
+  EXPECT_EQ(q.drain(out), 0u);
+  EXPECT_TRUE(out.empty());
+}
+
+TEST(InboundQueue, AFloodDropsTheOldestAndCountsThem) {
+  ceac::util::InboundQueue<int> q(3);
+  bool all_kept = true;
+  for (int i = 1; i <= 10; ++i) all_kept = q.push(i) && all_kept;
+  EXPECT_FALSE(all_kept);
+  EXPECT_EQ(q.dropped(), 7u);
+  EXPECT_EQ(q.pushed(), 10u);
+  std::vector<int> out;
+  q.drain(out);
+  EXPECT_EQ(out, (std::vector<int>{8, 9, 10}));  // the newest survive, still in order
+  // The ring wraps correctly after a drain.
+  q.push(11);
+  q.push(12);
+  out.clear();
+  q.drain(out);
+  EXPECT_EQ(out, (std::vector<int>{11, 12}));
+}
+
+TEST(InboundQueue, ZeroCapacityIsRefused) {
+  EXPECT_THROW(ceac::util::InboundQueue<int>(0), std::invalid_argument);
+}
+
+TEST(Doorbell, ARingBeforeTheWaitIsNotLost) {
+  ceac::util::Doorbell bell;
+  ceac::util::InboundQueue<int> q(2, &bell);
+  q.push(1);
+  EXPECT_TRUE(bell.wait_for(std::chrono::seconds(0)));
+  EXPECT_FALSE(bell.wait_for(std::chrono::milliseconds(1)));  // cleared by the first wait
+}
+
+TEST(Doorbell, APushFromAnotherThreadWakesTheWaiter) {
+  ceac::util::Doorbell bell;
+  ceac::util::InboundQueue<int> q(2, &bell);
+  std::thread producer([&] { q.push(42); });
+  EXPECT_TRUE(bell.wait_for(std::chrono::seconds(10)));
+  producer.join();
+  std::vector<int> out;
+  q.drain(out);
+  EXPECT_EQ(out, std::vector<int>{42});
+}
