@@ -187,3 +187,33 @@ TEST(Doorbell, APushFromAnotherThreadWakesTheWaiter) {
   q.drain(out);
   EXPECT_EQ(out, std::vector<int>{42});
 }
+
+// ---- Status / Expected: the error idiom of recoverable failures.
+#include "util/status.hpp"
+
+TEST(Status, OkOrAReason) {
+  const ceac::util::Status ok;
+  EXPECT_TRUE(ok.ok());
+  EXPECT_TRUE(static_cast<bool>(ok));
+  EXPECT_EQ(ok.message(), "");
+  const auto bad = ceac::util::error_status("port /dev/ttyX: no such device");
+  EXPECT_FALSE(bad.ok());
+  EXPECT_EQ(bad.message(), "port /dev/ttyX: no such device");
+  EXPECT_EQ(bad.context("elbow activate").message(),
+            "elbow activate: port /dev/ttyX: no such device");
+  EXPECT_TRUE(ok.context("elbow activate").ok());
+}
+
+TEST(Expected, HoldsAValueOrTheStatus) {
+  ceac::util::Expected<double> v = 12.5;
+  ASSERT_TRUE(v.ok());
+  EXPECT_DOUBLE_EQ(*v, 12.5);
+  ceac::util::Expected<double> e = ceac::util::error_status("encoder read timed out");
+  EXPECT_FALSE(e.ok());
+  EXPECT_EQ(e.status().message(), "encoder read timed out");
+  EXPECT_DOUBLE_EQ(e.value_or(-1.0), -1.0);
+  // An ok Status without a value is refused, never turned into a value.
+  ceac::util::Expected<int> wrong = ceac::util::Status();
+  EXPECT_FALSE(wrong.ok());
+  EXPECT_NE(wrong.status().message().find("without a value"), std::string::npos);
+}
