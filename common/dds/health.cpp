@@ -15,11 +15,25 @@ std::string hostname() {
 }  // namespace
 
 HealthReporter::HealthReporter(Participant& participant, std::string service, double period_s)
-    : writer_(participant),
+    : writer_(std::make_unique<Writer<HeartbeatTopic>>(participant)),
       service_(std::move(service)),
       host_(hostname()),
       period_s_(period_s),
       start_ns_(util::monotonic_ns()) {
+  sink_ = [this](const msg::Heartbeat& beat) { writer_->write(beat); };
+  start();
+}
+
+HealthReporter::HealthReporter(Sink sink, std::string service, double period_s)
+    : sink_(std::move(sink)),
+      service_(std::move(service)),
+      host_(hostname()),
+      period_s_(period_s),
+      start_ns_(util::monotonic_ns()) {
+  start();
+}
+
+void HealthReporter::start() {
   thread_ = std::thread([this] { run(); });
 }
 
@@ -27,19 +41,22 @@ HealthReporter::~HealthReporter() {
   {
     std::lock_guard<std::mutex> lock(mutex_);
     stop_ = true;
-    status_ = msg::SERVICE_STOPPING;
-    publish_locked();
   }
   wake_.notify_all();
   thread_.join();
+  publish(msg::SERVICE_STOPPING, true);
 }
 
 void HealthReporter::set_status(msg::ServiceStatus status, std::string detail) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  const bool changed = status != status_ || detail != detail_;
-  status_ = status;
-  detail_ = std::move(detail);
-  if (changed) publish_locked();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (status == status_ && detail == detail_) return;
+    status_ = status;
+    detail_ = std::move(detail);
+    dirty_ = true;
+  }
+  status_changes_.fetch_add(1);
+  wake_.notify_one();
 }
 
 msg::ServiceStatus HealthReporter::status() const {
@@ -57,47 +74,71 @@ void HealthReporter::add_counter(const std::string& name, uint64_t delta) {
   counters_[name] += delta;
 }
 
+void HealthReporter::add_counter_source(const std::string& name,
+                                        const std::atomic<uint64_t>* value) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  counter_sources_.emplace_back(name, value);
+}
+
 void HealthReporter::set_loop(const util::LoopSnapshot& loop) {
   std::lock_guard<std::mutex> lock(mutex_);
   loop_ = loop;
 }
 
-void HealthReporter::publish_now() {
-  std::lock_guard<std::mutex> lock(mutex_);
-  publish_locked();
-}
+void HealthReporter::publish_now() { publish(); }
 
-void HealthReporter::publish_locked() {
+void HealthReporter::publish(msg::ServiceStatus override_status, bool use_override) {
   msg::Heartbeat beat;
   beat.service(service_);
   beat.host(host_);
   beat.pid(static_cast<uint32_t>(getpid()));
-  beat.sequence_number(sequence_.fetch_add(1) + 1);
-  beat.wall_time_ns(util::wall_ns());
   beat.uptime_ns(util::monotonic_ns() - start_ns_);
-  beat.status(status_);
-  beat.detail(detail_);
-  for (const auto& [name, value] : counters_) {
-    msg::Counter counter;
-    counter.name(name);
-    counter.value(value);
-    beat.counters().push_back(counter);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    dirty_ = false;
+    beat.status(use_override ? override_status : status_);
+    beat.detail(detail_);
+    CounterMap counters = counters_;
+    for (const auto& [name, source] : counter_sources_)
+      counters[name] = source->load(std::memory_order_relaxed);
+    for (const auto& [name, value] : counters) {
+      msg::Counter counter;
+      counter.name(name);
+      counter.value(value);
+      beat.counters().push_back(counter);
+    }
+    msg::LoopStats& loop = beat.loop();
+    loop.iterations(loop_.iterations);
+    loop.period_target_s(loop_.period_target_s);
+    loop.period_mean_s(loop_.period_mean_s);
+    loop.period_p99_s(loop_.period_p99_s);
+    loop.period_max_s(loop_.period_max_s);
+    loop.overruns(loop_.overruns);
   }
-  msg::LoopStats& loop = beat.loop();
-  loop.iterations(loop_.iterations);
-  loop.period_target_s(loop_.period_target_s);
-  loop.period_mean_s(loop_.period_mean_s);
-  loop.period_p99_s(loop_.period_p99_s);
-  loop.period_max_s(loop_.period_max_s);
-  loop.overruns(loop_.overruns);
-  writer_.write(beat);
+  // Outside the state mutex: a write that blocks stalls only the heartbeat's own thread.
+  std::lock_guard<std::mutex> lock(publish_mutex_);
+  beat.sequence_number(sequence_.load() + 1);
+  beat.wall_time_ns(util::wall_ns());
+  sink_(beat);
+  sequence_.fetch_add(1);
 }
 
 void HealthReporter::run() {
+  const auto period = std::chrono::duration<double>(period_s_);
+  auto next_beat = std::chrono::steady_clock::now();
   std::unique_lock<std::mutex> lock(mutex_);
   while (!stop_) {
-    publish_locked();
-    wake_.wait_for(lock, std::chrono::duration<double>(period_s_), [this] { return stop_; });
+    const bool due = std::chrono::steady_clock::now() >= next_beat;
+    if (due || dirty_) {
+      lock.unlock();
+      publish();
+      lock.lock();
+      if (due)
+        next_beat = std::chrono::steady_clock::now() +
+                    std::chrono::duration_cast<std::chrono::steady_clock::duration>(period);
+      continue;
+    }
+    wake_.wait_until(lock, next_beat, [this] { return stop_ || dirty_; });
   }
 }
 

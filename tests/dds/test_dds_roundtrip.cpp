@@ -5,9 +5,11 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <regex>
 #include <set>
 #include <thread>
@@ -101,21 +103,71 @@ TEST(DdsHealth, InputHealthKeepsTheStartStatusThenReportsFlowingAndQuietOnChange
   ASSERT_TRUE(ceac::test::eventually([&] { return health.beats() >= 1; }, 5s));  // the first one
   health.set_status(msg::SERVICE_OK, "waiting");
   cdds::InputHealth input(health, "flowing", "quiet", 500);
-  const uint64_t beats0 = health.beats();
+  const uint64_t changes0 = health.status_changes();
   input.update(0, 1000);  // nothing received yet: the start-up status stays
   EXPECT_EQ(health.status(), msg::SERVICE_OK);
-  EXPECT_EQ(health.beats(), beats0);
-  input.update(900, 1000);  // a sample 100 ns ago: flowing, one beat for the change
+  EXPECT_EQ(health.status_changes(), changes0);
+  input.update(900, 1000);  // a sample 100 ns ago: flowing, one change
   EXPECT_EQ(health.status(), msg::SERVICE_OK);
-  EXPECT_EQ(health.beats(), beats0 + 1);
-  input.update(950, 1100);  // still flowing: no new beat
-  EXPECT_EQ(health.beats(), beats0 + 1);
+  EXPECT_EQ(health.status_changes(), changes0 + 1);
+  input.update(950, 1100);  // still flowing: no change
+  EXPECT_EQ(health.status_changes(), changes0 + 1);
   input.update(950, 1500);  // 550 ns without a sample: quiet
   EXPECT_EQ(health.status(), msg::SERVICE_DEGRADED);
-  EXPECT_EQ(health.beats(), beats0 + 2);
+  EXPECT_EQ(health.status_changes(), changes0 + 2);
   input.update(1600, 1700);  // back
   EXPECT_EQ(health.status(), msg::SERVICE_OK);
-  EXPECT_EQ(health.beats(), beats0 + 3);
+  EXPECT_EQ(health.status_changes(), changes0 + 3);
+  // Each change is published by the heartbeat thread (the periodic beat is 10 s away).
+  const uint64_t beats_now = health.beats();
+  health.set_status(msg::SERVICE_FAULT, "changed");
+  EXPECT_TRUE(ceac::test::eventually([&] { return health.beats() > beats_now; }, 5s));
+}
+
+// A heartbeat write that never returns (a blocked transport, a reliable writer waiting on a
+// reader that never reads) must not stall whoever reports health: the callers only touch memory.
+TEST(DdsHealth, ABlockedHeartbeatWriteNeverBlocksTheCaller) {
+  // The sink blocks until the test releases it (at most 30 s, so a failure cannot hang ctest).
+  std::mutex gate;
+  std::condition_variable released_cv;
+  bool released = false;
+  auto release = [&] {
+    {
+      std::lock_guard<std::mutex> lock(gate);
+      released = true;
+    }
+    released_cv.notify_all();
+  };
+  std::atomic<int> entered{0};
+  std::atomic<uint64_t> loop_counter{0};
+  {
+    cdds::HealthReporter health(
+        [&](const msg::Heartbeat&) {
+          ++entered;
+          std::unique_lock<std::mutex> lock(gate);
+          released_cv.wait_for(lock, 30s, [&] { return released; });
+        },
+        "blocked-svc", 0.001);
+    health.add_counter_source("iterations", &loop_counter);
+    if (!ceac::test::eventually([&] { return entered.load() >= 1; }, 5s)) {
+      release();
+      FAIL() << "the heartbeat thread never published";
+    }
+    // The heartbeat thread is now stuck inside its write. A 1 kHz loop's worth of reports:
+    for (int i = 0; i < 1000; ++i) {
+      loop_counter.fetch_add(1);
+      health.set_counter("stops", static_cast<uint64_t>(i));
+      health.add_counter("reseeds");
+      health.set_status(i % 2 ? msg::SERVICE_OK : msg::SERVICE_DEGRADED, i % 2 ? "a" : "b");
+    }
+    // Every call returned while the write was still blocked (had one waited, the loop above
+    // would never have finished); nothing else was published meanwhile.
+    EXPECT_EQ(entered.load(), 1);
+    EXPECT_EQ(health.beats(), 0u);
+    EXPECT_EQ(health.status_changes(), 1000u);
+    release();  // the transport recovers: the beats resume
+    EXPECT_TRUE(ceac::test::eventually([&] { return health.beats() >= 3; }, 5s));
+  }
 }
 
 TEST(DdsParticipant, BadDomainOrProfileIsAClearError) {
