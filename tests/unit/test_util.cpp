@@ -118,7 +118,48 @@ TEST(SourceLock, FollowsTheConfiguredOrTheFirstSourceAndCountsTheOthers) {
   EXPECT_EQ(first.source(), "vive-back");
   SourceLock configured("optitrack");
   EXPECT_EQ(configured.check("sim"), SourceLock::Verdict::kNewForeign);
+  EXPECT_EQ(configured.check("optitrack"), SourceLock::Verdict::kLockedNow);
   EXPECT_EQ(configured.check("optitrack"), SourceLock::Verdict::kFollowed);
+  EXPECT_EQ(configured.source(), "optitrack");
+}
+
+// A writer that copies the followed source id is not the followed source.
+TEST(SourceLock, TheWritersIdentityIsPartOfTheSource) {
+  using ceac::util::SourceLock;
+  SourceLock lock;
+  EXPECT_EQ(lock.check("vive-back", "guid-tracker", 0), SourceLock::Verdict::kLockedNow);
+  EXPECT_EQ(lock.check("vive-back", "guid-copycat", 1), SourceLock::Verdict::kNewForeign);
+  EXPECT_EQ(lock.check("vive-back", "guid-copycat", 2), SourceLock::Verdict::kForeign);
+  EXPECT_EQ(lock.check("vive-back", "guid-tracker", 3), SourceLock::Verdict::kFollowed);
+  EXPECT_EQ(lock.writer(), "guid-tracker");
+  EXPECT_EQ(lock.foreign(), 2u);
+}
+
+// A source that went silent is released after the release time, and only then.
+TEST(SourceLock, ASilentSourceIsReleasedAfterTheReleaseTime) {
+  using ceac::util::SourceLock;
+  SourceLock lock({}, 1000);
+  EXPECT_EQ(lock.check("stray", "w1", 0), SourceLock::Verdict::kLockedNow);
+  EXPECT_EQ(lock.check("stray", "w1", 500), SourceLock::Verdict::kFollowed);
+  // The real tracker while the stray one is still talking (500 ns ago): refused.
+  EXPECT_EQ(lock.check("vive-back", "w2", 1400), SourceLock::Verdict::kNewForeign);
+  // The stray one silent for 1001 ns: released, the next source heard is followed.
+  EXPECT_EQ(lock.check("vive-back", "w2", 1501), SourceLock::Verdict::kSwitched);
+  EXPECT_TRUE(SourceLock::accepted(SourceLock::Verdict::kSwitched));
+  EXPECT_EQ(lock.source(), "vive-back");
+  EXPECT_EQ(lock.switches(), 1u);
+  // The stray one back: foreign, worth a log line again.
+  EXPECT_EQ(lock.check("stray", "w1", 1600), SourceLock::Verdict::kNewForeign);
+  // A configured id is never released to another id, only to another writer of it (a
+  // restarted tracker).
+  SourceLock configured("vive-back", 1000);
+  EXPECT_EQ(configured.check("vive-back", "old", 0), SourceLock::Verdict::kLockedNow);
+  EXPECT_EQ(configured.check("other", "x", 5000), SourceLock::Verdict::kNewForeign);
+  EXPECT_EQ(configured.check("vive-back", "restarted", 5000), SourceLock::Verdict::kSwitched);
+  // Release off (0): never.
+  SourceLock never;
+  never.check("a", "w", 0);
+  EXPECT_FALSE(SourceLock::accepted(never.check("b", "w", 1'000'000'000'000)));
 }
 
 TEST(Names, SafeFileNamesStayInTheirFolder) {
