@@ -48,6 +48,12 @@ class ElbowInterface {
   /// Stops and disables the motor. Must be safe to call at any time, more than once, and from
   /// another thread while read() or write() runs (the controller's watchdog does).
   virtual void deactivate() = 0;
+  /// The watchdog's stop: stops the motor now, from any thread, WITHOUT waiting for a read() or
+  /// write() in progress (deactivate() may wait for one). Returns true if the motor is stopped
+  /// (or disabled) by this call; false if the backend cannot act while a driver call holds the
+  /// device, in which case its hardware-side timeout is the documented last resort (RoboClaw:
+  /// drive_serial_timeout_s). The caller re-activates before writing again.
+  virtual bool emergency_stop() = 0;
   /// Reads the joint. false on a read failure (the caller stops the motor).
   virtual bool read(ElbowReading& out) = 0;
   /// Applies an extension velocity (deg/s), already limited by the caller. false on failure.

@@ -52,6 +52,11 @@ class SimElbow : public ElbowInterface {
   std::optional<std::string> configure() override;
   std::optional<std::string> activate() override;
   void deactivate() override;
+  /// The model's calls never block for long: the same as deactivate().
+  bool emergency_stop() override {
+    deactivate();
+    return true;
+  }
   bool read(ElbowReading& out) override;
   bool write(double extension_velocity_deg_s) override;
   const char* backend() const override { return "sim"; }

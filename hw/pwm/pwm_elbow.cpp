@@ -1,5 +1,8 @@
 #include "pwm/pwm_elbow.hpp"
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -96,6 +99,27 @@ std::optional<std::string> PwmElbow::activate() {
 
 void PwmElbow::deactivate() {
   std::lock_guard<std::mutex> lock(io_mutex_);
+  deactivate_locked();
+}
+
+bool PwmElbow::emergency_stop() {
+  std::unique_lock<std::mutex> lock(io_mutex_, std::try_to_lock);
+  if (lock.owns_lock()) {
+    deactivate_locked();
+    return true;
+  }
+  // The loop is inside a device call: disable the output through its own file, without the
+  // lock (channel_dir() is fixed once configured). The next activate() enables it again.
+  if (!configured_) return false;
+  const std::string path = pwm_.channel_dir() + "/enable";
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  const bool ok = ::write(fd, "0", 1) == 1;
+  ::close(fd);
+  return ok;
+}
+
+void PwmElbow::deactivate_locked() {
   const bool was = active_;
   active_ = false;
   if (!configured_) return;

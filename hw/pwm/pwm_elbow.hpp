@@ -7,6 +7,7 @@
 // used for the soft ROM stop), and the commanded velocity as the measured one. Drift grows with
 // time and load. If position_file is set (a potentiometer through an ADC, e.g. an IIO
 // in_voltageN_raw file), read() measures flexion = (raw - adc_offset) / adc_counts_per_deg.
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <mutex>
@@ -54,6 +55,9 @@ class PwmElbow : public ElbowInterface {
   std::optional<std::string> configure() override;
   std::optional<std::string> activate() override;
   void deactivate() override;
+  /// Disables the PWM output: under the device lock if it is free, else by writing 0 to the
+  /// channel's `enable` file directly (an independent sysfs write; no shared state touched).
+  bool emergency_stop() override;
   bool read(ElbowReading& out) override;
   bool write(double extension_velocity_deg_s) override;
   const char* backend() const override { return "pwm"; }
@@ -72,7 +76,8 @@ class PwmElbow : public ElbowInterface {
   // every call holds this, so device exchanges never interleave (they are bounded by their own
   // timeouts, so the wait is too).
   std::mutex io_mutex_;
-  bool configured_ = false;
+  void deactivate_locked();
+  std::atomic<bool> configured_{false};
   bool active_ = false;
   int direction_ = 0;          // last level written: +1 extend, -1 flex, 0 unknown
   double applied_v_ = 0.0;     // extension velocity now applied (deg/s)

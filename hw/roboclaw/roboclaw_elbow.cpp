@@ -135,6 +135,14 @@ void RoboclawElbow::deactivate() {
   client_.drive_m1_speed(0, deadline());
 }
 
+bool RoboclawElbow::emergency_stop() {
+  std::unique_lock<std::mutex> lock(io_mutex_, std::try_to_lock);
+  if (!lock.owns_lock()) return false;  // a packet is on the wire: the drive's timeout acts
+  active_ = false;
+  if (!port_.is_open()) return true;
+  return client_.drive_m1_speed(0, deadline());
+}
+
 bool RoboclawElbow::read(ElbowReading& out) {
   std::lock_guard<std::mutex> lock(io_mutex_);
   if (!configured_) return false;

@@ -53,6 +53,10 @@ class RoboclawElbow : public ElbowInterface {
   std::optional<std::string> configure() override;
   std::optional<std::string> activate() override;
   void deactivate() override;
+  /// Sends speed 0 if the serial line is free; returns false while a packet is on the wire
+  /// (a second packet would corrupt both): the drive's serial timeout
+  /// (drive_serial_timeout_s, command 14) then stops the motor.
+  bool emergency_stop() override;
   bool read(ElbowReading& out) override;
   bool write(double extension_velocity_deg_s) override;
   const char* backend() const override { return "roboclaw"; }

@@ -1,5 +1,8 @@
 // The PWM/H-bridge backend against a temporary sysfs tree laid out like the kernel's.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -385,4 +388,46 @@ TEST(Pwm, ConfigFromYaml) {
   EXPECT_NE(bad("direction_driver: spi").find("'direction_driver'"), std::string::npos);
   EXPECT_NE(bad("extend_level: 2").find("must be 0 or 1"), std::string::npos);
   EXPECT_NE(bad("pwmchip: 0").find("unknown key 'pwmchip'"), std::string::npos);
+}
+
+// The watchdog's stop while the control loop is stuck inside a driver call: here the ADC read
+// blocks (its file is a FIFO whose writer never writes). emergency_stop() cannot take the
+// device lock the read holds; it disables the output through the channel's own file, at once.
+TEST(Pwm, EmergencyStopDisablesTheOutputWhileAReadHangs) {
+  Rig rig;
+  const std::string adc = rig.tmp.file("in_voltage0_raw");
+  write_file(adc, "900\n");
+  auto c = rig.config();
+  c.position_file = adc;
+  c.adc_counts_per_deg = 10.0;
+  auto elbow = rig.elbow(c);
+  ASSERT_FALSE(elbow->configure());
+  ASSERT_FALSE(elbow->activate());
+  ASSERT_TRUE(elbow->write(-20.0));
+  ASSERT_EQ(rig.attr("enable"), "1");
+  // The ADC file now blocks: a FIFO.
+  fs::remove(adc);
+  ASSERT_EQ(mkfifo(adc.c_str(), 0600), 0);
+  std::atomic<bool> read_returned{false};
+  std::thread loop([&] {
+    ceac::hw::ElbowReading r;
+    elbow->read(r);
+    read_returned = true;
+  });
+  // Open the writer end once the reader is there (ENXIO before): the read then blocks inside
+  // the driver call, holding the device lock, until the writer closes.
+  int writer = -1;
+  ASSERT_TRUE(ceac::test::eventually(
+      [&] {
+        writer = ::open(adc.c_str(), O_WRONLY | O_NONBLOCK);
+        return writer >= 0;
+      },
+      std::chrono::seconds(10)));
+  EXPECT_TRUE(elbow->emergency_stop());
+  EXPECT_FALSE(read_returned.load());  // the stop did not wait for the hanging read
+  EXPECT_EQ(rig.attr("enable"), "0");
+  ASSERT_EQ(::write(writer, "900\n", 4), 4);
+  ::close(writer);
+  loop.join();
+  EXPECT_TRUE(read_returned.load());
 }
