@@ -12,10 +12,19 @@ input:
   deadline_s: 0.05            # trunk input older than this stops the elbow (~4 tracker periods at 90 Hz)
   max_dt_s: 0.2               # a longer gap between samples is a dropout (re-seed)
   source_id: ""               # follow only this TrunkAngle source; "" = the first one heard
+  release_s: 1.0              # a followed source silent for deadline_s + this is released (another may take over)
   max_abs_phi_deg: 120.0      # |phi| beyond this is refused as garbage (stop, re-seed)
 loop:
   period_s: 0.005             # the loop also runs on every sample
   watchdog_s: 0.1             # loop stalled longer than this: motor stopped, FAULT until it runs again
+live:                         # bounds on live parameter requests (ceac/controller/parameters)
+  max_deadzone_deg: 10.0
+  max_gain_per_s: 10.0
+  min_cutoff_hz: 0.01
+  max_cutoff_hz: 1.0
+realtime:                     # the control thread (Linux); refused at start-up if not permitted
+  priority: 0                 # SCHED_FIFO priority 1..99; 0 = normal scheduling
+  lock_memory: false          # mlockall: no page faults in the loop
 elbow:
   backend: sim                # sim | roboclaw | pwm
   sim:

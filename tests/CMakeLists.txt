@@ -43,7 +43,7 @@ ceac_add_dds_test(test_dds_roundtrip DOMAIN 10 SOURCES dds/test_dds_roundtrip.cp
 
 # The control loop as real processes (ceac-tracker, ceac-controller, ceac monitor).
 set(CEAC_LOOP_BINARIES ceac ceac-tracker ceac-controller)
-foreach(case udp_replay:11 failsafe:12 garbage:13 params:14)
+foreach(case udp_replay:11 failsafe:12 garbage:13 params:14 sources:17)
   string(REPLACE ":" ";" parts ${case})
   list(GET parts 0 name)
   list(GET parts 1 domain)
@@ -57,6 +57,7 @@ ceac_add_unit_test(test_control_loop SOURCES unit/test_control_loop.cpp LIBS cea
 ceac_add_unit_test(test_tracker_input SOURCES unit/test_tracker_input.cpp LIBS ceac_hw_tracker ceac_hw_elbow)
 
 add_subdirectory(hw)
+add_subdirectory(controller)
 add_subdirectory(analysis)
 add_subdirectory(tasks)
 add_subdirectory(sim)

@@ -1,6 +1,6 @@
 // SIGKILL of the tracker mid-motion: the controller commands omega = 0 within one deadline
 // period, the monitor reports the missed deadline; a restarted tracker resumes control without a
-// jump. Also: SIGTERM stops the motor before exit; a stalled loop trips the watchdog.
+// jump. Also: SIGTERM stops the motor before exit.
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -132,46 +132,7 @@ TEST_F(LoopTest, SigtermStopsTheMotorBeforeExit) {
       << logs();
 }
 
-TEST_F(LoopTest, StalledLoopTripsTheWatchdogWhichStopsTheMotor) {
-  cdds::Participant participant(options());
-  Collector<cdds::ElbowCommandTopic> commands(participant);
-  Collector<cdds::HeartbeatTopic> beats(participant);
-  auto controller = start_controller();
-  auto tracker = start_tracker(kMoving);
-  ASSERT_TRUE(eventually([&] { return commands.size() > 50; }, 20s)) << logs();
-  commands.clear();
-  controller->kill(SIGUSR1);  // test hook: the loop stalls for 5 watchdog periods
-  ASSERT_TRUE(eventually(
-      [&] {
-        for (const auto& b : beats.all())
-          if (b.service() == "ceac-controller" && b.status() == ceac::msg::SERVICE_FAULT &&
-              b.detail().find("watchdog") != std::string::npos)
-            return true;
-        return false;
-      },
-      5s))
-      << logs();
-  // The watchdog's stop on the (best-effort) command topic, repeated while the loop is stalled.
-  size_t stops = 0;
-  EXPECT_TRUE(eventually(
-      [&] {
-        stops = 0;
-        for (const auto& c : commands.all())
-          stops += !c.enabled() && c.extension_velocity_deg_s() == 0.0;
-        return stops >= 2;
-      },
-      2s))
-      << stops << " stop command(s) seen\n"
-      << logs();
-  EXPECT_NE(read_file(dir_.file("controller.log")).find("watchdog"), std::string::npos);
-  // Once the loop runs again, control resumes (re-seeded: the first command is 0).
-  commands.clear();
-  ASSERT_TRUE(eventually(
-      [&] {
-        for (const auto& c : commands.all())
-          if (c.enabled()) return true;
-        return false;
-      },
-      5s))
-      << logs();
-}
+// The watchdog (a loop stalled inside a driver call) is tested in-process, on the node and on
+// the real PWM backend with a read that hangs: ControllerNode.TheWatchdogStops... in
+// tests/controller/ and Pwm.EmergencyStopDisablesTheOutputWhileAReadHangs in tests/hw/. The
+// production controller has no hook to stall itself.

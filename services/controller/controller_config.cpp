@@ -1,0 +1,91 @@
+#include "controller_config.hpp"
+
+#include "elbow/elbow_limits_config.hpp"
+#include "util/config.hpp"
+
+namespace ceac::controller {
+
+ControllerConfig load_config(const std::string& path) {
+  ControllerConfig cfg;
+  if (path.empty()) return cfg;
+  NodeConfig& c = cfg.node;
+  auto r = util::ConfigReader::from_file(path);
+  r.reject_unknown("", {"mode", "law", "limits", "input", "loop", "elbow", "live", "realtime"});
+  c.mode = r.get<std::string>("mode", c.mode, util::one_of({"ceac", "ccc", "locked"}));
+  c.law.deadzone_deg = r.get<double>("law.deadzone_deg", c.law.deadzone_deg);
+  c.law.cutoff_hz = r.get<double>("law.cutoff_hz", c.law.cutoff_hz);
+  c.law.gain_per_s = r.get<double>("law.gain_per_s", c.law.gain_per_s);
+  if (auto e = control::validate(c.law)) throw util::ConfigError(path + ": law: " + *e);
+  hw::read_elbow_limits(r, c.limits);
+  c.limits.max_dt_s = r.get<double>("input.max_dt_s", c.limits.max_dt_s, util::positive());
+  c.input_deadline_s =
+      r.get<double>("input.deadline_s", c.input_deadline_s, util::in_range(0.001, 5));
+  c.input_source_id = r.get<std::string>("input.source_id", c.input_source_id);
+  c.input_release_s = r.get<double>("input.release_s", c.input_release_s, util::in_range(0.0, 60));
+  c.limits.max_abs_phi_deg =
+      r.get<double>("input.max_abs_phi_deg", c.limits.max_abs_phi_deg, util::in_range(10, 180));
+  c.loop_period_s = r.get<double>("loop.period_s", c.loop_period_s, util::in_range(0.0002, 0.1));
+  c.watchdog_s = r.get<double>("loop.watchdog_s", c.watchdog_s, util::in_range(0.005, 5));
+  c.live.max_deadzone_deg =
+      r.get<double>("live.max_deadzone_deg", c.live.max_deadzone_deg, util::in_range(0, 45));
+  c.live.max_gain_per_s =
+      r.get<double>("live.max_gain_per_s", c.live.max_gain_per_s, util::in_range(0, 100));
+  c.live.min_cutoff_hz =
+      r.get<double>("live.min_cutoff_hz", c.live.min_cutoff_hz, util::in_range(0.001, 10));
+  c.live.max_cutoff_hz =
+      r.get<double>("live.max_cutoff_hz", c.live.max_cutoff_hz, util::in_range(0.001, 10));
+  if (!(c.live.min_cutoff_hz <= c.live.max_cutoff_hz))
+    throw util::ConfigError(path + ": key 'live.min_cutoff_hz' must not exceed " +
+                            "'live.max_cutoff_hz'");
+  // The configured law must itself be inside the live bounds: otherwise a session could never
+  // restore it.
+  if (c.law.deadzone_deg > c.live.max_deadzone_deg || c.law.gain_per_s > c.live.max_gain_per_s ||
+      c.law.cutoff_hz < c.live.min_cutoff_hz || c.law.cutoff_hz > c.live.max_cutoff_hz)
+    throw util::ConfigError(path + ": law is outside the live bounds (live.*)");
+  if (r.has("live"))
+    r.reject_unknown("live",
+                     {"max_deadzone_deg", "max_gain_per_s", "min_cutoff_hz", "max_cutoff_hz"});
+  if (r.has("realtime")) r.reject_unknown("realtime", {"priority", "lock_memory"});
+  cfg.realtime.priority = r.get<int>(
+      "realtime.priority", cfg.realtime.priority, [](const int& p) -> std::optional<std::string> {
+        if (p < 0 || p > 99) return std::string("must be 0 (off) or a SCHED_FIFO priority 1..99");
+        return std::nullopt;
+      });
+  cfg.realtime.lock_memory = r.get<bool>("realtime.lock_memory", cfg.realtime.lock_memory);
+  cfg.backend =
+      r.get<std::string>("elbow.backend", cfg.backend, util::one_of({"sim", "roboclaw", "pwm"}));
+  cfg.sim.initial_flexion_deg =
+      r.get<double>("elbow.sim.initial_flexion_deg", cfg.sim.initial_flexion_deg);
+  cfg.sim.position_noise_deg = r.get<double>("elbow.sim.position_noise_deg",
+                                             cfg.sim.position_noise_deg, util::non_negative());
+  cfg.sim.motor_time_constant_s = r.get<double>("elbow.sim.motor_time_constant_s",
+                                                cfg.sim.motor_time_constant_s, util::positive());
+  if (r.has("elbow.roboclaw")) cfg.roboclaw = hw::roboclaw_config_from(r.child("elbow.roboclaw"));
+  if (r.has("elbow.pwm")) cfg.pwm = hw::pwm_config_from(r.child("elbow.pwm"));
+  return cfg;
+}
+
+hw::ElbowLimits elbow_limits(const control::LoopConfig& c) {
+  return {c.max_velocity_deg_s, c.min_flexion_deg, c.max_flexion_deg};
+}
+
+void apply_tighter_limits(ControllerConfig& c) {
+  hw::ElbowLimits* backend = c.backend == "roboclaw" ? &c.roboclaw.limits
+                             : c.backend == "pwm"    ? &c.pwm.limits
+                                                     : nullptr;
+  hw::ElbowLimits limits = elbow_limits(c.node.limits);
+  if (backend) limits = hw::tighter(limits, *backend, "limits and elbow." + c.backend + ".limits");
+  c.node.limits.max_velocity_deg_s = limits.max_velocity_deg_s;
+  c.node.limits.min_flexion_deg = limits.min_flexion_deg;
+  c.node.limits.max_flexion_deg = limits.max_flexion_deg;
+  c.roboclaw.limits = limits;
+  c.pwm.limits = limits;
+}
+
+std::unique_ptr<hw::ElbowInterface> make_elbow(const ControllerConfig& c) {
+  if (c.backend == "roboclaw") return std::make_unique<hw::RoboclawElbow>(c.roboclaw);
+  if (c.backend == "pwm") return std::make_unique<hw::PwmElbow>(c.pwm);
+  return std::make_unique<hw::SimElbow>(c.sim, hw::SimElbow::Clock{}, elbow_limits(c.node.limits));
+}
+
+}  // namespace ceac::controller

@@ -1,0 +1,69 @@
+#pragma once
+// ceac-controller's configuration (deploy/controller.yaml): plain structs with defaults, one
+// line of doc per field, read and checked in one place.
+#include <memory>
+#include <string>
+
+#include "control/control_loop.hpp"
+#include "control/trunk_controller.hpp"
+#include "elbow/elbow_interface.hpp"
+#include "elbow/sim_elbow.hpp"
+#include "pwm/pwm_elbow.hpp"
+#include "roboclaw/roboclaw_elbow.hpp"
+
+namespace ceac::controller {
+
+/// Upper bounds on live parameter requests (ceac/controller/parameters): a request outside
+/// them is refused with the reason, whoever sent it. The paper's gains sit well inside.
+struct LiveBounds {
+  double max_deadzone_deg = 10.0;  ///< zeta above this is refused (deg)
+  double max_gain_per_s = 10.0;    ///< lambda above this is refused (1/s)
+  double min_cutoff_hz = 0.01;     ///< f_c below this is refused (Hz)
+  double max_cutoff_hz = 1.0;      ///< f_c above this is refused (Hz)
+};
+
+/// Real-time scheduling of the control thread (Linux). Off by default; refused at start-up with
+/// the reason when the system does not permit it (no CAP_SYS_NICE / RLIMIT_RTPRIO, no memlock).
+struct RealtimeConfig {
+  int priority = 0;          ///< SCHED_FIFO priority 1..99 of the control thread; 0 = off
+  bool lock_memory = false;  ///< mlockall(MCL_CURRENT | MCL_FUTURE): no page faults in the loop
+};
+
+/// What the node itself needs (no backend details).
+struct NodeConfig {
+  std::string mode = "ceac";       ///< ceac | ccc | locked
+  control::Parameters law;         ///< zeta, f_c, lambda (paper defaults)
+  control::LoopConfig limits;      ///< actuator max, soft ROM limits, max dt, max |phi|
+  double input_deadline_s = 0.05;  ///< trunk input older than this stops the elbow (s)
+  std::string input_source_id;     ///< follow only this trunk source; empty = the first heard
+  /// A followed trunk source silent for the deadline plus this long is released: the next
+  /// source heard is followed (a restarted tracker, or the real one after a stray one) (s).
+  double input_release_s = 1.0;
+  double loop_period_s = 0.005;  ///< the loop runs at least this often, and on every sample (s)
+  double watchdog_s = 0.1;       ///< loop stalled longer than this: motor stopped (s)
+  LiveBounds live;               ///< bounds on live parameter requests
+};
+
+struct ControllerConfig {
+  NodeConfig node;
+  RealtimeConfig realtime;
+  std::string backend = "sim";       ///< elbow backend: sim | roboclaw | pwm (docs/hardware.md)
+  hw::EtwoModelParams sim;           ///< elbow.sim: the simulated E-TWO
+  hw::RoboclawElbowConfig roboclaw;  ///< elbow.roboclaw (docs/hardware.md)
+  hw::PwmElbowConfig pwm;            ///< elbow.pwm (docs/hardware.md)
+};
+
+/// Reads `path` (empty = defaults). Throws util::ConfigError naming the file, key and value.
+ControllerConfig load_config(const std::string& path);
+
+/// The limits in force: the tighter of the top-level `limits:` and the backend's own
+/// `elbow.<backend>.limits:` (a ROM narrowed for one participant on either is kept). The
+/// controller and the drive then enforce the same ones. Throws if they do not overlap.
+void apply_tighter_limits(ControllerConfig& c);
+
+hw::ElbowLimits elbow_limits(const control::LoopConfig& c);
+
+/// The configured backend, not yet configured().
+std::unique_ptr<hw::ElbowInterface> make_elbow(const ControllerConfig& c);
+
+}  // namespace ceac::controller

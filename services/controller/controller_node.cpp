@@ -1,0 +1,304 @@
+#include "controller_node.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+
+#include "util/clock.hpp"
+
+namespace ceac::controller {
+
+namespace {
+constexpr size_t kTrunkQueue = 64;  // bounded: a flood cannot grow memory
+constexpr size_t kParamsQueue = 16;
+}  // namespace
+
+std::vector<std::pair<const char*, const std::atomic<uint64_t>*>> NodeCounters::named() const {
+  return {{"iterations", &iterations},
+          {"stops", &stops},
+          {"reseeds", &reseeds},
+          {"input_deadline_missed", &input_deadline_missed},
+          {"input_stale", &input_stale},
+          {"input_refused", &input_refused},
+          {"input_foreign_source", &input_foreign_source},
+          {"input_source_switches", &input_source_switches},
+          {"input_dropped", &input_dropped},
+          {"elbow_read_failures", &elbow_read_failures},
+          {"elbow_write_failures", &elbow_write_failures},
+          {"parameters_accepted", &parameters_accepted},
+          {"parameters_refused", &parameters_refused},
+          {"watchdog_trips", &watchdog_trips}};
+}
+
+std::optional<std::string> check_request(const ParameterRequest& request,
+                                         const LiveBounds& bounds) {
+  if (!control::parse_mode(request.mode))
+    return "mode '" + request.mode + "' is unknown (ceac, ccc, locked)";
+  if (auto e = control::validate(request.law)) return e;
+  const auto outside = [](const char* what, double v, const char* rule, double bound) {
+    return std::string(what) + " " + std::to_string(v) + " is " + rule + " " +
+           std::to_string(bound) + " (live bounds in the controller's config)";
+  };
+  if (request.law.deadzone_deg > bounds.max_deadzone_deg)
+    return outside("deadzone_deg", request.law.deadzone_deg, "above", bounds.max_deadzone_deg);
+  if (request.law.gain_per_s > bounds.max_gain_per_s)
+    return outside("gain_per_s", request.law.gain_per_s, "above", bounds.max_gain_per_s);
+  if (request.law.cutoff_hz < bounds.min_cutoff_hz)
+    return outside("cutoff_hz", request.law.cutoff_hz, "below", bounds.min_cutoff_hz);
+  if (request.law.cutoff_hz > bounds.max_cutoff_hz)
+    return outside("cutoff_hz", request.law.cutoff_hz, "above", bounds.max_cutoff_hz);
+  return std::nullopt;
+}
+
+ControllerNode::ControllerNode(const NodeConfig& config, hw::ElbowInterface& elbow,
+                               Clock monotonic_ns, Clock wall_ns, WatchdogCallback on_watchdog)
+    : cfg_(config),
+      elbow_(elbow),
+      mono_(std::move(monotonic_ns)),
+      wall_(std::move(wall_ns)),
+      on_watchdog_(std::move(on_watchdog)),
+      loop_(control::TrunkController(
+                cfg_.law, control::parse_mode(cfg_.mode).value_or(control::Mode::kLocked)),
+            cfg_.limits),
+      supervisor_(elbow_),
+      trunk_in_(kTrunkQueue, &doorbell_),
+      params_in_(kParamsQueue, &doorbell_),
+      source_(cfg_.input_source_id, util::s_to_ns(cfg_.input_deadline_s + cfg_.input_release_s)),
+      stats_(cfg_.loop_period_s) {
+  trunk_batch_.reserve(kTrunkQueue);
+  params_batch_.reserve(kParamsQueue);
+}
+
+ControllerNode::~ControllerNode() { stop(); }
+
+void ControllerNode::push_trunk(TrunkInput input) {
+  input.arrival_mono_ns = mono_();
+  if (!trunk_in_.push(std::move(input)))
+    counters_.input_dropped.fetch_add(1, std::memory_order_relaxed);
+}
+
+void ControllerNode::push_parameters(ParameterRequest request) {
+  params_in_.push(std::move(request));
+}
+
+void ControllerNode::note_deadline_missed(uint32_t total) {
+  counters_.input_deadline_missed.store(total, std::memory_order_relaxed);
+}
+
+util::Status ControllerNode::start() {
+  if (auto e = elbow_.activate()) return util::error_status("elbow activate: " + *e);
+  last_iteration_mono_ = mono_();
+  running_ = true;
+  watchdog_ = std::thread([this] { watchdog_run(); });
+  return {};
+}
+
+void ControllerNode::wait_for_input() {
+  doorbell_.wait_for(std::chrono::duration<double>(cfg_.loop_period_s));
+}
+
+void ControllerNode::apply_parameters(Iteration& it) {
+  params_batch_.clear();
+  params_in_.drain(params_batch_);
+  for (const auto& p : params_batch_) {
+    last_request_id_ = p.request_id;
+    const auto error = check_request(p, cfg_.live);
+    if (!error) {
+      // check_request() has validated both: neither can fail now.
+      (void)loop_.controller().set_parameters(p.law);
+      loop_.controller().set_mode(*control::parse_mode(p.mode));
+    }
+    last_accepted_ = !error;
+    last_param_message_ = error.value_or("");
+    if (error) {
+      counters_.parameters_refused.fetch_add(1, std::memory_order_relaxed);
+      spdlog::warn("parameter request {} refused: {}", p.request_id, *error);
+    } else {
+      counters_.parameters_accepted.fetch_add(1, std::memory_order_relaxed);
+      spdlog::info("parameter request {} applied: mode {} zeta {} f_c {} lambda {}", p.request_id,
+                   p.mode, p.law.deadzone_deg, p.law.cutoff_hz, p.law.gain_per_s);
+    }
+  }
+  it.parameters_request_id = last_request_id_;
+  it.parameters_accepted = last_accepted_;
+  it.parameters_message = last_param_message_;
+}
+
+Iteration ControllerNode::iterate() {
+  Iteration it;
+  trunk_batch_.clear();
+  trunk_in_.drain(trunk_batch_);
+  const int64_t now = mono_();
+  last_iteration_mono_ = now;
+  if (watchdog_tripped_.exchange(false)) {
+    // The loop runs again after a stall: resume as after an input dropout (re-seed, no jump).
+    loop_.force_reseed();
+    previous_status_known_ = false;  // forces a fresh status report
+    spdlog::warn("loop running again after a watchdog stop; control re-seeded");
+  }
+  stats_.tick(now);
+  it.sequence = ++sequence_;
+  counters_.iterations.store(sequence_, std::memory_order_relaxed);
+
+  // Live parameters: checked against the live bounds, applied between iterations.
+  apply_parameters(it);
+
+  // One source drives the elbow (the configured or the first heard, and its writer); the
+  // others are dropped and counted, never mixed into the law.
+  size_t kept = 0;
+  for (auto& s : trunk_batch_) {
+    const auto verdict = source_.check(s.source_id, s.writer, s.arrival_mono_ns);
+    switch (verdict) {
+      case util::SourceLock::Verdict::kLockedNow:
+        spdlog::info("following trunk source '{}' (writer {})", s.source_id, s.writer);
+        break;
+      case util::SourceLock::Verdict::kSwitched:
+        counters_.input_source_switches.fetch_add(1, std::memory_order_relaxed);
+        loop_.force_reseed();  // another source, another time base: resume without a jump
+        spdlog::warn("trunk source silent for {} s: now following '{}' (writer {})",
+                     cfg_.input_deadline_s + cfg_.input_release_s, s.source_id, s.writer);
+        break;
+      case util::SourceLock::Verdict::kNewForeign:
+        spdlog::warn("trunk samples from source '{}' ignored (writer {}): following '{}'",
+                     s.source_id, s.writer, source_.source());
+        break;
+      default:
+        break;
+    }
+    if (!util::SourceLock::accepted(verdict)) {
+      counters_.input_foreign_source.fetch_add(1, std::memory_order_relaxed);
+      continue;
+    }
+    last_accepted_arrival_ns_ = s.arrival_mono_ns;
+    trunk_batch_[kept++] = std::move(s);
+  }
+  trunk_batch_.resize(kept);
+
+  control::LoopInput in;
+  // Stale: nothing from the followed source within the deadline. Only its own arrivals count.
+  in.input_stale = trunk_batch_.empty() &&
+                   (last_accepted_arrival_ns_ == 0 ||
+                    now - last_accepted_arrival_ns_ > util::s_to_ns(cfg_.input_deadline_s));
+
+  // read
+  std::unique_lock<std::timed_mutex> hw_lock(elbow_mutex_);
+  if (const auto service = supervisor_.service(now); service.reactivated) {
+    activation_error_logged_ = false;
+    loop_.force_reseed();
+    spdlog::warn("elbow re-activated; control re-seeded");
+  } else if (service.error && !activation_error_logged_) {
+    activation_error_logged_ = true;
+    spdlog::error("elbow re-activation failed (retrying every 0.5 s): {}", *service.error);
+  }
+  it.elbow_ok = elbow_.read(it.reading);
+  if (!it.elbow_ok) counters_.elbow_read_failures.fetch_add(1, std::memory_order_relaxed);
+  in.elbow_ok = it.elbow_ok;
+  in.elbow_flexion_deg = it.reading.flexion_deg;
+
+  // update: every pending sample through the law, in order (a skipped one would change
+  // phi_ref); the last decision is applied.
+  control::LoopDecision& d = it.decision;
+  if (trunk_batch_.empty()) {
+    d = loop_.step(in);
+    if (in.input_stale) counters_.input_stale.fetch_add(1, std::memory_order_relaxed);
+  } else {
+    for (const auto& s : trunk_batch_) {
+      in.sample = s.sample;
+      d = loop_.step(in);
+      if (d.reseeded) counters_.reseeds.fetch_add(1, std::memory_order_relaxed);
+      if (d.status == control::LoopStatus::kInvalidInput) {
+        // Counted each, said at most once a second (a flood must not flood the log).
+        const uint64_t refused =
+            counters_.input_refused.fetch_add(1, std::memory_order_relaxed) + 1;
+        if (now - last_refusal_log_ns_ > 1'000'000'000) {
+          last_refusal_log_ns_ = now;
+          spdlog::warn("{} (refused so far: {})", d.detail, refused);
+        }
+      }
+      it.input_sample_time_ns = s.sample_time_ns;
+      it.input_sequence = s.sample.sequence;
+    }
+  }
+
+  // write. A disabled elbow (after a failure) gets nothing until it is re-activated; a failed
+  // write disables it, so that no backend is left applying its previous command.
+  if (supervisor_.disabled()) {
+    d.command_deg_s = 0.0;
+    d.status = control::LoopStatus::kElbowFault;
+    d.detail = "elbow disabled after a failure; re-activating";
+  }
+  if (!supervisor_.write(d.command_deg_s, now)) {
+    counters_.elbow_write_failures.fetch_add(1, std::memory_order_relaxed);
+    loop_.force_reseed();
+    d.command_deg_s = 0.0;
+    d.status = control::LoopStatus::kElbowFault;
+    d.detail = "elbow write failed: motor disabled";
+    spdlog::error("elbow write failed: motor disabled, re-activating in 0.5 s");
+  }
+  hw_lock.unlock();
+  it.applied_wall_ns = wall_();
+  it.command_deg_s = d.command_deg_s;
+  it.enabled = d.status == control::LoopStatus::kRunning;
+
+  const bool was_running =
+      previous_status_known_ && previous_status_ == control::LoopStatus::kRunning;
+  if (!it.enabled && was_running) {
+    counters_.stops.fetch_add(1, std::memory_order_relaxed);
+    spdlog::warn("elbow stopped: {}", d.detail);
+  } else if (it.enabled && !was_running) {
+    spdlog::info("control running");
+  }
+  it.status_changed = !previous_status_known_ || d.status != previous_status_;
+  previous_status_ = d.status;
+  previous_status_known_ = true;
+
+  auto& c = loop_.controller();
+  it.mode = c.mode();
+  it.law = c.parameters();
+  it.phi_ref0_deg = c.phi_ref0_deg();
+  return it;
+}
+
+void ControllerNode::watchdog_run() {
+  const int64_t limit_ns = util::s_to_ns(cfg_.watchdog_s);
+  const auto tick = std::chrono::duration<double>(cfg_.watchdog_s / 4);
+  while (running_) {
+    std::this_thread::sleep_for(tick);
+    if (!running_) break;
+    if (mono_() - last_iteration_mono_.load() <= limit_ns) continue;
+    const bool first = !watchdog_tripped_.exchange(true);
+    if (first) {
+      counters_.watchdog_trips.fetch_add(1, std::memory_order_relaxed);
+      // The loop is stuck. If it is not inside a hardware call, stop the motor the usual way;
+      // if it is (a driver call that hangs), the backend's emergency_stop() acts without
+      // waiting for it, or says it cannot, and the drive's own timeout is the last resort.
+      if (elbow_mutex_.try_lock_for(std::chrono::milliseconds(2))) {
+        elbow_.write(0.0);
+        elbow_mutex_.unlock();
+      } else {
+        const bool stopped = elbow_.emergency_stop();
+        supervisor_.mark_deactivated();
+        if (!stopped)
+          spdlog::critical(
+              "watchdog: the elbow is inside a driver call; its hardware-side timeout must "
+              "stop it");
+      }
+      spdlog::critical("watchdog: loop stalled > {} s, motor stopped", cfg_.watchdog_s);
+    }
+    // Said again every tick while the loop stays stalled: the command topic is best effort,
+    // and a monitor or logger that lost one sample must still see the elbow stopped.
+    if (on_watchdog_) on_watchdog_(first);
+  }
+}
+
+void ControllerNode::stop() {
+  if (stopped_) return;
+  stopped_ = true;
+  running_ = false;
+  if (watchdog_.joinable()) watchdog_.join();
+  std::lock_guard<std::timed_mutex> lock(elbow_mutex_);
+  elbow_.write(0.0);
+  elbow_.deactivate();
+}
+
+}  // namespace ceac::controller

@@ -1,0 +1,247 @@
+// The controller node in-process: every rule between the trunk topic and the elbow, on a fake
+// clock and a fake elbow. The inputs are the ones independent testing found could fool the
+// controller (issue 16): a second source's deadline misses, a stray first source, a writer
+// that copies the source id, live parameters out of any sane range; and a loop stuck inside a
+// driver call (the watchdog).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <thread>
+
+#include "controller_config.hpp"
+#include "controller_node.hpp"
+#include "fake_elbow.hpp"
+#include "support.hpp"
+#include "util/clock.hpp"
+
+using namespace ceac;
+using namespace std::chrono_literals;
+
+namespace {
+
+constexpr int64_t kMs = 1'000'000;
+
+/// A node on a manual clock, fed samples at 100 Hz.
+struct NodeRig {
+  explicit NodeRig(controller::NodeConfig cfg = {}) : config(std::move(cfg)) {
+    node = std::make_unique<controller::ControllerNode>(
+        config, elbow, [this] { return now_ns.load(); }, [this] { return now_ns.load(); });
+    EXPECT_TRUE(elbow.activate() == std::nullopt);  // as start() does, without the watchdog
+  }
+
+  controller::TrunkInput sample(const std::string& source, const std::string& writer,
+                                double phi_deg) {
+    controller::TrunkInput in;
+    const uint64_t seq = ++sequence[source + writer];
+    in.sample = {seq, phi_deg, 0.01 * static_cast<double>(seq), true, 1};
+    in.sample_time_ns = now_ns;
+    in.source_id = source;
+    in.writer = writer;
+    return in;
+  }
+
+  /// 10 ms later, one sample from `source`/`writer`, one iteration.
+  controller::Iteration step(const std::string& source, const std::string& writer, double phi_deg) {
+    now_ns += 10 * kMs;
+    node->push_trunk(sample(source, writer, phi_deg));
+    return node->iterate();
+  }
+  /// 10 ms later, no sample, one iteration.
+  controller::Iteration idle() {
+    now_ns += 10 * kMs;
+    return node->iterate();
+  }
+
+  controller::NodeConfig config;
+  test::FakeElbow elbow;
+  std::atomic<int64_t> now_ns{1'000 * kMs};
+  std::map<std::string, uint64_t> sequence;
+  std::unique_ptr<controller::ControllerNode> node;
+};
+
+/// Upright, then a lean well beyond the deadzone: the law drives the elbow.
+bool drives(NodeRig& rig, const std::string& source, const std::string& writer) {
+  for (int i = 0; i < 10; ++i) rig.step(source, writer, 0.0);
+  bool moved = false;
+  for (int i = 0; i < 50; ++i) {
+    const auto it = rig.step(source, writer, 15.0);
+    moved = moved || (it.enabled && std::fabs(it.command_deg_s) > 1.0);
+  }
+  return moved;
+}
+
+}  // namespace
+
+TEST(ControllerNode, TheFollowedSourceDrivesAndItsSilenceStopsTheElbowWithinTheDeadline) {
+  NodeRig rig;
+  ASSERT_TRUE(drives(rig, "vive", "w1"));
+  // 60 ms without a sample (deadline 50 ms): the elbow stops, at once and at zero.
+  rig.now_ns += 60 * kMs;
+  const auto it = rig.node->iterate();
+  EXPECT_FALSE(it.enabled);
+  EXPECT_EQ(it.command_deg_s, 0.0);
+  EXPECT_EQ(it.decision.status, control::LoopStatus::kNoInput);
+  EXPECT_EQ(rig.elbow.last_command.load(), 0.0);
+  EXPECT_GE(rig.node->counters().input_stale.load(), 1u);
+  EXPECT_EQ(rig.node->counters().stops.load(), 1u);
+}
+
+// Finding 1: five samples of a second source, then silence. DDS then reports a missed deadline
+// for the dead instance every period; none of them may stop the elbow.
+TEST(ControllerNode, DeadlineMissesOfAnotherSourceNeverStopTheElbow) {
+  NodeRig rig;
+  ASSERT_TRUE(drives(rig, "vive", "w1"));
+  for (int i = 0; i < 5; ++i) rig.node->push_trunk(rig.sample("second", "w2", 0.0));
+  uint32_t missed = 0;
+  for (int i = 0; i < 200; ++i) {
+    rig.node->note_deadline_missed(++missed);
+    const auto it = rig.step("vive", "w1", 15.0);
+    ASSERT_EQ(it.decision.status, control::LoopStatus::kRunning) << "iteration " << i;
+  }
+  EXPECT_EQ(rig.node->counters().stops.load(), 0u);
+  EXPECT_EQ(rig.node->counters().input_deadline_missed.load(), 200u);
+  EXPECT_EQ(rig.node->counters().input_foreign_source.load(), 5u);
+}
+
+// Finding 2: a stray source heard first is followed; once it has been silent for the deadline
+// plus the release time, the real tracker is followed (and re-seeds: no jump).
+TEST(ControllerNode, AStrayFirstSourceIsReleasedOnceSilentAndTheRealOneFollowed) {
+  controller::NodeConfig cfg;
+  cfg.input_release_s = 0.5;
+  NodeRig rig(cfg);
+  for (int i = 0; i < 5; ++i) rig.step("stray", "w9", 0.0);
+  EXPECT_EQ(rig.node->source().source(), "stray");
+  // The real tracker while the stray one is recent: ignored, and no motion.
+  for (int i = 0; i < 20; ++i) {
+    const auto it = rig.step("vive", "w1", 15.0);
+    EXPECT_EQ(it.command_deg_s, 0.0);
+  }
+  // Keep the real tracker going past 0.55 s of stray silence: followed from then on.
+  for (int i = 0; i < 60; ++i) rig.step("vive", "w1", 0.0);
+  EXPECT_EQ(rig.node->source().source(), "vive");
+  EXPECT_EQ(rig.node->counters().input_source_switches.load(), 1u);
+  NodeRig* r = &rig;
+  bool moved = false;
+  for (int i = 0; i < 50; ++i) {
+    const auto it = r->step("vive", "w1", 15.0);
+    moved = moved || (it.enabled && std::fabs(it.command_deg_s) > 1.0);
+  }
+  EXPECT_TRUE(moved);
+}
+
+// Finding 3: a writer that copies the real source id, with its own phi, must not drive the
+// elbow while the participant stands still.
+TEST(ControllerNode, AWriterCopyingTheSourceIdIsForeign) {
+  NodeRig rig;
+  for (int i = 0; i < 10; ++i) rig.step("vive", "w1", 0.0);
+  for (int i = 0; i < 100; ++i) {
+    rig.node->push_trunk(rig.sample("vive", "copycat", 40.0));
+    const auto it = rig.step("vive", "w1", 0.0);  // the participant stands still
+    ASSERT_EQ(it.command_deg_s, 0.0) << "iteration " << i;
+  }
+  EXPECT_EQ(rig.node->counters().input_foreign_source.load(), 100u);
+  EXPECT_EQ(rig.node->source().writer(), "w1");
+}
+
+// Finding 4: live parameters far outside the configured bounds are refused, with the reason,
+// and the law in force is unchanged.
+TEST(ControllerNode, LiveParametersOutsideTheBoundsAreRefusedWithTheReason) {
+  NodeRig rig;
+  rig.step("vive", "w1", 0.0);
+  struct Case {
+    controller::ParameterRequest request;
+    const char* names;
+  };
+  const Case refused[] = {
+      {{1, "ceac", {0.0, 0.1, 1000.0}}, "gain_per_s"},
+      {{2, "ceac", {1e300, 0.1, 3.0}}, "deadzone_deg"},
+      {{3, "ceac", {2.0, 50.0, 3.0}}, "cutoff_hz"},
+      {{4, "wild", {2.0, 0.1, 3.0}}, "mode"},
+      {{5, "ceac", {2.0, std::nan(""), 3.0}}, "cutoff"},
+  };
+  for (const auto& c : refused) {
+    rig.node->push_parameters(c.request);
+    const auto it = rig.step("vive", "w1", 0.0);
+    EXPECT_FALSE(it.parameters_accepted) << c.names;
+    EXPECT_EQ(it.parameters_request_id, c.request.request_id);
+    EXPECT_NE(it.parameters_message.find(c.names), std::string::npos) << it.parameters_message;
+    EXPECT_DOUBLE_EQ(it.law.gain_per_s, 3.0);
+    EXPECT_DOUBLE_EQ(it.law.deadzone_deg, 2.0);
+    EXPECT_EQ(it.mode, control::Mode::kCeac);
+  }
+  EXPECT_EQ(rig.node->counters().parameters_refused.load(), 5u);
+  // Inside the bounds: applied.
+  rig.node->push_parameters({6, "ccc", {1.0, 0.2, 5.0}});
+  const auto it = rig.step("vive", "w1", 0.0);
+  EXPECT_TRUE(it.parameters_accepted) << it.parameters_message;
+  EXPECT_EQ(it.mode, control::Mode::kCcc);
+  EXPECT_DOUBLE_EQ(it.law.gain_per_s, 5.0);
+  EXPECT_EQ(rig.node->counters().parameters_accepted.load(), 1u);
+}
+
+// A flood of samples is bounded: the oldest are dropped and counted, the loop goes on.
+TEST(ControllerNode, AFloodOfSamplesIsBoundedAndCounted) {
+  NodeRig rig;
+  for (int i = 0; i < 1000; ++i) rig.node->push_trunk(rig.sample("vive", "w1", 0.0));
+  rig.now_ns += 10 * kMs;
+  rig.node->iterate();
+  EXPECT_GE(rig.node->counters().input_dropped.load(), 1000u - 64u);
+}
+
+// The watchdog: the loop stuck inside a driver call (a read that never returns) must not keep
+// the motor running. The watchdog cannot take the hardware lock the stuck call holds, so it uses
+// the backend's emergency_stop(), says "stopped" every tick while the stall lasts, and the loop
+// re-activates the elbow and re-seeds when it runs again.
+TEST(ControllerNode, TheWatchdogStopsAnElbowWhoseLoopIsStuckInADriverCall) {
+  controller::NodeConfig cfg;
+  cfg.watchdog_s = 0.02;
+  test::FakeElbow elbow;
+  std::atomic<int> stop_reports{0}, first_trips{0};
+  controller::ControllerNode node(cfg, elbow, ceac::util::monotonic_ns, ceac::util::wall_ns,
+                                  [&](bool first) {
+                                    ++stop_reports;
+                                    if (first) ++first_trips;
+                                  });
+  ASSERT_TRUE(node.start().ok());
+  node.iterate();
+  elbow.hang_next_read = true;
+  std::thread loop([&] { node.iterate(); });  // blocks inside read()
+  const bool stopped = test::eventually(
+      [&] { return elbow.emergency_stops.load() >= 1 && stop_reports.load() >= 3; }, 10s);
+  const bool was_hanging = elbow.hanging.load();
+  elbow.release_read();
+  loop.join();
+  ASSERT_TRUE(stopped) << "emergency stops " << elbow.emergency_stops.load() << ", reports "
+                       << stop_reports.load();
+  EXPECT_TRUE(was_hanging);  // the stop came while the driver call was still in progress
+  EXPECT_EQ(first_trips.load(), 1);
+  EXPECT_EQ(node.counters().watchdog_trips.load(), 1u);
+  EXPECT_FALSE(elbow.active.load());
+  // The loop runs again: the elbow is re-activated before anything is written.
+  const int activations = elbow.activations.load();
+  node.iterate();
+  EXPECT_EQ(elbow.activations.load(), activations + 1);
+  EXPECT_TRUE(elbow.active.load());
+  node.stop();
+  EXPECT_FALSE(elbow.active.load());
+}
+
+TEST(ControllerConfig, RealtimeAndLiveBoundsAreCheckedByName) {
+  test::TempDir dir;
+  const auto load_error = [&](const std::string& yaml) -> std::string {
+    test::write_file(dir.file("c.yaml"), yaml);
+    try {
+      controller::load_config(dir.file("c.yaml"));
+    } catch (const std::exception& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(load_error("realtime:\n  priority: 100\n").find("realtime.priority"),
+            std::string::npos);
+  EXPECT_NE(load_error("realtime:\n  prio: 10\n").find("unknown key 'realtime.prio'"),
+            std::string::npos);
+  EXPECT_NE(load_error("live:\n  max_gain_per_s: 2\n").find("live bounds"), std::string::npos);
+  EXPECT_NE(load_error("input:\n  release_s: -1\n").find("input.release_s"), std::string::npos);
+  EXPECT_EQ(load_error("realtime:\n  priority: 0\nlive:\n  max_gain_per_s: 5\n"), "");
+}
