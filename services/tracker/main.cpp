@@ -186,17 +186,8 @@ int run(int argc, char** argv) {
       }
       const auto phi = estimator.flexion_deg(q);
 
-      msg::TrackerPose pose;
-      pose.source_id(cfg.source_id);
-      pose.sequence_number(p.index);
-      pose.sample_time_ns(p.arrival_ns);
-      pose.device_time_s(p.device_time_s);
-      pose.position_m({p.position_m[0], p.position_m[1], p.position_m[2]});
-      pose.orientation({p.q_wxyz[0], p.q_wxyz[1], p.q_wxyz[2], p.q_wxyz[3]});
-      pose.valid(p.tracking_valid);
-      pose.publish_time_ns(util::wall_ns());
-      pose_out.write(pose);
-
+      // The control path first: the trunk angle goes out before the pose (for the task and
+      // the logger), so the pose's write never delays the elbow.
       msg::TrunkAngle angle;
       angle.source_id(cfg.source_id);
       angle.sequence_number(p.index);
@@ -207,6 +198,17 @@ int run(int argc, char** argv) {
       angle.calibration_id(calibration_id);
       angle.publish_time_ns(util::wall_ns());
       if (angle_out.write(angle)) ++published;
+
+      msg::TrackerPose pose;
+      pose.source_id(cfg.source_id);
+      pose.sequence_number(p.index);
+      pose.sample_time_ns(p.arrival_ns);
+      pose.device_time_s(p.device_time_s);
+      pose.position_m({p.position_m[0], p.position_m[1], p.position_m[2]});
+      pose.orientation({p.q_wxyz[0], p.q_wxyz[1], p.q_wxyz[2], p.q_wxyz[3]});
+      pose.valid(p.tracking_valid);
+      pose.publish_time_ns(util::wall_ns());
+      pose_out.write(pose);
     }
     if (!more) {
       log->info("end of input {}", input->describe());
