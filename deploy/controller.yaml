@@ -8,6 +8,7 @@ limits:                       # with elbow.<backend>.limits, the tighter of the 
   max_velocity_deg_s: 50.0    # E-TWO: ~50 deg/s flexing against gravity
   min_flexion_deg: 5.0        # soft ROM limits
   max_flexion_deg: 135.0
+  braking_time_s: 0.25        # towards a limit, speed <= distance / this: the elbow never coasts past it
 input:
   deadline_s: 0.05            # trunk input older than this stops the elbow (~4 tracker periods at 90 Hz)
   max_dt_s: 0.2               # a longer gap between samples is a dropout (re-seed)

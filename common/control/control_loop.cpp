@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "control/soft_limit.hpp"
+
 namespace ceac::control {
 
 const char* to_string(LoopStatus status) {
@@ -27,13 +29,9 @@ ControlLoop::ControlLoop(TrunkController controller, LoopConfig config)
 double ControlLoop::limit(double omega, double flexion_deg, bool* at_limit) const {
   if (!std::isfinite(omega)) omega = 0.0;
   omega = std::clamp(omega, -config_.max_velocity_deg_s, config_.max_velocity_deg_s);
-  // + omega extends (flexion decreases): stop at the extension limit, and vice versa.
-  if ((omega > 0.0 && flexion_deg <= config_.min_flexion_deg) ||
-      (omega < 0.0 && flexion_deg >= config_.max_flexion_deg)) {
-    *at_limit = true;
-    return 0.0;
-  }
-  return omega;
+  // + omega extends (flexion decreases): slow down towards, and stop at, each soft limit.
+  return soft_limited(omega, flexion_deg, config_.min_flexion_deg, config_.max_flexion_deg,
+                      config_.braking_time_s, at_limit);
 }
 
 LoopDecision ControlLoop::step(const LoopInput& in) {

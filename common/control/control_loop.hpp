@@ -22,6 +22,7 @@ struct LoopConfig {
   double max_velocity_deg_s = 50.0;  ///< actuator maximum, both directions (deg/s)
   double min_flexion_deg = 5.0;      ///< soft ROM limit on the extension side (deg)
   double max_flexion_deg = 135.0;    ///< soft ROM limit on the flexion side (deg)
+  double braking_time_s = 0.25;      ///< towards a limit, speed <= distance / this (soft_limit.hpp)
   double max_dt_s = 0.2;             ///< a gap between samples longer than this is a dropout (s)
   double max_abs_phi_deg = 120.0;    ///< |phi| beyond this is not a trunk angle: refused (deg)
 };

@@ -68,12 +68,10 @@ std::optional<double> analysis_precision_mm(const std::vector<TrialRow>& rows,
   return std::nullopt;
 }
 
-// What the controller loop of the prosthesis does before every write (the service's limiter).
+// What the controller loop of the prosthesis does before every write (the service's limiter:
+// clamp, soft ROM with its braking margin).
 double limit_command(double omega, const hw::ElbowReading& r, const hw::ElbowLimits& l) {
-  omega = std::clamp(omega, -l.max_velocity_deg_s, l.max_velocity_deg_s);
-  if (omega > 0 && r.flexion_deg <= l.min_flexion_deg) return 0.0;  // extension at the soft stop
-  if (omega < 0 && r.flexion_deg >= l.max_flexion_deg) return 0.0;
-  return omega;
+  return hw::limited_velocity(omega, r.flexion_deg, l);
 }
 }  // namespace
 

@@ -9,6 +9,8 @@
 #include <optional>
 #include <string>
 
+#include "control/soft_limit.hpp"
+
 namespace ceac::hw {
 
 struct ElbowReading {
@@ -23,19 +25,20 @@ struct ElbowLimits {
   double max_velocity_deg_s = 50.0;  ///< E-TWO: about 50 deg/s flexing against gravity
   double min_flexion_deg = 5.0;      ///< soft ROM limit, extension side (deg)
   double max_flexion_deg = 135.0;    ///< soft ROM limit, flexion side (deg)
+  /// Towards a soft limit, speed <= distance / braking_time_s (control/soft_limit.hpp): at
+  /// least 4x the drive's velocity lag plus one loop period, so the limit is never passed (s).
+  double braking_time_s = 0.25;
 };
 
 /// The backend side of the limits, the same in every backend: NaN -> 0, clamp to
-/// ±max_velocity_deg_s, and 0 if it would drive further into a soft ROM limit from
-/// `flexion_deg` (leaving a limit is allowed).
+/// ±max_velocity_deg_s, then the soft ROM with its braking margin from `flexion_deg`
+/// (control::soft_limited; leaving a limit is allowed).
 inline double limited_velocity(double extension_velocity_deg_s, double flexion_deg,
                                const ElbowLimits& limits) {
   double v = std::isfinite(extension_velocity_deg_s) ? extension_velocity_deg_s : 0.0;
   v = std::clamp(v, -limits.max_velocity_deg_s, limits.max_velocity_deg_s);
-  if ((v > 0.0 && flexion_deg <= limits.min_flexion_deg) ||
-      (v < 0.0 && flexion_deg >= limits.max_flexion_deg))
-    return 0.0;
-  return v;
+  return control::soft_limited(v, flexion_deg, limits.min_flexion_deg, limits.max_flexion_deg,
+                               limits.braking_time_s);
 }
 
 class ElbowInterface {

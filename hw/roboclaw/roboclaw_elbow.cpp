@@ -176,16 +176,15 @@ bool RoboclawElbow::write(double extension_velocity_deg_s) {
   double v = extension_velocity_deg_s;
   if (!std::isfinite(v)) v = 0.0;
   v = std::clamp(v, -cfg_.limits.max_velocity_deg_s, cfg_.limits.max_velocity_deg_s);
+  // Software ROM (speed mode; position mode targets the ROM ends and the drive decelerates):
+  // slow down towards, and stop at, each limit from the last measured position.
+  if (cfg_.command_mode == "speed" && have_reading_)
+    v = control::soft_limited(v, last_flexion_deg_, cfg_.limits.min_flexion_deg,
+                              cfg_.limits.max_flexion_deg, cfg_.limits.braking_time_s);
   const double counts_rate =
       std::clamp(cfg_.encoder_sign * cfg_.counts_per_deg * -v, -cfg_.max_qpps, cfg_.max_qpps);
   auto qpps = static_cast<int32_t>(std::lround(counts_rate));
   const auto accel = static_cast<uint32_t>(std::lround(cfg_.accel_deg_s2 * cfg_.counts_per_deg));
-  if (cfg_.command_mode == "speed" && have_reading_) {
-    // Software ROM: refuse to drive further out of range from the last measured position.
-    if ((v > 0.0 && last_flexion_deg_ <= cfg_.limits.min_flexion_deg) ||
-        (v < 0.0 && last_flexion_deg_ >= cfg_.limits.max_flexion_deg))
-      qpps = 0;
-  }
   if (qpps == 0) return client_.drive_m1_speed_accel(accel, 0, until);
   if (cfg_.command_mode == "speed") return client_.drive_m1_speed_accel(accel, qpps, until);
   // Position mode: move at |qpps| towards the ROM end we are heading to; the drive decelerates

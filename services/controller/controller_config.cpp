@@ -66,7 +66,7 @@ ControllerConfig load_config(const std::string& path) {
 }
 
 hw::ElbowLimits elbow_limits(const control::LoopConfig& c) {
-  return {c.max_velocity_deg_s, c.min_flexion_deg, c.max_flexion_deg};
+  return {c.max_velocity_deg_s, c.min_flexion_deg, c.max_flexion_deg, c.braking_time_s};
 }
 
 void apply_tighter_limits(ControllerConfig& c) {
@@ -78,6 +78,7 @@ void apply_tighter_limits(ControllerConfig& c) {
   c.node.limits.max_velocity_deg_s = limits.max_velocity_deg_s;
   c.node.limits.min_flexion_deg = limits.min_flexion_deg;
   c.node.limits.max_flexion_deg = limits.max_flexion_deg;
+  c.node.limits.braking_time_s = limits.braking_time_s;
   c.roboclaw.limits = limits;
   c.pwm.limits = limits;
 }

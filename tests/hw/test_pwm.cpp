@@ -276,7 +276,8 @@ TEST(Pwm, OpenLoopEstimateIntegratesTheCommand) {
 TEST(Pwm, SoftRomStopsOnTheEstimate) {
   Rig rig;
   auto c = rig.config();
-  c.initial_flexion_deg = 6.0;  // 1 deg from the 5 deg extension limit
+  c.initial_flexion_deg = 6.0;    // 1 deg from the 5 deg extension limit
+  c.limits.braking_time_s = 0.0;  // the stop itself (the braking margin: test_tracker_input)
   auto elbow = rig.elbow(c);
   ASSERT_EQ(elbow->configure(), std::nullopt);
   ASSERT_EQ(elbow->activate(), std::nullopt);

@@ -161,7 +161,7 @@ TEST(SimElbow, FollowsCommandsThroughTheInterfaceAndStopsWhenDeactivated) {
 // The interface's promise: every backend enforces the limits on its own, the simulated one too
 // (it used to accept write(1000) and drive the model into its hard stop).
 TEST(SimElbow, EnforcesTheVelocityClampAndTheSoftRomOnItsOwn) {
-  ManualSimElbow sim(10.0, ElbowLimits{30.0, 5.0, 135.0});
+  ManualSimElbow sim(70.0, ElbowLimits{30.0, 5.0, 135.0});
   int64_t& now = sim.now;
   SimElbow& elbow = sim.elbow;
   ASSERT_FALSE(elbow.activate());
@@ -170,11 +170,12 @@ TEST(SimElbow, EnforcesTheVelocityClampAndTheSoftRomOnItsOwn) {
   ASSERT_TRUE(elbow.write(-1000.0));
   EXPECT_DOUBLE_EQ(elbow.commanded_deg_s(), -30.0);
   // Extend into the 5 deg limit: the command is refused once the elbow is there.
-  for (int i = 0; i < 400; ++i) {
+  for (int i = 0; i < 1000; ++i) {
     ASSERT_TRUE(elbow.write(30.0));
     now += 5'000'000;
   }
-  EXPECT_GT(elbow.true_flexion_deg(), 3.0);  // stopped near the soft limit, not the 0 deg stop
+  EXPECT_GE(elbow.true_flexion_deg(), 5.0);  // stopped at the soft limit, not the 0 deg stop
+  EXPECT_LT(elbow.true_flexion_deg(), 5.5);
   ASSERT_TRUE(elbow.write(30.0));
   EXPECT_DOUBLE_EQ(elbow.commanded_deg_s(), 0.0);
   ASSERT_TRUE(elbow.write(-10.0));  // leaving the limit is allowed
@@ -227,5 +228,29 @@ TEST(ElbowLimits, TheTighterOfTwoSetsApplies) {
     ADD_FAILURE() << "disjoint ROMs accepted";
   } catch (const ceac::util::ConfigError& e) {
     EXPECT_NE(std::string(e.what()).find("elbow.pwm.limits"), std::string::npos) << e.what();
+  }
+}
+
+// Finding 10 of issue 16: the simulated E-TWO coasted to 137.7 deg for a 135 deg limit (the
+// limit was checked on the position only, with no braking margin for the motor's lag). Driven
+// at full speed into either limit, it now stops inside the ROM.
+TEST(SimElbow, FullSpeedIntoASoftLimitNeverPassesIt) {
+  for (const double v : {-50.0, 50.0}) {
+    ManualSimElbow sim(70.0, ElbowLimits{50.0, 5.0, 135.0});
+    ASSERT_FALSE(sim.elbow.activate());
+    double lowest = 1e9, highest = -1e9;
+    for (int i = 0; i < 1000; ++i) {  // 5 s at 200 Hz: far enough to reach either limit
+      ASSERT_TRUE(sim.elbow.write(v));
+      sim.now += 5'000'000;
+      lowest = std::min(lowest, sim.elbow.true_flexion_deg());
+      highest = std::max(highest, sim.elbow.true_flexion_deg());
+    }
+    if (v < 0) {
+      EXPECT_LE(highest, 135.0) << "flexing at 50 deg/s";
+      EXPECT_GT(highest, 133.0);  // it got there
+    } else {
+      EXPECT_GE(lowest, 5.0) << "extending at 50 deg/s";
+      EXPECT_LT(lowest, 7.0);
+    }
   }
 }
