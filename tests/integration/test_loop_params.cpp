@@ -64,3 +64,42 @@ TEST_F(LoopTest, InvalidLiveParametersAreRefusedValidOnesTakeEffect) {
   EXPECT_DOUBLE_EQ(s.gain_per_s(), 2.5);
   EXPECT_NE(read_file(dir_.file("controller.log")).find("refused"), std::string::npos);
 }
+
+// Issue 16, finding 4: gain 1000 with zeta 0, and zeta 1e300, were applied by the running
+// controller. Values outside the configured live bounds are refused with the reason.
+TEST_F(LoopTest, LiveParametersOutsideTheBoundsAreRefused) {
+  cdds::Participant participant(options());
+  Collector<cdds::ControllerStateTopic> states(participant);
+  cdds::Writer<cdds::ControllerParametersTopic> params(participant);
+  auto controller = start_controller();
+  auto tracker = start_tracker({"--sim", "--profile", "still"});
+  ASSERT_TRUE(eventually([&] { return params.matched() > 0 && states.size() > 10; }, 10s))
+      << logs();
+  auto last_for = [&](uint64_t id) -> std::optional<ceac::msg::ControllerState> {
+    auto all = states.all();
+    for (auto it = all.rbegin(); it != all.rend(); ++it)
+      if (it->parameters_request_id() == id) return *it;
+    return std::nullopt;
+  };
+  struct Case {
+    double zeta, fc, lambda;
+    const char* named;
+  };
+  const Case cases[] = {{0.0, 0.1, 1000.0, "gain_per_s"}, {1e300, 0.1, 3.0, "deadzone_deg"}};
+  uint64_t id = 10;
+  for (const auto& c : cases) {
+    ceac::msg::ControllerParameters p;
+    p.request_id(++id);
+    p.mode("ceac");
+    p.deadzone_deg(c.zeta);
+    p.cutoff_hz(c.fc);
+    p.gain_per_s(c.lambda);
+    params.write(p);
+    ASSERT_TRUE(eventually([&] { return last_for(id).has_value(); }, 5s)) << logs();
+    const auto s = *last_for(id);
+    EXPECT_FALSE(s.parameters_accepted()) << c.named;
+    EXPECT_NE(s.parameters_message().find(c.named), std::string::npos) << s.parameters_message();
+    EXPECT_DOUBLE_EQ(s.gain_per_s(), 3.0);
+    EXPECT_DOUBLE_EQ(s.deadzone_deg(), 2.0);
+  }
+}
