@@ -43,7 +43,7 @@ ceac_add_dds_test(test_dds_roundtrip DOMAIN 10 SOURCES dds/test_dds_roundtrip.cp
 
 # The control loop as real processes (ceac-tracker, ceac-controller, ceac monitor).
 set(CEAC_LOOP_BINARIES ceac ceac-tracker ceac-controller)
-foreach(case udp_replay:11 failsafe:12 garbage:13 params:14 sources:17)
+foreach(case udp_replay:11 failsafe:12 garbage:13 params:14 sources:17 systemd:18)
   string(REPLACE ":" ";" parts ${case})
   list(GET parts 0 name)
   list(GET parts 1 domain)

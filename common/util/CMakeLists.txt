@@ -1,4 +1,14 @@
 # Clocks, logging, YAML config helpers, CSV reading with file:line:column errors.
-add_library(ceac_util STATIC logging.cpp config.cpp csv.cpp process_group.cpp)
+add_library(ceac_util STATIC logging.cpp config.cpp csv.cpp process_group.cpp systemd_notify.cpp)
 target_include_directories(ceac_util PUBLIC ${CMAKE_SOURCE_DIR}/common)
 target_link_libraries(ceac_util PUBLIC spdlog::spdlog yaml-cpp Threads::Threads)
+# sd_notify (Type=notify, the watchdog keep-alive) where libsystemd is there (Debian:
+# libsystemd-dev); without it the notifier is a no-op.
+find_package(PkgConfig QUIET)
+if(PKG_CONFIG_FOUND)
+  pkg_check_modules(SYSTEMD QUIET IMPORTED_TARGET libsystemd)
+endif()
+if(SYSTEMD_FOUND)
+  target_link_libraries(ceac_util PRIVATE PkgConfig::SYSTEMD)
+  target_compile_definitions(ceac_util PRIVATE CEAC_HAVE_SYSTEMD)
+endif()

@@ -19,6 +19,7 @@
 #include "util/inbound_queue.hpp"
 #include "util/logging.hpp"
 #include "util/signals.hpp"
+#include "util/systemd_notify.hpp"
 
 namespace ceac {
 namespace {
@@ -175,6 +176,18 @@ int run(int argc, char** argv) {
             {p.request_id(), p.mode(), {p.deadzone_deg(), p.cutoff_hz(), p.gain_per_s()}});
       });
 
+  // Under systemd (Type=notify, WatchdogSec=): the keep-alive is sent only while the loop
+  // iterates and the node's own watchdog has not tripped, so a stalled loop gets the service
+  // restarted (deploy/systemd/ceac-controller.service).
+  util::SystemdNotifier systemd;
+  uint64_t iterations_at_keep_alive = 0;
+  auto keep_alive_if_healthy = [&] {
+    const uint64_t iterations = node.counters().iterations.load();
+    if (iterations == iterations_at_keep_alive || node.watchdog_tripped()) return;
+    iterations_at_keep_alive = iterations;
+    systemd.keep_alive(util::monotonic_ns());
+  };
+
   // The publisher thread: the loop's outputs reach DDS from here, never from the loop.
   util::Doorbell publish_bell;
   util::InboundQueue<controller::Iteration> to_publish(8, &publish_bell);
@@ -187,6 +200,7 @@ int run(int argc, char** argv) {
       batch.clear();
       to_publish.drain(batch);
       for (const auto& it : batch) out.publish(it, elbow->backend());
+      keep_alive_if_healthy();
     }
   });
   struct JoinOnExit {
@@ -212,6 +226,7 @@ int run(int argc, char** argv) {
       cfg.node.mode, cfg.node.law.deadzone_deg, cfg.node.law.cutoff_hz, cfg.node.law.gain_per_s,
       elbow->backend(), cfg.node.input_deadline_s, dds_options.domain_id);
   health.set_status(msg::SERVICE_DEGRADED, "waiting for trunk input");
+  systemd.ready("control loop running, backend " + std::string(elbow->backend()));
 
   int64_t last_loop_report_ns = 0;
   while (!util::stop_requested()) {
@@ -230,6 +245,7 @@ int run(int argc, char** argv) {
   }
 
   // SIGINT / SIGTERM: the motor is stopped before the process exits.
+  systemd.stopping();
   node.stop();
   const uint64_t iterations = node.counters().iterations.load();
   publishing = false;
