@@ -42,6 +42,7 @@ add_subdirectory(common)
 add_subdirectory(hw)
 add_subdirectory(experiment)
 add_subdirectory(services)
+add_subdirectory(deploy)
 
 if(CEAC_BUILD_TESTS)
   enable_testing()

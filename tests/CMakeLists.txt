@@ -70,3 +70,9 @@ add_subdirectory(mocap)
 if(CEAC_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+
+# The systemd units (deploy/systemd) against systemd-analyze, with the build tree's binaries.
+add_test(NAME test_systemd_units
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/systemd/verify_units.sh
+                 ${CMAKE_BINARY_DIR}/deploy/systemd/build)
+set_tests_properties(test_systemd_units PROPERTIES SKIP_RETURN_CODE 77)

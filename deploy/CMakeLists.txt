@@ -1,0 +1,34 @@
+# What `cmake --install` (and the Debian packages, CPack) put on each host, by role:
+#   pi:     ceac-tracker, ceac-controller, their configs in /etc/ceac, pi.xml, systemd units
+#   laptop: ceac (the CLI), ceac-task, ceac-logger, ceac-sim, ceac-mocap, their configs,
+#           laptop.xml and sim.xml, protocols, task paths and layouts, systemd units
+#   docs:   the documentation (share/doc/ceac), with either
+# A target missing from this build (e.g. CEAC_BUILD_EXPERIMENT=OFF: the Pi's set) is skipped.
+include(GNUInstallDirs)
+set(CEAC_CONFDIR ${CMAKE_INSTALL_SYSCONFDIR}/ceac)
+set(CEAC_SHAREDIR ${CMAKE_INSTALL_DATADIR}/ceac)
+
+function(ceac_install_programs component)
+  foreach(t ${ARGN})
+    if(TARGET ${t})
+      install(TARGETS ${t} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT ${component})
+    endif()
+  endforeach()
+endfunction()
+
+ceac_install_programs(pi ceac-tracker ceac-controller)
+ceac_install_programs(laptop ceac ceac-task ceac-logger ceac-sim ceac-mocap)
+
+install(FILES controller.yaml tracker.yaml DESTINATION ${CEAC_CONFDIR} COMPONENT pi)
+install(FILES profiles/pi.xml DESTINATION ${CEAC_SHAREDIR}/profiles COMPONENT pi)
+install(FILES task.yaml mocap.yaml sim.yaml sim_study.yaml DESTINATION ${CEAC_CONFDIR}
+        COMPONENT laptop)
+install(FILES profiles/laptop.xml profiles/sim.xml DESTINATION ${CEAC_SHAREDIR}/profiles
+        COMPONENT laptop)
+install(DIRECTORY protocols DESTINATION ${CEAC_SHAREDIR} COMPONENT laptop)
+install(DIRECTORY ${CMAKE_SOURCE_DIR}/experiment/paths ${CMAKE_SOURCE_DIR}/experiment/layouts
+        DESTINATION ${CEAC_SHAREDIR} COMPONENT laptop FILES_MATCHING PATTERN "*.csv")
+install(DIRECTORY ${CMAKE_SOURCE_DIR}/docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR} COMPONENT docs
+        FILES_MATCHING PATTERN "*.md")
+
+add_subdirectory(systemd)
