@@ -3,6 +3,7 @@
 // processes on the test's own DDS domain, and a test participant that watches their topics.
 #include <gtest/gtest.h>
 
+#include <map>
 #include <mutex>
 #include <sstream>
 #include <vector>
@@ -43,6 +44,29 @@ class Collector {
   std::vector<Sample> samples_;
   cdds::Reader<TopicT> reader_;
 };
+
+/// The counters of the newest heartbeat of `service` among `beats` (empty if none yet): what a
+/// test waits on instead of sleeping until "the heartbeats caught up".
+inline std::map<std::string, uint64_t> latest_counters(const Collector<cdds::HeartbeatTopic>& beats,
+                                                       const std::string& service) {
+  std::map<std::string, uint64_t> counters;
+  uint64_t newest = 0;
+  for (const auto& b : beats.all()) {
+    if (b.service() != service || (!counters.empty() && b.sequence_number() < newest)) continue;
+    newest = b.sequence_number();
+    counters.clear();
+    for (const auto& c : b.counters()) counters[c.name()] = c.value();
+  }
+  return counters;
+}
+
+/// The sum of the tracker's rejected_* counters in `counters`.
+inline uint64_t rejected_total(const std::map<std::string, uint64_t>& counters) {
+  uint64_t n = 0;
+  for (const auto& [name, value] : counters)
+    if (name.rfind("rejected_", 0) == 0) n += value;
+  return n;
+}
 
 class LoopTest : public ::testing::Test {
  protected:

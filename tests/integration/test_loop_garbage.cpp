@@ -27,8 +27,19 @@ TEST_F(LoopTest, GarbageDatagramsAreCountedAndNeverMoveTheElbow) {
   // end to end (discovery is not instantaneous on both sides).
   int good = 0;
   ASSERT_TRUE(send_upright_until_flowing(udp, angles, 100.0, 0.01, 10, good)) << logs();
-  std::this_thread::sleep_for(100ms);
+  // Every good row handled by the tracker, and what it published arrived here.
+  std::map<std::string, uint64_t> counted;
+  ASSERT_TRUE(eventually(
+      [&] {
+        counted = latest_counters(beats, "ceac-tracker");
+        return counted["received"] >= static_cast<uint64_t>(good) &&
+               angles.size() >= counted["published"];
+      },
+      10s))
+      << "received " << counted["received"] << " of " << good << "\n"
+      << logs();
   const size_t good_published = angles.size();
+  const uint64_t tracker_published = counted["published"];
   const double flexion_before = elbow.all().back().flexion_deg();
 
   std::mt19937 rng(42);
@@ -67,25 +78,22 @@ TEST_F(LoopTest, GarbageDatagramsAreCountedAndNeverMoveTheElbow) {
     }
     udp.send(d);
     ++sent;
-    if (i % 50 == 0) std::this_thread::sleep_for(1ms);  // stay below the socket buffer
+    // A rate limit (not a synchronisation): stay below the socket buffer.
+    if (i % 50 == 0) std::this_thread::sleep_for(1ms);
   }
-  std::this_thread::sleep_for(1500ms);  // heartbeats catch up (every 0.2-0.5 s)
+  // Every datagram counted under some rejection kind (the heartbeat's counters, every 0.2 s).
+  ASSERT_TRUE(eventually(
+      [&] {
+        counted = latest_counters(beats, "ceac-tracker");
+        return counted["received"] >= static_cast<uint64_t>(sent + good);
+      },
+      10s))
+      << "received " << counted["received"] << " of " << sent + good << "\n"
+      << logs();
   ASSERT_TRUE(tracker->running()) << logs();
-
-  // Every datagram counted under some rejection kind; nothing new published.
-  uint64_t rejected = 0, received = 0;
-  for (const auto& b : beats.all()) {
-    if (b.service() != "ceac-tracker") continue;
-    uint64_t r = 0, rec = 0;
-    for (const auto& c : b.counters()) {
-      if (c.name().rfind("rejected_", 0) == 0) r += c.value();
-      if (c.name() == "received") rec = c.value();
-    }
-    rejected = std::max(rejected, r);
-    received = std::max(received, rec);
-  }
-  EXPECT_GE(rejected, static_cast<uint64_t>(sent)) << "rejections not counted";
-  EXPECT_GE(received, static_cast<uint64_t>(sent + good));
+  EXPECT_GE(rejected_total(counted), static_cast<uint64_t>(sent)) << "rejections not counted";
+  // Nothing new published: neither by the tracker's count nor on the topic.
+  EXPECT_EQ(counted["published"], tracker_published);
   const auto published = angles.all();
   for (const auto& a : published) {
     EXPECT_TRUE(std::isfinite(a.phi_deg()));
@@ -128,7 +136,7 @@ TEST_F(LoopTest, AGarbageAngleOrASecondSourceOnTheBusNeverMovesTheElbow) {
     for (int i = 0; i < n; ++i) {
       angles.write(trunk("vive-back", ++seq, t += 0.011, 0.0));
       if (with_intruder) angles.write(trunk("intruder", seq, t, 30.0));
-      std::this_thread::sleep_for(11ms);
+      std::this_thread::sleep_for(11ms);  // the stimulus: a 90 Hz tracker stream
     }
   };
   stand(50, false);  // calibrated upright, following "vive-back"
@@ -136,19 +144,30 @@ TEST_F(LoopTest, AGarbageAngleOrASecondSourceOnTheBusNeverMovesTheElbow) {
   angles.write(trunk("vive-back", ++seq, t += 0.011, 1e6));
   stand(100, false);
   stand(100, true);
-  std::this_thread::sleep_for(300ms);
+  // The controller consumed the last sample, and its heartbeat counted the refused angle and the
+  // intruder's samples (the counters, not the log's wording).
+  ASSERT_TRUE(eventually(
+      [&] {
+        for (const auto& c : commands.all())
+          if (c.input_sequence_number() == seq) return true;
+        return false;
+      },
+      5s))
+      << "no command from the last sample\n"
+      << logs();
+  std::map<std::string, uint64_t> counters;
+  EXPECT_TRUE(eventually(
+      [&] {
+        counters = latest_counters(beats, "ceac-controller");
+        return counters["input_refused"] >= 1 && counters["input_foreign_source"] >= 50;
+      },
+      5s))
+      << "input_refused " << counters["input_refused"] << ", input_foreign_source "
+      << counters["input_foreign_source"] << "\n"
+      << logs();
   ASSERT_GT(commands.size(), 100u) << logs();
   for (const auto& c : commands.all())
     ASSERT_EQ(c.extension_velocity_deg_s(), 0.0) << "the elbow was driven\n" << logs();
-  uint64_t foreign = 0;
-  for (const auto& b : beats.all())
-    if (b.service() == "ceac-controller")
-      for (const auto& c : b.counters())
-        if (c.name() == "input_foreign_source") foreign = std::max(foreign, c.value());
-  EXPECT_GE(foreign, 50u) << logs();
-  const std::string log = read_file(dir_.file("controller.log"));
-  EXPECT_NE(log.find("not a trunk angle"), std::string::npos) << log;
-  EXPECT_NE(log.find("'intruder' ignored"), std::string::npos) << log;
 }
 
 // The controller's log goes to a pipe nobody reads (a suspended launcher): once the pipe is
@@ -161,6 +180,7 @@ TEST_F(LoopTest, AFullLogPipeNeverStallsTheLoop) {
   ASSERT_GE(read_end, 0);
   cdds::Participant participant(options());
   Collector<cdds::ElbowCommandTopic> commands(participant);
+  Collector<cdds::ControllerStateTopic> states(participant);
   cdds::Writer<cdds::ControllerParametersTopic> params(participant);
   Process controller(bin("ceac-controller"), {"--domain", domain_arg(), "--sim"}, fifo);
   ASSERT_TRUE(eventually([&] { return params.matched() > 0 && commands.size() > 10; }, 10s));
@@ -173,10 +193,19 @@ TEST_F(LoopTest, AFullLogPipeNeverStallsTheLoop) {
   for (int i = 1; i <= 100; ++i) {
     bad.request_id(i);
     params.write(bad);
-    std::this_thread::sleep_for(2ms);
+    std::this_thread::sleep_for(2ms);  // a rate limit: the writer's history is not a queue
   }
-  std::this_thread::sleep_for(500ms);
+  // Every request handled (so every refusal logged into the full pipe): a loop blocked in its log
+  // never gets there.
+  ASSERT_TRUE(eventually(
+      [&] {
+        const auto all = states.all();
+        return !all.empty() && all.back().parameters_request_id() == 100u;
+      },
+      10s))
+      << "the loop did not handle the 100 requests (stalled behind its log?)";
   commands.clear();
+  // The subject of the test, not a synchronisation: how many commands the loop sends in 1 s.
   std::this_thread::sleep_for(1s);
   // The loop runs at >= 200 Hz: its own commands (sequence > 0; the watchdog's have none).
   size_t from_the_loop = 0;
@@ -213,7 +242,7 @@ TEST_F(LoopTest, TheTrackerSurvivesAClockResetAndPublishesADuplicateOnce) {
   udp.send(row(i, 1e12, 0.0));    // a wild time stamp
   for (int k = 0; k < 20; ++k) {  // then the tracker PC's clock restarts at 0
     udp.send(row(i + k, k * 0.011, 0.0));
-    std::this_thread::sleep_for(5ms);
+    std::this_thread::sleep_for(5ms);  // the stimulus: a tracker stream, not a synchronisation
   }
   ASSERT_TRUE(eventually(
       [&] {
@@ -223,7 +252,18 @@ TEST_F(LoopTest, TheTrackerSurvivesAClockResetAndPublishesADuplicateOnce) {
       5s))
       << "the stream did not recover after the clock reset\n"
       << logs();
-  std::this_thread::sleep_for(200ms);
+  // The last row came out: the tracker handles rows in order, so what it published before is
+  // here too.
+  const double last_device_time_s = 19 * 0.011;
+  ASSERT_TRUE(eventually(
+      [&] {
+        for (const auto& a : angles.all())
+          if (std::fabs(a.device_time_s() - last_device_time_s) < 1e-9) return true;
+        return false;
+      },
+      5s))
+      << "the last row was not published\n"
+      << logs();
   size_t copies = 0;
   for (const auto& a : angles.all()) {
     EXPECT_LT(a.device_time_s(), 1e11) << "the wild time stamp was published";
@@ -233,11 +273,11 @@ TEST_F(LoopTest, TheTrackerSurvivesAClockResetAndPublishesADuplicateOnce) {
 }
 
 TEST_F(LoopTest, ASecondTrackerOnTheSamePortRefusesToStart) {
+  cdds::Participant participant(options());
+  Collector<cdds::HeartbeatTopic> beats(participant);
   auto first = start_tracker({"--source", "udp", "--port", std::to_string(udp_port())});
-  ASSERT_TRUE(eventually(
-      [&] { return read_file(dir_.file("tracker.log")).find("reading") != std::string::npos; },
-      10s))
-      << logs();
+  // The tracker opens its port before it starts its heartbeat: a beat means the port is taken.
+  ASSERT_TRUE(eventually([&] { return beats.size() > 0; }, 10s)) << logs();
   const auto second = run("timeout 10 " + bin("ceac-tracker") + " --source udp --port " +
                           std::to_string(udp_port()) + " --domain " + domain_arg());
   EXPECT_NE(second.exit_code, 0);

@@ -35,9 +35,19 @@ TEST_F(LoopTest, UdpPosesInElbowCommandsOutMatchTheOfflineReplay) {
     const double h = phi * M_PI / 360.0;
     csv.precision(12);
     csv << t << "," << std::cos(h) << "," << -std::sin(h) << ",0,0\n";
+    // The stimulus: the tracker PC's 100 Hz stream (not a synchronisation).
     std::this_thread::sleep_for(std::chrono::microseconds(static_cast<int>(1e6 / rate)));
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  // The controller consumed the last row (it always takes the newest sample).
+  ASSERT_TRUE(eventually(
+      [&] {
+        for (const auto& s : states.all())
+          if (s.input_sequence_number() == static_cast<uint64_t>(n - 1)) return true;
+        return false;
+      },
+      std::chrono::seconds(5)))
+      << "the last sample did not reach the controller\n"
+      << logs();
   write_file(dir_.file("same.csv"), csv.str());
   auto r = run(bin("ceac") + " replay --input " + dir_.file("same.csv") + " --output " +
                dir_.file("replay.csv"));
