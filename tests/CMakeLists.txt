@@ -51,7 +51,8 @@ foreach(case udp_replay:11 failsafe:12 garbage:13 params:14 sources:17 systemd:1
                     LIBS ceac_dds ceac_util ceac_test_support)
   add_dependencies(test_loop_${name} ${CEAC_LOOP_BINARIES})
 endforeach()
-ceac_add_dds_test(test_launch DOMAIN 16 SOURCES integration/test_launch.cpp LIBS ceac_test_support)
+ceac_add_dds_test(test_launch DOMAIN 16 SOURCES integration/test_launch.cpp
+                  LIBS ceac_dds ceac_test_support)
 add_dependencies(test_launch ${CEAC_LOOP_BINARIES})
 ceac_add_unit_test(test_control_loop SOURCES unit/test_control_loop.cpp LIBS ceac_control)
 ceac_add_unit_test(test_tracker_input SOURCES unit/test_tracker_input.cpp LIBS ceac_hw_tracker ceac_hw_elbow)

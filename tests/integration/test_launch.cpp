@@ -1,14 +1,72 @@
 // ceac launch: starts a deployment's processes from one file, prefixes their logs, stops them all.
 #include <gtest/gtest.h>
 
+#include <map>
+#include <mutex>
 #include <regex>
+#include <set>
 
+#include "dds/endpoint.hpp"
 #include "support.hpp"
 
 using namespace ceac::test;
 using namespace std::chrono_literals;
+namespace cdds = ceac::dds;
+namespace msg = ceac::msg;
 
 namespace {
+/// What the launched services say on DDS: their heartbeats, the controller's elbow commands.
+class Watch {
+ public:
+  Watch()
+      : participant_(options()),
+        beats_(participant_,
+               [this](const msg::Heartbeat& h, const cdds::fdds::SampleInfo&) {
+                 std::lock_guard<std::mutex> lock(mutex_);
+                 statuses_[h.service()].insert(h.status());
+               }),
+        commands_(participant_, [this](const msg::ElbowCommand& c, const cdds::fdds::SampleInfo&) {
+          std::lock_guard<std::mutex> lock(mutex_);
+          ever_enabled_ = ever_enabled_ || c.enabled();
+          last_enabled_ = c.enabled();
+          last_velocity_deg_s_ = c.extension_velocity_deg_s();
+        }) {}
+  /// `service` has published a heartbeat with `status`.
+  bool seen(const std::string& service, msg::ServiceStatus status) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = statuses_.find(service);
+    return it != statuses_.end() && it->second.count(status) > 0;
+  }
+  /// `service` is past its start-up (its stop handlers are installed before it leaves STARTING).
+  bool started(const std::string& service) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = statuses_.find(service);
+    if (it == statuses_.end()) return false;
+    for (auto st : it->second)
+      if (st != msg::SERVICE_STARTING) return true;
+    return false;
+  }
+  bool motor_was_enabled_then_disabled() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return ever_enabled_ && !last_enabled_ && last_velocity_deg_s_ == 0.0;
+  }
+
+ private:
+  static cdds::ParticipantOptions options() {
+    cdds::ParticipantOptions o;
+    o.domain_id = test_domain();
+    o.name = "test-launch";
+    return o;
+  }
+  cdds::Participant participant_;
+  std::mutex mutex_;
+  std::map<std::string, std::set<msg::ServiceStatus>> statuses_;
+  bool ever_enabled_ = false, last_enabled_ = false;
+  double last_velocity_deg_s_ = -1.0;
+  cdds::Reader<cdds::HeartbeatTopic> beats_;
+  cdds::Reader<cdds::ElbowCommandTopic> commands_;
+};
+
 std::string launch_file(const TempDir& dir) {
   const std::string path = dir.file("launch.yaml");
   write_file(path,
@@ -32,26 +90,39 @@ std::vector<int> started_pids(const std::string& log) {
 
 TEST(Launch, StartsPrefixesAndStopsCleanlyAfterDuration) {
   TempDir dir;
-  auto r = run(bin("ceac") + " launch " + launch_file(dir) + " --domain " +
-               std::to_string(test_domain()) + " --duration 3");
-  EXPECT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("[controller] "), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("[tracker] "), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("control running"), std::string::npos) << r.output;  // they talked
-  EXPECT_NE(r.output.find("all stopped cleanly"), std::string::npos) << r.output;
-  EXPECT_NE(r.output.find("motor disabled"), std::string::npos) << r.output;
-  for (int pid : started_pids(r.output))
+  Watch watch;
+  Process launch(
+      bin("ceac"),
+      {"launch", launch_file(dir), "--domain", std::to_string(test_domain()), "--duration", "3"},
+      dir.file("launch.log"));
+  const int exit_code = launch.wait(20s);
+  const std::string output = launch.log();
+  EXPECT_EQ(exit_code, 0) << "not every process stopped cleanly\n" << output;
+  // The prefixes are launch's own output format (what this test is about), not log wording.
+  EXPECT_NE(output.find("[controller] "), std::string::npos) << output;
+  EXPECT_NE(output.find("[tracker] "), std::string::npos) << output;
+  // They talked: the controller ran the law on the tracker's input (OK = control running) ...
+  EXPECT_TRUE(watch.seen("ceac-controller", msg::SERVICE_OK)) << output;
+  // ... and both said goodbye; the controller's last command disabled the motor.
+  EXPECT_TRUE(eventually([&] { return watch.seen("ceac-controller", msg::SERVICE_STOPPING); }, 2s));
+  EXPECT_TRUE(eventually([&] { return watch.seen("ceac-tracker", msg::SERVICE_STOPPING); }, 2s));
+  EXPECT_TRUE(eventually([&] { return watch.motor_was_enabled_then_disabled(); }, 2s)) << output;
+  for (int pid : started_pids(output))
     EXPECT_NE(kill(pid, 0), 0) << "pid " << pid << " still alive";
 }
 
 TEST(Launch, SigtermStopsEveryChild) {
   TempDir dir;
+  Watch watch;
   Process launch(bin("ceac"),
                  {"launch", launch_file(dir), "--domain", std::to_string(test_domain())},
                  dir.file("launch.log"));
   ASSERT_TRUE(eventually([&] { return started_pids(launch.log()).size() == 2; }, 10s))
       << launch.log();
-  std::this_thread::sleep_for(1s);
+  // Both children past start-up (their stop handlers installed): a SIGTERM is a clean stop.
+  ASSERT_TRUE(eventually(
+      [&] { return watch.started("ceac-controller") && watch.started("ceac-tracker"); }, 15s))
+      << launch.log();
   launch.kill(SIGTERM);
   EXPECT_EQ(launch.wait(10s), 0) << launch.log();
   for (int pid : started_pids(launch.log()))
