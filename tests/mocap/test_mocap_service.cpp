@@ -191,14 +191,20 @@ TEST(MocapService, NatNetOverUdpToDdsSurvivesGarbage) {
   udp.send(bytes(garbage));
   udp.send(std::string(4, '\0'));  // message id 0 (a connect request): ignored, not bad
   // Frames 100.. : pen tracked, then pen rotated (the tip offset is zero, so no effect), then lost.
-  for (int i = 0; i < 10; ++i) {
-    udp.send(
-        bytes(natnet_frame(100 + i, {{9, 7, 7, 7}, {3, 0.1f, 0.2f, 0.3f, 0, 0, kHalf, kHalf}})));
-    std::this_thread::sleep_for(10ms);
-  }
-  udp.send(bytes(natnet_frame(110, {{3, 0.1f, 0.2f, 0.3f, 0, 0, 0, 1, false}})));
-  std::this_thread::sleep_for(10ms);
-  udp.send(bytes(natnet_frame(111, {{9, 7, 7, 7}})));
+  // Each one once the previous has come out (the frame topic keeps the last sample only).
+  auto send_frame = [&](const std::vector<uint8_t>& frame) {
+    const size_t before = bus.got.size();
+    udp.send(bytes(frame));
+    return ceac::test::eventually([&] { return bus.got.size() > before; }, 5s);
+  };
+  for (int i = 0; i < 10; ++i)
+    ASSERT_TRUE(send_frame(
+        natnet_frame(100 + i, {{9, 7, 7, 7}, {3, 0.1f, 0.2f, 0.3f, 0, 0, kHalf, kHalf}})))
+        << "frame " << 100 + i << " was not published\n"
+        << mocap.log();
+  ASSERT_TRUE(send_frame(natnet_frame(110, {{3, 0.1f, 0.2f, 0.3f, 0, 0, 0, 1, false}})))
+      << mocap.log();
+  ASSERT_TRUE(send_frame(natnet_frame(111, {{9, 7, 7, 7}}))) << mocap.log();
 
   ASSERT_TRUE(ceac::test::eventually([&] { return bus.got.size() >= 12; }, 5s))
       << bus.got.size() << " frames\n"

@@ -58,6 +58,10 @@ class TaskServer {
 struct States {
   std::mutex mutex;
   std::vector<msg::TaskState> all;
+  size_t size() {
+    std::lock_guard<std::mutex> lock(mutex);
+    return all.size();
+  }
   std::vector<std::string> events(const std::string& trial) {
     std::lock_guard<std::mutex> lock(mutex);
     std::vector<std::string> e;
@@ -138,6 +142,7 @@ TEST(TaskService, DrawingAndReachingTrialsOverDds) {
   };
   int64_t t_ns = ceac::util::wall_ns();
   uint64_t frame_no = 0;
+  bool lock_step = true;
   auto pen = [&](double x, double y, double z) {
     msg::MocapFrame f;
     f.source_id("sim");
@@ -147,8 +152,15 @@ TEST(TaskService, DrawingAndReachingTrialsOverDds) {
     f.publish_time_ns(ceac::util::wall_ns());
     f.pen_m({x, y, z});
     f.pen_valid(true);
+    const size_t before = states.size();
     frames.write(f);
-    std::this_thread::sleep_for(3ms);
+    // Lock-step, faster than real time: while a trial is loaded ceac-task answers every batch of
+    // frames with a state, so the next frame goes once this one was taken (the frame topic keeps
+    // the last sample only: an unpaced burst would lose frames, and with them dwell and timing).
+    if (lock_step && !ceac::test::eventually([&] { return states.size() > before; }, 2s)) {
+      ADD_FAILURE() << "frame " << frame_no << " was not answered with a state";
+      lock_step = false;  // fail fast rather than wait on every frame
+    }
   };
 
   // --- drawing ---
