@@ -50,6 +50,17 @@ class Recorder {
   cdds::Reader<TopicT> reader_;
 };
 
+/// ceac-sim's heartbeat reports counter `name` at `value` or more.
+inline bool sim_counter_reached(const Recorder<cdds::HeartbeatTopic>& beats,
+                                const std::string& name, uint64_t value) {
+  return beats.any([&](const msg::Heartbeat& h) {
+    if (h.service() != "ceac-sim") return false;
+    for (const auto& c : h.counters())
+      if (c.name() == name && c.value() >= value) return true;
+    return false;
+  });
+}
+
 class StackTest : public ::testing::Test {
  protected:
   int domain() const { return test_domain(); }

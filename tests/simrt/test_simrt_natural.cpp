@@ -13,6 +13,7 @@ TEST_F(StackTest, NaturalArmReachingRoundOfNineTargetsFinishes) {
   cdds::Writer<cdds::TaskCommandTopic> commands(participant);
   Recorder<cdds::TaskStateTopic> states(participant);
   Recorder<cdds::MocapFrameTopic> frames(participant);
+  Recorder<cdds::HeartbeatTopic> beats(participant);
 
   start_stack("natural", /*dwell_s=*/1.0);  // a shorter countdown keeps the round under 60 s
   ASSERT_TRUE(
@@ -30,7 +31,10 @@ TEST_F(StackTest, NaturalArmReachingRoundOfNineTargetsFinishes) {
       [&] { return states.any([](const msg::TaskState& s) { return s.event() == "loaded"; }); },
       5s))
       << logs();
-  std::this_thread::sleep_for(300ms);
+  // The participant took the trial and placed itself at its start (ceac-sim's heartbeat).
+  ASSERT_TRUE(ceac::test::eventually(
+      [&] { return ceac::test::sim_counter_reached(beats, "trials_loaded", 1); }, 5s))
+      << logs();
   msg::TaskCommand start = load;
   start.request_id(2);
   start.action("start");

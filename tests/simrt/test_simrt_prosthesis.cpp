@@ -50,7 +50,10 @@ TEST_F(StackTest, ProsthesisDrawingTrialFinishesWithTheControllerInTheLoop) {
       [&] { return states.any([](const msg::TaskState& s) { return s.event() == "loaded"; }); },
       5s))
       << logs();
-  std::this_thread::sleep_for(300ms);  // the participant places itself at the start
+  // The participant took the trial and placed itself at its start (ceac-sim's heartbeat).
+  ASSERT_TRUE(ceac::test::eventually(
+      [&] { return ceac::test::sim_counter_reached(beats, "trials_loaded", 1); }, 5s))
+      << logs();
   msg::TaskCommand start = load;
   start.request_id(2);
   start.action("start");
