@@ -83,6 +83,8 @@ class FakeParticipant {
     f.pen_m({x, y, z});
     f.pen_valid(true);
     frames_.write(f);
+    // The stimulus: a mocap stream faster than real time (not a synchronisation; the tests wait
+    // on session events).
     std::this_thread::sleep_for(std::chrono::milliseconds(3));
   }
   void run() {
@@ -215,6 +217,8 @@ class SessionRig {
   bool ready() {
     return eventually([&] { return fake.matched(); }, std::chrono::seconds(15));
   }
+  /// The rig's participant, for a test's own readers.
+  cdds::Participant& participant() { return participant_; }
 
  private:
   static cdds::ParticipantOptions options(int domain, const std::string& name) {

@@ -4,6 +4,9 @@
 // with a typed reason, q quit. Checks the session events, progress.json and the exit code.
 #include <gtest/gtest.h>
 
+#include <mutex>
+#include <set>
+
 #include "session_fakes.hpp"
 #include "support.hpp"
 
@@ -33,6 +36,18 @@ TEST(SessionKeys, OperatorStartsAbortsRedoesSkipsAndQuits) {
   ASSERT_TRUE(rig.ready()) << rig.task.log();
   Events& events = rig.events;
   FakeParticipant& fake = rig.fake;
+  std::mutex mutex;
+  std::set<std::string> running;  // trials ceac-task has started (waiting for the pen or running)
+  ceac::dds::Reader<ceac::dds::TaskStateTopic> states(
+      rig.participant(), [&](const ceac::msg::TaskState& s, const ceac::dds::fdds::SampleInfo&) {
+        if (s.phase() != ceac::msg::TASK_WAITING && s.phase() != ceac::msg::TASK_RUNNING) return;
+        std::lock_guard<std::mutex> lock(mutex);
+        running.insert(s.trial_id());
+      });
+  auto started_on_server = [&](const std::string& trial) {
+    std::lock_guard<std::mutex> lock(mutex);
+    return running.count(trial) > 0;
+  };
 
   const std::string t1 = "prosthesis-drawing-small-FAST-1", t2 = "prosthesis-drawing-small-FAST-2",
                     t3 = "prosthesis-drawing-small-FAST-3";
@@ -60,7 +75,9 @@ TEST(SessionKeys, OperatorStartsAbortsRedoesSkipsAndQuits) {
   session.type("s");
   ASSERT_TRUE(ceac::test::eventually([&] { return count("trial_start", t1) == 1; }, 15s))
       << session.output();
-  std::this_thread::sleep_for(300ms);
+  // The trial under way on the task server: the abort stops a started trial.
+  ASSERT_TRUE(ceac::test::eventually([&] { return started_on_server(t1); }, 10s))
+      << session.output();
   session.type("a");
   ASSERT_TRUE(ceac::test::eventually([&] { return count("trial_abort", t1) == 1; }, 10s))
       << session.output();

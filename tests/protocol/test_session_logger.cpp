@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <map>
 
 #include "dds/endpoint.hpp"
@@ -73,6 +74,11 @@ TEST(SessionLogger, RequireLoggerWaitsForTheLoggerWhichThenRecordsTheFirstComman
   too_strict.deadline_s = 0.1;
   ceac::dds::Reader<ceac::dds::TaskCommandTopic> unmatched(
       other, [](const ceac::msg::TaskCommand&, const ceac::dds::fdds::SampleInfo&) {}, too_strict);
+  // The session's commands as this process sees them: how many the logger must have.
+  std::atomic<uint64_t> commands_sent{0};
+  ceac::dds::Reader<ceac::dds::TaskCommandTopic> command_count(
+      other,
+      [&](const ceac::msg::TaskCommand&, const ceac::dds::fdds::SampleInfo&) { ++commands_sent; });
 
   // The session first, the logger 1 s later: the session waits for it.
   const std::string sessions = dir.file("sessions");
@@ -81,6 +87,7 @@ TEST(SessionLogger, RequireLoggerWaitsForTheLoggerWhichThenRecordsTheFirstComman
   ASSERT_TRUE(ceac::test::eventually(
       [&] { return session.log().find("waiting for ceac-logger") != std::string::npos; }, 15s))
       << session.log();
+  // The subject of the test, not a synchronisation: 1 s without a logger, nothing starts.
   std::this_thread::sleep_for(1s);
   EXPECT_EQ(rig.events.count("session_start"), 0u) << "the session started without its logger";
   ASSERT_TRUE(session.running()) << session.log();
@@ -95,7 +102,20 @@ TEST(SessionLogger, RequireLoggerWaitsForTheLoggerWhichThenRecordsTheFirstComman
   EXPECT_NE(session.log().find("matched (incompatible QoS?); starting anyway"), std::string::npos)
       << session.log();
   EXPECT_EQ(unmatched.counters().received.load(), 0u);
-  std::this_thread::sleep_for(300ms);  // the last commands reach the logger's next commit
+  // The last commands committed by the logger (the store is read while it writes: WAL).
+  uint64_t recorded = 0;
+  EXPECT_TRUE(ceac::test::eventually(
+      [&] {
+        try {
+          recorded = rec::StoreReader(session_dir + "/recording.db")
+                         .count(ceac::dds::TaskCommandTopic::name);
+        } catch (const rec::StoreError&) {
+          recorded = 0;
+        }
+        return commands_sent.load() > 0 && recorded >= commands_sent.load();
+      },
+      10s))
+      << recorded << " of " << commands_sent.load() << " commands recorded";
   logger.kill(SIGINT);
   ASSERT_EQ(logger.wait(10s), 0) << logger.log();
 

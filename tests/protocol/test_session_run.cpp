@@ -135,13 +135,17 @@ TEST(SessionRun, RunsEveryTrialAndResumesAfterInterrupts) {
   EXPECT_EQ(meta["resumes"], 2);
   EXPECT_EQ(meta["arm_order"], (json{"prosthesis", "natural"}));
 
-  // A finished session run again does nothing and succeeds.
+  // A finished session run again does nothing and succeeds: no trial is loaded or started.
+  const size_t loads_before = events.count("trial_load"),
+               starts_before = events.count("trial_start");
   const auto again =
       ceac::test::run(ceac::test::bin("ceac") + " session --protocol " + dir.file("tiny.yaml") +
                       " --participant P01 --stature 1.75 --sessions " + dir.file("sessions") +
                       " --domain " + std::to_string(domain) + " --sim");
   EXPECT_EQ(again.exit_code, 0) << again.output;
-  EXPECT_NE(again.output.find("all done"), std::string::npos) << again.output;
+  EXPECT_EQ(events.count("trial_load"), loads_before) << again.output;
+  EXPECT_EQ(events.count("trial_start"), starts_before) << again.output;
+  EXPECT_EQ(json::parse(ceac::test::read_file(progress_file))["done"], order.size());
 }
 
 TEST(SessionRun, MalformedProtocolIsRefused) {
