@@ -1,3 +1,3 @@
 # Real-hardware elbow backends against their fakes (pseudo-terminal RoboClaw, temporary sysfs).
-ceac_add_unit_test(test_hw_roboclaw SOURCES test_roboclaw.cpp LIBS ceac_hw_roboclaw)
+ceac_add_unit_test(test_hw_roboclaw SOURCES test_roboclaw.cpp LIBS ceac_hw_roboclaw ceac_test_support)
 ceac_add_unit_test(test_hw_pwm SOURCES test_pwm.cpp LIBS ceac_hw_pwm ceac_test_support)

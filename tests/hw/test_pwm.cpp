@@ -51,7 +51,7 @@ class FakeExporter {
           ++exports_;
           write_file((dir_ / "export").string(), "");
         }
-        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));  // the fake driver's poll
       }
     });
   }
@@ -265,6 +265,7 @@ TEST(Pwm, OpenLoopEstimateIntegratesTheCommand) {
   EXPECT_NEAR(r.flexion_deg, 90.0, 1e-6);
   ASSERT_TRUE(elbow->write(20.0));  // extend at 20 deg/s
   const auto t0 = std::chrono::steady_clock::now();
+  // The subject of the test, not a synchronisation: the estimate integrates elapsed time.
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   ASSERT_TRUE(elbow->read(r));
   const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -282,11 +283,12 @@ TEST(Pwm, SoftRomStopsOnTheEstimate) {
   ASSERT_EQ(elbow->configure(), std::nullopt);
   ASSERT_EQ(elbow->activate(), std::nullopt);
   ASSERT_TRUE(elbow->write(50.0));
-  std::this_thread::sleep_for(std::chrono::milliseconds(60));
   ElbowReading r;
-  ASSERT_TRUE(elbow->read(r));
-  EXPECT_DOUBLE_EQ(r.flexion_deg, 5.0);
-  EXPECT_DOUBLE_EQ(r.extension_velocity_deg_s, 0.0);
+  // The estimate reaches the limit (1 deg at 50 deg/s: 20 ms) and stops on it.
+  EXPECT_TRUE(ceac::test::eventually(
+      [&] { return elbow->read(r) && r.flexion_deg == 5.0 && r.extension_velocity_deg_s == 0.0; },
+      std::chrono::seconds(2)))
+      << r.flexion_deg << " deg at " << r.extension_velocity_deg_s << " deg/s";
   ASSERT_TRUE(elbow->write(50.0));  // further out: refused
   EXPECT_EQ(rig.attr("duty_cycle"), "0");
   ASSERT_TRUE(elbow->write(-25.0));  // back in: allowed
@@ -306,6 +308,7 @@ TEST(Pwm, PotentiometerFileIsMeasured) {
   ElbowReading r;
   ASSERT_TRUE(elbow->read(r));
   EXPECT_DOUBLE_EQ(r.flexion_deg, 120.0);
+  // Not a synchronisation: the velocity is a difference over time, so time must pass.
   std::this_thread::sleep_for(std::chrono::milliseconds(20));
   write_file(adc, "1134\n");  // 110 deg: it extended
   ASSERT_TRUE(elbow->read(r));

@@ -8,6 +8,7 @@
 #include "roboclaw/crc16.hpp"
 #include "roboclaw/roboclaw_client.hpp"
 #include "roboclaw/roboclaw_elbow.hpp"
+#include "support.hpp"
 #include "util/clock.hpp"
 #include "util/config.hpp"
 
@@ -36,7 +37,7 @@ void drive_for(RoboclawElbow& elbow, double v, int duration_ms) {
   const int64_t t0 = ceac::util::monotonic_ns();
   while (ms_since(t0) < duration_ms) {
     ASSERT_TRUE(elbow.write(v)) << elbow.last_error();
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));  // the loop's period (stimulus)
   }
 }
 
@@ -141,8 +142,14 @@ TEST(Roboclaw, DriveStopsAtTheRomLimitOnItsOwn) {
   ASSERT_EQ(elbow.activate(), std::nullopt);
   // One command, then silence from the Pi: the drive's move ends at the limit.
   ASSERT_TRUE(elbow.write(50.0));
-  std::this_thread::sleep_for(std::chrono::milliseconds(120));
   ElbowReading r;
+  // Arrives at the limit (2 deg at 50 deg/s: 40 ms) and stops there; past it would never match.
+  EXPECT_TRUE(ceac::test::eventually(
+      [&] { return elbow.read(r) && r.flexion_deg == 5.0 && r.extension_velocity_deg_s == 0.0; },
+      std::chrono::seconds(2)))
+      << r.flexion_deg << " deg at " << r.extension_velocity_deg_s << " deg/s";
+  // The subject of the test, not a synchronisation: still at the limit a while later.
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
   ASSERT_TRUE(elbow.read(r));
   EXPECT_DOUBLE_EQ(r.flexion_deg, 5.0);
   EXPECT_DOUBLE_EQ(r.extension_velocity_deg_s, 0.0);
@@ -174,6 +181,7 @@ TEST(Roboclaw, DeactivateStopsTheMotor) {
   EXPECT_EQ(fake.commanded_qpps(), 0);
   EXPECT_EQ(fake.commands().back(), rc::kDriveM1Speed);
   const int32_t stopped_at = fake.encoder();
+  // The subject of the test, not a synchronisation: 30 ms later the encoder has not moved.
   std::this_thread::sleep_for(std::chrono::milliseconds(30));
   EXPECT_EQ(fake.encoder(), stopped_at);
   EXPECT_FALSE(elbow.write(30.0));  // inactive: refused, nothing sent
