@@ -226,7 +226,21 @@ TEST(DemoSession, RecordedAndExportedWithNoSampleLost) {
   // it commits its queue and publishes its final counters (STOPPING).
   for (auto& p : services) p->kill(SIGTERM);
   for (auto& p : services) EXPECT_EQ(p->wait(10s), 0) << logs();
-  std::this_thread::sleep_for(300ms);
+  // The logger took what the writers sent before they left: a beat of it published a whole beat
+  // period after their exit (its counters are refreshed in between) has nothing queued. (Its
+  // "received" keeps growing: it records its own heartbeats.)
+  {
+    const auto at_exit = heartbeats.latest("ceac-logger");
+    ASSERT_TRUE(at_exit.has_value()) << logs();
+    EXPECT_TRUE(eventually(
+        [&] {
+          const auto h = heartbeats.latest("ceac-logger");
+          return h && h->sequence_number() >= at_exit->sequence_number() + 2 &&
+                 Heartbeats::counter(*h, "queued") == 0;
+        },
+        10s))
+        << "the logger did not settle after the writers stopped";
+  }
   logger->kill(SIGINT);
   ASSERT_EQ(logger->wait(10s), 0) << logs();
   ASSERT_TRUE(eventually(

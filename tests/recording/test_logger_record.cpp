@@ -41,26 +41,35 @@ TEST(Logger, RecordsEverySampleAndExports) {
   cmd.trial_id(trial);
   ASSERT_TRUE(commands.write(cmd));
   ASSERT_TRUE(events.write(test::trial_event("trial_start", trial, util::wall_ns())));
+  // Not a synchronisation: the samples' source times lie strictly inside the trial's span.
   std::this_thread::sleep_for(std::chrono::milliseconds(5));
   for (int i = 0; i < kFrames; ++i) {
     const int64_t now = util::wall_ns();
     ASSERT_TRUE(states.write(test::task_state(i, now, 0)));
     ASSERT_TRUE(controller.write(test::controller_state(i, now, i % 3 ? 10.0 : 0.0)));
     ASSERT_TRUE(frames.write(test::circle_frame(i, now)));
-    std::this_thread::sleep_for(std::chrono::microseconds(2500));
+    std::this_thread::sleep_for(std::chrono::microseconds(2500));  // the stimulus: 400 Hz
   }
-  std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  std::this_thread::sleep_for(std::chrono::milliseconds(5));  // strictly inside the span
   ASSERT_TRUE(events.write(test::trial_event(
       "trial_end", trial, util::wall_ns(), {{"completion_time_s", 1.0}, {"result", "finished"}})));
   ASSERT_TRUE(events.write(test::trial_event("trial_skip", "prosthesis-drawing-large-FAST-1",
                                              util::wall_ns(), {{"reason", "fatigue"}})));
-  // Reliable: acknowledged = in the logger's reader; best effort: give loopback a moment.
+  // Reliable: acknowledged = in the logger's reader. Best effort: wait until the store has them
+  // (read while the logger writes: WAL); "committed" alone counts the logger's own heartbeats too.
   for (auto* w : {events.native(), states.native(), commands.native()})
     EXPECT_EQ(w->wait_for_acknowledgments(dds::to_duration(5.0)), ReturnCode_t::RETCODE_OK);
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  const uint64_t published = 1 + 2 + 3 * kFrames + 1;  // command, events, samples, skip
-  EXPECT_TRUE(test::eventually([&] { return health.counter("committed") >= published; },
-                               std::chrono::seconds(5)))
+  const std::string db = session + "/recording.db";
+  EXPECT_TRUE(test::eventually(
+      [&] {
+        const recording::StoreReader store(db);
+        const auto n = static_cast<uint64_t>(kFrames);
+        return store.count(dds::MocapFrameTopic::name) >= n &&
+               store.count(dds::ControllerStateTopic::name) >= n &&
+               store.count(dds::TaskStateTopic::name) >= n &&
+               store.count(dds::SessionEventTopic::name) >= 3;
+      },
+      std::chrono::seconds(5)))
       << "committed " << health.counter("committed");
   logger.kill(SIGINT);
   EXPECT_EQ(logger.wait(), 0) << logger.log();

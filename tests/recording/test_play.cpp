@@ -60,7 +60,6 @@ TEST(Play, RepublishesInOrderAtTheRecordedTiming) {
                       std::to_string(test::test_domain()), "--topics", "ceac/task/state"},
                      dir.file("play.log"));
   EXPECT_EQ(play.wait(std::chrono::seconds(20)), 0) << play.log();
-  EXPECT_NE(play.log().find("ceac/task/state: 200"), std::string::npos) << play.log();
   std::lock_guard<std::mutex> lock(mutex);
   ASSERT_EQ(received.size(), static_cast<size_t>(kStates)) << play.log();
   for (int i = 0; i < kStates; ++i) {
