@@ -3,6 +3,8 @@
 // start / end on ceac/session/events, sets the controller for each arm condition, and records
 // progress after every trial so that an interrupted session resumes at its first unfinished trial.
 // Operator keys on a terminal; with --sim (or stdin not a terminal) it runs unattended.
+// The trial state machine is protocol::SessionRunner; this file wires it to the terminal (the
+// Operator) and to DDS (the TaskServer and the SessionBus), and waits for the peers first.
 #include <poll.h>
 #include <termios.h>
 #include <unistd.h>
@@ -11,23 +13,23 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
 #include <cstdio>
-#include <deque>
 #include <fstream>
 #include <iostream>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 #include "commands.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/service_options.hpp"
 #include "protocol/protocol.hpp"
+#include "protocol/session_runner.hpp"
 #include "protocol/session_store.hpp"
 #include "util/clock.hpp"
+#include "util/inbound_queue.hpp"
 #include "util/signals.hpp"
 
 namespace ceac::cli {
@@ -103,301 +105,65 @@ class Keyboard {
   termios saved_{};
 };
 
-/// TaskState samples from the DDS thread, consumed in order by the runner.
-class StateQueue {
+/// The operator on a terminal: raw keys, messages on stderr, Ctrl-C.
+class TerminalOperator : public proto::Operator {
  public:
-  void push(const msg::TaskState& s) {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      queue_.push_back(s);
-    }
-    cv_.notify_one();
+  explicit TerminalOperator(Keyboard& keys) : keys_(keys) {}
+  bool interactive() const override { return keys_.interactive(); }
+  char poll_key(double timeout_s) override {
+    return keys_.poll_key(static_cast<int>(std::lround(timeout_s * 1000)));
   }
-  std::optional<msg::TaskState> pop(int timeout_ms) {
-    std::unique_lock<std::mutex> lock(mutex_);
-    if (!cv_.wait_for(lock, std::chrono::milliseconds(timeout_ms), [&] { return !queue_.empty(); }))
-      return std::nullopt;
-    msg::TaskState s = queue_.front();
-    queue_.pop_front();
-    return s;
-  }
+  std::string read_line(const std::string& prompt) override { return keys_.read_line(prompt); }
+  void message(const std::string& text) override { std::fprintf(stderr, "%s\n", text.c_str()); }
+  bool interrupted() override { return util::stop_requested(); }
 
  private:
-  std::mutex mutex_;
-  std::condition_variable cv_;
-  std::deque<msg::TaskState> queue_;
+  Keyboard& keys_;
 };
 
-enum class Outcome { kFinished, kAborted, kSkipped, kQuit, kInterrupted };
-
-struct TrialResult {
-  Outcome outcome = Outcome::kAborted;
-  double completion_time_s = -1;
-  std::string reason;
-};
-
-std::string hms(double s) {
-  char buf[32];
-  const int t = static_cast<int>(s);
-  std::snprintf(buf, sizeof buf, "%02d:%02d:%02d", t / 3600, (t / 60) % 60, t % 60);
-  return buf;
-}
-
-class Runner {
+/// ceac-task over DDS: TaskCommand out, TaskState in (handed from the DDS thread in order).
+class DdsTaskServer : public proto::TaskServer {
  public:
-  Runner(const SessionArgs& args, const proto::Protocol& protocol, proto::SessionStore& store,
-         dds::Participant& participant, Keyboard& keys)
-      : args_(args),
-        protocol_(protocol),
-        store_(store),
-        keys_(keys),
-        participant_(participant),
-        commands_(participant),
-        events_(participant),
-        parameters_(participant),
-        states_in_(participant, [this](const msg::TaskState& s,
-                                       const dds::fdds::SampleInfo&) { states_.push(s); }),
-        controller_in_(participant,
-                       [this](const msg::ControllerState& s, const dds::fdds::SampleInfo&) {
-                         std::lock_guard<std::mutex> lock(controller_mutex_);
-                         if (s.parameters_request_id() == awaited_parameters_) {
-                           parameters_seen_ = true;
-                           parameters_accepted_ = s.parameters_accepted();
-                           parameters_message_ = s.parameters_message();
-                         }
-                       }),
-        health_in_(participant, [this](const msg::Heartbeat& h, const dds::fdds::SampleInfo&) {
-          if (h.service() != "ceac-sim") return;
-          sim_seen_ = true;
-          std::lock_guard<std::mutex> lock(sim_mutex_);
-          sim_detail_ = h.detail();
-          ++sim_heartbeats_;
+  explicit DdsTaskServer(dds::Participant& participant)
+      : commands_(participant),
+        states_(1024, &bell_),
+        states_in_(participant, [this](const msg::TaskState& s, const dds::fdds::SampleInfo&) {
+          states_.push(s);
         }) {
-    // Request ids unique across runs of the session: stale states of a killed run never match.
-    request_ = static_cast<uint64_t>(util::wall_ns() / 1000);
-    timeout_s_ = args.trial_timeout_s > 0 ? args.trial_timeout_s : protocol.trial_timeout_s;
+    batch_.reserve(states_.capacity());
   }
+  bool matched() const { return commands_.matched() > 0 && states_in_.matched() > 0; }
+  int32_t command_readers_matched() const { return commands_.matched(); }
 
-  /// Before the first command: every reader of ceac/task/command discovered so far (the logger's
-  /// above all) must have matched this session's writer, for 250 ms on end (participants that
-  /// were already running are discovered in one burst), or the session's first commands would be
-  /// missing from the recording: the topic is volatile, and a reader that matches late never gets
-  /// what was written before. With --require-logger, a ceac-logger must be among them (up to
-  /// --connect-timeout, then an error). A discovered reader that never matches (incompatible QoS)
-  /// only delays the start by 3 s, with a warning. Returns 0, or 130 on Ctrl-C.
-  template <typename TimePoint>
-  int wait_for_recorders(TimePoint deadline) {
-    const int domain = participant_.domain_id();
-    if (args_.require_logger)
-      std::fprintf(stderr, "ceac session: waiting for ceac-logger on DDS domain %d ...\n", domain);
-    constexpr auto kSettled = std::chrono::milliseconds(250);
-    constexpr auto kUnmatchedGrace = std::chrono::seconds(3);
-    std::optional<Clock::time_point> matched_since, logger_since;
-    while (true) {
-      const auto now = Clock::now();
-      const auto readers = participant_.remote_readers(dds::TaskCommandTopic::name);
-      const bool logger = std::find(readers.begin(), readers.end(), "ceac-logger") != readers.end();
-      const bool all_matched = commands_.matched() >= static_cast<int32_t>(readers.size());
-      const bool logger_ok = logger || !args_.require_logger;
-      matched_since =
-          all_matched ? matched_since.value_or(now) : std::optional<Clock::time_point>{};
-      logger_since = logger_ok ? logger_since.value_or(now) : std::optional<Clock::time_point>{};
-      const bool settled = matched_since && now - *matched_since >= kSettled;
-      const bool give_up_matching = logger_since && now - *logger_since >= kUnmatchedGrace;
-      if (logger_ok && (settled || give_up_matching)) {
-        if (!settled)
-          std::fprintf(stderr,
-                       "ceac session: warning: %zu readers of ceac/task/command discovered, %d "
-                       "matched (incompatible QoS?); starting anyway\n",
-                       readers.size(), commands_.matched());
-        if (!logger)
-          std::fprintf(stderr,
-                       "ceac session: warning: no ceac-logger on DDS domain %d; this session is "
-                       "not being recorded (--require-logger waits for one)\n",
-                       domain);
-        return 0;
-      }
-      if (util::stop_requested()) return 130;
-      if (!logger_ok && now > deadline)
-        throw std::runtime_error("--require-logger: no ceac-logger found on DDS domain " +
-                                 std::to_string(domain) + " within " +
-                                 std::to_string(static_cast<int>(args_.connect_timeout_s)) +
-                                 " s (start it first: ceac-logger --session-dir ...)");
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
+  void load(uint64_t request_id, const proto::Trial& t) override { command(request_id, "load", t); }
+  void start(uint64_t request_id, const proto::Trial& t) override {
+    command(request_id, "start", t);
   }
-
-  int run() {
-    const auto deadline = Clock::now() + std::chrono::duration<double>(args_.connect_timeout_s);
-    std::fprintf(stderr, "ceac session: waiting for ceac-task on DDS domain %d ...\n",
-                 participant_.domain_id());
-    while (!(commands_.matched() > 0 && states_in_.matched() > 0)) {
-      if (util::stop_requested()) return 130;
-      if (Clock::now() > deadline)
-        throw std::runtime_error("no ceac-task found on DDS domain " +
-                                 std::to_string(participant_.domain_id()) + " within " +
-                                 std::to_string(static_cast<int>(args_.connect_timeout_s)) +
-                                 " s (start it first: ceac-task --headless ...)");
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  void abort(uint64_t request_id, const proto::Trial& t) override {
+    command(request_id, "abort", t);
+  }
+  std::optional<proto::TaskReport> next_report(double timeout_s) override {
+    if (next_ == batch_.size()) {
+      batch_.clear();
+      next_ = 0;
+      if (states_.drain(batch_) == 0 && bell_.wait_for(std::chrono::duration<double>(timeout_s)))
+        states_.drain(batch_);
+      if (batch_.empty()) return std::nullopt;
     }
-    if (args_.sim) {
-      // The simulated participant must see the first load command: wait for its heartbeat
-      // (its participant discovered), then a moment for its readers to match.
-      std::fprintf(stderr, "ceac session: waiting for ceac-sim (the simulated participant) ...\n");
-      while (!sim_seen_) {
-        if (util::stop_requested()) return 130;
-        if (Clock::now() > deadline)
-          throw std::runtime_error("--sim: no ceac-sim heartbeat on DDS domain " +
-                                   std::to_string(participant_.domain_id()) +
-                                   " (start the simulated participant first)");
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(300));
-    }
-    if (const int rc = wait_for_recorders(deadline); rc != 0) return rc;
-    const auto& trials = store_.trials();
-    const size_t first = store_.first_unfinished();
-    publish_event("session_start", "",
-                  {{"participant", args_.participant},
-                   {"stature_m", args_.stature_m},
-                   {"arm_order", store_.arm_order()},
-                   {"protocol", protocol_.name},
-                   {"protocol_file", args_.protocol_file},
-                   {"resumed", store_.resumed()},
-                   {"trials_total", trials.size()},
-                   {"trials_done", store_.count("done")},
-                   {"next_trial", first < trials.size() ? trials[first].id : ""},
-                   {"unattended", !keys_.interactive()}});
-    std::fprintf(stderr, "ceac session %s: %s, %zu trials, arm order %s,%s, %s%s\n",
-                 store_.session_id().c_str(), store_.resumed() ? "resumed" : "created",
-                 trials.size(), store_.arm_order()[0].c_str(), store_.arm_order()[1].c_str(),
-                 keys_.interactive() ? "operator keys: s start, a abort, r redo, k skip, q quit"
-                                     : "unattended",
-                 first < trials.size() ? (", next " + trials[first].id).c_str() : ", all done");
-    started_ = Clock::now();
-
-    std::string status = "complete";
-    std::optional<size_t> last_run;
-    for (size_t i = first; i < trials.size(); ++i) {
-      if (proto::is_finished(store_.progress(trials[i].id).status)) continue;
-      TrialResult r;
-      for (;;) {  // interactive: the same trial again after an abort / a redo
-        if (keys_.interactive()) {
-          const char key = prompt(i, last_run.has_value());
-          if (key == 'q') {
-            r.outcome = Outcome::kQuit;
-          } else if (key == 'k') {
-            r = skip(trials[i]);
-          } else if (key == 'r' && last_run) {
-            store_.mark(trials[*last_run].id, "redo", "operator redo");
-            const TrialResult redo = run_trial(*last_run);
-            if (redo.outcome == Outcome::kQuit || redo.outcome == Outcome::kInterrupted) {
-              r = redo;
-            } else {
-              continue;
-            }
-          } else if (key == 0) {
-            r.outcome = Outcome::kInterrupted;
-          } else {
-            r = run_trial(i);
-          }
-        } else {
-          r = run_trial(i);
-        }
-        if (r.outcome == Outcome::kAborted && keys_.interactive()) continue;
-        break;
-      }
-      if (r.outcome == Outcome::kQuit) {
-        status = "quit";
-        break;
-      }
-      if (r.outcome == Outcome::kInterrupted || util::stop_requested()) {
-        status = "interrupted";
-        break;
-      }
-      if (r.outcome == Outcome::kFinished) last_run = i;
-    }
-    const size_t next = store_.first_unfinished();
-    if (status == "complete" && next < trials.size()) status = "incomplete";
-    publish_event("session_end", "",
-                  {{"participant", args_.participant},
-                   {"status", status},
-                   {"trials_total", trials.size()},
-                   {"trials_done", store_.count("done")},
-                   {"trials_skipped", store_.count("skipped")},
-                   {"next_trial", next < trials.size() ? trials[next].id : ""}});
-    // Reliable delivery of the last events before the participant goes away.
-    events_.native()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
-    std::fprintf(
-        stderr,
-        "ceac session %s: %s - %zu done, %zu skipped, %zu aborted/pending of %zu; %s in %s\n",
-        store_.session_id().c_str(), status.c_str(), store_.count("done"), store_.count("skipped"),
-        trials.size() - store_.count("done") - store_.count("skipped"), trials.size(),
-        (store_.directory() + "/progress.json").c_str(), hms(seconds_since(started_)).c_str());
-    if (status == "complete") return 0;
-    if (status == "incomplete") return 2;
-    if (status == "quit") return 3;
-    return 130;
+    const msg::TaskState& s = batch_[next_++];
+    proto::TaskReport r;
+    r.request_id = s.request_id();
+    r.trial_id = s.trial_id();
+    r.event = s.event();
+    r.waiting_for_start = s.phase() == msg::TASK_WAITING;
+    r.elapsed_s = s.elapsed_s();
+    return r;
   }
 
  private:
-  static double seconds_since(Clock::time_point t) {
-    return std::chrono::duration<double>(Clock::now() - t).count();
-  }
-
-  std::string describe(const proto::Trial& t) const {
-    std::string d = t.arm + " " + t.block;
-    if (t.block == "training") d += " " + t.task;
-    if (!t.size.empty()) d += " " + t.size;
-    if (!t.speed.empty()) d += " " + t.speed;
-    return d + " #" + std::to_string(t.repetition);
-  }
-
-  size_t position(size_t index) const { return index + 1; }
-
-  // Waits for an operator key before a trial; 0 if interrupted.
-  char prompt(size_t index, bool can_redo) {
-    const auto& t = store_.trials()[index];
-    std::fprintf(stderr, "[%zu/%zu] next: %s (%s)  -- s start, k skip, %sq quit\n", position(index),
-                 store_.trials().size(), t.id.c_str(), describe(t).c_str(),
-                 can_redo ? "r redo previous, " : "");
-    for (;;) {
-      if (util::stop_requested()) return 0;
-      const char key = keys_.poll_key(100);
-      if (key == 's' || key == 'k' || key == 'q' || (key == 'r' && can_redo)) return key;
-    }
-  }
-
-  TrialResult skip(const proto::Trial& t) {
-    std::string reason = keys_.read_line("skip " + t.id + " - reason: ");
-    if (reason.empty()) reason = "skipped by the operator";
-    store_.mark(t.id, "skipped", reason);
-    json d = detail(t);
-    d["reason"] = reason;
-    publish_event("trial_skip", t.id, d);
-    std::fprintf(stderr, "  skipped %s: %s\n", t.id.c_str(), reason.c_str());
-    return {Outcome::kSkipped, -1, reason};
-  }
-
-  json detail(const proto::Trial& t) const {
-    json d = proto::trial_json(t, args_.participant);
-    d["attempt"] = store_.progress(t.id).attempts;
-    return d;
-  }
-
-  void publish_event(const std::string& kind, const std::string& trial_id, const json& d) {
-    msg::SessionEvent e;
-    e.session_id(store_.session_id());
-    e.time_ns(util::wall_ns());
-    e.kind(kind);
-    e.trial_id(trial_id);
-    e.detail(d.dump());
-    events_.write(e);
-  }
-
-  uint64_t command(const std::string& action, const proto::Trial& t) {
+  void command(uint64_t request_id, const std::string& action, const proto::Trial& t) {
     msg::TaskCommand c;
-    c.request_id(++request_);
+    c.request_id(request_id);
     c.action(action);
     c.trial_id(t.id);
     if (action == "load") {
@@ -407,221 +173,188 @@ class Runner {
       c.zone_feedback(t.zone_feedback);
     }
     commands_.write(c);
-    return request_;
   }
 
-  // The state answering request `id` (its event: loaded / started / rejected / ...), or nullopt.
-  std::optional<msg::TaskState> answer(uint64_t id, double timeout_s) {
-    const auto end = Clock::now() + std::chrono::duration<double>(timeout_s);
-    while (Clock::now() < end) {
-      auto s = states_.pop(50);
-      if (s && s->request_id() == id && !s->event().empty()) return s;
-      if (s && s->request_id() == id && s->phase() == msg::TASK_WAITING) return s;  // drawing start
-    }
-    return std::nullopt;
+  dds::Writer<dds::TaskCommandTopic> commands_;
+  util::Doorbell bell_;
+  util::InboundQueue<msg::TaskState> states_;
+  std::vector<msg::TaskState> batch_;  // drained, not yet handed out (from next_)
+  size_t next_ = 0;
+  dds::Reader<dds::TaskStateTopic> states_in_;
+};
+
+/// Session events, the controller's parameters and ceac-sim's heartbeat over DDS.
+class DdsSessionBus : public proto::SessionBus {
+ public:
+  DdsSessionBus(dds::Participant& participant, std::string session_id)
+      : session_id_(std::move(session_id)),
+        events_(participant),
+        parameters_(participant),
+        controller_states_(64, &controller_bell_),
+        controller_in_(participant,
+                       [this](const msg::ControllerState& s, const dds::fdds::SampleInfo&) {
+                         controller_states_.push(s);
+                       }),
+        sim_details_(64, &sim_bell_),
+        health_in_(participant, [this](const msg::Heartbeat& h, const dds::fdds::SampleInfo&) {
+          if (h.service() != "ceac-sim") return;
+          sim_seen_ = true;
+          sim_details_.push(h.detail());
+        }) {}
+
+  void publish_event(const std::string& kind, const std::string& trial_id, const json& d) override {
+    msg::SessionEvent e;
+    e.session_id(session_id_);
+    e.time_ns(util::wall_ns());
+    e.kind(kind);
+    e.trial_id(trial_id);
+    e.detail(d.dump());
+    events_.write(e);
   }
 
-  // Sets the arm condition's controller before its first trial.
-  void set_arm(const std::string& arm) {
-    if (arm == current_arm_) return;
-    const auto& c = proto::controller_for(protocol_, arm);
+  util::Status set_controller(uint64_t request_id, const std::string&,
+                              const proto::ControllerSettings& c) override {
     msg::ControllerParameters p;
-    p.request_id(++request_);
+    p.request_id(request_id);
     p.mode(c.mode);
     p.deadzone_deg(c.deadzone_deg);
     p.cutoff_hz(c.cutoff_hz);
     p.gain_per_s(c.gain_per_s);
-    {
-      std::lock_guard<std::mutex> lock(controller_mutex_);
-      awaited_parameters_ = request_;
-      parameters_seen_ = false;
-    }
+    std::vector<msg::ControllerState> states;
+    controller_states_.drain(states);  // older echoes answer older requests
     parameters_.write(p);
-    std::fprintf(
-        stderr,
-        "arm condition %s: controller mode %s (zeta %.3g deg, f_c %.3g Hz, lambda %.3g /s)\n",
-        arm.c_str(), c.mode.c_str(), c.deadzone_deg, c.cutoff_hz, c.gain_per_s);
     // A running controller echoes the request id; without one the request waits (transient local).
-    if (controller_in_.matched() > 0) {
-      const auto end = Clock::now() + std::chrono::seconds(3);
-      while (Clock::now() < end) {
-        {
-          std::lock_guard<std::mutex> lock(controller_mutex_);
-          if (parameters_seen_) {
-            if (!parameters_accepted_)
-              throw std::runtime_error("the controller refused the parameters of the " + arm +
-                                       " condition: " + parameters_message_);
-            break;
-          }
-        }
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      }
+    if (controller_in_.matched() == 0) return util::ok_status();
+    const auto end = Clock::now() + std::chrono::seconds(3);
+    while (Clock::now() < end) {
+      states.clear();
+      controller_states_.drain(states);
+      for (const auto& s : states)
+        if (s.parameters_request_id() == request_id)
+          return s.parameters_accepted() ? util::ok_status()
+                                         : util::error_status(s.parameters_message());
+      controller_bell_.wait_for(std::chrono::milliseconds(20));
     }
-    current_arm_ = arm;
+    return util::ok_status();
   }
 
-  // Abort whatever the task server runs; true once it answered.
-  void abort_on_server(const proto::Trial& t) {
-    const uint64_t id = command("abort", t);
-    answer(id, 3.0);
-  }
-
-  bool load(const proto::Trial& t) {
-    uint64_t id = command("load", t);
-    auto s = answer(id, 5.0);
-    if (s && s->event() == "rejected") {
-      // Most likely a trial left running by a killed run of the session: abort it and retry.
-      abort_on_server(t);
-      id = command("load", t);
-      s = answer(id, 5.0);
-    }
-    return s && s->event() == "loaded";
-  }
-
-  // --sim: an operator starts a trial once the participant is in place. The simulated one first
-  // finishes its return from the previous trial, then places itself at the new start and says so
-  // in its heartbeat ("ready <trial id>", published on change). Without this wait the recorded
-  // trial would begin with that return and placement. Not ready in time: warn and start anyway.
-  void wait_until_participant_placed(const proto::Trial& t, double timeout_s = 10.0) {
+  // ceac-sim says "ready <trial id>" in its heartbeat (published on change) once it is placed.
+  bool wait_participant_placed(const std::string& trial_id, double timeout_s) override {
     const auto deadline = Clock::now() + std::chrono::duration<double>(timeout_s);
-    uint64_t seen_at_load;
-    {
-      std::lock_guard<std::mutex> lock(sim_mutex_);
-      seen_at_load = sim_heartbeats_;
-    }
-    const std::string ready = "ready " + t.id;
+    std::vector<std::string> details;
+    sim_details_.drain(details);  // heard before the load (an earlier attempt may say it too)
+    const std::string ready = "ready " + trial_id;
     while (Clock::now() < deadline && !util::stop_requested()) {
-      {
-        std::lock_guard<std::mutex> lock(sim_mutex_);
-        // A heartbeat sent after the load (an earlier attempt of this trial may have said it too).
-        if (sim_heartbeats_ > seen_at_load && sim_detail_.size() >= ready.size() &&
-            sim_detail_.compare(sim_detail_.size() - ready.size(), ready.size(), ready) == 0)
-          return;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      details.clear();
+      sim_details_.drain(details);
+      for (const auto& d : details)
+        if (d.size() >= ready.size() &&
+            d.compare(d.size() - ready.size(), ready.size(), ready) == 0)
+          return true;
+      sim_bell_.wait_for(std::chrono::milliseconds(10));
     }
-    if (!util::stop_requested())
-      std::fprintf(stderr, "  warning: ceac-sim not placed for %s after %.0f s; starting anyway\n",
-                   t.id.c_str(), timeout_s);
+    return false;
+  }
+  bool participant_seen() const override { return sim_seen_; }
+  void flush() override {
+    events_.native()->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(2, 0));
   }
 
-  TrialResult end_aborted(const proto::Trial& t, const std::string& reason, Outcome outcome) {
-    store_.mark(t.id, "aborted", reason);
-    json d = detail(t);
-    d["reason"] = reason;
-    publish_event("trial_abort", t.id, d);
-    std::fprintf(stderr, "  aborted %s: %s\n", t.id.c_str(), reason.c_str());
-    return {outcome, -1, reason};
-  }
-
-  TrialResult run_trial(size_t index) {
-    const proto::Trial& t = store_.trials()[index];
-    set_arm(t.arm);
-    store_.begin_attempt(t.id);
-    std::fprintf(stderr, "[%zu/%zu] %s (%s), attempt %d, session %s\n", position(index),
-                 store_.trials().size(), t.id.c_str(), describe(t).c_str(),
-                 store_.progress(t.id).attempts, hms(seconds_since(started_)).c_str());
-    // Announces the trial (with its arm) before the load, so that the performer - the simulated
-    // participant switches arm on it - is placed for it with the right arm before trial_start.
-    publish_event("trial_load", t.id, detail(t));
-    if (!load(t)) return end_aborted(t, "ceac-task did not load " + t.file, Outcome::kAborted);
-    if (args_.sim) wait_until_participant_placed(t);
-    publish_event("trial_start", t.id, detail(t));
-    const auto trial_begin = Clock::now();
-    const bool timed = t.duration_s > 0;
-    const double limit_s = timed ? t.duration_s + 30.0 : timeout_s_;
-    int laps = 0;
-    double lap_time_sum_s = 0;
-    for (bool reload = false;; reload = true) {  // timed practice: one lap after another
-      if (reload && !load(t))
-        return end_aborted(t, "ceac-task did not reload " + t.file, Outcome::kAborted);
-      const uint64_t start = command("start", t);
-      const auto started = answer(start, 5.0);
-      if (!started || started->event() == "rejected")
-        return end_aborted(t, "ceac-task did not start the trial", Outcome::kAborted);
-      auto last_report = Clock::now();
-      for (;;) {
-        if (util::stop_requested()) {
-          abort_on_server(t);
-          return end_aborted(t, "interrupted", Outcome::kInterrupted);
-        }
-        const char key = keys_.interactive() ? keys_.poll_key(0) : 0;
-        if (key == 'a' || key == 'q' || key == 'k') {
-          abort_on_server(t);
-          if (key == 'k') return skip(t);
-          return end_aborted(t, key == 'a' ? "aborted by the operator" : "operator quit",
-                             key == 'a' ? Outcome::kAborted : Outcome::kQuit);
-        }
-        const double in_trial_s = seconds_since(trial_begin);
-        if (timed && in_trial_s >= t.duration_s) {
-          abort_on_server(t);  // ends the current lap; the practice time is what counts
-          return finish(t, in_trial_s, laps, lap_time_sum_s);
-        }
-        if (in_trial_s > limit_s) {
-          abort_on_server(t);
-          std::string why = "timeout after " + std::to_string(static_cast<int>(limit_s)) + " s";
-          if (args_.sim && !sim_seen_) why += " (no ceac-sim heartbeat seen: is ceac-sim running?)";
-          return end_aborted(t, why, Outcome::kAborted);
-        }
-        if (seconds_since(last_report) > 10.0) {
-          std::fprintf(stderr, "  ... %s running %.0f s\n", t.id.c_str(), in_trial_s);
-          last_report = Clock::now();
-        }
-        auto s = states_.pop(keys_.interactive() ? 20 : 50);
-        if (!s || s->trial_id() != t.id) continue;
-        if (s->event() == "finished") {
-          if (!timed) return finish(t, s->elapsed_s(), 0, 0);
-          ++laps;
-          lap_time_sum_s += s->elapsed_s();
-          break;  // next lap
-        }
-        if (s->event() == "aborted")  // not ours: our own aborts return above
-          return end_aborted(t, "aborted on the task server", Outcome::kAborted);
-      }
-    }
-  }
-
-  TrialResult finish(const proto::Trial& t, double completion_s, int laps, double lap_sum_s) {
-    store_.mark(t.id, "done", "", completion_s);
-    json d = detail(t);
-    d["completion_time_s"] = completion_s;
-    d["result"] = "finished";
-    if (t.duration_s > 0) {
-      d["laps"] = laps;
-      d["mean_lap_s"] = laps > 0 ? lap_sum_s / laps : 0.0;
-    }
-    publish_event("trial_end", t.id, d);
-    std::fprintf(stderr, "  finished %s in %.2f s%s\n", t.id.c_str(), completion_s,
-                 t.duration_s > 0 ? (" (" + std::to_string(laps) + " laps)").c_str() : "");
-    return {Outcome::kFinished, completion_s, ""};
-  }
-
-  const SessionArgs& args_;
-  const proto::Protocol& protocol_;
-  proto::SessionStore& store_;
-  Keyboard& keys_;
-  const dds::Participant& participant_;
-  dds::Writer<dds::TaskCommandTopic> commands_;
+ private:
+  std::string session_id_;
   dds::Writer<dds::SessionEventTopic> events_;
   dds::Writer<dds::ControllerParametersTopic> parameters_;
-  StateQueue states_;
-  dds::Reader<dds::TaskStateTopic> states_in_;
-  std::mutex controller_mutex_;
-  uint64_t awaited_parameters_ = 0;
-  bool parameters_seen_ = false;
-  bool parameters_accepted_ = false;
-  std::string parameters_message_;
+  util::Doorbell controller_bell_;
+  util::InboundQueue<msg::ControllerState> controller_states_;
   dds::Reader<dds::ControllerStateTopic> controller_in_;
   std::atomic<bool> sim_seen_{false};
-  std::mutex sim_mutex_;
-  std::string sim_detail_;       // the latest ceac-sim heartbeat detail ("<phase> [trial id]")
-  uint64_t sim_heartbeats_ = 0;  // ceac-sim heartbeats received
+  util::Doorbell sim_bell_;
+  util::InboundQueue<std::string> sim_details_;  // ceac-sim heartbeat details ("<phase> [id]")
   dds::Reader<dds::HeartbeatTopic> health_in_;
-  uint64_t request_ = 0;
-  double timeout_s_ = 180;
-  std::string current_arm_;
-  Clock::time_point started_ = Clock::now();
 };
+
+/// Before the first command: every reader of ceac/task/command discovered so far (the logger's
+/// above all) must have matched this session's writer, for 250 ms on end (participants that
+/// were already running are discovered in one burst), or the session's first commands would be
+/// missing from the recording: the topic is volatile, and a reader that matches late never gets
+/// what was written before. With --require-logger, a ceac-logger must be among them (up to
+/// --connect-timeout, then an error). A discovered reader that never matches (incompatible QoS)
+/// only delays the start by 3 s, with a warning. Returns 0, or 130 on Ctrl-C.
+int wait_for_recorders(const SessionArgs& args, const dds::Participant& participant,
+                       const DdsTaskServer& server, Clock::time_point deadline) {
+  const int domain = participant.domain_id();
+  if (args.require_logger)
+    std::fprintf(stderr, "ceac session: waiting for ceac-logger on DDS domain %d ...\n", domain);
+  constexpr auto kSettled = std::chrono::milliseconds(250);
+  constexpr auto kUnmatchedGrace = std::chrono::seconds(3);
+  std::optional<Clock::time_point> matched_since, logger_since;
+  while (true) {
+    const auto now = Clock::now();
+    const auto readers = participant.remote_readers(dds::TaskCommandTopic::name);
+    const bool logger = std::find(readers.begin(), readers.end(), "ceac-logger") != readers.end();
+    const bool all_matched =
+        server.command_readers_matched() >= static_cast<int32_t>(readers.size());
+    const bool logger_ok = logger || !args.require_logger;
+    matched_since = all_matched ? matched_since.value_or(now) : std::optional<Clock::time_point>{};
+    logger_since = logger_ok ? logger_since.value_or(now) : std::optional<Clock::time_point>{};
+    const bool settled = matched_since && now - *matched_since >= kSettled;
+    const bool give_up_matching = logger_since && now - *logger_since >= kUnmatchedGrace;
+    if (logger_ok && (settled || give_up_matching)) {
+      if (!settled)
+        std::fprintf(stderr,
+                     "ceac session: warning: %zu readers of ceac/task/command discovered, %d "
+                     "matched (incompatible QoS?); starting anyway\n",
+                     readers.size(), server.command_readers_matched());
+      if (!logger)
+        std::fprintf(stderr,
+                     "ceac session: warning: no ceac-logger on DDS domain %d; this session is "
+                     "not being recorded (--require-logger waits for one)\n",
+                     domain);
+      return 0;
+    }
+    if (util::stop_requested()) return 130;
+    if (!logger_ok && now > deadline)
+      throw std::runtime_error("--require-logger: no ceac-logger found on DDS domain " +
+                               std::to_string(domain) + " within " +
+                               std::to_string(static_cast<int>(args.connect_timeout_s)) +
+                               " s (start it first: ceac-logger --session-dir ...)");
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+}
+
+/// Waits for ceac-task (and with --sim ceac-sim, and the recorders). 0, or 130 on Ctrl-C.
+int wait_for_peers(const SessionArgs& args, const dds::Participant& participant,
+                   const DdsTaskServer& server, const DdsSessionBus& bus) {
+  const Clock::time_point deadline =
+      Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                         std::chrono::duration<double>(args.connect_timeout_s));
+  std::fprintf(stderr, "ceac session: waiting for ceac-task on DDS domain %d ...\n",
+               participant.domain_id());
+  while (!server.matched()) {
+    if (util::stop_requested()) return 130;
+    if (Clock::now() > deadline)
+      throw std::runtime_error("no ceac-task found on DDS domain " +
+                               std::to_string(participant.domain_id()) + " within " +
+                               std::to_string(static_cast<int>(args.connect_timeout_s)) +
+                               " s (start it first: ceac-task --headless ...)");
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (args.sim) {
+    // The simulated participant must see the first load command: wait for its heartbeat
+    // (its participant discovered), then a moment for its readers to match.
+    std::fprintf(stderr, "ceac session: waiting for ceac-sim (the simulated participant) ...\n");
+    while (!bus.participant_seen()) {
+      if (util::stop_requested()) return 130;
+      if (Clock::now() > deadline)
+        throw std::runtime_error("--sim: no ceac-sim heartbeat on DDS domain " +
+                                 std::to_string(participant.domain_id()) +
+                                 " (start the simulated participant first)");
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  }
+  return wait_for_recorders(args, participant, server, deadline);
+}
 
 }  // namespace
 
@@ -675,8 +408,21 @@ void add_session_command(CLI::App& app, Run& run) {
       dds::Participant participant(participant_options);
       util::install_stop_handlers();
       Keyboard keys(!args->sim && isatty(STDIN_FILENO));
-      Runner runner(*args, protocol, store, participant, keys);
-      return runner.run();
+      TerminalOperator op(keys);
+      DdsTaskServer server(participant);
+      DdsSessionBus bus(participant, store.session_id());
+      if (const int rc = wait_for_peers(*args, participant, server, bus); rc != 0) return rc;
+
+      proto::RunnerOptions options;
+      options.participant = args->participant;
+      options.stature_m = args->stature_m;
+      options.protocol_file = args->protocol_file;
+      options.sim = args->sim;
+      options.trial_timeout_s = args->trial_timeout_s;
+      // Request ids unique across runs of the session: stale states of a killed run never match.
+      options.first_request_id = static_cast<uint64_t>(util::wall_ns() / 1000);
+      proto::SessionRunner runner(protocol, store, server, bus, op, options);
+      return proto::exit_code(runner.run());
     };
   });
 }

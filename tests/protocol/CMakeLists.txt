@@ -10,3 +10,5 @@ ceac_add_dds_test(test_session_logger DOMAIN 72 TIMEOUT 150 SOURCES test_session
                   LIBS ceac_dds ceac_tasks ceac_recording ceac_test_support
                        nlohmann_json::nlohmann_json)
 add_dependencies(test_session_logger ceac ceac-task ceac-logger)
+ceac_add_unit_test(test_session_runner SOURCES test_session_runner.cpp
+                   LIBS ceac_protocol ceac_test_support)
