@@ -1,11 +1,11 @@
 // ceac-logger: records every sample of every topic of the topic table into one SQLite database
-// per session (docs/recording.md). DDS callbacks only serialize and enqueue; a writer thread
-// commits batches. Lost / rejected samples, queue overflows and write errors are counted in the
-// heartbeat; a write error turns the health FAULT but the logger keeps running (and counting).
+// per session (docs/recording.md). DDS callbacks only enqueue the payload as received (it is
+// never decoded: dds::TopicCapture); a writer thread commits batches. Lost / rejected samples,
+// queue overflows and write errors are counted in the heartbeat; a write error turns the health
+// FAULT but the logger keeps running (and counting).
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
-#include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -14,6 +14,7 @@
 
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
+#include "dds/raw_capture.hpp"
 #include "dds/service_options.hpp"
 #include "recording/codec.hpp"
 #include "recording/recorder.hpp"
@@ -51,107 +52,6 @@ LoggerConfig load_config(const std::string& path) {
       static_cast<uint64_t>(r.get<double>("test_max_db_pages", 0.0, util::non_negative()));
   return c;
 }
-
-/// Shared by every topic's reader callback.
-struct Sink {
-  recording::Recorder& recorder;
-  std::atomic<uint64_t> serialize_errors{0};
-};
-
-/// One reader per topic; the callback runs on a Fast DDS thread and only serializes + enqueues.
-class AnyTopicReader {
- public:
-  virtual ~AnyTopicReader() = default;
-  virtual uint64_t lost() const = 0;
-  virtual uint64_t rejected() const = 0;
-  virtual int32_t matched() const = 0;
-};
-
-template <typename TopicT>
-class TopicReader : public AnyTopicReader, private dds::fdds::DataReaderListener {
- public:
-  TopicReader(dds::Participant& p, Sink& sink, int64_t topic_id)
-      : participant_(p), sink_(sink), topic_id_(topic_id) {
-    dds::fdds::Topic* topic = p.topic<typename TopicT::pubsub>(TopicT::name);
-    reader_ = p.subscriber()->create_datareader(topic, qos(p), this, dds::fdds::StatusMask::all());
-    if (reader_ == nullptr)
-      throw dds::DdsError(std::string("cannot create DDS reader on ") + TopicT::name);
-  }
-  ~TopicReader() override {
-    reader_->set_listener(nullptr);
-    participant_.subscriber()->delete_datareader(reader_);
-  }
-  uint64_t lost() const override { return lost_.load(); }
-  uint64_t rejected() const override { return rejected_.load(); }
-  int32_t matched() const override { return matched_.load(); }
-
-  /// KEEP_ALL, no deadline; reliable where the topic is (a RELIABLE reader would not match the
-  /// BEST_EFFORT control-path writers). Durability stays the topic's: transient-local topics hand
-  /// a late-starting logger their history (duplicates are ignored by the store). The resource
-  /// limits are set here because KEEP_ALL needs max_samples >= max_instances x per-instance
-  /// (keyed topics: several mocap sources, one heartbeat instance per service). An XML
-  /// data_reader profile named like the topic gives reliability and durability (to match the
-  /// deployment's writers), but never the history or the deadline: the logger keeps everything.
-  static dds::fdds::DataReaderQos qos(dds::Participant& p) {
-    dds::EndpointOptions o;
-    o.deadline_s = 0.0;
-    o.history_depth = 1;
-    o.reliable = TopicT::qos.reliable ? 1 : 0;
-    dds::fdds::DataReaderQos q = dds::reader_qos(p, TopicT::name, TopicT::qos, o);
-    q.history().kind = dds::fdds::KEEP_ALL_HISTORY_QOS;
-    q.deadline().period = eprosima::fastrtps::c_TimeInfinite;
-    q.resource_limits().max_instances = 100;
-    q.resource_limits().max_samples_per_instance = 2000;
-    q.resource_limits().max_samples = 200000;
-    q.resource_limits().allocated_samples = 1000;
-    return q;
-  }
-
- private:
-  using ReturnCode_t = dds::ReturnCode_t;
-  void on_data_available(dds::fdds::DataReader* reader) override {
-    dds::fdds::SampleInfo info;
-    while (reader->take_next_sample(&sample_, &info) == ReturnCode_t::RETCODE_OK) {
-      if (!info.valid_data) continue;
-      recording::Record r;
-      r.topic_id = topic_id_;
-      r.receipt_ns = util::wall_ns();
-      r.source_ns = static_cast<int64_t>(info.source_timestamp.seconds()) * 1'000'000'000 +
-                    info.source_timestamp.nanosec();
-      const auto& guid = info.sample_identity.writer_guid();
-      uint8_t bytes[16];
-      std::copy(guid.guidPrefix.value, guid.guidPrefix.value + 12, bytes);
-      std::copy(guid.entityId.value, guid.entityId.value + 4, bytes + 12);
-      r.writer_guid = recording::guid_hex(bytes);
-      r.seq = static_cast<int64_t>(info.sample_identity.sequence_number().to64long());
-      if (!codec_.serialize(sample_, r.payload)) {
-        sink_.serialize_errors.fetch_add(1);
-        continue;
-      }
-      sink_.recorder.enqueue(std::move(r));
-    }
-  }
-  void on_sample_lost(dds::fdds::DataReader*, const dds::fdds::SampleLostStatus& s) override {
-    lost_.store(static_cast<uint64_t>(s.total_count));
-  }
-  void on_sample_rejected(dds::fdds::DataReader*,
-                          const dds::fdds::SampleRejectedStatus& s) override {
-    rejected_.store(static_cast<uint64_t>(s.total_count));
-  }
-  void on_subscription_matched(dds::fdds::DataReader*,
-                               const dds::fdds::SubscriptionMatchedStatus& s) override {
-    matched_.store(s.current_count);
-  }
-
-  dds::Participant& participant_;
-  Sink& sink_;
-  int64_t topic_id_;
-  recording::Codec<TopicT> codec_;  // used only on the reader's listener thread
-  typename TopicT::type sample_;
-  std::atomic<uint64_t> lost_{0}, rejected_{0};
-  std::atomic<int32_t> matched_{0};
-  dds::fdds::DataReader* reader_ = nullptr;
-};
 
 int run(int argc, char** argv) {
   CLI::App app{"ceac-logger: records every topic into one SQLite database per session"};
@@ -227,12 +127,25 @@ int run(int argc, char** argv) {
       health.set_status(msg::SERVICE_FAULT, "cannot write recording " + db_path + ": " + error);
     }
   });
-  Sink sink{recorder};
-  std::vector<std::unique_ptr<AnyTopicReader>> readers;
+  // Captured as received (no decode + encode), on a participant of its own: this one's
+  // heartbeat writer holds the typed heartbeat topic, the capture needs the raw one.
+  dds::Participant capture_participant(dds_options);
+  std::vector<std::unique_ptr<dds::AnyCapture>> readers;
   size_t i = 0;
   recording::for_each_topic([&](auto tag) {
     using Tag = decltype(tag);
-    readers.push_back(std::make_unique<TopicReader<Tag>>(participant, sink, topic_ids[i++].second));
+    const int64_t topic_id = topic_ids[i++].second;
+    readers.push_back(std::make_unique<dds::TopicCapture<Tag>>(
+        capture_participant, [&recorder, topic_id](dds::CapturedSample&& c) {
+          recording::Record r;
+          r.topic_id = topic_id;
+          r.receipt_ns = util::wall_ns();
+          r.source_ns = c.source_ns;
+          r.writer_guid = recording::guid_hex(c.writer_guid.data());
+          r.seq = c.seq;
+          r.payload = std::move(c.payload);
+          recorder.enqueue(std::move(r));
+        }));
   });
 
   util::install_stop_handlers();
@@ -252,7 +165,7 @@ int run(int argc, char** argv) {
     health.set_counter("dropped_queue_full", c.dropped_queue_full);
     health.set_counter("write_errors", c.write_errors);
     health.set_counter("unstored", c.unstored);
-    health.set_counter("serialize_errors", sink.serialize_errors.load());
+    health.set_counter("serialize_errors", 0);  // kept for monitors: nothing is re-encoded
     health.set_counter("queued", c.queued);
     return c;
   };
