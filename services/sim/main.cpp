@@ -14,20 +14,19 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
-#include <array>
+#include <atomic>
 #include <cmath>
-#include <deque>
 #include <iostream>
-#include <map>
-#include <mutex>
-#include <nlohmann/json.hpp>
+#include <optional>
 #include <random>
 #include <thread>
 #include <variant>
+#include <vector>
 
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
 #include "dds/service_options.hpp"
+#include "sim/arms.hpp"
 #include "sim/live.hpp"
 #include "sim/offline.hpp"
 #include "tasks/geometry.hpp"
@@ -35,6 +34,7 @@
 #include "tasks/session.hpp"
 #include "util/clock.hpp"
 #include "util/config.hpp"
+#include "util/inbound_queue.hpp"
 #include "util/logging.hpp"
 #include "util/loop_stats.hpp"
 #include "util/signals.hpp"
@@ -171,71 +171,13 @@ class TrackerLink {
   sockaddr_in addr_{};
 };
 
-/// A session's trial_start: the arm condition the trial is performed with.
-struct ArmRequest {
-  std::string trial_id;
-  bool prosthesis = false;
-};
-
 /// What the DDS threads hand to the loop, in arrival order.
-using Inbound = std::variant<sim::TaskLoad, sim::TaskStateView, ArmRequest>;
+using Inbound = std::variant<sim::TaskLoad, sim::TaskStateView, sim::ArmRequest>;
 
-/// The arm of a trial_load / trial_start event's detail ("natural" | "prosthesis"), or nothing.
-std::optional<bool> arm_of(const msg::SessionEvent& e) {
-  // trial_load comes before the task server's load (the participant places itself with that
-  // arm); trial_start names it too (sessions recorded before trial_load existed).
-  if (e.kind() != "trial_load" && e.kind() != "trial_start") return std::nullopt;
-  const auto j = nlohmann::json::parse(e.detail(), nullptr, false);
-  if (!j.is_object() || !j.contains("arm") || !j["arm"].is_string()) return std::nullopt;
-  const std::string arm = j["arm"].get<std::string>();
-  if (arm == "prosthesis") return true;
-  if (arm == "natural") return false;
-  return std::nullopt;
-}
-
-/// One arm condition of the participant: the model and its follower of the task server. A session
-/// alternates the arms, so ceac-sim keeps one per arm (created when first needed) and hands the
-/// task server's traffic to the active one; each keeps its own noise streams, so the second
-/// natural trial is not a replay of the first one's noise.
-struct ArmModel {
-  std::unique_ptr<sim::LiveParticipant> live;
-  std::unique_ptr<sim::TaskFollower> follower;
-};
-
-/// The latest load command and task state per trial id (bounded), to hand a trial that arrived
-/// before its trial_start event to the arm the event names.
-class TrialMemory {
- public:
-  void command(const sim::TaskLoad& c) { remember(c.trial_id).load = c; }
-  void state(const sim::TaskStateView& s) {
-    if (!s.trial_id.empty()) remember(s.trial_id).state = s;
-  }
-  std::optional<sim::TaskLoad> load(const std::string& id) const {
-    const auto it = trials_.find(id);
-    return it == trials_.end() ? std::nullopt : it->second.load;
-  }
-  std::optional<sim::TaskStateView> state(const std::string& id) const {
-    const auto it = trials_.find(id);
-    return it == trials_.end() ? std::nullopt : it->second.state;
-  }
-
- private:
-  struct Entry {
-    std::optional<sim::TaskLoad> load;
-    std::optional<sim::TaskStateView> state;
-  };
-  Entry& remember(const std::string& id) {
-    if (!trials_.count(id)) {
-      order_.push_back(id);
-      if (order_.size() > 16) {  // a runner has one trial in flight; a few are plenty
-        trials_.erase(order_.front());
-        order_.pop_front();
-      }
-    }
-    return trials_[id];
-  }
-  std::map<std::string, Entry> trials_;
-  std::deque<std::string> order_;
+/// The latest ElbowState, and when it arrived (monotonic).
+struct ElbowSample {
+  sim::ElbowFeedback feedback;
+  int64_t arrival_mono_ns = 0;
 };
 
 int run(int argc, char** argv) {
@@ -262,72 +204,45 @@ int run(int argc, char** argv) {
   if (!arm.empty()) cfg.arm = arm;
   if (port >= 0) cfg.tracker_port = port;
   const dds::ParticipantOptions dds_options = service.participant("ceac-sim");
-  // The --arm / config arm until a session's trial_start names one (then the event's, per trial).
-  bool prosthesis = cfg.arm == "prosthesis";
 
   sim::LiveOptions live_options;
   live_options.return_s = cfg.return_s;
-  const sim::TrialLoader loader = make_loader(cfg);
-  std::array<ArmModel, 2> arms;  // [0] natural, [1] prosthesis
-  auto arm_model = [&](bool with_prosthesis) -> ArmModel& {
-    ArmModel& m = arms[with_prosthesis ? 1 : 0];
-    if (!m.live) {
-      sim::ParticipantConfig pc;
-      pc.stature_m = cfg.stature_m;
-      pc.seed = cfg.seed;  // the same participant (belief errors) with either arm
-      pc.arm = with_prosthesis ? sim::ArmCondition::kProsthesis : sim::ArmCondition::kNatural;
-      pc.law = *control::parse_mode(cfg.mode);
-      pc.law_params = cfg.law;
-      m.live = std::make_unique<sim::LiveParticipant>(pc, live_options);
-      m.follower = std::make_unique<sim::TaskFollower>(*m.live, loader);
-    }
-    return m;
-  };
-  ArmModel* active = &arm_model(prosthesis);
-  TrialMemory memory;
-  std::optional<ArmRequest> pending_arm;  // a switch waiting for the return to rest
-  uint64_t session_events = 0, arm_switches = 0;
+  sim::ParticipantConfig pc;
+  pc.stature_m = cfg.stature_m;
+  pc.seed = cfg.seed;
+  pc.law = *control::parse_mode(cfg.mode);
+  pc.law_params = cfg.law;
+  sim::ArmSwitcher arms(pc, live_options, make_loader(cfg), cfg.arm == "prosthesis");
   TrackerLink tracker(cfg.tracker_port);
 
   dds::Participant participant(dds_options);
   dds::Writer<dds::MocapFrameTopic> mocap_out(participant);
   dds::HealthReporter health(participant, "ceac-sim", cfg.heartbeat_period_s);
-  std::mutex mutex;
-  std::deque<Inbound> inbound;
-  struct {
-    sim::ElbowFeedback feedback;
-    int64_t arrival_mono = 0;
-    uint64_t count = 0;
-  } elbow_slot;
+  // The loop is paced by its own clock (physics, tracker, mocap): the queues need no doorbell.
+  util::InboundQueue<Inbound> inbound(1024);
+  util::InboundQueue<ElbowSample> elbow_in_queue(64);
+  std::atomic<uint64_t> session_events{0};
   dds::Reader<dds::TaskCommandTopic> command_in(
       participant, [&](const msg::TaskCommand& c, const dds::fdds::SampleInfo&) {
         if (c.action() != "load") return;  // start / abort: the task server's state says it
-        std::lock_guard<std::mutex> lock(mutex);
-        if (inbound.size() < 1024)
-          inbound.emplace_back(sim::TaskLoad{c.trial_id(), c.task(), c.path(), c.speed()});
+        inbound.push(sim::TaskLoad{c.trial_id(), c.task(), c.path(), c.speed()});
       });
   dds::Reader<dds::TaskStateTopic> state_in(
       participant, [&](const msg::TaskState& s, const dds::fdds::SampleInfo&) {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (inbound.size() < 1024)
-          inbound.emplace_back(sim::TaskStateView{s.trial_id(), to_phase(s.phase()),
-                                                  static_cast<int>(s.active_target()), s.event()});
+        inbound.push(sim::TaskStateView{s.trial_id(), to_phase(s.phase()),
+                                        static_cast<int>(s.active_target()), s.event()});
       });
   // Always subscribed: the arm may switch to the prosthesis at any trial of a session.
   dds::Reader<dds::ElbowStateTopic> elbow_in(
       participant, [&](const msg::ElbowState& e, const dds::fdds::SampleInfo&) {
-        std::lock_guard<std::mutex> lock(mutex);
-        elbow_slot.feedback = {e.flexion_deg(), e.extension_velocity_deg_s(), !e.fault()};
-        elbow_slot.arrival_mono = util::monotonic_ns();
-        ++elbow_slot.count;
+        elbow_in_queue.push(
+            {{e.flexion_deg(), e.extension_velocity_deg_s(), !e.fault()}, util::monotonic_ns()});
       });
   dds::Reader<dds::SessionEventTopic> events_in(
       participant, [&](const msg::SessionEvent& e, const dds::fdds::SampleInfo&) {
-        const auto arm_is_prosthesis = arm_of(e);
-        std::lock_guard<std::mutex> lock(mutex);
         ++session_events;
-        if (arm_is_prosthesis && inbound.size() < 1024)
-          inbound.emplace_back(ArmRequest{e.trial_id(), *arm_is_prosthesis});
+        if (const auto arm_is_prosthesis = sim::arm_of_event(e.kind(), e.detail()))
+          inbound.push(sim::ArmRequest{e.trial_id(), *arm_is_prosthesis});
       });
 
   util::install_stop_handlers();
@@ -351,62 +266,36 @@ int run(int argc, char** argv) {
   const int64_t t0 = util::monotonic_ns();
   int64_t next_step = t0, next_row = t0, next_frame = t0, last_health = 0;
   uint64_t steps = 0, skipped = 0, rows = 0, row_failures = 0, frames = 0, stale_steps = 0;
-  sim::LiveOutput out = active->live->step(dt_s, {});
+  sim::LiveOutput out = arms.step(dt_s, {});
   std::string last_detail;
-  std::deque<Inbound> batch;
+  std::vector<Inbound> batch;
+  batch.reserve(inbound.capacity());
+  std::vector<ElbowSample> elbow_batch;
+  elbow_batch.reserve(elbow_in_queue.capacity());
+  std::optional<ElbowSample> last_elbow;
 
   while (!util::stop_requested()) {
     int64_t now = util::monotonic_ns();
     if (duration_s > 0 && util::ns_to_s(now - t0) >= duration_s) break;
+    elbow_batch.clear();
+    elbow_in_queue.drain(elbow_batch);
+    if (!elbow_batch.empty()) last_elbow = elbow_batch.back();
     sim::ElbowFeedback elbow;
-    uint64_t elbow_count = 0;
-    {
-      std::lock_guard<std::mutex> lock(mutex);
-      batch.swap(inbound);
-      if (elbow_slot.arrival_mono != 0 && now - elbow_slot.arrival_mono <= stale_ns)
-        elbow = elbow_slot.feedback;
-      elbow_count = elbow_slot.count;
-    }
-    auto deliver_state = [&](const sim::TaskStateView& s) {
-      const uint64_t errors = active->follower->counters().load_errors;
-      active->follower->on_state(s);
-      if (active->follower->counters().load_errors != errors)
-        log->error("cannot perform trial: {}", active->follower->last_error());
-    };
-    for (const Inbound& in : batch) {
-      if (const auto* c = std::get_if<sim::TaskLoad>(&in)) {
-        memory.command(*c);
-        active->follower->on_command(*c);
-      } else if (const auto* s = std::get_if<sim::TaskStateView>(&in)) {
-        memory.state(*s);
-        deliver_state(*s);
-      } else {
-        const auto& a = std::get<ArmRequest>(in);
-        if (a.prosthesis == prosthesis)
-          pending_arm.reset();
-        else
-          pending_arm = a;
-      }
-    }
+    if (last_elbow && now - last_elbow->arrival_mono_ns <= stale_ns) elbow = last_elbow->feedback;
     batch.clear();
-    // Switch arms once the participant is back at rest (not in the middle of the previous trial's
-    // return): the old arm stops, the new one gets the trial's latest load command and state.
-    if (pending_arm && active->live->phase() != sim::LivePhase::kReturning) {
-      ArmModel& old = *active;
-      if (old.live->phase() != sim::LivePhase::kRest) {
-        old.live->end();  // it may have placed itself for (or started) the new trial: undo
-        for (int i = 0; old.live->phase() != sim::LivePhase::kRest && i < 100000; ++i)
-          old.live->step(dt_s, {});
-      }
-      prosthesis = pending_arm->prosthesis;
-      active = &arm_model(prosthesis);
-      ++arm_switches;
-      log->info("arm: {} for trial {} (session event)", prosthesis ? "prosthesis" : "natural",
-                pending_arm->trial_id);
-      if (const auto load = memory.load(pending_arm->trial_id)) active->follower->on_command(*load);
-      if (const auto state = memory.state(pending_arm->trial_id)) deliver_state(*state);
-      pending_arm.reset();
+    inbound.drain(batch);
+    for (const Inbound& in : batch) {
+      if (const auto* c = std::get_if<sim::TaskLoad>(&in))
+        arms.on_command(*c);
+      else if (const auto* s = std::get_if<sim::TaskStateView>(&in))
+        arms.on_state(*s);
+      else
+        arms.on_arm(std::get<sim::ArmRequest>(in));
     }
+    if (arms.update(dt_s))
+      log->info("arm: {} for trial {} (session event)",
+                arms.prosthesis() ? "prosthesis" : "natural", arms.switched_for());
+    for (const auto& e : arms.take_errors()) log->error("cannot perform trial: {}", e);
 
     // Physics on a fixed grid; behind by more than max_catch_up_s, the grid is moved (counted).
     if (now - next_step > catch_up_ns) {
@@ -415,8 +304,8 @@ int run(int argc, char** argv) {
     }
     if (next_step <= now) loop_stats.tick(now);
     while (next_step <= now) {
-      if (prosthesis && !elbow.valid) ++stale_steps;
-      out = active->live->step(dt_s, elbow);
+      if (arms.prosthesis() && !elbow.valid) ++stale_steps;
+      out = arms.step(dt_s, elbow);
       ++steps;
       next_step += dt_ns;
     }
@@ -449,23 +338,13 @@ int run(int argc, char** argv) {
 
     if (now - last_health > util::s_to_ns(0.25)) {
       last_health = now;
-      sim::FollowerCounters fc;  // summed over both arms
-      for (const ArmModel& m : arms) {
-        if (!m.follower) continue;
-        const auto& c = m.follower->counters();
-        fc.commands += c.commands;
-        fc.states += c.states;
-        fc.trials_loaded += c.trials_loaded;
-        fc.trials_started += c.trials_started;
-        fc.trials_ended += c.trials_ended;
-        fc.load_errors += c.load_errors;
-      }
+      const sim::FollowerCounters fc = arms.counters();  // summed over both arms
       health.set_counter("physics_steps", steps);
       health.set_counter("physics_skipped_steps", skipped);
       health.set_counter("tracker_rows", rows);
       health.set_counter("tracker_send_failures", row_failures);
       health.set_counter("mocap_frames", frames);
-      health.set_counter("elbow_states", elbow_count);
+      health.set_counter("elbow_states", elbow_in_queue.pushed());
       health.set_counter("elbow_stale_steps", stale_steps);
       health.set_counter("task_commands", fc.commands);
       health.set_counter("task_states", fc.states);
@@ -473,18 +352,12 @@ int run(int argc, char** argv) {
       health.set_counter("trials_started", fc.trials_started);
       health.set_counter("trials_ended", fc.trials_ended);
       health.set_counter("load_errors", fc.load_errors);
-      {
-        std::lock_guard<std::mutex> lock(mutex);
-        health.set_counter("session_events", session_events);
-      }
-      health.set_counter("arm_switches", arm_switches);
-      health.set_counter("arm_prosthesis", prosthesis ? 1 : 0);
+      health.set_counter("session_events", session_events.load());
+      health.set_counter("arm_switches", arms.arm_switches());
+      health.set_counter("arm_prosthesis", arms.prosthesis() ? 1 : 0);
       health.set_loop(loop_stats.snapshot());
-      std::string detail = std::string(sim::to_string(active->live->phase()));
-      if (!active->follower->current_trial().empty() &&
-          active->live->phase() != sim::LivePhase::kRest)
-        detail += " " + active->follower->current_trial();
-      const bool degraded = prosthesis && !elbow.valid;
+      std::string detail = arms.detail();
+      const bool degraded = arms.prosthesis() && !elbow.valid;
       if (degraded) detail = "no ElbowState from ceac-controller (elbow held); " + detail;
       if (detail != last_detail) {
         health.set_status(degraded ? msg::SERVICE_DEGRADED : msg::SERVICE_OK, detail);
