@@ -18,7 +18,6 @@
 #include <iostream>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
@@ -26,6 +25,7 @@
 #include "commands.hpp"
 #include "dds/endpoint.hpp"
 #include "util/clock.hpp"
+#include "util/inbound_queue.hpp"
 #include "util/process_group.hpp"
 
 namespace ceac::cli {
@@ -206,15 +206,23 @@ Stats run_platform(int domain, int port, int samples, double rate, std::string* 
   options.domain_id = domain;
   options.name = "ceac-bench";
   dds::Participant participant(options);
-  std::mutex mutex;
+  // (input sequence number, input -> command latency in us), drained by this thread into the map
+  // (the first command per input counts). Drained at least every 256 inputs: room for bursts.
+  util::InboundQueue<std::pair<uint64_t, double>> latencies(1 << 16);
   std::map<uint64_t, double> latency_by_seq;
+  std::vector<std::pair<uint64_t, double>> drained;
+  drained.reserve(latencies.capacity());
+  auto drain = [&] {
+    drained.clear();
+    latencies.drain(drained);
+    for (const auto& [seq, l] : drained) latency_by_seq.emplace(seq, l);
+  };
   dds::Reader<dds::ElbowCommandTopic> commands(
       participant,
       [&](const msg::ElbowCommand& c, const dds::fdds::SampleInfo&) {
         if (c.input_sample_time_ns() == 0) return;
-        std::lock_guard<std::mutex> lock(mutex);
-        latency_by_seq.emplace(c.input_sequence_number(),
-                               static_cast<double>(c.time_ns() - c.input_sample_time_ns()) * 1e-3);
+        latencies.push({c.input_sequence_number(),
+                        static_cast<double>(c.time_ns() - c.input_sample_time_ns()) * 1e-3});
       },
       dds::EndpointOptions{-1, 0, -1});
   // Warm-up: until samples flow end to end.
@@ -226,14 +234,12 @@ Stats run_platform(int domain, int port, int samples, double rate, std::string* 
     ++warm;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
     group.poll(0);
-    std::lock_guard<std::mutex> lock(mutex);
+    drain();
     if (latency_by_seq.size() > 20) break;
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  {
-    std::lock_guard<std::mutex> lock(mutex);
-    latency_by_seq.clear();
-  }
+  drain();
+  latency_by_seq.clear();
   // The timed run restarts the device clock above the warm-up's, so dt stays positive.
   pace(
       sender, port, samples, rate,
@@ -241,16 +247,20 @@ Stats run_platform(int domain, int port, int samples, double rate, std::string* 
         return pose_row(1'000'000 + i, warm / 100.0 + 1.0 + i / rate, bench_phi_deg(i, rate));
       },
       [&](int i) {
-        if (i % 256 == 0) group.poll(0);
+        if (i % 256 == 0) {
+          group.poll(0);
+          drain();
+        }
       });
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   close(sender);
+  drain();
+  if (latencies.dropped() > 0)
+    throw std::runtime_error("bench: " + std::to_string(latencies.dropped()) +
+                             " controller commands dropped in the hand-off");
   std::vector<double> us;
-  {
-    std::lock_guard<std::mutex> lock(mutex);
-    for (const auto& [seq, l] : latency_by_seq)
-      if (seq >= 1'000'000) us.push_back(l);
-  }
+  for (const auto& [seq, l] : latency_by_seq)
+    if (seq >= 1'000'000) us.push_back(l);
   group.stop_all(5.0);
   *log = out.str();
   return summarise(us);

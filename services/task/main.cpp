@@ -4,13 +4,13 @@
 // ceac/task/state, a heartbeat on ceac/health/heartbeat.
 #include <CLI/CLI.hpp>
 #include <algorithm>
-#include <condition_variable>
+#include <atomic>
 #include <cstdio>
-#include <deque>
 #include <fstream>
 #include <iostream>
 #include <mutex>
 #include <optional>
+#include <vector>
 
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
@@ -22,6 +22,7 @@
 #include "util/clock.hpp"
 #include "util/config.hpp"
 #include "util/guarded_main.hpp"
+#include "util/inbound_queue.hpp"
 #include "util/logging.hpp"
 #include "util/loop_stats.hpp"
 #include "util/signals.hpp"
@@ -152,32 +153,28 @@ int run(int argc, char** argv) {
   dds::Writer<dds::TaskStateTopic> state_out(participant);
   dds::HealthReporter health(participant, "ceac-task", cfg.heartbeat_period_s);
 
-  std::mutex mutex;
-  std::condition_variable wake;
-  std::deque<QueuedFrame> frames;
-  std::deque<msg::TaskCommand> commands;
-  uint64_t dropped_frames = 0;
-  // One source drives the task: interleaved frames of two would reset the dwell on every frame.
-  util::SourceLock source(cfg.mocap_source_id);  // guarded by `mutex`
   constexpr size_t kMaxQueued = 256;  // ~4 s at 60 Hz: a stalled renderer must not grow memory
+  util::Doorbell bell;
+  util::InboundQueue<QueuedFrame> frames(kMaxQueued, &bell);  // a flood drops the oldest
+  util::InboundQueue<msg::TaskCommand> commands(kMaxQueued, &bell);
+  // One source drives the task: interleaved frames of two would reset the dwell on every frame.
+  std::mutex source_mutex;                       // the lock is the frame callback's state
+  util::SourceLock source(cfg.mocap_source_id);  // guarded by `source_mutex`
+  std::atomic<uint64_t> foreign_frames{0};
   dds::Reader<dds::MocapFrameTopic> frame_in(
       participant, [&](const msg::MocapFrame& f, const dds::fdds::SampleInfo&) {
         const int64_t now = util::monotonic_ns();
-        std::lock_guard<std::mutex> lock(mutex);
-        if (!util::SourceLock::accepted(source.check(f.source_id()))) return;
-        if (frames.size() >= kMaxQueued) {
-          frames.pop_front();
-          ++dropped_frames;
+        {
+          std::lock_guard<std::mutex> lock(source_mutex);
+          const bool accepted = util::SourceLock::accepted(source.check(f.source_id()));
+          foreign_frames.store(source.foreign(), std::memory_order_relaxed);
+          if (!accepted) return;
         }
-        frames.push_back({f, now});
-        wake.notify_one();
+        frames.push({f, now});
       });
   dds::Reader<dds::TaskCommandTopic> command_in(
-      participant, [&](const msg::TaskCommand& c, const dds::fdds::SampleInfo&) {
-        std::lock_guard<std::mutex> lock(mutex);
-        commands.push_back(c);
-        wake.notify_one();
-      });
+      participant,
+      [&](const msg::TaskCommand& c, const dds::fdds::SampleInfo&) { commands.push(c); });
 
   util::install_stop_handlers();
   log->info("domain {}, {} output{}, paths {}, layouts {}", dds_options.domain_id,
@@ -231,17 +228,18 @@ int run(int argc, char** argv) {
     health.publish_now();
   };
   int acquired = 0;
+  std::vector<QueuedFrame> batch;
+  batch.reserve(frames.capacity());
+  std::vector<msg::TaskCommand> batch_commands;
+  batch_commands.reserve(commands.capacity());
 
   while (!util::stop_requested()) {
-    std::deque<QueuedFrame> batch;
-    std::deque<msg::TaskCommand> batch_commands;
-    {
-      std::unique_lock<std::mutex> lock(mutex);
-      wake.wait_for(lock, std::chrono::milliseconds(50),
-                    [&] { return !frames.empty() || !commands.empty(); });
-      batch.swap(frames);
-      batch_commands.swap(commands);
-    }
+    batch.clear();
+    batch_commands.clear();
+    if (frames.size() == 0 && commands.size() == 0) bell.wait_for(std::chrono::milliseconds(50));
+    // Commands first, as before: a load and the frames that follow it in the same batch.
+    commands.drain(batch_commands);
+    frames.drain(batch);
     const int64_t now_mono = util::monotonic_ns();
     if (duration_s > 0 && util::ns_to_s(now_mono - start_mono) >= duration_s) break;
 
@@ -314,16 +312,10 @@ int run(int argc, char** argv) {
       else
         health.set_status(msg::SERVICE_OK,
                           std::string("phase ") + tasks::phase_name(session.phase()));
-      uint64_t dropped, foreign;
-      {
-        std::lock_guard<std::mutex> lock(mutex);
-        dropped = dropped_frames;
-        foreign = source.foreign();
-      }
       health.set_counter("mocap_frames", n_frames_in);
       health.set_counter("mocap_invalid", n_invalid);
-      health.set_counter("mocap_dropped", dropped);
-      health.set_counter("mocap_foreign", foreign);
+      health.set_counter("mocap_dropped", frames.dropped());
+      health.set_counter("mocap_foreign", foreign_frames.load(std::memory_order_relaxed));
       health.set_counter("commands", n_commands);
       health.set_counter("commands_rejected", n_rejected);
       health.set_counter("states_published", n_states);
