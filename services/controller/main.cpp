@@ -122,6 +122,10 @@ int run(int argc, char** argv) {
       ->check(CLI::IsMember({"ceac", "ccc", "locked"}));
   app.add_option("--deadline", deadline, "Trunk input deadline (s), as input.deadline_s")
       ->check(CLI::Range(0.001, 5.0));
+  bool stop_motor = false;
+  app.add_flag("--stop-motor", stop_motor,
+               "Only stop and disable the configured elbow, then exit (systemd's ExecStopPost: a "
+               "killed controller must not leave a motor running)");
   dds::add_service_options(app, service);
   CLI11_PARSE(app, argc, argv);
 
@@ -139,6 +143,13 @@ int run(int argc, char** argv) {
 
   std::unique_ptr<hw::ElbowInterface> elbow = controller::make_elbow(cfg);
   if (auto e = elbow->configure()) throw std::runtime_error("elbow configure: " + *e);
+  if (stop_motor) {
+    // configure() left the output at duty 0 / disabled (PWM) or opened the port; deactivate()
+    // sends the stop (RoboClaw speed 0) and disables it.
+    elbow->deactivate();
+    log->info("elbow {} stopped and disabled", elbow->backend());
+    return 0;
+  }
 
   dds::Participant participant(dds_options);
   Outputs out(participant);

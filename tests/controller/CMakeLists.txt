@@ -1,3 +1,6 @@
 # The controller node in-process: fake elbow, fake clock, no DDS.
 ceac_add_unit_test(test_controller_node SOURCES test_controller_node.cpp
                    LIBS ceac_controller_node ceac_test_support)
+# The real executable's --stop-motor (no DDS: it exits before creating a participant).
+ceac_add_unit_test(test_stop_motor SOURCES test_stop_motor.cpp LIBS ceac_test_support)
+add_dependencies(test_stop_motor ceac-controller)
