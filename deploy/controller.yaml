@@ -10,7 +10,9 @@ limits:                       # with elbow.<backend>.limits, the tighter of the 
   max_flexion_deg: 135.0
   braking_time_s: 0.25        # towards a limit, speed <= distance / this: the elbow never coasts past it
 input:
-  deadline_s: 0.05            # trunk input older than this stops the elbow (~4 tracker periods at 90 Hz)
+  rate_hz: 90.0               # the tracker's pose rate (VIVE Ultimate via the lab reader: 90 Hz)
+  deadline_periods: 5         # input older than this many periods stops the elbow (55.6 ms at 90 Hz)
+  # deadline_s: 0.05          # or the deadline in seconds (instead of the two above)
   max_dt_s: 0.2               # a longer gap between samples is a dropout (re-seed)
   source_id: ""               # follow only this TrunkAngle source; "" = the first one heard
   release_s: 1.0              # a followed source silent for deadline_s + this is released (another may take over)

@@ -18,8 +18,19 @@ ControllerConfig load_config(const std::string& path) {
   if (auto e = control::validate(c.law)) throw util::ConfigError(path + ": law: " + *e);
   hw::read_elbow_limits(r, c.limits);
   c.limits.max_dt_s = r.get<double>("input.max_dt_s", c.limits.max_dt_s, util::positive());
+  // The deadline is a number of tracker periods (a fixed 50 ms was 3 periods of a 60 Hz feed:
+  // 10 % loss stopped the elbow 8 times in 20 s), unless set in seconds.
+  const double rate_hz = r.get<double>("input.rate_hz", 90.0, util::in_range(1, 2000));
+  const double periods = r.get<double>("input.deadline_periods", 5.0, util::in_range(1, 100));
+  c.input_deadline_s = periods / rate_hz;
+  if (r.has("input.deadline_s") && (r.has("input.rate_hz") || r.has("input.deadline_periods")))
+    throw util::ConfigError(path + ": set input.deadline_s or input.rate_hz / " +
+                            "input.deadline_periods, not both");
   c.input_deadline_s =
       r.get<double>("input.deadline_s", c.input_deadline_s, util::in_range(0.001, 5));
+  if (!(c.input_deadline_s >= 0.001 && c.input_deadline_s <= 5))
+    throw util::ConfigError(path + ": input.deadline_periods / input.rate_hz gives a deadline of " +
+                            std::to_string(c.input_deadline_s) + " s, outside 0.001..5 s");
   c.input_source_id = r.get<std::string>("input.source_id", c.input_source_id);
   c.input_release_s = r.get<double>("input.release_s", c.input_release_s, util::in_range(0.0, 60));
   c.limits.max_abs_phi_deg =

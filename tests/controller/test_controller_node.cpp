@@ -244,4 +244,12 @@ TEST(ControllerConfig, RealtimeAndLiveBoundsAreCheckedByName) {
   EXPECT_NE(load_error("live:\n  max_gain_per_s: 2\n").find("live bounds"), std::string::npos);
   EXPECT_NE(load_error("input:\n  release_s: -1\n").find("input.release_s"), std::string::npos);
   EXPECT_EQ(load_error("realtime:\n  priority: 0\nlive:\n  max_gain_per_s: 5\n"), "");
+  // The input deadline: periods of the tracker's rate by default, or seconds; not both.
+  EXPECT_NE(load_error("input:\n  deadline_s: 0.05\n  rate_hz: 60\n").find("not both"),
+            std::string::npos);
+  test::write_file(dir.file("c.yaml"), "input:\n  rate_hz: 60\n  deadline_periods: 6\n");
+  EXPECT_DOUBLE_EQ(controller::load_config(dir.file("c.yaml")).node.input_deadline_s, 0.1);
+  test::write_file(dir.file("c.yaml"), "input:\n  deadline_s: 0.07\n");
+  EXPECT_DOUBLE_EQ(controller::load_config(dir.file("c.yaml")).node.input_deadline_s, 0.07);
+  EXPECT_NEAR(controller::load_config("").node.input_deadline_s, 5.0 / 90.0, 1e-12);
 }
