@@ -1,6 +1,11 @@
 cmake_minimum_required(VERSION 3.25)
 project(ceac_platform VERSION 0.1.0 LANGUAGES CXX)
 
+# Installed as Debian installs: binaries in /usr/bin, configs in /etc/ceac (deploy/CMakeLists.txt).
+if(CMAKE_INSTALL_PREFIX_INITIALIZED_TO_DEFAULT)
+  set(CMAKE_INSTALL_PREFIX /usr CACHE PATH "Install prefix" FORCE)
+endif()
+
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
@@ -49,3 +54,6 @@ if(CEAC_BUILD_TESTS)
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
 endif()
+
+# Debian packages per host role: `make packages` (deploy/packaging/CPackConfig.cmake).
+include(deploy/packaging/CPackConfig.cmake)

@@ -5,7 +5,8 @@
 #   docs:   the documentation (share/doc/ceac), with either
 # A target missing from this build (e.g. CEAC_BUILD_EXPERIMENT=OFF: the Pi's set) is skipped.
 include(GNUInstallDirs)
-set(CEAC_CONFDIR ${CMAKE_INSTALL_SYSCONFDIR}/ceac)
+# Absolute: /etc/ceac under the /usr prefix (GNUInstallDirs maps only the FULL variable to /etc).
+set(CEAC_CONFDIR ${CMAKE_INSTALL_FULL_SYSCONFDIR}/ceac)
 set(CEAC_SHAREDIR ${CMAKE_INSTALL_DATADIR}/ceac)
 
 function(ceac_install_programs component)

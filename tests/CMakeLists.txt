@@ -77,3 +77,6 @@ add_test(NAME test_systemd_units
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/systemd/verify_units.sh
                  ${CMAKE_BINARY_DIR}/deploy/systemd/build)
 set_tests_properties(test_systemd_units PROPERTIES SKIP_RETURN_CODE 77)
+add_test(NAME test_packages COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/systemd/check_packages.sh
+                                    ${CMAKE_BINARY_DIR})
+set_tests_properties(test_packages PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
