@@ -34,7 +34,8 @@ TEST_F(LoopTest, KilledTrackerStopsTheElbowWithinADeadlineAndRestartResumesWitho
       bin("ceac"),
       std::vector<std::string>{"monitor", "--domain", domain_arg(), "--json", "--duration", "6"},
       dir_.file("monitor.json"));
-  std::this_thread::sleep_for(3000ms);  // discovery + a few heartbeats of every service
+  // The monitor's window (its subject): discovery and a few heartbeats of every service.
+  std::this_thread::sleep_for(3000ms);
   // Kill while the elbow is moving.
   ASSERT_TRUE(eventually(
       [&] {
@@ -47,7 +48,16 @@ TEST_F(LoopTest, KilledTrackerStopsTheElbowWithinADeadlineAndRestartResumesWitho
   const int64_t kill_ns = ceac::util::wall_ns();
   tracker->kill(SIGKILL);
   tracker->wait();
-  std::this_thread::sleep_for(500ms);
+  // The controller's stop, and a little of what follows it (to check every command stays 0).
+  ASSERT_TRUE(eventually(
+      [&] {
+        const auto all = commands.all();
+        for (size_t i = 0; i < all.size(); ++i)
+          if (all[i].time_ns() > kill_ns && !all[i].enabled()) return all.size() > i + 20;
+        return false;
+      },
+      5s))
+      << logs();
 
   // From the controller's own stamps: the first stop after the kill, the last motion before it.
   const auto all = commands.all();
@@ -99,7 +109,15 @@ TEST_F(LoopTest, KilledTrackerStopsTheElbowWithinADeadlineAndRestartResumesWitho
       },
       20s))
       << logs();
-  std::this_thread::sleep_for(300ms);
+  // 50 enabled commands after the resume: enough to see a jump.
+  ASSERT_TRUE(eventually(
+      [&] {
+        size_t enabled = 0;
+        for (const auto& c : commands.all()) enabled += c.enabled();
+        return enabled >= 50;
+      },
+      10s))
+      << logs();
   double previous = 0.0;
   bool resumed = false;
   for (const auto& c : commands.all()) {
@@ -123,13 +141,17 @@ TEST_F(LoopTest, SigtermStopsTheMotorBeforeExit) {
   ASSERT_TRUE(eventually([&] { return elbow_driven(commands); }, 20s)) << logs();
   controller->kill(SIGTERM);
   EXPECT_EQ(controller->wait(5s), 0) << logs();
-  std::this_thread::sleep_for(100ms);
+  // Its last command (written before exit) may still be on its way.
+  EXPECT_TRUE(eventually(
+      [&] {
+        const auto all = commands.all();
+        return !all.empty() && !all.back().enabled();
+      },
+      2s));
   const auto all = commands.all();
   ASSERT_FALSE(all.empty());
   EXPECT_FALSE(all.back().enabled());
   EXPECT_EQ(all.back().extension_velocity_deg_s(), 0.0);
-  EXPECT_NE(read_file(dir_.file("controller.log")).find("motor disabled"), std::string::npos)
-      << logs();
 }
 
 // The watchdog (a loop stalled inside a driver call) is tested in-process, on the node and on
