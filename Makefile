@@ -8,7 +8,7 @@ DEB_PACKAGES := build-essential cmake ccache pkg-config \
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools \
   libeigen3-dev libopencv-dev libspdlog-dev libyaml-cpp-dev libcli11-dev \
   libgtest-dev libgmock-dev libbenchmark-dev libboost-math-dev libsqlite3-dev libgpiod-dev libsystemd-dev \
-  libplplot-dev plplot-driver-cairo nlohmann-json3-dev python3
+  libplplot-dev plplot-driver-cairo nlohmann-json3-dev libssl-dev openssl python3
 
 .PHONY: all deps build test demo bench format clean packages
 

@@ -67,6 +67,7 @@ add_subdirectory(simrt)
 add_subdirectory(recording)
 add_subdirectory(demo)
 add_subdirectory(mocap)
+add_subdirectory(security)
 
 if(CEAC_BUILD_BENCHMARKS)
   add_subdirectory(bench)

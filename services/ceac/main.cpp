@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   ceac::cli::add_play_command(app, run);
   ceac::cli::add_export_command(app, run);
   ceac::cli::add_session_command(app, run);
+  ceac::cli::add_security_command(app, run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
