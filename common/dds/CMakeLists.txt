@@ -2,4 +2,4 @@
 # with each topic's QoS, checked typed writers/readers, and the health heartbeat.
 add_library(ceac_dds STATIC participant.cpp qos.cpp health.cpp monitor.cpp)
 target_include_directories(ceac_dds PUBLIC ${CMAKE_SOURCE_DIR}/common)
-target_link_libraries(ceac_dds PUBLIC ceac_msgs ceac_util fastrtps fastcdr nlohmann_json::nlohmann_json)
+target_link_libraries(ceac_dds PUBLIC ceac_msgs ceac_util ceac_security fastrtps fastcdr nlohmann_json::nlohmann_json)

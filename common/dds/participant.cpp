@@ -7,6 +7,8 @@
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
 
+#include "security/lab_security.hpp"
+
 namespace ceac::dds {
 
 using eprosima::fastrtps::rtps::IPLocator;
@@ -50,6 +52,43 @@ fdds::DomainParticipantQos loopback_qos(const ParticipantOptions& options) {
   builtin.discovery_config.leaseDuration = eprosima::fastrtps::Duration_t(5, 0);
   builtin.discovery_config.leaseDuration_announcementperiod = eprosima::fastrtps::Duration_t(1, 0);
   return qos;
+}
+
+/// The dds.sec.* properties of the builtin plugins (Fast DDS 2.9 docs, "Security"): PKI-DH
+/// authentication, Access-Permissions access control, AES-GCM-GMAC cryptography. Throws DdsError
+/// naming the file when the role's files are missing or invalid (Fast DDS itself would only say
+/// that the participant cannot be created).
+void apply_security(const ParticipantOptions& options, fdds::DomainParticipantQos& qos) {
+  const std::string role = options.security_role.empty()
+                               ? security::role_of_participant(options.name)
+                               : options.security_role;
+  if (role.empty())
+    throw DdsError("DDS-Security: participant '" + options.name +
+                   "' has no security role; give one (--security-role / CEAC_SECURITY_ROLE)");
+  if (auto s = security::check_role(options.security_dir, role); !s.ok())
+    throw DdsError("DDS-Security (role " + role + "): " + s.message());
+  const security::RoleFiles f = security::role_files(options.security_dir, role);
+  auto& props = qos.properties().properties();
+  auto set = [&props](const std::string& name, const std::string& value) {
+    for (auto& p : props)
+      if (p.name() == name) {
+        p.value() = value;
+        return;
+      }
+    props.emplace_back(name, value);
+  };
+  const std::string auth = "dds.sec.auth.builtin.PKI-DH.";
+  const std::string access = "dds.sec.access.builtin.Access-Permissions.";
+  set("dds.sec.auth.plugin", "builtin.PKI-DH");
+  set(auth + "identity_ca", "file://" + f.identity_ca);
+  set(auth + "identity_certificate", "file://" + f.identity_certificate);
+  set(auth + "private_key", "file://" + f.private_key);
+  if (!f.identity_crl.empty()) set(auth + "identity_crl", "file://" + f.identity_crl);
+  set("dds.sec.access.plugin", "builtin.Access-Permissions");
+  set(access + "permissions_ca", "file://" + f.permissions_ca);
+  set(access + "governance", "file://" + f.governance);
+  set(access + "permissions", "file://" + f.permissions);
+  set("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
 }
 
 }  // namespace
@@ -109,6 +148,8 @@ ParticipantOptions options_from_environment(ParticipantOptions base) {
   if (const char* v = std::getenv("CEAC_DDS_DOMAIN")) base.domain_id = std::atoi(v);
   if (const char* v = std::getenv("CEAC_DDS_PROFILES")) base.profiles_file = v;
   if (const char* v = std::getenv("CEAC_DDS_PROFILE")) base.profile = v;
+  if (const char* v = std::getenv("CEAC_SECURITY_DIR")) base.security_dir = v;
+  if (const char* v = std::getenv("CEAC_SECURITY_ROLE")) base.security_role = v;
   return base;
 }
 
@@ -123,19 +164,26 @@ Participant::Participant(const ParticipantOptions& options) : domain_id_(options
   if (!options.profiles_file.empty() &&
       factory->load_XML_profiles_file(options.profiles_file) != ReturnCode_t::RETCODE_OK)
     throw DdsError("cannot load Fast DDS profiles file '" + options.profiles_file + "'");
+  fdds::DomainParticipantQos qos;
   if (!options.profile.empty()) {
-    participant_ = factory->create_participant_with_profile(options.domain_id, options.profile,
-                                                            discovery_.get(), mask);
-    if (participant_ == nullptr)
-      throw DdsError("cannot create DDS participant from profile '" + options.profile +
-                     "' on domain " + std::to_string(options.domain_id));
+    if (factory->get_participant_qos_from_profile(options.profile, qos) != ReturnCode_t::RETCODE_OK)
+      throw DdsError("no participant profile '" + options.profile + "' in the loaded XML profiles");
+    // The profile's QoS with this process's name: a profile names no participant, and Fast DDS
+    // would call every one "RTPSParticipant" (`ceac session --require-logger` looks for
+    // "ceac-logger").
+    qos.name(options.name);
   } else {
-    participant_ = factory->create_participant(options.domain_id, loopback_qos(options),
-                                               discovery_.get(), mask);
-    if (participant_ == nullptr)
-      throw DdsError("cannot create DDS participant on domain " +
-                     std::to_string(options.domain_id));
+    qos = loopback_qos(options);
   }
+  if (!options.security_dir.empty()) apply_security(options, qos);
+  participant_ = factory->create_participant(options.domain_id, qos, discovery_.get(), mask);
+  if (participant_ == nullptr)
+    throw DdsError(
+        "cannot create DDS participant" +
+        (options.profile.empty() ? std::string() : " from profile '" + options.profile + "'") +
+        " on domain " + std::to_string(options.domain_id) +
+        (options.security_dir.empty() ? std::string()
+                                      : " with DDS-Security from " + options.security_dir));
   publisher_ = participant_->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
   subscriber_ = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
   if (publisher_ == nullptr || subscriber_ == nullptr) {

@@ -36,10 +36,16 @@ struct ParticipantOptions {
   /// Keep a record of the remote participants and readers this one discovers, for
   /// Participant::remote_readers() (the session runner waits for the logger with it).
   bool track_discovery = false;
+  /// DDS-Security: the lab's security directory (`ceac security init`, docs/security.md); empty =
+  /// unsecured. Applied whatever XML profile is loaded.
+  std::string security_dir;
+  /// The identity in security_dir to take; empty = the role named by `name` ("ceac-tracker" ->
+  /// tracker, security/lab_security.hpp).
+  std::string security_role;
 };
 
-/// Reads CEAC_DDS_DOMAIN / CEAC_DDS_PROFILES / CEAC_DDS_PROFILE from the environment into options
-/// (command-line flags, applied after, win).
+/// Reads CEAC_DDS_DOMAIN / CEAC_DDS_PROFILES / CEAC_DDS_PROFILE / CEAC_SECURITY_DIR /
+/// CEAC_SECURITY_ROLE from the environment into options (command-line flags, applied after, win).
 ParticipantOptions options_from_environment(ParticipantOptions base = {});
 
 class Participant {

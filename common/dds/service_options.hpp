@@ -1,7 +1,7 @@
 #pragma once
 // The command-line options every process on DDS shares (--domain, --profiles,
-// --participant-profile; services add --log-level, --log-file), in one place so that they read
-// the same everywhere (docs/deployment.md).
+// --participant-profile, --security, --security-role; services add --log-level, --log-file), in one
+// place so that they read the same everywhere (docs/deployment.md).
 #include <CLI/CLI.hpp>
 #include <string>
 
@@ -11,7 +11,8 @@ namespace ceac::dds {
 
 /// The DDS flags of any process that joins the domain (services and `ceac` tools alike).
 struct DdsFlags {
-  /// Participant options: CEAC_DDS_DOMAIN / CEAC_DDS_PROFILES / CEAC_DDS_PROFILE, then the flags.
+  /// Participant options: CEAC_DDS_DOMAIN / CEAC_DDS_PROFILES / CEAC_DDS_PROFILE /
+  /// CEAC_SECURITY_DIR / CEAC_SECURITY_ROLE, then the flags.
   ParticipantOptions base = options_from_environment();
   int domain = -1;  ///< --domain; < 0 = the environment's (or 0)
 
@@ -44,6 +45,12 @@ inline void add_dds_flags(CLI::App& app, DdsFlags& f) {
   app.add_option("--domain", f.domain, "DDS domain id (default: CEAC_DDS_DOMAIN or 0)");
   app.add_option("--profiles", f.base.profiles_file, "Fast DDS XML profiles file");
   app.add_option("--participant-profile", f.base.profile, "Participant profile name");
+  app.add_option("--security", f.base.security_dir,
+                 "DDS-Security directory from `ceac security init` (default: CEAC_SECURITY_DIR; "
+                 "none = unsecured; docs/security.md)");
+  app.add_option("--security-role", f.base.security_role,
+                 "Identity to take from the security directory (default: CEAC_SECURITY_ROLE, "
+                 "else this program's role)");
 }
 
 /// Adds the shared options to a service's command line.
