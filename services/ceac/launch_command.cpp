@@ -19,6 +19,7 @@ namespace {
 struct LaunchArgs {
   std::string file;
   int domain = -1;
+  std::string security_dir;
   double duration_s = 0.0;
   bool dry_run = false;
 };
@@ -36,6 +37,7 @@ std::string resolve(const std::string& program) {
 }
 
 std::vector<util::ProcessSpec> load_launch_file(const std::string& path, int domain,
+                                                const std::string& security_dir,
                                                 double* stop_timeout_s) {
   auto r = util::ConfigReader::from_file(path);
   r.reject_unknown("", {"description", "env", "processes", "stop_timeout_s"});
@@ -44,6 +46,9 @@ std::vector<util::ProcessSpec> load_launch_file(const std::string& path, int dom
   if (auto e = r.node("env"); e && e.IsMap())
     for (const auto& kv : e) env[kv.first.as<std::string>()] = kv.second.as<std::string>();
   if (domain >= 0) env["CEAC_DDS_DOMAIN"] = std::to_string(domain);
+  // Absolute: a process may change directory; each takes its own role's identity from it.
+  if (!security_dir.empty())
+    env["CEAC_SECURITY_DIR"] = std::filesystem::absolute(security_dir).string();
   const YAML::Node list = r.node("processes");
   if (!list || !list.IsSequence() || list.size() == 0)
     throw util::ConfigError(path + ": key 'processes' must be a non-empty list");
@@ -79,16 +84,23 @@ void add_launch_command(CLI::App& app, Run& run) {
       "launch", "Start a deployment's services from one YAML file (deploy/sim.yaml)");
   cmd->add_option("file", args->file, "Launch file")->required()->check(CLI::ExistingFile);
   cmd->add_option("--domain", args->domain, "DDS domain for every process (CEAC_DDS_DOMAIN)");
+  cmd->add_option("--security", args->security_dir,
+                  "DDS-Security directory for every process (CEAC_SECURITY_DIR; "
+                  "docs/security.md)")
+      ->check(CLI::ExistingDirectory);
   cmd->add_option("--duration", args->duration_s,
                   "Stop everything after S seconds (0 = until Ctrl-C)");
   cmd->add_flag("--dry-run", args->dry_run, "Print what would be started");
   cmd->callback([args, &run] {
     run = [args]() -> int {
       double stop_timeout_s = 5.0;
-      const auto specs = load_launch_file(args->file, args->domain, &stop_timeout_s);
+      const auto specs =
+          load_launch_file(args->file, args->domain, args->security_dir, &stop_timeout_s);
       if (args->dry_run) {
         for (const auto& s : specs) {
           std::cout << s.name << ":";
+          if (auto it = s.env.find("CEAC_SECURITY_DIR"); it != s.env.end())
+            std::cout << " CEAC_SECURITY_DIR=" << it->second;
           for (const auto& c : s.command) std::cout << " " << c;
           std::cout << "\n";
         }

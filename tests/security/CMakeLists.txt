@@ -5,6 +5,6 @@ ceac_add_unit_test(test_lab_security SOURCES test_lab_security.cpp
                    LIBS ceac_security ceac_dds ceac_test_support)
 ceac_add_dds_test(test_secure_loop DOMAIN 110 TIMEOUT 180 SOURCES test_secure_loop.cpp
                   LIBS ceac_dds ceac_security ceac_util ceac_test_support)
-add_dependencies(test_secure_loop ceac-tracker ceac-controller)
+add_dependencies(test_secure_loop ceac ceac-tracker ceac-controller)
 ceac_add_dds_test(test_participant_profile DOMAIN 111 SOURCES test_participant_profile.cpp
                   LIBS ceac_dds ceac_security ceac_test_support)

@@ -197,3 +197,24 @@ TEST_F(SecureLoop, ServiceWithMissingSecurityFileExitsNamingIt) {
             std::string::npos)
       << logs();
 }
+
+TEST_F(SecureLoop, LaunchSecuresEveryProcessOfTheLabProfile) {
+  // deploy/sim.yaml (the loop on the shipped sim.xml profile), secured by `ceac launch
+  // --security`: a secured reader gets the elbow commands, an unsecured one nothing.
+  cdds::Participant monitor(secured(labs().lab, "monitor"));
+  Collector<cdds::ElbowCommandTopic> secured_commands(monitor);
+  auto plain_options = options();
+  plain_options.name = "ceac-monitor";
+  cdds::Participant plain(plain_options);
+  Collector<cdds::ElbowCommandTopic> plain_commands(plain);
+  CommandResult launch{-1, {}};
+  std::thread runner([&] {
+    launch = run("cd " + source("") + " && " + bin("ceac") + " launch deploy/sim.yaml --security " +
+                 labs().lab + " --domain " + domain_arg() + " --duration 8");
+  });
+  const bool flowing = eventually([&] { return secured_commands.size() > 20; }, 8s);
+  runner.join();
+  EXPECT_TRUE(flowing) << launch.output;
+  EXPECT_EQ(plain_commands.size(), 0u);
+  EXPECT_EQ(launch.exit_code, 0) << launch.output;
+}
