@@ -2,7 +2,9 @@
 // datagram's arrival at ceac-tracker to the command applied at ceac-controller's elbow interface
 // (both stamps taken inside the services, CLOCK_REALTIME of this machine), next to a raw-UDP
 // C++ baseline with the same number of hops (datagram -> process A -> UDP -> process B, stamped
-// at the same two points), measured in the same run. Prints one JSON document.
+// at the same two points), measured in the same run. With --secure, the platform runs a second
+// time with DDS-Security (the lab's governance: everything authenticated and encrypted,
+// docs/security.md), in the same run. Prints one JSON document.
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <poll.h>
@@ -24,6 +26,7 @@
 
 #include "commands.hpp"
 #include "dds/endpoint.hpp"
+#include "security/lab_security.hpp"
 #include "util/clock.hpp"
 #include "util/inbound_queue.hpp"
 #include "util/process_group.hpp"
@@ -37,6 +40,8 @@ struct BenchArgs {
   int samples = 10000;
   int domain = 199;
   int port = 47000;
+  bool secure = false;       ///< also run the platform secured
+  std::string security_dir;  ///< the lab's; empty = a throw-away one made for the run
 };
 
 struct Stats {
@@ -184,27 +189,36 @@ std::string sibling(const std::string& program) {
 }
 
 /// The platform: ceac-tracker (UDP source) -> DDS -> ceac-controller (sim elbow).
-Stats run_platform(int domain, int port, int samples, double rate, std::string* log) {
+/// `security_dir` non-empty: every participant secured with it (the bench reads as the monitor).
+Stats run_platform(int domain, int port, int samples, double rate, const std::string& security_dir,
+                   std::string* log) {
   std::ostringstream out;
   util::ProcessGroup group(out);
   const std::string d = std::to_string(domain);
+  std::vector<std::string> secure_args;
+  if (!security_dir.empty()) secure_args = {"--security", security_dir};
   // Deadline above the slowest rate's period: this measures latency, not stall handling.
-  group.start({"controller",
-               {sibling("ceac-controller"), "--sim", "--domain", d, "--deadline", "1.0",
-                "--log-level", "warn"},
-               {},
-               true,
-               0});
-  group.start({"tracker",
-               {sibling("ceac-tracker"), "--source", "udp", "--port", std::to_string(port),
-                "--domain", d, "--log-level", "warn"},
-               {},
-               true,
-               0});
+  std::vector<std::string> controller{sibling("ceac-controller"),
+                                      "--sim",
+                                      "--domain",
+                                      d,
+                                      "--deadline",
+                                      "1.0",
+                                      "--log-level",
+                                      "warn"};
+  controller.insert(controller.end(), secure_args.begin(), secure_args.end());
+  group.start({"controller", controller, {}, true, 0});
+  std::vector<std::string> tracker{
+      sibling("ceac-tracker"), "--source", "udp", "--port", std::to_string(port), "--domain", d,
+      "--log-level",           "warn"};
+  tracker.insert(tracker.end(), secure_args.begin(), secure_args.end());
+  group.start({"tracker", tracker, {}, true, 0});
 
   dds::ParticipantOptions options;
   options.domain_id = domain;
   options.name = "ceac-bench";
+  options.security_dir = security_dir;
+  options.security_role = "monitor";
   dds::Participant participant(options);
   // (input sequence number, input -> command latency in us), drained by this thread into the map
   // (the first command per input counts). Drained at least every 256 inputs: room for bursts.
@@ -278,6 +292,10 @@ void add_bench_command(CLI::App& app, Run& run) {
       ->check(CLI::Range(100, 10000000));
   latency->add_option("--domain", args->domain, "DDS domain for the run");
   latency->add_option("--port", args->port, "First of 4 UDP ports on 127.0.0.1");
+  latency->add_flag("--secure", args->secure,
+                    "Also run the platform with DDS-Security, in the same run");
+  latency->add_option("--security", args->security_dir,
+                      "Security directory for --secure (default: a throw-away lab)");
   bench->require_subcommand(1);
   latency->callback([args, &run] {
     run = [args]() -> int {
@@ -286,13 +304,25 @@ void add_bench_command(CLI::App& app, Run& run) {
           "control-path latency, UDP arrival at ceac-tracker -> command applied in ceac-controller";
       report["samples_per_rate"] = args->samples;
       report["runs"] = nlohmann::json::array();
+      std::string security_dir = args->security_dir;
+      std::filesystem::path throwaway;
+      if (args->secure && security_dir.empty()) {
+        throwaway = std::filesystem::temp_directory_path() /
+                    ("ceac-bench-security-" + std::to_string(getpid()));
+        security::InitOptions lab;
+        lab.dir = throwaway.string();
+        lab.days = 1;
+        security::init(lab);
+        security_dir = lab.dir;
+      }
       for (double rate : args->rates_hz) {
         std::cerr << "ceac bench latency: " << rate << " Hz, " << args->samples << " samples ("
                   << args->samples / rate << " s each for the baseline and the platform)"
                   << std::endl;
         const Stats baseline = run_baseline(args->port, args->samples, rate);
         std::string log;
-        const Stats platform = run_platform(args->domain, args->port, args->samples, rate, &log);
+        const Stats platform =
+            run_platform(args->domain, args->port, args->samples, rate, "", &log);
         nlohmann::json r;
         r["rate_hz"] = rate;
         r["udp_baseline"] = to_json(baseline, args->samples);
@@ -300,8 +330,18 @@ void add_bench_command(CLI::App& app, Run& run) {
         r["p50_ratio"] = baseline.p50_us > 0 ? platform.p50_us / baseline.p50_us : 0.0;
         r["p99_ratio"] = baseline.p99_us > 0 ? platform.p99_us / baseline.p99_us : 0.0;
         if (platform.n == 0) r["platform_log"] = log;
+        if (args->secure) {
+          std::string secure_log;
+          const Stats secured = run_platform(args->domain, args->port, args->samples, rate,
+                                             security_dir, &secure_log);
+          r["platform_secure"] = to_json(secured, args->samples);
+          r["secure_p50_cost_us"] = secured.p50_us - platform.p50_us;
+          r["secure_p99_cost_us"] = secured.p99_us - platform.p99_us;
+          if (secured.n == 0) r["platform_secure_log"] = secure_log;
+        }
         report["runs"].push_back(r);
       }
+      if (!throwaway.empty()) std::filesystem::remove_all(throwaway);
       std::cout << report.dump(2) << std::endl;
       return 0;
     };
