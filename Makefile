@@ -10,7 +10,7 @@ DEB_PACKAGES := build-essential cmake ccache pkg-config \
   libgtest-dev libgmock-dev libbenchmark-dev libboost-math-dev libsqlite3-dev libgpiod-dev libsystemd-dev \
   libplplot-dev plplot-driver-cairo nlohmann-json3-dev libssl-dev openssl python3
 
-.PHONY: all deps build test demo bench format clean packages
+.PHONY: all deps build test demo demo-secure bench format clean packages
 
 all: build
 
@@ -33,6 +33,10 @@ test: build
 
 demo: build
 	./deploy/demo.sh $(BUILD_DIR)
+
+# The same study with DDS-Security on every process (docs/security.md).
+demo-secure: build
+	./deploy/demo.sh --secure $(BUILD_DIR)
 
 # Debian packages per host role (ceac-pi, ceac-laptop, ceac-doc) in $(BUILD_DIR)/packages.
 packages: build

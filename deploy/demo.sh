@@ -5,10 +5,18 @@
 #      (tracker, controller --sim, task server --headless, simulated participant, logger)
 #   3. ceac session --sim: the demo protocol, performed by the simulated participant
 #   4. stop the services, 5. ceac export the recording, 6. ceac report, 7. print where things are.
-# Usage: deploy/demo.sh [BUILD_DIR]   (run from anywhere; outputs in runs/demo/ of the repository)
+# Usage: deploy/demo.sh [--secure] [BUILD_DIR]   (run from anywhere; outputs in runs/demo/)
+#   --secure: the study with DDS-Security (docs/security.md): a throw-away lab made by
+#   `ceac security init runs/demo/security`, every process on its role's identity
+#   (`make demo-secure`).
 # Environment: CEAC_DEMO_DOMAIN (DDS domain, default 90).
 set -euo pipefail
 
+SECURE=0
+if [ "${1:-}" = "--secure" ]; then
+  SECURE=1
+  shift
+fi
 BUILD=${1:-build}
 BUILD=$(cd "$BUILD" 2>/dev/null && pwd) || { echo "demo: build directory '${1:-build}' not found (make build)" >&2; exit 1; }
 BIN=$BUILD/bin
@@ -79,6 +87,13 @@ done
 rm -rf "$OUT"
 mkdir -p "$LOGS"
 echo "ceac demo: a simulated session end to end (DDS domain $DOMAIN, outputs in $OUT/)"
+if [ "$SECURE" -eq 1 ]; then
+  "$BIN/ceac" security init "$OUT/security" --days 1 >"$LOGS/security.log" 2>&1 \
+    || { cat "$LOGS/security.log" >&2; echo "demo: ceac security init failed" >&2; exit 1; }
+  # Inherited by ceac launch (every service) and ceac session: each takes its role's identity.
+  export CEAC_SECURITY_DIR=$ROOT/$OUT/security
+  echo "DDS-Security on: lab certificates in $OUT/security/ (docs/security.md)"
+fi
 
 banner "replaying the bundled trunk recording through CEAC and CCC"
 for law in ceac ccc; do

@@ -20,6 +20,7 @@
 #include "dds/endpoint.hpp"
 #include "recording/codec.hpp"
 #include "recording/store.hpp"
+#include "security/lab_security.hpp"
 #include "support.hpp"
 #include "util/clock.hpp"
 
@@ -125,6 +126,16 @@ std::vector<std::map<std::string, std::string>> read_csv(const std::string& path
 
 TEST(DemoSession, RecordedAndExportedWithNoSampleLost) {
   TempDir dir;
+  // CEAC_TEST_SECURE (ctest's test_demo_session_secure): the same study with DDS-Security, every
+  // process and this test's participant on the lab's identities (docs/security.md).
+  std::string security_dir;
+  if (std::getenv("CEAC_TEST_SECURE") != nullptr) {
+    ceac::security::InitOptions lab;
+    lab.dir = security_dir = dir.file("security");
+    lab.days = 1;
+    ceac::security::init(lab);
+    setenv("CEAC_SECURITY_DIR", security_dir.c_str(), 1);  // inherited by every child process
+  }
   const int domain = test_domain(80);
   const std::string d = std::to_string(domain);
   const std::string port = std::to_string(23000 + domain * 10);  // as the simrt tests: unique
@@ -153,6 +164,8 @@ TEST(DemoSession, RecordedAndExportedWithNoSampleLost) {
   cdds::ParticipantOptions o;
   o.domain_id = domain;
   o.name = "test-demo";
+  o.security_dir = security_dir;
+  o.security_role = "logger";  // reads every topic, as the logger it checks
   cdds::Participant participant(o);
   Heartbeats heartbeats(participant);
   Counter<cdds::SessionEventTopic> events_on_dds(participant);

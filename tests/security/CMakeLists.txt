@@ -8,3 +8,8 @@ ceac_add_dds_test(test_secure_loop DOMAIN 110 TIMEOUT 180 SOURCES test_secure_lo
 add_dependencies(test_secure_loop ceac ceac-tracker ceac-controller)
 ceac_add_dds_test(test_participant_profile DOMAIN 111 SOURCES test_participant_profile.cpp
                   LIBS ceac_dds ceac_security ceac_test_support)
+# The whole simulated study secured: test_demo_session (tests/demo) with every process on the
+# lab's identities.
+add_test(NAME test_demo_session_secure COMMAND test_demo_session)
+set_tests_properties(test_demo_session_secure PROPERTIES
+                     ENVIRONMENT "CEAC_TEST_DOMAIN=113;CEAC_TEST_SECURE=1" TIMEOUT 300)
