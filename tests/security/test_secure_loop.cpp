@@ -218,3 +218,48 @@ TEST_F(SecureLoop, LaunchSecuresEveryProcessOfTheLabProfile) {
   EXPECT_EQ(plain_commands.size(), 0u);
   EXPECT_EQ(launch.exit_code, 0) << launch.output;
 }
+
+TEST_F(SecureLoop, RevokedIdentityIsRefusedByPeersWithTheCrl) {
+  // The operator's identity is revoked; a host that kept a copy of the lab from before (old
+  // certificate, no CRL) tries to change the controller's parameters. The controller, started
+  // with the new CRL, refuses it in the handshake; the re-issued operator identity is accepted.
+  const std::string lab = dir_.file("lab"), stolen = dir_.file("stolen");
+  sec::InitOptions o;
+  o.dir = lab;
+  o.days = 2;
+  sec::init(o);
+  fs::copy(lab, stolen, fs::copy_options::recursive);
+  o.revoke = {"session"};
+  sec::init(o);
+  ASSERT_FALSE(sec::role_files(lab, "session").identity_crl.empty());
+  ASSERT_TRUE(sec::check_role(stolen, "session").ok());  // the thief's copy looks valid to itself
+
+  auto controller = start_controller({"--security", lab});
+  cdds::Participant observer(secured(lab, "logger"));
+  Collector<cdds::ControllerStateTopic> states(observer);
+  ASSERT_TRUE(eventually([&] { return states.size() > 5; }, 15s)) << logs();
+
+  cdds::Participant thief(secured(stolen, "session"));
+  cdds::Writer<cdds::ControllerParametersTopic> stolen_params(thief);
+  cdds::Participant operator_(secured(lab, "session"));
+  cdds::Writer<cdds::ControllerParametersTopic> params(operator_);
+  ASSERT_TRUE(eventually([&] { return params.matched() > 0; }, 10s));
+  ceac::msg::ControllerParameters p;
+  p.request_id(666);
+  p.mode("locked");
+  p.deadzone_deg(1.0);
+  p.cutoff_hz(0.2);
+  p.gain_per_s(2.0);
+  const auto end = std::chrono::steady_clock::now() + 2s;
+  while (std::chrono::steady_clock::now() < end) {
+    stolen_params.write(p);
+    std::this_thread::sleep_for(100ms);
+  }
+  EXPECT_EQ(stolen_params.matched(), 0);
+  EXPECT_NE(states.all().back().parameters_request_id(), 666u);
+  p.request_id(43);
+  p.mode("ceac");
+  params.write(p);
+  EXPECT_TRUE(eventually([&] { return states.all().back().parameters_request_id() == 43u; }, 10s))
+      << logs();
+}
