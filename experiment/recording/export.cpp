@@ -13,12 +13,14 @@
 #include <set>
 #include <sstream>
 
+#include "contracts/contracts.hpp"
 #include "recording/codec.hpp"
 #include "recording/store.hpp"
 
 namespace ceac::recording {
 
 namespace fs = std::filesystem;
+using contracts::SessionEventKind;
 using nlohmann::json;
 
 namespace {
@@ -99,12 +101,12 @@ ExportResult export_session(const ExportOptions& options) {
     std::string id = e.trial_id().empty() ? str(detail, "trial_id") : e.trial_id();
     if (participant.empty()) participant = str(detail, "participant");
     const std::string& kind = e.kind();
-    if (kind == "trial_start") {
+    if (contracts::is(kind, SessionEventKind::kTrialStart)) {
       open[id] = TrialSpan{id, r.source_ns, 0, detail};
       const std::string arm = str(detail, "arm");
       if (!arm.empty() && std::find(arms_seen.begin(), arms_seen.end(), arm) == arms_seen.end())
         arms_seen.push_back(arm);
-    } else if (kind == "trial_end") {
+    } else if (contracts::is(kind, SessionEventKind::kTrialEnd)) {
       auto it = open.find(id);
       if (it == open.end()) {
         result.warnings.push_back("trial_end of '" + id + "' without trial_start");
@@ -123,7 +125,8 @@ ExportResult export_session(const ExportOptions& options) {
           break;
         }
       done.push_back(std::move(span));
-    } else if (kind == "trial_abort" || kind == "trial_skip") {
+    } else if (contracts::is(kind, SessionEventKind::kTrialAbort) ||
+               contracts::is(kind, SessionEventKind::kTrialSkip)) {
       open.erase(id);
       not_exported.push_back({{"trial_id", id},
                               {"kind", kind},

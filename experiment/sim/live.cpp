@@ -214,7 +214,7 @@ void TaskFollower::on_state(const TaskStateView& s) {
   ++counters_.states;
   if (s.trial_id.empty()) return;
   const bool live_phase = s.phase == TaskPhase::kWaiting || s.phase == TaskPhase::kRunning;
-  const bool new_trial = s.trial_id != current_ || s.event == "loaded";
+  const bool new_trial = s.trial_id != current_ || s.event == contracts::TaskEvent::kLoaded;
   if ((s.phase == TaskPhase::kLoaded || live_phase) && new_trial) {
     if (!ensure_loaded(s.trial_id)) {
       awaiting_ = s;

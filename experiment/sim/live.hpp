@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "contracts/contracts.hpp"
 #include "sim/participant.hpp"
 
 namespace ceac::sim {
@@ -104,7 +105,7 @@ class LiveParticipant {
 /// The task server's phases (msg::TaskPhase, without the DDS types).
 enum class TaskPhase { kIdle, kLoaded, kWaiting, kRunning, kFinished, kAborted };
 
-/// A TaskCommand "load".
+/// A TaskCommand with action TaskAction::kLoad.
 struct TaskLoad {
   std::string trial_id;
   std::string task;   ///< "drawing" | "reaching"
@@ -117,7 +118,7 @@ struct TaskStateView {
   std::string trial_id;
   TaskPhase phase = TaskPhase::kIdle;
   int active_target = 0;  ///< reaching: the cued target's id (as in the layout), 0 = none
-  std::string event;
+  contracts::TaskEvent event = contracts::TaskEvent::kNone;
 };
 
 /// A trial as the participant understands it: the spec, and the layout's target ids in cue order.

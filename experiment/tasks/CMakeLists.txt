@@ -1,7 +1,7 @@
 # Task geometry and logic of the drawing / reaching task server: pure (Eigen only, no DDS/OpenCV).
 add_library(ceac_tasks STATIC geometry.cpp drawing.cpp reaching.cpp calibration.cpp session.cpp)
 target_include_directories(ceac_tasks PUBLIC ${CMAKE_SOURCE_DIR}/experiment)
-target_link_libraries(ceac_tasks PUBLIC ceac_util Eigen3::Eigen)
+target_link_libraries(ceac_tasks PUBLIC ceac_contracts ceac_util Eigen3::Eigen)
 
 # Rendering of the participant's screen with OpenCV (window or headless PNG / MJPG video).
 find_package(OpenCV REQUIRED COMPONENTS core imgproc highgui videoio imgcodecs)

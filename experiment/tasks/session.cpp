@@ -6,6 +6,9 @@
 
 namespace ceac::tasks {
 
+using contracts::TaskAction;
+using contracts::TaskEvent;
+
 const char* phase_name(Phase phase) {
   switch (phase) {
     case Phase::kIdle:
@@ -64,14 +67,15 @@ Status TaskSession::status() const {
 Status TaskSession::reject(const Command& command, std::string why) {
   request_id_ = command.request_id;
   Status s = status();
-  s.event = "rejected";
+  s.event = TaskEvent::kRejected;
   s.error = command.action + " " + command.trial_id + ": " + why;
   return s;
 }
 
 Status TaskSession::handle(const Command& command, int64_t t_ns) {
   const bool busy = phase_ == Phase::kWaiting || phase_ == Phase::kRunning;
-  if (command.action == "load") {
+  const std::optional<TaskAction> action = contracts::parse_task_action(command.action);
+  if (action == TaskAction::kLoad) {
     if (busy) return reject(command, "a trial is in progress (abort it first)");
     if (!util::is_safe_file_name(command.trial_id))
       return reject(command, "trial_id '" + command.trial_id +
@@ -112,10 +116,10 @@ Status TaskSession::handle(const Command& command, int64_t t_ns) {
     request_id_ = command.request_id;
     last_ns_ = t_ns;
     Status s = status();
-    s.event = "loaded";
+    s.event = TaskEvent::kLoaded;
     return s;
   }
-  if (command.action == "start") {
+  if (action == TaskAction::kStart) {
     if (phase_ != Phase::kLoaded)
       return reject(command, std::string("no trial loaded (phase ") + phase_name(phase_) + ")");
     if (!command.trial_id.empty() && command.trial_id != trial_id_)
@@ -133,13 +137,13 @@ Status TaskSession::handle(const Command& command, int64_t t_ns) {
       clock_from_frames_ = true;
       phase_ = Phase::kRunning;
       Status s = status();
-      s.event = "started";
+      s.event = TaskEvent::kStarted;
       return s;
     }
     phase_ = Phase::kWaiting;  // drawing: starts at the first displacement beyond the line
     return status();
   }
-  if (command.action == "abort") {
+  if (action == TaskAction::kAbort) {
     if (!busy && phase_ != Phase::kLoaded)
       return reject(command, std::string("nothing to abort (phase ") + phase_name(phase_) + ")");
     final_elapsed_s_ = elapsed_at(t_ns);
@@ -147,7 +151,7 @@ Status TaskSession::handle(const Command& command, int64_t t_ns) {
     request_id_ = command.request_id;
     last_ns_ = t_ns;
     Status s = status();
-    s.event = "aborted";
+    s.event = TaskEvent::kAborted;
     return s;
   }
   return reject(command, "unknown action '" + command.action + "' (load, start, abort)");
@@ -191,18 +195,18 @@ std::vector<Status> TaskSession::update(const PenSample& sample) {
     }
     was_down_ = pen_down_;
   }
-  std::string event;
+  TaskEvent event = TaskEvent::kNone;
   if (live && detector_) {
     switch (detector_->update(sample.t_ns, xy, pen_down_)) {
       case DrawingEvent::kStarted:
         phase_ = Phase::kRunning;
         trial_start_ns_ = detector_->start_ns();
-        event = "started";
+        event = TaskEvent::kStarted;
         break;
       case DrawingEvent::kFinished:
         final_elapsed_s_ = detector_->completion_s();
         phase_ = Phase::kFinished;
-        event = "finished";
+        event = TaskEvent::kFinished;
         break;
       case DrawingEvent::kNone:
         break;
@@ -211,16 +215,16 @@ std::vector<Status> TaskSession::update(const PenSample& sample) {
   if (live && round_) {
     switch (round_->update(sample.t_ns, sample.pen_m)) {
       case ReachingEvent::kAcquired:
-        event = "target_acquired";
+        event = TaskEvent::kTargetAcquired;
         break;
       case ReachingEvent::kFinished: {
         // The last acquisition is reported like the others, then the end of the round.
         Status acquired = status();
-        acquired.event = "target_acquired";
+        acquired.event = TaskEvent::kTargetAcquired;
         final_elapsed_s_ = round_->completion_s();
         phase_ = Phase::kFinished;
         Status done = status();
-        done.event = "finished";
+        done.event = TaskEvent::kFinished;
         return {acquired, done};
       }
       default:

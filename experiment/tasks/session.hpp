@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "contracts/contracts.hpp"
 #include "tasks/drawing.hpp"
 #include "tasks/reaching.hpp"
 
@@ -18,7 +19,9 @@ const char* phase_name(Phase phase);
 
 struct Command {
   uint64_t request_id = 0;
-  std::string action;  ///< "load", "start", "abort"
+  /// As received: a TaskAction's wire name (contracts::to_string); any other word is rejected,
+  /// quoted in the error.
+  std::string action;
   std::string trial_id;
   std::string task;   ///< "drawing" or "reaching"
   std::string path;   ///< path / layout name (file stem in the configured folder) or file
@@ -43,9 +46,8 @@ struct Status {
   bool pen_down = false;
   int active_target = 0;
   double dwell_remaining_s = 0.0;
-  std::string event;  ///< "", "loaded", "started", "target_acquired", "finished", "aborted",
-                      ///< "rejected" (a command that could not be applied; see error)
-  std::string error;  ///< why a command was rejected
+  contracts::TaskEvent event = contracts::TaskEvent::kNone;  ///< kRejected: see error
+  std::string error;                                         ///< why a command was rejected
 };
 
 struct SessionConfig {
@@ -66,10 +68,10 @@ class TaskSession {
  public:
   explicit TaskSession(SessionConfig config) : config_(std::move(config)) {}
 
-  /// Applies a command at wall time t_ns. Never throws: a bad command gives event "rejected".
+  /// Applies a command at wall time t_ns. Never throws: a bad command gives TaskEvent::kRejected.
   Status handle(const Command& command, int64_t t_ns);
   /// Processes one pen sample: the status after it (front), carrying at most one event; the
-  /// last reaching target gives two ("target_acquired" then "finished").
+  /// last reaching target gives two (kTargetAcquired then kFinished).
   std::vector<Status> update(const PenSample& sample);
   /// The current status with no event.
   Status status() const;

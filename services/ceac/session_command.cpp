@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "contracts/contracts.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/service_options.hpp"
 #include "protocol/protocol.hpp"
@@ -39,6 +40,9 @@ namespace {
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 namespace proto = ceac::protocol;
+using contracts::SessionEventKind;
+using contracts::TaskAction;
+using contracts::TaskEvent;
 
 struct SessionArgs {
   std::string protocol_file;
@@ -135,12 +139,12 @@ class DdsTaskServer : public proto::TaskServer {
   bool matched() const { return commands_.matched() > 0 && states_in_.matched() > 0; }
   int32_t command_readers_matched() const { return commands_.matched(); }
 
-  void load(uint64_t request_id, const proto::Trial& t) override { command(request_id, "load", t); }
+  void load(uint64_t request_id, const proto::Trial& t) override { command(request_id, contracts::to_string(TaskAction::kLoad), t); }
   void start(uint64_t request_id, const proto::Trial& t) override {
-    command(request_id, "start", t);
+    command(request_id, contracts::to_string(TaskAction::kStart), t);
   }
   void abort(uint64_t request_id, const proto::Trial& t) override {
-    command(request_id, "abort", t);
+    command(request_id, contracts::to_string(TaskAction::kAbort), t);
   }
   std::optional<proto::TaskReport> next_report(double timeout_s) override {
     if (next_ == batch_.size()) {
@@ -166,7 +170,7 @@ class DdsTaskServer : public proto::TaskServer {
     c.request_id(request_id);
     c.action(action);
     c.trial_id(t.id);
-    if (action == "load") {
+    if (action == TaskAction::kLoad) {
       c.task(t.task);
       c.path(t.file);
       c.speed(t.task == "drawing" ? t.speed : "");

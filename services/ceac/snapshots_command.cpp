@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "commands.hpp"
+#include "contracts/contracts.hpp"
 #include "tasks/render.hpp"
 #include "tasks/session.hpp"
 
@@ -28,11 +29,12 @@ struct Script {
   uint64_t request = 0;
 
   explicit Script(const tasks::SessionConfig& cfg) : session(cfg) {}
-  void command(const std::string& action, const std::string& task, const std::string& path,
+  void command(contracts::TaskAction action, const std::string& task, const std::string& path,
                const std::string& speed, bool feedback = true) {
-    tasks::Command c{++request, action, "snapshot", task, path, speed, feedback};
+    tasks::Command c{++request, contracts::to_string(action), "snapshot", task, path, speed,
+                     feedback};
     const tasks::Status s = session.handle(c, t_ns);
-    if (s.event == "rejected") throw std::runtime_error(s.error);
+    if (s.event == contracts::TaskEvent::kRejected) throw std::runtime_error(s.error);
   }
   void pen(const Eigen::Vector3d& p) {
     t_ns += kFrameNs;
@@ -89,14 +91,15 @@ void add_snapshots_command(CLI::App& app, Run& run) {
 
       for (const char* size : {"large", "small"}) {
         Script s(cfg);
-        s.command("load", "drawing", std::string("experimental_") + size, "MEDIUM");
+        s.command(contracts::TaskAction::kLoad, "drawing", std::string("experimental_") + size,
+                  "MEDIUM");
         save(s, std::string("experimental_") + size + "_zone");
       }
       {
         // Green: pen down on the path, a third of the way round.
         Script s(cfg);
-        s.command("load", "drawing", "experimental_large", "SLOW");
-        s.command("start", "", "", "");
+        s.command(contracts::TaskAction::kLoad, "drawing", "experimental_large", "SLOW");
+        s.command(contracts::TaskAction::kStart, "", "", "");
         s.draw(0.0, 0.35, 0.0);
         save(s, "feedback_in_zone_green");
         // White: the pen drifts 2.5 cm off the path (outside the 1 cm zone).
@@ -106,8 +109,9 @@ void add_snapshots_command(CLI::App& app, Run& run) {
       {
         // Pen lift: 10 cm drawn with the pen 1 cm above the surface leave no trace.
         Script s(cfg);
-        s.command("load", "drawing", "experimental_large", "FAST", /*feedback=*/false);
-        s.command("start", "", "", "");
+        s.command(contracts::TaskAction::kLoad, "drawing", "experimental_large", "FAST",
+                  /*feedback=*/false);
+        s.command(contracts::TaskAction::kStart, "", "", "");
         s.draw(0.0, 0.30, 0.0);
         s.draw(0.30, 0.40, 0.010);
         s.draw(0.40, 0.70, 0.0);
@@ -116,8 +120,8 @@ void add_snapshots_command(CLI::App& app, Run& run) {
       {
         // Reaching: two targets acquired, the pen 4 mm from the top of target 3, countdown running.
         Script s(cfg);
-        s.command("load", "reaching", "reaching_main", "");
-        s.command("start", "", "", "");
+        s.command(contracts::TaskAction::kLoad, "reaching", "reaching_main", "");
+        s.command(contracts::TaskAction::kStart, "", "", "");
         const auto& targets = s.session.layout()->targets;
         for (int k = 0; k < 2; ++k)
           for (int i = 0; i < 125; ++i) s.pen(targets[k].centre_m());

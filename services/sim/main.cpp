@@ -23,6 +23,7 @@
 #include <variant>
 #include <vector>
 
+#include "contracts/contracts.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
 #include "dds/service_options.hpp"
@@ -224,13 +225,15 @@ int run(int argc, char** argv) {
   std::atomic<uint64_t> session_events{0};
   dds::Reader<dds::TaskCommandTopic> command_in(
       participant, [&](const msg::TaskCommand& c, const dds::fdds::SampleInfo&) {
-        if (c.action() != "load") return;  // start / abort: the task server's state says it
+        if (!contracts::is(c.action(), contracts::TaskAction::kLoad))
+          return;  // start / abort: the task server's state says it
         inbound.push(sim::TaskLoad{c.trial_id(), c.task(), c.path(), c.speed()});
       });
   dds::Reader<dds::TaskStateTopic> state_in(
       participant, [&](const msg::TaskState& s, const dds::fdds::SampleInfo&) {
-        inbound.push(sim::TaskStateView{s.trial_id(), to_phase(s.phase()),
-                                        static_cast<int>(s.active_target()), s.event()});
+        inbound.push(sim::TaskStateView{
+            s.trial_id(), to_phase(s.phase()), static_cast<int>(s.active_target()),
+            contracts::parse_task_event(s.event()).value_or(contracts::TaskEvent::kNone)});
       });
   // Always subscribed: the arm may switch to the prosthesis at any trial of a session.
   dds::Reader<dds::ElbowStateTopic> elbow_in(

@@ -12,6 +12,7 @@
 #include <optional>
 #include <vector>
 
+#include "contracts/contracts.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
 #include "dds/service_options.hpp"
@@ -30,6 +31,8 @@
 
 namespace ceac {
 namespace {
+
+using contracts::TaskEvent;
 
 msg::TaskPhase to_msg(tasks::Phase p) {
   switch (p) {
@@ -62,7 +65,7 @@ msg::TaskState to_msg(const tasks::Status& s) {
   m.pen_down(s.pen_down);
   m.active_target(s.active_target);
   m.dwell_remaining_s(s.dwell_remaining_s);
-  m.event(s.event);
+  m.event(contracts::to_string(s.event));
   return m;
 }
 
@@ -202,26 +205,26 @@ int run(int argc, char** argv) {
     headless_out->snapshot(session.status().trial_id + "_" + name, image);
   };
   auto on_event = [&](const tasks::Status& s, int acquired_count) {
-    if (s.event.empty()) return;
-    if (s.event == "rejected") {
+    if (s.event == TaskEvent::kNone) return;
+    if (s.event == TaskEvent::kRejected) {
       ++n_rejected;
       log->warn("command rejected: {}", s.error);
       return;
     }
-    log->info("trial {} ({}): {}{}", s.trial_id, s.task, s.event,
-              s.event == "finished" ? fmt::format(" after {:.3f} s", s.elapsed_s) : "");
-    if (s.event == "loaded" && headless_out) {
+    log->info("trial {} ({}): {}{}", s.trial_id, s.task, contracts::to_string(s.event),
+              s.event == TaskEvent::kFinished ? fmt::format(" after {:.3f} s", s.elapsed_s) : "");
+    if (s.event == TaskEvent::kLoaded && headless_out) {
       if (cfg.video) {
         if (!headless_out->begin_trial(s.trial_id, {cfg.display.width_px, cfg.display.height_px}))
           log->warn("cannot open the video of trial {} in {}", s.trial_id, cfg.output_dir);
       }
       video_trial = s.trial_id;
     }
-    if (s.event == "target_acquired")
+    if (s.event == TaskEvent::kTargetAcquired)
       snapshot("target_" + std::to_string(acquired_count));
     else
-      snapshot(s.event);
-    if ((s.event == "finished" || s.event == "aborted") && headless_out) {
+      snapshot(contracts::to_string(s.event));
+    if ((s.event == TaskEvent::kFinished || s.event == TaskEvent::kAborted) && headless_out) {
       headless_out->end_trial();
       video_trial.clear();
     }
@@ -247,7 +250,7 @@ int run(int argc, char** argv) {
       ++n_commands;
       tasks::Command cmd{c.request_id(), c.action(), c.trial_id(),     c.task(),
                          c.path(),       c.speed(),  c.zone_feedback()};
-      if (cmd.action == "load") acquired = 0;
+      if (contracts::is(cmd.action, contracts::TaskAction::kLoad)) acquired = 0;
       const tasks::Status s = session.handle(cmd, util::wall_ns());
       publish(s);
       on_event(s, acquired);
@@ -267,8 +270,8 @@ int run(int argc, char** argv) {
       if (calibration && sample.valid) sample.pen_m = calibration->apply(sample.pen_m);
       const auto statuses = session.update(sample);
       for (const auto& s : statuses) {
-        if (s.event == "target_acquired") ++acquired;
-        if (!s.event.empty()) {
+        if (s.event == TaskEvent::kTargetAcquired) ++acquired;
+        if (s.event != TaskEvent::kNone) {
           publish(s);
           on_event(s, acquired);
         }

@@ -14,9 +14,11 @@
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <sstream>
 
+#include "contracts/contracts.hpp"
 #include "dds/endpoint.hpp"
 #include "recording/codec.hpp"
 #include "recording/store.hpp"
@@ -309,15 +311,18 @@ TEST(DemoSession, RecordedAndExportedWithNoSampleLost) {
 
   const std::vector<std::string> trials = {"natural-drawing-small-FAST-1",
                                            "prosthesis-drawing-small-FAST-1"};
-  std::map<std::string, std::vector<std::string>> kinds;  // trial -> kinds in order
+  using K = contracts::SessionEventKind;
+  std::map<std::string, std::vector<std::optional<K>>> kinds;  // trial -> kinds in order
   for (const auto& e : events)
-    if (!e.trial_id().empty()) kinds[e.trial_id()].push_back(e.kind());
+    if (!e.trial_id().empty())
+      kinds[e.trial_id()].push_back(contracts::parse_session_event_kind(e.kind()));
   for (const auto& id : trials)
-    EXPECT_EQ(kinds[id], (std::vector<std::string>{"trial_load", "trial_start", "trial_end"}))
+    EXPECT_EQ(kinds[id],
+              (std::vector<std::optional<K>>{K::kTrialLoad, K::kTrialStart, K::kTrialEnd}))
         << id;
   ASSERT_GE(events.size(), 2u);
-  EXPECT_EQ(events.front().kind(), "session_start");
-  EXPECT_EQ(events.back().kind(), "session_end");
+  EXPECT_TRUE(contracts::is(events.front().kind(), K::kSessionStart)) << events.front().kind();
+  EXPECT_TRUE(contracts::is(events.back().kind(), K::kSessionEnd)) << events.back().kind();
 
   // ---- the export ----
   const auto exported = run(bin("ceac") + " export " + session_dir);

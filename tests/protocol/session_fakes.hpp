@@ -7,11 +7,13 @@
 #include <map>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "contracts/contracts.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
 #include "support.hpp"
@@ -26,7 +28,8 @@ namespace msg = ceac::msg;
 using nlohmann::json;
 
 struct Event {
-  std::string kind, trial_id;
+  std::optional<contracts::SessionEventKind> kind;  ///< nothing: a word outside the contract
+  std::string trial_id;
   json detail;
 };
 
@@ -38,7 +41,7 @@ class FakeParticipant {
         frames_(p),
         commands_in_(p,
                      [this](const msg::TaskCommand& c, const cdds::fdds::SampleInfo&) {
-                       if (c.action() != "load") return;
+                       if (!contracts::is(c.action(), contracts::TaskAction::kLoad)) return;
                        std::lock_guard<std::mutex> lock(mutex_);
                        files_[c.trial_id()] = c.path();
                      }),
@@ -145,13 +148,14 @@ class Events {
   explicit Events(cdds::Participant& p)
       : reader_(p, [this](const msg::SessionEvent& e, const cdds::fdds::SampleInfo&) {
           std::lock_guard<std::mutex> lock(mutex_);
-          all_.push_back({e.kind(), e.trial_id(), json::parse(e.detail())});
+          all_.push_back({contracts::parse_session_event_kind(e.kind()), e.trial_id(),
+                          json::parse(e.detail())});
         }) {}
   std::vector<Event> all() {
     std::lock_guard<std::mutex> lock(mutex_);
     return all_;
   }
-  size_t count(const std::string& kind) {
+  size_t count(contracts::SessionEventKind kind) {
     size_t n = 0;
     for (const auto& e : all()) n += e.kind == kind;
     return n;

@@ -11,15 +11,16 @@
 #include "support.hpp"
 
 using namespace std::chrono_literals;
+using K = ceac::contracts::SessionEventKind;
 using ceac::test::Events;
 using ceac::test::FakeParticipant;
 using nlohmann::json;
 
 namespace {
 
-std::vector<std::string> kinds_of(const std::vector<ceac::test::Event>& events,
-                                  const std::string& trial) {
-  std::vector<std::string> kinds;
+std::vector<std::optional<K>> kinds_of(const std::vector<ceac::test::Event>& events,
+                                       const std::string& trial) {
+  std::vector<std::optional<K>> kinds;
   for (const auto& e : events)
     if (e.trial_id == trial) kinds.push_back(e.kind);
   return kinds;
@@ -61,7 +62,7 @@ TEST(SessionKeys, OperatorStartsAbortsRedoesSkipsAndQuits) {
     EXPECT_NE(at, std::string::npos) << "no prompt for " << id << ":\n" << session.output();
     return at == std::string::npos ? session.output().size() : at + 1;
   };
-  auto count = [&](const std::string& kind, const std::string& trial) {
+  auto count = [&](K kind, const std::string& trial) {
     size_t n = 0;
     for (const auto& e : events.all()) n += e.kind == kind && e.trial_id == trial;
     return n;
@@ -73,27 +74,27 @@ TEST(SessionKeys, OperatorStartsAbortsRedoesSkipsAndQuits) {
   // s, then a while the participant holds still: the trial is aborted and offered again.
   fake.pause(true);
   session.type("s");
-  ASSERT_TRUE(ceac::test::eventually([&] { return count("trial_start", t1) == 1; }, 15s))
+  ASSERT_TRUE(ceac::test::eventually([&] { return count(K::kTrialStart, t1) == 1; }, 15s))
       << session.output();
   // The trial under way on the task server: the abort stops a started trial.
   ASSERT_TRUE(ceac::test::eventually([&] { return started_on_server(t1); }, 10s))
       << session.output();
   session.type("a");
-  ASSERT_TRUE(ceac::test::eventually([&] { return count("trial_abort", t1) == 1; }, 10s))
+  ASSERT_TRUE(ceac::test::eventually([&] { return count(K::kTrialAbort, t1) == 1; }, 10s))
       << session.output();
   at = prompt_for(t1, at);
 
   // s again, the participant draws: done.
   fake.pause(false);
   session.type("s");
-  ASSERT_TRUE(ceac::test::eventually([&] { return count("trial_end", t1) == 1; }, 30s))
+  ASSERT_TRUE(ceac::test::eventually([&] { return count(K::kTrialEnd, t1) == 1; }, 30s))
       << session.output();
   at = prompt_for(t2, at);
   EXPECT_NE(session.output().find("r redo previous", at), std::string::npos) << session.output();
 
   // r: the previous trial once more, then the same prompt for the next one.
   session.type("r");
-  ASSERT_TRUE(ceac::test::eventually([&] { return count("trial_end", t1) == 2; }, 30s))
+  ASSERT_TRUE(ceac::test::eventually([&] { return count(K::kTrialEnd, t1) == 2; }, 30s))
       << session.output();
   at = prompt_for(t2, at);
 
@@ -102,33 +103,33 @@ TEST(SessionKeys, OperatorStartsAbortsRedoesSkipsAndQuits) {
   ASSERT_NE(session.wait_for_output("skip " + t2 + " - reason: ", 10s, at), std::string::npos)
       << session.output();
   session.type("strap loose\n");
-  ASSERT_TRUE(ceac::test::eventually([&] { return count("trial_skip", t2) == 1; }, 10s))
+  ASSERT_TRUE(ceac::test::eventually([&] { return count(K::kTrialSkip, t2) == 1; }, 10s))
       << session.output();
   at = prompt_for(t3, at);
 
   // q: the session ends as quit (exit code 3), the rest stays pending for a resume.
   session.type("q");
   EXPECT_EQ(session.wait(15s), 3) << session.output();
-  ASSERT_TRUE(ceac::test::eventually([&] { return count("session_end", "") == 1; }, 5s));
+  ASSERT_TRUE(ceac::test::eventually([&] { return count(K::kSessionEnd, "") == 1; }, 5s));
 
   const auto all = events.all();
   EXPECT_EQ(kinds_of(all, t1),
-            (std::vector<std::string>{"trial_load", "trial_start", "trial_abort", "trial_load",
-                                      "trial_start", "trial_end", "trial_load", "trial_start",
-                                      "trial_end"}));
-  EXPECT_EQ(kinds_of(all, t2), (std::vector<std::string>{"trial_skip"}));
+            (std::vector<std::optional<K>>{K::kTrialLoad, K::kTrialStart, K::kTrialAbort,
+                                           K::kTrialLoad, K::kTrialStart, K::kTrialEnd,
+                                           K::kTrialLoad, K::kTrialStart, K::kTrialEnd}));
+  EXPECT_EQ(kinds_of(all, t2), (std::vector<std::optional<K>>{K::kTrialSkip}));
   EXPECT_TRUE(kinds_of(all, t3).empty());
   for (const auto& e : all) {
-    if (e.kind == "trial_abort") {
+    if (e.kind == K::kTrialAbort) {
       EXPECT_EQ(e.detail["reason"], "aborted by the operator");
     }
-    if (e.kind == "trial_skip") {
+    if (e.kind == K::kTrialSkip) {
       EXPECT_EQ(e.detail["reason"], "strap loose");
     }
-    if (e.kind == "session_start") {
+    if (e.kind == K::kSessionStart) {
       EXPECT_FALSE(e.detail["unattended"].get<bool>());
     }
-    if (e.kind == "session_end") {
+    if (e.kind == K::kSessionEnd) {
       EXPECT_EQ(e.detail["status"], "quit");
       EXPECT_EQ(e.detail["trials_done"], 1);
       EXPECT_EQ(e.detail["trials_skipped"], 1);

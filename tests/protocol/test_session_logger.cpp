@@ -16,6 +16,7 @@
 #include "support.hpp"
 
 using namespace std::chrono_literals;
+using K = ceac::contracts::SessionEventKind;
 namespace rec = ceac::recording;
 
 namespace {
@@ -61,7 +62,7 @@ TEST(SessionLogger, RequireLoggerWaitsForTheLoggerWhichThenRecordsTheFirstComman
     EXPECT_NE(session.log().find("--require-logger: no ceac-logger found on DDS domain"),
               std::string::npos)
         << session.log();
-    EXPECT_EQ(rig.events.count("session_start"), 0u);
+    EXPECT_EQ(rig.events.count(K::kSessionStart), 0u);
   }
 
   // A reader of the commands that can never match (it requests a deadline the session's writer
@@ -89,7 +90,7 @@ TEST(SessionLogger, RequireLoggerWaitsForTheLoggerWhichThenRecordsTheFirstComman
       << session.log();
   // The subject of the test, not a synchronisation: 1 s without a logger, nothing starts.
   std::this_thread::sleep_for(1s);
-  EXPECT_EQ(rig.events.count("session_start"), 0u) << "the session started without its logger";
+  EXPECT_EQ(rig.events.count(K::kSessionStart), 0u) << "the session started without its logger";
   ASSERT_TRUE(session.running()) << session.log();
 
   const std::string session_dir = sessions + "/P01-one";
@@ -97,7 +98,7 @@ TEST(SessionLogger, RequireLoggerWaitsForTheLoggerWhichThenRecordsTheFirstComman
                              {"--session-dir", session_dir, "--domain", std::to_string(domain)},
                              dir.file("logger.log"));
   ASSERT_EQ(session.wait(90s), 0) << session.log() << logger.log();
-  EXPECT_EQ(rig.events.count("trial_end"), 2u);
+  EXPECT_EQ(rig.events.count(K::kTrialEnd), 2u);
   EXPECT_EQ(session.log().find("not being recorded"), std::string::npos) << session.log();
   EXPECT_NE(session.log().find("matched (incompatible QoS?); starting anyway"), std::string::npos)
       << session.log();

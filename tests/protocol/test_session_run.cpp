@@ -8,6 +8,7 @@
 #include "support.hpp"
 
 using namespace std::chrono_literals;
+using K = ceac::contracts::SessionEventKind;
 using ceac::test::Events;
 using nlohmann::json;
 
@@ -56,7 +57,7 @@ TEST(SessionRun, RunsEveryTrialAndResumesAfterInterrupts) {
   // Run 1: SIGINT after two trials: a clean stop, exit 130.
   {
     ceac::test::Process session(ceac::test::bin("ceac"), args, dir.file("session1.log"));
-    ASSERT_TRUE(ceac::test::eventually([&] { return events.count("trial_end") >= 2; }, 40s))
+    ASSERT_TRUE(ceac::test::eventually([&] { return events.count(K::kTrialEnd) >= 2; }, 40s))
         << ceac::test::read_file(dir.file("session1.log"));
     session.kill(SIGINT);
     EXPECT_EQ(session.wait(10s), 130) << ceac::test::read_file(dir.file("session1.log"));
@@ -64,18 +65,18 @@ TEST(SessionRun, RunsEveryTrialAndResumesAfterInterrupts) {
     EXPECT_NE(ceac::test::read_file(dir.file("session1.log")).find("not being recorded"),
               std::string::npos);
   }
-  const size_t after1 = events.count("trial_end");
+  const size_t after1 = events.count(K::kTrialEnd);
   EXPECT_EQ(done_in_progress(), after1);
   // Run 2: SIGKILL after one more trial (no chance to clean up).
   {
     ceac::test::Process session(ceac::test::bin("ceac"), args, dir.file("session2.log"));
     ASSERT_TRUE(
-        ceac::test::eventually([&] { return events.count("trial_end") >= after1 + 1; }, 40s))
+        ceac::test::eventually([&] { return events.count(K::kTrialEnd) >= after1 + 1; }, 40s))
         << ceac::test::read_file(dir.file("session2.log"));
     session.kill(SIGKILL);
     session.wait(5s);
   }
-  const size_t after2 = events.count("trial_end");
+  const size_t after2 = events.count(K::kTrialEnd);
   EXPECT_EQ(done_in_progress(), after2);
   const size_t events_before_3 = events.all().size();
   // Run 3: to the end.
@@ -83,13 +84,13 @@ TEST(SessionRun, RunsEveryTrialAndResumesAfterInterrupts) {
     ceac::test::Process session(ceac::test::bin("ceac"), args, dir.file("session3.log"));
     EXPECT_EQ(session.wait(90s), 0) << ceac::test::read_file(dir.file("session3.log"));
   }
-  ASSERT_TRUE(ceac::test::eventually([&] { return events.count("session_end") >= 2; }, 5s));
+  ASSERT_TRUE(ceac::test::eventually([&] { return events.count(K::kSessionEnd) >= 2; }, 5s));
 
   const auto all = events.all();
   std::map<std::string, int> ends, starts;
   for (const auto& e : all) {
-    if (e.kind == "trial_end") ++ends[e.trial_id];
-    if (e.kind == "trial_start") ++starts[e.trial_id];
+    if (e.kind == K::kTrialEnd) ++ends[e.trial_id];
+    if (e.kind == K::kTrialStart) ++starts[e.trial_id];
   }
   for (const auto& id : order) {
     EXPECT_EQ(ends[id], 1) << id << " must be done exactly once";
@@ -99,20 +100,20 @@ TEST(SessionRun, RunsEveryTrialAndResumesAfterInterrupts) {
   // Run 3 resumed at the first unfinished trial, in protocol order.
   std::vector<std::string> run3_starts;
   for (size_t i = events_before_3; i < all.size(); ++i)
-    if (all[i].kind == "trial_start") run3_starts.push_back(all[i].trial_id);
+    if (all[i].kind == K::kTrialStart) run3_starts.push_back(all[i].trial_id);
   EXPECT_EQ(run3_starts,
             std::vector<std::string>(order.begin() + static_cast<long>(after2), order.end()));
   for (size_t i = events_before_3; i < all.size(); ++i)
-    if (all[i].kind == "session_start") {
+    if (all[i].kind == K::kSessionStart) {
       EXPECT_TRUE(all[i].detail["resumed"].get<bool>());
       EXPECT_EQ(all[i].detail["next_trial"], order[after2]);
     }
-  EXPECT_EQ(all.back().kind, "session_end");
+  EXPECT_EQ(all.back().kind, K::kSessionEnd);
   EXPECT_EQ(all.back().detail["status"], "complete");
 
   // The contract's detail keys.
   for (const auto& e : all) {
-    if (e.kind != "trial_end" || e.trial_id != "natural-drawing-small-SLOW-2") continue;
+    if (e.kind != K::kTrialEnd || e.trial_id != "natural-drawing-small-SLOW-2") continue;
     EXPECT_EQ(e.detail["participant"], "P01");
     EXPECT_EQ(e.detail["arm"], "natural");
     EXPECT_EQ(e.detail["task"], "drawing");

@@ -4,11 +4,14 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "contracts/contracts.hpp"
 #include "dds/topics.hpp"
 
 namespace ceac::test {
 
-inline msg::SessionEvent trial_event(const std::string& kind, const std::string& trial_id,
+using K = contracts::SessionEventKind;
+
+inline msg::SessionEvent trial_event(contracts::SessionEventKind kind, const std::string& trial_id,
                                      int64_t time_ns,
                                      nlohmann::json extra = nlohmann::json::object()) {
   nlohmann::json d = {{"trial_id", trial_id},
@@ -25,7 +28,7 @@ inline msg::SessionEvent trial_event(const std::string& kind, const std::string&
   msg::SessionEvent e;
   e.session_id("S-P01");
   e.time_ns(time_ns);
-  e.kind(kind);
+  e.kind(contracts::to_string(kind));
   e.trial_id(trial_id);
   e.detail(d.dump());
   return e;

@@ -108,7 +108,7 @@ TEST(LoggerCrash, FullDiskIsAFaultAndTheLoggerKeepsCounting) {
   test::LoggerHealth health(p);
   dds::Writer<dds::SessionEventTopic> events(p);
   ASSERT_TRUE(test::matched(events)) << logger.log();
-  msg::SessionEvent big = test::trial_event("trial_start", "x", util::wall_ns());
+  msg::SessionEvent big = test::trial_event(test::K::kTrialStart, "x", util::wall_ns());
   big.detail(std::string(20000, 'x'));
   for (int i = 0; i < 20; ++i) events.write(big);
   ASSERT_TRUE(test::eventually(

@@ -37,10 +37,10 @@ TEST(Logger, RecordsEverySampleAndExports) {
   constexpr int kFrames = 400;  // 400 Hz for 1 s: "modest" for best effort on loopback
   msg::TaskCommand cmd;
   cmd.request_id(1);
-  cmd.action("start");
+  cmd.action(contracts::to_string(contracts::TaskAction::kStart));
   cmd.trial_id(trial);
   ASSERT_TRUE(commands.write(cmd));
-  ASSERT_TRUE(events.write(test::trial_event("trial_start", trial, util::wall_ns())));
+  ASSERT_TRUE(events.write(test::trial_event(test::K::kTrialStart, trial, util::wall_ns())));
   // Not a synchronisation: the samples' source times lie strictly inside the trial's span.
   std::this_thread::sleep_for(std::chrono::milliseconds(5));
   for (int i = 0; i < kFrames; ++i) {
@@ -51,9 +51,10 @@ TEST(Logger, RecordsEverySampleAndExports) {
     std::this_thread::sleep_for(std::chrono::microseconds(2500));  // the stimulus: 400 Hz
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(5));  // strictly inside the span
-  ASSERT_TRUE(events.write(test::trial_event(
-      "trial_end", trial, util::wall_ns(), {{"completion_time_s", 1.0}, {"result", "finished"}})));
-  ASSERT_TRUE(events.write(test::trial_event("trial_skip", "prosthesis-drawing-large-FAST-1",
+  ASSERT_TRUE(
+      events.write(test::trial_event(test::K::kTrialEnd, trial, util::wall_ns(),
+                                     {{"completion_time_s", 1.0}, {"result", "finished"}})));
+  ASSERT_TRUE(events.write(test::trial_event(test::K::kTrialSkip, "prosthesis-drawing-large-FAST-1",
                                              util::wall_ns(), {{"reason", "fatigue"}})));
   // Reliable: acknowledged = in the logger's reader. Best effort: wait until the store has them
   // (read while the logger writes: WAL); "committed" alone counts the logger's own heartbeats too.

@@ -198,17 +198,20 @@ TEST(Export, TrialsCsvAndPerTrialFiles) {
       cs.serialize(test::controller_state(i + 60, t - 500, i < 100 ? 0.0 : 12.5), b);
       add(cs_id, t - 500, b);
     }
-    ev.serialize(test::trial_event("trial_start", "prosthesis-drawing-large-MEDIUM-2", t0), b);
+    ev.serialize(test::trial_event(test::K::kTrialStart, "prosthesis-drawing-large-MEDIUM-2", t0),
+                 b);
     add(ev_id, t0, b);
-    ev.serialize(test::trial_event("trial_end", "prosthesis-drawing-large-MEDIUM-2", t0 + 300 * dt,
-                                   {{"completion_time_s", 4.9}, {"result", "finished"}}),
-                 b);
+    ev.serialize(
+        test::trial_event(test::K::kTrialEnd, "prosthesis-drawing-large-MEDIUM-2", t0 + 300 * dt,
+                          {{"completion_time_s", 4.9}, {"result", "finished"}}),
+        b);
     add(ev_id, t0 + 300 * dt, b);
-    ev.serialize(test::trial_event("trial_start", "prosthesis-drawing-large-FAST-1", t0 + 310 * dt),
-                 b);
+    ev.serialize(
+        test::trial_event(test::K::kTrialStart, "prosthesis-drawing-large-FAST-1", t0 + 310 * dt),
+        b);
     add(ev_id, t0 + 310 * dt, b);
-    ev.serialize(test::trial_event("trial_abort", "prosthesis-drawing-large-FAST-1", t0 + 350 * dt,
-                                   {{"reason", "pen dropped"}}),
+    ev.serialize(test::trial_event(test::K::kTrialAbort, "prosthesis-drawing-large-FAST-1",
+                                   t0 + 350 * dt, {{"reason", "pen dropped"}}),
                  b);
     add(ev_id, t0 + 350 * dt, b);
     ASSERT_TRUE(store.write_batch(batch).ok);

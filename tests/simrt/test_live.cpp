@@ -94,34 +94,35 @@ TEST(LiveSim, FollowerPerformsWhatTheTaskServerRuns) {
     return t;
   });
   using P = sim::TaskPhase;
+  using E = ceac::contracts::TaskEvent;
   // The state arrives before its command (two topics): loaded once the command is there.
-  follower.on_state({"r1", P::kLoaded, 0, "loaded"});
+  follower.on_state({"r1", P::kLoaded, 0, E::kLoaded});
   EXPECT_EQ(live.phase(), sim::LivePhase::kRest);
   follower.on_command({"r1", "reaching", "practice", ""});
   EXPECT_EQ(live.phase(), sim::LivePhase::kReady);
   ASSERT_EQ(asked.size(), 1u);
-  follower.on_state({"r1", P::kRunning, 4, "started"});
-  follower.on_state({"r1", P::kRunning, 4, ""});  // per-batch states do not restart it
+  follower.on_state({"r1", P::kRunning, 4, E::kStarted});
+  follower.on_state({"r1", P::kRunning, 4, E::kNone});  // per-batch states do not restart it
   EXPECT_EQ(live.phase(), sim::LivePhase::kPerforming);
   EXPECT_EQ(follower.counters().trials_started, 1u);
-  follower.on_state({"r1", P::kFinished, 0, "finished"});
-  follower.on_state({"r1", P::kFinished, 0, ""});
+  follower.on_state({"r1", P::kFinished, 0, E::kFinished});
+  follower.on_state({"r1", P::kFinished, 0, E::kNone});
   EXPECT_EQ(live.phase(), sim::LivePhase::kReturning);
   EXPECT_EQ(follower.counters().trials_ended, 1u);
   // A state of another trial that was never loaded is ignored; a file error is counted, and the
   // trial is not performed.
-  follower.on_state({"other", P::kFinished, 0, "finished"});
+  follower.on_state({"other", P::kFinished, 0, E::kFinished});
   EXPECT_EQ(follower.counters().trials_ended, 1u);
   follower.on_command({"d1", "drawing", "missing", "FAST"});
-  follower.on_state({"d1", P::kLoaded, 0, "loaded"});
-  follower.on_state({"d1", P::kWaiting, 0, "started"});
+  follower.on_state({"d1", P::kLoaded, 0, E::kLoaded});
+  follower.on_state({"d1", P::kWaiting, 0, E::kStarted});
   EXPECT_EQ(follower.counters().load_errors, 1u);
   EXPECT_EQ(follower.counters().trials_started, 1u);
   EXPECT_NE(follower.last_error().find("missing.csv"), std::string::npos);
   // The same trial id loaded again (a new attempt) is performed.
   follower.on_command({"d1", "drawing", "square", "FAST"});
-  follower.on_state({"d1", P::kLoaded, 0, "loaded"});
-  follower.on_state({"d1", P::kWaiting, 0, "started"});
+  follower.on_state({"d1", P::kLoaded, 0, E::kLoaded});
+  follower.on_state({"d1", P::kWaiting, 0, E::kStarted});
   for (int i = 0; i < 400 && live.phase() != sim::LivePhase::kPerforming; ++i) live.step(0.005, {});
   EXPECT_EQ(live.phase(), sim::LivePhase::kPerforming);
   EXPECT_EQ(follower.counters().trials_started, 2u);
@@ -137,9 +138,10 @@ TEST(LiveSim, ReachingCueIsTheIndexOfTheCuedTargetId) {
     t.target_ids = {4, 1, 7, 2, 3, 5, 6, 8, 9};
     return t;
   });
+  using E = ceac::contracts::TaskEvent;
   follower.on_command({"r", "reaching", "x", ""});
-  follower.on_state({"r", sim::TaskPhase::kLoaded, 0, "loaded"});
-  follower.on_state({"r", sim::TaskPhase::kRunning, 7, "started"});
+  follower.on_state({"r", sim::TaskPhase::kLoaded, 0, E::kLoaded});
+  follower.on_state({"r", sim::TaskPhase::kRunning, 7, E::kStarted});
   sim::LiveOutput out;
   for (int i = 0; i < 800; ++i) out = live.step(0.005, {});
   EXPECT_LT((out.pen_m - targets[2]).norm(), 0.01);

@@ -1,8 +1,12 @@
 // The simulated participant with the natural arm over DDS: ceac-tracker, ceac-task --headless and
 // ceac-sim --arm natural (no controller). A reaching round of the paper's nine targets finishes.
+#include "contracts/contracts.hpp"
 #include "simrt_fixture.hpp"
 
 namespace msg = ceac::msg;
+namespace contracts = ceac::contracts;
+using A = contracts::TaskAction;
+using E = contracts::TaskEvent;
 namespace cdds = ceac::dds;
 using namespace std::chrono_literals;
 using ceac::test::Recorder;
@@ -22,13 +26,16 @@ TEST_F(StackTest, NaturalArmReachingRoundOfNineTargetsFinishes) {
 
   msg::TaskCommand load;
   load.request_id(1);
-  load.action("load");
+  load.action(contracts::to_string(A::kLoad));
   load.trial_id("natural-reaching-1");
   load.task("reaching");
   load.path("reaching_main");  // resolved by name in both ceac-task and ceac-sim
   commands.write(load);
   ASSERT_TRUE(ceac::test::eventually(
-      [&] { return states.any([](const msg::TaskState& s) { return s.event() == "loaded"; }); },
+      [&] {
+        return states.any(
+            [](const msg::TaskState& s) { return contracts::is(s.event(), E::kLoaded); });
+      },
       5s))
       << logs();
   // The participant took the trial and placed itself at its start (ceac-sim's heartbeat).
@@ -37,11 +44,14 @@ TEST_F(StackTest, NaturalArmReachingRoundOfNineTargetsFinishes) {
       << logs();
   msg::TaskCommand start = load;
   start.request_id(2);
-  start.action("start");
+  start.action(contracts::to_string(A::kStart));
   commands.write(start);
 
   ASSERT_TRUE(ceac::test::eventually(
-      [&] { return states.any([](const msg::TaskState& s) { return s.event() == "finished"; }); },
+      [&] {
+        return states.any(
+            [](const msg::TaskState& s) { return contracts::is(s.event(), E::kFinished); });
+      },
       50s))
       << "the reaching round did not finish\n"
       << logs();
@@ -49,8 +59,8 @@ TEST_F(StackTest, NaturalArmReachingRoundOfNineTargetsFinishes) {
   double completion_s = 0;
   std::vector<int> cued;
   for (const auto& e : states.all()) {
-    if (e.sample.event() == "target_acquired") ++acquired;
-    if (e.sample.event() == "finished") completion_s = e.sample.elapsed_s();
+    if (contracts::is(e.sample.event(), E::kTargetAcquired)) ++acquired;
+    if (contracts::is(e.sample.event(), E::kFinished)) completion_s = e.sample.elapsed_s();
     const int t = static_cast<int>(e.sample.active_target());
     if (t > 0 && (cued.empty() || cued.back() != t)) cued.push_back(t);
   }

@@ -3,9 +3,13 @@
 // finish, with the real control law moving the elbow and the mocap frames at ~60 Hz.
 #include <cmath>
 
+#include "contracts/contracts.hpp"
 #include "simrt_fixture.hpp"
 
 namespace msg = ceac::msg;
+namespace contracts = ceac::contracts;
+using A = contracts::TaskAction;
+using E = contracts::TaskEvent;
 using namespace std::chrono_literals;
 using ceac::test::Recorder;
 using ceac::test::StackTest;
@@ -39,7 +43,7 @@ TEST_F(StackTest, ProsthesisDrawingTrialFinishesWithTheControllerInTheLoop) {
 
   msg::TaskCommand load;
   load.request_id(1);
-  load.action("load");
+  load.action(contracts::to_string(A::kLoad));
   load.trial_id("prosthesis-drawing-square12-FAST-1");
   load.task("drawing");
   load.path(path);
@@ -47,7 +51,10 @@ TEST_F(StackTest, ProsthesisDrawingTrialFinishesWithTheControllerInTheLoop) {
   load.zone_feedback(true);
   commands.write(load);
   ASSERT_TRUE(ceac::test::eventually(
-      [&] { return states.any([](const msg::TaskState& s) { return s.event() == "loaded"; }); },
+      [&] {
+        return states.any(
+            [](const msg::TaskState& s) { return contracts::is(s.event(), E::kLoaded); });
+      },
       5s))
       << logs();
   // The participant took the trial and placed itself at its start (ceac-sim's heartbeat).
@@ -56,22 +63,26 @@ TEST_F(StackTest, ProsthesisDrawingTrialFinishesWithTheControllerInTheLoop) {
       << logs();
   msg::TaskCommand start = load;
   start.request_id(2);
-  start.action("start");
+  start.action(contracts::to_string(A::kStart));
   const int64_t t_start = ceac::util::monotonic_ns();
   commands.write(start);
 
   const bool finished = ceac::test::eventually(
-      [&] { return states.any([](const msg::TaskState& s) { return s.event() == "finished"; }); },
+      [&] {
+        return states.any(
+            [](const msg::TaskState& s) { return contracts::is(s.event(), E::kFinished); });
+      },
       45s);
   const int64_t t_end = ceac::util::monotonic_ns();
   ASSERT_TRUE(finished) << "the drawing trial did not finish\n" << logs();
-  EXPECT_TRUE(states.any([](const msg::TaskState& s) { return s.event() == "started"; }));
+  EXPECT_TRUE(
+      states.any([](const msg::TaskState& s) { return contracts::is(s.event(), E::kStarted); }));
   EXPECT_TRUE(states.any([](const msg::TaskState& s) {
     return s.phase() == msg::TASK_RUNNING && s.in_zone() && s.pen_down();
   }));
   double completion_s = 0;
   for (const auto& e : states.all())
-    if (e.sample.event() == "finished") completion_s = e.sample.elapsed_s();
+    if (contracts::is(e.sample.event(), E::kFinished)) completion_s = e.sample.elapsed_s();
   EXPECT_GT(completion_s, 1.0);
   EXPECT_LT(completion_s, 40.0);
 

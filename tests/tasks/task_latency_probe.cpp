@@ -8,9 +8,13 @@
 #include <cstdlib>
 #include <thread>
 
+#include "contracts/contracts.hpp"
 #include "dds/endpoint.hpp"
 #include "tasks/geometry.hpp"
 #include "util/clock.hpp"
+
+namespace contracts = ceac::contracts;
+using A = contracts::TaskAction;
 
 int main(int argc, char** argv) {
   namespace cdds = ceac::dds;
@@ -26,7 +30,7 @@ int main(int argc, char** argv) {
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   ceac::msg::TaskCommand c;
   c.request_id(1);
-  c.action("load");
+  c.action(contracts::to_string(A::kLoad));
   c.trial_id("latency");
   c.task("drawing");
   c.path("experimental_large");
@@ -34,7 +38,7 @@ int main(int argc, char** argv) {
   c.zone_feedback(true);
   commands.write(c);
   c.request_id(2);
-  c.action("start");
+  c.action(contracts::to_string(A::kStart));
   commands.write(c);
   const auto path = ceac::tasks::load_path(std::string(CEAC_SOURCE_DIR) +
                                            "/experiment/paths/experimental_large.csv");

@@ -301,23 +301,35 @@ TEST(Calibration, RefusesTooFewCollinearOrInconsistentPoints) {
   }
 }
 
+namespace {
+using ceac::contracts::TaskEvent;
+// Commands carry the action as received on the wire.
+const std::string kLoad = ceac::contracts::to_string(ceac::contracts::TaskAction::kLoad);
+const std::string kStart = ceac::contracts::to_string(ceac::contracts::TaskAction::kStart);
+const std::string kAbort = ceac::contracts::to_string(ceac::contracts::TaskAction::kAbort);
+}  // namespace
+
 TEST(Session, DrawingTrialLifecycleAndRejectedCommands) {
   SessionConfig cfg;
   cfg.paths_dir = ceac::test::source("experiment/paths");
   TaskSession s(cfg);
-  EXPECT_EQ(s.handle({1, "start", "t1", "", "", "", true}, 0).event, "rejected");
-  EXPECT_EQ(s.handle({2, "load", "t1", "drawing", "nope", "SLOW", true}, 0).event, "rejected");
-  EXPECT_EQ(s.handle({3, "load", "t1", "juggling", "square", "SLOW", true}, 0).event, "rejected");
-  const Status loaded = s.handle({4, "load", "t1", "drawing", "square", "SLOW", true}, 0);
-  EXPECT_EQ(loaded.event, "loaded");
+  EXPECT_EQ(s.handle({1, kStart, "t1", "", "", "", true}, 0).event, TaskEvent::kRejected);
+  EXPECT_EQ(s.handle({1, "launch", "t1", "drawing", "square", "SLOW", true}, 0).event,
+            TaskEvent::kRejected);  // not a word of the contract
+  EXPECT_EQ(s.handle({2, kLoad, "t1", "drawing", "nope", "SLOW", true}, 0).event,
+            TaskEvent::kRejected);
+  EXPECT_EQ(s.handle({3, kLoad, "t1", "juggling", "square", "SLOW", true}, 0).event,
+            TaskEvent::kRejected);
+  const Status loaded = s.handle({4, kLoad, "t1", "drawing", "square", "SLOW", true}, 0);
+  EXPECT_EQ(loaded.event, TaskEvent::kLoaded);
   EXPECT_EQ(loaded.phase, Phase::kLoaded);
-  EXPECT_EQ(s.handle({5, "start", "t1", "", "", "", true}, 0).phase, Phase::kWaiting);
+  EXPECT_EQ(s.handle({5, kStart, "t1", "", "", "", true}, 0).phase, Phase::kWaiting);
   const Path& p = *s.path();
   int64_t t = 0;
-  std::vector<std::string> events;
+  std::vector<TaskEvent> events;
   auto feed = [&](const Vector3d& pen) {
     for (const auto& st : s.update({t += kFrame, pen, true}))
-      if (!st.event.empty()) events.push_back(st.event);
+      if (st.event != TaskEvent::kNone) events.push_back(st.event);
   };
   for (double a = 0; a <= p.length_m(); a += 0.002) {
     const Vector2d xy = point_at(p, a);
@@ -328,10 +340,10 @@ TEST(Session, DrawingTrialLifecycleAndRejectedCommands) {
   feed({0.0, 0.0, 0.0});  // centre of the square: 15 cm off the path
   EXPECT_FALSE(s.background_green());
   for (int i = 0; i < 60; ++i) feed({p.points.back().x(), p.points.back().y(), 0.0});
-  EXPECT_EQ(events, (std::vector<std::string>{"started", "finished"}));
+  EXPECT_EQ(events, (std::vector<TaskEvent>{TaskEvent::kStarted, TaskEvent::kFinished}));
   EXPECT_EQ(s.phase(), Phase::kFinished);
   EXPECT_GT(s.status().elapsed_s, 1.0);
-  EXPECT_EQ(s.handle({6, "abort", "t1", "", "", "", true}, t).event, "rejected");
+  EXPECT_EQ(s.handle({6, kAbort, "t1", "", "", "", true}, t).event, TaskEvent::kRejected);
 }
 
 namespace {
@@ -348,38 +360,39 @@ SessionConfig shipped_config() {
 // ahead acquired a target 0.12 s after entry.
 TEST(Session, TimeWithoutThePenSeenIsNeverDwellTime) {
   TaskSession s(shipped_config());
-  ASSERT_EQ(s.handle({1, "load", "r1", "reaching", "reaching_main", "", true}, 0).event, "loaded");
-  ASSERT_EQ(s.handle({2, "start", "r1", "", "", "", true}, 0).event, "started");
+  ASSERT_EQ(s.handle({1, kLoad, "r1", "reaching", "reaching_main", "", true}, 0).event,
+            TaskEvent::kLoaded);
+  ASSERT_EQ(s.handle({2, kStart, "r1", "", "", "", true}, 0).event, TaskEvent::kStarted);
   const Vector3d target = s.layout()->targets[0].centre_m();
   int64_t t = 1'000'000'000;
-  std::vector<std::string> events;
+  std::vector<TaskEvent> events;
   auto feed = [&](const Vector3d& pen, bool valid) {
     for (const auto& st : s.update({t += kFrame, pen, valid}))
-      if (!st.event.empty()) events.push_back(st.event);
+      if (st.event != TaskEvent::kNone) events.push_back(st.event);
   };
   for (int i = 0; i < 12; ++i) feed(target, true);    // 0.2 s inside
   for (int i = 0; i < 114; ++i) feed(target, false);  // 1.9 s untracked
   feed(target, true);
-  EXPECT_TRUE(std::find(events.begin(), events.end(), "target_acquired") == events.end());
+  EXPECT_TRUE(std::find(events.begin(), events.end(), TaskEvent::kTargetAcquired) == events.end());
   t += 2'500'000'000;  // one frame from a clock 2.5 s ahead
   feed(target, true);
   t -= 2'500'000'000;
   for (int i = 0; i < 10; ++i) feed(target, true);
-  EXPECT_TRUE(std::find(events.begin(), events.end(), "target_acquired") == events.end());
+  EXPECT_TRUE(std::find(events.begin(), events.end(), TaskEvent::kTargetAcquired) == events.end());
   for (int i = 0; i < 130; ++i) feed(target, true);  // now 2 s seen inside
-  EXPECT_FALSE(std::find(events.begin(), events.end(), "target_acquired") == events.end());
+  EXPECT_FALSE(std::find(events.begin(), events.end(), TaskEvent::kTargetAcquired) == events.end());
 }
 
 TEST(Session, ATrialIdOrPathThatIsNotAFileIsRefused) {
   TaskSession s(shipped_config());
   for (const char* id : {"../../escape", "a/b", ".hidden", ""}) {
-    const Status st = s.handle({1, "load", id, "drawing", "square", "SLOW", true}, 0);
-    EXPECT_EQ(st.event, "rejected") << id;
+    const Status st = s.handle({1, kLoad, id, "drawing", "square", "SLOW", true}, 0);
+    EXPECT_EQ(st.event, TaskEvent::kRejected) << id;
   }
   ceac::test::TempDir dir;
   const std::string fifo = dir.file("path.csv");
   ASSERT_EQ(mkfifo(fifo.c_str(), 0644), 0);
-  const Status st = s.handle({2, "load", "d1", "drawing", fifo, "SLOW", true}, 0);  // no hang
-  EXPECT_EQ(st.event, "rejected");
+  const Status st = s.handle({2, kLoad, "d1", "drawing", fifo, "SLOW", true}, 0);  // no hang
+  EXPECT_EQ(st.event, TaskEvent::kRejected);
   EXPECT_NE(st.error.find("not a regular"), std::string::npos) << st.error;
 }

@@ -9,8 +9,10 @@
 #include <chrono>
 #include <filesystem>
 #include <mutex>
+#include <optional>
 #include <thread>
 
+#include "contracts/contracts.hpp"
 #include "dds/endpoint.hpp"
 #include "support.hpp"
 #include "tasks/geometry.hpp"
@@ -19,6 +21,9 @@
 
 namespace cdds = ceac::dds;
 namespace msg = ceac::msg;
+namespace contracts = ceac::contracts;
+using A = contracts::TaskAction;
+using E = contracts::TaskEvent;
 using namespace std::chrono_literals;
 
 namespace {
@@ -62,17 +67,19 @@ struct States {
     std::lock_guard<std::mutex> lock(mutex);
     return all.size();
   }
-  std::vector<std::string> events(const std::string& trial) {
+  /// The events of `trial` in order (nothing: a word outside the contract).
+  std::vector<std::optional<E>> events(const std::string& trial) {
     std::lock_guard<std::mutex> lock(mutex);
-    std::vector<std::string> e;
+    std::vector<std::optional<E>> e;
     for (const auto& s : all)
-      if (s.trial_id() == trial && !s.event().empty()) e.push_back(s.event());
+      if (s.trial_id() == trial && !contracts::is(s.event(), E::kNone))
+        e.push_back(contracts::parse_task_event(s.event()));
     return e;
   }
-  bool has(const std::string& trial, const std::string& event, uint64_t request = 0) {
+  bool has(const std::string& trial, E event, uint64_t request = 0) {
     std::lock_guard<std::mutex> lock(mutex);
     for (const auto& s : all)
-      if (s.trial_id() == trial && s.event() == event &&
+      if (s.trial_id() == trial && contracts::is(s.event(), event) &&
           (request == 0 || s.request_id() == request))
         return true;
     return false;
@@ -127,11 +134,11 @@ TEST(TaskService, DrawingAndReachingTrialsOverDds) {
       << "no heartbeat from ceac-task";
 
   uint64_t request = 0;
-  auto command = [&](const std::string& action, const std::string& trial, const std::string& task,
+  auto command = [&](A action, const std::string& trial, const std::string& task,
                      const std::string& path) {
     msg::TaskCommand c;
     c.request_id(++request);
-    c.action(action);
+    c.action(contracts::to_string(action));
     c.trial_id(trial);
     c.task(task);
     c.path(path);
@@ -164,9 +171,9 @@ TEST(TaskService, DrawingAndReachingTrialsOverDds) {
   };
 
   // --- drawing ---
-  const uint64_t load = command("load", "d1", "drawing", "small_square");
-  ASSERT_TRUE(ceac::test::eventually([&] { return states.has("d1", "loaded", load); }, 5s));
-  const uint64_t start = command("start", "d1", "", "");
+  const uint64_t load = command(A::kLoad, "d1", "drawing", "small_square");
+  ASSERT_TRUE(ceac::test::eventually([&] { return states.has("d1", E::kLoaded, load); }, 5s));
+  const uint64_t start = command(A::kStart, "d1", "", "");
   ASSERT_TRUE(ceac::test::eventually(
       [&] {
         return states.any([&](const msg::TaskState& s) {
@@ -184,9 +191,10 @@ TEST(TaskService, DrawingAndReachingTrialsOverDds) {
     pen(xy.x(), xy.y() + off_y, 0.0);
   }
   for (int i = 0; i < 60; ++i) pen(0.0, -0.05, 0.0);  // back at the line, still for 1 s
-  ASSERT_TRUE(ceac::test::eventually([&] { return states.has("d1", "finished"); }, 5s))
+  ASSERT_TRUE(ceac::test::eventually([&] { return states.has("d1", E::kFinished); }, 5s))
       << "no finished state; events seen: " << testing::PrintToString(states.events("d1"));
-  EXPECT_EQ(states.events("d1"), (std::vector<std::string>{"loaded", "started", "finished"}));
+  EXPECT_EQ(states.events("d1"),
+            (std::vector<std::optional<E>>{E::kLoaded, E::kStarted, E::kFinished}));
   EXPECT_TRUE(states.any([](const msg::TaskState& s) {
     return s.trial_id() == "d1" && s.phase() == msg::TASK_RUNNING && s.in_zone() &&
            s.distance_to_path_m() < 0.01 && s.pen_down();
@@ -197,17 +205,17 @@ TEST(TaskService, DrawingAndReachingTrialsOverDds) {
   }));
   EXPECT_TRUE(states.any([](const msg::TaskState& s) {
     // 0.4 m at 2 mm per 60 Hz sample: ~3.3 s of sample time.
-    return s.trial_id() == "d1" && s.event() == "finished" && s.phase() == msg::TASK_FINISHED &&
-           s.elapsed_s() > 3.0 && s.elapsed_s() < 3.6;
+    return s.trial_id() == "d1" && contracts::is(s.event(), E::kFinished) &&
+           s.phase() == msg::TASK_FINISHED && s.elapsed_s() > 3.0 && s.elapsed_s() < 3.6;
   }));
 
   // --- reaching: nine targets, dwell 0.2 s each ---
-  const uint64_t rload = command("load", "r1", "reaching", "reaching_main");
-  ASSERT_TRUE(ceac::test::eventually([&] { return states.has("r1", "loaded", rload); }, 5s));
-  command("start", "r1", "", "");
-  ASSERT_TRUE(ceac::test::eventually([&] { return states.has("r1", "started"); }, 5s));
+  const uint64_t rload = command(A::kLoad, "r1", "reaching", "reaching_main");
+  ASSERT_TRUE(ceac::test::eventually([&] { return states.has("r1", E::kLoaded, rload); }, 5s));
+  command(A::kStart, "r1", "", "");
+  ASSERT_TRUE(ceac::test::eventually([&] { return states.has("r1", E::kStarted); }, 5s));
   EXPECT_TRUE(states.any([](const msg::TaskState& s) {
-    return s.trial_id() == "r1" && s.event() == "started" && s.active_target() == 1;
+    return s.trial_id() == "r1" && contracts::is(s.event(), E::kStarted) && s.active_target() == 1;
   }));
   const auto layout =
       ceac::tasks::load_layout(ceac::test::source("experiment/layouts/reaching_main.csv"));
@@ -216,11 +224,11 @@ TEST(TaskService, DrawingAndReachingTrialsOverDds) {
     for (int i = 0; i < 20; ++i) pen(c.x() + 0.003, c.y(), c.z());  // 0.33 s inside the sphere
     pen(c.x(), c.y(), c.z() + 0.05);                                // lift away
   }
-  ASSERT_TRUE(ceac::test::eventually([&] { return states.has("r1", "finished"); }, 5s))
+  ASSERT_TRUE(ceac::test::eventually([&] { return states.has("r1", E::kFinished); }, 5s))
       << testing::PrintToString(states.events("r1"));
-  std::vector<std::string> expected{"loaded", "started"};
-  for (int i = 0; i < 9; ++i) expected.push_back("target_acquired");
-  expected.push_back("finished");
+  std::vector<std::optional<E>> expected{E::kLoaded, E::kStarted};
+  for (int i = 0; i < 9; ++i) expected.push_back(E::kTargetAcquired);
+  expected.push_back(E::kFinished);
   EXPECT_EQ(states.events("r1"), expected);
   EXPECT_TRUE(states.any([](const msg::TaskState& s) {
     return s.trial_id() == "r1" && s.active_target() == 5 && s.dwell_remaining_s() > 0 &&
@@ -228,13 +236,14 @@ TEST(TaskService, DrawingAndReachingTrialsOverDds) {
   }));
 
   // --- abort, and a rejected command ---
-  command("load", "d2", "drawing", "small_square");
-  command("start", "d2", "", "");
-  const uint64_t abort = command("abort", "d2", "", "");
-  ASSERT_TRUE(ceac::test::eventually([&] { return states.has("d2", "aborted", abort); }, 5s));
-  const uint64_t bad = command("load", "d3", "drawing", "no_such_path");
+  command(A::kLoad, "d2", "drawing", "small_square");
+  command(A::kStart, "d2", "", "");
+  const uint64_t abort = command(A::kAbort, "d2", "", "");
+  ASSERT_TRUE(ceac::test::eventually([&] { return states.has("d2", E::kAborted, abort); }, 5s));
+  const uint64_t bad = command(A::kLoad, "d3", "drawing", "no_such_path");
   ASSERT_TRUE(ceac::test::eventually(
-      [&] { return states.has("", "rejected", bad) || states.has("d2", "rejected", bad); }, 5s));
+      [&] { return states.has("", E::kRejected, bad) || states.has("d2", E::kRejected, bad); },
+      5s));
 
   EXPECT_EQ(server.stop(), 0);
   EXPECT_GT(std::filesystem::file_size(out + "/d1.avi"), 1000u);

@@ -1,0 +1,61 @@
+#pragma once
+// The vocabulary of the task and session topics as enums. On the wire these fields stay strings
+// (recorded sessions and the export are read by these words); this file is the one place that
+// spells them. The IDL declares the same words as constants (TASK_ACTION_*, TASK_EVENT_*,
+// SESSION_EVENT_*), and a test checks that both agree and that every value round-trips.
+#include <optional>
+#include <string>
+#include <string_view>
+
+namespace ceac::contracts {
+
+/// TaskCommand.action.
+enum class TaskAction { kLoad, kStart, kAbort };
+inline constexpr TaskAction kAllTaskActions[] = {TaskAction::kLoad, TaskAction::kStart,
+                                                 TaskAction::kAbort};
+
+/// TaskState.event. kNone (the empty string) is a state without an event.
+enum class TaskEvent {
+  kNone,
+  kLoaded,
+  kStarted,
+  kTargetAcquired,
+  kFinished,
+  kAborted,
+  kRejected,  ///< a command that could not be applied (TaskState.error says why)
+};
+inline constexpr TaskEvent kAllTaskEvents[] = {
+    TaskEvent::kNone,     TaskEvent::kLoaded,  TaskEvent::kStarted, TaskEvent::kTargetAcquired,
+    TaskEvent::kFinished, TaskEvent::kAborted, TaskEvent::kRejected};
+
+/// SessionEvent.kind.
+enum class SessionEventKind {
+  kSessionStart,
+  kTrialLoad,  ///< announces a trial (and its arm) before the task server loads it
+  kTrialStart,
+  kTrialEnd,
+  kTrialAbort,
+  kTrialSkip,
+  kSessionEnd,
+};
+inline constexpr SessionEventKind kAllSessionEventKinds[] = {
+    SessionEventKind::kSessionStart, SessionEventKind::kTrialLoad,  SessionEventKind::kTrialStart,
+    SessionEventKind::kTrialEnd,     SessionEventKind::kTrialAbort, SessionEventKind::kTrialSkip,
+    SessionEventKind::kSessionEnd};
+
+/// The wire spelling ("load", "target_acquired", "trial_start", ...).
+const char* to_string(TaskAction action);
+const char* to_string(TaskEvent event);
+const char* to_string(SessionEventKind kind);
+
+/// The value a wire string spells, or nothing for a word that is not in the contract.
+std::optional<TaskAction> parse_task_action(std::string_view text);
+std::optional<TaskEvent> parse_task_event(std::string_view text);
+std::optional<SessionEventKind> parse_session_event_kind(std::string_view text);
+
+/// `text` spells `value` (a convenience for code that holds the wire string).
+inline bool is(std::string_view text, TaskAction value) { return text == to_string(value); }
+inline bool is(std::string_view text, TaskEvent value) { return text == to_string(value); }
+inline bool is(std::string_view text, SessionEventKind value) { return text == to_string(value); }
+
+}  // namespace ceac::contracts
