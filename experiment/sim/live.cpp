@@ -213,9 +213,9 @@ bool TaskFollower::ensure_loaded(const std::string& trial_id) {
 void TaskFollower::on_state(const TaskStateView& s) {
   ++counters_.states;
   if (s.trial_id.empty()) return;
-  const bool live_phase = s.phase == TaskPhase::kWaiting || s.phase == TaskPhase::kRunning;
+  const bool live_phase = s.phase == tasks::Phase::kWaiting || s.phase == tasks::Phase::kRunning;
   const bool new_trial = s.trial_id != current_ || s.event == contracts::TaskEvent::kLoaded;
-  if ((s.phase == TaskPhase::kLoaded || live_phase) && new_trial) {
+  if ((s.phase == tasks::Phase::kLoaded || live_phase) && new_trial) {
     if (!ensure_loaded(s.trial_id)) {
       awaiting_ = s;
       return;
@@ -227,12 +227,12 @@ void TaskFollower::on_state(const TaskStateView& s) {
     ++counters_.trials_started;
     live_.start();
   }
-  if (s.phase == TaskPhase::kRunning && s.active_target > 0) {
+  if (s.phase == tasks::Phase::kRunning && s.active_target > 0) {
     const auto it = std::find(target_ids_.begin(), target_ids_.end(), s.active_target);
     if (it != target_ids_.end())
       live_.set_cue({static_cast<int>(it - target_ids_.begin()) + 1, false});
   }
-  if ((s.phase == TaskPhase::kFinished || s.phase == TaskPhase::kAborted) && !ended_) {
+  if ((s.phase == tasks::Phase::kFinished || s.phase == tasks::Phase::kAborted) && !ended_) {
     ended_ = true;
     ++counters_.trials_ended;
     live_.end();

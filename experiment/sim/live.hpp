@@ -21,6 +21,7 @@
 
 #include "contracts/contracts.hpp"
 #include "sim/participant.hpp"
+#include "tasks/phase.hpp"
 
 namespace ceac::sim {
 
@@ -102,9 +103,6 @@ class LiveParticipant {
 
 // ----- Following the task server ---------------------------------------------------------------
 
-/// The task server's phases (msg::TaskPhase, without the DDS types).
-enum class TaskPhase { kIdle, kLoaded, kWaiting, kRunning, kFinished, kAborted };
-
 /// A TaskCommand with action TaskAction::kLoad.
 struct TaskLoad {
   std::string trial_id;
@@ -116,7 +114,7 @@ struct TaskLoad {
 /// A TaskState, the fields the participant uses.
 struct TaskStateView {
   std::string trial_id;
-  TaskPhase phase = TaskPhase::kIdle;
+  tasks::Phase phase = tasks::Phase::kIdle;
   int active_target = 0;  ///< reaching: the cued target's id (as in the layout), 0 = none
   contracts::TaskEvent event = contracts::TaskEvent::kNone;
 };

@@ -10,12 +10,10 @@
 
 #include "contracts/contracts.hpp"
 #include "tasks/drawing.hpp"
+#include "tasks/phase.hpp"
 #include "tasks/reaching.hpp"
 
 namespace ceac::tasks {
-
-enum class Phase { kIdle, kLoaded, kWaiting, kRunning, kFinished, kAborted };
-const char* phase_name(Phase phase);
 
 struct Command {
   uint64_t request_id = 0;

@@ -30,6 +30,7 @@
 #include "sim/arms.hpp"
 #include "sim/live.hpp"
 #include "sim/offline.hpp"
+#include "task_msg.hpp"
 #include "tasks/geometry.hpp"
 #include "tasks/reaching.hpp"
 #include "tasks/session.hpp"
@@ -98,24 +99,6 @@ SimServiceConfig load(const std::string& path) {
   c.heartbeat_period_s =
       r.get<double>("heartbeat_period_s", c.heartbeat_period_s, util::in_range(0.05, 10));
   return c;
-}
-
-sim::TaskPhase to_phase(msg::TaskPhase p) {
-  switch (p) {
-    case msg::TASK_IDLE:
-      return sim::TaskPhase::kIdle;
-    case msg::TASK_LOADED:
-      return sim::TaskPhase::kLoaded;
-    case msg::TASK_WAITING:
-      return sim::TaskPhase::kWaiting;
-    case msg::TASK_RUNNING:
-      return sim::TaskPhase::kRunning;
-    case msg::TASK_FINISHED:
-      return sim::TaskPhase::kFinished;
-    case msg::TASK_ABORTED:
-      return sim::TaskPhase::kAborted;
-  }
-  return sim::TaskPhase::kIdle;
 }
 
 /// The trial's file, read with the task server's own reader and name resolution.
@@ -232,7 +215,7 @@ int run(int argc, char** argv) {
   dds::Reader<dds::TaskStateTopic> state_in(
       participant, [&](const msg::TaskState& s, const dds::fdds::SampleInfo&) {
         inbound.push(sim::TaskStateView{
-            s.trial_id(), to_phase(s.phase()), static_cast<int>(s.active_target()),
+            s.trial_id(), tasks::from_msg(s.phase()), static_cast<int>(s.active_target()),
             contracts::parse_task_event(s.event()).value_or(contracts::TaskEvent::kNone)});
       });
   // Always subscribed: the arm may switch to the prosthesis at any trial of a session.

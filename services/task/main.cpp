@@ -17,6 +17,7 @@
 #include "dds/health.hpp"
 #include "dds/service_options.hpp"
 #include "task_config.hpp"
+#include "task_msg.hpp"
 #include "tasks/calibration.hpp"
 #include "tasks/render.hpp"
 #include "tasks/session.hpp"
@@ -34,31 +35,13 @@ namespace {
 
 using contracts::TaskEvent;
 
-msg::TaskPhase to_msg(tasks::Phase p) {
-  switch (p) {
-    case tasks::Phase::kIdle:
-      return msg::TASK_IDLE;
-    case tasks::Phase::kLoaded:
-      return msg::TASK_LOADED;
-    case tasks::Phase::kWaiting:
-      return msg::TASK_WAITING;
-    case tasks::Phase::kRunning:
-      return msg::TASK_RUNNING;
-    case tasks::Phase::kFinished:
-      return msg::TASK_FINISHED;
-    case tasks::Phase::kAborted:
-      return msg::TASK_ABORTED;
-  }
-  return msg::TASK_IDLE;
-}
-
 msg::TaskState to_msg(const tasks::Status& s) {
   msg::TaskState m;
   m.request_id(s.request_id);
   m.time_ns(util::wall_ns());
   m.trial_id(s.trial_id);
   m.task(s.task);
-  m.phase(to_msg(s.phase));
+  m.phase(tasks::to_msg(s.phase));
   m.elapsed_s(s.elapsed_s);
   m.in_zone(s.in_zone);
   m.distance_to_path_m(s.distance_to_path_m);

@@ -93,7 +93,7 @@ TEST(LiveSim, FollowerPerformsWhatTheTaskServerRuns) {
     }
     return t;
   });
-  using P = sim::TaskPhase;
+  using P = ceac::tasks::Phase;
   using E = ceac::contracts::TaskEvent;
   // The state arrives before its command (two topics): loaded once the command is there.
   follower.on_state({"r1", P::kLoaded, 0, E::kLoaded});
@@ -140,8 +140,8 @@ TEST(LiveSim, ReachingCueIsTheIndexOfTheCuedTargetId) {
   });
   using E = ceac::contracts::TaskEvent;
   follower.on_command({"r", "reaching", "x", ""});
-  follower.on_state({"r", sim::TaskPhase::kLoaded, 0, E::kLoaded});
-  follower.on_state({"r", sim::TaskPhase::kRunning, 7, E::kStarted});
+  follower.on_state({"r", ceac::tasks::Phase::kLoaded, 0, E::kLoaded});
+  follower.on_state({"r", ceac::tasks::Phase::kRunning, 7, E::kStarted});
   sim::LiveOutput out;
   for (int i = 0; i < 800; ++i) out = live.step(0.005, {});
   EXPECT_LT((out.pen_m - targets[2]).norm(), 0.01);
