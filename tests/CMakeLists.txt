@@ -38,6 +38,9 @@ ceac_add_unit_test(test_contracts SOURCES unit/test_contracts.cpp LIBS ceac_cont
 ceac_add_unit_test(test_replay SOURCES unit/test_replay.cpp LIBS ceac_replay ceac_test_support)
 add_dependencies(test_replay ceac)
 
+add_test(NAME test_experiment_is_dds_free
+         COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_experiment_dds_free.sh ${CMAKE_SOURCE_DIR})
+
 # Domains 10..99 are handed out here; keep them unique.
 ceac_add_dds_test(test_dds_roundtrip DOMAIN 10 SOURCES dds/test_dds_roundtrip.cpp
                   LIBS ceac_dds ceac_test_support)

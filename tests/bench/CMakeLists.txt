@@ -6,10 +6,10 @@ target_link_libraries(bench_analysis PRIVATE ceac_analysis benchmark::benchmark)
 add_executable(bench_sim bench_sim.cpp)
 target_link_libraries(bench_sim PRIVATE ceac_sim benchmark::benchmark)
 add_executable(bench_recording bench_recording.cpp)
-target_link_libraries(bench_recording PRIVATE ceac_recording benchmark::benchmark)
+target_link_libraries(bench_recording PRIVATE ceac_recording ceac_recording_codec benchmark::benchmark)
 # The logger's CPU per recorded sample (a given ceac-logger binary, to compare two builds).
 add_executable(bench_logger bench_logger.cpp)
 target_include_directories(bench_logger PRIVATE ${CMAKE_SOURCE_DIR}/tests/recording)
-target_link_libraries(bench_logger PRIVATE ceac_recording ceac_dds ceac_util ceac_test_support)
+target_link_libraries(bench_logger PRIVATE ceac_recording ceac_recording_codec ceac_dds ceac_util ceac_test_support)
 target_compile_definitions(bench_logger PRIVATE CEAC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                                                 CEAC_BIN_DIR="${CMAKE_BINARY_DIR}/bin")

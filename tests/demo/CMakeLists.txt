@@ -1,6 +1,6 @@
 # The whole simulated study as real processes (docs/demo.md): a short session recorded by the
 # logger and exported, with no sample lost. DDS domains 80..89.
 ceac_add_dds_test(test_demo_session DOMAIN 80 TIMEOUT 300 SOURCES test_demo_session.cpp
-                  LIBS ceac_recording ceac_dds ceac_security ceac_util ceac_test_support
+                  LIBS ceac_recording ceac_recording_export ceac_contracts ceac_dds ceac_security ceac_util ceac_test_support
                        nlohmann_json::nlohmann_json)
 add_dependencies(test_demo_session ceac ceac-logger ceac-sim ceac-tracker ceac-controller ceac-task)

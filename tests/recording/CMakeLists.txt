@@ -1,14 +1,14 @@
 # The recording: store, recorder and export (unit), the real ceac-logger (record, kill -9, full
 # disk, unwritable directory) and ceac play. DDS domains 50..59.
 ceac_add_unit_test(test_recording_store SOURCES test_recording_store.cpp
-                   LIBS ceac_recording nlohmann_json::nlohmann_json ceac_test_support)
+                   LIBS ceac_recording_export ceac_contracts nlohmann_json::nlohmann_json ceac_test_support)
 add_dependencies(test_recording_store ceac)
 ceac_add_dds_test(test_logger_record DOMAIN 50 SOURCES test_logger_record.cpp
-                  LIBS ceac_recording ceac_dds ceac_util ceac_test_support)
+                  LIBS ceac_recording ceac_recording_codec ceac_contracts ceac_dds ceac_util ceac_test_support)
 ceac_add_dds_test(test_logger_crash DOMAIN 51 SOURCES test_logger_crash.cpp
-                  LIBS ceac_recording ceac_dds ceac_util ceac_test_support)
+                  LIBS ceac_recording ceac_recording_codec ceac_contracts ceac_dds ceac_util ceac_test_support)
 ceac_add_dds_test(test_play DOMAIN 52 SOURCES test_play.cpp
-                  LIBS ceac_recording ceac_dds ceac_util ceac_test_support)
+                  LIBS ceac_recording ceac_recording_codec ceac_contracts ceac_dds ceac_util ceac_test_support)
 add_dependencies(test_logger_record ceac ceac-logger)
 add_dependencies(test_logger_crash ceac-logger)
 add_dependencies(test_play ceac)
