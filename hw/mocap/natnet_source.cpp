@@ -45,7 +45,7 @@ std::optional<MocapSample> NatNetSource::next(double timeout_s) {
     }
     if (!parsed.frame) {
       ++bad_packets_;
-      last_error_ = parsed.error;
+      last_bad_packet_ = util::error_status(parsed.error);
       continue;
     }
     ++frames_;

@@ -9,6 +9,7 @@
 #include "mocap/mocap_source.hpp"
 #include "mocap/natnet.hpp"
 #include "mocap/udp_receiver.hpp"
+#include "util/status.hpp"
 
 namespace ceac::hw::mocap {
 
@@ -35,13 +36,14 @@ class NatNetSource : public MocapSource {
   std::string id() const override { return "optitrack"; }
   std::map<std::string, uint64_t> counters() const override;
   int bound_port() const;
-  const std::string& last_error() const { return last_error_; }
+  /// Why the last bad packet was dropped (ok while none was).
+  const util::Status& last_bad_packet() const { return last_bad_packet_; }
 
  private:
   NatNetOptions options_;
   std::unique_ptr<UdpReceiver> udp_;
   uint64_t packets_ = 0, frames_ = 0, bad_packets_ = 0, other_messages_ = 0, pen_missing_ = 0;
-  std::string last_error_;
+  util::Status last_bad_packet_;
 };
 
 }  // namespace ceac::hw::mocap

@@ -41,19 +41,22 @@ std::vector<std::string> split_rows(const std::string& datagram) {
   return rows;
 }
 
-std::optional<PoseSample> parse_pose_row(const std::string& row) {
-  if (row.size() > 512) return std::nullopt;  // no legitimate row is this long
+util::Expected<PoseSample> parse_pose_row(const std::string& row) {
+  if (row.size() > 512)  // no legitimate row is this long
+    return util::error_status("row of " + std::to_string(row.size()) + " characters (at most 512)");
   const auto cells = util::split_csv_line(row);
-  if (cells.size() != 9) return std::nullopt;
+  if (cells.size() != 9)
+    return util::error_status(std::to_string(cells.size()) + " fields, expected 9");
   double v[9];
   for (int i = 0; i < 9; ++i) {
     // strtod accepts "nan"/"inf": parse leniently here so that non-finite values are counted as
     // their own kind of rejection, not as garbage.
     const std::string& c = cells[i];
-    if (c.empty()) return std::nullopt;
+    if (c.empty()) return util::error_status("field " + std::to_string(i + 1) + " is empty");
     char* end = nullptr;
     v[i] = std::strtod(c.c_str(), &end);
-    if (end != c.c_str() + c.size()) return std::nullopt;
+    if (end != c.c_str() + c.size())
+      return util::error_status("field " + std::to_string(i + 1) + " '" + c + "' is not a number");
   }
   PoseSample s;
   s.index = std::isfinite(v[0]) && v[0] >= 0 && v[0] < 1.8e19 ? static_cast<uint64_t>(v[0]) : 0;

@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "util/status.hpp"
+
 namespace ceac::hw {
 
 struct PoseSample {
@@ -34,8 +36,8 @@ enum class Rejection {
 constexpr int kRejectionKinds = 7;
 const char* to_string(Rejection r);  ///< counter name, e.g. "rejected_jump"
 
-/// Parses one row. nullopt = unparsable (the caller counts it).
-std::optional<PoseSample> parse_pose_row(const std::string& row);
+/// Parses one row; an unparsable row is a Status that says why (the caller counts it).
+util::Expected<PoseSample> parse_pose_row(const std::string& row);
 /// Splits a datagram into rows (one datagram may carry several, newline-separated).
 std::vector<std::string> split_rows(const std::string& datagram);
 

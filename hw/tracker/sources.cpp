@@ -56,11 +56,12 @@ class UdpSource : public PoseSource {
       if (n < 0) break;
       const int64_t arrival = util::wall_ns();
       if (static_cast<size_t>(n) > buffer_.size()) {  // cut by the kernel: refuse it whole
-        out.push_back({std::nullopt});
+        out.push_back({util::error_status("datagram of " + std::to_string(n) +
+                                          " bytes, longer than the buffer")});
         continue;
       }
       const auto rows = split_rows(std::string(buffer_.data(), static_cast<size_t>(n)));
-      if (rows.empty()) out.push_back({std::nullopt});
+      if (rows.empty()) out.push_back({util::error_status("datagram without a row")});
       for (const auto& row : rows) {
         SourceEvent e{parse_pose_row(row)};
         if (e.pose) e.pose->arrival_ns = arrival;

@@ -10,9 +10,9 @@
 
 namespace ceac::hw {
 
-/// One input item: a parsed pose, or nullopt for an unparsable one (counted by the caller).
+/// One input item: a parsed pose, or the Status of an unparsable one (counted by the caller).
 struct SourceEvent {
-  std::optional<PoseSample> pose;
+  util::Expected<PoseSample> pose;
 };
 
 class PoseSource {

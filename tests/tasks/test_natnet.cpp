@@ -111,6 +111,7 @@ TEST(NatNetSource, ReceivesOnLoopbackAppliesTheTipOffsetAndCountsBadPackets) {
   options.pen_tip_offset_m = {0.1, 0.0, 0.0};  // tip 10 cm along the body x axis
   NatNetSource source(options);
   ASSERT_GT(source.bound_port(), 0);
+  EXPECT_TRUE(source.last_bad_packet().ok());
 
   const int tx = ::socket(AF_INET, SOCK_DGRAM, 0);
   sockaddr_in to{};
@@ -135,6 +136,8 @@ TEST(NatNetSource, ReceivesOnLoopbackAppliesTheTipOffsetAndCountsBadPackets) {
   EXPECT_NEAR(sample->pen_m.y(), 0.3, 1e-6);
   EXPECT_NEAR(sample->pen_m.z(), 0.3, 1e-6);
   EXPECT_EQ(source.counters().at("natnet_bad_packets"), 2u);
+  EXPECT_FALSE(source.last_bad_packet().ok());
+  EXPECT_FALSE(source.last_bad_packet().message().empty());
   EXPECT_EQ(source.counters().at("natnet_frames"), 1u);
   EXPECT_FALSE(source.next(0.05));  // nothing more: a timeout, not a hang
 }

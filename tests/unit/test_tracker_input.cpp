@@ -23,6 +23,11 @@ TEST(PoseRow, ParsesTheLabLayout) {
   EXPECT_FALSE(parse_pose_row("a,b,c,d,e,f,g,h,i"));
   EXPECT_FALSE(parse_pose_row("1,2,3,4,5,6,7,8,9,10"));
   EXPECT_FALSE(parse_pose_row(std::string(600, '1')));
+  for (const std::string bad : {"1,2,3", "a,b,c,d,e,f,g,h,i", ",1,2,3,4,5,6,7,8"}) {
+    const auto r = parse_pose_row(bad);
+    EXPECT_FALSE(r.status().ok()) << bad;
+    EXPECT_FALSE(r.status().message().empty()) << bad;  // says why, for the log
+  }
   auto rows = split_rows("1,2\r\n\n3,4\n");
   ASSERT_EQ(rows.size(), 2u);
   EXPECT_EQ(rows[0], "1,2");
