@@ -25,6 +25,12 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 option(CEAC_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CEAC_BUILD_BENCHMARKS "Build the Google Benchmark executables" ON)
+# OFF: only what the prosthesis Pi runs (common/, hw/, ceac-tracker, ceac-controller, a `ceac`
+# with monitor / launch / bench, and the tests of those), without looking for OpenCV or PLplot.
+option(CEAC_BUILD_EXPERIMENT "Build experiment/ and the laptop's services" ON)
+option(CEAC_WERROR "Treat compiler warnings in project code as errors" OFF)
+set(CEAC_SANITIZE "" CACHE STRING "Sanitizers for project code: empty, address,undefined or thread")
+set_property(CACHE CEAC_SANITIZE PROPERTY STRINGS "" "address,undefined" "thread")
 
 find_package(fastcdr REQUIRED)
 find_package(fastrtps REQUIRED)
@@ -36,6 +42,24 @@ find_package(nlohmann_json REQUIRED)
 find_package(Threads REQUIRED)
 
 add_compile_options(-Wall -Wextra)
+if(CEAC_WERROR)
+  add_compile_options(-Werror)
+endif()
+# Set before any target, so every project target (libraries, services, tests) is instrumented;
+# the Debian libraries (Fast DDS, spdlog, GoogleTest, ...) are not.
+if(CEAC_SANITIZE STREQUAL "address,undefined")
+  # -fno-sanitize-recover: a UBSan finding aborts the process, so the test fails.
+  set(CEAC_SANITIZE_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all
+                          -fno-omit-frame-pointer)
+elseif(CEAC_SANITIZE STREQUAL "thread")
+  set(CEAC_SANITIZE_FLAGS -fsanitize=thread -fno-omit-frame-pointer)
+elseif(NOT CEAC_SANITIZE STREQUAL "")
+  message(FATAL_ERROR "CEAC_SANITIZE='${CEAC_SANITIZE}': use '', 'address,undefined' or 'thread'")
+endif()
+if(CEAC_SANITIZE_FLAGS)
+  add_compile_options(${CEAC_SANITIZE_FLAGS})
+  add_link_options(${CEAC_SANITIZE_FLAGS})
+endif()
 
 # Software version string baked into binaries and recordings.
 add_compile_definitions(CEAC_VERSION="${PROJECT_VERSION}")
@@ -45,7 +69,9 @@ include(idl/FastDdsGen.cmake)
 add_subdirectory(idl)
 add_subdirectory(common)
 add_subdirectory(hw)
-add_subdirectory(experiment)
+if(CEAC_BUILD_EXPERIMENT)
+  add_subdirectory(experiment)
+endif()
 add_subdirectory(services)
 add_subdirectory(deploy)
 

@@ -8,10 +8,14 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(CEAC_VERSION));
   ceac::cli::Run run;
+  // The Pi's build (CEAC_BUILD_EXPERIMENT=OFF) has monitor, launch and bench only.
+#if CEAC_WITH_EXPERIMENT
   ceac::cli::add_replay_command(app, run);
+#endif
   ceac::cli::add_monitor_command(app, run);
   ceac::cli::add_launch_command(app, run);
   ceac::cli::add_bench_command(app, run);
+#if CEAC_WITH_EXPERIMENT
   ceac::cli::add_analyze_command(app, run);
   ceac::cli::add_stats_command(app, run);
   ceac::cli::add_report_command(app, run);
@@ -20,6 +24,7 @@ int main(int argc, char** argv) {
   ceac::cli::add_play_command(app, run);
   ceac::cli::add_export_command(app, run);
   ceac::cli::add_session_command(app, run);
+#endif
   ceac::cli::add_security_command(app, run);
   try {
     app.parse(argc, argv);
