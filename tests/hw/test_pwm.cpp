@@ -124,7 +124,7 @@ struct Rig {
     c.export_timeout_ms = 500;
     return c;
   }
-  std::unique_ptr<PwmElbow> elbow(PwmElbowConfig c) {
+  std::unique_ptr<PwmElbow> elbow(const PwmElbowConfig& c) {
     return std::make_unique<PwmElbow>(
         c, std::make_unique<RecordingPin>(pin, (chip / "pwm1" / "duty_cycle").string()));
   }
