@@ -64,7 +64,7 @@ sim::ParticipantConfig config_of(const SimArgs& a, const sim::ArmSetup& arm) {
 // Writes the trial as DIR/<name>.csv in the trial format; returns the file's path.
 std::string save_trial(const SimArgs& a, const std::string& name, const sim::TrialResult& r) {
   std::filesystem::create_directories(a.output);
-  const std::string file = (std::filesystem::path(a.output) / (name + ".csv")).string();
+  std::string file = (std::filesystem::path(a.output) / (name + ".csv")).string();
   sim::write_trial_csv(file, r);
   return file;
 }
