@@ -344,7 +344,7 @@ int run(int argc, char** argv) {
       health.set_loop(loop_stats.snapshot());
       std::string detail = arms.detail();
       const bool degraded = arms.prosthesis() && !elbow.valid;
-      if (degraded) detail = "no ElbowState from ceac-controller (elbow held); " + detail;
+      if (degraded) detail.insert(0, "no ElbowState from ceac-controller (elbow held); ");
       if (detail != last_detail) {
         health.set_status(degraded ? msg::SERVICE_DEGRADED : msg::SERVICE_OK, detail);
         log->info("{}", detail);
