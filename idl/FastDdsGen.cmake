@@ -25,6 +25,8 @@ function(ceac_add_idl_library target)
     list(APPEND all_sources ${gen})
   endforeach()
   add_library(${target} STATIC ${all_sources})
+  # Generates the sources without compiling them (what clang-tidy needs: `make tidy`).
+  add_custom_target(${target}_sources DEPENDS ${all_sources})
   target_include_directories(${target} PUBLIC ${out_dir})
   target_link_libraries(${target} PUBLIC fastrtps fastcdr)
   # Generated code is not ours to warn about.
