@@ -8,10 +8,10 @@
 namespace ceac::util {
 
 struct LogOptions {
-  std::string level = "info";                ///< trace, debug, info, warn, error, critical, off
-  std::string file;                          ///< rotating log file; empty = console only
-  size_t max_file_bytes = 10 * 1024 * 1024;  ///< rotate after this size (bytes)
-  size_t max_files = 3;                      ///< rotated files kept
+  std::string level = "info";  ///< trace, debug, info, warn, error, critical, off
+  std::string file;            ///< rotating log file; empty = console only
+  size_t max_file_bytes = size_t{10} * 1024 * 1024;  ///< rotate after this size (bytes)
+  size_t max_files = 3;                              ///< rotated files kept
   /// Log from a background thread. If the sinks cannot keep up (a pipe nobody reads, a stalled
   /// disk) the oldest queued messages are dropped: the caller never blocks. For control loops.
   bool non_blocking = false;
