@@ -214,8 +214,10 @@ size_t make_report(const std::vector<std::string>& dirs, const ReportOptions& op
       json += std::string(first_metric ? "" : ", ") + "\"" + metric +
               "\": " + analysis::comparisons_json(rows, req);
       first_metric = false;
-      html_stats += "<h3>" + task + ": " + metric + "</h3><pre>" +
-                    html_escape(analysis::comparisons_table(rows, req)) + "</pre>\n";
+      std::string title = task;
+      title.append(": ").append(metric);
+      html_stats.append("<h3>").append(title).append("</h3><pre>");
+      html_stats.append(html_escape(analysis::comparisons_table(rows, req))).append("</pre>\n");
       if (opt.figures && !rows.empty()) {
         std::vector<BarGroup> groups;
         for (const auto& g : rows) {
@@ -225,9 +227,9 @@ size_t make_report(const std::vector<std::string>& dirs, const ReportOptions& op
           b.stars = analysis::stars(g.test.p);
           groups.push_back(b);
         }
-        const std::string png = "figures/bars_" + task + "_" + metric + ".png";
-        plot_bars((fs::path(opt.out_dir) / png).string(), task + ": " + metric, metric,
-                  rows[0].groups, groups);
+        std::string png = "figures/bars_";
+        png.append(task).append("_").append(metric).append(".png");
+        plot_bars((fs::path(opt.out_dir) / png).string(), title, metric, rows[0].groups, groups);
         bar_pngs.push_back(png);
       }
     }
