@@ -64,7 +64,7 @@ Status TaskSession::status() const {
   return s;
 }
 
-Status TaskSession::reject(const Command& command, std::string why) {
+Status TaskSession::reject(const Command& command, const std::string& why) {
   request_id_ = command.request_id;
   Status s = status();
   s.event = TaskEvent::kRejected;

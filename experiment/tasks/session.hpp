@@ -94,7 +94,7 @@ class TaskSession {
   static std::string resolve(const std::string& dir, const std::string& name_or_file);
 
  private:
-  Status reject(const Command& command, std::string why);
+  Status reject(const Command& command, const std::string& why);
   double elapsed_at(int64_t t_ns) const;
 
   SessionConfig config_;
