@@ -18,7 +18,7 @@ TaskServiceConfig load_config(const std::string& file) {
   const auto r = util::ConfigReader::from_file(file);
   const std::filesystem::path base = std::filesystem::path(file).parent_path();
   auto path_key = [&](const std::string& key, const std::string& fallback) {
-    const std::string v = r.get<std::string>(key, fallback);
+    std::string v = r.get<std::string>(key, fallback);
     if (v.empty() || v == fallback || std::filesystem::path(v).is_absolute()) return v;
     return (base / v).lexically_normal().string();
   };
