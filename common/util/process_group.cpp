@@ -32,6 +32,7 @@ void ProcessGroup::start(const ProcessSpec& spec) {
     for (const auto& [k, v] : spec.env) setenv(k.c_str(), v.c_str(), 1);
     std::vector<char*> argv;
     std::vector<std::string> copy = spec.command;
+    argv.reserve(copy.size() + 1);
     for (auto& a : copy) argv.push_back(a.data());
     argv.push_back(nullptr);
     execvp(argv[0], argv.data());
