@@ -36,6 +36,12 @@ std::string resolve(const std::string& program) {
   return program;  // on PATH
 }
 
+// The error about one entry of the file: "<path>: processes[i]<what>".
+util::ConfigError entry_error(const std::string& path, const std::string& key,
+                              const std::string& what) {
+  return util::ConfigError(path + ": " + key + what);
+}
+
 std::vector<util::ProcessSpec> load_launch_file(const std::string& path, int domain,
                                                 const std::string& security_dir,
                                                 double* stop_timeout_s) {
@@ -59,13 +65,13 @@ std::vector<util::ProcessSpec> load_launch_file(const std::string& path, int dom
     p.reject_unknown("", {"name", "command", "env", "required", "start_delay_s"});
     util::ProcessSpec s;
     s.name = p.get<std::string>("name", "");
-    if (s.name.empty()) throw util::ConfigError(path + ": " + key + ": missing 'name'");
+    if (s.name.empty()) throw entry_error(path, key, ": missing 'name'");
     try {
       s.command = list[i]["command"].as<std::vector<std::string>>();
     } catch (const YAML::Exception&) {
-      throw util::ConfigError(path + ": " + key + ".command: must be a list of strings");
+      throw entry_error(path, key, ".command: must be a list of strings");
     }
-    if (s.command.empty()) throw util::ConfigError(path + ": " + key + ".command: empty");
+    if (s.command.empty()) throw entry_error(path, key, ".command: empty");
     s.command[0] = resolve(s.command[0]);
     s.env = env;
     if (auto e = list[i]["env"]; e && e.IsMap())
