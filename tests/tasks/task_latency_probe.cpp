@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
 #include <thread>
 
 #include "contracts/contracts.hpp"
@@ -16,7 +17,9 @@
 namespace contracts = ceac::contracts;
 using A = contracts::TaskAction;
 
-int main(int argc, char** argv) {
+namespace {
+
+int run(int argc, char** argv) {
   namespace cdds = ceac::dds;
   cdds::ParticipantOptions options;
   options.domain_id = argc > 1 ? std::atoi(argv[1]) : 45;
@@ -59,4 +62,15 @@ int main(int argc, char** argv) {
   }
   std::printf("sent %.0f s of 60 Hz frames\n", seconds);
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(argc, argv);
+  } catch (const std::exception& e) {  // e.g. no participant: say why instead of terminate()
+    std::fprintf(stderr, "task_latency_probe: %s\n", e.what());
+    return 1;
+  }
 }
