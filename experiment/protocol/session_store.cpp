@@ -20,7 +20,11 @@ using nlohmann::json;
 namespace ceac::protocol {
 namespace {
 
-std::string errno_text() { return std::strerror(errno); }
+// strerror_r (GNU: returns the message): strerror may share one buffer between threads.
+std::string errno_text() {
+  char buf[256];
+  return ::strerror_r(errno, buf, sizeof buf);
+}
 
 json read_json(const std::string& file) {
   std::ifstream in(file);
