@@ -91,7 +91,8 @@ void write_file_atomic(const std::string& file, const std::string& text) {
       const std::string why = errno_text();
       ::close(fd);
       ::unlink(tmp.c_str());
-      throw std::runtime_error(tmp + ": cannot write: " + why);
+      std::string what = tmp;
+      throw std::runtime_error(what.append(": cannot write: ").append(why));
     }
     off += static_cast<size_t>(n);
   }
