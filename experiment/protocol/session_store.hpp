@@ -42,7 +42,9 @@ struct SessionRequest {
   std::string protocol_text;           ///< the file's content, stored in session.json
 };
 
-class SessionStore {
+// The implicit move constructor's noexcept is deduced from the members, so no exception escapes
+// through it: clang-tidy 14's bugprone-exception-escape flags it wrongly.
+class SessionStore {  // NOLINT(bugprone-exception-escape)
  public:
   /// Creates the session, or resumes it if session.json exists. A resume is refused (ProtocolError
   /// naming the field) if the participant, stature, arm order or the expanded trial ids differ.
