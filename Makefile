@@ -20,6 +20,8 @@ DEB_PACKAGES := build-essential cmake ccache pkg-config \
 FORMAT_FILES = $(shell find common hw experiment services tests \( -name '*.cpp' -o -name '*.hpp' \) \
   ! -name reference_data.hpp | sort)
 TIDY_DIR ?= build-tidy
+# Top-level folders clang-tidy reads (a regex alternation).
+TIDY_PATHS ?= common|hw|experiment|services|tests
 ASAN_DIR ?= build-asan
 TSAN_DIR ?= build-tsan
 # OFF builds the Pi's set only (common/, hw/, tracker, controller and their tests): CI uses it to
@@ -72,7 +74,7 @@ format-check:
 tidy: deps
 	cmake -S . -B $(TIDY_DIR) -DCMAKE_BUILD_TYPE=$(CMAKE_BUILD_TYPE) > /dev/null
 	cmake --build $(TIDY_DIR) --target ceac_msgs_sources
-	run-clang-tidy -quiet -j $(JOBS) -p $(TIDY_DIR) '^$(CURDIR)/(common|hw|experiment|services|tests)/'
+	run-clang-tidy -quiet -j $(JOBS) -p $(TIDY_DIR) '^$(CURDIR)/($(TIDY_PATHS))/'
 
 # halt_on_error: the first finding fails the process, hence the test. The services started by the
 # process-level tests inherit these options.
