@@ -44,7 +44,7 @@ std::optional<Eigen::Quaterniond> normalised_quaternion(double w, double x, doub
   return q;
 }
 
-TrunkAngleEstimator::TrunkAngleEstimator(WorldAxes axes) {
+TrunkAngleEstimator::TrunkAngleEstimator(const WorldAxes& axes) {
   if (auto error = validate(axes)) throw std::invalid_argument(*error);
   up_ = axes.up.normalized();
   // Forward made orthogonal to up, so a slightly tilted configuration still works.

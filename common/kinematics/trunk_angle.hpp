@@ -35,7 +35,7 @@ std::optional<Eigen::Quaterniond> normalised_quaternion(double w, double x, doub
 class TrunkAngleEstimator {
  public:
   /// Throws std::invalid_argument for unusable axes.
-  explicit TrunkAngleEstimator(WorldAxes axes = {});
+  explicit TrunkAngleEstimator(const WorldAxes& axes = {});
 
   /// Takes the current orientation (tracker -> world) as the upright, facing-forward posture.
   void calibrate(const Eigen::Quaterniond& tracker_to_world);
