@@ -139,7 +139,9 @@ class DdsTaskServer : public proto::TaskServer {
   bool matched() const { return commands_.matched() > 0 && states_in_.matched() > 0; }
   int32_t command_readers_matched() const { return commands_.matched(); }
 
-  void load(uint64_t request_id, const proto::Trial& t) override { command(request_id, contracts::to_string(TaskAction::kLoad), t); }
+  void load(uint64_t request_id, const proto::Trial& t) override {
+    command(request_id, contracts::to_string(TaskAction::kLoad), t);
+  }
   void start(uint64_t request_id, const proto::Trial& t) override {
     command(request_id, contracts::to_string(TaskAction::kStart), t);
   }

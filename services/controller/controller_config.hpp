@@ -31,13 +31,13 @@ struct RealtimeConfig {
 
 /// What the node itself needs (no backend details).
 struct NodeConfig {
-  std::string mode = "ceac";       ///< ceac | ccc | locked
-  control::Parameters law;         ///< zeta, f_c, lambda (paper defaults)
-  control::LoopConfig limits;      ///< actuator max, soft ROM limits, max dt, max |phi|
+  std::string mode = "ceac";   ///< ceac | ccc | locked
+  control::Parameters law;     ///< zeta, f_c, lambda (paper defaults)
+  control::LoopConfig limits;  ///< actuator max, soft ROM limits, max dt, max |phi|
   /// Trunk input older than this stops the elbow (s). Default: input.deadline_periods periods
   /// of the tracker's input.rate_hz (5 / 90 Hz = 55.6 ms); input.deadline_s sets it directly.
   double input_deadline_s = 5.0 / 90.0;
-  std::string input_source_id;     ///< follow only this trunk source; empty = the first heard
+  std::string input_source_id;  ///< follow only this trunk source; empty = the first heard
   /// A followed trunk source silent for the deadline plus this long is released: the next
   /// source heard is followed (a restarted tracker, or the real one after a stray one) (s).
   double input_release_s = 1.0;
