@@ -2,5 +2,5 @@
 add_library(ceac_protocol STATIC protocol.cpp session_store.cpp session_runner.cpp)
 target_include_directories(ceac_protocol PUBLIC ${CMAKE_SOURCE_DIR}/experiment)
 target_compile_definitions(ceac_protocol PRIVATE CEAC_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
-target_link_libraries(ceac_protocol PUBLIC ceac_tasks ceac_util yaml-cpp
+target_link_libraries(ceac_protocol PUBLIC ceac_contracts ceac_tasks ceac_util yaml-cpp
                                            nlohmann_json::nlohmann_json)

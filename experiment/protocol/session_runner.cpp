@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "contracts/contracts.hpp"
 #include "util/clock.hpp"
 
 namespace ceac::protocol {
@@ -78,7 +79,7 @@ double SessionRunner::now_s() const { return util::ns_to_s(options_.now_ns()); }
 SessionStatus SessionRunner::run() {
   const auto& trials = store_.trials();
   const size_t first = store_.first_unfinished();
-  bus_.publish_event("session_start", "",
+  bus_.publish_event(contracts::to_string(contracts::SessionEventKind::kSessionStart), "",
                      {{"participant", options_.participant},
                       {"stature_m", options_.stature_m},
                       {"arm_order", store_.arm_order()},
@@ -140,7 +141,7 @@ SessionStatus SessionRunner::run() {
   }
   const size_t next = store_.first_unfinished();
   if (status == "complete" && next < trials.size()) status = "incomplete";
-  bus_.publish_event("session_end", "",
+  bus_.publish_event(contracts::to_string(contracts::SessionEventKind::kSessionEnd), "",
                      {{"participant", options_.participant},
                       {"status", status},
                       {"trials_total", trials.size()},
@@ -187,7 +188,7 @@ SessionRunner::TrialResult SessionRunner::skip(const Trial& t) {
   store_.mark(t.id, "skipped", reason);
   json d = detail(t);
   d["reason"] = reason;
-  bus_.publish_event("trial_skip", t.id, d);
+  bus_.publish_event(contracts::to_string(contracts::SessionEventKind::kTrialSkip), t.id, d);
   say(strf("  skipped %s: %s", t.id.c_str(), reason.c_str()));
   return {Outcome::kSkipped, -1, reason};
 }
@@ -232,14 +233,14 @@ bool SessionRunner::load(const Trial& t) {
   uint64_t id = next_id();
   server_.load(id, t);
   auto s = answer(id, options_.answer_timeout_s);
-  if (s && s->event == "rejected") {
+  if (s && contracts::is(s->event, contracts::TaskEvent::kRejected)) {
     // Most likely a trial left running by a killed run of the session: abort it and retry.
     abort_on_server(t);
     id = next_id();
     server_.load(id, t);
     s = answer(id, options_.answer_timeout_s);
   }
-  return s && s->event == "loaded";
+  return s && contracts::is(s->event, contracts::TaskEvent::kLoaded);
 }
 
 SessionRunner::TrialResult SessionRunner::end_aborted(const Trial& t, const std::string& reason,
@@ -247,7 +248,7 @@ SessionRunner::TrialResult SessionRunner::end_aborted(const Trial& t, const std:
   store_.mark(t.id, "aborted", reason);
   json d = detail(t);
   d["reason"] = reason;
-  bus_.publish_event("trial_abort", t.id, d);
+  bus_.publish_event(contracts::to_string(contracts::SessionEventKind::kTrialAbort), t.id, d);
   say(strf("  aborted %s: %s", t.id.c_str(), reason.c_str()));
   return {outcome, -1, reason};
 }
@@ -261,7 +262,8 @@ SessionRunner::TrialResult SessionRunner::run_trial(size_t index) {
            hms(seconds_since(started_s_)).c_str()));
   // Announces the trial (with its arm) before the load, so that the performer - the simulated
   // participant switches arm on it - is placed for it with the right arm before trial_start.
-  bus_.publish_event("trial_load", t.id, detail(t));
+  bus_.publish_event(contracts::to_string(contracts::SessionEventKind::kTrialLoad), t.id,
+                     detail(t));
   if (!load(t)) return end_aborted(t, "ceac-task did not load " + t.file, Outcome::kAborted);
   // --sim: an operator starts a trial once the participant is in place; the simulated one first
   // returns from the previous trial, then places itself. Not ready in time: start anyway.
@@ -269,7 +271,8 @@ SessionRunner::TrialResult SessionRunner::run_trial(size_t index) {
       !op_.interrupted())
     say(strf("  warning: ceac-sim not placed for %s after %.0f s; starting anyway", t.id.c_str(),
              options_.placement_timeout_s));
-  bus_.publish_event("trial_start", t.id, detail(t));
+  bus_.publish_event(contracts::to_string(contracts::SessionEventKind::kTrialStart), t.id,
+                     detail(t));
   const double trial_begin_s = now_s();
   const bool timed = t.duration_s > 0;
   const double limit_s = timed ? t.duration_s + options_.timed_grace_s : timeout_s_;
@@ -281,7 +284,7 @@ SessionRunner::TrialResult SessionRunner::run_trial(size_t index) {
     const uint64_t start = next_id();
     server_.start(start, t);
     const auto started = answer(start, options_.answer_timeout_s);
-    if (!started || started->event == "rejected")
+    if (!started || contracts::is(started->event, contracts::TaskEvent::kRejected))
       return end_aborted(t, "ceac-task did not start the trial", Outcome::kAborted);
     double last_report_s = now_s();
     for (;;) {
@@ -314,13 +317,14 @@ SessionRunner::TrialResult SessionRunner::run_trial(size_t index) {
       }
       auto s = server_.next_report(op_.interactive() ? 0.02 : 0.05);
       if (!s || s->trial_id != t.id) continue;
-      if (s->event == "finished") {
+      if (contracts::is(s->event, contracts::TaskEvent::kFinished)) {
         if (!timed) return finish(t, s->elapsed_s, 0, 0);
         ++laps;
         lap_time_sum_s += s->elapsed_s;
         break;  // next lap
       }
-      if (s->event == "aborted")  // not ours: our own aborts return above
+      if (contracts::is(s->event,
+                        contracts::TaskEvent::kAborted))  // not ours: our own aborts return above
         return end_aborted(t, "aborted on the task server", Outcome::kAborted);
     }
   }
@@ -336,7 +340,7 @@ SessionRunner::TrialResult SessionRunner::finish(const Trial& t, double completi
     d["laps"] = laps;
     d["mean_lap_s"] = laps > 0 ? lap_sum_s / laps : 0.0;
   }
-  bus_.publish_event("trial_end", t.id, d);
+  bus_.publish_event(contracts::to_string(contracts::SessionEventKind::kTrialEnd), t.id, d);
   say(strf("  finished %s in %.2f s%s", t.id.c_str(), completion_s,
            t.duration_s > 0 ? (" (" + std::to_string(laps) + " laps)").c_str() : ""));
   return {Outcome::kFinished, completion_s, ""};

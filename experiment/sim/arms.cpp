@@ -2,12 +2,17 @@
 
 #include <nlohmann/json.hpp>
 
+#include "contracts/contracts.hpp"
+
 namespace ceac::sim {
 
 std::optional<bool> arm_of_event(const std::string& kind, const std::string& detail_json) {
   // trial_load comes before the task server's load (the participant places itself with that
   // arm); trial_start names it too (sessions recorded before trial_load existed).
-  if (kind != "trial_load" && kind != "trial_start") return std::nullopt;
+  using contracts::SessionEventKind;
+  if (!contracts::is(kind, SessionEventKind::kTrialLoad) &&
+      !contracts::is(kind, SessionEventKind::kTrialStart))
+    return std::nullopt;
   const auto j = nlohmann::json::parse(detail_json, nullptr, false);
   if (!j.is_object() || !j.contains("arm") || !j["arm"].is_string()) return std::nullopt;
   const std::string arm = j["arm"].get<std::string>();

@@ -140,13 +140,13 @@ class DdsTaskServer : public proto::TaskServer {
   int32_t command_readers_matched() const { return commands_.matched(); }
 
   void load(uint64_t request_id, const proto::Trial& t) override {
-    command(request_id, contracts::to_string(TaskAction::kLoad), t);
+    command(request_id, TaskAction::kLoad, t);
   }
   void start(uint64_t request_id, const proto::Trial& t) override {
-    command(request_id, contracts::to_string(TaskAction::kStart), t);
+    command(request_id, TaskAction::kStart, t);
   }
   void abort(uint64_t request_id, const proto::Trial& t) override {
-    command(request_id, contracts::to_string(TaskAction::kAbort), t);
+    command(request_id, TaskAction::kAbort, t);
   }
   std::optional<proto::TaskReport> next_report(double timeout_s) override {
     if (next_ == batch_.size()) {
@@ -167,10 +167,10 @@ class DdsTaskServer : public proto::TaskServer {
   }
 
  private:
-  void command(uint64_t request_id, const std::string& action, const proto::Trial& t) {
+  void command(uint64_t request_id, TaskAction action, const proto::Trial& t) {
     msg::TaskCommand c;
     c.request_id(request_id);
-    c.action(action);
+    c.action(contracts::to_string(action));
     c.trial_id(t.id);
     if (action == TaskAction::kLoad) {
       c.task(t.task);

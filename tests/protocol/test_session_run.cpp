@@ -137,15 +137,15 @@ TEST(SessionRun, RunsEveryTrialAndResumesAfterInterrupts) {
   EXPECT_EQ(meta["arm_order"], (json{"prosthesis", "natural"}));
 
   // A finished session run again does nothing and succeeds: no trial is loaded or started.
-  const size_t loads_before = events.count("trial_load"),
-               starts_before = events.count("trial_start");
+  const size_t loads_before = events.count(K::kTrialLoad),
+               starts_before = events.count(K::kTrialStart);
   const auto again =
       ceac::test::run(ceac::test::bin("ceac") + " session --protocol " + dir.file("tiny.yaml") +
                       " --participant P01 --stature 1.75 --sessions " + dir.file("sessions") +
                       " --domain " + std::to_string(domain) + " --sim");
   EXPECT_EQ(again.exit_code, 0) << again.output;
-  EXPECT_EQ(events.count("trial_load"), loads_before) << again.output;
-  EXPECT_EQ(events.count("trial_start"), starts_before) << again.output;
+  EXPECT_EQ(events.count(K::kTrialLoad), loads_before) << again.output;
+  EXPECT_EQ(events.count(K::kTrialStart), starts_before) << again.output;
   EXPECT_EQ(json::parse(ceac::test::read_file(progress_file))["done"], order.size());
 }
 

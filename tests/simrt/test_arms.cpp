@@ -6,7 +6,8 @@
 #include "sim/offline.hpp"
 
 namespace sim = ceac::sim;
-using P = sim::TaskPhase;
+using P = ceac::tasks::Phase;
+using E = ceac::contracts::TaskEvent;
 
 namespace {
 
@@ -43,8 +44,8 @@ class ArmSwitcherTest : public ::testing::Test {
   /// A drawing trial through the task server: load command, loaded, started, running.
   void run_trial(const std::string& id) {
     arms_.on_command({id, "drawing", "square", "FAST"});
-    arms_.on_state({id, P::kLoaded, 0, "loaded"});
-    arms_.on_state({id, P::kWaiting, 0, "started"});
+    arms_.on_state({id, P::kLoaded, 0, E::kLoaded});
+    arms_.on_state({id, P::kWaiting, 0, E::kStarted});
     for (int i = 0; i < 400 && arms_.live().phase() != sim::LivePhase::kPerforming; ++i) steps(1);
   }
 
@@ -75,7 +76,7 @@ TEST_F(ArmSwitcherTest, StartsWithTheConfiguredArmAndIgnoresARequestForIt) {
 TEST_F(ArmSwitcherTest, SwitchesAtRestAndHandsTheNewArmTheTrialLoadedBeforeTheEvent) {
   // The load and its state reach the natural arm first (two topics, no order between them).
   arms_.on_command({"p1", "drawing", "square", "FAST"});
-  arms_.on_state({"p1", P::kLoaded, 0, "loaded"});
+  arms_.on_state({"p1", P::kLoaded, 0, E::kLoaded});
   EXPECT_EQ(arms_.live().phase(), sim::LivePhase::kReady);
   arms_.on_arm({"p1", true});
   ASSERT_TRUE(arms_.update(kDt));
@@ -93,7 +94,7 @@ TEST_F(ArmSwitcherTest, SwitchesAtRestAndHandsTheNewArmTheTrialLoadedBeforeTheEv
 TEST_F(ArmSwitcherTest, WaitsForTheReturnToRestBeforeSwitching) {
   run_trial("n1");
   ASSERT_EQ(arms_.live().phase(), sim::LivePhase::kPerforming);
-  arms_.on_state({"n1", P::kFinished, 0, "finished"});
+  arms_.on_state({"n1", P::kFinished, 0, E::kFinished});
   ASSERT_EQ(arms_.live().phase(), sim::LivePhase::kReturning);
   arms_.on_arm({"p1", true});
   EXPECT_FALSE(arms_.update(kDt));  // still returning (0.5 s)
@@ -106,7 +107,7 @@ TEST_F(ArmSwitcherTest, WaitsForTheReturnToRestBeforeSwitching) {
 
 TEST_F(ArmSwitcherTest, ARequestBackToTheActiveArmCancelsAPendingSwitch) {
   run_trial("n1");
-  arms_.on_state({"n1", P::kFinished, 0, "finished"});
+  arms_.on_state({"n1", P::kFinished, 0, E::kFinished});
   arms_.on_arm({"p1", true});
   arms_.on_arm({"n2", false});  // the session went on with the natural arm
   steps(200);
@@ -116,13 +117,13 @@ TEST_F(ArmSwitcherTest, ARequestBackToTheActiveArmCancelsAPendingSwitch) {
 
 TEST_F(ArmSwitcherTest, EachArmKeepsItsModelAndCountersAreSummed) {
   run_trial("n1");
-  arms_.on_state({"n1", P::kFinished, 0, "finished"});
+  arms_.on_state({"n1", P::kFinished, 0, E::kFinished});
   steps(150);
   arms_.on_arm({"p1", true});
   steps(1);
   ASSERT_TRUE(arms_.prosthesis());
   run_trial("p1");
-  arms_.on_state({"p1", P::kFinished, 0, "finished"});
+  arms_.on_state({"p1", P::kFinished, 0, E::kFinished});
   steps(150);
   arms_.on_arm({"n2", false});
   steps(1);
@@ -137,7 +138,7 @@ TEST_F(ArmSwitcherTest, EachArmKeepsItsModelAndCountersAreSummed) {
 
 TEST_F(ArmSwitcherTest, LoadErrorsAreReportedOnce) {
   arms_.on_command({"d1", "drawing", "missing", "FAST"});
-  arms_.on_state({"d1", P::kLoaded, 0, "loaded"});
+  arms_.on_state({"d1", P::kLoaded, 0, E::kLoaded});
   const auto errors = arms_.take_errors();
   ASSERT_EQ(errors.size(), 1u);
   EXPECT_NE(errors[0].find("missing.csv"), std::string::npos);
@@ -149,8 +150,8 @@ TEST(TrialMemory, KeepsTheLatestOfTheLastSixteenTrials) {
   sim::TrialMemory m;
   for (int i = 0; i < 20; ++i) m.command({"t" + std::to_string(i), "drawing", "a", "FAST"});
   m.command({"t19", "drawing", "b", "SLOW"});
-  m.state({"t19", P::kLoaded, 0, "loaded"});
-  m.state({"", P::kIdle, 0, ""});  // no trial: not remembered
+  m.state({"t19", P::kLoaded, 0, E::kLoaded});
+  m.state({"", P::kIdle, 0, E::kNone});  // no trial: not remembered
   EXPECT_FALSE(m.load("t3"));
   ASSERT_TRUE(m.load("t4"));
   EXPECT_EQ(m.load("t19")->path, "b");
