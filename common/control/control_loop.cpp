@@ -24,7 +24,7 @@ const char* to_string(LoopStatus status) {
 }
 
 ControlLoop::ControlLoop(TrunkController controller, LoopConfig config)
-    : controller_(std::move(controller)), config_(config) {}
+    : controller_(controller), config_(config) {}
 
 double ControlLoop::limit(double omega, double flexion_deg, bool* at_limit) const {
   if (!std::isfinite(omega)) omega = 0.0;

@@ -7,7 +7,7 @@
 
 namespace ceac::hw::pwm {
 
-SysfsPwm::SysfsPwm(std::string root, int chip, int channel)
+SysfsPwm::SysfsPwm(const std::string& root, int chip, int channel)
     : chip_dir_(root + "/pwmchip" + std::to_string(chip)),
       channel_dir_(chip_dir_ + "/pwm" + std::to_string(channel)),
       channel_(channel) {}

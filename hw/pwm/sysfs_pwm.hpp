@@ -12,7 +12,7 @@ namespace ceac::hw::pwm {
 
 class SysfsPwm {
  public:
-  SysfsPwm(std::string root, int chip, int channel);
+  SysfsPwm(const std::string& root, int chip, int channel);
 
   /// Exports the channel if needed (waiting up to export_timeout_ms for the kernel to create
   /// it), then sets duty 0, the period, and leaves it disabled. Returns the error, if any.
