@@ -45,6 +45,9 @@ HealthReporter::~HealthReporter() {
   wake_.notify_all();
   thread_.join();
   publish(msg::SERVICE_STOPPING, true);
+  // The last beat says the service stopped on purpose: let the (reliable) writer deliver it
+  // before it is deleted, at most 0.5 s (with DDS-Security it was lost on exit).
+  if (writer_) writer_->native()->wait_for_acknowledgments(to_duration(0.5));
 }
 
 void HealthReporter::set_status(msg::ServiceStatus status, std::string detail) {
