@@ -81,11 +81,14 @@ if(CEAC_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
 
-# The systemd units (deploy/systemd) against systemd-analyze, with the build tree's binaries.
-add_test(NAME test_systemd_units
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/systemd/verify_units.sh
-                 ${CMAKE_BINARY_DIR}/deploy/systemd/build)
-set_tests_properties(test_systemd_units PROPERTIES SKIP_RETURN_CODE 77)
-add_test(NAME test_packages COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/systemd/check_packages.sh
-                                    ${CMAKE_BINARY_DIR})
-set_tests_properties(test_packages PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
+# The systemd units (deploy/systemd) against systemd-analyze, with the build tree's binaries, and
+# the Debian packages; both need every service (not the Pi's set alone).
+if(CEAC_BUILD_EXPERIMENT)
+  add_test(NAME test_systemd_units
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/systemd/verify_units.sh
+                   ${CMAKE_BINARY_DIR}/deploy/systemd/build)
+  set_tests_properties(test_systemd_units PROPERTIES SKIP_RETURN_CODE 77)
+  add_test(NAME test_packages COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/systemd/check_packages.sh
+                                      ${CMAKE_BINARY_DIR})
+  set_tests_properties(test_packages PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
+endif()
