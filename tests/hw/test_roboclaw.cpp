@@ -20,13 +20,16 @@ namespace rc = ceac::hw::roboclaw;
 
 namespace {
 
-RoboclawElbowConfig config_for(const FakeRoboclaw& fake, const std::string& mode = "position") {
+// timeout_ms: 200 ms for the functional tests (a fake drive thread on a loaded 2-core machine can
+// miss 30 ms); the tests whose subject is the time budget set 30 ms themselves.
+RoboclawElbowConfig config_for(const FakeRoboclaw& fake, const std::string& mode = "position",
+                               int timeout_ms = 200) {
   RoboclawElbowConfig c;
   c.device = fake.slave_path();
   c.counts_per_deg = 20.0;
   c.max_qpps = 5000.0;
   c.command_mode = mode;
-  c.timeout_ms = 30;
+  c.timeout_ms = timeout_ms;
   return c;
 }
 
@@ -192,7 +195,7 @@ TEST(Roboclaw, DeactivateStopsTheMotor) {
 TEST(Roboclaw, CorruptReplyIsRetried) {
   FakeRoboclaw fake;
   fake.set_encoder(1800);
-  RoboclawElbow elbow(config_for(fake));
+  RoboclawElbow elbow(config_for(fake, "position", 30));
   ASSERT_EQ(elbow.configure(), std::nullopt);
   fake.corrupt_next(1);
   ElbowReading r;
@@ -213,7 +216,7 @@ TEST(Roboclaw, CorruptReplyIsRetried) {
 
 TEST(Roboclaw, PersistentCorruptionFailsCleanly) {
   FakeRoboclaw fake;
-  RoboclawElbow elbow(config_for(fake));
+  RoboclawElbow elbow(config_for(fake, "position", 30));
   ASSERT_EQ(elbow.configure(), std::nullopt);
   ASSERT_EQ(elbow.activate(), std::nullopt);
   fake.corrupt_next(1000);
@@ -228,7 +231,7 @@ TEST(Roboclaw, PersistentCorruptionFailsCleanly) {
 
 TEST(Roboclaw, SilentDriveTimesOutWithinTheBudget) {
   FakeRoboclaw fake;
-  RoboclawElbow elbow(config_for(fake));
+  RoboclawElbow elbow(config_for(fake, "position", 30));
   ASSERT_EQ(elbow.configure(), std::nullopt);
   ASSERT_EQ(elbow.activate(), std::nullopt);
   fake.set_silent(true);
