@@ -6,6 +6,17 @@
 using namespace ceac::test;
 using namespace std::chrono_literals;
 
+namespace {
+/// The newest controller state that answers parameter request `id`, if one arrived.
+std::optional<ceac::msg::ControllerState> last_for(
+    const Collector<cdds::ControllerStateTopic>& states, uint64_t id) {
+  const auto all = states.all();
+  for (auto it = all.rbegin(); it != all.rend(); ++it)
+    if (it->parameters_request_id() == id) return *it;
+  return std::nullopt;
+}
+}  // namespace
+
 TEST_F(LoopTest, InvalidLiveParametersAreRefusedValidOnesTakeEffect) {
   cdds::Participant participant(options());
   Collector<cdds::ControllerStateTopic> states(participant);
@@ -15,13 +26,6 @@ TEST_F(LoopTest, InvalidLiveParametersAreRefusedValidOnesTakeEffect) {
   ASSERT_TRUE(eventually([&] { return params.matched() > 0 && states.size() > 10; }, 10s))
       << logs();
 
-  auto last_for = [&](uint64_t id) -> std::optional<ceac::msg::ControllerState> {
-    auto all = states.all();
-    for (auto it = all.rbegin(); it != all.rend(); ++it)
-      if (it->parameters_request_id() == id) return *it;
-    return std::nullopt;
-  };
-
   ceac::msg::ControllerParameters bad;
   bad.request_id(1);
   bad.mode("ceac");
@@ -29,8 +33,8 @@ TEST_F(LoopTest, InvalidLiveParametersAreRefusedValidOnesTakeEffect) {
   bad.cutoff_hz(-1.0);
   bad.gain_per_s(3.0);
   params.write(bad);
-  ASSERT_TRUE(eventually([&] { return last_for(1).has_value(); }, 5s)) << logs();
-  auto s = *last_for(1);
+  ASSERT_TRUE(eventually([&] { return last_for(states, 1).has_value(); }, 5s)) << logs();
+  auto s = *last_for(states, 1);
   EXPECT_FALSE(s.parameters_accepted());
   EXPECT_NE(s.parameters_message().find("cutoff_hz"), std::string::npos) << s.parameters_message();
   EXPECT_DOUBLE_EQ(s.cutoff_hz(), 0.1);  // unchanged
@@ -40,8 +44,8 @@ TEST_F(LoopTest, InvalidLiveParametersAreRefusedValidOnesTakeEffect) {
   bad_mode.cutoff_hz(0.2);
   bad_mode.mode("turbo");
   params.write(bad_mode);
-  ASSERT_TRUE(eventually([&] { return last_for(2).has_value(); }, 5s)) << logs();
-  s = *last_for(2);
+  ASSERT_TRUE(eventually([&] { return last_for(states, 2).has_value(); }, 5s)) << logs();
+  s = *last_for(states, 2);
   EXPECT_FALSE(s.parameters_accepted());
   EXPECT_NE(s.parameters_message().find("turbo"), std::string::npos);
   EXPECT_DOUBLE_EQ(s.cutoff_hz(), 0.1);
@@ -54,9 +58,9 @@ TEST_F(LoopTest, InvalidLiveParametersAreRefusedValidOnesTakeEffect) {
   good.cutoff_hz(0.2);
   good.gain_per_s(2.5);
   params.write(good);
-  ASSERT_TRUE(eventually([&] { return last_for(3).has_value(); }, 5s)) << logs();
+  ASSERT_TRUE(eventually([&] { return last_for(states, 3).has_value(); }, 5s)) << logs();
   std::this_thread::sleep_for(50ms);
-  s = *last_for(3);
+  s = *last_for(states, 3);
   EXPECT_TRUE(s.parameters_accepted()) << s.parameters_message();
   EXPECT_EQ(s.mode(), "ccc");
   EXPECT_DOUBLE_EQ(s.deadzone_deg(), 1.0);
@@ -75,12 +79,6 @@ TEST_F(LoopTest, LiveParametersOutsideTheBoundsAreRefused) {
   auto tracker = start_tracker({"--sim", "--profile", "still"});
   ASSERT_TRUE(eventually([&] { return params.matched() > 0 && states.size() > 10; }, 10s))
       << logs();
-  auto last_for = [&](uint64_t id) -> std::optional<ceac::msg::ControllerState> {
-    auto all = states.all();
-    for (auto it = all.rbegin(); it != all.rend(); ++it)
-      if (it->parameters_request_id() == id) return *it;
-    return std::nullopt;
-  };
   struct Case {
     double zeta, fc, lambda;
     const char* named;
@@ -95,8 +93,8 @@ TEST_F(LoopTest, LiveParametersOutsideTheBoundsAreRefused) {
     p.cutoff_hz(c.fc);
     p.gain_per_s(c.lambda);
     params.write(p);
-    ASSERT_TRUE(eventually([&] { return last_for(id).has_value(); }, 5s)) << logs();
-    const auto s = *last_for(id);
+    ASSERT_TRUE(eventually([&] { return last_for(states, id).has_value(); }, 5s)) << logs();
+    const auto s = *last_for(states, id);
     EXPECT_FALSE(s.parameters_accepted()) << c.named;
     EXPECT_NE(s.parameters_message().find(c.named), std::string::npos) << s.parameters_message();
     EXPECT_DOUBLE_EQ(s.gain_per_s(), 3.0);
