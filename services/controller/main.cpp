@@ -214,15 +214,18 @@ int run(int argc, char** argv) {
       keep_alive_if_healthy();
     }
   });
+  // Stops the publisher once its queue is drained: on the normal exit below, and on any
+  // exception out of the loop.
   struct JoinOnExit {
     std::atomic<bool>& flag;
     util::Doorbell& bell;
     std::thread& thread;
-    ~JoinOnExit() {
+    void join() {
       flag = false;
       bell.ring();
       if (thread.joinable()) thread.join();
     }
+    ~JoinOnExit() { join(); }
   } join_publisher{publishing, publish_bell, publisher};
 
   // SCHED_FIFO from here on: this thread (the loop) and the watchdog it starts; the DDS,
@@ -259,9 +262,7 @@ int run(int argc, char** argv) {
   systemd.stopping();
   node.stop();
   const uint64_t iterations = node.counters().iterations.load();
-  publishing = false;
-  publish_bell.ring();
-  if (publisher.joinable()) publisher.join();
+  join_publisher.join();
   out.command.write(stop_command(iterations + 1));
   log->info("stopped: motor disabled after {} iterations", iterations);
   std::this_thread::sleep_for(std::chrono::milliseconds(50));  // let the last samples go out
