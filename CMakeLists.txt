@@ -65,6 +65,23 @@ endif()
 add_compile_definitions(CEAC_VERSION="${PROJECT_VERSION}")
 set(CEAC_SOURCE_DIR ${CMAKE_SOURCE_DIR})
 
+# A library's headers are reachable only by linking it: each library gets its own include root in
+# the build tree holding one link, <prefix> -> its source folder, so `#include "dds/health.hpp"`
+# compiles only in a target that links ceac_dds (not in one that links any other common/ library).
+function(ceac_target_headers target prefix dir)
+  set(root ${CMAKE_BINARY_DIR}/include/${target})
+  file(MAKE_DIRECTORY ${root})
+  if(NOT EXISTS ${root}/${prefix})
+    file(CREATE_LINK ${dir} ${root}/${prefix} SYMBOLIC)
+  endif()
+  get_target_property(type ${target} TYPE)
+  if(type STREQUAL "INTERFACE_LIBRARY")
+    target_include_directories(${target} INTERFACE ${root})
+  else()
+    target_include_directories(${target} PUBLIC ${root})
+  endif()
+endfunction()
+
 include(idl/FastDdsGen.cmake)
 add_subdirectory(idl)
 add_subdirectory(common)

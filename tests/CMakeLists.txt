@@ -43,6 +43,18 @@ endif()
 add_test(NAME test_experiment_is_dds_free
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_experiment_dds_free.sh ${CMAKE_SOURCE_DIR})
 
+# A header is reachable only through its own library's include root (ceac_target_headers): the
+# same file compiles with ceac_kinematics' include directories and fails with ceac_util's.
+foreach(case IN ITEMS kinematics util)
+  add_test(NAME test_headers_reachable_by_linking_${case}
+           COMMAND ${CMAKE_CXX_COMPILER} -std=c++17 -fsyntax-only
+                   "-I$<JOIN:$<TARGET_PROPERTY:ceac_${case},INTERFACE_INCLUDE_DIRECTORIES>,;-I>"
+                   -I${EIGEN3_INCLUDE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/build/include_kinematics.cpp
+           COMMAND_EXPAND_LISTS)
+endforeach()
+set_tests_properties(test_headers_reachable_by_linking_util PROPERTIES PASS_REGULAR_EXPRESSION
+                     "kinematics/trunk_angle.hpp: No such file")
+
 # Domains 10..99 are handed out here; keep them unique.
 ceac_add_dds_test(test_dds_roundtrip DOMAIN 10 SOURCES dds/test_dds_roundtrip.cpp
                   LIBS ceac_dds ceac_test_support)

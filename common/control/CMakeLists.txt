@@ -1,3 +1,3 @@
 # The control law of the paper. Pure: no DDS, no hardware, no I/O.
 add_library(ceac_control STATIC trunk_controller.cpp control_loop.cpp)
-target_include_directories(ceac_control PUBLIC ${CMAKE_SOURCE_DIR}/common)
+ceac_target_headers(ceac_control control ${CMAKE_CURRENT_SOURCE_DIR})

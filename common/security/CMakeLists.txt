@@ -2,5 +2,5 @@
 # OpenSSL's C API; knows nothing of DDS (docs/security.md).
 find_package(OpenSSL REQUIRED)
 add_library(ceac_security STATIC lab_security.cpp)
-target_include_directories(ceac_security PUBLIC ${CMAKE_SOURCE_DIR}/common)
+ceac_target_headers(ceac_security security ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ceac_security PUBLIC ceac_util PRIVATE OpenSSL::SSL OpenSSL::Crypto)

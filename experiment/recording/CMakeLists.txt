@@ -3,5 +3,5 @@
 # codec, the export to the analysis' trial format and `ceac play` - is services/recording.
 find_package(SQLite3 REQUIRED)
 add_library(ceac_recording STATIC store.cpp recorder.cpp)
-target_include_directories(ceac_recording PUBLIC ${CMAKE_SOURCE_DIR}/experiment)
+ceac_target_headers(ceac_recording recording ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ceac_recording PUBLIC SQLite::SQLite3 Threads::Threads)

@@ -2,6 +2,6 @@
 # Pure: Eigen, the control core, the simulated E-TWO, the task logic and the analysis (the trial
 # summary's precision is the analysis'); no DDS.
 add_library(ceac_sim STATIC body.cpp participant.cpp offline.cpp live.cpp arms.cpp)
-target_include_directories(ceac_sim PUBLIC ${CMAKE_SOURCE_DIR}/experiment)
+ceac_target_headers(ceac_sim sim ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ceac_sim PUBLIC ceac_analysis ceac_contracts ceac_control ceac_kinematics ceac_hw_elbow ceac_tasks ceac_util
                                       Eigen3::Eigen nlohmann_json::nlohmann_json)

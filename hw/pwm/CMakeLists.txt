@@ -2,5 +2,5 @@
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBGPIOD REQUIRED IMPORTED_TARGET libgpiod)
 add_library(ceac_hw_pwm STATIC sysfs_io.cpp sysfs_pwm.cpp direction_pin.cpp pwm_elbow.cpp)
-target_include_directories(ceac_hw_pwm PUBLIC ${CMAKE_SOURCE_DIR}/hw)
-target_link_libraries(ceac_hw_pwm PUBLIC ceac_util PRIVATE PkgConfig::LIBGPIOD)
+ceac_target_headers(ceac_hw_pwm pwm ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ceac_hw_pwm PUBLIC ceac_hw_elbow ceac_util PRIVATE PkgConfig::LIBGPIOD)

@@ -2,9 +2,9 @@
 # ceac_recording_codec  CDR (de)serialization of every topic of common/dds/topics.hpp
 # ceac_recording_export the export of a recorded session to the analysis' trial format
 # ceac_recording_dds    `ceac play`: republishing a recording over DDS
-# Headers keep the "recording/..." include prefix (this folder's parent is the include root).
+# Headers keep the "recording/..." include prefix.
 add_library(ceac_recording_codec INTERFACE)
-target_include_directories(ceac_recording_codec INTERFACE ${CMAKE_SOURCE_DIR}/services)
+ceac_target_headers(ceac_recording_codec recording ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ceac_recording_codec INTERFACE ceac_dds ceac_msgs fastrtps fastcdr)
 
 add_library(ceac_recording_export STATIC export.cpp)

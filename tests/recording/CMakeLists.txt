@@ -14,4 +14,5 @@ add_dependencies(test_logger_crash ceac-logger)
 add_dependencies(test_play ceac)
 # The logger's raw capture (dds::TopicCapture) against typed writers: domain 130 (130..139).
 ceac_add_dds_test(test_raw_capture DOMAIN 130 SOURCES test_raw_capture.cpp
-                  LIBS ceac_recording ceac_recording_codec ceac_dds ceac_util ceac_test_support)
+                  LIBS ceac_recording ceac_recording_codec ceac_contracts ceac_dds ceac_util
+                       ceac_test_support)
