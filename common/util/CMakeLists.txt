@@ -1,5 +1,6 @@
 # Clocks, logging, YAML config helpers, CSV reading with file:line:column errors.
-add_library(ceac_util STATIC logging.cpp config.cpp csv.cpp process_group.cpp systemd_notify.cpp)
+add_library(ceac_util STATIC logging.cpp config.cpp csv.cpp errno_text.cpp process_group.cpp
+                             systemd_notify.cpp)
 ceac_target_headers(ceac_util util ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ceac_util PUBLIC spdlog::spdlog yaml-cpp Threads::Threads)
 # sd_notify (Type=notify, the watchdog keep-alive) where libsystemd is there (Debian:

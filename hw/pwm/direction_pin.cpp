@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "pwm/sysfs_io.hpp"
+#include "util/errno_text.hpp"
 
 namespace ceac::hw::pwm {
 
@@ -24,20 +25,20 @@ std::optional<std::string> GpiodDirectionPin::open() {
   chip_ = chip_name_.rfind('/', 0) == 0 ? gpiod_chip_open(chip_name_.c_str())
                                         : gpiod_chip_open_by_name(chip_name_.c_str());
   if (chip_ == nullptr)
-    return "cannot open GPIO chip '" + chip_name_ + "': " + std::strerror(errno) +
+    return "cannot open GPIO chip '" + chip_name_ + "': " + util::errno_text(errno) +
            " (list chips with 'gpiodetect'; user needs access to /dev/gpiochip*)";
   line_ = gpiod_chip_get_line(chip_, offset_);
   if (line_ == nullptr) {
     const int err = errno;
     release();
     return "GPIO chip '" + chip_name_ + "' has no line " + std::to_string(offset_) + ": " +
-           std::strerror(err);
+           util::errno_text(err);
   }
   if (gpiod_line_request_output(line_, consumer_.c_str(), 0) != 0) {
     const int err = errno;
     line_ = nullptr;
     release();
-    return "cannot claim " + describe() + " as an output: " + std::strerror(err) +
+    return "cannot claim " + describe() + " as an output: " + util::errno_text(err) +
            " (in use by another program? see 'gpioinfo')";
   }
   return std::nullopt;

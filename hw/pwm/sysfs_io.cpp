@@ -9,18 +9,20 @@
 #include <filesystem>
 #include <thread>
 
+#include "util/errno_text.hpp"
+
 namespace ceac::hw::pwm {
 
 std::optional<std::string> write_attr(const std::string& path, const std::string& value) {
   // O_TRUNC so that writing a shorter value into a regular file (tests) leaves no stale digits;
   // sysfs ignores it.
   const int fd = ::open(path.c_str(), O_WRONLY | O_TRUNC | O_CLOEXEC);
-  if (fd < 0) return path + ": " + std::strerror(errno);
+  if (fd < 0) return path + ": " + util::errno_text(errno);
   const ssize_t n = ::write(fd, value.data(), value.size());
   const int err = errno;
   ::close(fd);
   if (n != static_cast<ssize_t>(value.size()))
-    return path + ": cannot write '" + value + "': " + std::strerror(n < 0 ? err : EIO);
+    return path + ": cannot write '" + value + "': " + util::errno_text(n < 0 ? err : EIO);
   return std::nullopt;
 }
 

@@ -8,13 +8,15 @@
 #include <cstring>
 #include <string>
 
+#include "util/errno_text.hpp"
+
 namespace ceac::controller {
 
 util::Status lock_memory(const RealtimeConfig& config) {
   if (!config.lock_memory) return {};
   if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0)
     return util::error_status(
-        std::string("realtime.lock_memory: mlockall failed: ") + std::strerror(errno) +
+        std::string("realtime.lock_memory: mlockall failed: ") + util::errno_text(errno) +
         " (needs CAP_IPC_LOCK or a large enough RLIMIT_MEMLOCK: LimitMEMLOCK=infinity in the "
         "systemd unit, or `ulimit -l unlimited`)");
   return {};
@@ -27,7 +29,7 @@ util::Status make_thread_realtime(const RealtimeConfig& config) {
   const int err = pthread_setschedparam(pthread_self(), SCHED_FIFO, &param);
   if (err != 0)
     return util::error_status("realtime.priority " + std::to_string(config.priority) +
-                              ": SCHED_FIFO refused: " + std::strerror(err) +
+                              ": SCHED_FIFO refused: " + util::errno_text(err) +
                               " (needs CAP_SYS_NICE or RLIMIT_RTPRIO >= the priority: "
                               "LimitRTPRIO= in the systemd unit, or run as root)");
   return {};

@@ -1,8 +1,11 @@
 // Config, CSV and loop statistics helpers.
 #include <gtest/gtest.h>
 
+#include <thread>
+
 #include "util/config.hpp"
 #include "util/csv.hpp"
+#include "util/errno_text.hpp"
 #include "util/loop_stats.hpp"
 #include "util/names.hpp"
 #include "util/source_lock.hpp"
@@ -91,6 +94,24 @@ TEST(Csv, ParsesAndReportsFileLineColumn) {
   EXPECT_FALSE(ceac::util::parse_double("nan"));
   EXPECT_FALSE(ceac::util::parse_double("1.0x"));
   EXPECT_FALSE(ceac::util::parse_double(""));
+}
+
+TEST(ErrnoText, NamesTheErrorFromAnyThread) {
+  EXPECT_EQ(ceac::util::errno_text(ENOENT), "No such file or directory");
+  EXPECT_EQ(ceac::util::errno_text(EACCES), "Permission denied");
+  EXPECT_EQ(ceac::util::errno_text(99999), "Unknown error 99999");
+  // Two threads asking for different errors each get their own text (strerror may not).
+  std::string a, b;
+  std::thread ta([&] {
+    for (int i = 0; i < 1000; ++i) a = ceac::util::errno_text(ENOENT);
+  });
+  std::thread tb([&] {
+    for (int i = 0; i < 1000; ++i) b = ceac::util::errno_text(EACCES);
+  });
+  ta.join();
+  tb.join();
+  EXPECT_EQ(a, "No such file or directory");
+  EXPECT_EQ(b, "Permission denied");
 }
 
 TEST(LoopStats, PeriodsAndOverruns) {
