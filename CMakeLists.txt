@@ -58,6 +58,12 @@ elseif(NOT CEAC_SANITIZE STREQUAL "")
 endif()
 if(CEAC_SANITIZE_FLAGS)
   add_compile_options(${CEAC_SANITIZE_FLAGS})
+  # GCC's -Wmaybe-uninitialized reports false positives under the sanitizers' instrumentation
+  # (GCC 12: inside <regex>, included by Fast DDS's Log.hpp; the GCC manual warns of it). The
+  # release build (`make test`, -Werror) keeps the warning.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-Wno-maybe-uninitialized)
+  endif()
   add_link_options(${CEAC_SANITIZE_FLAGS})
 endif()
 
