@@ -10,10 +10,11 @@ DEB_PACKAGES := build-essential cmake ccache pkg-config \
   libeigen3-dev libopencv-dev libspdlog-dev libyaml-cpp-dev libcli11-dev \
   libgtest-dev libgmock-dev libbenchmark-dev libboost-math-dev libsqlite3-dev libgpiod-dev libsystemd-dev \
   libplplot-dev plplot-driver-cairo nlohmann-json3-dev libssl-dev openssl python3 \
-  clang-format clang-tidy
+  clang-format clang-tidy \
+  g++-aarch64-linux-gnu qemu-user-static nftables
 
 .PHONY: all deps build test demo demo-secure bench format format-check tidy asan tsan gates clean \
-  packages
+  packages pi-arm64 pi-arm64-test
 
 # Project sources for clang-format / clang-tidy. tests/analysis/reference_data.hpp is generated
 # (make_reference.py): left as written.
@@ -59,6 +60,29 @@ demo-secure: build
 # Debian packages per host role (ceac-pi, ceac-laptop, ceac-doc) in $(BUILD_DIR)/packages.
 packages: build
 	cd $(BUILD_DIR) && cpack -G DEB -B packages
+
+# The Pi's set cross-built for arm64 (docs/deployment.md, "Cross-building for the Pi"): a sysroot
+# from Debian 12's arm64 packages (the host's packages are not touched), the toolchain file, and
+# the unit tests under qemu-aarch64-static (`native-only`: DDS and process tests, see
+# tests/CMakeLists.txt).
+ARM64_DIR ?= build-arm64
+ARM64_SYSROOT ?= $(CURDIR)/build-arm64-sysroot
+
+$(ARM64_SYSROOT)/.ceac-sysroot:
+	./deploy/tools/make_arm64_sysroot.sh $(ARM64_SYSROOT)
+
+pi-arm64: deps $(ARM64_SYSROOT)/.ceac-sysroot
+	cmake -S . -B $(ARM64_DIR) -DCMAKE_BUILD_TYPE=$(CMAKE_BUILD_TYPE) -DCEAC_WERROR=ON \
+	  -DCMAKE_TOOLCHAIN_FILE=$(CURDIR)/cmake/aarch64-linux-gnu.cmake -DCEAC_ARM64_SYSROOT=$(ARM64_SYSROOT) \
+	  -DCEAC_BUILD_EXPERIMENT=OFF -DCEAC_BUILD_BENCHMARKS=OFF
+	cmake --build $(ARM64_DIR) -j $(JOBS)
+
+# until-pass:3: under the emulator (3-10x slower, and its threads scheduled by the host) a few
+# tests with 20 ms budgets (the controller watchdog's, the RoboClaw's reply timing) miss them now
+# and then; a real failure fails all three runs.
+pi-arm64-test: pi-arm64
+	cd $(ARM64_DIR) && ctest --output-on-failure -j $(JOBS) --timeout 300 -LE native-only \
+	  --repeat until-pass:3
 
 bench: build
 	./deploy/bench.sh $(BUILD_DIR)

@@ -1,14 +1,30 @@
 include(GoogleTest)
 
 # Unit tests of pure libraries: each test case its own ctest entry, run in parallel.
+# Cross-built (make pi-arm64), the tests run under qemu-user (CMAKE_CROSSCOMPILING_EMULATOR,
+# cmake/aarch64-linux-gnu.cmake). Two kinds cannot, and carry the label `native-only`
+# (`ctest -LE native-only` runs the rest): the DDS tests, because qemu 7.2 lacks
+# setsockopt(IP_MULTICAST_IF), which Fast DDS 2.9's UDPv4 transport sets on every send socket
+# whatever the profile (no sample leaves the process), and the tests that start other arm64
+# executables (NATIVE_ONLY below: qemu-user does not follow execve, and this host has no
+# binfmt_misc to do it).
+set(CEAC_NATIVE_ONLY_LABEL "")
+if(CMAKE_CROSSCOMPILING)
+  set(CEAC_NATIVE_ONLY_LABEL native-only)
+endif()
+
 function(ceac_add_unit_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "NATIVE_ONLY" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main GTest::gmock)
   target_compile_definitions(${name} PRIVATE CEAC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                                              CEAC_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30)
+  if(ARG_NATIVE_ONLY AND CEAC_NATIVE_ONLY_LABEL)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 PROPERTIES LABELS ${CEAC_NATIVE_ONLY_LABEL})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30)
+  endif()
 endfunction()
 
 # DDS / process tests: one ctest entry per executable with its own DDS domain, so that ctest -j
@@ -26,6 +42,9 @@ function(ceac_add_dds_test name)
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "CEAC_TEST_DOMAIN=${ARG_DOMAIN}"
                                           TIMEOUT ${ARG_TIMEOUT})
+  if(CEAC_NATIVE_ONLY_LABEL)
+    set_tests_properties(${name} PROPERTIES LABELS ${CEAC_NATIVE_ONLY_LABEL})
+  endif()
 endfunction()
 
 add_library(ceac_test_support INTERFACE)
