@@ -94,6 +94,7 @@ if(CEAC_BUILD_EXPERIMENT)
   add_subdirectory(recording)
   add_subdirectory(demo)
   add_subdirectory(mocap)
+  add_subdirectory(twohost)
 endif()
 
 if(CEAC_BUILD_BENCHMARKS)
