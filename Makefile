@@ -77,12 +77,16 @@ pi-arm64: deps $(ARM64_SYSROOT)/.ceac-sysroot
 	  -DCEAC_BUILD_EXPERIMENT=OFF -DCEAC_BUILD_BENCHMARKS=OFF
 	cmake --build $(ARM64_DIR) -j $(JOBS)
 
-# until-pass:3: under the emulator (3-10x slower, and its threads scheduled by the host) a few
-# tests with 20 ms budgets (the controller watchdog's, the RoboClaw's reply timing) miss them now
-# and then; a real failure fails all three runs.
+# Under the emulator (3-10x slower, its threads scheduled by a loaded host) tests with tight
+# real-time budgets can miss them. Excluded: the controller watchdog test, whose premise is that
+# the test thread calls iterate() again within the 20 ms watchdog (under qemu it often does not,
+# so the watchdog trips twice; it passes natively). until-pass:3 for the RoboClaw's reply timing
+# and the PWM open-loop estimate (timed over a real 100 ms sleep): a real failure fails all
+# three runs.
+ARM64_CTEST_EXCLUDE ?= TheWatchdogStopsAnElbowWhoseLoopIsStuckInADriverCall
 pi-arm64-test: pi-arm64
 	cd $(ARM64_DIR) && ctest --output-on-failure -j $(JOBS) --timeout 300 -LE native-only \
-	  --repeat until-pass:3
+	  -E '$(ARM64_CTEST_EXCLUDE)' --repeat until-pass:3
 
 bench: build
 	./deploy/bench.sh $(BUILD_DIR)
