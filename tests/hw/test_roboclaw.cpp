@@ -59,12 +59,133 @@ TEST(RoboclawCrc, KnownVectors) {
   EXPECT_EQ(rc::crc16_update(rc::crc16(speed, 2), speed + 2, 4), 0x1B33);
 }
 
+// --- the fake drive against the manual (it is the reference the backend is tested on) -------
+
+TEST(FakeRoboclawDrive, OwnCrcMatchesTheManualsAlgorithm) {
+  const ceac::test::FakeCrc16 crc;
+  EXPECT_EQ(crc({'1', '2', '3', '4', '5', '6', '7', '8', '9'}), 0x31C3);  // CRC-16/XMODEM check
+  EXPECT_EQ(crc({}), 0x0000);
+  // The manual's example loop (crc ^= byte << 8; 8 x shift, xor 0x1021), run here by hand on
+  // [0x80, 35, +1000 qpps].
+  unsigned ref = 0;
+  for (uint8_t b : {0x80, 35, 0x00, 0x00, 0x03, 0xE8}) {
+    ref ^= static_cast<unsigned>(b) << 8;
+    for (int i = 0; i < 8; ++i) ref = (ref & 0x8000) ? ((ref << 1) ^ 0x1021) & 0xFFFF : (ref << 1);
+  }
+  EXPECT_EQ(crc({0x80, 35, 0x00, 0x00, 0x03, 0xE8}), ref);
+  // The driver's CRC agrees with the fake's on the same bytes.
+  const uint8_t speed[] = {0x80, 35, 0x00, 0x00, 0x03, 0xE8};
+  EXPECT_EQ(rc::crc16(speed, sizeof speed), ref);
+}
+
+namespace {
+// Raw packet I/O on the fake, without the driver's framing code.
+struct RawLine {
+  explicit RawLine(const FakeRoboclaw& fake) { port.open(fake.slave_path(), 115200); }
+  void send(const std::vector<uint8_t>& bytes) {
+    ASSERT_TRUE(
+        port.write_all(bytes.data(), bytes.size(), ceac::util::monotonic_ns() + 50'000'000));
+  }
+  std::vector<uint8_t> receive(size_t n, int ms = 100) {
+    std::vector<uint8_t> out(n);
+    out.resize(port.read_exact(out.data(), n, ceac::util::monotonic_ns() + ms * 1'000'000LL));
+    return out;
+  }
+  std::vector<uint8_t> with_crc(std::vector<uint8_t> bytes) const {
+    const uint16_t c = crc(bytes);
+    bytes.push_back(static_cast<uint8_t>(c >> 8));
+    bytes.push_back(static_cast<uint8_t>(c & 0xFF));
+    return bytes;
+  }
+  rc::SerialPort port;
+  ceac::test::FakeCrc16 crc;
+};
+}  // namespace
+
+TEST(FakeRoboclawDrive, SignedSpeedReplyOnFirmware4) {
+  FakeRoboclaw fake;
+  RawLine line(fake);
+  line.send(line.with_crc({0x80, 35, 0xFF, 0xFF, 0xFC, 0x18}));  // -1000 qpps
+  ASSERT_EQ(line.receive(1), std::vector<uint8_t>{0xFF});
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));  // the arm moves (stimulus)
+  line.send({0x80, 18});
+  const auto r = line.receive(7);
+  ASSERT_EQ(r.size(), 7u);
+  EXPECT_EQ(std::vector<uint8_t>(r.begin(), r.begin() + 5),
+            (std::vector<uint8_t>{0xFF, 0xFF, 0xFC, 0x18, 0x01}));  // signed -1000, backwards
+  EXPECT_EQ((r[5] << 8) | r[6], line.crc({0x80, 18, 0xFF, 0xFF, 0xFC, 0x18, 0x01}));
+}
+
+TEST(FakeRoboclawDrive, PartialPacketIsDroppedAfter10msOfSilence) {
+  FakeRoboclaw fake;
+  RawLine line(fake);
+  const auto packet = line.with_crc({0x80, 35, 0x00, 0x00, 0x03, 0xE8});
+  line.send(std::vector<uint8_t>(packet.begin(), packet.begin() + 3));
+  std::this_thread::sleep_for(std::chrono::milliseconds(25));  // > 10 ms: discarded
+  line.send(std::vector<uint8_t>(packet.begin() + 3, packet.end()));
+  EXPECT_TRUE(line.receive(1, 40).empty());
+  EXPECT_EQ(fake.commanded_qpps(), 0);
+  EXPECT_GE(fake.discarded_partial_packets(), 1);
+  // The same bytes with a short gap are one packet.
+  line.send(std::vector<uint8_t>(packet.begin(), packet.begin() + 3));
+  std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  line.send(std::vector<uint8_t>(packet.begin() + 3, packet.end()));
+  EXPECT_EQ(line.receive(1), std::vector<uint8_t>{0xFF});
+  EXPECT_EQ(fake.commanded_qpps(), 1000);
+}
+
+TEST(FakeRoboclawDrive, SerialTimeoutStopsTheMotor) {
+  FakeRoboclaw fake;
+  RawLine line(fake);
+  line.send(line.with_crc({0x80, 14, 2}));  // 200 ms
+  ASSERT_EQ(line.receive(1), std::vector<uint8_t>{0xFF});
+  line.send(line.with_crc({0x80, 35, 0x00, 0x00, 0x03, 0xE8}));
+  ASSERT_EQ(line.receive(1), std::vector<uint8_t>{0xFF});
+  EXPECT_EQ(fake.commanded_qpps(), 1000);
+  EXPECT_TRUE(
+      ceac::test::eventually([&] { return fake.commanded_qpps() == 0; }, std::chrono::seconds(2)));
+  EXPECT_EQ(fake.serial_timeout_stops(), 1);
+  const int32_t at = fake.encoder();
+  EXPECT_NEAR(at, 200, 60);  // 1000 counts/s for ~200 ms
+}
+
+TEST(FakeRoboclawDrive, ArmStallsAtItsEndStops) {
+  FakeRoboclaw fake;
+  fake.set_arm({-500, 300, 100000});
+  RawLine line(fake);
+  line.send(line.with_crc({0x80, 32, 0x7F, 0xFF}));  // full forward duty
+  ASSERT_EQ(line.receive(1), std::vector<uint8_t>{0xFF});
+  EXPECT_TRUE(
+      ceac::test::eventually([&] { return fake.encoder() == 300; }, std::chrono::seconds(2)));
+  line.send({0x80, 18});
+  const auto r = line.receive(7);
+  ASSERT_EQ(r.size(), 7u);
+  EXPECT_EQ(std::vector<uint8_t>(r.begin(), r.begin() + 4), (std::vector<uint8_t>{0, 0, 0, 0}));
+}
+
+TEST(FakeRoboclawDrive, OlderFirmwareHasTwoStatusBytesAndNoSerialTimeout) {
+  FakeRoboclaw fake(0x80, FakeRoboclaw::Firmware::kLegacy);
+  fake.set_status(0x0004);  // E-Stop in the older map
+  RawLine line(fake);
+  line.send({0x80, 90});
+  const auto r = line.receive(4);
+  ASSERT_EQ(r.size(), 4u);
+  EXPECT_EQ(r[0], 0x00);
+  EXPECT_EQ(r[1], 0x04);
+  EXPECT_EQ((r[2] << 8) | r[3], line.crc({0x80, 90, 0x00, 0x04}));
+  line.send(line.with_crc({0x80, 14, 5}));
+  EXPECT_TRUE(line.receive(1, 40).empty());  // unknown command: no ack
+  EXPECT_EQ(fake.serial_timeout_tenths(), -1);
+}
+
+// --- the backend ---------------------------------------------------------------------------
+
 TEST(Roboclaw, ConfigureReadsFirmwareAndEncoder) {
   FakeRoboclaw fake;
   fake.set_encoder(1800);  // 90 deg at 20 counts/deg
   RoboclawElbow elbow(config_for(fake));
   ASSERT_EQ(elbow.configure(), std::nullopt);
-  EXPECT_EQ(elbow.firmware_version(), "Fake RoboClaw 2x7A v4.2.8");
+  EXPECT_EQ(elbow.firmware_version(), "USB Roboclaw 2x7a v4.2.8");
   ElbowReading r;
   ASSERT_TRUE(elbow.read(r)) << elbow.last_error();
   EXPECT_DOUBLE_EQ(r.flexion_deg, 90.0);
