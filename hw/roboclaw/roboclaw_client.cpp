@@ -1,5 +1,8 @@
 #include "roboclaw/roboclaw_client.hpp"
 
+#include <cctype>
+#include <cstdio>
+
 #include "roboclaw/crc16.hpp"
 #include "util/clock.hpp"
 
@@ -17,37 +20,103 @@ int64_t attempt_deadline(int64_t deadline_ns, int attempt, int max_attempts) {
 }  // namespace
 
 namespace status {
-std::string describe(uint32_t bits) {
-  static const struct {
-    uint32_t bit;
-    const char* name;
-  } kNames[] = {{0x000001, "E-Stop"},
-                {0x000002, "Temperature Error"},
-                {0x000004, "Temperature 2 Error"},
-                {0x000008, "Main Voltage High Error"},
-                {0x000010, "Logic Voltage High Error"},
-                {0x000020, "Logic Voltage Low Error"},
-                {0x000040, "M1 Driver Fault Error"},
-                {0x000080, "M2 Driver Fault Error"},
-                {0x000100, "M1 Speed Error"},
-                {0x000200, "M2 Speed Error"},
-                {0x000400, "M1 Position Error"},
-                {0x000800, "M2 Position Error"},
-                {0x001000, "M1 Current Error"},
-                {0x002000, "M2 Current Error"},
-                {0x010000, "M1 Over Current Warning"},
-                {0x020000, "M2 Over Current Warning"},
-                {0x040000, "Main Voltage High Warning"},
-                {0x080000, "Main Voltage Low Warning"},
-                {0x100000, "Temperature Warning"},
-                {0x200000, "Temperature 2 Warning"}};
+namespace {
+struct BitName {
+  uint32_t bit;
+  const char* name;
+};
+// Firmware 4.x (current user manual, "90 - Read Status").
+constexpr BitName kV4Names[] = {{0x000001, "E-Stop"},
+                                {0x000002, "Temperature Error"},
+                                {0x000004, "Temperature 2 Error"},
+                                {0x000008, "Main Voltage High Error"},
+                                {0x000010, "Logic Voltage High Error"},
+                                {0x000020, "Logic Voltage Low Error"},
+                                {0x000040, "M1 Driver Fault Error"},
+                                {0x000080, "M2 Driver Fault Error"},
+                                {0x000100, "M1 Speed Error"},
+                                {0x000200, "M2 Speed Error"},
+                                {0x000400, "M1 Position Error"},
+                                {0x000800, "M2 Position Error"},
+                                {0x001000, "M1 Current Error"},
+                                {0x002000, "M2 Current Error"},
+                                {0x010000, "M1 Over Current Warning"},
+                                {0x020000, "M2 Over Current Warning"},
+                                {0x040000, "Main Voltage High Warning"},
+                                {0x080000, "Main Voltage Low Warning"},
+                                {0x100000, "Temperature Warning"},
+                                {0x200000, "Temperature 2 Warning"},
+                                {0x400000, "S4 Signal Triggered"},
+                                {0x800000, "S5 Signal Triggered"},
+                                {0x01000000, "Speed Error Limit Warning"},
+                                {0x02000000, "Position Error Limit Warning"}};
+// The older 16-bit map (firmware before 4.x).
+constexpr BitName kLegacyNames[] = {{legacy::kM1OverCurrentWarning, "M1 Over Current Warning"},
+                                    {legacy::kM2OverCurrentWarning, "M2 Over Current Warning"},
+                                    {legacy::kEStop, "E-Stop"},
+                                    {legacy::kTemperatureError, "Temperature Error"},
+                                    {legacy::kTemperature2Error, "Temperature 2 Error"},
+                                    {legacy::kMainBatteryHighError, "Main Battery High Error"},
+                                    {legacy::kLogicBatteryHighError, "Logic Battery High Error"},
+                                    {legacy::kLogicBatteryLowError, "Logic Battery Low Error"},
+                                    {legacy::kM1DriverFault, "M1 Driver Fault"},
+                                    {legacy::kM2DriverFault, "M2 Driver Fault"},
+                                    {legacy::kMainBatteryHighWarning, "Main Battery High Warning"},
+                                    {legacy::kMainBatteryLowWarning, "Main Battery Low Warning"},
+                                    {legacy::kTemperatureWarning, "Temperature Warning"},
+                                    {legacy::kTemperature2Warning, "Temperature 2 Warning"},
+                                    {legacy::kM1Home, "M1 Home"},
+                                    {legacy::kM2Home, "M2 Home"}};
+}  // namespace
+
+uint32_t error_bits(uint32_t bits, StatusFormat format) {
+  return bits & (format == StatusFormat::kV4 ? kErrorMask : legacy::kErrorMask);
+}
+
+std::string describe(uint32_t bits, StatusFormat format) {
   std::string out;
-  for (const auto& n : kNames)
-    if (bits & n.bit) out += (out.empty() ? "" : ", ") + std::string(n.name);
-  if (out.empty() && bits != 0) out = "status 0x" + std::to_string(bits);
+  uint32_t named = 0;
+  const auto add = [&](const BitName& n) {
+    if (!(bits & n.bit)) return;
+    out += (out.empty() ? "" : ", ") + std::string(n.name);
+    named |= n.bit;
+  };
+  if (format == StatusFormat::kV4)
+    for (const auto& n : kV4Names) add(n);
+  else
+    for (const auto& n : kLegacyNames) add(n);
+  if (const uint32_t rest = bits & ~named) {
+    char hex[16];
+    std::snprintf(hex, sizeof hex, "0x%0*X", format == StatusFormat::kV4 ? 8 : 4,
+                  static_cast<unsigned>(rest));
+    out += (out.empty() ? "status bits " : ", status bits ") + std::string(hex);
+  }
   return out;
 }
 }  // namespace status
+
+std::optional<FirmwareVersion> parse_firmware_version(const std::string& text) {
+  // The manual's example reply is "RoboClaw 10.2A v4.1.11"; the model name may itself contain
+  // digits and dots, so take the last "v<digits>." in the text.
+  for (size_t i = text.size(); i-- > 0;) {
+    if ((text[i] != 'v' && text[i] != 'V') || i + 1 >= text.size() ||
+        !std::isdigit(static_cast<unsigned char>(text[i + 1])))
+      continue;
+    FirmwareVersion v;
+    int* parts[] = {&v.major, &v.minor, &v.patch};
+    size_t p = i + 1;
+    int k = 0;
+    for (; k < 3 && p < text.size() && std::isdigit(static_cast<unsigned char>(text[p])); ++k) {
+      int value = 0;
+      while (p < text.size() && std::isdigit(static_cast<unsigned char>(text[p])) && value < 10000)
+        value = value * 10 + (text[p++] - '0');
+      *parts[k] = value;
+      if (p < text.size() && text[p] == '.') ++p;
+    }
+    if (k >= 2) return v;
+  }
+  return std::nullopt;
+}
 
 void put_u32(std::vector<uint8_t>& out, uint32_t v) {
   out.push_back(static_cast<uint8_t>(v >> 24));
@@ -152,9 +221,9 @@ bool Client::read_speed_m1(int32_t& qpps, int64_t deadline_ns) {
   return true;
 }
 
-bool Client::read_status(uint32_t& bits, int status_bytes, int64_t deadline_ns) {
+bool Client::read_status(uint32_t& bits, StatusFormat format, int64_t deadline_ns) {
   std::vector<uint8_t> d;
-  const size_t n = status_bytes == 2 ? 2 : 4;
+  const size_t n = format == StatusFormat::kLegacy ? 2 : 4;
   if (!read_command(kReadStatus, n, d, deadline_ns)) return false;
   bits = n == 2 ? static_cast<uint32_t>((d[0] << 8) | d[1]) : get_u32(d.data());
   return true;

@@ -7,6 +7,7 @@
 // big-endian. A packet with a bad CRC is silently dropped by the drive (no ack), so a missing
 // reply and a corrupt reply are both handled by retrying within the caller's deadline.
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -23,10 +24,16 @@ enum Command : uint8_t {
   kDriveM1Speed = 35,                     ///< [speed qpps: 4 signed] -> ack
   kDriveM1SpeedAccel = 38,                ///< [accel: 4, speed: 4 signed] -> ack
   kDriveM1SpeedAccelDeccelPosition = 65,  ///< [accel, speed, deccel, position: 4 each, buffer: 1]
-  kReadStatus = 90,                       ///< -> [status: 4] (firmware 4.x; 2 bytes on older ones)
+  kReadStatus = 90,  ///< -> [status: 4] (firmware 4.x); [status: 2] older bit map (3.x)
 };
 
-/// Status bits of command 90 (firmware 4.x). Bits 0..15 are errors, 16..31 warnings.
+/// Which bit map (and width) the command 90 reply has.
+enum class StatusFormat {
+  kV4,      ///< firmware 4.x: 4 bytes, bits 0..15 errors, 16..31 warnings
+  kLegacy,  ///< older firmware: 2 bytes, errors and warnings interleaved (below)
+};
+
+/// Status bits of command 90, firmware 4.x (current manual).
 namespace status {
 constexpr uint32_t kEStop = 0x000001;
 constexpr uint32_t kTemperatureError = 0x000002;
@@ -38,9 +45,45 @@ constexpr uint32_t kM1PositionError = 0x000400;
 constexpr uint32_t kM1CurrentError = 0x001000;
 constexpr uint32_t kErrorMask = 0x0000FFFF;
 constexpr uint32_t kM1OverCurrentWarning = 0x010000;
-/// Human-readable names of the set bits ("E-Stop, M1 Driver Fault").
-std::string describe(uint32_t bits);
+constexpr uint32_t kMainVoltageLowWarning = 0x080000;
+
+/// The older 16-bit map (manuals and libraries before firmware 4; e.g. the 2015 user manual,
+/// the old `roboclaw.py` ReadError, which reads 2 bytes).
+namespace legacy {
+constexpr uint32_t kM1OverCurrentWarning = 0x0001;
+constexpr uint32_t kM2OverCurrentWarning = 0x0002;
+constexpr uint32_t kEStop = 0x0004;
+constexpr uint32_t kTemperatureError = 0x0008;
+constexpr uint32_t kTemperature2Error = 0x0010;
+constexpr uint32_t kMainBatteryHighError = 0x0020;
+constexpr uint32_t kLogicBatteryHighError = 0x0040;
+constexpr uint32_t kLogicBatteryLowError = 0x0080;
+constexpr uint32_t kM1DriverFault = 0x0100;
+constexpr uint32_t kM2DriverFault = 0x0200;
+constexpr uint32_t kMainBatteryHighWarning = 0x0400;
+constexpr uint32_t kMainBatteryLowWarning = 0x0800;
+constexpr uint32_t kTemperatureWarning = 0x1000;
+constexpr uint32_t kTemperature2Warning = 0x2000;
+constexpr uint32_t kM1Home = 0x4000;
+constexpr uint32_t kM2Home = 0x8000;
+/// The bits that stop the elbow: E-Stop, temperatures, battery errors, driver faults.
+constexpr uint32_t kErrorMask = 0x03FC;
+}  // namespace legacy
+
+/// The error bits (those that make the elbow a fault) of a status word in `format`.
+uint32_t error_bits(uint32_t bits, StatusFormat format);
+/// Human-readable names of the set bits ("E-Stop, M1 Driver Fault Error"); bits without a name
+/// are listed in hex ("0x00400000").
+std::string describe(uint32_t bits, StatusFormat format = StatusFormat::kV4);
 }  // namespace status
+
+/// Firmware version from the command 21 text ("USB Roboclaw 2x7a v4.2.8" -> 4, 2, 8).
+struct FirmwareVersion {
+  int major = 0;
+  int minor = 0;
+  int patch = 0;
+};
+std::optional<FirmwareVersion> parse_firmware_version(const std::string& text);
 
 /// Buffer argument of command 65: 1 cancels the running/buffered motion and starts at once.
 constexpr uint8_t kExecuteImmediately = 1;
@@ -71,7 +114,7 @@ class Client {
   bool read_encoder_m1(int32_t& count, uint8_t& status, int64_t deadline_ns);
   /// Signed speed in encoder counts per second (the direction byte applied).
   bool read_speed_m1(int32_t& qpps, int64_t deadline_ns);
-  bool read_status(uint32_t& bits, int status_bytes, int64_t deadline_ns);
+  bool read_status(uint32_t& bits, StatusFormat format, int64_t deadline_ns);
   bool read_firmware_version(std::string& text, int64_t deadline_ns);
 
   bool set_serial_timeout(uint8_t tenths_s, int64_t deadline_ns);

@@ -1,5 +1,7 @@
 #include "roboclaw/roboclaw_elbow.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -16,7 +18,7 @@ RoboclawElbowConfig roboclaw_config_from(const util::ConfigReader& r, RoboclawEl
   r.reject_unknown(
       "", {"device", "baud", "address", "counts_per_deg", "offset_counts", "encoder_sign",
            "max_qpps", "accel_deg_s2", "limits", "timeout_ms", "max_attempts", "command_mode",
-           "drive_serial_timeout_s", "status_every", "status_bytes"});
+           "drive_serial_timeout_s", "status_every", "status_bytes", "status_format"});
   c.device = r.get<std::string>("device", c.device);
   c.baud = r.get<int>("baud", c.baud, [](const int& b) -> std::optional<std::string> {
     try {
@@ -51,11 +53,16 @@ RoboclawElbowConfig roboclaw_config_from(const util::ConfigReader& r, RoboclawEl
   c.drive_serial_timeout_s =
       r.get("drive_serial_timeout_s", c.drive_serial_timeout_s, util::in_range(0.0, 25.5));
   c.status_every = r.get<int>("status_every", c.status_every, positive_int);
-  c.status_bytes =
-      r.get<int>("status_bytes", c.status_bytes, [](const int& v) -> std::optional<std::string> {
-        if (v != 2 && v != 4) return std::string("must be 2 or 4");
-        return std::nullopt;
-      });
+  if (r.has("status_bytes")) {
+    // The older key: the width implies the bit map.
+    const int bytes = r.get<int>("status_bytes", 4, [](const int& v) -> std::optional<std::string> {
+      if (v != 2 && v != 4) return std::string("must be 2 or 4");
+      return std::nullopt;
+    });
+    c.status_format = bytes == 2 ? "legacy" : "v4";
+  }
+  c.status_format =
+      r.get<std::string>("status_format", c.status_format, util::one_of({"auto", "v4", "legacy"}));
   return c;
 }
 
@@ -100,6 +107,19 @@ std::optional<std::string> RoboclawElbow::configure() {
     port_.close();
     return why.str();
   }
+  version_ = roboclaw::parse_firmware_version(firmware_);
+  if (cfg_.status_format == "auto") {
+    if (!version_) {
+      port_.close();
+      return "roboclaw: cannot tell the firmware version from its reply '" + firmware_ +
+             "' (command 21), so not which status bit map it uses: set status_format: v4 "
+             "(firmware 4.x) or legacy (older)";
+    }
+    format_ = version_->major >= 4 ? roboclaw::StatusFormat::kV4 : roboclaw::StatusFormat::kLegacy;
+  } else {
+    format_ = cfg_.status_format == "legacy" ? roboclaw::StatusFormat::kLegacy
+                                             : roboclaw::StatusFormat::kV4;
+  }
   configured_ = true;
   return std::nullopt;
 }
@@ -111,18 +131,32 @@ std::optional<std::string> RoboclawElbow::activate() {
   if (cfg_.drive_serial_timeout_s > 0.0) {
     const auto tenths =
         static_cast<uint8_t>(std::clamp(std::lround(cfg_.drive_serial_timeout_s * 10.0), 1L, 255L));
-    if (!client_.set_serial_timeout(tenths, budget))
+    // Command 14 came with firmware 4.x: an older drive does not know it (no ack). Not a
+    // reason to refuse the elbow, but the protection it gave is gone, and that is said.
+    const bool known_missing = version_ && version_->major < 4;
+    const bool set = !known_missing && client_.set_serial_timeout(tenths, budget);
+    if (!set && version_ && version_->major >= 4)
       return "roboclaw: cannot set the drive serial timeout: " + client_.last_error();
+    if (!set) {
+      const bool first = missing_protection_.empty();
+      missing_protection_ =
+          "firmware '" + firmware_ +
+          "' has no serial timeout (command 14): the drive will NOT stop motor 1 by itself if "
+          "the Pi stops sending. Only the controller's stops remain (deactivate, the "
+          "watchdog's emergency_stop when the line is free); in position mode a move still "
+          "ends at the ROM limit, in speed mode the last speed goes on. Update the drive to "
+          "firmware 4.x (Motion Studio) to get the drive-side stop back";
+      if (first) spdlog::warn("roboclaw: {}", missing_protection_);
+    }
   }
   if (!client_.drive_m1_speed(0, budget))
     return "roboclaw: cannot stop motor 1: " + client_.last_error();
   uint32_t bits = 0;
-  if (!client_.read_status(bits, cfg_.status_bytes, budget))
+  if (!client_.read_status(bits, format_, budget))
     return "roboclaw: cannot read the drive status: " + client_.last_error();
   last_status_ = bits;
-  if (bits & roboclaw::status::kErrorMask)
-    return "roboclaw: drive reports " +
-           roboclaw::status::describe(bits & roboclaw::status::kErrorMask);
+  if (const uint32_t errors = roboclaw::status::error_bits(bits, format_))
+    return "roboclaw: drive reports " + roboclaw::status::describe(errors, format_);
   active_ = true;
   return std::nullopt;
 }
@@ -154,16 +188,16 @@ bool RoboclawElbow::read(ElbowReading& out) {
   if (!client_.read_speed_m1(qpps, until)) return false;
   if (reads_++ % static_cast<unsigned>(cfg_.status_every) == 0) {
     uint32_t bits = 0;
-    if (!client_.read_status(bits, cfg_.status_bytes, until)) return false;
+    if (!client_.read_status(bits, format_, until)) return false;
     last_status_ = bits;
   }
   out.flexion_deg = counts_to_deg(count);
   // Flexion rate = counts rate / (sign * cpd); extension velocity is its opposite.
   out.extension_velocity_deg_s =
       -static_cast<double>(qpps) / (cfg_.encoder_sign * cfg_.counts_per_deg);
-  const uint32_t errors = last_status_ & roboclaw::status::kErrorMask;
+  const uint32_t errors = roboclaw::status::error_bits(last_status_, format_);
   out.fault = errors != 0;
-  out.fault_detail = errors ? roboclaw::status::describe(errors) : std::string();
+  out.fault_detail = errors ? roboclaw::status::describe(errors, format_) : std::string();
   last_flexion_deg_ = out.flexion_deg;
   have_reading_ = true;
   return true;

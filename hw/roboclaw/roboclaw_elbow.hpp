@@ -38,7 +38,10 @@ struct RoboclawElbowConfig {
   std::string command_mode = "position";  ///< "position" (drive enforces ROM) or "speed"
   double drive_serial_timeout_s = 0.5;    ///< drive stops if no packet for this long; 0 = off
   int status_every = 10;                  ///< read the status word every N read() calls
-  int status_bytes = 4;  ///< width of the command 90 reply (4; 2 on firmware < 4.1)
+  /// Bit map and width of the command 90 reply: "auto" (from the firmware version read at
+  /// configure(): 4.x -> "v4", older -> "legacy"), "v4" (4 bytes) or "legacy" (2 bytes).
+  /// The old key `status_bytes: 4 | 2` means "v4" | "legacy".
+  std::string status_format = "auto";
 };
 
 /// Reads the keys of a `roboclaw:` section (see docs/hardware.md). Throws util::ConfigError.
@@ -62,6 +65,11 @@ class RoboclawElbow : public ElbowInterface {
   const char* backend() const override { return "roboclaw"; }
 
   const std::string& firmware_version() const { return firmware_; }
+  /// The status bit map in use (resolved at configure()).
+  roboclaw::StatusFormat status_format() const { return format_; }
+  /// Empty, or which protection this drive lacks (e.g. no serial timeout on older firmware),
+  /// set by activate() and logged once as a warning.
+  const std::string& missing_protection() const { return missing_protection_; }
   const roboclaw::ClientStats& stats() const { return client_.stats(); }
   /// Why the last read()/write() failed.
   const std::string& last_error() const { return client_.last_error(); }
@@ -76,6 +84,9 @@ class RoboclawElbow : public ElbowInterface {
   roboclaw::SerialPort port_;
   roboclaw::Client client_;
   std::string firmware_;
+  std::optional<roboclaw::FirmwareVersion> version_;
+  roboclaw::StatusFormat format_ = roboclaw::StatusFormat::kV4;
+  std::string missing_protection_;
   // The controller's watchdog may call deactivate() while the loop is inside read() or write():
   // every call holds this, so device exchanges never interleave (they are bounded by their own
   // timeouts, so the wait is too).

@@ -467,4 +467,136 @@ TEST(Roboclaw, ConfigFromYaml) {
   EXPECT_NE(bad("encoder_sign: 2").find("must be 1 or -1"), std::string::npos);
   EXPECT_NE(bad("adress: 128").find("adress"), std::string::npos);
   EXPECT_NE(bad("command_mode: torque").find("must be one of"), std::string::npos);
+  EXPECT_NE(bad("status_bytes: 3").find("must be 2 or 4"), std::string::npos);
+  EXPECT_NE(bad("status_format: old").find("must be one of"), std::string::npos);
+}
+
+// --- status decoding by firmware (issue 21) ------------------------------------------------
+
+namespace {
+RoboclawElbowConfig from_yaml(const FakeRoboclaw& fake, const std::string& yaml) {
+  auto c = ceac::hw::roboclaw_config_from(
+      ceac::util::ConfigReader(YAML::Load(yaml.empty() ? "{}" : yaml), "elbow.yaml"));
+  c.device = fake.slave_path();
+  c.counts_per_deg = 20.0;
+  c.max_qpps = 5000.0;
+  c.baud = 115200;
+  c.timeout_ms = 200;
+  return c;
+}
+}  // namespace
+
+TEST(RoboclawStatus, OlderFirmwareIsDecodedWithTheOlderBitMap) {
+  FakeRoboclaw fake(0x80, FakeRoboclaw::Firmware::kLegacy);
+  RoboclawElbow elbow(from_yaml(fake, "status_bytes: 2"));
+  ASSERT_EQ(elbow.configure(), std::nullopt);
+  // Older map: 0x0001 is an M1 over-current WARNING (the 4.x map would read it as E-Stop).
+  fake.set_status(0x0001);
+  ASSERT_EQ(elbow.activate(), std::nullopt);
+  ElbowReading r;
+  ASSERT_TRUE(elbow.read(r)) << elbow.last_error();
+  EXPECT_FALSE(r.fault) << r.fault_detail;
+  // Battery low warning and "M1 Home" are not errors (4.x: M2 Position Error, bit 14).
+  fake.set_status(0x0800 | 0x4000);
+  elbow.deactivate();
+  ASSERT_EQ(elbow.activate(), std::nullopt);
+  // A real E-Stop (0x0004) is named E-Stop (4.x map: "Temperature 2 Error").
+  fake.set_status(0x0004);
+  elbow.deactivate();
+  const auto err = elbow.activate();
+  ASSERT_TRUE(err.has_value());
+  EXPECT_NE(err->find("E-Stop"), std::string::npos) << *err;
+  EXPECT_EQ(err->find("Temperature"), std::string::npos) << *err;
+  // An M1 driver fault during the loop.
+  fake.set_status(0);
+  ASSERT_EQ(elbow.activate(), std::nullopt);
+  fake.set_status(0x0100);
+  bool faulted = false;
+  for (int i = 0; i < 12 && !faulted; ++i) {  // the status is polled every status_every reads
+    ASSERT_TRUE(elbow.read(r)) << elbow.last_error();
+    faulted = r.fault;
+  }
+  EXPECT_TRUE(faulted);
+  EXPECT_NE(r.fault_detail.find("M1 Driver Fault"), std::string::npos) << r.fault_detail;
+}
+
+TEST(RoboclawStatus, BitMapChosenByTheFirmwareVersion) {
+  {
+    FakeRoboclaw fake(0x80, FakeRoboclaw::Firmware::kLegacy);
+    RoboclawElbow elbow(from_yaml(fake, ""));
+    ASSERT_EQ(elbow.configure(), std::nullopt);
+    EXPECT_EQ(elbow.status_format(), rc::StatusFormat::kLegacy);
+    fake.set_status(0x0004);
+    const auto err = elbow.activate();
+    ASSERT_TRUE(err.has_value());
+    EXPECT_NE(err->find("E-Stop"), std::string::npos) << *err;
+  }
+  {
+    FakeRoboclaw fake;
+    RoboclawElbow elbow(from_yaml(fake, ""));
+    ASSERT_EQ(elbow.configure(), std::nullopt);
+    EXPECT_EQ(elbow.status_format(), rc::StatusFormat::kV4);
+    fake.set_status(rc::status::kM1OverCurrentWarning);
+    EXPECT_EQ(elbow.activate(), std::nullopt);
+  }
+  {
+    FakeRoboclaw fake;
+    fake.set_version("Mystery drive\n");
+    RoboclawElbow elbow(from_yaml(fake, ""));
+    const auto err = elbow.configure();
+    ASSERT_TRUE(err.has_value());
+    EXPECT_NE(err->find("status_format"), std::string::npos) << *err;
+    RoboclawElbow forced(from_yaml(fake, "status_format: v4"));
+    EXPECT_EQ(forced.configure(), std::nullopt);
+  }
+}
+
+TEST(RoboclawStatus, OlderFirmwareWithoutSerialTimeoutStillActivates) {
+  FakeRoboclaw fake(0x80, FakeRoboclaw::Firmware::kLegacy);
+  RoboclawElbow elbow(from_yaml(fake, "status_bytes: 2"));  // drive_serial_timeout_s: 0.5
+  ASSERT_EQ(elbow.configure(), std::nullopt);
+  ASSERT_EQ(elbow.activate(), std::nullopt);
+  EXPECT_EQ(fake.count(14), 0);
+  EXPECT_EQ(fake.unknown_packets(), 0);
+  EXPECT_NE(elbow.missing_protection().find("serial timeout"), std::string::npos)
+      << elbow.missing_protection();
+  EXPECT_NE(elbow.missing_protection().find("NOT stop"), std::string::npos);
+  ASSERT_TRUE(elbow.write(-10.0)) << elbow.last_error();
+  // Firmware 4.x: command 14 is sent and nothing is missing.
+  FakeRoboclaw fake4;
+  RoboclawElbow elbow4(from_yaml(fake4, ""));
+  ASSERT_EQ(elbow4.configure(), std::nullopt);
+  ASSERT_EQ(elbow4.activate(), std::nullopt);
+  EXPECT_EQ(fake4.serial_timeout_tenths(), 5);
+  EXPECT_TRUE(elbow4.missing_protection().empty());
+}
+
+TEST(RoboclawStatus, UnnamedBitsPrintedInHex) {
+  EXPECT_EQ(rc::status::describe(0x4000, rc::StatusFormat::kV4), "status bits 0x00004000");
+  EXPECT_EQ(rc::status::describe(0x000001 | 0x80000000u, rc::StatusFormat::kV4),
+            "E-Stop, status bits 0x80000000");
+  EXPECT_EQ(rc::status::describe(0x0104, rc::StatusFormat::kLegacy), "E-Stop, M1 Driver Fault");
+  // Through the backend: an unnamed error bit of the 4.x map.
+  FakeRoboclaw fake;
+  RoboclawElbow elbow(config_for(fake));
+  ASSERT_EQ(elbow.configure(), std::nullopt);
+  fake.set_status(0x4000);
+  const auto err = elbow.activate();
+  ASSERT_TRUE(err.has_value());
+  EXPECT_NE(err->find("0x00004000"), std::string::npos) << *err;
+}
+
+TEST(RoboclawStatus, FirmwareVersionParsed) {
+  const auto v = rc::parse_firmware_version("USB Roboclaw 2x7a v4.2.8\n");
+  ASSERT_TRUE(v.has_value());
+  EXPECT_EQ(v->major, 4);
+  EXPECT_EQ(v->minor, 2);
+  EXPECT_EQ(v->patch, 8);
+  const auto m = rc::parse_firmware_version("RoboClaw 10.2A v4.1.11");  // the manual's example
+  ASSERT_TRUE(m.has_value());
+  EXPECT_EQ(m->major, 4);
+  EXPECT_EQ(m->patch, 11);
+  EXPECT_EQ(rc::parse_firmware_version("RoboClaw 2x5A v3.1.6")->major, 3);
+  EXPECT_FALSE(rc::parse_firmware_version("Mystery drive").has_value());
+  EXPECT_FALSE(rc::parse_firmware_version("vendor v").has_value());
 }
