@@ -1,7 +1,10 @@
 #include "roboclaw/roboclaw_client.hpp"
 
+#include <algorithm>
 #include <cctype>
+#include <chrono>
 #include <cstdio>
+#include <thread>
 
 #include "roboclaw/crc16.hpp"
 #include "util/clock.hpp"
@@ -9,14 +12,9 @@
 namespace ceac::hw::roboclaw {
 
 namespace {
-// Splits what is left of the caller's budget evenly over the attempts left, so that a lost
-// reply still leaves time for a retry and the whole call never outlives the caller's deadline.
-int64_t attempt_deadline(int64_t deadline_ns, int attempt, int max_attempts) {
-  const int64_t now = util::monotonic_ns();
-  const int64_t left = deadline_ns - now;
-  if (left <= 0) return deadline_ns;
-  return now + left / (max_attempts - attempt);
-}
+// The least an attempt is planned with: a request and a short reply at 115200 baud plus the
+// drive's turnaround.
+constexpr int64_t kMinAttemptNs = 2'000'000;
 }  // namespace
 
 namespace status {
@@ -130,32 +128,116 @@ uint32_t get_u32(const uint8_t* p) {
          (static_cast<uint32_t>(p[2]) << 8) | static_cast<uint32_t>(p[3]);
 }
 
-bool Client::write_command(uint8_t command, const std::vector<uint8_t>& data, int64_t deadline_ns) {
-  std::vector<uint8_t> packet{address_, command};
-  packet.insert(packet.end(), data.begin(), data.end());
-  const uint16_t crc = crc16(packet.data(), packet.size());
-  packet.push_back(static_cast<uint8_t>(crc >> 8));
-  packet.push_back(static_cast<uint8_t>(crc));
+bool Client::transact(const std::vector<uint8_t>& request, Reply kind, size_t n,
+                      std::vector<uint8_t>& data, int64_t deadline_ns) {
+  const uint8_t command = request[1];
+  const std::string what = "command " + std::to_string(command);
   for (int attempt = 0; attempt < max_attempts_; ++attempt) {
-    if (attempt > 0) ++stats_.retries;
-    if (util::monotonic_ns() >= deadline_ns) break;
+    if (attempt > 0) {
+      ++stats_.retries;
+      // The drive may hold part of the last attempt: it drops it only after 10 ms of silence
+      // (manual, "Packet Timeout"). Bytes sent earlier would be appended to it.
+      const int64_t quiet_at = last_activity_ns_ + silence_ns_;
+      if (quiet_at >= deadline_ns) {
+        fail(last_error_ + "; no time left for a retry after the drive's " +
+             std::to_string(silence_ns_ / 1'000'000) + " ms packet timeout");
+        return false;
+      }
+      const int64_t wait = quiet_at - util::monotonic_ns();
+      if (wait > 0) std::this_thread::sleep_for(std::chrono::nanoseconds(wait));
+    }
+    const int64_t now = util::monotonic_ns();
+    if (now >= deadline_ns) break;
+    // What is left, less the silences the later retries need, split over the attempts left;
+    // attempts that would get less than kMinAttemptNs each are not planned.
+    const int64_t left = deadline_ns - now;
+    int64_t share = left;
+    for (int k = max_attempts_ - attempt; k > 1; --k) {
+      const int64_t s = (left - (k - 1) * silence_ns_) / k;
+      if (s >= kMinAttemptNs) {
+        share = s;
+        break;
+      }
+    }
+    const int64_t until = now + share;
     port_.flush_input();
-    const int64_t until = attempt_deadline(deadline_ns, attempt, max_attempts_);
-    if (!port_.write_all(packet.data(), packet.size(), until)) {
-      fail("cannot write command " + std::to_string(command) + " to " + port_.device());
+    if (!port_.write_all(request.data(), request.size(), until)) {
+      fail("cannot write " + what + " to " + port_.device());
       return false;
     }
-    uint8_t ack = 0;
-    if (port_.read_exact(&ack, 1, until) != 1) {
+    // write() returns when the bytes are queued; the last one is on the line a little later.
+    last_activity_ns_ = util::monotonic_ns() + static_cast<int64_t>(request.size()) * byte_ns_;
+    const auto received = [&](size_t got) {
+      if (got > 0) last_activity_ns_ = std::max(last_activity_ns_, util::monotonic_ns());
+    };
+    if (kind == Reply::kAck) {
+      uint8_t ack = 0;
+      const size_t got = port_.read_exact(&ack, 1, until);
+      received(got);
+      if (got != 1) {
+        ++stats_.timeouts;
+        fail("no acknowledge to " + what + " from " + port_.device() + " within the deadline");
+        continue;
+      }
+      if (ack != kAck) {
+        // Out of sync (a late reply of an earlier request): flushed and retried.
+        char hex[8];
+        std::snprintf(hex, sizeof hex, "0x%02X", ack);
+        fail("unexpected byte " + std::string(hex) + " instead of the acknowledge to " + what);
+        continue;
+      }
+      data.clear();
+      ++stats_.transactions;
+      return true;
+    }
+    uint16_t crc = crc16(request.data(), 2);
+    data.clear();
+    bool complete = false;
+    if (kind == Reply::kFixed) {
+      data.assign(n, 0);
+      const size_t got = port_.read_exact(data.data(), n, until);
+      received(got);
+      complete = got == n;
+      if (!complete)
+        fail((got == 0 ? "no reply"
+                       : "short reply (" + std::to_string(got) + " of " + std::to_string(n + 2) +
+                             " bytes)") +
+             std::string(" to ") + what + " from " + port_.device() + " within the deadline");
+    } else {
+      // Text up to 48 bytes, terminated by 0 (command 21).
+      for (int i = 0; i < 48; ++i) {
+        uint8_t b = 0;
+        const size_t got = port_.read_exact(&b, 1, until);
+        received(got);
+        if (got != 1) break;
+        data.push_back(b);
+        if (b == 0) {
+          complete = true;
+          break;
+        }
+      }
+      if (!complete)
+        fail("no complete firmware version reply from " + port_.device() +
+             " within the deadline (is it in packet serial mode, at this baud and address?)");
+    }
+    uint8_t c[2] = {0, 0};
+    if (complete) {
+      const size_t got = port_.read_exact(c, 2, until);
+      received(got);
+      if (got != 2) {
+        complete = false;
+        fail("short reply (no CRC) to " + what + " from " + port_.device() +
+             " within the deadline");
+      }
+    }
+    if (!complete) {
       ++stats_.timeouts;
-      fail("no acknowledge to command " + std::to_string(command) + " from " + port_.device() +
-           " within the deadline");
       continue;
     }
-    if (ack != kAck) {
-      // Out of sync (a late reply of an earlier request): flushed and retried.
-      fail("unexpected byte " + std::to_string(ack) + " instead of the acknowledge to command " +
-           std::to_string(command));
+    crc = crc16_update(crc, data.data(), data.size());
+    if (static_cast<uint16_t>((c[0] << 8) | c[1]) != crc) {
+      ++stats_.crc_errors;
+      fail("CRC mismatch in the reply to " + what + " from " + port_.device());
       continue;
     }
     ++stats_.transactions;
@@ -164,43 +246,22 @@ bool Client::write_command(uint8_t command, const std::vector<uint8_t>& data, in
   return false;
 }
 
+bool Client::write_command(uint8_t command, const std::vector<uint8_t>& data, int64_t deadline_ns) {
+  std::vector<uint8_t> packet;
+  packet.reserve(data.size() + 4);
+  packet.push_back(address_);
+  packet.push_back(command);
+  for (uint8_t b : data) packet.push_back(b);
+  const uint16_t crc = crc16(packet.data(), packet.size());
+  packet.push_back(static_cast<uint8_t>(crc >> 8));
+  packet.push_back(static_cast<uint8_t>(crc));
+  std::vector<uint8_t> none;
+  return transact(packet, Reply::kAck, 0, none, deadline_ns);
+}
+
 bool Client::read_command(uint8_t command, size_t n, std::vector<uint8_t>& data,
                           int64_t deadline_ns) {
-  const uint8_t request[2] = {address_, command};
-  data.assign(n + 2, 0);
-  for (int attempt = 0; attempt < max_attempts_; ++attempt) {
-    if (attempt > 0) ++stats_.retries;
-    if (util::monotonic_ns() >= deadline_ns) break;
-    port_.flush_input();
-    const int64_t until = attempt_deadline(deadline_ns, attempt, max_attempts_);
-    if (!port_.write_all(request, 2, until)) {
-      fail("cannot write command " + std::to_string(command) + " to " + port_.device());
-      return false;
-    }
-    const size_t got = port_.read_exact(data.data(), n + 2, until);
-    if (got != n + 2) {
-      ++stats_.timeouts;
-      fail((got == 0 ? "no reply"
-                     : "short reply (" + std::to_string(got) + " of " + std::to_string(n + 2) +
-                           " bytes)") +
-           std::string(" to command ") + std::to_string(command) + " from " + port_.device() +
-           " within the deadline");
-      continue;
-    }
-    uint16_t crc = crc16(request, 2);
-    crc = crc16_update(crc, data.data(), n);
-    const uint16_t received = static_cast<uint16_t>((data[n] << 8) | data[n + 1]);
-    if (crc != received) {
-      ++stats_.crc_errors;
-      fail("CRC mismatch in the reply to command " + std::to_string(command) + " from " +
-           port_.device());
-      continue;
-    }
-    data.resize(n);
-    ++stats_.transactions;
-    return true;
-  }
-  return false;
+  return transact({address_, command}, Reply::kFixed, n, data, deadline_ns);
 }
 
 bool Client::read_encoder_m1(int32_t& count, uint8_t& status_byte, int64_t deadline_ns) {
@@ -230,51 +291,29 @@ bool Client::read_status(uint32_t& bits, StatusFormat format, int64_t deadline_n
 }
 
 bool Client::read_firmware_version(std::string& text, int64_t deadline_ns) {
-  // Variable length: text up to 48 bytes, terminated by 0, then CRC. Read byte by byte.
-  const uint8_t request[2] = {address_, kReadFirmwareVersion};
-  for (int attempt = 0; attempt < max_attempts_; ++attempt) {
-    if (attempt > 0) ++stats_.retries;
-    if (util::monotonic_ns() >= deadline_ns) break;
-    port_.flush_input();
-    const int64_t until = attempt_deadline(deadline_ns, attempt, max_attempts_);
-    if (!port_.write_all(request, 2, until)) {
-      fail("cannot write to " + port_.device());
-      return false;
-    }
-    uint16_t crc = crc16(request, 2);
-    std::string s;
-    bool terminated = false;
-    for (int i = 0; i < 48; ++i) {
-      uint8_t b = 0;
-      if (port_.read_exact(&b, 1, until) != 1) break;
-      crc = crc16_update(crc, &b, 1);
-      if (b == 0) {
-        terminated = true;
-        break;
-      }
-      if (b != '\n') s.push_back(static_cast<char>(b));
-    }
-    uint8_t c[2];
-    if (!terminated || port_.read_exact(c, 2, until) != 2) {
-      ++stats_.timeouts;
-      fail("no complete firmware version reply from " + port_.device() +
-           " within the deadline (is it in packet serial mode, at this baud and address?)");
-      continue;
-    }
-    if (static_cast<uint16_t>((c[0] << 8) | c[1]) != crc) {
-      ++stats_.crc_errors;
-      fail("CRC mismatch in the firmware version reply from " + port_.device());
-      continue;
-    }
-    text = s;
-    ++stats_.transactions;
-    return true;
-  }
-  return false;
+  std::vector<uint8_t> d;
+  if (!transact({address_, kReadFirmwareVersion}, Reply::kTerminated, 0, d, deadline_ns))
+    return false;
+  text.clear();
+  for (uint8_t b : d)
+    if (b != 0 && b != '\n') text.push_back(static_cast<char>(b));
+  return true;
 }
 
 bool Client::set_serial_timeout(uint8_t tenths_s, int64_t deadline_ns) {
   return write_command(kSetSerialTimeout, {tenths_s}, deadline_ns);
+}
+
+bool Client::set_encoder_m1(int32_t count, int64_t deadline_ns) {
+  std::vector<uint8_t> d;
+  put_i32(d, count);
+  return write_command(kSetEncoderM1, d, deadline_ns);
+}
+
+bool Client::drive_m1_duty(int16_t duty, int64_t deadline_ns) {
+  const auto u = static_cast<uint16_t>(duty);
+  return write_command(kDriveM1Duty, {static_cast<uint8_t>(u >> 8), static_cast<uint8_t>(u)},
+                       deadline_ns);
 }
 
 bool Client::drive_m1_speed(int32_t qpps, int64_t deadline_ns) {

@@ -6,6 +6,12 @@
 // answer [data..., CRC16] where the CRC covers address + command + data. Multi-byte values are
 // big-endian. A packet with a bad CRC is silently dropped by the drive (no ack), so a missing
 // reply and a corrupt reply are both handled by retrying within the caller's deadline.
+//
+// "Packet timeout" (manual): the drive discards a packet whose bytes are more than 10 ms apart,
+// and the host should leave 10 ms of silence before re-sending after a communication error.
+// A retry therefore waits until the line has been quiet for resend_silence_ns (default 11 ms:
+// the manual's 10 ms plus 1 ms for the drive's timer and the UART FIFO); otherwise its bytes
+// land on the drive's half-received packet and both are lost.
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -21,11 +27,18 @@ enum Command : uint8_t {
   kReadEncoderM1 = 16,                    ///< -> [count: 4 signed, status: 1]
   kReadSpeedM1 = 18,                      ///< -> [speed qpps: 4, direction: 1 (1 = backwards)]
   kReadFirmwareVersion = 21,              ///< -> [text, '\n', 0]
+  kSetEncoderM1 = 22,                     ///< [count: 4 signed] -> ack
+  kDriveM1Duty = 32,                      ///< [duty: 2 signed, ±32767 = ±100 %] -> ack
   kDriveM1Speed = 35,                     ///< [speed qpps: 4 signed] -> ack
   kDriveM1SpeedAccel = 38,                ///< [accel: 4, speed: 4 signed] -> ack
   kDriveM1SpeedAccelDeccelPosition = 65,  ///< [accel, speed, deccel, position: 4 each, buffer: 1]
   kReadStatus = 90,  ///< -> [status: 4] (firmware 4.x); [status: 2] older bit map (3.x)
 };
+
+/// The drive discards a partial packet after this much silence (manual, "Packet Timeout").
+constexpr int64_t kPacketTimeoutNs = 10'000'000;
+/// Silence left before a retry: the packet timeout plus 1 ms of margin.
+constexpr int64_t kResendSilenceNs = 11'000'000;
 
 /// Which bit map (and width) the command 90 reply has.
 enum class StatusFormat {
@@ -105,11 +118,17 @@ struct ClientStats {
 };
 
 /// Transactions on an open SerialPort. Every call takes a monotonic deadline that bounds it
-/// whole, retries included; none blocks past it.
+/// whole, retries and the silence before them included; none blocks past it.
 class Client {
  public:
-  Client(SerialPort& port, uint8_t address, int max_attempts)
-      : port_(port), address_(address), max_attempts_(max_attempts < 1 ? 1 : max_attempts) {}
+  /// `baud` is used to estimate when the last byte has left the UART (8N1: 10 bits a byte).
+  Client(SerialPort& port, uint8_t address, int max_attempts, int baud = 115200,
+         int64_t resend_silence_ns = kResendSilenceNs)
+      : port_(port),
+        address_(address),
+        max_attempts_(max_attempts < 1 ? 1 : max_attempts),
+        byte_ns_(10'000'000'000LL / (baud > 0 ? baud : 115200)),
+        silence_ns_(resend_silence_ns) {}
 
   bool read_encoder_m1(int32_t& count, uint8_t& status, int64_t deadline_ns);
   /// Signed speed in encoder counts per second (the direction byte applied).
@@ -118,6 +137,9 @@ class Client {
   bool read_firmware_version(std::string& text, int64_t deadline_ns);
 
   bool set_serial_timeout(uint8_t tenths_s, int64_t deadline_ns);
+  bool set_encoder_m1(int32_t count, int64_t deadline_ns);
+  /// Open-loop duty, -32767..32767 (= -100 %..100 %); no encoder or PID needed.
+  bool drive_m1_duty(int16_t duty, int64_t deadline_ns);
   bool drive_m1_speed(int32_t qpps, int64_t deadline_ns);
   bool drive_m1_speed_accel(uint32_t accel_qpps2, int32_t qpps, int64_t deadline_ns);
   bool drive_m1_position(uint32_t accel_qpps2, uint32_t speed_qpps, uint32_t deccel_qpps2,
@@ -126,17 +148,25 @@ class Client {
   const ClientStats& stats() const { return stats_; }
   /// Why the last failing call failed ("no reply to command 16 within the deadline", ...).
   const std::string& last_error() const { return last_error_; }
+  int max_attempts() const { return max_attempts_; }
 
  private:
-  /// Sends a write command with its CRC and waits for the 0xFF ack, retrying to the deadline.
+  enum class Reply { kAck, kFixed, kTerminated };
+  /// One request with retries: sends `request` and reads the reply of `kind` (`n` data bytes
+  /// for kFixed), checking the ack / CRC. Before a retry the line is left quiet for the
+  /// resend silence. `data` receives the reply's data bytes.
+  bool transact(const std::vector<uint8_t>& request, Reply kind, size_t n,
+                std::vector<uint8_t>& data, int64_t deadline_ns);
   bool write_command(uint8_t command, const std::vector<uint8_t>& data, int64_t deadline_ns);
-  /// Sends a read command and reads `n` data bytes + CRC, checking the CRC, with retries.
   bool read_command(uint8_t command, size_t n, std::vector<uint8_t>& data, int64_t deadline_ns);
   void fail(std::string why) { last_error_ = std::move(why); }
 
   SerialPort& port_;
   uint8_t address_;
   int max_attempts_;
+  int64_t byte_ns_;
+  int64_t silence_ns_;
+  int64_t last_activity_ns_ = 0;  ///< when the line last carried a byte (estimate)
   ClientStats stats_;
   std::string last_error_;
 };

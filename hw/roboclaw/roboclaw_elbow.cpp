@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 #include "elbow/elbow_limits_config.hpp"
@@ -15,10 +16,10 @@ namespace ceac::hw {
 using roboclaw::Client;
 
 RoboclawElbowConfig roboclaw_config_from(const util::ConfigReader& r, RoboclawElbowConfig c) {
-  r.reject_unknown(
-      "", {"device", "baud", "address", "counts_per_deg", "offset_counts", "encoder_sign",
-           "max_qpps", "accel_deg_s2", "limits", "timeout_ms", "max_attempts", "command_mode",
-           "drive_serial_timeout_s", "status_every", "status_bytes", "status_format"});
+  r.reject_unknown("", {"device", "baud", "address", "counts_per_deg", "offset_counts",
+                        "encoder_sign", "max_qpps", "accel_deg_s2", "limits", "timeout_ms",
+                        "max_attempts", "loop_period_s", "command_mode", "drive_serial_timeout_s",
+                        "status_every", "status_bytes", "status_format"});
   c.device = r.get<std::string>("device", c.device);
   c.baud = r.get<int>("baud", c.baud, [](const int& b) -> std::optional<std::string> {
     try {
@@ -48,6 +49,7 @@ RoboclawElbowConfig roboclaw_config_from(const util::ConfigReader& r, RoboclawEl
   };
   c.timeout_ms = r.get<int>("timeout_ms", c.timeout_ms, positive_int);
   c.max_attempts = r.get<int>("max_attempts", c.max_attempts, positive_int);
+  c.loop_period_s = r.get("loop_period_s", c.loop_period_s, util::positive());
   c.command_mode =
       r.get<std::string>("command_mode", c.command_mode, util::one_of({"position", "speed"}));
   c.drive_serial_timeout_s =
@@ -66,9 +68,52 @@ RoboclawElbowConfig roboclaw_config_from(const util::ConfigReader& r, RoboclawEl
   return c;
 }
 
+WireBudget wire_budget(const RoboclawElbowConfig& c) {
+  WireBudget b;
+  // Requests [address, command] and replies [data, CRC]; writes [address, command, data, CRC]
+  // and the ack (manual, command list).
+  const int status_data = c.status_format == "legacy" ? 2 : 4;
+  b.read_bytes = (2 + 5 + 2) + (2 + 5 + 2) + (2 + status_data + 2);               // 16, 18, 90
+  b.write_bytes = c.command_mode == "position" ? 2 + 17 + 2 + 1 : 2 + 8 + 2 + 1;  // 65 or 38
+  const double byte_ms = 10.0 * 1000.0 / c.baud;
+  b.read_ms = b.read_bytes * byte_ms;
+  b.write_ms = b.write_bytes * byte_ms;
+  b.cycle_ms = b.read_ms + b.write_ms;
+  const double silence_ms = roboclaw::kResendSilenceNs * 1e-6;
+  b.attempt_ms = (c.timeout_ms - (c.max_attempts - 1) * silence_ms) / c.max_attempts;
+  // A USB connection (CDC ACM) has no baud-limited line.
+  const bool usb = c.device.rfind("/dev/ttyACM", 0) == 0;
+  char buf[512];
+  if (b.attempt_ms <= 0.0) {
+    std::snprintf(buf, sizeof buf,
+                  "timeout_ms %d cannot hold %d attempts: each retry first waits %.0f ms of "
+                  "silence (the drive's packet timeout), leaving %.1f ms per attempt; raise "
+                  "timeout_ms or lower max_attempts",
+                  c.timeout_ms, c.max_attempts, silence_ms, b.attempt_ms);
+    b.problem = buf;
+  } else if (!usb && std::max(b.read_ms, b.write_ms) > b.attempt_ms) {
+    std::snprintf(buf, sizeof buf,
+                  "%d baud is too slow for the loop: one read() is %d bytes = %.1f ms on the "
+                  "wire and one write() %d bytes = %.1f ms, but one attempt has %.1f ms "
+                  "(timeout_ms %d, max_attempts %d, %.0f ms of silence before a retry); use "
+                  "230400 (the ISIR set-up) or 460800 baud, or raise timeout_ms",
+                  c.baud, b.read_bytes, b.read_ms, b.write_bytes, b.write_ms, b.attempt_ms,
+                  c.timeout_ms, c.max_attempts, silence_ms);
+    b.problem = buf;
+  } else if (!usb && b.cycle_ms > c.loop_period_s * 1000.0) {
+    std::snprintf(buf, sizeof buf,
+                  "%d baud is too slow for the loop: one read() + write() is %d bytes = %.1f ms "
+                  "on the wire, longer than loop_period_s %.1f ms; use 230400 (the ISIR "
+                  "set-up) or 460800 baud",
+                  c.baud, b.read_bytes + b.write_bytes, b.cycle_ms, c.loop_period_s * 1000.0);
+    b.problem = buf;
+  }
+  return b;
+}
+
 RoboclawElbow::RoboclawElbow(RoboclawElbowConfig config)
     : cfg_(std::move(config)),
-      client_(port_, static_cast<uint8_t>(cfg_.address), cfg_.max_attempts) {}
+      client_(port_, static_cast<uint8_t>(cfg_.address), cfg_.max_attempts, cfg_.baud) {}
 
 RoboclawElbow::~RoboclawElbow() { deactivate(); }
 
@@ -93,6 +138,7 @@ std::optional<std::string> RoboclawElbow::configure() {
     return std::string("roboclaw: encoder_sign must be 1 or -1");
   if (!(cfg_.limits.min_flexion_deg < cfg_.limits.max_flexion_deg))
     return std::string("roboclaw: min_flexion_deg must be below max_flexion_deg");
+  if (const auto budget = wire_budget(cfg_); budget.problem) return "roboclaw: " + *budget.problem;
   try {
     port_.open(cfg_.device, cfg_.baud);
   } catch (const roboclaw::SerialError& e) {

@@ -24,17 +24,19 @@ class ConfigReader;
 namespace ceac::hw {
 
 struct RoboclawElbowConfig {
-  std::string device = "/dev/serial0";    ///< UART device (Pi: /dev/serial0 = GPIO14/15)
-  int baud = 115200;                      ///< packet serial baud set on the drive
-  int address = 0x80;                     ///< packet serial address set on the drive (0x80..0x87)
-  double counts_per_deg = 10.0;           ///< encoder counts per degree of flexion (calibrate)
-  int32_t offset_counts = 0;              ///< encoder count at flexion 0 deg (straight)
-  int encoder_sign = 1;                   ///< +1: counts increase with flexion, -1: decrease
-  double max_qpps = 2000.0;               ///< speed ceiling in counts/s (the drive's QPPS setting)
-  double accel_deg_s2 = 600.0;            ///< acceleration/deceleration of every move (deg/s^2)
-  ElbowLimits limits;                     ///< ROM limits sent to the drive as move targets
-  int timeout_ms = 20;                    ///< budget of one read()/write(), retries included (ms)
-  int max_attempts = 3;                   ///< tries of one request on CRC error / no reply
+  std::string device = "/dev/serial0";  ///< UART device (Pi: /dev/serial0 = GPIO14/15)
+  int baud = 115200;                    ///< packet serial baud set on the drive
+  int address = 0x80;                   ///< packet serial address set on the drive (0x80..0x87)
+  double counts_per_deg = 10.0;         ///< encoder counts per degree of flexion (calibrate)
+  int32_t offset_counts = 0;            ///< encoder count at flexion 0 deg (straight)
+  int encoder_sign = 1;                 ///< +1: counts increase with flexion, -1: decrease
+  double max_qpps = 2000.0;             ///< speed ceiling in counts/s (the drive's QPPS setting)
+  double accel_deg_s2 = 600.0;          ///< acceleration/deceleration of every move (deg/s^2)
+  ElbowLimits limits;                   ///< ROM limits sent to the drive as move targets
+  /// Budget of one read()/write(), retries and the silence before each included (ms).
+  int timeout_ms = 30;
+  int max_attempts = 2;          ///< tries of one request on CRC error / no reply
+  double loop_period_s = 0.005;  ///< the controller's loop period: one read()+write() must fit
   std::string command_mode = "position";  ///< "position" (drive enforces ROM) or "speed"
   double drive_serial_timeout_s = 0.5;    ///< drive stops if no packet for this long; 0 = off
   int status_every = 10;                  ///< read the status word every N read() calls
@@ -43,6 +45,18 @@ struct RoboclawElbowConfig {
   /// The old key `status_bytes: 4 | 2` means "v4" | "legacy".
   std::string status_format = "auto";
 };
+
+/// The serial line's time budget of a configuration (8N1: 10 bits a byte).
+struct WireBudget {
+  int read_bytes = 0;    ///< one read(): encoder, speed and status, requests + replies
+  int write_bytes = 0;   ///< one write(): the largest command + its ack
+  double read_ms = 0.0;  ///< their time on the wire at the configured baud
+  double write_ms = 0.0;
+  double cycle_ms = 0.0;               ///< read() + write()
+  double attempt_ms = 0.0;             ///< what one attempt has: (timeout - silences) / attempts
+  std::optional<std::string> problem;  ///< why the configuration cannot work, with the numbers
+};
+WireBudget wire_budget(const RoboclawElbowConfig& config);
 
 /// Reads the keys of a `roboclaw:` section (see docs/hardware.md). Throws util::ConfigError.
 RoboclawElbowConfig roboclaw_config_from(const util::ConfigReader& reader,

@@ -345,7 +345,7 @@ TEST(Roboclaw, PersistentCorruptionFailsCleanly) {
   const int64_t t0 = ceac::util::monotonic_ns();
   EXPECT_FALSE(elbow.read(r));
   EXPECT_NE(elbow.last_error().find("CRC"), std::string::npos) << elbow.last_error();
-  EXPECT_EQ(elbow.stats().crc_errors, 3u);  // max_attempts
+  EXPECT_EQ(elbow.stats().crc_errors, 2u);  // max_attempts
   EXPECT_FALSE(elbow.write(10.0));          // lost acks too
   EXPECT_LT(ms_since(t0), 2 * 30 + 20);
 }
@@ -599,4 +599,101 @@ TEST(RoboclawStatus, FirmwareVersionParsed) {
   EXPECT_EQ(rc::parse_firmware_version("RoboClaw 2x5A v3.1.6")->major, 3);
   EXPECT_FALSE(rc::parse_firmware_version("Mystery drive").has_value());
   EXPECT_FALSE(rc::parse_firmware_version("vendor v").has_value());
+}
+
+// --- retries and the drive's 10 ms packet timeout (issue 21) -------------------------------
+
+TEST(RoboclawTiming, RetryWaitsForTheDrivesPacketTimeout) {
+  // The last byte of a request is lost: the drive holds a partial packet and discards it only
+  // after 10 ms of silence. A retry sent earlier is appended to it and lost as well.
+  FakeRoboclaw fake;
+  fake.set_encoder(1800);
+  rc::SerialPort port;
+  port.open(fake.slave_path(), 115200);
+  rc::Client client(port, 0x80, 10);  // many attempts in 60 ms: each retry must still wait
+  fake.lose_last_byte_of_next(1);
+  int32_t count = 0;
+  uint8_t st = 0;
+  ASSERT_TRUE(client.read_encoder_m1(count, st, ceac::util::monotonic_ns() + 60'000'000))
+      << client.last_error();
+  EXPECT_EQ(count, 1800);
+  EXPECT_EQ(client.stats().retries, 1u);
+  EXPECT_EQ(fake.discarded_partial_packets(), 1);
+  EXPECT_EQ(fake.unknown_packets(), 0);  // no retry was glued onto the partial packet
+  // A write the same way.
+  fake.lose_last_byte_of_next(1);
+  ASSERT_TRUE(client.drive_m1_speed(300, ceac::util::monotonic_ns() + 60'000'000))
+      << client.last_error();
+  EXPECT_EQ(fake.commanded_qpps(), 300);
+  EXPECT_EQ(fake.bad_crc_packets(), 0);
+  EXPECT_EQ(fake.discarded_partial_packets(), 2);
+}
+
+TEST(RoboclawTiming, DefaultBudgetSurvivesALostByte) {
+  FakeRoboclaw fake;
+  fake.set_encoder(1800);
+  auto c = config_for(fake);
+  c.timeout_ms = RoboclawElbowConfig{}.timeout_ms;
+  c.max_attempts = RoboclawElbowConfig{}.max_attempts;
+  RoboclawElbow elbow(c);
+  ASSERT_EQ(elbow.configure(), std::nullopt);
+  ASSERT_EQ(elbow.activate(), std::nullopt);
+  fake.lose_last_byte_of_next(1);
+  ElbowReading r;
+  const int64_t t0 = ceac::util::monotonic_ns();
+  ASSERT_TRUE(elbow.read(r)) << elbow.last_error();
+  EXPECT_LT(ms_since(t0), c.timeout_ms + 20);
+  EXPECT_DOUBLE_EQ(r.flexion_deg, 90.0);
+  fake.lose_last_byte_of_next(1);
+  ASSERT_TRUE(elbow.write(-10.0)) << elbow.last_error();
+  EXPECT_EQ(fake.unknown_packets(), 0);
+  EXPECT_EQ(fake.bad_crc_packets(), 0);
+}
+
+TEST(RoboclawTiming, SlowBaudRefusedAtStartUpWithTheNumbers) {
+  FakeRoboclaw fake;
+  auto c = config_for(fake);
+  c.timeout_ms = RoboclawElbowConfig{}.timeout_ms;  // 30 ms, 2 attempts
+  c.max_attempts = RoboclawElbowConfig{}.max_attempts;
+  c.baud = 9600;
+  auto err = RoboclawElbow(c).configure();
+  ASSERT_TRUE(err.has_value());
+  // 26 bytes (encoder 9 + speed 9 + status 8) at 9600 baud = 27.1 ms; (30 - 11) / 2 = 9.5 ms.
+  EXPECT_NE(err->find("9600 baud"), std::string::npos) << *err;
+  EXPECT_NE(err->find("27.1 ms"), std::string::npos) << *err;
+  EXPECT_NE(err->find("9.5 ms"), std::string::npos) << *err;
+  EXPECT_EQ(fake.packets(), 0);  // refused before talking to the drive
+  c.baud = 2400;
+  EXPECT_TRUE(RoboclawElbow(c).configure().has_value());
+  // 57600: each call fits an attempt, but read()+write() (48 bytes = 8.3 ms) not a 5 ms loop.
+  c.baud = 57600;
+  err = RoboclawElbow(c).configure();
+  ASSERT_TRUE(err.has_value());
+  EXPECT_NE(err->find("8.3 ms"), std::string::npos) << *err;
+  EXPECT_NE(err->find("loop_period_s 5.0 ms"), std::string::npos) << *err;
+  for (int baud : {115200, 230400, 460800}) {
+    c.baud = baud;
+    RoboclawElbow ok(c);
+    EXPECT_EQ(ok.configure(), std::nullopt) << baud;
+  }
+  // The old default budget (20 ms over 3 attempts) cannot leave 10 ms before each retry.
+  c.timeout_ms = 20;
+  c.max_attempts = 3;
+  err = RoboclawElbow(c).configure();
+  ASSERT_TRUE(err.has_value());
+  EXPECT_NE(err->find("timeout_ms 20 cannot hold 3 attempts"), std::string::npos) << *err;
+}
+
+TEST(RoboclawTiming, WireBudgetNumbers) {
+  RoboclawElbowConfig c;
+  c.baud = 230400;
+  const auto b = ceac::hw::wire_budget(c);
+  EXPECT_EQ(b.read_bytes, 26);
+  EXPECT_EQ(b.write_bytes, 22);
+  EXPECT_NEAR(b.cycle_ms, 48 * 10.0 / 230.4, 1e-9);
+  EXPECT_NEAR(b.attempt_ms, (30 - 11) / 2.0, 1e-9);
+  EXPECT_FALSE(b.problem.has_value());
+  c.device = "/dev/ttyACM0";  // USB: no baud-limited line
+  c.baud = 9600;
+  EXPECT_FALSE(ceac::hw::wire_budget(c).problem.has_value());
 }
