@@ -18,8 +18,8 @@ using roboclaw::Client;
 RoboclawElbowConfig roboclaw_config_from(const util::ConfigReader& r, RoboclawElbowConfig c) {
   r.reject_unknown("", {"device", "baud", "address", "counts_per_deg", "offset_counts",
                         "encoder_sign", "max_qpps", "accel_deg_s2", "limits", "timeout_ms",
-                        "max_attempts", "loop_period_s", "command_mode", "drive_serial_timeout_s",
-                        "status_every", "status_bytes", "status_format"});
+                        "max_attempts", "loop_period_s", "command_mode", "resend_speed_fraction",
+                        "drive_serial_timeout_s", "status_every", "status_bytes", "status_format"});
   c.device = r.get<std::string>("device", c.device);
   c.baud = r.get<int>("baud", c.baud, [](const int& b) -> std::optional<std::string> {
     try {
@@ -52,6 +52,8 @@ RoboclawElbowConfig roboclaw_config_from(const util::ConfigReader& r, RoboclawEl
   c.loop_period_s = r.get("loop_period_s", c.loop_period_s, util::positive());
   c.command_mode =
       r.get<std::string>("command_mode", c.command_mode, util::one_of({"position", "speed"}));
+  c.resend_speed_fraction =
+      r.get("resend_speed_fraction", c.resend_speed_fraction, util::in_range(0.0, 1.0));
   c.drive_serial_timeout_s =
       r.get("drive_serial_timeout_s", c.drive_serial_timeout_s, util::in_range(0.0, 25.5));
   c.status_every = r.get<int>("status_every", c.status_every, positive_int);
@@ -204,12 +206,14 @@ std::optional<std::string> RoboclawElbow::activate() {
   if (const uint32_t errors = roboclaw::status::error_bits(bits, format_))
     return "roboclaw: drive reports " + roboclaw::status::describe(errors, format_);
   active_ = true;
+  move_.reset();
   return std::nullopt;
 }
 
 void RoboclawElbow::deactivate() {
   std::lock_guard<std::mutex> lock(io_mutex_);
   active_ = false;
+  move_.reset();
   if (!port_.is_open()) return;
   // Speed 0 without a ramp: stop at once. Best effort within the usual budget.
   client_.drive_m1_speed(0, deadline());
@@ -219,6 +223,7 @@ bool RoboclawElbow::emergency_stop() {
   std::unique_lock<std::mutex> lock(io_mutex_, std::try_to_lock);
   if (!lock.owns_lock()) return false;  // a packet is on the wire: the drive's timeout acts
   active_ = false;
+  move_.reset();
   if (!port_.is_open()) return true;
   return client_.drive_m1_speed(0, deadline());
 }
@@ -265,13 +270,25 @@ bool RoboclawElbow::write(double extension_velocity_deg_s) {
       std::clamp(cfg_.encoder_sign * cfg_.counts_per_deg * -v, -cfg_.max_qpps, cfg_.max_qpps);
   auto qpps = static_cast<int32_t>(std::lround(counts_rate));
   const auto accel = static_cast<uint32_t>(std::lround(cfg_.accel_deg_s2 * cfg_.counts_per_deg));
-  if (qpps == 0) return client_.drive_m1_speed_accel(accel, 0, until);
-  if (cfg_.command_mode == "speed") return client_.drive_m1_speed_accel(accel, qpps, until);
+  if (qpps == 0 || cfg_.command_mode == "speed") {
+    move_.reset();
+    return client_.drive_m1_speed_accel(accel, qpps, until);
+  }
   // Position mode: move at |qpps| towards the ROM end we are heading to; the drive decelerates
-  // and holds there on its own.
+  // and holds there on its own. The same move is not sent again: each command 65 restarts the
+  // drive's profile, and 22 bytes every loop period would take the line from the reads.
   const double target_deg = v > 0.0 ? cfg_.limits.min_flexion_deg : cfg_.limits.max_flexion_deg;
-  return client_.drive_m1_position(accel, static_cast<uint32_t>(std::abs(qpps)), accel,
-                                   deg_to_counts(target_deg), roboclaw::kExecuteImmediately, until);
+  const Move next{deg_to_counts(target_deg), static_cast<uint32_t>(std::abs(qpps))};
+  if (move_ && move_->target_counts == next.target_counts &&
+      std::abs(static_cast<double>(next.speed_qpps) - move_->speed_qpps) <=
+          cfg_.resend_speed_fraction * move_->speed_qpps)
+    return true;
+  move_.reset();  // unknown if the command fails
+  if (!client_.drive_m1_position(accel, next.speed_qpps, accel, next.target_counts,
+                                 roboclaw::kExecuteImmediately, until))
+    return false;
+  move_ = next;
+  return true;
 }
 
 }  // namespace ceac::hw

@@ -3,9 +3,11 @@
 // packet serial on the Pi's UART.
 //
 // Mapping: encoder counts = offset_counts + encoder_sign * counts_per_deg * flexion_deg.
-// Commands: in "position" mode (default) every non-zero velocity is sent as command 65, a
+// Commands: in "position" mode (default) a non-zero velocity is sent as command 65, a
 // speed-limited move towards the ROM limit in the direction of motion, so the DRIVE stops the
-// joint at the limit even if the Pi stops talking; zero is sent as command 38 (decelerate to 0).
+// joint at the limit even if the Pi stops talking; it is sent once per move (again only when the
+// target or, beyond resend_speed_fraction, the speed changes); zero is sent as command 38
+// (decelerate to 0).
 // In "speed" mode velocities go as command 38 and the ROM is enforced here from the last read.
 // The drive's own serial timeout (command 14) stops the motor if packets stop arriving.
 #include <cstdint>
@@ -38,8 +40,11 @@ struct RoboclawElbowConfig {
   int max_attempts = 2;          ///< tries of one request on CRC error / no reply
   double loop_period_s = 0.005;  ///< the controller's loop period: one read()+write() must fit
   std::string command_mode = "position";  ///< "position" (drive enforces ROM) or "speed"
-  double drive_serial_timeout_s = 0.5;    ///< drive stops if no packet for this long; 0 = off
-  int status_every = 10;                  ///< read the status word every N read() calls
+  /// Position mode re-sends command 65 for the same target only when the speed differs from
+  /// the one sent by more than this fraction of it (a move is restarted by each command 65).
+  double resend_speed_fraction = 0.1;
+  double drive_serial_timeout_s = 0.5;  ///< drive stops if no packet for this long; 0 = off
+  int status_every = 10;                ///< read the status word every N read() calls
   /// Bit map and width of the command 90 reply: "auto" (from the firmware version read at
   /// configure(): 4.x -> "v4", older -> "legacy"), "v4" (4 bytes) or "legacy" (2 bytes).
   /// The old key `status_bytes: 4 | 2` means "v4" | "legacy".
@@ -110,6 +115,12 @@ class RoboclawElbow : public ElbowInterface {
   unsigned reads_ = 0;
   uint32_t last_status_ = 0;
   double last_flexion_deg_ = 0.0;
+  // The command 65 move the drive is executing (position mode), to send it once per move.
+  struct Move {
+    int32_t target_counts;
+    uint32_t speed_qpps;
+  };
+  std::optional<Move> move_;
   bool have_reading_ = false;
 };
 

@@ -697,3 +697,45 @@ TEST(RoboclawTiming, WireBudgetNumbers) {
   c.baud = 9600;
   EXPECT_FALSE(ceac::hw::wire_budget(c).problem.has_value());
 }
+
+// --- position mode: one command 65 per move (issue 21) -------------------------------------
+
+TEST(RoboclawPositionMode, Command65OnlyWhenTheMoveChanges) {
+  FakeRoboclaw fake;
+  fake.set_encoder(1800);
+  RoboclawElbow elbow(config_for(fake));
+  ASSERT_EQ(elbow.configure(), std::nullopt);
+  ASSERT_EQ(elbow.activate(), std::nullopt);
+  for (int i = 0; i < 20; ++i) ASSERT_TRUE(elbow.write(+40.0)) << elbow.last_error();
+  EXPECT_EQ(fake.count(rc::kDriveM1SpeedAccelDeccelPosition), 1);
+  EXPECT_EQ(fake.target(), elbow.deg_to_counts(5.0));
+  for (int i = 0; i < 5; ++i) ASSERT_TRUE(elbow.write(-40.0));  // new target
+  EXPECT_EQ(fake.count(rc::kDriveM1SpeedAccelDeccelPosition), 2);
+  EXPECT_EQ(fake.target(), elbow.deg_to_counts(135.0));
+  ASSERT_TRUE(elbow.write(-20.0));  // half the speed: sent
+  EXPECT_EQ(fake.count(rc::kDriveM1SpeedAccelDeccelPosition), 3);
+  EXPECT_EQ(fake.commanded_qpps(), 400);
+  ASSERT_TRUE(elbow.write(-21.0));  // 5 %: within resend_speed_fraction 0.1
+  EXPECT_EQ(fake.count(rc::kDriveM1SpeedAccelDeccelPosition), 3);
+  ASSERT_TRUE(elbow.write(0.0));  // stop, then the same move again is a new move
+  ASSERT_TRUE(elbow.write(-20.0));
+  EXPECT_EQ(fake.count(rc::kDriveM1SpeedAccelDeccelPosition), 4);
+  elbow.deactivate();  // and after a re-activation
+  ASSERT_EQ(elbow.activate(), std::nullopt);
+  ASSERT_TRUE(elbow.write(-20.0));
+  EXPECT_EQ(fake.count(rc::kDriveM1SpeedAccelDeccelPosition), 5);
+}
+
+TEST(RoboclawPositionMode, FailedCommand65IsSentAgain) {
+  FakeRoboclaw fake;
+  fake.set_encoder(1800);
+  RoboclawElbow elbow(config_for(fake, "position", 30));
+  ASSERT_EQ(elbow.configure(), std::nullopt);
+  ASSERT_EQ(elbow.activate(), std::nullopt);
+  fake.corrupt_next(100);  // every ack lost
+  EXPECT_FALSE(elbow.write(+40.0));
+  fake.corrupt_next(0);
+  const int before = fake.count(rc::kDriveM1SpeedAccelDeccelPosition);
+  ASSERT_TRUE(elbow.write(+40.0)) << elbow.last_error();
+  EXPECT_EQ(fake.count(rc::kDriveM1SpeedAccelDeccelPosition), before + 1);
+}
