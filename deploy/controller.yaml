@@ -34,3 +34,21 @@ elbow:
     initial_flexion_deg: 90.0
     position_noise_deg: 0.1
     motor_time_constant_s: 0.05
+  # The ISIR Hosmer E-TWO on a RoboClaw (set backend: roboclaw). Numbers from isir/SAM
+  # (src/components/internal/actuators/osmer_elbow.cpp, OsmerElbow); docs/hardware.md says where
+  # each comes from and how to measure your own arm (`ceac elbow calibrate`).
+  roboclaw:
+    device: /dev/serial0        # SAM: /dev/ttyAMA0 (= serial0 with dtoverlay=disable-bt)
+    baud: 230400                # SAM: B230400
+    address: 0x80               # SAM: 0x80, motor M1
+    counts_per_deg: 23422       # SAM: set_params_technical(23422, ...)
+    encoder_sign: -1            # SAM's angle is 0 straight, flexion negative
+    offset_counts: 0            # SAM homes: count = 2 x 23422 at its +2 deg end stop (flexion -2 deg)
+    max_qpps: 1295000           # SAM: set_params_velocity(..., 1295000), 55.3 deg/s
+    accel_deg_s2: 600.0         # SAM moves with 100 deg/s^2; 600 keeps the loop's stops short
+    limits:                     # SAM: set_params_limits(-100, 0) = flexion 0..100 deg
+      min_flexion_deg: 0.0
+      max_flexion_deg: 100.0
+    command_mode: position      # the drive ends every move at the ROM limit by itself
+    drive_serial_timeout_s: 0.5 # the drive stops M1 if the Pi is silent this long (firmware 4.x)
+    status_format: auto         # from the firmware version: v4 (4.x) or legacy (older)

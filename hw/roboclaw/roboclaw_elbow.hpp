@@ -25,16 +25,23 @@ class ConfigReader;
 
 namespace ceac::hw {
 
+/// Defaults: the one public ISIR Hosmer E-TWO configuration, isir/SAM
+/// (src/components/internal/actuators/osmer_elbow.cpp, class OsmerElbow, "elbow_v1"): address
+/// 0x80, M1, 230400 baud, 23422 counts/deg, QPPS 1,295,000, ROM -100..0 deg in SAM's angle
+/// (0 = straight, flexion negative, so encoder_sign -1 here), homed at its +2 deg end stop
+/// (= flexion -2 deg) where SAM sets the count to 2 x 23422 (so offset_counts 0). See
+/// docs/hardware.md for where each number comes from and the bench calibration.
 struct RoboclawElbowConfig {
   std::string device = "/dev/serial0";  ///< UART device (Pi: /dev/serial0 = GPIO14/15)
-  int baud = 115200;                    ///< packet serial baud set on the drive
+  int baud = 230400;                    ///< packet serial baud set on the drive (SAM)
   int address = 0x80;                   ///< packet serial address set on the drive (0x80..0x87)
-  double counts_per_deg = 10.0;         ///< encoder counts per degree of flexion (calibrate)
+  double counts_per_deg = 23422.0;      ///< encoder counts per degree of flexion (SAM; calibrate)
   int32_t offset_counts = 0;            ///< encoder count at flexion 0 deg (straight)
-  int encoder_sign = 1;                 ///< +1: counts increase with flexion, -1: decrease
-  double max_qpps = 2000.0;             ///< speed ceiling in counts/s (the drive's QPPS setting)
+  int encoder_sign = -1;                ///< +1: counts increase with flexion, -1: decrease (SAM)
+  double max_qpps = 1'295'000.0;        ///< speed ceiling in counts/s, the drive's QPPS (SAM)
   double accel_deg_s2 = 600.0;          ///< acceleration/deceleration of every move (deg/s^2)
-  ElbowLimits limits;                   ///< ROM limits sent to the drive as move targets
+  /// ROM limits sent to the drive as move targets: SAM's -100..0 deg as flexion 0..100 deg.
+  ElbowLimits limits{50.0, 0.0, 100.0, 0.25};
   /// Budget of one read()/write(), retries and the silence before each included (ms).
   int timeout_ms = 30;
   int max_attempts = 2;          ///< tries of one request on CRC error / no reply

@@ -26,8 +26,11 @@ RoboclawElbowConfig config_for(const FakeRoboclaw& fake, const std::string& mode
                                int timeout_ms = 200) {
   RoboclawElbowConfig c;
   c.device = fake.slave_path();
+  // A test arm: 20 counts/deg, counts growing with flexion, ROM 5..135 deg.
   c.counts_per_deg = 20.0;
+  c.encoder_sign = 1;
   c.max_qpps = 5000.0;
+  c.limits = ceac::hw::ElbowLimits{};
   c.command_mode = mode;
   c.timeout_ms = timeout_ms;
   return c;
@@ -479,8 +482,8 @@ RoboclawElbowConfig from_yaml(const FakeRoboclaw& fake, const std::string& yaml)
       ceac::util::ConfigReader(YAML::Load(yaml.empty() ? "{}" : yaml), "elbow.yaml"));
   c.device = fake.slave_path();
   c.counts_per_deg = 20.0;
+  c.encoder_sign = 1;
   c.max_qpps = 5000.0;
-  c.baud = 115200;
   c.timeout_ms = 200;
   return c;
 }
@@ -738,4 +741,42 @@ TEST(RoboclawPositionMode, FailedCommand65IsSentAgain) {
   const int before = fake.count(rc::kDriveM1SpeedAccelDeccelPosition);
   ASSERT_TRUE(elbow.write(+40.0)) << elbow.last_error();
   EXPECT_EQ(fake.count(rc::kDriveM1SpeedAccelDeccelPosition), before + 1);
+}
+
+// --- defaults: the ISIR Hosmer E-TWO set-up (isir/SAM OsmerElbow) -------------------------
+
+TEST(RoboclawDefaults, MatchTheIsirHosmerSetUp) {
+  const RoboclawElbowConfig c;
+  EXPECT_EQ(c.address, 0x80);
+  EXPECT_EQ(c.baud, 230400);
+  EXPECT_DOUBLE_EQ(c.counts_per_deg, 23422.0);
+  EXPECT_DOUBLE_EQ(c.max_qpps, 1295000.0);
+  EXPECT_EQ(c.encoder_sign, -1);
+  EXPECT_EQ(c.offset_counts, 0);
+  EXPECT_DOUBLE_EQ(c.limits.min_flexion_deg, 0.0);
+  EXPECT_DOUBLE_EQ(c.limits.max_flexion_deg, 100.0);
+  // The QPPS ceiling allows the interface's 50 deg/s (1295000 / 23422 = 55.3 deg/s); the old
+  // 2000 counts/s would have been 0.085 deg/s.
+  EXPECT_GT(c.max_qpps / c.counts_per_deg, c.limits.max_velocity_deg_s);
+  EXPECT_FALSE(ceac::hw::wire_budget(c).problem.has_value());
+  RoboclawElbow elbow(c);
+  // SAM's homing: the count is set to 2 x 23422 at its +2 deg end stop, 2 deg beyond straight.
+  EXPECT_NEAR(elbow.counts_to_deg(46844), -2.0, 1e-9);
+  EXPECT_EQ(elbow.deg_to_counts(100.0), -2342200);  // SAM's -100 deg
+}
+
+TEST(RoboclawDefaults, ShippedControllerConfigHasTheHosmerSection) {
+  const YAML::Node root = YAML::LoadFile(ceac::test::source("deploy/controller.yaml"));
+  ASSERT_TRUE(root["elbow"]["roboclaw"]);
+  const auto c = ceac::hw::roboclaw_config_from(
+      ceac::util::ConfigReader(root["elbow"]["roboclaw"], "deploy/controller.yaml"));
+  const RoboclawElbowConfig d;
+  EXPECT_EQ(c.baud, d.baud);
+  EXPECT_EQ(c.address, d.address);
+  EXPECT_DOUBLE_EQ(c.counts_per_deg, d.counts_per_deg);
+  EXPECT_DOUBLE_EQ(c.max_qpps, d.max_qpps);
+  EXPECT_EQ(c.encoder_sign, d.encoder_sign);
+  EXPECT_DOUBLE_EQ(c.limits.min_flexion_deg, 0.0);
+  EXPECT_DOUBLE_EQ(c.limits.max_flexion_deg, 100.0);
+  EXPECT_FALSE(ceac::hw::wire_budget(c).problem.has_value());
 }
