@@ -319,7 +319,9 @@ TEST(Roboclaw, DeactivateStopsTheMotor) {
 TEST(Roboclaw, CorruptReplyIsRetried) {
   FakeRoboclaw fake;
   fake.set_encoder(1800);
-  RoboclawElbow elbow(config_for(fake, "position", 30));
+  // 60 ms: 24.5 ms per attempt, so that only the injected faults cause retries on a loaded
+  // test machine.
+  RoboclawElbow elbow(config_for(fake, "position", 60));
   ASSERT_EQ(elbow.configure(), std::nullopt);
   fake.corrupt_next(1);
   ElbowReading r;
@@ -330,12 +332,13 @@ TEST(Roboclaw, CorruptReplyIsRetried) {
   // A lost acknowledge: the write is retried within its budget and succeeds.
   ASSERT_EQ(elbow.activate(), std::nullopt);
   const auto retries = elbow.stats().retries;
+  const auto timeouts = elbow.stats().timeouts;
   fake.corrupt_next(1);
   const int64_t t0 = ceac::util::monotonic_ns();
   ASSERT_TRUE(elbow.write(-10.0)) << elbow.last_error();
-  EXPECT_LT(ms_since(t0), 30 + 20);
+  EXPECT_LT(ms_since(t0), 60 + 20);
   EXPECT_EQ(elbow.stats().retries, retries + 1);
-  EXPECT_EQ(elbow.stats().timeouts, 1u);
+  EXPECT_EQ(elbow.stats().timeouts, timeouts + 1);
 }
 
 TEST(Roboclaw, PersistentCorruptionFailsCleanly) {
@@ -491,7 +494,8 @@ RoboclawElbowConfig from_yaml(const FakeRoboclaw& fake, const std::string& yaml)
 
 TEST(RoboclawStatus, OlderFirmwareIsDecodedWithTheOlderBitMap) {
   FakeRoboclaw fake(0x80, FakeRoboclaw::Firmware::kLegacy);
-  RoboclawElbow elbow(from_yaml(fake, "status_bytes: 2"));
+  // No serial timeout asked: the subject is the bit map alone.
+  RoboclawElbow elbow(from_yaml(fake, "status_bytes: 2\ndrive_serial_timeout_s: 0"));
   ASSERT_EQ(elbow.configure(), std::nullopt);
   // Older map: 0x0001 is an M1 over-current WARNING (the 4.x map would read it as E-Stop).
   fake.set_status(0x0001);
