@@ -16,10 +16,26 @@ namespace ceac::hw {
 using roboclaw::Client;
 
 RoboclawElbowConfig roboclaw_config_from(const util::ConfigReader& r, RoboclawElbowConfig c) {
-  r.reject_unknown("", {"device", "baud", "address", "counts_per_deg", "offset_counts",
-                        "encoder_sign", "max_qpps", "accel_deg_s2", "limits", "timeout_ms",
-                        "max_attempts", "loop_period_s", "command_mode", "resend_speed_fraction",
-                        "drive_serial_timeout_s", "status_every", "status_bytes", "status_format"});
+  r.reject_unknown("", {"device",
+                        "baud",
+                        "address",
+                        "counts_per_deg",
+                        "offset_counts",
+                        "encoder_sign",
+                        "max_qpps",
+                        "accel_deg_s2",
+                        "limits",
+                        "timeout_ms",
+                        "max_attempts",
+                        "loop_period_s",
+                        "command_mode",
+                        "resend_speed_fraction",
+                        "drive_serial_timeout_s",
+                        "status_every",
+                        "status_bytes",
+                        "status_format",
+                        "home_duty_percent",
+                        "home_stop_flexion_deg"});
   c.device = r.get<std::string>("device", c.device);
   c.baud = r.get<int>("baud", c.baud, [](const int& b) -> std::optional<std::string> {
     try {
@@ -65,6 +81,16 @@ RoboclawElbowConfig roboclaw_config_from(const util::ConfigReader& r, RoboclawEl
     });
     c.status_format = bytes == 2 ? "legacy" : "v4";
   }
+  c.home_duty_percent = r.get<double>("home_duty_percent", c.home_duty_percent,
+                                      [](const double& v) -> std::optional<std::string> {
+                                        if (!(std::abs(v) >= 1.0 && std::abs(v) <= 50.0))
+                                          return std::string(
+                                              "must be within +-[1, 50] % (slow: the arm "
+                                              "runs into its end stop)");
+                                        return std::nullopt;
+                                      });
+  c.home_stop_flexion_deg =
+      r.get("home_stop_flexion_deg", c.home_stop_flexion_deg, util::in_range(-30.0, 30.0));
   c.status_format =
       r.get<std::string>("status_format", c.status_format, util::one_of({"auto", "v4", "legacy"}));
   return c;

@@ -56,6 +56,12 @@ struct RoboclawElbowConfig {
   /// configure(): 4.x -> "v4", older -> "legacy"), "v4" (4 bytes) or "legacy" (2 bytes).
   /// The old key `status_bytes: 4 | 2` means "v4" | "legacy".
   std::string status_format = "auto";
+  /// Homing (`ceac elbow calibrate` / `ceac elbow home`; not used by the backend): the open-loop
+  /// duty that drives slowly to the extension end stop (+ = the drive's forward; SAM:
+  /// forward(15) of 127 = 11.8 %) and the flexion angle of that stop (SAM: +2 deg in its angle
+  /// = flexion -2 deg). The RoboClaw's count restarts at 0 at power-up: home after each one.
+  double home_duty_percent = 11.8;
+  double home_stop_flexion_deg = -2.0;
 };
 
 /// The serial line's time budget of a configuration (8N1: 10 bits a byte).

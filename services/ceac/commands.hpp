@@ -16,6 +16,8 @@ void add_monitor_command(CLI::App& app, Run& run);
 void add_launch_command(CLI::App& app, Run& run);
 /// `bench latency`: the control path across processes vs a raw-UDP baseline.
 void add_bench_command(CLI::App& app, Run& run);
+/// `elbow calibrate | home`: the E-TWO bench calibration on its RoboClaw (docs/hardware.md).
+void add_elbow_command(CLI::App& app, Run& run);
 /// `analyze` (one trial's metrics as JSON) and `stats` (Welch t-tests over a metrics CSV).
 void add_analyze_command(CLI::App& app, Run& run);
 void add_stats_command(CLI::App& app, Run& run);

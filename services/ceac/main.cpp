@@ -8,13 +8,14 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(CEAC_VERSION));
   ceac::cli::Run run;
-  // The Pi's build (CEAC_BUILD_EXPERIMENT=OFF) has monitor, launch and bench only.
+  // The Pi's build (CEAC_BUILD_EXPERIMENT=OFF) has monitor, launch, bench and elbow only.
 #if CEAC_WITH_EXPERIMENT
   ceac::cli::add_replay_command(app, run);
 #endif
   ceac::cli::add_monitor_command(app, run);
   ceac::cli::add_launch_command(app, run);
   ceac::cli::add_bench_command(app, run);
+  ceac::cli::add_elbow_command(app, run);
 #if CEAC_WITH_EXPERIMENT
   ceac::cli::add_analyze_command(app, run);
   ceac::cli::add_stats_command(app, run);

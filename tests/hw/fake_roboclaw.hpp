@@ -105,6 +105,15 @@ class FakeRoboclaw {
     std::lock_guard<std::mutex> lock(m_);
     version_ = text_with_newline;
   }
+  /// A drive power cycle: the count restarts at 0 where the arm is (the stops stay where they
+  /// are on the arm), the motor is stopped and the serial timeout is off.
+  void power_cycle() {
+    std::lock_guard<std::mutex> lock(m_);
+    advance(Clock::now());
+    recount(0);
+    mode_ = Mode::kStopped;
+    serial_timeout_ = -1;
+  }
   /// Corrupts the CRC of the next `n` replies (reads) / drops the next `n` acks (writes).
   void corrupt_next(int n) { corrupt_ = n; }
   /// The last byte of each of the next `n` packets is lost on the line: the drive holds a
@@ -121,10 +130,11 @@ class FakeRoboclaw {
     advance(Clock::now());
     return static_cast<int32_t>(std::lround(position_));
   }
+  /// Sets the count where the arm is (the end stops stay where they are on the arm).
   void set_encoder(int32_t counts) {
     std::lock_guard<std::mutex> lock(m_);
     advance(Clock::now());
-    position_ = counts;
+    recount(counts);
   }
   /// The commanded speed of M1 (counts/s; 0 when stopped).
   int32_t commanded_qpps() {
@@ -244,6 +254,13 @@ class FakeRoboclaw {
     position_ = next;
   }
 
+  // A new count for where the arm is: the stops, fixed on the arm, get new counts too.
+  void recount(double counts) {
+    arm_.stop_low_counts += counts - position_;
+    arm_.stop_high_counts += counts - position_;
+    position_ = counts;
+  }
+
   void send(const std::vector<uint8_t>& bytes) {
     (void)!::write(master_, bytes.data(), bytes.size());
   }
@@ -323,7 +340,7 @@ class FakeRoboclaw {
         serial_timeout_ = d[0];
         break;
       case 22:
-        position_ = sbe32(d);
+        recount(sbe32(d));
         break;
       case 32: {
         const auto raw = static_cast<uint16_t>((d[0] << 8) | d[1]);

@@ -6,6 +6,7 @@
 
 #include "fake_roboclaw.hpp"
 #include "roboclaw/crc16.hpp"
+#include "roboclaw/elbow_calibration.hpp"
 #include "roboclaw/roboclaw_client.hpp"
 #include "roboclaw/roboclaw_elbow.hpp"
 #include "support.hpp"
@@ -783,4 +784,136 @@ TEST(RoboclawDefaults, ShippedControllerConfigHasTheHosmerSection) {
   EXPECT_DOUBLE_EQ(c.limits.min_flexion_deg, 0.0);
   EXPECT_DOUBLE_EQ(c.limits.max_flexion_deg, 100.0);
   EXPECT_FALSE(ceac::hw::wire_budget(c).problem.has_value());
+}
+
+// --- the bench calibration (`ceac elbow calibrate`) against the fake's arm ------------------
+
+namespace {
+// An E-TWO-like arm for the fake: 23422 counts/deg, counts falling with flexion, the extension
+// stop at flexion -2 deg and the flexion stop at 145 deg, powered up somewhere in between.
+constexpr double kCpd = 23422.0;
+FakeRoboclaw::Arm etwo_arm() {
+  FakeRoboclaw::Arm arm;
+  arm.stop_high_counts = 500000;                         // extension stop (forward)
+  arm.stop_low_counts = 500000 - kCpd * (145.0 - -2.0);  // flexion stop
+  arm.duty_full_qpps = 4e7;                              // 11.8 % duty: ~4.7 M counts/s
+  return arm;
+}
+ceac::hw::roboclaw::StallDetection quick_stall() {
+  ceac::hw::roboclaw::StallDetection s;
+  s.sample_s = 0.01;
+  s.settle_s = 0.15;
+  s.window_s = 0.1;
+  s.max_s = 10.0;
+  return s;
+}
+}  // namespace
+
+TEST(RoboclawCalibration, StopsCountsPerDegreeSignRomAndConfig) {
+  namespace cal = ceac::hw::roboclaw;
+  FakeRoboclaw fake;
+  fake.set_arm(etwo_arm());
+  rc::SerialPort port;
+  port.open(fake.slave_path(), 230400);
+  rc::Client client(port, 0x80, 3, 230400);
+  RoboclawElbowConfig base;
+  base.device = fake.slave_path();
+  cal::BenchOptions options;
+  options.stall = quick_stall();
+  options.max_flexion_deg = 100.0;  // SAM's ROM
+  std::vector<std::string> said;
+  int asked = 0;
+  cal::Operator op{[&](const std::string& s) { said.push_back(s); },
+                   [&] {
+                     ++asked;
+                     return true;
+                   },
+                   [&] {
+                     ++asked;
+                     return 145.0;
+                   }};
+  const auto r = cal::calibrate_on_bench(client, base, options, op);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(asked, 2);
+  EXPECT_EQ(r->stops.extension_counts, 500000);
+  EXPECT_EQ(r->stops.flexion_counts, static_cast<int32_t>(500000 - kCpd * 147.0));
+  EXPECT_NEAR(r->calibration.counts_per_deg, kCpd, 0.01);
+  EXPECT_EQ(r->calibration.encoder_sign, -1);
+  EXPECT_EQ(r->calibration.offset_counts, 0);
+  EXPECT_DOUBLE_EQ(r->calibration.min_flexion_deg, 0.0);    // -2 + 2 deg margin
+  EXPECT_DOUBLE_EQ(r->calibration.max_flexion_deg, 100.0);  // 145 - 2, capped at 100
+  EXPECT_EQ(fake.commanded_qpps(), 0);                      // motor left stopped
+  EXPECT_EQ(fake.encoder(), static_cast<int32_t>(std::lround(-kCpd * 145.0)));  // count set
+  // The written file is a valid configuration of the arm: the backend reads 145 deg here.
+  ceac::test::TempDir tmp;
+  ceac::test::write_file(tmp.file("elbow.yaml"), r->yaml);
+  const YAML::Node root = YAML::LoadFile(tmp.file("elbow.yaml"));
+  EXPECT_EQ(root["elbow"]["backend"].as<std::string>(), "roboclaw");
+  auto c = ceac::hw::roboclaw_config_from(
+      ceac::util::ConfigReader(root["elbow"]["roboclaw"], tmp.file("elbow.yaml")));
+  EXPECT_NEAR(c.counts_per_deg, kCpd, 0.01);
+  EXPECT_EQ(c.encoder_sign, -1);
+  EXPECT_DOUBLE_EQ(c.home_stop_flexion_deg, -2.0);
+  EXPECT_GT(c.home_duty_percent, 0.0);
+  port.close();
+  c.timeout_ms = 200;
+  RoboclawElbow elbow(c);
+  ASSERT_EQ(elbow.configure(), std::nullopt);
+  ElbowReading reading;
+  ASSERT_TRUE(elbow.read(reading)) << elbow.last_error();
+  EXPECT_NEAR(reading.flexion_deg, 145.0, 0.01);
+
+  // A power cycle loses the count; homing restores it: the extension stop reads -2 deg.
+  elbow.deactivate();
+  fake.power_cycle();
+  rc::SerialPort port2;
+  port2.open(fake.slave_path(), 230400);
+  rc::Client client2(port2, 0x80, 3, 230400);
+  const auto homed = cal::home(client2, c, quick_stall(), nullptr);
+  ASSERT_TRUE(homed.ok()) << homed.status().message();
+  EXPECT_EQ(*homed, static_cast<int32_t>(std::lround(2.0 * kCpd)));
+  ASSERT_TRUE(elbow.read(reading)) << elbow.last_error();
+  EXPECT_NEAR(reading.flexion_deg, -2.0, 0.01);
+}
+
+TEST(RoboclawCalibration, SwappedDirectionsAndBadInput) {
+  namespace cal = ceac::hw::roboclaw;
+  FakeRoboclaw fake;
+  auto arm = etwo_arm();
+  fake.set_arm(arm);
+  rc::SerialPort port;
+  port.open(fake.slave_path(), 230400);
+  rc::Client client(port, 0x80, 3, 230400);
+  cal::BenchOptions options;
+  options.stall = quick_stall();
+  // This arm's forward FLEXES (the operator says the second stop is not the flexed one).
+  cal::Operator op{nullptr, [] { return false; }, [] { return 145.0; }};
+  const auto r = cal::calibrate_on_bench(client, RoboclawElbowConfig{}, options, op);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r->calibration.encoder_sign, 1);
+  EXPECT_NEAR(r->calibration.counts_per_deg, kCpd, 0.01);
+  EXPECT_LT(r->config.home_duty_percent, 0.0);  // homing goes the other way
+  EXPECT_DOUBLE_EQ(r->calibration.max_flexion_deg, 143.0);
+  // An arm that does not move: refused, naming the encoder.
+  cal::EndStops still{1000, 1010, -2.0, 145.0};
+  const auto bad = cal::solve_calibration(still, 2.0, NAN);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("encoder"), std::string::npos);
+  cal::EndStops close{1000, -500000, -2.0, 5.0};
+  EXPECT_FALSE(cal::solve_calibration(close, 2.0, NAN).ok());
+}
+
+TEST(RoboclawCalibration, NoEndStopWithinTheTimeLimit) {
+  namespace cal = ceac::hw::roboclaw;
+  FakeRoboclaw fake;  // no stops
+  fake.set_arm({-1e12, 1e12, 1e5});
+  rc::SerialPort port;
+  port.open(fake.slave_path(), 230400);
+  rc::Client client(port, 0x80, 3, 230400);
+  auto stall = quick_stall();
+  stall.max_s = 0.4;
+  const auto r = cal::drive_to_stop(client, cal::duty_from_percent(10.0), stall, nullptr);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("no end stop within"), std::string::npos);
+  EXPECT_EQ(fake.commanded_qpps(), 0);  // stopped on the error too
 }
