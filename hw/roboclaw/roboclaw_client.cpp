@@ -133,14 +133,16 @@ bool Client::transact(const std::vector<uint8_t>& request, Reply kind, size_t n,
   const uint8_t command = request[1];
   const std::string what = "command " + std::to_string(command);
   for (int attempt = 0; attempt < max_attempts_; ++attempt) {
-    if (attempt > 0) {
-      ++stats_.retries;
-      // The drive may hold part of the last attempt: it drops it only after 10 ms of silence
-      // (manual, "Packet Timeout"). Bytes sent earlier would be appended to it.
+    if (attempt > 0) ++stats_.retries;
+    if (attempt > 0 || resync_) {
+      // The drive may hold part of the last failed attempt (of this request or of the previous
+      // one): it drops it only after 10 ms of silence (manual, "Packet Timeout"). Bytes sent
+      // earlier would be appended to it.
       const int64_t quiet_at = last_activity_ns_ + silence_ns_;
       if (quiet_at >= deadline_ns) {
-        fail(last_error_ + "; no time left for a retry after the drive's " +
-             std::to_string(silence_ns_ / 1'000'000) + " ms packet timeout");
+        fail((attempt > 0 ? last_error_ + "; " : std::string("after a failed request: ")) +
+             "no time left to wait out the drive's packet timeout (" +
+             std::to_string(silence_ns_ / 1'000'000) + " ms of silence)");
         return false;
       }
       const int64_t wait = quiet_at - util::monotonic_ns();
@@ -163,6 +165,7 @@ bool Client::transact(const std::vector<uint8_t>& request, Reply kind, size_t n,
     port_.flush_input();
     if (!port_.write_all(request.data(), request.size(), until)) {
       fail("cannot write " + what + " to " + port_.device());
+      resync_ = true;
       return false;
     }
     // write() returns when the bytes are queued; the last one is on the line a little later.
@@ -177,6 +180,7 @@ bool Client::transact(const std::vector<uint8_t>& request, Reply kind, size_t n,
       if (got != 1) {
         ++stats_.timeouts;
         fail("no acknowledge to " + what + " from " + port_.device() + " within the deadline");
+        resync_ = true;
         continue;
       }
       if (ack != kAck) {
@@ -184,9 +188,11 @@ bool Client::transact(const std::vector<uint8_t>& request, Reply kind, size_t n,
         char hex[8];
         std::snprintf(hex, sizeof hex, "0x%02X", ack);
         fail("unexpected byte " + std::string(hex) + " instead of the acknowledge to " + what);
+        resync_ = true;
         continue;
       }
       data.clear();
+      resync_ = false;
       ++stats_.transactions;
       return true;
     }
@@ -232,14 +238,17 @@ bool Client::transact(const std::vector<uint8_t>& request, Reply kind, size_t n,
     }
     if (!complete) {
       ++stats_.timeouts;
+      resync_ = true;
       continue;
     }
     crc = crc16_update(crc, data.data(), data.size());
     if (static_cast<uint16_t>((c[0] << 8) | c[1]) != crc) {
       ++stats_.crc_errors;
       fail("CRC mismatch in the reply to " + what + " from " + port_.device());
+      resync_ = true;
       continue;
     }
+    resync_ = false;
     ++stats_.transactions;
     return true;
   }

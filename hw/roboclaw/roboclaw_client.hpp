@@ -167,6 +167,7 @@ class Client {
   int64_t byte_ns_;
   int64_t silence_ns_;
   int64_t last_activity_ns_ = 0;  ///< when the line last carried a byte (estimate)
+  bool resync_ = false;  ///< the last attempt failed: leave the silence before the next request
   ClientStats stats_;
   std::string last_error_;
 };

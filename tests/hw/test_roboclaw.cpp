@@ -917,3 +917,28 @@ TEST(RoboclawCalibration, NoEndStopWithinTheTimeLimit) {
   EXPECT_NE(r.status().message().find("no end stop within"), std::string::npos);
   EXPECT_EQ(fake.commanded_qpps(), 0);  // stopped on the error too
 }
+
+TEST(RoboclawTiming, RequestAfterAFailedOneWaitsForThePacketTimeoutToo) {
+  // One attempt only: the request whose last byte was lost fails; the NEXT request (here at
+  // once) must not be glued onto the partial packet the drive still holds.
+  FakeRoboclaw fake;
+  fake.set_encoder(1800);
+  rc::SerialPort port;
+  port.open(fake.slave_path(), 115200);
+  rc::Client client(port, 0x80, 1);
+  fake.lose_last_byte_of_next(1);
+  int32_t count = 0;
+  uint8_t st = 0;
+  EXPECT_FALSE(client.read_encoder_m1(count, st, ceac::util::monotonic_ns() + 5'000'000));
+  ASSERT_TRUE(client.read_encoder_m1(count, st, ceac::util::monotonic_ns() + 60'000'000))
+      << client.last_error();
+  EXPECT_EQ(count, 1800);
+  EXPECT_EQ(fake.unknown_packets(), 0);
+  EXPECT_EQ(fake.discarded_partial_packets(), 1);
+  // Without the time to wait it out, the call says so instead of sending.
+  fake.lose_last_byte_of_next(1);
+  EXPECT_FALSE(client.read_encoder_m1(count, st, ceac::util::monotonic_ns() + 5'000'000));
+  EXPECT_FALSE(client.read_encoder_m1(count, st, ceac::util::monotonic_ns() + 5'000'000));
+  EXPECT_NE(client.last_error().find("packet timeout"), std::string::npos) << client.last_error();
+  EXPECT_EQ(fake.unknown_packets(), 0);
+}
