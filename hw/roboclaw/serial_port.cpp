@@ -7,6 +7,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <mutex>
 
 #include "util/clock.hpp"
 
@@ -15,6 +16,15 @@ namespace ceac::hw::roboclaw {
 namespace {
 
 // Milliseconds left until a monotonic deadline, rounded up so that a short wait still polls.
+std::mutex& observer_mutex() {
+  static std::mutex m;
+  return m;
+}
+SerialPort::WriteObserver& observer() {
+  static SerialPort::WriteObserver o;
+  return o;
+}
+
 int remaining_ms(int64_t deadline_ns) {
   const int64_t left = deadline_ns - util::monotonic_ns();
   if (left <= 0) return 0;
@@ -24,6 +34,11 @@ int remaining_ms(int64_t deadline_ns) {
 }  // namespace
 
 SerialPort::~SerialPort() { close(); }
+
+void SerialPort::set_write_observer(WriteObserver o) {
+  std::lock_guard<std::mutex> lock(observer_mutex());
+  observer() = std::move(o);
+}
 
 unsigned SerialPort::baud_constant(int baud) {
   switch (baud) {
@@ -98,6 +113,11 @@ void SerialPort::flush_input() {
 
 bool SerialPort::write_all(const uint8_t* data, size_t n, int64_t deadline_ns) {
   if (fd_ < 0) return false;
+  {
+    // Before the bytes can be read on the other side, so that an observer never lags them.
+    std::lock_guard<std::mutex> lock(observer_mutex());
+    if (observer()) observer()(device_, util::monotonic_ns(), data, n);
+  }
   size_t done = 0;
   while (done < n) {
     const ssize_t w = ::write(fd_, data + done, n - done);

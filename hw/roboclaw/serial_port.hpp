@@ -4,6 +4,7 @@
 // (tests), where the baud rate is accepted and ignored.
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <stdexcept>
 #include <string>
 
@@ -37,6 +38,14 @@ class SerialPort {
 
   /// The termios speed constant for a baud rate, or throws SerialError for an unsupported one.
   static unsigned baud_constant(int baud);
+
+  /// Test instrumentation: called by every write_all(), just before the bytes go to the kernel,
+  /// with the device, the monotonic time and the bytes. A fake drive on a
+  /// pseudo-terminal uses it to time the bytes as the wire would, since its own read times
+  /// are late by however long a loaded machine takes to schedule it. Empty by default.
+  using WriteObserver =
+      std::function<void(const std::string& device, int64_t t_ns, const uint8_t*, size_t)>;
+  static void set_write_observer(WriteObserver observer);
 
  private:
   int fd_ = -1;

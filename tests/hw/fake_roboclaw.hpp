@@ -19,6 +19,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <stdlib.h>
+#include <sys/ioctl.h>
 #include <termios.h>
 #include <unistd.h>
 
@@ -28,6 +29,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <deque>
 #include <limits>
 #include <map>
 #include <mutex>
@@ -35,6 +37,8 @@
 #include <string>
 #include <thread>
 #include <vector>
+
+#include "roboclaw/serial_port.hpp"  // only its test write observer
 
 namespace ceac::test {
 
@@ -57,6 +61,35 @@ class FakeCrc16 {
 
  private:
   std::array<uint16_t, 256> table_{};
+};
+
+class FakeRoboclaw;
+
+/// Which fake listens on which pseudo-terminal: the backend's SerialPort reports each write
+/// (time, bytes) here, so that the fake times the bytes as the drive's UART would, not by its
+/// own read times, which a loaded machine makes late by milliseconds.
+class FakeLineClock {
+ public:
+  static FakeLineClock& instance() {
+    static FakeLineClock c;
+    return c;
+  }
+  void add(const std::string& device, FakeRoboclaw* fake) {
+    std::lock_guard<std::mutex> lock(m_);
+    fakes_[device] = fake;
+    hw::roboclaw::SerialPort::set_write_observer(
+        [this](const std::string& d, int64_t t, const uint8_t*, size_t n) { wrote(d, t, n); });
+  }
+  void remove(const std::string& device) {
+    std::lock_guard<std::mutex> lock(m_);
+    fakes_.erase(device);
+    if (fakes_.empty()) hw::roboclaw::SerialPort::set_write_observer(nullptr);
+  }
+
+ private:
+  void wrote(const std::string& device, int64_t t_ns, size_t n);
+  std::mutex m_;
+  std::map<std::string, FakeRoboclaw*> fakes_;
 };
 
 class FakeRoboclaw {
@@ -84,9 +117,11 @@ class FakeRoboclaw {
     tcsetattr(slave_hold_, TCSANOW, &tio);
     fcntl(master_, F_SETFL, fcntl(master_, F_GETFL) | O_NONBLOCK);
     last_ = last_rx_ = Clock::now();
+    FakeLineClock::instance().add(slave_path_, this);
     thread_ = std::thread([this] { run(); });
   }
   ~FakeRoboclaw() {
+    FakeLineClock::instance().remove(slave_path_);
     stop_ = true;
     thread_.join();
     close(slave_hold_);
@@ -94,6 +129,11 @@ class FakeRoboclaw {
   }
 
   const std::string& slave_path() const { return slave_path_; }
+  /// From FakeLineClock: `n` bytes were written to this fake's line at monotonic `t_ns`.
+  void wrote(int64_t t_ns, size_t n) {
+    std::lock_guard<std::mutex> lock(line_m_);
+    sent_.push_back({Clock::time_point(std::chrono::nanoseconds(t_ns)), n});
+  }
   const FakeCrc16& crc() const { return crc_; }
 
   // --- set-up and fault injection ------------------------------------------------------
@@ -369,6 +409,14 @@ class FakeRoboclaw {
     send({0xFF});
   }
 
+  Clock::time_point sent_time(Clock::time_point fallback) {
+    std::lock_guard<std::mutex> lock(line_m_);
+    if (sent_.empty()) return fallback;
+    const auto t = sent_.front().first;
+    if (--sent_.front().second == 0) sent_.pop_front();
+    return t;
+  }
+
   // Expected size of the packet in `buf` (starting at an address byte), or 0 if unknown.
   size_t expected_size(const std::vector<uint8_t>& buf) const {
     if (buf.size() < 2) return 0;
@@ -385,7 +433,10 @@ class FakeRoboclaw {
       const int ready = poll(&p, 1, 1);
       const auto now = Clock::now();
       // The packet timeout: more than 10 ms of silence inside a packet discards it.
-      if (!partial.empty() && now - last_byte > std::chrono::milliseconds(10)) {
+      int waiting = 0;  // bytes not read yet are judged by their own send time, below
+      if (ready <= 0) ioctl(master_, FIONREAD, &waiting);
+      if (!partial.empty() && ready <= 0 && waiting == 0 &&
+          now - last_byte > std::chrono::milliseconds(10)) {
         ++discarded_partial_;
         if (expected_size(partial) == 0 && partial.size() >= 2) ++unknown_;
         partial.clear();
@@ -399,8 +450,16 @@ class FakeRoboclaw {
         advance(now);
         last_rx_ = now;  // any byte feeds the serial timeout
       }
-      last_byte = now;
       for (ssize_t i = 0; i < r; ++i) {
+        // When this byte was sent (the writer's time, if it reported it), else now. A gap of
+        // more than 10 ms before it ends the packet held so far.
+        const auto at = sent_time(now);
+        if (!partial.empty() && at - last_byte > std::chrono::milliseconds(10)) {
+          ++discarded_partial_;
+          if (expected_size(partial) == 0 && partial.size() >= 2) ++unknown_;
+          partial.clear();
+        }
+        last_byte = at;
         partial.push_back(tmp[i]);
         const size_t want = expected_size(partial);
         if (want == 0 || partial.size() < want) continue;
@@ -435,6 +494,8 @@ class FakeRoboclaw {
   std::atomic<int> unknown_{0};
   std::atomic<int> packets_{0};
 
+  std::mutex line_m_;
+  std::deque<std::pair<Clock::time_point, size_t>> sent_;  // (write time, bytes left of it)
   std::mutex m_;
   std::string version_;
   Arm arm_;
@@ -448,5 +509,11 @@ class FakeRoboclaw {
   int32_t target_ = 0;
   std::vector<uint8_t> commands_;
 };
+
+inline void FakeLineClock::wrote(const std::string& device, int64_t t_ns, size_t n) {
+  std::lock_guard<std::mutex> lock(m_);
+  const auto it = fakes_.find(device);
+  if (it != fakes_.end()) it->second->wrote(t_ns, n);
+}
 
 }  // namespace ceac::test
