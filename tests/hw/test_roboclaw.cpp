@@ -130,12 +130,20 @@ TEST(FakeRoboclawDrive, PartialPacketIsDroppedAfter10msOfSilence) {
   EXPECT_TRUE(line.receive(1, 40).empty());
   EXPECT_EQ(fake.commanded_qpps(), 0);
   EXPECT_GE(fake.discarded_partial_packets(), 1);
-  // The same bytes with a short gap are one packet.
-  line.send(std::vector<uint8_t>(packet.begin(), packet.begin() + 3));
-  std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  line.send(std::vector<uint8_t>(packet.begin() + 3, packet.end()));
-  EXPECT_EQ(line.receive(1), std::vector<uint8_t>{0xFF});
-  EXPECT_EQ(fake.commanded_qpps(), 1000);
+  // The same bytes with a short gap are one packet (if this thread really resumed within
+  // 10 ms: on a loaded machine a 2 ms sleep can last longer, and the drive is right to drop).
+  for (int tries = 0; tries < 5; ++tries) {
+    line.send(std::vector<uint8_t>(packet.begin(), packet.begin() + 3));
+    const int64_t t0 = ceac::util::monotonic_ns();
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    const bool short_gap = ceac::util::monotonic_ns() - t0 < 8'000'000;
+    line.send(std::vector<uint8_t>(packet.begin() + 3, packet.end()));
+    const auto ack = line.receive(1, 40);
+    if (!short_gap) continue;
+    EXPECT_EQ(ack, std::vector<uint8_t>{0xFF});
+    EXPECT_EQ(fake.commanded_qpps(), 1000);
+    break;
+  }
 }
 
 TEST(FakeRoboclawDrive, SerialTimeoutStopsTheMotor) {
