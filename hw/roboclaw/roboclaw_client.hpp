@@ -6,7 +6,14 @@
 // answer [data..., CRC16] where the CRC covers address + command + data. Multi-byte values are
 // big-endian. A packet with a bad CRC is silently dropped by the drive (no ack), so a missing
 // reply and a corrupt reply are both handled by retrying within the caller's deadline.
+//
+// "Packet timeout" (manual): the drive discards a packet whose bytes are more than 10 ms apart,
+// and the host should leave 10 ms of silence before re-sending after a communication error.
+// A retry therefore waits until the line has been quiet for resend_silence_ns (default 11 ms:
+// the manual's 10 ms plus 1 ms for the drive's timer and the UART FIFO); otherwise its bytes
+// land on the drive's half-received packet and both are lost.
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,13 +27,26 @@ enum Command : uint8_t {
   kReadEncoderM1 = 16,                    ///< -> [count: 4 signed, status: 1]
   kReadSpeedM1 = 18,                      ///< -> [speed qpps: 4, direction: 1 (1 = backwards)]
   kReadFirmwareVersion = 21,              ///< -> [text, '\n', 0]
+  kSetEncoderM1 = 22,                     ///< [count: 4 signed] -> ack
+  kDriveM1Duty = 32,                      ///< [duty: 2 signed, ±32767 = ±100 %] -> ack
   kDriveM1Speed = 35,                     ///< [speed qpps: 4 signed] -> ack
   kDriveM1SpeedAccel = 38,                ///< [accel: 4, speed: 4 signed] -> ack
   kDriveM1SpeedAccelDeccelPosition = 65,  ///< [accel, speed, deccel, position: 4 each, buffer: 1]
-  kReadStatus = 90,                       ///< -> [status: 4] (firmware 4.x; 2 bytes on older ones)
+  kReadStatus = 90,  ///< -> [status: 4] (firmware 4.x); [status: 2] older bit map (3.x)
 };
 
-/// Status bits of command 90 (firmware 4.x). Bits 0..15 are errors, 16..31 warnings.
+/// The drive discards a partial packet after this much silence (manual, "Packet Timeout").
+constexpr int64_t kPacketTimeoutNs = 10'000'000;
+/// Silence left before a retry: the packet timeout plus 1 ms of margin.
+constexpr int64_t kResendSilenceNs = 11'000'000;
+
+/// Which bit map (and width) the command 90 reply has.
+enum class StatusFormat {
+  kV4,      ///< firmware 4.x: 4 bytes, bits 0..15 errors, 16..31 warnings
+  kLegacy,  ///< older firmware: 2 bytes, errors and warnings interleaved (below)
+};
+
+/// Status bits of command 90, firmware 4.x (current manual).
 namespace status {
 constexpr uint32_t kEStop = 0x000001;
 constexpr uint32_t kTemperatureError = 0x000002;
@@ -38,9 +58,45 @@ constexpr uint32_t kM1PositionError = 0x000400;
 constexpr uint32_t kM1CurrentError = 0x001000;
 constexpr uint32_t kErrorMask = 0x0000FFFF;
 constexpr uint32_t kM1OverCurrentWarning = 0x010000;
-/// Human-readable names of the set bits ("E-Stop, M1 Driver Fault").
-std::string describe(uint32_t bits);
+constexpr uint32_t kMainVoltageLowWarning = 0x080000;
+
+/// The older 16-bit map (manuals and libraries before firmware 4; e.g. the 2015 user manual,
+/// the old `roboclaw.py` ReadError, which reads 2 bytes).
+namespace legacy {
+constexpr uint32_t kM1OverCurrentWarning = 0x0001;
+constexpr uint32_t kM2OverCurrentWarning = 0x0002;
+constexpr uint32_t kEStop = 0x0004;
+constexpr uint32_t kTemperatureError = 0x0008;
+constexpr uint32_t kTemperature2Error = 0x0010;
+constexpr uint32_t kMainBatteryHighError = 0x0020;
+constexpr uint32_t kLogicBatteryHighError = 0x0040;
+constexpr uint32_t kLogicBatteryLowError = 0x0080;
+constexpr uint32_t kM1DriverFault = 0x0100;
+constexpr uint32_t kM2DriverFault = 0x0200;
+constexpr uint32_t kMainBatteryHighWarning = 0x0400;
+constexpr uint32_t kMainBatteryLowWarning = 0x0800;
+constexpr uint32_t kTemperatureWarning = 0x1000;
+constexpr uint32_t kTemperature2Warning = 0x2000;
+constexpr uint32_t kM1Home = 0x4000;
+constexpr uint32_t kM2Home = 0x8000;
+/// The bits that stop the elbow: E-Stop, temperatures, battery errors, driver faults.
+constexpr uint32_t kErrorMask = 0x03FC;
+}  // namespace legacy
+
+/// The error bits (those that make the elbow a fault) of a status word in `format`.
+uint32_t error_bits(uint32_t bits, StatusFormat format);
+/// Human-readable names of the set bits ("E-Stop, M1 Driver Fault Error"); bits without a name
+/// are listed in hex ("0x00400000").
+std::string describe(uint32_t bits, StatusFormat format = StatusFormat::kV4);
 }  // namespace status
+
+/// Firmware version from the command 21 text ("USB Roboclaw 2x7a v4.2.8" -> 4, 2, 8).
+struct FirmwareVersion {
+  int major = 0;
+  int minor = 0;
+  int patch = 0;
+};
+std::optional<FirmwareVersion> parse_firmware_version(const std::string& text);
 
 /// Buffer argument of command 65: 1 cancels the running/buffered motion and starts at once.
 constexpr uint8_t kExecuteImmediately = 1;
@@ -62,19 +118,28 @@ struct ClientStats {
 };
 
 /// Transactions on an open SerialPort. Every call takes a monotonic deadline that bounds it
-/// whole, retries included; none blocks past it.
+/// whole, retries and the silence before them included; none blocks past it.
 class Client {
  public:
-  Client(SerialPort& port, uint8_t address, int max_attempts)
-      : port_(port), address_(address), max_attempts_(max_attempts < 1 ? 1 : max_attempts) {}
+  /// `baud` is used to estimate when the last byte has left the UART (8N1: 10 bits a byte).
+  Client(SerialPort& port, uint8_t address, int max_attempts, int baud = 115200,
+         int64_t resend_silence_ns = kResendSilenceNs)
+      : port_(port),
+        address_(address),
+        max_attempts_(max_attempts < 1 ? 1 : max_attempts),
+        byte_ns_(10'000'000'000LL / (baud > 0 ? baud : 115200)),
+        silence_ns_(resend_silence_ns) {}
 
   bool read_encoder_m1(int32_t& count, uint8_t& status, int64_t deadline_ns);
   /// Signed speed in encoder counts per second (the direction byte applied).
   bool read_speed_m1(int32_t& qpps, int64_t deadline_ns);
-  bool read_status(uint32_t& bits, int status_bytes, int64_t deadline_ns);
+  bool read_status(uint32_t& bits, StatusFormat format, int64_t deadline_ns);
   bool read_firmware_version(std::string& text, int64_t deadline_ns);
 
   bool set_serial_timeout(uint8_t tenths_s, int64_t deadline_ns);
+  bool set_encoder_m1(int32_t count, int64_t deadline_ns);
+  /// Open-loop duty, -32767..32767 (= -100 %..100 %); no encoder or PID needed.
+  bool drive_m1_duty(int16_t duty, int64_t deadline_ns);
   bool drive_m1_speed(int32_t qpps, int64_t deadline_ns);
   bool drive_m1_speed_accel(uint32_t accel_qpps2, int32_t qpps, int64_t deadline_ns);
   bool drive_m1_position(uint32_t accel_qpps2, uint32_t speed_qpps, uint32_t deccel_qpps2,
@@ -83,17 +148,26 @@ class Client {
   const ClientStats& stats() const { return stats_; }
   /// Why the last failing call failed ("no reply to command 16 within the deadline", ...).
   const std::string& last_error() const { return last_error_; }
+  int max_attempts() const { return max_attempts_; }
 
  private:
-  /// Sends a write command with its CRC and waits for the 0xFF ack, retrying to the deadline.
+  enum class Reply { kAck, kFixed, kTerminated };
+  /// One request with retries: sends `request` and reads the reply of `kind` (`n` data bytes
+  /// for kFixed), checking the ack / CRC. Before a retry the line is left quiet for the
+  /// resend silence. `data` receives the reply's data bytes.
+  bool transact(const std::vector<uint8_t>& request, Reply kind, size_t n,
+                std::vector<uint8_t>& data, int64_t deadline_ns);
   bool write_command(uint8_t command, const std::vector<uint8_t>& data, int64_t deadline_ns);
-  /// Sends a read command and reads `n` data bytes + CRC, checking the CRC, with retries.
   bool read_command(uint8_t command, size_t n, std::vector<uint8_t>& data, int64_t deadline_ns);
   void fail(std::string why) { last_error_ = std::move(why); }
 
   SerialPort& port_;
   uint8_t address_;
   int max_attempts_;
+  int64_t byte_ns_;
+  int64_t silence_ns_;
+  int64_t last_activity_ns_ = 0;  ///< when the line last carried a byte (estimate)
+  bool resync_ = false;  ///< the last attempt failed: leave the silence before the next request
   ClientStats stats_;
   std::string last_error_;
 };

@@ -1,7 +1,10 @@
 #include "roboclaw/roboclaw_elbow.hpp"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <sstream>
 
 #include "elbow/elbow_limits_config.hpp"
@@ -13,10 +16,26 @@ namespace ceac::hw {
 using roboclaw::Client;
 
 RoboclawElbowConfig roboclaw_config_from(const util::ConfigReader& r, RoboclawElbowConfig c) {
-  r.reject_unknown(
-      "", {"device", "baud", "address", "counts_per_deg", "offset_counts", "encoder_sign",
-           "max_qpps", "accel_deg_s2", "limits", "timeout_ms", "max_attempts", "command_mode",
-           "drive_serial_timeout_s", "status_every", "status_bytes"});
+  r.reject_unknown("", {"device",
+                        "baud",
+                        "address",
+                        "counts_per_deg",
+                        "offset_counts",
+                        "encoder_sign",
+                        "max_qpps",
+                        "accel_deg_s2",
+                        "limits",
+                        "timeout_ms",
+                        "max_attempts",
+                        "loop_period_s",
+                        "command_mode",
+                        "resend_speed_fraction",
+                        "drive_serial_timeout_s",
+                        "status_every",
+                        "status_bytes",
+                        "status_format",
+                        "home_duty_percent",
+                        "home_stop_flexion_deg"});
   c.device = r.get<std::string>("device", c.device);
   c.baud = r.get<int>("baud", c.baud, [](const int& b) -> std::optional<std::string> {
     try {
@@ -46,22 +65,83 @@ RoboclawElbowConfig roboclaw_config_from(const util::ConfigReader& r, RoboclawEl
   };
   c.timeout_ms = r.get<int>("timeout_ms", c.timeout_ms, positive_int);
   c.max_attempts = r.get<int>("max_attempts", c.max_attempts, positive_int);
+  c.loop_period_s = r.get("loop_period_s", c.loop_period_s, util::positive());
   c.command_mode =
       r.get<std::string>("command_mode", c.command_mode, util::one_of({"position", "speed"}));
+  c.resend_speed_fraction =
+      r.get("resend_speed_fraction", c.resend_speed_fraction, util::in_range(0.0, 1.0));
   c.drive_serial_timeout_s =
       r.get("drive_serial_timeout_s", c.drive_serial_timeout_s, util::in_range(0.0, 25.5));
   c.status_every = r.get<int>("status_every", c.status_every, positive_int);
-  c.status_bytes =
-      r.get<int>("status_bytes", c.status_bytes, [](const int& v) -> std::optional<std::string> {
-        if (v != 2 && v != 4) return std::string("must be 2 or 4");
-        return std::nullopt;
-      });
+  if (r.has("status_bytes")) {
+    // The older key: the width implies the bit map.
+    const int bytes = r.get<int>("status_bytes", 4, [](const int& v) -> std::optional<std::string> {
+      if (v != 2 && v != 4) return std::string("must be 2 or 4");
+      return std::nullopt;
+    });
+    c.status_format = bytes == 2 ? "legacy" : "v4";
+  }
+  c.home_duty_percent = r.get<double>("home_duty_percent", c.home_duty_percent,
+                                      [](const double& v) -> std::optional<std::string> {
+                                        if (!(std::abs(v) >= 1.0 && std::abs(v) <= 50.0))
+                                          return std::string(
+                                              "must be within +-[1, 50] % (slow: the arm "
+                                              "runs into its end stop)");
+                                        return std::nullopt;
+                                      });
+  c.home_stop_flexion_deg =
+      r.get("home_stop_flexion_deg", c.home_stop_flexion_deg, util::in_range(-30.0, 30.0));
+  c.status_format =
+      r.get<std::string>("status_format", c.status_format, util::one_of({"auto", "v4", "legacy"}));
   return c;
+}
+
+WireBudget wire_budget(const RoboclawElbowConfig& c) {
+  WireBudget b;
+  // Requests [address, command] and replies [data, CRC]; writes [address, command, data, CRC]
+  // and the ack (manual, command list).
+  const int status_data = c.status_format == "legacy" ? 2 : 4;
+  b.read_bytes = (2 + 5 + 2) + (2 + 5 + 2) + (2 + status_data + 2);               // 16, 18, 90
+  b.write_bytes = c.command_mode == "position" ? 2 + 17 + 2 + 1 : 2 + 8 + 2 + 1;  // 65 or 38
+  const double byte_ms = 10.0 * 1000.0 / c.baud;
+  b.read_ms = b.read_bytes * byte_ms;
+  b.write_ms = b.write_bytes * byte_ms;
+  b.cycle_ms = b.read_ms + b.write_ms;
+  const double silence_ms = roboclaw::kResendSilenceNs * 1e-6;
+  b.attempt_ms = (c.timeout_ms - (c.max_attempts - 1) * silence_ms) / c.max_attempts;
+  // A USB connection (CDC ACM) has no baud-limited line.
+  const bool usb = c.device.rfind("/dev/ttyACM", 0) == 0;
+  char buf[512];
+  if (b.attempt_ms <= 0.0) {
+    std::snprintf(buf, sizeof buf,
+                  "timeout_ms %d cannot hold %d attempts: each retry first waits %.0f ms of "
+                  "silence (the drive's packet timeout), leaving %.1f ms per attempt; raise "
+                  "timeout_ms or lower max_attempts",
+                  c.timeout_ms, c.max_attempts, silence_ms, b.attempt_ms);
+    b.problem = buf;
+  } else if (!usb && std::max(b.read_ms, b.write_ms) > b.attempt_ms) {
+    std::snprintf(buf, sizeof buf,
+                  "%d baud is too slow for the loop: one read() is %d bytes = %.1f ms on the "
+                  "wire and one write() %d bytes = %.1f ms, but one attempt has %.1f ms "
+                  "(timeout_ms %d, max_attempts %d, %.0f ms of silence before a retry); use "
+                  "230400 (the ISIR set-up) or 460800 baud, or raise timeout_ms",
+                  c.baud, b.read_bytes, b.read_ms, b.write_bytes, b.write_ms, b.attempt_ms,
+                  c.timeout_ms, c.max_attempts, silence_ms);
+    b.problem = buf;
+  } else if (!usb && b.cycle_ms > c.loop_period_s * 1000.0) {
+    std::snprintf(buf, sizeof buf,
+                  "%d baud is too slow for the loop: one read() + write() is %d bytes = %.1f ms "
+                  "on the wire, longer than loop_period_s %.1f ms; use 230400 (the ISIR "
+                  "set-up) or 460800 baud",
+                  c.baud, b.read_bytes + b.write_bytes, b.cycle_ms, c.loop_period_s * 1000.0);
+    b.problem = buf;
+  }
+  return b;
 }
 
 RoboclawElbow::RoboclawElbow(RoboclawElbowConfig config)
     : cfg_(std::move(config)),
-      client_(port_, static_cast<uint8_t>(cfg_.address), cfg_.max_attempts) {}
+      client_(port_, static_cast<uint8_t>(cfg_.address), cfg_.max_attempts, cfg_.baud) {}
 
 RoboclawElbow::~RoboclawElbow() { deactivate(); }
 
@@ -86,6 +166,7 @@ std::optional<std::string> RoboclawElbow::configure() {
     return std::string("roboclaw: encoder_sign must be 1 or -1");
   if (!(cfg_.limits.min_flexion_deg < cfg_.limits.max_flexion_deg))
     return std::string("roboclaw: min_flexion_deg must be below max_flexion_deg");
+  if (const auto budget = wire_budget(cfg_); budget.problem) return "roboclaw: " + *budget.problem;
   try {
     port_.open(cfg_.device, cfg_.baud);
   } catch (const roboclaw::SerialError& e) {
@@ -100,6 +181,19 @@ std::optional<std::string> RoboclawElbow::configure() {
     port_.close();
     return why.str();
   }
+  version_ = roboclaw::parse_firmware_version(firmware_);
+  if (cfg_.status_format == "auto") {
+    if (!version_) {
+      port_.close();
+      return "roboclaw: cannot tell the firmware version from its reply '" + firmware_ +
+             "' (command 21), so not which status bit map it uses: set status_format: v4 "
+             "(firmware 4.x) or legacy (older)";
+    }
+    format_ = version_->major >= 4 ? roboclaw::StatusFormat::kV4 : roboclaw::StatusFormat::kLegacy;
+  } else {
+    format_ = cfg_.status_format == "legacy" ? roboclaw::StatusFormat::kLegacy
+                                             : roboclaw::StatusFormat::kV4;
+  }
   configured_ = true;
   return std::nullopt;
 }
@@ -111,25 +205,41 @@ std::optional<std::string> RoboclawElbow::activate() {
   if (cfg_.drive_serial_timeout_s > 0.0) {
     const auto tenths =
         static_cast<uint8_t>(std::clamp(std::lround(cfg_.drive_serial_timeout_s * 10.0), 1L, 255L));
-    if (!client_.set_serial_timeout(tenths, budget))
+    // Command 14 came with firmware 4.x: an older drive does not know it (no ack). Not a
+    // reason to refuse the elbow, but the protection it gave is gone, and that is said.
+    const bool known_missing = version_ && version_->major < 4;
+    const bool set = !known_missing && client_.set_serial_timeout(tenths, budget);
+    if (!set && version_ && version_->major >= 4)
       return "roboclaw: cannot set the drive serial timeout: " + client_.last_error();
+    if (!set) {
+      const bool first = missing_protection_.empty();
+      missing_protection_ =
+          "firmware '" + firmware_ +
+          "' has no serial timeout (command 14): the drive will NOT stop motor 1 by itself if "
+          "the Pi stops sending. Only the controller's stops remain (deactivate, the "
+          "watchdog's emergency_stop when the line is free); in position mode a move still "
+          "ends at the ROM limit, in speed mode the last speed goes on. Update the drive to "
+          "firmware 4.x (Motion Studio) to get the drive-side stop back";
+      if (first) spdlog::warn("roboclaw: {}", missing_protection_);
+    }
   }
   if (!client_.drive_m1_speed(0, budget))
     return "roboclaw: cannot stop motor 1: " + client_.last_error();
   uint32_t bits = 0;
-  if (!client_.read_status(bits, cfg_.status_bytes, budget))
+  if (!client_.read_status(bits, format_, budget))
     return "roboclaw: cannot read the drive status: " + client_.last_error();
   last_status_ = bits;
-  if (bits & roboclaw::status::kErrorMask)
-    return "roboclaw: drive reports " +
-           roboclaw::status::describe(bits & roboclaw::status::kErrorMask);
+  if (const uint32_t errors = roboclaw::status::error_bits(bits, format_))
+    return "roboclaw: drive reports " + roboclaw::status::describe(errors, format_);
   active_ = true;
+  move_.reset();
   return std::nullopt;
 }
 
 void RoboclawElbow::deactivate() {
   std::lock_guard<std::mutex> lock(io_mutex_);
   active_ = false;
+  move_.reset();
   if (!port_.is_open()) return;
   // Speed 0 without a ramp: stop at once. Best effort within the usual budget.
   client_.drive_m1_speed(0, deadline());
@@ -139,6 +249,7 @@ bool RoboclawElbow::emergency_stop() {
   std::unique_lock<std::mutex> lock(io_mutex_, std::try_to_lock);
   if (!lock.owns_lock()) return false;  // a packet is on the wire: the drive's timeout acts
   active_ = false;
+  move_.reset();
   if (!port_.is_open()) return true;
   return client_.drive_m1_speed(0, deadline());
 }
@@ -154,16 +265,16 @@ bool RoboclawElbow::read(ElbowReading& out) {
   if (!client_.read_speed_m1(qpps, until)) return false;
   if (reads_++ % static_cast<unsigned>(cfg_.status_every) == 0) {
     uint32_t bits = 0;
-    if (!client_.read_status(bits, cfg_.status_bytes, until)) return false;
+    if (!client_.read_status(bits, format_, until)) return false;
     last_status_ = bits;
   }
   out.flexion_deg = counts_to_deg(count);
   // Flexion rate = counts rate / (sign * cpd); extension velocity is its opposite.
   out.extension_velocity_deg_s =
       -static_cast<double>(qpps) / (cfg_.encoder_sign * cfg_.counts_per_deg);
-  const uint32_t errors = last_status_ & roboclaw::status::kErrorMask;
+  const uint32_t errors = roboclaw::status::error_bits(last_status_, format_);
   out.fault = errors != 0;
-  out.fault_detail = errors ? roboclaw::status::describe(errors) : std::string();
+  out.fault_detail = errors ? roboclaw::status::describe(errors, format_) : std::string();
   last_flexion_deg_ = out.flexion_deg;
   have_reading_ = true;
   return true;
@@ -185,13 +296,25 @@ bool RoboclawElbow::write(double extension_velocity_deg_s) {
       std::clamp(cfg_.encoder_sign * cfg_.counts_per_deg * -v, -cfg_.max_qpps, cfg_.max_qpps);
   auto qpps = static_cast<int32_t>(std::lround(counts_rate));
   const auto accel = static_cast<uint32_t>(std::lround(cfg_.accel_deg_s2 * cfg_.counts_per_deg));
-  if (qpps == 0) return client_.drive_m1_speed_accel(accel, 0, until);
-  if (cfg_.command_mode == "speed") return client_.drive_m1_speed_accel(accel, qpps, until);
+  if (qpps == 0 || cfg_.command_mode == "speed") {
+    move_.reset();
+    return client_.drive_m1_speed_accel(accel, qpps, until);
+  }
   // Position mode: move at |qpps| towards the ROM end we are heading to; the drive decelerates
-  // and holds there on its own.
+  // and holds there on its own. The same move is not sent again: each command 65 restarts the
+  // drive's profile, and 22 bytes every loop period would take the line from the reads.
   const double target_deg = v > 0.0 ? cfg_.limits.min_flexion_deg : cfg_.limits.max_flexion_deg;
-  return client_.drive_m1_position(accel, static_cast<uint32_t>(std::abs(qpps)), accel,
-                                   deg_to_counts(target_deg), roboclaw::kExecuteImmediately, until);
+  const Move next{deg_to_counts(target_deg), static_cast<uint32_t>(std::abs(qpps))};
+  if (move_ && move_->target_counts == next.target_counts &&
+      std::abs(static_cast<double>(next.speed_qpps) - move_->speed_qpps) <=
+          cfg_.resend_speed_fraction * move_->speed_qpps)
+    return true;
+  move_.reset();  // unknown if the command fails
+  if (!client_.drive_m1_position(accel, next.speed_qpps, accel, next.target_counts,
+                                 roboclaw::kExecuteImmediately, until))
+    return false;
+  move_ = next;
+  return true;
 }
 
 }  // namespace ceac::hw

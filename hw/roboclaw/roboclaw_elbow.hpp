@@ -3,9 +3,11 @@
 // packet serial on the Pi's UART.
 //
 // Mapping: encoder counts = offset_counts + encoder_sign * counts_per_deg * flexion_deg.
-// Commands: in "position" mode (default) every non-zero velocity is sent as command 65, a
+// Commands: in "position" mode (default) a non-zero velocity is sent as command 65, a
 // speed-limited move towards the ROM limit in the direction of motion, so the DRIVE stops the
-// joint at the limit even if the Pi stops talking; zero is sent as command 38 (decelerate to 0).
+// joint at the limit even if the Pi stops talking; it is sent once per move (again only when the
+// target or, beyond resend_speed_fraction, the speed changes); zero is sent as command 38
+// (decelerate to 0).
 // In "speed" mode velocities go as command 38 and the ROM is enforced here from the last read.
 // The drive's own serial timeout (command 14) stops the motor if packets stop arriving.
 #include <cstdint>
@@ -23,23 +25,56 @@ class ConfigReader;
 
 namespace ceac::hw {
 
+/// Defaults: the one public ISIR Hosmer E-TWO configuration, isir/SAM
+/// (src/components/internal/actuators/osmer_elbow.cpp, class OsmerElbow, "elbow_v1"): address
+/// 0x80, M1, 230400 baud, 23422 counts/deg, QPPS 1,295,000, ROM -100..0 deg in SAM's angle
+/// (0 = straight, flexion negative, so encoder_sign -1 here), homed at its +2 deg end stop
+/// (= flexion -2 deg) where SAM sets the count to 2 x 23422 (so offset_counts 0). See
+/// docs/hardware.md for where each number comes from and the bench calibration.
 struct RoboclawElbowConfig {
-  std::string device = "/dev/serial0";    ///< UART device (Pi: /dev/serial0 = GPIO14/15)
-  int baud = 115200;                      ///< packet serial baud set on the drive
-  int address = 0x80;                     ///< packet serial address set on the drive (0x80..0x87)
-  double counts_per_deg = 10.0;           ///< encoder counts per degree of flexion (calibrate)
-  int32_t offset_counts = 0;              ///< encoder count at flexion 0 deg (straight)
-  int encoder_sign = 1;                   ///< +1: counts increase with flexion, -1: decrease
-  double max_qpps = 2000.0;               ///< speed ceiling in counts/s (the drive's QPPS setting)
-  double accel_deg_s2 = 600.0;            ///< acceleration/deceleration of every move (deg/s^2)
-  ElbowLimits limits;                     ///< ROM limits sent to the drive as move targets
-  int timeout_ms = 20;                    ///< budget of one read()/write(), retries included (ms)
-  int max_attempts = 3;                   ///< tries of one request on CRC error / no reply
+  std::string device = "/dev/serial0";  ///< UART device (Pi: /dev/serial0 = GPIO14/15)
+  int baud = 230400;                    ///< packet serial baud set on the drive (SAM)
+  int address = 0x80;                   ///< packet serial address set on the drive (0x80..0x87)
+  double counts_per_deg = 23422.0;      ///< encoder counts per degree of flexion (SAM; calibrate)
+  int32_t offset_counts = 0;            ///< encoder count at flexion 0 deg (straight)
+  int encoder_sign = -1;                ///< +1: counts increase with flexion, -1: decrease (SAM)
+  double max_qpps = 1'295'000.0;        ///< speed ceiling in counts/s, the drive's QPPS (SAM)
+  double accel_deg_s2 = 600.0;          ///< acceleration/deceleration of every move (deg/s^2)
+  /// ROM limits sent to the drive as move targets: SAM's -100..0 deg as flexion 0..100 deg.
+  ElbowLimits limits{50.0, 0.0, 100.0, 0.25};
+  /// Budget of one read()/write(), retries and the silence before each included (ms).
+  int timeout_ms = 30;
+  int max_attempts = 2;          ///< tries of one request on CRC error / no reply
+  double loop_period_s = 0.005;  ///< the controller's loop period: one read()+write() must fit
   std::string command_mode = "position";  ///< "position" (drive enforces ROM) or "speed"
-  double drive_serial_timeout_s = 0.5;    ///< drive stops if no packet for this long; 0 = off
-  int status_every = 10;                  ///< read the status word every N read() calls
-  int status_bytes = 4;  ///< width of the command 90 reply (4; 2 on firmware < 4.1)
+  /// Position mode re-sends command 65 for the same target only when the speed differs from
+  /// the one sent by more than this fraction of it (a move is restarted by each command 65).
+  double resend_speed_fraction = 0.1;
+  double drive_serial_timeout_s = 0.5;  ///< drive stops if no packet for this long; 0 = off
+  int status_every = 10;                ///< read the status word every N read() calls
+  /// Bit map and width of the command 90 reply: "auto" (from the firmware version read at
+  /// configure(): 4.x -> "v4", older -> "legacy"), "v4" (4 bytes) or "legacy" (2 bytes).
+  /// The old key `status_bytes: 4 | 2` means "v4" | "legacy".
+  std::string status_format = "auto";
+  /// Homing (`ceac elbow calibrate` / `ceac elbow home`; not used by the backend): the open-loop
+  /// duty that drives slowly to the extension end stop (+ = the drive's forward; SAM:
+  /// forward(15) of 127 = 11.8 %) and the flexion angle of that stop (SAM: +2 deg in its angle
+  /// = flexion -2 deg). The RoboClaw's count restarts at 0 at power-up: home after each one.
+  double home_duty_percent = 11.8;
+  double home_stop_flexion_deg = -2.0;
 };
+
+/// The serial line's time budget of a configuration (8N1: 10 bits a byte).
+struct WireBudget {
+  int read_bytes = 0;    ///< one read(): encoder, speed and status, requests + replies
+  int write_bytes = 0;   ///< one write(): the largest command + its ack
+  double read_ms = 0.0;  ///< their time on the wire at the configured baud
+  double write_ms = 0.0;
+  double cycle_ms = 0.0;               ///< read() + write()
+  double attempt_ms = 0.0;             ///< what one attempt has: (timeout - silences) / attempts
+  std::optional<std::string> problem;  ///< why the configuration cannot work, with the numbers
+};
+WireBudget wire_budget(const RoboclawElbowConfig& config);
 
 /// Reads the keys of a `roboclaw:` section (see docs/hardware.md). Throws util::ConfigError.
 RoboclawElbowConfig roboclaw_config_from(const util::ConfigReader& reader,
@@ -62,6 +97,11 @@ class RoboclawElbow : public ElbowInterface {
   const char* backend() const override { return "roboclaw"; }
 
   const std::string& firmware_version() const { return firmware_; }
+  /// The status bit map in use (resolved at configure()).
+  roboclaw::StatusFormat status_format() const { return format_; }
+  /// Empty, or which protection this drive lacks (e.g. no serial timeout on older firmware),
+  /// set by activate() and logged once as a warning.
+  const std::string& missing_protection() const { return missing_protection_; }
   const roboclaw::ClientStats& stats() const { return client_.stats(); }
   /// Why the last read()/write() failed.
   const std::string& last_error() const { return client_.last_error(); }
@@ -76,6 +116,9 @@ class RoboclawElbow : public ElbowInterface {
   roboclaw::SerialPort port_;
   roboclaw::Client client_;
   std::string firmware_;
+  std::optional<roboclaw::FirmwareVersion> version_;
+  roboclaw::StatusFormat format_ = roboclaw::StatusFormat::kV4;
+  std::string missing_protection_;
   // The controller's watchdog may call deactivate() while the loop is inside read() or write():
   // every call holds this, so device exchanges never interleave (they are bounded by their own
   // timeouts, so the wait is too).
@@ -85,6 +128,12 @@ class RoboclawElbow : public ElbowInterface {
   unsigned reads_ = 0;
   uint32_t last_status_ = 0;
   double last_flexion_deg_ = 0.0;
+  // The command 65 move the drive is executing (position mode), to send it once per move.
+  struct Move {
+    int32_t target_counts;
+    uint32_t speed_qpps;
+  };
+  std::optional<Move> move_;
   bool have_reading_ = false;
 };
 
