@@ -9,9 +9,8 @@
 namespace ceac::hw::mocap {
 
 NatNetSource::NatNetSource(NatNetOptions options) : options_(std::move(options)) {
-  if (options_.natnet_major != 3)
-    throw std::runtime_error("NatNet: bitstream version " + std::to_string(options_.natnet_major) +
-                             " is not supported (3)");
+  if (auto why = natnet_version_unsupported({options_.natnet_major, options_.natnet_minor}))
+    throw std::runtime_error("NatNet: " + *why);
   udp_ = std::make_unique<UdpReceiver>(options_.bind_address, options_.port,
                                        options_.multicast_group, options_.multicast_interface);
 }
@@ -38,7 +37,8 @@ std::optional<MocapSample> NatNetSource::next(double timeout_s) {
     if (n < 0) continue;  // timeout (the loop checks the deadline) or interrupted
     ++packets_;
     const NatNetParse parsed =
-        parse_natnet_packet(buffer.data(), static_cast<size_t>(n), options_.natnet_major);
+        parse_natnet_packet(buffer.data(), static_cast<size_t>(n),
+                            NatNetVersion{options_.natnet_major, options_.natnet_minor});
     if (parsed.other_message) {
       ++other_messages_;
       continue;

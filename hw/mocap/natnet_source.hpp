@@ -20,6 +20,7 @@ struct NatNetOptions {
   std::string multicast_group;
   std::string multicast_interface = "0.0.0.0";  ///< local interface for the group
   int natnet_major = 3;                         ///< bitstream version Motive streams
+  int natnet_minor = 0;                         ///< (3.0 .. 4.3; 4.1+ changed the layout)
   int pen_rigid_body_id = 1;                    ///< Motive's streaming id of the pen body
   Eigen::Vector3d pen_tip_offset_m{0, 0, 0};    ///< tip in the pen body frame (m)
 };

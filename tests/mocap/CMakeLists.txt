@@ -2,3 +2,12 @@
 ceac_add_dds_test(test_mocap_service DOMAIN 46 TIMEOUT 90 SOURCES test_mocap_service.cpp
                   LIBS ceac_mocap_bridge ceac_dds ceac_test_support)
 add_dependencies(test_mocap_service ceac-mocap)
+
+# The NatNet parser against datagrams built from OptiTrack's layout. Built with the parser's own
+# source under AddressSanitizer, so an over-read in the truncation / mutation tests aborts.
+ceac_add_unit_test(test_natnet_protocol SOURCES test_natnet_protocol.cpp
+                   ${CMAKE_SOURCE_DIR}/hw/mocap/natnet.cpp LIBS Eigen3::Eigen ceac_test_support)
+target_include_directories(test_natnet_protocol PRIVATE ${CMAKE_SOURCE_DIR}/hw)
+target_compile_options(test_natnet_protocol PRIVATE -fsanitize=address,undefined
+                                                    -fno-sanitize-recover=all)
+target_link_options(test_natnet_protocol PRIVATE -fsanitize=address,undefined)
