@@ -5,11 +5,17 @@ source: natnet                # natnet (OptiTrack Motive stream) | csv (a record
 natnet:
   bind: 127.0.0.1             # local address; in the lab 0.0.0.0 (unicast from the Motive PC) or
                               # the multicast group address itself (multicast)
-  port: 1511                  # Motive's data port (Motive's command port 1510 is not used)
+  port: 1511                  # Motive's data port (multicast, or listening only)
   multicast_group: ""         # "" = unicast; Motive's default multicast group is 239.255.42.99
   multicast_interface: 0.0.0.0  # local interface (address) that joins the group
-  version: 3                  # NatNet bitstream major version; only 3 (Motive 2.x/3.x, set 3.x)
+  server_address: ""          # the Motive PC: NAT_CONNECT handshake on its command port (unicast
+                              # needs it; "" = only listen on `port`, multicast only)
+  command_port: 1510          # Motive's command port
+  keepalive_period_s: 1.0     # unicast: NAT_KEEPALIVE period (Motive stops streaming without)
+  version: auto               # NatNet bitstream: auto (the server's reply; else from the layout)
+                              # or 3.0, 3.1, 4.0, 4.1, 4.2, 4.3 (Motive 3.x default: 4.x)
   pen_rigid_body_id: 1        # Motive's streaming id of the pen rigid body
+  # pen_rigid_body_name: Pen  # or its name in Motive (needs server_address; the id is ignored)
   pen_tip_offset_m: [0.0, 0.0, 0.0]  # pen tip in the pen rigid body's frame (m)
 csv:
   path: ""                    # recording: t_s,pen_x,pen_y,pen_z[,pen_valid,trunk_deg,shoulder_deg,elbow_deg]

@@ -74,4 +74,13 @@ long UdpReceiver::receive(uint8_t* buffer, size_t capacity, double timeout_s) {
   return n < 0 ? -1 : static_cast<long>(n);
 }
 
+bool UdpReceiver::send_to(const std::string& address, int port, const uint8_t* data, size_t size) {
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_port = htons(static_cast<uint16_t>(port));
+  to.sin_addr = parse_address(address, "server address");
+  return ::sendto(socket_, data, size, 0, reinterpret_cast<sockaddr*>(&to), sizeof to) ==
+         static_cast<ssize_t>(size);
+}
+
 }  // namespace ceac::hw::mocap

@@ -20,6 +20,9 @@ class UdpReceiver {
   /// Waits up to timeout_s for one datagram; its size, or -1 on timeout / interruption.
   long receive(uint8_t* buffer, size_t capacity, double timeout_s);
   int bound_port() const { return bound_port_; }
+  /// Sends one datagram to address:port from this socket; false (errno set) on failure.
+  bool send_to(const std::string& address, int port, const uint8_t* data, size_t size);
+  int fd() const { return socket_; }  ///< for poll() over several sockets
 
  private:
   int socket_ = -1;

@@ -40,19 +40,37 @@ std::map<std::string, uint64_t> BridgeCounters::as_map() const {
   std::map<std::string, uint64_t> m{
       {"datagrams", datagrams},           {"frames_in", frames_in},
       {"other_messages", other_messages}, {"bad_packets", bad_packets},
-      {"pen_missing", pen_missing},       {"pen_untracked", pen_untracked}};
+      {"pen_missing", pen_missing},       {"pen_untracked", pen_untracked},
+      {"pen_unresolved", pen_unresolved}, {"models_changed", models_changed}};
   for (size_t k = 0; k < kBadPacketKinds; ++k)
     m[std::string("bad_packets_") + to_string(static_cast<BadPacket>(k))] = bad_by_kind[k];
   return m;
 }
 
-Bridge::Bridge(BridgeOptions options) : options_(std::move(options)) {}
+Bridge::Bridge(BridgeOptions options) : options_(std::move(options)) {
+  if (options_.pen_rigid_body_name.empty()) pen_id_ = options_.pen_rigid_body_id;
+}
+
+void Bridge::set_natnet_version(const std::optional<hw::mocap::NatNetVersion>& version) {
+  options_.natnet_version = version;
+}
+
+void Bridge::set_model_defs(const hw::mocap::NatNetModelDefs& defs) {
+  if (options_.pen_rigid_body_name.empty()) return;
+  pen_id_ = defs.find_id(options_.pen_rigid_body_name);
+}
 
 std::optional<hw::mocap::MocapSample> Bridge::ingest_datagram(const uint8_t* data, size_t size,
                                                               int64_t arrival_wall_ns) {
   ++counters_.datagrams;
-  const hw::mocap::NatNetParse parsed =
-      hw::mocap::parse_natnet_packet(data, size, options_.natnet_major);
+  using hw::mocap::NatNetVersion;
+  hw::mocap::NatNetParse parsed = hw::mocap::parse_natnet_packet(
+      data, size, options_.natnet_version.value_or(NatNetVersion{4, 1}));
+  if (!options_.natnet_version && !parsed.frame && !parsed.other_message) {
+    // Version not known yet (no server reply): Motive 3.x's default first, then the 3.x layout.
+    auto older = hw::mocap::parse_natnet_packet(data, size, NatNetVersion{3, 1});
+    if (older.frame) parsed = std::move(older);
+  }
   if (parsed.other_message) {
     ++counters_.other_messages;
     return std::nullopt;
@@ -68,7 +86,11 @@ std::optional<hw::mocap::MocapSample> Bridge::ingest_datagram(const uint8_t* dat
   s.frame = parsed.frame->frame_number;
   s.sample_time_ns = arrival_wall_ns;  // Motive's clock is not ours: time of arrival
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const hw::mocap::NatNetRigidBody* pen = parsed.frame->find(options_.pen_rigid_body_id);
+  if (parsed.frame->models_changed) {
+    ++counters_.models_changed;
+    models_changed_ = true;
+  }
+  const hw::mocap::NatNetRigidBody* pen = pen_id_ ? parsed.frame->find(*pen_id_) : nullptr;
   s.pen_valid = pen != nullptr && pen->tracked && pen->position.allFinite() &&
                 pen->orientation.coeffs().allFinite() && pen->orientation.norm() > 0.5f;
   if (s.pen_valid) {
@@ -80,6 +102,7 @@ std::optional<hw::mocap::MocapSample> Bridge::ingest_datagram(const uint8_t* dat
     s.pen_m = {nan, nan, nan};
     ++counters_.pen_missing;
     if (pen != nullptr) ++counters_.pen_untracked;
+    if (!pen_id_) ++counters_.pen_unresolved;
   }
   return s;
 }

@@ -8,6 +8,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
 
 #include "mocap/mocap_source.hpp"
 #include "mocap/natnet.hpp"
@@ -28,8 +29,12 @@ const char* to_string(BadPacket kind);
 BadPacket classify_natnet_error(const std::string& error);
 
 struct BridgeOptions {
-  int natnet_major = 3;                       ///< bitstream version Motive streams
-  int pen_rigid_body_id = 1;                  ///< Motive's streaming id of the pen rigid body
+  /// Bitstream version Motive streams; nullopt = not known yet (each datagram is read as 4.1+,
+  /// Motive 3.x's default, or else as 3.x/4.0). set_natnet_version() updates it.
+  std::optional<hw::mocap::NatNetVersion> natnet_version = hw::mocap::NatNetVersion{3, 0};
+  int pen_rigid_body_id = 1;  ///< Motive's streaming id of the pen rigid body
+  /// Pen rigid body by its Motive name (resolved through the model definitions); empty = by id.
+  std::string pen_rigid_body_name;
   Eigen::Vector3d pen_tip_offset_m{0, 0, 0};  ///< pen tip in the pen body frame (m)
   /// Fixed rigid transform motion-capture frame -> task (screen) frame, applied to the pen tip.
   Eigen::Isometry3d mocap_to_task = Eigen::Isometry3d::Identity();
@@ -42,9 +47,11 @@ struct BridgeCounters {
   uint64_t other_messages = 0;  ///< well-formed NatNet messages of another id (ignored)
   uint64_t bad_packets = 0;     ///< refused datagrams, all kinds
   std::array<uint64_t, kBadPacketKinds> bad_by_kind{};
-  uint64_t pen_missing = 0;    ///< frames whose pen body is absent or untracked (pen_valid false)
-  uint64_t pen_untracked = 0;  ///< ... of which the body was present but not tracked
-  std::string last_error;      ///< the last refusal, for the log
+  uint64_t pen_missing = 0;     ///< frames whose pen body is absent or untracked (pen_valid false)
+  uint64_t pen_untracked = 0;   ///< ... of which the body was present but not tracked
+  uint64_t pen_unresolved = 0;  ///< ... of which the pen's name is not (yet) in the model defs
+  uint64_t models_changed = 0;  ///< frames flagging "tracked models changed"
+  std::string last_error;       ///< the last refusal, for the log
 
   std::map<std::string, uint64_t> as_map() const;
 };
@@ -63,9 +70,20 @@ class Bridge {
   const BridgeCounters& counters() const { return counters_; }
   const BridgeOptions& options() const { return options_; }
 
+  /// The version learnt from the server (or nullopt while unknown).
+  void set_natnet_version(const std::optional<hw::mocap::NatNetVersion>& version);
+  /// Resolves pen_rigid_body_name against the server's model definitions.
+  void set_model_defs(const hw::mocap::NatNetModelDefs& defs);
+  /// The pen's streaming id in use (nullopt while its name is unresolved).
+  std::optional<int32_t> pen_id() const { return pen_id_; }
+  /// True once per frame that flagged "tracked models changed" (the caller re-requests defs).
+  bool take_models_changed() { return std::exchange(models_changed_, false); }
+
  private:
   BridgeOptions options_;
   BridgeCounters counters_;
+  std::optional<int32_t> pen_id_;
+  bool models_changed_ = false;
 };
 
 /// Paces replayed samples at `speed` x real time (speed <= 0: as fast as possible) and rebases

@@ -6,6 +6,7 @@
 #include <iostream>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -14,7 +15,7 @@
 #include "dds/health.hpp"
 #include "dds/service_options.hpp"
 #include "mocap/csv_replay.hpp"
-#include "mocap/udp_receiver.hpp"
+#include "mocap/natnet_client.hpp"
 #include "mocap_config.hpp"
 #include "util/clock.hpp"
 #include "util/config.hpp"
@@ -41,7 +42,7 @@ msg::MocapFrame to_msg(const hw::mocap::MocapSample& s, const std::string& sourc
 
 int run(int argc, char** argv) {
   CLI::App app{"ceac-mocap: motion capture (OptiTrack NatNet / CSV replay) -> ceac/mocap/frame"};
-  std::string config_path, source, csv, bind, group, source_id;
+  std::string config_path, source, csv, bind, group, source_id, server, pen_name;
   int port = -1, pen_id = std::numeric_limits<int>::min();
   double speed = std::numeric_limits<double>::quiet_NaN();
   bool loop = false;
@@ -55,6 +56,8 @@ int run(int argc, char** argv) {
   app.add_option("--bind", bind, "Local address to bind (127.0.0.1; 0.0.0.0 in the lab)");
   app.add_option("--multicast-group", group, "Join this multicast group (Motive: 239.255.42.99)");
   app.add_option("--pen-rigid-body-id", pen_id, "Motive streaming id of the pen rigid body");
+  app.add_option("--pen-rigid-body-name", pen_name, "Or the pen rigid body's name in Motive");
+  app.add_option("--server", server, "Motive PC: NAT_CONNECT handshake (unicast needs it)");
   app.add_option("--source-id", source_id, "MocapFrame.source_id (default optitrack / replay)");
   dds::add_service_options(app, service);
   CLI11_PARSE(app, argc, argv);
@@ -72,6 +75,10 @@ int run(int argc, char** argv) {
   if (!bind.empty()) cfg.bind = bind;
   if (!group.empty()) cfg.multicast_group = group;
   if (pen_id != std::numeric_limits<int>::min()) cfg.pen_rigid_body_id = pen_id;
+  if (!pen_name.empty()) cfg.pen_rigid_body_name = pen_name;
+  if (!server.empty()) cfg.server_address = server;
+  if (cfg.source == "natnet" && !cfg.pen_rigid_body_name.empty() && cfg.server_address.empty())
+    throw util::ConfigError("the pen rigid body by name needs natnet.server_address / --server");
   if (!source_id.empty()) {
     cfg.source_id = source_id;
   } else if (cfg.source == "csv" && !source_id_configured) {
@@ -82,22 +89,38 @@ int run(int argc, char** argv) {
   auto log = util::setup_logging("ceac-mocap", {cfg.log_level, service.log_file});
 
   mocap::BridgeOptions bridge_options;
-  bridge_options.natnet_major = cfg.natnet_major;
+  bridge_options.natnet_version = cfg.natnet_version;
   bridge_options.pen_rigid_body_id = cfg.pen_rigid_body_id;
+  bridge_options.pen_rigid_body_name = cfg.pen_rigid_body_name;
   bridge_options.pen_tip_offset_m = cfg.pen_tip_offset_m;
   bridge_options.mocap_to_task = cfg.mocap_to_task;
   mocap::Bridge bridge(bridge_options);
 
   // Inputs first: a bad file or a busy port is a start-up error (exit 1), before DDS comes up.
-  std::unique_ptr<hw::mocap::UdpReceiver> udp;
+  std::unique_ptr<hw::mocap::NatNetClient> udp;
   std::unique_ptr<hw::mocap::CsvReplaySource> replay;
   std::string input;
   if (cfg.source == "natnet") {
-    udp = std::make_unique<hw::mocap::UdpReceiver>(cfg.bind, cfg.port, cfg.multicast_group,
-                                                   cfg.multicast_interface);
-    input = "NatNet " + cfg.bind + ":" + std::to_string(udp->bound_port()) +
+    hw::mocap::NatNetClientOptions o;
+    o.server_address = cfg.server_address;
+    o.command_port = cfg.command_port;
+    o.bind_address = cfg.bind;
+    o.data_port = cfg.port;
+    o.multicast_group = cfg.multicast_group;
+    o.multicast_interface = cfg.multicast_interface;
+    o.version = cfg.natnet_version;
+    o.keepalive_period_s = cfg.keepalive_period_s;
+    o.want_model_defs = !cfg.pen_rigid_body_name.empty();
+    udp = std::make_unique<hw::mocap::NatNetClient>(o);
+    input = "NatNet " + cfg.bind + ":" + std::to_string(udp->data_port()) +
             (cfg.multicast_group.empty() ? " (unicast)" : " group " + cfg.multicast_group) +
-            ", pen rigid body " + std::to_string(cfg.pen_rigid_body_id);
+            (cfg.server_address.empty()
+                 ? std::string(", listening only")
+                 : ", server " + cfg.server_address + ":" + std::to_string(cfg.command_port)) +
+            ", version " + (cfg.natnet_version ? cfg.natnet_version->str() : "auto") +
+            ", pen rigid body " +
+            (cfg.pen_rigid_body_name.empty() ? std::to_string(cfg.pen_rigid_body_id)
+                                             : "'" + cfg.pen_rigid_body_name + "'");
   } else {
     if (cfg.csv_path.empty()) throw util::ConfigError("source csv needs csv.path or --csv FILE");
     // Rows are taken as fast as asked; ReplayPacer paces them at csv_speed.
@@ -122,6 +145,8 @@ int run(int argc, char** argv) {
   uint64_t bad_logged = 0;
   auto report = [&] {
     for (const auto& [name, value] : bridge.counters().as_map()) health.set_counter(name, value);
+    if (udp)
+      for (const auto& [name, value] : udp->counters()) health.set_counter(name, value);
     health.set_counter("frames_published", published);
     health.set_counter("write_failures", write_failures);
     health.set_loop(loop_stats.snapshot());
@@ -146,12 +171,33 @@ int run(int argc, char** argv) {
 
   mocap::ReplayPacer pacer(cfg.csv_speed);
   std::vector<uint8_t> buffer(65536);
+  std::optional<hw::mocap::NatNetVersion> version_logged;
+  uint64_t defs_seen = 0;
   while (!util::stop_requested()) {
     if (udp) {
       const long n = udp->receive(buffer.data(), buffer.size(), 0.05);
+      // What the server told the client since: the version to read frames with, the names.
+      if (udp->version() != version_logged) {
+        version_logged = udp->version();
+        bridge.set_natnet_version(version_logged);
+        if (version_logged)
+          log->info("reading NatNet {} frames{}", version_logged->str(),
+                    udp->server_info() ? " (" + udp->server_info()->application + " replied)" : "");
+      }
+      if (udp->model_defs_generation() != defs_seen) {
+        defs_seen = udp->model_defs_generation();
+        bridge.set_model_defs(*udp->model_defs());
+        if (bridge.pen_id())
+          log->info("pen rigid body '{}' is streaming id {}", cfg.pen_rigid_body_name,
+                    *bridge.pen_id());
+        else
+          log->warn("no rigid body named '{}' in Motive's model definitions ({} rigid bodies)",
+                    cfg.pen_rigid_body_name, udp->model_defs()->rigid_bodies.size());
+      }
       if (n >= 0) {
         if (auto s = bridge.ingest_datagram(buffer.data(), static_cast<size_t>(n), util::wall_ns()))
           publish(*s);
+        if (bridge.take_models_changed()) udp->refresh_model_defs();
       }
       if (bridge.counters().bad_packets > bad_logged) {
         bad_logged = bridge.counters().bad_packets;

@@ -69,7 +69,8 @@ MocapConfig load_mocap_config(const std::string& path) {
   r.reject_unknown(
       "", {"source_id", "source", "natnet", "csv", "transform", "heartbeat_period_s", "log_level"});
   r.reject_unknown("natnet", {"bind", "port", "multicast_group", "multicast_interface", "version",
-                              "pen_rigid_body_id", "pen_tip_offset_m"});
+                              "server_address", "command_port", "keepalive_period_s",
+                              "pen_rigid_body_id", "pen_rigid_body_name", "pen_tip_offset_m"});
   r.reject_unknown("csv", {"path", "speed", "loop", "wait_for_reader_s"});
   r.reject_unknown("transform",
                    {"translation_m", "rotation_wxyz", "matrix", "calibration_points_file"});
@@ -83,11 +84,29 @@ MocapConfig load_mocap_config(const std::string& path) {
                       "' must be in 0..65535");
   c.multicast_group = r.get<std::string>("natnet.multicast_group", c.multicast_group);
   c.multicast_interface = r.get<std::string>("natnet.multicast_interface", c.multicast_interface);
-  c.natnet_major = r.get<int>("natnet.version", c.natnet_major);
-  if (c.natnet_major != 3)
-    throw ConfigError(path + ": key 'natnet.version': value '" + std::to_string(c.natnet_major) +
-                      "' is not supported (3: set Motive's streaming bitstream to 3.x)");
+  const std::string version = r.get<std::string>("natnet.version", "auto");
+  if (version != "auto") {
+    const auto v = hw::mocap::parse_natnet_version(version);
+    if (!v)
+      throw ConfigError(path + ": key 'natnet.version': value '" + version +
+                        "' is not auto or a version (3.1, 4.1, ...)");
+    if (auto why = hw::mocap::natnet_version_unsupported(*v))
+      throw ConfigError(path + ": key 'natnet.version': " + *why);
+    c.natnet_version = v;
+  }
+  c.server_address = r.get<std::string>("natnet.server_address", c.server_address);
+  c.command_port = r.get<int>("natnet.command_port", c.command_port);
+  if (c.command_port < 1 || c.command_port > 65535)
+    throw ConfigError(path + ": key 'natnet.command_port': value '" +
+                      std::to_string(c.command_port) + "' must be in 1..65535");
+  c.keepalive_period_s =
+      r.get<double>("natnet.keepalive_period_s", c.keepalive_period_s, util::in_range(0.05, 5.0));
   c.pen_rigid_body_id = r.get<int>("natnet.pen_rigid_body_id", c.pen_rigid_body_id);
+  c.pen_rigid_body_name = r.get<std::string>("natnet.pen_rigid_body_name", c.pen_rigid_body_name);
+  if (!c.pen_rigid_body_name.empty() && c.server_address.empty())
+    throw ConfigError(path +
+                      ": key 'natnet.pen_rigid_body_name' needs natnet.server_address (names "
+                      "come from Motive's model definitions)");
   c.pen_tip_offset_m = vec3(r, "natnet.pen_tip_offset_m", c.pen_tip_offset_m);
   c.csv_path = resolve(path, r.get<std::string>("csv.path", c.csv_path));
   c.csv_speed = r.get<double>("csv.speed", c.csv_speed);

@@ -1,6 +1,7 @@
 #pragma once
 // ceac-mocap configuration (deploy/mocap.yaml): YAML -> struct, every error naming key and value.
 #include <Eigen/Geometry>
+#include <optional>
 #include <string>
 
 #include "mocap/natnet.hpp"
@@ -15,9 +16,15 @@ struct MocapConfig {
   int port = hw::mocap::kNatNetDataPort;  ///< Motive's data port
   std::string multicast_group;            ///< e.g. 239.255.42.99; empty = unicast
   std::string multicast_interface = "0.0.0.0";  ///< local interface that joins the group
-  int natnet_major = 3;                         ///< bitstream version (3 only)
-  int pen_rigid_body_id = 1;                    ///< Motive streaming id of the pen rigid body
-  Eigen::Vector3d pen_tip_offset_m{0, 0, 0};    ///< pen tip in the pen body frame (m)
+  /// Bitstream version ("auto": from the server's reply to NAT_CONNECT, else from the layout).
+  std::optional<hw::mocap::NatNetVersion> natnet_version;
+  /// Motive PC for the NAT_CONNECT handshake (unicast needs it); empty = listen only.
+  std::string server_address;
+  int command_port = hw::mocap::kNatNetCommandPort;  ///< Motive's command port
+  double keepalive_period_s = 1.0;                   ///< unicast NAT_KEEPALIVE period
+  int pen_rigid_body_id = 1;                         ///< Motive streaming id of the pen rigid body
+  std::string pen_rigid_body_name;                   ///< or its Motive name (needs server_address)
+  Eigen::Vector3d pen_tip_offset_m{0, 0, 0};         ///< pen tip in the pen body frame (m)
   // CSV replay.
   std::string csv_path;            ///< recording (hw/mocap CsvReplaySource columns)
   double csv_speed = 1.0;          ///< replay speed factor (<= 0: as fast as possible)

@@ -11,3 +11,8 @@ target_include_directories(test_natnet_protocol PRIVATE ${CMAKE_SOURCE_DIR}/hw)
 target_compile_options(test_natnet_protocol PRIVATE -fsanitize=address,undefined
                                                     -fno-sanitize-recover=all)
 target_link_options(test_natnet_protocol PRIVATE -fsanitize=address,undefined)
+
+# The NatNet client (handshake, keep-alives, versions, model definitions) against a fake Motive
+# on 127.0.0.1 that streams only to connected clients that keep the link alive.
+ceac_add_unit_test(test_natnet_client SOURCES test_natnet_client.cpp
+                   LIBS ceac_mocap_bridge ceac_hw_mocap ceac_test_support)
