@@ -20,7 +20,9 @@ sim:
   noise_deg: 0.05
 axes:                         # tracking universe (OpenVR standing universe)
   up: [0, 1, 0]
-  forward: [0, 0, -1]
+  forward: [0, 0, -1]         # or auto: the participant's heading at calibration, from the
+                              # tracker's own tracker_forward axis (docs/control.md, trunk angle)
+  # tracker_forward: [0, 0, -1]  # with auto: tracker-frame axis pointing the way the wearer faces
 validation:
   max_jump_m: 0.15            # SLAM relocalisation guard
   max_jump_deg: 30.0

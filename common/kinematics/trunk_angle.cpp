@@ -14,6 +14,11 @@ bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
 
 std::optional<std::string> validate(const WorldAxes& axes) {
   if (!finite(axes.up) || axes.up.norm() < 1e-9) return "up axis must be a finite non-zero vector";
+  if (axes.forward_from_tracker) {
+    if (!finite(axes.tracker_forward) || axes.tracker_forward.norm() < 1e-9)
+      return "tracker forward axis must be a finite non-zero vector";
+    return std::nullopt;  // the world forward axis is not used
+  }
   if (!finite(axes.forward) || axes.forward.norm() < 1e-9)
     return "forward axis must be a finite non-zero vector";
   const double c = std::fabs(axes.up.normalized().dot(axes.forward.normalized()));
@@ -47,9 +52,17 @@ std::optional<Eigen::Quaterniond> normalised_quaternion(double w, double x, doub
 TrunkAngleEstimator::TrunkAngleEstimator(const WorldAxes& axes) {
   if (auto error = validate(axes)) throw std::invalid_argument(*error);
   up_ = axes.up.normalized();
-  // Forward made orthogonal to up, so a slightly tilted configuration still works.
-  const Eigen::Vector3d forward = (axes.forward - axes.forward.dot(up_) * up_).normalized();
-  lateral_w_ = up_.cross(forward);
+  forward_from_tracker_ = axes.forward_from_tracker;
+  if (forward_from_tracker_) {
+    tracker_forward_ = axes.tracker_forward.normalized();
+    // Any horizontal axis until the first calibration sets the real one.
+    const Eigen::Vector3d any = up_.unitOrthogonal();
+    lateral_w_ = up_.cross(any);
+  } else {
+    // Forward made orthogonal to up, so a slightly tilted configuration still works.
+    const Eigen::Vector3d forward = (axes.forward - axes.forward.dot(up_) * up_).normalized();
+    lateral_w_ = up_.cross(forward);
+  }
   spine_b_ = up_;
   lateral_b_ = lateral_w_;
 }
@@ -58,6 +71,13 @@ void TrunkAngleEstimator::calibrate(const Eigen::Quaterniond& tracker_to_world) 
   // The body axes, fixed in the tracker frame: upright spine = world up, lateral = up x forward.
   const Eigen::Matrix3d world_to_tracker =
       tracker_to_world.normalized().toRotationMatrix().transpose();
+  if (forward_from_tracker_) {
+    // The participant's heading: where the tracker's forward axis points, made horizontal.
+    const Eigen::Vector3d f = world_to_tracker.transpose() * tracker_forward_;
+    const Eigen::Vector3d f_h = f - f.dot(up_) * up_;
+    if (!(f_h.norm() >= kMinForwardProjection)) return;
+    lateral_w_ = up_.cross(f_h.normalized());
+  }
   spine_b_ = world_to_tracker * up_;
   lateral_b_ = world_to_tracker * lateral_w_;
   calibrated_ = true;

@@ -8,6 +8,13 @@
 //   phi = atan2(a . f, a . up)          (deg, + = forward flexion)
 // A pure rotation about the mediolateral axis gives phi exactly; twist about the vertical moves m
 // and f together and leaves phi unchanged; lateral bending tilts a along m, orthogonal to f.
+//
+// The forward direction at calibration is either a configured world axis (the participant must
+// face it) or, with WorldAxes::forward_from_tracker (config `axes.forward: auto`), the tracker's
+// own `tracker_forward` axis at calibration, projected on the horizontal plane: whichever way the
+// participant faces, that is forward. tracker_forward is the tracker-frame axis that points the
+// way the participant faces as the tracker is worn (default -z: a tracker worn with its axes as
+// OpenVR's standing universe, like the simulated one).
 
 #include <Eigen/Geometry>
 #include <optional>
@@ -19,7 +26,16 @@ namespace ceac::kinematics {
 struct WorldAxes {
   Eigen::Vector3d up{0.0, 1.0, 0.0};
   Eigen::Vector3d forward{0.0, 0.0, -1.0};
+  /// Forward taken from the tracker at calibration (heading-free); `forward` is then unused.
+  bool forward_from_tracker = false;
+  /// The tracker-frame axis pointing the way the participant faces (forward_from_tracker).
+  Eigen::Vector3d tracker_forward{0.0, 0.0, -1.0};
 };
+
+/// Below this, the horizontal projection of the tracker's forward axis at calibration (unit
+/// vector: its cosine with the horizontal plane, about 84 deg from horizontal) is too short to
+/// give a heading, and the calibration is refused.
+constexpr double kMinForwardProjection = 0.1;
 
 /// Empty if usable (finite, non-zero, not parallel), else why not.
 std::optional<std::string> validate(const WorldAxes& axes);
@@ -38,6 +54,8 @@ class TrunkAngleEstimator {
   explicit TrunkAngleEstimator(const WorldAxes& axes = {});
 
   /// Takes the current orientation (tracker -> world) as the upright, facing-forward posture.
+  /// With forward_from_tracker, a tracker whose forward axis is (near) vertical cannot give a
+  /// heading: the calibration is refused and calibrated() stays as it was.
   void calibrate(const Eigen::Quaterniond& tracker_to_world);
   bool calibrated() const { return calibrated_; }
 
@@ -51,6 +69,8 @@ class TrunkAngleEstimator {
   Eigen::Vector3d spine_b_;    // body up axis, in the tracker frame (set at calibration)
   Eigen::Vector3d lateral_b_;  // body mediolateral axis, in the tracker frame (set at calibration)
   bool calibrated_ = false;
+  bool forward_from_tracker_ = false;
+  Eigen::Vector3d tracker_forward_{0.0, 0.0, -1.0};  // unit, tracker frame
 };
 
 }  // namespace ceac::kinematics

@@ -53,7 +53,7 @@ TrackerConfig load(const std::string& path) {
   r.reject_unknown("csv", {"path", "speed", "loop"});
   r.reject_unknown("sim", {"profile", "rate_hz", "sway_deg", "sway_hz", "start_s", "amplitude_deg",
                            "ramp_deg_s", "period_s", "noise_deg"});
-  r.reject_unknown("axes", {"up", "forward"});
+  r.reject_unknown("axes", {"up", "forward", "tracker_forward"});
   r.reject_unknown("validation", {"max_jump_m", "max_jump_deg", "quaternion_norm_tolerance",
                                   "relocalisation_holdoff_s", "max_time_gap_s"});
   c.source_id = r.get<std::string>("source_id", c.source_id);
@@ -77,7 +77,11 @@ TrackerConfig load(const std::string& path) {
   c.sim.period_s = r.get<double>("sim.period_s", c.sim.period_s, util::non_negative());
   c.sim.noise_deg = r.get<double>("sim.noise_deg", c.sim.noise_deg, util::non_negative());
   c.axes.up = vec3(r, "axes.up", c.axes.up);
-  c.axes.forward = vec3(r, "axes.forward", c.axes.forward);
+  // "auto": forward is where the tracker's tracker_forward axis points at calibration.
+  c.axes.forward_from_tracker = r.has("axes.forward") && r.node("axes.forward").IsScalar() &&
+                                r.get<std::string>("axes.forward", "") == "auto";
+  if (!c.axes.forward_from_tracker) c.axes.forward = vec3(r, "axes.forward", c.axes.forward);
+  c.axes.tracker_forward = vec3(r, "axes.tracker_forward", c.axes.tracker_forward);
   c.validation.max_jump_m =
       r.get<double>("validation.max_jump_m", c.validation.max_jump_m, util::positive());
   c.validation.max_jump_deg =

@@ -120,3 +120,63 @@ TEST(TrunkAngle, ParseVector) {
   EXPECT_FALSE(ceac::kinematics::parse_vector3("0,1,2,3"));
   EXPECT_FALSE(ceac::kinematics::parse_vector3("a,b,c"));
 }
+
+namespace {
+// The participant turned by heading_deg about the vertical (whole body, calibration included),
+// leaning forward by f in their own facing direction.
+Quaterniond turned(const Body& body, double heading_deg, double f) {
+  return Quaterniond(AngleAxisd(heading_deg * kDeg, body.up)) * body.pose(f);
+}
+// axes.forward: auto, with the tracker axis that points forward as this tracker is mounted.
+WorldAxes auto_forward() {
+  WorldAxes axes;
+  axes.forward_from_tracker = true;
+  axes.tracker_forward = mount().inverse() * Vector3d(0, 0, -1);
+  return axes;
+}
+}  // namespace
+
+TEST(TrunkAngle, AConfiguredForwardAxisMisreadsAParticipantFacingElsewhere) {
+  // The finding: calibrated facing 90 deg away from axes.forward, a 20 deg lean reads ~0.
+  Body body;
+  TrunkAngleEstimator est;
+  est.calibrate(turned(body, 90, 0));
+  EXPECT_NEAR(*est.flexion_deg(turned(body, 90, 20)), 0.0, 1.0);
+}
+
+TEST(TrunkAngle, AutoForwardReadsTheSameLeanWhicheverWayTheParticipantFaces) {
+  Body body;
+  for (double heading : {0.0, 90.0, 180.0, -90.0, 37.0}) {
+    TrunkAngleEstimator est(auto_forward());
+    est.calibrate(turned(body, heading, 0));
+    ASSERT_TRUE(est.calibrated()) << heading;
+    for (double f : {-15.0, 0.0, 5.0, 20.0, 45.0})
+      EXPECT_NEAR(*est.flexion_deg(turned(body, heading, f)), f, 1e-9) << heading << " " << f;
+    // Twist and lateral bending behave as with a configured axis.
+    const Quaterniond twisted =
+        Quaterniond(AngleAxisd(heading * kDeg, body.up)) * body.pose(20, 35);
+    EXPECT_NEAR(*est.flexion_deg(twisted), 20.0, 1e-9) << heading;
+  }
+}
+
+TEST(TrunkAngle, AutoForwardUsesTheHorizontalProjectionOfTheTrackerAxis) {
+  // A tracker whose forward axis tilts 30 deg towards the floor still gives the heading.
+  Body body;
+  WorldAxes axes = auto_forward();
+  const Vector3d lateral_in_tracker = mount().inverse() * body.lateral();
+  axes.tracker_forward = AngleAxisd(-30 * kDeg, lateral_in_tracker) * axes.tracker_forward;
+  TrunkAngleEstimator est(axes);
+  est.calibrate(turned(body, 90, 0));
+  EXPECT_NEAR(*est.flexion_deg(turned(body, 90, 20)), 20.0, 1e-9);
+  // A forward axis along the spine has no horizontal projection: calibration refused.
+  WorldAxes vertical = auto_forward();
+  vertical.tracker_forward = mount().inverse() * body.up;
+  TrunkAngleEstimator refused(vertical);
+  refused.calibrate(turned(body, 90, 0));
+  EXPECT_FALSE(refused.calibrated());
+  EXPECT_FALSE(refused.flexion_deg(turned(body, 90, 20)));
+  WorldAxes bad = auto_forward();
+  bad.tracker_forward = Vector3d(0, 0, 0);
+  EXPECT_TRUE(ceac::kinematics::validate(bad));
+  EXPECT_THROW(TrunkAngleEstimator{bad}, std::invalid_argument);
+}
