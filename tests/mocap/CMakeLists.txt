@@ -16,3 +16,8 @@ target_link_options(test_natnet_protocol PRIVATE -fsanitize=address,undefined)
 # on 127.0.0.1 that streams only to connected clients that keep the link alive.
 ceac_add_unit_test(test_natnet_client SOURCES test_natnet_client.cpp
                    LIBS ceac_mocap_bridge ceac_hw_mocap ceac_test_support)
+
+# ceac-mocap itself against the fake Motive (unicast handshake, pen by name) over DDS.
+ceac_add_dds_test(test_mocap_natnet DOMAIN 145 TIMEOUT 60 SOURCES test_mocap_natnet.cpp
+                  LIBS ceac_dds ceac_test_support)
+add_dependencies(test_mocap_natnet ceac-mocap)

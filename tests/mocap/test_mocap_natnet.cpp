@@ -1,0 +1,98 @@
+// ceac-mocap (the real executable) against a fake Motive 3.x on 127.0.0.1 (fake_motive.hpp) in
+// unicast: it must connect on the command port, keep the link alive, learn the 4.1 bitstream from
+// the server's reply, find the pen by name in the model definitions and publish the pen tip in the
+// task frame on DDS, with the handshake counted in its heartbeat.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <mutex>
+
+#include "dds/endpoint.hpp"
+#include "fake_motive.hpp"
+#include "support.hpp"
+
+namespace cdds = ceac::dds;
+namespace msg = ceac::msg;
+using namespace std::chrono_literals;
+
+namespace {
+struct Bus {
+  explicit Bus(int domain) : participant(make(domain)) {}
+  static cdds::ParticipantOptions make(int domain) {
+    cdds::ParticipantOptions o;
+    o.domain_id = domain;
+    o.name = "test-mocap-natnet";
+    return o;
+  }
+  cdds::Participant participant;
+  std::mutex mutex;
+  std::vector<msg::MocapFrame> frames;
+  std::map<std::string, uint64_t> counters;
+  uint64_t counter(const std::string& name) {
+    std::lock_guard<std::mutex> lock(mutex);
+    auto it = counters.find(name);
+    return it == counters.end() ? 0 : it->second;
+  }
+  size_t valid() {
+    std::lock_guard<std::mutex> lock(mutex);
+    size_t n = 0;
+    for (const auto& f : frames) n += f.pen_valid() ? 1 : 0;
+    return n;
+  }
+  cdds::Reader<cdds::MocapFrameTopic> frame_reader{
+      participant, [this](const msg::MocapFrame& f, const cdds::fdds::SampleInfo&) {
+        std::lock_guard<std::mutex> lock(mutex);
+        frames.push_back(f);
+      }};
+  cdds::Reader<cdds::HeartbeatTopic> health{
+      participant, [this](const msg::Heartbeat& h, const cdds::fdds::SampleInfo&) {
+        if (h.service() != "ceac-mocap") return;
+        std::lock_guard<std::mutex> lock(mutex);
+        for (const auto& c : h.counters()) counters[c.name()] = c.value();
+      }};
+};
+}  // namespace
+
+TEST(MocapNatNet, UnicastMotive3ConnectsFindsThePenByNameAndPublishes) {
+  ceac::test::FakeMotive::Options so;
+  so.version = {4, 1};  // Motive 3.1's default bitstream
+  so.bodies = {{"Board", 4}, {"Pen", 7}};
+  so.frame_bodies = {{4, 9.f, 9.f, 9.f}, {7, 0.1f, 0.2f, 0.3f}};
+  ceac::test::FakeMotive motive(so);
+  ceac::test::TempDir dir;
+  const int domain = ceac::test::test_domain(145);
+  ceac::test::write_file(dir.file("mocap.yaml"),
+                         "natnet:\n  bind: 127.0.0.1\n  port: 0\n  server_address: 127.0.0.1\n"
+                         "  command_port: " +
+                             std::to_string(motive.command_port()) +
+                             "\n  keepalive_period_s: 0.1\n  pen_rigid_body_name: Pen\n"
+                             "transform:\n  translation_m: [1.0, 2.0, 0.0]\n"
+                             "heartbeat_period_s: 0.1\n");
+  Bus bus(domain);
+  ceac::test::Process mocap(ceac::test::bin("ceac-mocap"),
+                            {"--config", dir.file("mocap.yaml"), "--domain", std::to_string(domain),
+                             "--log-level", "debug"},
+                            dir.file("mocap.log"));
+  // Motive drops a unicast client silent for 300 ms: frames for 2 s need the keep-alives.
+  ASSERT_TRUE(ceac::test::eventually([&] { return bus.valid() >= 20; }, 15s)) << mocap.log();
+  const size_t at = bus.valid();
+  ASSERT_TRUE(ceac::test::eventually([&] { return bus.valid() >= at + 100; }, 5s)) << mocap.log();
+  {
+    std::lock_guard<std::mutex> lock(bus.mutex);
+    const auto& f = bus.frames.back();
+    ASSERT_TRUE(f.pen_valid());
+    EXPECT_NEAR(f.pen_m()[0], 1.1, 1e-6);  // the body named Pen (id 7), + (1, 2, 0)
+    EXPECT_NEAR(f.pen_m()[1], 2.2, 1e-6);
+    EXPECT_NEAR(f.pen_m()[2], 0.3, 1e-6);
+  }
+  ASSERT_TRUE(
+      ceac::test::eventually([&] { return bus.counter("natnet_keepalives_sent") >= 10; }, 5s))
+      << mocap.log();
+  EXPECT_EQ(bus.counter("natnet_server_infos"), 1u);
+  EXPECT_GE(bus.counter("natnet_model_defs"), 1u);
+  EXPECT_EQ(bus.counter("bad_packets"), 0u);
+  EXPECT_EQ(motive.connects, 1);
+  EXPECT_GE(motive.keepalives, 10);
+  mocap.kill(SIGTERM);
+  EXPECT_EQ(mocap.wait(), 0) << mocap.log();
+}
