@@ -3,6 +3,9 @@
 // the server's reply, find the pen by name in the model definitions and publish the pen tip in the
 // task frame on DDS, with the handshake counted in its heartbeat.
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <mutex>
@@ -93,6 +96,52 @@ TEST(MocapNatNet, UnicastMotive3ConnectsFindsThePenByNameAndPublishes) {
   EXPECT_EQ(bus.counter("bad_packets"), 0u);
   EXPECT_EQ(motive.connects, 1);
   EXPECT_GE(motive.keepalives, 10);
+  mocap.kill(SIGTERM);
+  EXPECT_EQ(mocap.wait(), 0) << mocap.log();
+}
+
+TEST(MocapNatNet, ListenOnlyDefaultsReadMotive3Frames) {
+  // The shipped defaults (no server address, version auto) and Motive 3.x's frames: 4.1 and 4.2
+  // (section byte counts, assets, precision timestamp) as well as 3.1, none refused.
+  ceac::test::TempDir dir;
+  const int domain = ceac::test::test_domain(145);
+  const int port = [] {
+    const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+    socklen_t len = sizeof a;
+    getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+    ::close(fd);
+    return static_cast<int>(ntohs(a.sin_port));
+  }();
+  ceac::test::write_file(dir.file("mocap.yaml"),
+                         "natnet:\n  pen_rigid_body_id: 2\nheartbeat_period_s: 0.1\n");
+  Bus bus(domain);
+  ceac::test::Process mocap(ceac::test::bin("ceac-mocap"),
+                            {"--config", dir.file("mocap.yaml"), "--domain", std::to_string(domain),
+                             "--bind", "127.0.0.1", "--port", std::to_string(port)},
+                            dir.file("mocap.log"));
+  ASSERT_TRUE(ceac::test::eventually([&] { return bus.frame_reader.matched() > 0; }, 15s))
+      << mocap.log();
+  ceac::test::UdpSender udp(port);
+  int32_t n = 0;
+  for (const ceac::test::Bitstream v :
+       {ceac::test::Bitstream{4, 1}, ceac::test::Bitstream{4, 2}, ceac::test::Bitstream{3, 1}}) {
+    ceac::test::NatNetFrameExtras x;
+    x.full = true;  // every section, an asset included
+    const auto frame =
+        ceac::test::natnet_frame(++n, {{4, 9.f, 9.f, 9.f}, {2, 0.1f, 0.2f, 0.3f}}, v, x);
+    const size_t before = bus.valid();
+    udp.send(std::string(frame.begin(), frame.end()));
+    EXPECT_TRUE(ceac::test::eventually([&] { return bus.valid() > before; }, 5s))
+        << "NatNet " << v.major << "." << v.minor << " frame not published\n"
+        << mocap.log();
+  }
+  ASSERT_TRUE(ceac::test::eventually([&] { return bus.counter("frames_in") == 3; }, 3s))
+      << mocap.log();
+  EXPECT_EQ(bus.counter("bad_packets"), 0u);
   mocap.kill(SIGTERM);
   EXPECT_EQ(mocap.wait(), 0) << mocap.log();
 }
