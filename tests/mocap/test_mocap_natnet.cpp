@@ -36,6 +36,10 @@ struct Bus {
     auto it = counters.find(name);
     return it == counters.end() ? 0 : it->second;
   }
+  bool heard() {
+    std::lock_guard<std::mutex> lock(mutex);
+    return !counters.empty();
+  }
   size_t valid() {
     std::lock_guard<std::mutex> lock(mutex);
     size_t n = 0;
@@ -125,21 +129,30 @@ TEST(MocapNatNet, ListenOnlyDefaultsReadMotive3Frames) {
                             dir.file("mocap.log"));
   ASSERT_TRUE(ceac::test::eventually([&] { return bus.frame_reader.matched() > 0; }, 15s))
       << mocap.log();
+  // The heartbeat says its writers are up; a best-effort frame may still be lost while
+  // discovery completes, so each version is resent (new frame number) until one comes out.
+  ASSERT_TRUE(
+      ceac::test::eventually([&] { return bus.counter("datagrams") == 0 && bus.heard(); }, 15s))
+      << mocap.log();
   ceac::test::UdpSender udp(port);
   int32_t n = 0;
   for (const ceac::test::Bitstream v :
        {ceac::test::Bitstream{4, 1}, ceac::test::Bitstream{4, 2}, ceac::test::Bitstream{3, 1}}) {
     ceac::test::NatNetFrameExtras x;
     x.full = true;  // every section, an asset included
-    const auto frame =
-        ceac::test::natnet_frame(++n, {{4, 9.f, 9.f, 9.f}, {2, 0.1f, 0.2f, 0.3f}}, v, x);
     const size_t before = bus.valid();
-    udp.send(std::string(frame.begin(), frame.end()));
-    EXPECT_TRUE(ceac::test::eventually([&] { return bus.valid() > before; }, 5s))
-        << "NatNet " << v.major << "." << v.minor << " frame not published\n"
-        << mocap.log();
+    bool published = false;
+    for (int attempt = 0; attempt < 20 && !published; ++attempt) {
+      const auto frame =
+          ceac::test::natnet_frame(++n, {{4, 9.f, 9.f, 9.f}, {2, 0.1f, 0.2f, 0.3f}}, v, x);
+      udp.send(std::string(frame.begin(), frame.end()));
+      published = ceac::test::eventually([&] { return bus.valid() > before; }, 250ms);
+    }
+    EXPECT_TRUE(published) << "NatNet " << v.major << "." << v.minor << " frame not published\n"
+                           << mocap.log();
   }
-  ASSERT_TRUE(ceac::test::eventually([&] { return bus.counter("frames_in") == 3; }, 3s))
+  ASSERT_TRUE(ceac::test::eventually(
+      [&] { return bus.counter("frames_in") == static_cast<uint64_t>(n); }, 3s))
       << mocap.log();
   EXPECT_EQ(bus.counter("bad_packets"), 0u);
   mocap.kill(SIGTERM);
