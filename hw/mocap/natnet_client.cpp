@@ -54,7 +54,8 @@ std::map<std::string, uint64_t> NatNetClient::counters() const {
           {"natnet_model_defs", model_defs_in_},
           {"natnet_bad_model_defs", bad_model_defs_},
           {"natnet_replies", replies_},
-          {"natnet_send_failures", send_failures_}};
+          {"natnet_send_failures", send_failures_},
+          {"natnet_reconnects", reconnects_}};
 }
 
 void NatNetClient::send(const std::vector<uint8_t>& packet, uint64_t& counter) {
@@ -70,6 +71,13 @@ void NatNetClient::send(const std::vector<uint8_t>& packet, uint64_t& counter) {
 void NatNetClient::service(int64_t now) {
   if (!command_) return;
   const int64_t retry = util::s_to_ns(options_.retry_period_s);
+  if (unicast() && server_info_ &&
+      now - last_heard_ns_ > util::s_to_ns(options_.reconnect_after_s)) {
+    // A restarted Motive streams to nobody until a client connects again.
+    server_info_.reset();
+    ++reconnects_;
+    next_connect_ns_ = 0;
+  }
   if (!server_info_ && now >= next_connect_ns_) {
     send(natnet_connect_request(options_.version), connects_sent_);
     next_connect_ns_ = now + retry;
@@ -102,6 +110,7 @@ bool NatNetClient::consume(const uint8_t* data, size_t size) {
     case kNatNetServerInfo:
       if (auto info = parse_natnet_server_info(data, size)) {
         server_info_ = info;
+        last_heard_ns_ = util::monotonic_ns();
         ++server_infos_;
         ++replies_;
         return true;
@@ -155,6 +164,7 @@ long NatNetClient::receive(uint8_t* buffer, size_t capacity, double timeout_s) {
         if ((fds[i].revents & POLLIN) == 0) continue;
         const ssize_t n = ::recv(fds[i].fd, buffer, capacity, 0);
         if (n < 0) continue;
+        if (i == 1) last_heard_ns_ = util::monotonic_ns();
         // Unicast frames arrive on the command socket too; replies only matter from there but
         // are recognised wherever they arrive.
         if (consume(buffer, static_cast<size_t>(n))) continue;

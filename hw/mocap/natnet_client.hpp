@@ -11,6 +11,8 @@
 //     and only while the client sends NAT_KEEPALIVE; one goes out every keepalive_period_s.
 //   - Model definitions (NAT_REQUEST_MODELDEF -> NAT_MODELDEF) are requested when wanted, again
 //     whenever refresh_model_defs() is called (a frame says the tracked models changed).
+//   - Unicast: when nothing has come from Motive for reconnect_after_s (Motive restarted and
+//     forgot the client), NAT_CONNECT goes out again every retry_period_s until it answers.
 //   - Without a server address nothing is sent: the client only listens on the data port.
 // Replies are consumed here; every other datagram (frames, garbage) goes to the caller.
 #include <cstdint>
@@ -34,6 +36,7 @@ struct NatNetClientOptions {
   std::optional<NatNetVersion> version;  ///< nullopt = auto (from the server)
   double keepalive_period_s = 1.0;       ///< unicast keep-alive period
   double retry_period_s = 1.0;           ///< NAT_CONNECT / request retry period
+  double reconnect_after_s = 3.0;        ///< unicast: silence after which to connect again
   bool want_model_defs = false;          ///< request NAT_MODELDEF (rigid bodies by name)
 };
 
@@ -80,9 +83,10 @@ class NatNetClient {
   int64_t next_connect_ns_ = 0, next_keepalive_ns_ = 0, next_modeldef_ns_ = 0,
           next_bitstream_ns_ = 0;
   int bitstream_requests_ = 0;
+  int64_t last_heard_ns_ = 0;  // anything from the command socket (unicast frames included)
   uint64_t connects_sent_ = 0, keepalives_sent_ = 0, modeldef_requests_ = 0,
            bitstream_requests_sent_ = 0, server_infos_ = 0, model_defs_in_ = 0, bad_model_defs_ = 0,
-           replies_ = 0, send_failures_ = 0;
+           replies_ = 0, send_failures_ = 0, reconnects_ = 0;
   std::string last_error_;
 };
 

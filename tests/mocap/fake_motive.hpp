@@ -48,6 +48,8 @@ class FakeMotive {
     ::close(fd_);
   }
   int command_port() const { return port_; }
+  /// As a restarted Motive: the client is forgotten until it connects again.
+  void forget_client() { forget_ = true; }
   std::atomic<int> connects{0}, keepalives{0}, modeldef_requests{0}, bitstream_requests{0},
       frames_sent{0};
   std::atomic<int> requested_major{-1}, requested_minor{-1};
@@ -70,6 +72,7 @@ class FakeMotive {
             ::recvfrom(fd_, buf.data(), buf.size(), 0, reinterpret_cast<sockaddr*>(&from), &len);
         if (n >= 4) handle(buf.data(), static_cast<size_t>(n), from);
       }
+      if (forget_.exchange(false)) has_client_ = false;
       const auto now = Clock::now();
       if (now < next_frame) continue;
       next_frame = now + std::chrono::milliseconds(10);
@@ -112,7 +115,7 @@ class FakeMotive {
 
   Options o_;
   int fd_ = -1, port_ = 0;
-  std::atomic<bool> stop_{false};
+  std::atomic<bool> stop_{false}, forget_{false};
   std::thread thread_;
   // Touched by the server thread only.
   sockaddr_in client_{};

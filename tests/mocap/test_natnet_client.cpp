@@ -109,6 +109,19 @@ TEST(NatNetClient, WithoutKeepAlivesAUnicastStreamStops) {
   EXPECT_EQ(receive_for(client, nullptr, 0.4, 0.9).datagrams, 0);   // dropped
 }
 
+TEST(NatNetClient, AfterMotiveRestartsTheClientConnectsAgain) {
+  FakeMotive server({});
+  NatNetClientOptions o = options_for(server);
+  o.reconnect_after_s = 0.4;
+  NatNetClient client(o);
+  EXPECT_GT(receive_for(client, nullptr, 0.0, 0.4).datagrams, 10);
+  server.forget_client();  // Motive restarted: it streams to nobody
+  // Silence for 0.4 s, then NAT_CONNECT again (retry 0.2 s): frames within ~0.7 s.
+  EXPECT_GT(receive_for(client, nullptr, 0.9, 1.4).datagrams, 20);
+  EXPECT_EQ(server.connects, 2);
+  EXPECT_EQ(client.counters().at("natnet_reconnects"), 1u);
+}
+
 TEST(NatNetClient, AConfiguredVersionIsRequestedAndRead) {
   FakeMotive::Options so;
   so.version = {4, 2};  // the server could stream 4.2 ...
