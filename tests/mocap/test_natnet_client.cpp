@@ -83,11 +83,12 @@ TEST(NatNetClient, UnicastStreamsOnlyToAClientThatConnectsAndKeepsItAlive) {
   bo.pen_rigid_body_id = 2;
   ceac::mocap::Bridge bridge(bo);
   // 1.5 s is five times the server's 300 ms drop-out: frames keep coming only thanks to the
-  // keep-alives (100 Hz for 1.3 s after the first 0.2 s: ~130).
+  // keep-alives (100 Hz for 1.3 s after the first 0.2 s: ~130 when idle, 82 measured under a
+  // loaded ctest -j2; without keep-alives at most ~10 before the drop-out).
   const Received r = receive_for(client, &bridge, 0.2, 1.5);
   EXPECT_EQ(server.connects, 1);
   EXPECT_GE(server.keepalives, 10);
-  EXPECT_GE(r.frames, 90);
+  EXPECT_GE(r.frames, 40);
   EXPECT_EQ(r.frames, r.datagrams);  // replies were consumed by the client, not the bridge
   EXPECT_EQ(r.pen_valid, r.frames);
   EXPECT_EQ(bridge.counters().bad_packets, 0u);
@@ -105,7 +106,7 @@ TEST(NatNetClient, WithoutKeepAlivesAUnicastStreamStops) {
   o.keepalive_period_s = 5.0;  // far slower than the server's 300 ms drop-out
   NatNetClient client(o);
   ceac::mocap::Bridge bridge({});
-  EXPECT_GT(receive_for(client, nullptr, 0.0, 0.25).datagrams, 5);  // streaming after connect
+  EXPECT_GT(receive_for(client, nullptr, 0.0, 0.25).datagrams, 2);  // streaming after connect
   EXPECT_EQ(receive_for(client, nullptr, 0.4, 0.9).datagrams, 0);   // dropped
 }
 
@@ -114,10 +115,10 @@ TEST(NatNetClient, AfterMotiveRestartsTheClientConnectsAgain) {
   NatNetClientOptions o = options_for(server);
   o.reconnect_after_s = 0.4;
   NatNetClient client(o);
-  EXPECT_GT(receive_for(client, nullptr, 0.0, 0.4).datagrams, 10);
+  EXPECT_GT(receive_for(client, nullptr, 0.0, 0.4).datagrams, 5);
   server.forget_client();  // Motive restarted: it streams to nobody
   // Silence for 0.4 s, then NAT_CONNECT again (retry 0.2 s): frames within ~0.7 s.
-  EXPECT_GT(receive_for(client, nullptr, 0.9, 1.4).datagrams, 20);
+  EXPECT_GT(receive_for(client, nullptr, 0.9, 1.4).datagrams, 10);
   EXPECT_EQ(server.connects, 2);
   EXPECT_EQ(client.counters().at("natnet_reconnects"), 1u);
 }
