@@ -1,4 +1,5 @@
 add_subdirectory(util)
+add_subdirectory(clock)
 add_subdirectory(contracts)
 add_subdirectory(control)
 add_subdirectory(kinematics)

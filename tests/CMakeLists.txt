@@ -34,6 +34,7 @@ target_include_directories(ceac_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DI
 ceac_add_unit_test(test_control SOURCES unit/test_control.cpp LIBS ceac_control)
 ceac_add_unit_test(test_trunk_angle SOURCES unit/test_trunk_angle.cpp LIBS ceac_kinematics)
 ceac_add_unit_test(test_util SOURCES unit/test_util.cpp LIBS ceac_util)
+ceac_add_unit_test(test_clock_offset SOURCES unit/test_clock_offset.cpp LIBS ceac_clock)
 ceac_add_unit_test(test_contracts SOURCES unit/test_contracts.cpp LIBS ceac_contracts ceac_msgs)
 if(CEAC_BUILD_EXPERIMENT)
   ceac_add_unit_test(test_replay SOURCES unit/test_replay.cpp LIBS ceac_replay ceac_test_support)
