@@ -93,9 +93,9 @@ std::string describe_offset(int64_t offset) {
   } else if (abs_s < 60.0) {
     std::snprintf(b, sizeof b, "%.3f s %s", abs_s, way);
   } else {
-    const auto total_s = static_cast<long long>(abs_s);
-    const long long h = total_s / 3600, min = (total_s % 3600) / 60;
-    const double s = abs_s - static_cast<double>(h * 3600 + min * 60);
+    const long long tenths = std::llround(abs_s * 10.0);  // rounded once: no "59 min 60.0 s"
+    const long long h = tenths / 36000, min = (tenths % 36000) / 600;
+    const double s = static_cast<double>(tenths % 600) / 10.0;
     if (h > 0)
       std::snprintf(b, sizeof b, "%lld h %lld min %.1f s %s", h, min, s, way);
     else

@@ -109,6 +109,8 @@ TEST(ClockOffset, DescribedInWordsWithItsDirection) {
   EXPECT_EQ(describe_offset(-kHour), "1 h 0 min 0.0 s behind");
   EXPECT_EQ(describe_offset(-2500 * kMs), "2.500 s behind");
   EXPECT_EQ(describe_offset(0), "0.000 ms ahead");
+  EXPECT_EQ(describe_offset(-kHour + 20 * kMs), "1 h 0 min 0.0 s behind");  // not 59 min 60.0 s
+  EXPECT_EQ(describe_offset(90'500 * kMs), "1 min 30.5 s ahead");
 }
 
 TEST(ClockOffset, ShiftedWallClockReadsAhead) {
