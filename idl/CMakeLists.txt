@@ -5,4 +5,5 @@ ceac_add_idl_library(ceac_msgs IDL
   Controller.idl
   Mocap.idl
   Task.idl
-  Session.idl)
+  Session.idl
+  Clock.idl)

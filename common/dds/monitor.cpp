@@ -128,6 +128,9 @@ Monitor::Monitor(Participant& participant) : impl_(std::make_unique<Impl>()) {
   impl_->watch<TaskStateTopic>(participant);
   impl_->watch<TaskCommandTopic>(participant);
   impl_->watch<SessionEventTopic>(participant);
+  impl_->watch<TimeRequestTopic>(participant);
+  impl_->watch<TimeResponseTopic>(participant);
+  impl_->watch<ClockOffsetTopic>(participant);
 }
 
 Monitor::~Monitor() {

@@ -1,6 +1,8 @@
 #pragma once
 // The topic table of the platform: each topic's name, type and QoS, in one place.
 // docs/topics.md is the human-readable copy of this file; keep both in step.
+#include "Clock.h"
+#include "ClockPubSubTypes.h"
 #include "Controller.h"
 #include "ControllerPubSubTypes.h"
 #include "Elbow.h"
@@ -52,6 +54,11 @@ CEAC_TOPIC(MocapFrameTopic, MocapFrame, "ceac/mocap/frame", false, false, 1, 0.0
 CEAC_TOPIC(TaskCommandTopic, TaskCommand, "ceac/task/command", true, false, 16, 0.0);
 CEAC_TOPIC(TaskStateTopic, TaskState, "ceac/task/state", true, false, 16, 0.0);
 CEAC_TOPIC(SessionEventTopic, SessionEvent, "ceac/session/events", true, true, 64, 0.0);
+// Clock probe: best effort (a retransmitted probe would measure the retransmission, not the
+// link); the per-host estimates are reliable and transient-local for late monitors and loggers.
+CEAC_TOPIC(TimeRequestTopic, TimeRequest, "ceac/clock/request", false, false, 4, 0.0);
+CEAC_TOPIC(TimeResponseTopic, TimeResponse, "ceac/clock/response", false, false, 4, 0.0);
+CEAC_TOPIC(ClockOffsetTopic, ClockOffset, "ceac/clock/offset", true, true, 1, 0.0);
 
 #undef CEAC_TOPIC
 

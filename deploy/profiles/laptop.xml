@@ -241,5 +241,53 @@
         </qos>
         <topic><historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos></topic>
     </data_reader>
+    <data_writer profile_name="ceac/clock/request">
+        <qos>
+          <reliability><kind>BEST_EFFORT</kind></reliability>
+          <durability><kind>VOLATILE</kind></durability>
+          <data_sharing><kind>OFF</kind></data_sharing>
+        </qos>
+        <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
+    </data_writer>
+    <data_reader profile_name="ceac/clock/request">
+        <qos>
+          <reliability><kind>BEST_EFFORT</kind></reliability>
+          <durability><kind>VOLATILE</kind></durability>
+          <data_sharing><kind>OFF</kind></data_sharing>
+        </qos>
+        <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
+    </data_reader>
+    <data_writer profile_name="ceac/clock/response">
+        <qos>
+          <reliability><kind>BEST_EFFORT</kind></reliability>
+          <durability><kind>VOLATILE</kind></durability>
+          <data_sharing><kind>OFF</kind></data_sharing>
+        </qos>
+        <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
+    </data_writer>
+    <data_reader profile_name="ceac/clock/response">
+        <qos>
+          <reliability><kind>BEST_EFFORT</kind></reliability>
+          <durability><kind>VOLATILE</kind></durability>
+          <data_sharing><kind>OFF</kind></data_sharing>
+        </qos>
+        <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
+    </data_reader>
+    <data_writer profile_name="ceac/clock/offset">
+        <qos>
+          <reliability><kind>RELIABLE</kind></reliability>
+          <durability><kind>TRANSIENT_LOCAL</kind></durability>
+          <data_sharing><kind>OFF</kind></data_sharing>
+        </qos>
+        <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+    </data_writer>
+    <data_reader profile_name="ceac/clock/offset">
+        <qos>
+          <reliability><kind>RELIABLE</kind></reliability>
+          <durability><kind>TRANSIENT_LOCAL</kind></durability>
+          <data_sharing><kind>OFF</kind></data_sharing>
+        </qos>
+        <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+    </data_reader>
   </profiles>
 </dds>

@@ -29,6 +29,9 @@ TOPICS = [
     ("ceac/task/command", True, False, 16, 0),
     ("ceac/task/state", True, False, 16, 0),
     ("ceac/session/events", True, True, 64, 0),
+    ("ceac/clock/request", False, False, 4, 0),
+    ("ceac/clock/response", False, False, 4, 0),
+    ("ceac/clock/offset", True, True, 1, 0),
 ]
 
 

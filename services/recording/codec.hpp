@@ -59,6 +59,9 @@ void for_each_topic(F&& f) {
   f(dds::TaskCommandTopic{});
   f(dds::TaskStateTopic{});
   f(dds::SessionEventTopic{});
+  f(dds::TimeRequestTopic{});
+  f(dds::TimeResponseTopic{});
+  f(dds::ClockOffsetTopic{});
 }
 
 }  // namespace ceac::recording
