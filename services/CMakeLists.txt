@@ -1,6 +1,7 @@
 add_subdirectory(ceac)
 add_subdirectory(tracker)
 add_subdirectory(controller)
+add_subdirectory(clock)
 if(CEAC_BUILD_EXPERIMENT)
   # The laptop's services (task server, recording, logger, simulated participant, motion capture).
   add_subdirectory(recording)

@@ -58,6 +58,10 @@ foreach(case udp_replay:11 failsafe:12 garbage:13 params:14 sources:17 systemd:1
                     LIBS ceac_dds ceac_util ceac_test_support)
   add_dependencies(test_loop_${name} ${CEAC_LOOP_BINARIES})
 endforeach()
+# Domains 190..199: the clock probe and the operator's view of the link.
+ceac_add_dds_test(test_clock_monitor DOMAIN 190 SOURCES dds/test_clock_monitor.cpp
+                  LIBS ceac_dds ceac_test_support)
+add_dependencies(test_clock_monitor ceac-clock)
 ceac_add_dds_test(test_launch DOMAIN 16 SOURCES integration/test_launch.cpp
                   LIBS ceac_dds ceac_test_support)
 add_dependencies(test_launch ${CEAC_LOOP_BINARIES})

@@ -1,5 +1,5 @@
 # DDS helpers: participants from XML profiles or the built-in loopback set-up, the topic table
 # with each topic's QoS, checked typed writers/readers, and the health heartbeat.
-add_library(ceac_dds STATIC participant.cpp qos.cpp health.cpp monitor.cpp)
+add_library(ceac_dds STATIC participant.cpp qos.cpp health.cpp monitor.cpp clock_probe.cpp)
 target_include_directories(ceac_dds PUBLIC ${CMAKE_SOURCE_DIR}/common)
-target_link_libraries(ceac_dds PUBLIC ceac_msgs ceac_util ceac_security fastrtps fastcdr nlohmann_json::nlohmann_json)
+target_link_libraries(ceac_dds PUBLIC ceac_msgs ceac_clock ceac_util ceac_security fastrtps fastcdr nlohmann_json::nlohmann_json)

@@ -1,10 +1,17 @@
 #include "dds/monitor.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <deque>
 #include <sstream>
 
+#include "clock/clock_offset.hpp"
+#include "dds/clock_probe.hpp"
 #include "dds/endpoint.hpp"
 #include "util/clock.hpp"
 
@@ -12,11 +19,27 @@ namespace ceac::dds {
 
 namespace {
 
+using Prefix = std::array<uint8_t, 12>;
+
+Prefix prefix_of(const fdds::SampleInfo& info) {
+  Prefix p{};
+  std::memcpy(p.data(), info.sample_identity.writer_guid().guidPrefix.value, p.size());
+  return p;
+}
+
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
   return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())))];
 }
+
+/// A latency as received: raw (the writer's clock -> this clock) and which participant wrote it,
+/// so that the writer's host's offset is applied when the figures are made (an offset measured
+/// after the sample arrived still corrects it).
+struct LatencySample {
+  double raw_us = 0.0;
+  uint32_t writer = 0;  // index into Impl::prefixes
+};
 
 /// Rolling record of one topic (bounded memory: the last kWindow samples).
 struct TopicRecord {
@@ -25,17 +48,17 @@ struct TopicRecord {
   uint64_t samples = 0;
   int64_t first_ns = 0, last_ns = 0;
   std::vector<double> inter_arrival_s;
-  std::vector<double> latency_us;
-  size_t next = 0;
+  std::vector<LatencySample> latency;
 
-  void add(int64_t now_ns, double latency) {
+  void add(int64_t now_ns, const LatencySample* l) {
     if (samples > 0) push(inter_arrival_s, static_cast<double>(now_ns - last_ns) * 1e-9);
-    if (latency >= 0) push(latency_us, latency);
+    if (l) push(latency, *l);
     if (samples == 0) first_ns = now_ns;
     last_ns = now_ns;
     ++samples;
   }
-  static void push(std::vector<double>& v, double x) {
+  template <typename T>
+  static void push(std::vector<T>& v, const T& x) {
     if (v.size() < kWindow) {
       v.push_back(x);
     } else {
@@ -43,6 +66,18 @@ struct TopicRecord {
     }
   }
 };
+
+struct ServiceRecord {
+  ServiceHealth health;
+  int64_t last_beat_ns = 0;
+  uint64_t last_sequence = 0;
+};
+
+std::string fmt_ms(int64_t ns) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%+.3f", static_cast<double>(ns) * 1e-6);
+  return b;
+}
 
 }  // namespace
 
@@ -63,12 +98,35 @@ const char* to_string_status(int s) {
 }
 
 struct Monitor::Impl {
+  MonitorOptions options;
+  Prefix self_prefix{};
   mutable std::mutex mutex;
   std::map<std::string, TopicRecord> records;
-  std::map<std::string, ServiceHealth> services;
-  std::map<std::string, int64_t> last_beat_ns;
+  std::map<std::string, ServiceRecord> services;
+  std::vector<Prefix> prefixes;                 // writer participants seen
+  std::map<Prefix, uint32_t> prefix_index;      // -> index into prefixes
+  std::map<Prefix, std::string> prefix_host;    // from heartbeats and probe answers
+  std::map<std::string, int64_t> host_last_ns;  // last heartbeat or probe answer of the host
+  /// The host's last silence (nothing heard for missing_after_s): from, to (wall ns).
+  std::map<std::string, std::pair<int64_t, int64_t>> host_gap;
+  std::deque<LinkEvent> events;
   std::vector<std::function<void(TopicStats&)>> fill;  // matched / deadline counters per reader
   std::vector<std::shared_ptr<void>> readers;
+  std::unique_ptr<ClockProber> prober;
+
+  uint32_t writer_index(const Prefix& p) {
+    auto [it, inserted] = prefix_index.try_emplace(p, static_cast<uint32_t>(prefixes.size()));
+    if (inserted) prefixes.push_back(p);
+    return it->second;
+  }
+
+  /// The host of a writer participant: what its heartbeat or probe answer said, else this
+  /// host if Fast DDS's GUID says so (same host id), else "" (unknown).
+  std::string host_of(const Prefix& p) const {
+    if (auto it = prefix_host.find(p); it != prefix_host.end()) return it->second;
+    if (std::memcmp(p.data(), self_prefix.data(), 4) == 0) return options.self_host;
+    return "";
+  }
 
   template <typename TopicT>
   void watch(Participant& participant) {
@@ -79,10 +137,12 @@ struct Monitor::Impl {
                                        const fdds::SampleInfo& info) {
       const int64_t now = util::wall_ns();
       const int64_t source = info.source_timestamp.to_ns();
-      const double latency = source > 0 ? static_cast<double>(now - source) * 1e-3 : -1.0;
+      const Prefix writer = prefix_of(info);
       std::lock_guard<std::mutex> lock(mutex);
-      records[name].add(now, latency);
-      on_sample(sample, now);
+      LatencySample l{source > 0 ? static_cast<double>(now - source) * 1e-3 : 0.0,
+                      writer_index(writer)};
+      records[name].add(now, source > 0 ? &l : nullptr);
+      on_sample(sample, writer, now);
     };
     auto reader =
         std::make_shared<Reader<TopicT>>(participant, callbacks, EndpointOptions{-1, 50, 0});
@@ -95,27 +155,88 @@ struct Monitor::Impl {
   }
 
   template <typename Sample>
-  void on_sample(const Sample&, int64_t) {}
-  void on_sample(const msg::Heartbeat& h, int64_t now) {
-    ServiceHealth& s = services[h.service()];
+  void on_sample(const Sample&, const Prefix&, int64_t) {}
+  void on_sample(const msg::TimeResponse& r, const Prefix& writer, int64_t now) {
+    prefix_host[writer] = r.host();
+    heard_from(r.host(), now);
+  }
+  /// Anything from the host (a heartbeat, a probe answer to any prober): ends its silence.
+  void heard_from(const std::string& host, int64_t now) {
+    int64_t& last = host_last_ns[host];
+    if (last != 0 && now - last > util::s_to_ns(options.missing_after_s))
+      host_gap[host] = {last, now};
+    last = now;
+  }
+  void on_sample(const msg::Heartbeat& h, const Prefix& writer, int64_t now) {
+    prefix_host[writer] = h.host();
+    heard_from(h.host(), now);
+    auto [it, first] = services.try_emplace(h.service());
+    ServiceRecord& r = it->second;
+    ServiceHealth& s = r.health;
+    std::map<std::string, uint64_t> counters;
+    for (const auto& c : h.counters()) counters[c.name()] = c.value();
+    const std::string status = to_string_status(h.status());
+    if (!first && now - r.last_beat_ns > util::s_to_ns(options.missing_after_s))
+      note_return(r, h, counters, status, now);
     s.service = h.service();
     s.host = h.host();
     s.pid = h.pid();
-    s.status = to_string_status(h.status());
+    s.status = status;
     s.detail = h.detail();
     ++s.beats;
-    s.counters.clear();
-    for (const auto& c : h.counters()) s.counters[c.name()] = c.value();
+    s.counters = std::move(counters);
     s.loop_iterations = h.loop().iterations();
     s.loop_overruns = h.loop().overruns();
     s.loop_period_mean_s = h.loop().period_mean_s();
     s.loop_period_p99_s = h.loop().period_p99_s();
     s.loop_period_max_s = h.loop().period_max_s();
-    last_beat_ns[h.service()] = now;
+    r.last_beat_ns = now;
+    r.last_sequence = h.sequence_number();
+  }
+
+  /// A silent service beats again: outage (its whole host was silent), stall or restart.
+  void note_return(const ServiceRecord& r, const msg::Heartbeat& h,
+                   const std::map<std::string, uint64_t>& counters, const std::string& status,
+                   int64_t now) {
+    const ServiceHealth& before = r.health;
+    LinkEvent e;
+    e.service = h.service();
+    e.host = h.host();
+    e.silent_s = util::ns_to_s(now - r.last_beat_ns);
+    e.returned_wall_ns = now;
+    e.status_before = before.status;
+    e.detail_before = before.detail;
+    e.status_after = status;
+    e.detail_after = h.detail();
+    if (h.pid() != before.pid) {
+      e.kind = "restarted";
+    } else {
+      e.beats_lost =
+          h.sequence_number() > r.last_sequence + 1 ? h.sequence_number() - r.last_sequence - 1 : 0;
+      for (const auto& [name, value] : counters) {
+        auto old = before.counters.find(name);
+        const uint64_t was = old == before.counters.end() ? 0 : old->second;
+        if (value > was) e.counter_deltas[name] = value - was;
+      }
+      // An outage if the whole host was silent over this service's silence (nothing from its
+      // other services, nor from its ceac-clock); else only this process stalled.
+      const auto gap = host_gap.find(h.host());
+      const bool host_silent = gap != host_gap.end() &&
+                               gap->second.first <= r.last_beat_ns + util::s_to_ns(1.0) &&
+                               gap->second.second >= now - util::s_to_ns(2.0);
+      e.kind = host_silent ? "outage" : "stall";
+    }
+    e.last_stop_reason = status != "ok" ? h.detail() : "unknown (running again on return)";
+    events.push_back(std::move(e));
+    while (events.size() > 50) events.pop_front();
   }
 };
 
-Monitor::Monitor(Participant& participant) : impl_(std::make_unique<Impl>()) {
+Monitor::Monitor(Participant& participant, MonitorOptions options)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->options = std::move(options);
+  if (impl_->options.self_host.empty()) impl_->options.self_host = local_hostname();
+  std::memcpy(impl_->self_prefix.data(), participant.native()->guid().guidPrefix.value, 12);
   impl_->watch<TrackerPoseTopic>(participant);
   impl_->watch<TrunkAngleTopic>(participant);
   impl_->watch<TrackerCommandTopic>(participant);
@@ -131,18 +252,117 @@ Monitor::Monitor(Participant& participant) : impl_(std::make_unique<Impl>()) {
   impl_->watch<TimeRequestTopic>(participant);
   impl_->watch<TimeResponseTopic>(participant);
   impl_->watch<ClockOffsetTopic>(participant);
+  if (impl_->options.probe_clocks) {
+    ClockProber::Options o;
+    o.period_s = impl_->options.probe_period_s;
+    o.reference_host = impl_->options.self_host;
+    impl_->prober = std::make_unique<ClockProber>(
+        participant,
+        "ceac-monitor@" + impl_->options.self_host + "/" + std::to_string(getpid()) + "/" +
+            std::to_string(reinterpret_cast<uintptr_t>(this)),
+        clock::WallClock(), o);
+  }
 }
 
 Monitor::~Monitor() {
+  impl_->prober.reset();
   // Readers go first: their callbacks use the records.
   impl_->fill.clear();
   impl_->readers.clear();
 }
 
+std::vector<HostView> Monitor::hosts() const {
+  const std::vector<HostClock> clocks =
+      impl_->prober ? impl_->prober->hosts() : std::vector<HostClock>{};
+  const MonitorOptions& o = impl_->options;
+  const int64_t now = util::wall_ns();
+  std::map<std::string, HostView> views;
+  auto view = [&](const std::string& host) -> HostView& {
+    HostView& v = views[host];
+    v.host = host;
+    v.self = host == o.self_host;
+    return v;
+  };
+  view(o.self_host);
+  std::map<std::string, std::vector<int64_t>> silent_since;  // per host, missing services
+  {
+    std::lock_guard<std::mutex> lock(impl_->mutex);
+    for (const auto& [name, r] : impl_->services) {
+      HostView& v = view(r.health.host);
+      ++v.services;
+      const bool alive = util::ns_to_s(now - r.last_beat_ns) <= o.missing_after_s;
+      if (alive || r.health.status == "stopping")
+        ++v.services_alive;
+      else
+        silent_since[r.health.host].push_back(r.last_beat_ns);
+    }
+  }
+  for (const HostClock& c : clocks) {
+    HostView& v = view(c.host);
+    v.probed = c.responses > 0 && c.estimate.valid;
+    v.probe_age_s = c.last_response_age_s;
+    v.probe_silent = c.responses > 0 && c.last_response_age_s > o.probe_silent_after_s;
+    if (c.estimate.valid) {
+      v.offset_ns = c.estimate.offset_ns;
+      v.round_trip_ns = c.estimate.round_trip_ns;
+    }
+  }
+  std::vector<HostView> out;
+  for (auto& [host, v] : views) {
+    v.clock_known = v.probed || v.self;
+    if (v.self && !v.probed) v.offset_ns = 0;
+    const bool all_silent = v.services > 0 && v.services_alive == 0;
+    // Never probed: the services alone decide, if they all went silent at once (within 2 s).
+    bool at_once = false;
+    if (auto s = silent_since.find(host); s != silent_since.end()) {
+      const auto [lo, hi] = std::minmax_element(s->second.begin(), s->second.end());
+      at_once = *hi - *lo < 2'000'000'000;
+    }
+    const bool probe_ok = v.probed && !v.probe_silent;
+    if (!v.self && ((all_silent && !probe_ok && (v.probe_silent || at_once)) ||
+                    (v.services == 0 && v.probe_silent)))
+      v.state = "unreachable";
+    else if (v.services_alive < v.services)
+      v.state = "degraded";
+    else
+      v.state = "ok";
+    if (!v.clock_known) {
+      v.clock_warning = !v.self;
+      v.clock_note = "clock not measured (no ceac-clock answers): its latencies are not corrected";
+    } else if (!v.self || v.probed) {
+      const double abs_ms = std::fabs(static_cast<double>(v.offset_ns)) * 1e-6;
+      v.clock_warning = !v.self && abs_ms > o.clock_warn_ms;
+      v.clock_note = v.self ? "reference clock"
+                            : "clock " + clock::describe_offset(v.offset_ns) + " relative to " +
+                                  o.self_host +
+                                  (v.clock_warning ? " (over the warning threshold)" : "");
+      if (v.probe_silent) v.clock_note += "; probe silent, last estimate shown";
+    } else {
+      v.clock_note = "reference clock";
+    }
+    out.push_back(v);
+  }
+  return out;
+}
+
 std::vector<TopicStats> Monitor::topics() const {
+  // Offsets per host, then per writer participant (prefix -> host -> offset).
+  std::map<std::string, std::pair<bool, int64_t>> host_offset;  // known, offset_ns
+  for (const HostView& h : hosts()) host_offset[h.host] = {h.clock_known, h.offset_ns};
   std::vector<TopicStats> out;
   const int64_t now = util::wall_ns();
   std::lock_guard<std::mutex> lock(impl_->mutex);
+  std::vector<int> writer_clock(impl_->prefixes.size());  // 0 unknown, 1 same host, 2 corrected
+  std::vector<double> writer_offset_us(impl_->prefixes.size(), 0.0);
+  for (size_t i = 0; i < impl_->prefixes.size(); ++i) {
+    const std::string host = impl_->host_of(impl_->prefixes[i]);
+    auto it = host_offset.find(host);
+    if (host.empty() || it == host_offset.end() || !it->second.first) continue;
+    // This host: one clock, nothing to correct (its own probe measures only noise).
+    const bool self = host == impl_->options.self_host;
+    writer_clock[i] = self ? 1 : 2;
+    writer_offset_us[i] = self ? 0.0 : static_cast<double>(it->second.second) * 1e-3;
+  }
   for (const auto& [name, r] : impl_->records) {
     TopicStats s;
     s.topic = name;
@@ -160,10 +380,27 @@ std::vector<TopicStats> Monitor::topics() const {
       s.jitter_p50_ms = percentile(dev, 0.5);
       s.jitter_p99_ms = percentile(dev, 0.99);
     }
-    if (!r.latency_us.empty()) {
-      s.latency_p50_us = percentile(r.latency_us, 0.5);
-      s.latency_p99_us = percentile(r.latency_us, 0.99);
-      s.latency_max_us = *std::max_element(r.latency_us.begin(), r.latency_us.end());
+    std::vector<double> latency, unknown;
+    latency.reserve(r.latency.size());
+    for (const LatencySample& l : r.latency) {
+      if (writer_clock[l.writer] == 0) {
+        unknown.push_back(l.raw_us);
+        continue;
+      }
+      // raw = receipt (this clock) - source (writer's clock); the writer's clock is offset
+      // ahead, so the true latency is raw + offset.
+      const double corrected = l.raw_us + writer_offset_us[l.writer];
+      if (writer_clock[l.writer] == 2) ++s.latency_corrected;
+      if (corrected < 0) ++s.latency_negative;
+      latency.push_back(corrected);
+    }
+    s.latency_samples = latency.size();
+    s.latency_unknown_clock = unknown.size();
+    s.latency_unknown_clock_p50_us = percentile(unknown, 0.5);
+    if (!latency.empty()) {
+      s.latency_p50_us = percentile(latency, 0.5);
+      s.latency_p99_us = percentile(latency, 0.99);
+      s.latency_max_us = *std::max_element(latency.begin(), latency.end());
     }
     s.last_age_s = r.samples ? static_cast<double>(now - r.last_ns) * 1e-9 : -1.0;
     for (const auto& f : impl_->fill) f(s);
@@ -173,33 +410,73 @@ std::vector<TopicStats> Monitor::topics() const {
 }
 
 std::vector<ServiceHealth> Monitor::services() const {
+  std::map<std::string, std::string> host_state;
+  for (const HostView& h : hosts()) host_state[h.host] = h.state;
   std::vector<ServiceHealth> out;
   const int64_t now = util::wall_ns();
   std::lock_guard<std::mutex> lock(impl_->mutex);
-  for (auto [name, s] : impl_->services) {
-    s.age_s = static_cast<double>(now - impl_->last_beat_ns[name]) * 1e-9;
-    // Heartbeats come at 2 Hz: three missed ones mean the process is gone (Fast DDS 2.9 reports
-    // liveliness loss across participants late, so this is the authority).
-    if (s.age_s > 1.5 && s.status != "stopping") s.status = "missing";
+  for (const auto& [name, r] : impl_->services) {
+    ServiceHealth s = r.health;
+    s.age_s = util::ns_to_s(now - r.last_beat_ns);
+    // Heartbeats come at 2 Hz: three missed ones mean the process is gone, or its host (Fast
+    // DDS 2.9 reports liveliness loss across participants late, so this is the authority).
+    if (s.age_s > impl_->options.missing_after_s && s.status != "stopping") {
+      s.status = host_state[s.host] == "unreachable" ? "unreachable" : "missing";
+      s.stale = true;
+    }
     out.push_back(s);
   }
   return out;
 }
 
+std::vector<LinkEvent> Monitor::events() const {
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  return {impl_->events.begin(), impl_->events.end()};
+}
+
+std::vector<std::string> Monitor::warnings() const {
+  std::vector<std::string> w;
+  for (const HostView& h : hosts()) {
+    if (h.state == "unreachable")
+      w.push_back("host " + h.host + " unreachable: all its services and its clock probe silent");
+    if (h.clock_warning && h.services > 0)
+      w.push_back("host " + h.host + ": " + h.clock_note);
+    else if (h.clock_warning && h.probed)
+      w.push_back("host " + h.host + ": " + h.clock_note);
+  }
+  for (const ServiceHealth& s : services())
+    if (s.status == "missing")
+      w.push_back("service " + s.service + " on " + s.host + " missing for " +
+                  std::to_string(static_cast<int>(s.age_s)) + " s while its host answers");
+  for (const TopicStats& t : topics())
+    if (t.latency_unknown_clock > 0)
+      w.push_back("topic " + t.topic + ": " + std::to_string(t.latency_unknown_clock) +
+                  " samples from a host whose clock is not measured: not in its latency");
+  return w;
+}
+
 nlohmann::json Monitor::to_json() const {
   nlohmann::json j;
+  j["self_host"] = impl_->options.self_host;
+  j["clock_warn_ms"] = impl_->options.clock_warn_ms;
   j["topics"] = nlohmann::json::array();
   for (const auto& t : topics()) {
-    j["topics"].push_back(
-        {{"topic", t.topic},
-         {"samples", t.samples},
-         {"rate_hz", t.rate_hz},
-         {"writers", t.writers},
-         {"jitter_ms", {{"p50", t.jitter_p50_ms}, {"p99", t.jitter_p99_ms}}},
-         {"latency_us",
-          {{"p50", t.latency_p50_us}, {"p99", t.latency_p99_us}, {"max", t.latency_max_us}}},
-         {"deadline_missed", t.deadline_missed},
-         {"last_age_s", t.last_age_s}});
+    j["topics"].push_back({{"topic", t.topic},
+                           {"samples", t.samples},
+                           {"rate_hz", t.rate_hz},
+                           {"writers", t.writers},
+                           {"jitter_ms", {{"p50", t.jitter_p50_ms}, {"p99", t.jitter_p99_ms}}},
+                           {"latency_us",
+                            {{"p50", t.latency_p50_us},
+                             {"p99", t.latency_p99_us},
+                             {"max", t.latency_max_us},
+                             {"samples", t.latency_samples},
+                             {"corrected", t.latency_corrected},
+                             {"negative", t.latency_negative},
+                             {"unknown_clock", t.latency_unknown_clock},
+                             {"unknown_clock_raw_p50", t.latency_unknown_clock_p50_us}}},
+                           {"deadline_missed", t.deadline_missed},
+                           {"last_age_s", t.last_age_s}});
   }
   j["services"] = nlohmann::json::array();
   for (const auto& s : services()) {
@@ -208,6 +485,7 @@ nlohmann::json Monitor::to_json() const {
                              {"pid", s.pid},
                              {"status", s.status},
                              {"detail", s.detail},
+                             {"stale", s.stale},
                              {"beats", s.beats},
                              {"age_s", s.age_s},
                              {"counters", s.counters},
@@ -218,36 +496,105 @@ nlohmann::json Monitor::to_json() const {
                                {"period_p99_s", s.loop_period_p99_s},
                                {"period_max_s", s.loop_period_max_s}}}});
   }
+  j["hosts"] = nlohmann::json::array();
+  for (const auto& h : hosts()) {
+    j["hosts"].push_back({{"host", h.host},
+                          {"self", h.self},
+                          {"state", h.state},
+                          {"services", h.services},
+                          {"services_alive", h.services_alive},
+                          {"probed", h.probed},
+                          {"probe_silent", h.probe_silent},
+                          {"probe_age_s", h.probe_age_s},
+                          {"clock_known", h.clock_known},
+                          {"offset_ms", static_cast<double>(h.offset_ns) * 1e-6},
+                          {"round_trip_ms", static_cast<double>(h.round_trip_ns) * 1e-6},
+                          {"clock_warning", h.clock_warning},
+                          {"clock_note", h.clock_note}});
+  }
+  j["events"] = nlohmann::json::array();
+  for (const auto& e : events()) {
+    j["events"].push_back({{"service", e.service},
+                           {"host", e.host},
+                           {"kind", e.kind},
+                           {"silent_s", e.silent_s},
+                           {"beats_lost", e.beats_lost},
+                           {"counter_deltas", e.counter_deltas},
+                           {"status_before", e.status_before},
+                           {"detail_before", e.detail_before},
+                           {"status_after", e.status_after},
+                           {"detail_after", e.detail_after},
+                           {"last_stop_reason", e.last_stop_reason},
+                           {"returned_wall_ns", e.returned_wall_ns}});
+  }
+  j["warnings"] = warnings();
   return j;
 }
 
 std::string Monitor::to_table() const {
   std::ostringstream out;
   char line[512];
-  std::snprintf(line, sizeof(line), "%-28s %8s %8s %4s %9s %9s %9s %9s %8s\n", "TOPIC", "SAMPLES",
-                "RATE_HZ", "WR", "JIT50_MS", "JIT99_MS", "LAT50_US", "LAT99_US", "DL_MISS");
+  for (const auto& w : warnings()) out << "WARNING: " << w << "\n";
+  out << "\n";
+  std::snprintf(line, sizeof(line), "%-22s %-12s %9s %11s %9s %8s  %s\n", "HOST", "STATE",
+                "SERVICES", "OFFSET_MS", "RTT_MS", "PROBE_S", "CLOCK");
   out << line;
-  for (const auto& t : topics()) {
-    std::snprintf(line, sizeof(line), "%-28s %8llu %8.1f %4d %9.3f %9.3f %9.1f %9.1f %8llu\n",
-                  t.topic.c_str(), static_cast<unsigned long long>(t.samples), t.rate_hz, t.writers,
-                  t.jitter_p50_ms, t.jitter_p99_ms, t.latency_p50_us, t.latency_p99_us,
-                  static_cast<unsigned long long>(t.deadline_missed));
+  for (const auto& h : hosts()) {
+    const std::string services =
+        std::to_string(h.services_alive) + "/" + std::to_string(h.services);
+    std::snprintf(line, sizeof(line), "%-22s %-12s %9s %11s %9.3f %8.1f  %s\n", h.host.c_str(),
+                  (h.state + (h.self ? "*" : "")).c_str(), services.c_str(),
+                  h.clock_known ? fmt_ms(h.offset_ns).c_str() : "?",
+                  static_cast<double>(h.round_trip_ns) * 1e-6, h.probe_age_s, h.clock_note.c_str());
     out << line;
   }
   out << "\n";
-  std::snprintf(line, sizeof(line), "%-18s %-9s %6s %6s %10s %10s  %s\n", "SERVICE", "STATUS",
-                "AGE_S", "BEATS", "LOOP_P99_MS", "OVERRUNS", "DETAIL / COUNTERS");
+  std::snprintf(line, sizeof(line), "%-28s %8s %8s %4s %9s %9s %9s %9s %8s  %s\n", "TOPIC",
+                "SAMPLES", "RATE_HZ", "WR", "JIT50_MS", "JIT99_MS", "LAT50_US", "LAT99_US",
+                "DL_MISS", "LAT_CLOCK");
+  out << line;
+  for (const auto& t : topics()) {
+    std::string clock = t.latency_corrected ? "corrected" : (t.latency_samples ? "same host" : "");
+    if (t.latency_unknown_clock)
+      clock += (clock.empty() ? "" : ", ") + std::to_string(t.latency_unknown_clock) +
+               " NOT IN FIGURES (clock not measured)";
+    std::snprintf(line, sizeof(line), "%-28s %8llu %8.1f %4d %9.3f %9.3f %9.1f %9.1f %8llu  %s\n",
+                  t.topic.c_str(), static_cast<unsigned long long>(t.samples), t.rate_hz, t.writers,
+                  t.jitter_p50_ms, t.jitter_p99_ms, t.latency_p50_us, t.latency_p99_us,
+                  static_cast<unsigned long long>(t.deadline_missed), clock.c_str());
+    out << line;
+  }
+  out << "\n";
+  std::snprintf(line, sizeof(line), "%-22s %-12s %-11s %6s %6s %10s %10s  %s\n", "SERVICE", "HOST",
+                "STATUS", "AGE_S", "BEATS", "LOOP_P99_MS", "OVERRUNS", "DETAIL / COUNTERS");
   out << line;
   for (const auto& s : services()) {
     std::string counters;
     for (const auto& [k, v] : s.counters)
       if (v) counters += " " + k + "=" + std::to_string(v);
-    std::snprintf(line, sizeof(line), "%-18s %-9s %6.1f %6llu %10.3f %10llu  %s%s\n",
-                  s.service.c_str(), s.status.c_str(), s.age_s,
+    const std::string detail = (s.stale ? "[stale] " : "") + s.detail;
+    std::snprintf(line, sizeof(line), "%-22s %-12s %-11s %6.1f %6llu %10.3f %10llu  %s%s\n",
+                  s.service.c_str(), s.host.c_str(), s.status.c_str(), s.age_s,
                   static_cast<unsigned long long>(s.beats), s.loop_period_p99_s * 1e3,
-                  static_cast<unsigned long long>(s.loop_overruns), s.detail.c_str(),
+                  static_cast<unsigned long long>(s.loop_overruns), detail.c_str(),
                   counters.c_str());
     out << line;
+  }
+  const auto evs = events();
+  if (!evs.empty()) {
+    out << "\nRETURNS (last " << std::min<size_t>(evs.size(), 5) << ")\n";
+    for (size_t i = evs.size() > 5 ? evs.size() - 5 : 0; i < evs.size(); ++i) {
+      const LinkEvent& e = evs[i];
+      std::string deltas;
+      for (const auto& [k, v] : e.counter_deltas) deltas += " " + k + "+" + std::to_string(v);
+      std::snprintf(line, sizeof(line),
+                    "%s on %s: %s, silent %.1f s, %llu beats lost;%s; last stop reason: %s\n",
+                    e.service.c_str(), e.host.c_str(), e.kind.c_str(), e.silent_s,
+                    static_cast<unsigned long long>(e.beats_lost),
+                    deltas.empty() ? " no counter rose" : deltas.c_str(),
+                    e.last_stop_reason.c_str());
+      out << line;
+    }
   }
   return out.str();
 }

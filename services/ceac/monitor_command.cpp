@@ -1,6 +1,7 @@
-// ceac monitor: loop health at a glance. A live, refreshing terminal table of every topic (rate,
-// jitter, latency, missed deadlines) and every service's heartbeat; --json --duration S prints
-// one JSON document for scripts.
+// ceac monitor: loop health at a glance. A live, refreshing terminal table of every host
+// (reachable, clock offset and round trip from its ceac-clock), every topic (rate, jitter,
+// clock-corrected latency, missed deadlines) and every service's heartbeat, with warnings and the
+// returns of silent services; --json --duration S prints one JSON document for scripts.
 #include <chrono>
 #include <iostream>
 #include <memory>
@@ -19,6 +20,7 @@ struct MonitorArgs {
   double duration_s = 0.0;
   double refresh_s = 1.0;
   bool json = false;
+  dds::MonitorOptions monitor;
 };
 }  // namespace
 
@@ -31,12 +33,24 @@ void add_monitor_command(CLI::App& app, Run& run) {
   cmd->add_option("--refresh", args->refresh_s, "Table refresh period (s)")
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--json", args->json, "Print one JSON document at the end instead of a live table");
+  cmd->add_option("--clock-warn-ms", args->monitor.clock_warn_ms,
+                  "Warn when a host's clock is off this one's by more than MS (default 2 ms)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--probe-period", args->monitor.probe_period_s,
+                  "Clock probe period (s; every host's ceac-clock answers)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--missing-after", args->monitor.missing_after_s,
+                  "Heartbeat silence after which a service is missing (s)")
+      ->check(CLI::PositiveNumber);
+  cmd->add_flag(
+      "--no-clock-probe", [args](int64_t) { args->monitor.probe_clocks = false; },
+      "Do not probe the hosts' clocks (latency from other hosts then stays uncorrected)");
   cmd->callback([args, &run] {
     run = [args]() -> int {
       const dds::ParticipantOptions options = args->dds.participant("ceac-monitor");
       if (args->json && args->duration_s <= 0) args->duration_s = 5.0;
       dds::Participant participant(options);
-      dds::Monitor monitor(participant);
+      dds::Monitor monitor(participant, args->monitor);
       util::install_stop_handlers();
       const auto start = std::chrono::steady_clock::now();
       auto elapsed = [&] {
