@@ -7,8 +7,8 @@ add_library(ceac_recording_codec INTERFACE)
 target_include_directories(ceac_recording_codec INTERFACE ${CMAKE_SOURCE_DIR}/services)
 target_link_libraries(ceac_recording_codec INTERFACE ceac_dds ceac_msgs fastrtps fastcdr)
 
-add_library(ceac_recording_export STATIC export.cpp)
-target_link_libraries(ceac_recording_export PUBLIC ceac_recording ceac_recording_codec
+add_library(ceac_recording_export STATIC export.cpp clock_correction.cpp)
+target_link_libraries(ceac_recording_export PUBLIC ceac_recording ceac_recording_codec ceac_clock
                                             PRIVATE ceac_contracts nlohmann_json::nlohmann_json)
 
 add_library(ceac_recording_dds STATIC player.cpp)

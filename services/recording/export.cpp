@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "contracts/contracts.hpp"
+#include "recording/clock_correction.hpp"
 #include "recording/codec.hpp"
 #include "recording/store.hpp"
 
@@ -70,6 +71,28 @@ void write_text(const fs::path& p, const std::string& text) {
   if (!out) throw std::runtime_error("cannot write '" + p.string() + "'");
 }
 
+/// The controller's states (published on the Pi) whose time, on the reference clock, falls in
+/// [from_ns, to_ns], in that time's order: the Pi's clock may be off the laptop's (ClockOffset).
+std::vector<std::pair<int64_t, msg::ControllerState>> controller_states_on_reference_clock(
+    const StoreReader& store, const ClockCorrection& clocks, int64_t from_ns, int64_t to_ns) {
+  SampleQuery q;
+  q.topics = {dds::ControllerStateTopic::name};
+  q.order_by_receipt = false;
+  q.from_source_ns = from_ns - clocks.max_abs_offset_ns();
+  q.to_source_ns = to_ns + clocks.max_abs_offset_ns();
+  Codec<dds::ControllerStateTopic> codec;
+  std::vector<std::pair<int64_t, msg::ControllerState>> out;
+  store.for_each(q, [&](const TopicRow&, const Record& r) {
+    const int64_t t = clocks.to_reference_ns(r.writer_guid, r.source_ns);
+    msg::ControllerState s;
+    if (t >= from_ns && t <= to_ns && codec.deserialize(r.payload, s)) out.emplace_back(t, s);
+    return true;
+  });
+  std::stable_sort(out.begin(), out.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  return out;
+}
+
 }  // namespace
 
 ExportResult export_session(const ExportOptions& options) {
@@ -78,6 +101,11 @@ ExportResult export_session(const ExportOptions& options) {
   const std::string db_path =
       options.db_path.empty() ? (dir / "recording.db").string() : options.db_path;
   StoreReader store(db_path);
+  const ClockCorrection clocks = ClockCorrection::load(store);
+  for (const auto& host : clocks.unmeasured_hosts())
+    result.warnings.push_back("host '" + host +
+                              "': no clock offset recorded (ceac-clock); its timestamps are "
+                              "used as they are");
 
   // ---- session events -> trials ----
   Codec<dds::SessionEventTopic> event_codec;
@@ -152,7 +180,6 @@ ExportResult export_session(const ExportOptions& options) {
   fs::create_directories(dir / "trials");
   Codec<dds::MocapFrameTopic> frame_codec;
   Codec<dds::TaskStateTopic> task_codec;
-  Codec<dds::ControllerStateTopic> controller_codec;
   std::ostringstream index;
   index << "trial_id,participant,arm,task,block,size,speed,repetition,path,layout,attempt,"
            "completion_time_s,samples,start_ns,end_ns\n";
@@ -160,8 +187,7 @@ ExportResult export_session(const ExportOptions& options) {
   for (const TrialSpan& span : done) {
     const std::string task = str(span.detail, "task");
     SampleQuery q;
-    q.topics = {dds::MocapFrameTopic::name, dds::TaskStateTopic::name,
-                dds::ControllerStateTopic::name};
+    q.topics = {dds::MocapFrameTopic::name, dds::TaskStateTopic::name};
     q.order_by_receipt = false;
     q.from_source_ns = span.start_ns - static_cast<int64_t>(options.state_lookback_s * 1e9);
     q.to_source_ns = span.end_ns;
@@ -187,6 +213,9 @@ ExportResult export_session(const ExportOptions& options) {
            "phi_ref_deg,omega_deg_s,in_zone\n";
     std::optional<msg::TaskState> task_state;
     std::optional<msg::ControllerState> controller_state;
+    const auto controller_states =
+        controller_states_on_reference_clock(store, clocks, *q.from_source_ns, span.end_ns);
+    size_t next_state = 0;
     double last_t = -1e300;
     store.for_each(q, [&](const TopicRow& t, const Record& r) {
       if (t.name == dds::TaskStateTopic::name) {
@@ -194,12 +223,10 @@ ExportResult export_session(const ExportOptions& options) {
         if (task_codec.deserialize(r.payload, s)) task_state = s;
         return true;
       }
-      if (t.name == dds::ControllerStateTopic::name) {
-        msg::ControllerState s;
-        if (controller_codec.deserialize(r.payload, s)) controller_state = s;
-        return true;
-      }
       if (r.source_ns < span.start_ns) return true;
+      while (next_state < controller_states.size() &&
+             controller_states[next_state].first <= r.source_ns)
+        controller_state = controller_states[next_state++].second;
       msg::MocapFrame f;
       if (!frame_codec.deserialize(r.payload, f) || f.source_id() != source) return true;
       int64_t time_ns = f.sample_time_ns();
@@ -332,6 +359,7 @@ ExportResult export_session(const ExportOptions& options) {
               {"session", session},
               {"recording", {{"db", db_path}, {"meta", meta}, {"samples_per_topic", topic_counts}}},
               {"trials", trials_json},
+              {"clocks", clocks.summary()},
               {"not_exported", not_exported},
               {"warnings", result.warnings}};
   write_text(dir / "export.json", doc.dump(2) + "\n");

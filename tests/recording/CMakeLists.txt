@@ -3,6 +3,8 @@
 ceac_add_unit_test(test_recording_store SOURCES test_recording_store.cpp
                    LIBS ceac_recording_export ceac_contracts nlohmann_json::nlohmann_json ceac_test_support)
 add_dependencies(test_recording_store ceac)
+ceac_add_unit_test(test_export_clocks SOURCES test_export_clocks.cpp
+                   LIBS ceac_recording_export ceac_contracts nlohmann_json::nlohmann_json ceac_test_support)
 ceac_add_dds_test(test_logger_record DOMAIN 50 SOURCES test_logger_record.cpp
                   LIBS ceac_recording ceac_recording_codec ceac_contracts ceac_dds ceac_util ceac_test_support)
 ceac_add_dds_test(test_logger_crash DOMAIN 51 SOURCES test_logger_crash.cpp
