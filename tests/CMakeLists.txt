@@ -62,6 +62,9 @@ endforeach()
 ceac_add_dds_test(test_clock_monitor DOMAIN 190 SOURCES dds/test_clock_monitor.cpp
                   LIBS ceac_dds ceac_test_support)
 add_dependencies(test_clock_monitor ceac-clock)
+ceac_add_dds_test(test_launch_restart DOMAIN 191 SOURCES integration/test_launch_restart.cpp
+                  LIBS ceac_test_support)
+add_dependencies(test_launch_restart ceac ceac-clock)
 ceac_add_dds_test(test_launch DOMAIN 16 SOURCES integration/test_launch.cpp
                   LIBS ceac_dds ceac_test_support)
 add_dependencies(test_launch ${CEAC_LOOP_BINARIES})

@@ -6,8 +6,10 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <stdexcept>
 #include <thread>
@@ -16,10 +18,24 @@ namespace ceac::util {
 
 ProcessGroup::~ProcessGroup() { stop_all(2.0); }
 
+namespace {
+double now_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
 void ProcessGroup::start(const ProcessSpec& spec) {
   if (spec.command.empty()) throw std::runtime_error("process '" + spec.name + "' has no command");
   if (spec.start_delay_s > 0)
     std::this_thread::sleep_for(std::chrono::duration<double>(spec.start_delay_s));
+  Child c;
+  c.spec = spec;
+  spawn(c);
+  children_.push_back(std::move(c));
+}
+
+void ProcessGroup::spawn(Child& c) {
+  const ProcessSpec& spec = c.spec;
   int pipe_fd[2];
   if (pipe2(pipe_fd, O_CLOEXEC) != 0)
     throw std::runtime_error("pipe: " + std::string(strerror(errno)));
@@ -41,14 +57,41 @@ void ProcessGroup::start(const ProcessSpec& spec) {
   }
   close(pipe_fd[1]);
   fcntl(pipe_fd[0], F_SETFL, O_NONBLOCK);
-  Child c;
-  c.spec = spec;
   c.pid = pid;
   c.out_fd = pipe_fd[0];
-  out_ << "[launch] started " << spec.name << " (pid " << pid << "):";
+  c.exited = false;
+  c.status = 0;
+  c.partial.clear();
+  out_ << "[launch] " << (c.restarts ? "restarted " : "started ") << spec.name << " (pid " << pid
+       << (c.restarts ? ", restart " + std::to_string(c.restarts) : std::string()) << "):";
   for (const auto& a : spec.command) out_ << " " << a;
   out_ << std::endl;
-  children_.push_back(std::move(c));
+}
+
+bool ProcessGroup::schedule_restart(Child& c) {
+  const ProcessSpec& s = c.spec;
+  const bool failed = !WIFEXITED(c.status) || WEXITSTATUS(c.status) != 0;
+  if (s.restart == RestartPolicy::kNever || (s.restart == RestartPolicy::kOnFailure && !failed))
+    return false;
+  const double now = now_s();
+  auto& times = c.restart_times_s;
+  times.erase(std::remove_if(times.begin(), times.end(),
+                             [&](double t) { return now - t > s.restart_window_s; }),
+              times.end());
+  if (static_cast<int>(times.size()) >= s.max_restarts) {
+    out_ << "[launch] " << s.name << ": " << times.size() << " restarts within "
+         << s.restart_window_s << " s, not restarted again" << std::endl;
+    return false;
+  }
+  // Backoff doubles with each restart still in the window: a crash loop slows down.
+  const double backoff =
+      std::min(s.restart_backoff_max_s,
+               s.restart_backoff_s * std::pow(2.0, static_cast<double>(times.size())));
+  times.push_back(now + backoff);
+  c.restart_at_s = now + backoff;
+  out_ << "[launch] " << s.name << ": restarting in " << backoff << " s (policy "
+       << (s.restart == RestartPolicy::kAlways ? "always" : "on-failure") << ")" << std::endl;
+  return true;
 }
 
 void ProcessGroup::pump(Child& c) {
@@ -111,10 +154,26 @@ std::string ProcessGroup::poll(int timeout_ms) {
   std::vector<bool> before;
   for (const auto& c : children_) before.push_back(c.exited);
   reap();
-  for (size_t i = 0; i < children_.size(); ++i)
-    if (!before[i] && children_[i].exited && children_[i].spec.required)
-      return children_[i].spec.name;
-  return "";
+  std::string died;
+  for (size_t i = 0; i < children_.size(); ++i) {
+    Child& c = children_[i];
+    if (!before[i] && c.exited && (stopping_ || !schedule_restart(c)) && c.spec.required &&
+        died.empty())
+      died = c.spec.name;
+  }
+  for (auto& c : children_)
+    if (c.exited && c.restart_at_s >= 0 && now_s() >= c.restart_at_s) {
+      c.restart_at_s = -1.0;
+      ++c.restarts;
+      spawn(c);
+    }
+  return died;
+}
+
+int ProcessGroup::restarts(const std::string& name) const {
+  for (const auto& c : children_)
+    if (c.spec.name == name) return c.restarts;
+  return 0;
 }
 
 size_t ProcessGroup::running() const {
@@ -125,6 +184,7 @@ size_t ProcessGroup::running() const {
 
 bool ProcessGroup::stop_all(double timeout_s) {
   bool clean = true;
+  for (auto& c : children_) c.restart_at_s = -1.0;  // a pending restart is not made
   for (auto it = children_.rbegin(); it != children_.rend(); ++it) {
     if (it->exited) {
       if (!WIFEXITED(it->status) || WEXITSTATUS(it->status) != 0) clean = false;
@@ -133,7 +193,9 @@ bool ProcessGroup::stop_all(double timeout_s) {
     kill(it->pid, SIGTERM);
   }
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  stopping_ = true;  // poll() below must not restart what SIGTERM stops
   while (running() > 0 && std::chrono::steady_clock::now() < end) poll(20);
+  stopping_ = false;
   for (auto& c : children_) {
     if (c.exited) continue;
     out_ << "[launch] " << c.spec.name << " did not stop in " << timeout_s << " s: SIGKILL"

@@ -62,7 +62,9 @@ std::vector<util::ProcessSpec> load_launch_file(const std::string& path, int dom
   for (size_t i = 0; i < list.size(); ++i) {
     const std::string key = "processes[" + std::to_string(i) + "]";
     util::ConfigReader p(list[i], path);
-    p.reject_unknown("", {"name", "command", "env", "required", "start_delay_s"});
+    p.reject_unknown(
+        "", {"name", "command", "env", "required", "start_delay_s", "restart", "restart_backoff_s",
+             "restart_backoff_max_s", "max_restarts", "restart_window_s"});
     util::ProcessSpec s;
     s.name = p.get<std::string>("name", "");
     if (s.name.empty()) throw entry_error(path, key, ": missing 'name'");
@@ -78,6 +80,19 @@ std::vector<util::ProcessSpec> load_launch_file(const std::string& path, int dom
       for (const auto& kv : e) s.env[kv.first.as<std::string>()] = kv.second.as<std::string>();
     s.required = p.get<bool>("required", true);
     s.start_delay_s = p.get<double>("start_delay_s", 0.0, util::non_negative());
+    const std::string restart = p.get<std::string>("restart", "never");
+    if (restart == "never")
+      s.restart = util::RestartPolicy::kNever;
+    else if (restart == "on-failure")
+      s.restart = util::RestartPolicy::kOnFailure;
+    else if (restart == "always")
+      s.restart = util::RestartPolicy::kAlways;
+    else
+      throw entry_error(path, key, ".restart: '" + restart + "' is not never, on-failure, always");
+    s.restart_backoff_s = p.get<double>("restart_backoff_s", 1.0, util::positive());
+    s.restart_backoff_max_s = p.get<double>("restart_backoff_max_s", 30.0, util::positive());
+    s.max_restarts = static_cast<int>(p.get<double>("max_restarts", 5.0, util::non_negative()));
+    s.restart_window_s = p.get<double>("restart_window_s", 60.0, util::positive());
     specs.push_back(std::move(s));
   }
   return specs;
