@@ -88,7 +88,9 @@ TEST(Logger, RecordsEverySampleAndExports) {
   EXPECT_EQ(store.count(dds::MocapFrameTopic::name), static_cast<uint64_t>(kFrames));
   EXPECT_EQ(store.count(dds::ControllerStateTopic::name), static_cast<uint64_t>(kFrames));
   EXPECT_GT(store.count(dds::HeartbeatTopic::name), 0u);  // the logger's own, at least
-  EXPECT_EQ(store.topics().size(), 12u);
+  size_t table_topics = 0;  // every topic of the table is registered, recorded or not
+  recording::for_each_topic([&](auto) { ++table_topics; });
+  EXPECT_EQ(store.topics().size(), table_topics);
   // Samples carry the writer identity, sequence numbers and both timestamps.
   recording::Codec<dds::TaskStateTopic> codec;
   recording::SampleQuery q;
