@@ -53,6 +53,7 @@ target_include_directories(ceac_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DI
 ceac_add_unit_test(test_control SOURCES unit/test_control.cpp LIBS ceac_control)
 ceac_add_unit_test(test_trunk_angle SOURCES unit/test_trunk_angle.cpp LIBS ceac_kinematics)
 ceac_add_unit_test(test_util SOURCES unit/test_util.cpp LIBS ceac_util)
+ceac_add_unit_test(test_clock_offset SOURCES unit/test_clock_offset.cpp LIBS ceac_clock)
 ceac_add_unit_test(test_contracts SOURCES unit/test_contracts.cpp LIBS ceac_contracts ceac_msgs)
 if(CEAC_BUILD_EXPERIMENT)
   ceac_add_unit_test(test_replay SOURCES unit/test_replay.cpp LIBS ceac_replay ceac_test_support)
@@ -88,6 +89,13 @@ foreach(case udp_replay:11 failsafe:12 garbage:13 params:14 sources:17 systemd:1
                     LIBS ceac_dds ceac_util ceac_test_support)
   add_dependencies(test_loop_${name} ${CEAC_LOOP_BINARIES})
 endforeach()
+# Domains 190..199: the clock probe and the operator's view of the link.
+ceac_add_dds_test(test_clock_monitor DOMAIN 190 SOURCES dds/test_clock_monitor.cpp
+                  LIBS ceac_dds ceac_test_support)
+add_dependencies(test_clock_monitor ceac-clock)
+ceac_add_dds_test(test_launch_restart DOMAIN 191 SOURCES integration/test_launch_restart.cpp
+                  LIBS ceac_test_support)
+add_dependencies(test_launch_restart ceac ceac-clock)
 ceac_add_dds_test(test_launch DOMAIN 16 SOURCES integration/test_launch.cpp
                   LIBS ceac_dds ceac_test_support)
 add_dependencies(test_launch ${CEAC_LOOP_BINARIES})
