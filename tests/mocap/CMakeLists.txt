@@ -7,10 +7,16 @@ add_dependencies(test_mocap_service ceac-mocap)
 # source under AddressSanitizer, so an over-read in the truncation / mutation tests aborts.
 ceac_add_unit_test(test_natnet_protocol SOURCES test_natnet_protocol.cpp
                    ${CMAKE_SOURCE_DIR}/hw/mocap/natnet.cpp LIBS Eigen3::Eigen ceac_test_support)
-target_include_directories(test_natnet_protocol PRIVATE ${CMAKE_SOURCE_DIR}/hw)
-target_compile_options(test_natnet_protocol PRIVATE -fsanitize=address,undefined
-                                                    -fno-sanitize-recover=all)
-target_link_options(test_natnet_protocol PRIVATE -fsanitize=address,undefined)
+# It compiles hw/mocap's source itself, so it takes that library's include root, not its link.
+target_include_directories(test_natnet_protocol
+                           PRIVATE $<TARGET_PROPERTY:ceac_hw_mocap,INTERFACE_INCLUDE_DIRECTORIES>)
+# Under CEAC_SANITIZE=thread (make tsan) AddressSanitizer cannot be added; the ASan build
+# (make asan) instruments it anyway.
+if(CEAC_SANITIZE STREQUAL "")
+  target_compile_options(test_natnet_protocol PRIVATE -fsanitize=address,undefined
+                                                      -fno-sanitize-recover=all)
+  target_link_options(test_natnet_protocol PRIVATE -fsanitize=address,undefined)
+endif()
 
 # The NatNet client (handshake, keep-alives, versions, model definitions) against a fake Motive
 # on 127.0.0.1 that streams only to connected clients that keep the link alive.
