@@ -37,6 +37,9 @@ const char* const kMocapFrame = "ceac/mocap/frame";
 const char* const kTaskCommand = "ceac/task/command";
 const char* const kTaskState = "ceac/task/state";
 const char* const kSessionEvents = "ceac/session/events";
+const char* const kTimeRequest = "ceac/clock/request";
+const char* const kTimeResponse = "ceac/clock/response";
+const char* const kClockOffset = "ceac/clock/offset";
 
 // ---- OpenSSL ownership ----
 
@@ -360,22 +363,24 @@ bool is_role(const std::string& r) {
 }  // namespace
 
 const std::vector<std::string>& roles() {
-  static const std::vector<std::string> r{"tracker", "controller", "task", "logger",
-                                          "session", "monitor",    "sim",  "mocap"};
+  static const std::vector<std::string> r{"tracker", "controller", "task",  "logger", "session",
+                                          "monitor", "sim",        "mocap", "clock"};
   return r;
 }
 
 const std::vector<std::string>& all_topics() {
   static const std::vector<std::string> t{
-      kTrackerPose, kTrunkAngle, kTrackerCommand, kElbowCommand, kElbowState, kControllerState,
-      kParameters,  kHeartbeat,  kMocapFrame,     kTaskCommand,  kTaskState,  kSessionEvents};
+      kTrackerPose,     kTrunkAngle,    kTrackerCommand, kElbowCommand, kElbowState,
+      kControllerState, kParameters,    kHeartbeat,      kMocapFrame,   kTaskCommand,
+      kTaskState,       kSessionEvents, kTimeRequest,    kTimeResponse, kClockOffset};
   return t;
 }
 
 const std::map<std::string, Grant>& grants() {
   // From the readers and writers the services create (services/*/main.cpp, services/ceac/*,
   // common/dds/monitor.cpp, services/logger: every topic). Every service publishes its
-  // heartbeat; `ceac session` and `ceac monitor` are tools and publish none.
+  // heartbeat; `ceac session` is a tool and publishes no heartbeat. `ceac monitor` writes
+  // only clock probe requests (it measures each host's offset itself), which move nothing.
   static const std::map<std::string, Grant> g{
       {"tracker", {{kTrackerPose, kTrunkAngle, kHeartbeat}, {kTrackerCommand}}},
       {"controller",
@@ -387,9 +392,13 @@ const std::map<std::string, Grant>& grants() {
       {"session",
        {{kParameters, kTaskCommand, kSessionEvents, kTrackerCommand},
         {kTaskState, kControllerState, kHeartbeat, kTrunkAngle, kTrackerPose}}},
-      {"monitor", {{}, all_topics()}},
+      {"monitor", {{kTimeRequest}, all_topics()}},
       {"sim", {{kMocapFrame, kHeartbeat}, {kTaskCommand, kTaskState, kElbowState, kSessionEvents}}},
       {"mocap", {{kMocapFrame, kHeartbeat}, {}}},
+      // ceac-clock on every host: answers probes; the reference host's also probes every host
+      // and publishes the offsets (services/clock).
+      {"clock",
+       {{kTimeRequest, kTimeResponse, kClockOffset, kHeartbeat}, {kTimeRequest, kTimeResponse}}},
   };
   return g;
 }

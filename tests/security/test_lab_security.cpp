@@ -51,7 +51,10 @@ TEST(LabSecurity, TopicListIsTheCodesTable) {
                                       cd::MocapFrameTopic::name,
                                       cd::TaskCommandTopic::name,
                                       cd::TaskStateTopic::name,
-                                      cd::SessionEventTopic::name};
+                                      cd::SessionEventTopic::name,
+                                      cd::TimeRequestTopic::name,
+                                      cd::TimeResponseTopic::name,
+                                      cd::ClockOffsetTopic::name};
   EXPECT_EQ(sec::all_topics(), code);
   for (const auto& [role, g] : sec::grants())
     for (const auto* list : {&g.publish, &g.subscribe})
@@ -68,9 +71,12 @@ TEST(LabSecurity, GrantsAreLeastPrivilege) {
   EXPECT_EQ(publishers_of("ceac/controller/parameters"), V{"session"});
   EXPECT_EQ(publishers_of("ceac/task/command"), V{"session"});
   EXPECT_EQ(publishers_of("ceac/session/events"), V{"session"});
-  EXPECT_TRUE(sec::grants().at("monitor").publish.empty());
+  // The monitor writes nothing that moves anything: only clock probe requests.
+  EXPECT_EQ(sec::grants().at("monitor").publish, V{"ceac/clock/request"});
+  EXPECT_EQ(publishers_of("ceac/clock/offset"), V{"clock"});
+  EXPECT_EQ(publishers_of("ceac/clock/response"), V{"clock"});
   EXPECT_EQ(sec::grants().at("logger").publish, V{"ceac/health/heartbeat"});
-  for (const char* service : {"tracker", "controller", "task", "logger", "sim", "mocap"})
+  for (const char* service : {"tracker", "controller", "task", "logger", "sim", "mocap", "clock"})
     EXPECT_TRUE(has(sec::grants().at(service).publish, "ceac/health/heartbeat")) << service;
   EXPECT_EQ(sec::grants().size(), sec::roles().size());
 }
