@@ -2,6 +2,7 @@
 #   pi:     ceac-tracker, ceac-controller, their configs in /etc/ceac, pi.xml, systemd units
 #   laptop: ceac (the CLI), ceac-task, ceac-logger, ceac-sim, ceac-mocap, their configs,
 #           laptop.xml and sim.xml, protocols, task paths and layouts, systemd units
+#   common: ceac-clock, which both hosts run (its units are in pi and laptop)
 #   docs:   the documentation (share/doc/ceac), with either
 # A target missing from this build (e.g. CEAC_BUILD_EXPERIMENT=OFF: the Pi's set) is skipped.
 include(GNUInstallDirs)
@@ -19,6 +20,7 @@ endfunction()
 
 ceac_install_programs(pi ceac-tracker ceac-controller)
 ceac_install_programs(laptop ceac ceac-task ceac-logger ceac-sim ceac-mocap)
+ceac_install_programs(common ceac-clock)
 
 install(FILES controller.yaml tracker.yaml DESTINATION ${CEAC_CONFDIR} COMPONENT pi)
 install(FILES profiles/pi.xml DESTINATION ${CEAC_SHAREDIR}/profiles COMPONENT pi)

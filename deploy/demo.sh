@@ -80,7 +80,7 @@ on_exit() {
 trap on_exit EXIT
 trap 'echo "demo: interrupted" >&2; exit 130' INT TERM
 
-for exe in ceac ceac-logger ceac-tracker ceac-controller ceac-task ceac-sim; do
+for exe in ceac ceac-logger ceac-tracker ceac-controller ceac-task ceac-sim ceac-clock; do
   [ -x "$BIN/$exe" ] || { echo "demo: $BIN/$exe is missing: build all targets first (make build)" >&2; exit 1; }
 done
 # A fresh demo directory every run (the session would otherwise resume, "all done").

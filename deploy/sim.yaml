@@ -11,3 +11,6 @@ processes:
     command: [ceac-controller, --config, deploy/controller.yaml, --sim]
   - name: tracker
     command: [ceac-tracker, --config, deploy/tracker.yaml, --sim, --profile, sine]
+  # This host's reference clock, so that `ceac monitor` shows measured offsets (~0 here).
+  - name: clock
+    command: [ceac-clock, --reference]

@@ -2,12 +2,13 @@
 # default prefix (/usr), `cpack -G DEB` (or `make packages`) writes
 #   ceac-pi_<version>_<arch>.deb      the prosthesis Pi: tracker, controller, their configs, units
 #   ceac-laptop_<version>_<arch>.deb  the lab laptop: CLI, task server, logger, sim, mocap
+#   ceac-common_<version>_<arch>.deb  what both hosts run: ceac-clock (the clock probe)
 #   ceac-doc_<version>_all.deb        the documentation
 # Dependencies on the Debian libraries they link are computed by dpkg-shlibdeps.
 include(GNUInstallDirs)
 set(CPACK_GENERATOR DEB)
 set(CPACK_DEB_COMPONENT_INSTALL ON)
-set(CPACK_COMPONENTS_ALL pi laptop docs)
+set(CPACK_COMPONENTS_ALL pi laptop common docs)
 set(CPACK_PACKAGE_NAME ceac)
 set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
 set(CPACK_PACKAGE_CONTACT "CEAC platform maintainers <ceac@localhost>")
@@ -19,9 +20,13 @@ set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 set(CPACK_DEBIAN_PI_PACKAGE_NAME ceac-pi)
 set(CPACK_DEBIAN_LAPTOP_PACKAGE_NAME ceac-laptop)
 set(CPACK_DEBIAN_DOCS_PACKAGE_NAME ceac-doc)
+set(CPACK_DEBIAN_COMMON_PACKAGE_NAME ceac-common)
 set(CPACK_DEBIAN_DOCS_PACKAGE_ARCHITECTURE all)
-set(CPACK_DEBIAN_PI_PACKAGE_DEPENDS "adduser")
-set(CPACK_DEBIAN_LAPTOP_PACKAGE_DEPENDS "adduser")
+# Both hosts' units start ceac-clock, which ceac-common ships once (one file in two packages
+# would conflict on a machine that installs both).
+set(CPACK_DEBIAN_PI_PACKAGE_DEPENDS "adduser, ceac-common (= ${PROJECT_VERSION})")
+set(CPACK_DEBIAN_LAPTOP_PACKAGE_DEPENDS "adduser, ceac-common (= ${PROJECT_VERSION})")
+set(CPACK_COMPONENT_COMMON_DESCRIPTION "CEAC services both hosts run (ceac-clock, the clock probe)")
 set(CPACK_COMPONENT_PI_DESCRIPTION "CEAC services of the prosthesis computer (tracker, controller)")
 set(CPACK_COMPONENT_LAPTOP_DESCRIPTION
     "CEAC services and tools of the lab laptop (task, logger, sim, mocap, ceac)")

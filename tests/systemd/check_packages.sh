@@ -17,11 +17,14 @@ fail=0
 check() { if ! eval "$2"; then echo "FAIL: $1"; fail=1; fi; }
 pi=$(ls "$out"/ceac-pi_*.deb 2>/dev/null | head -1)
 laptop=$(ls "$out"/ceac-laptop_*.deb 2>/dev/null | head -1)
+common=$(ls "$out"/ceac-common_*.deb 2>/dev/null | head -1)
 check "ceac-pi package built" '[ -n "$pi" ]'
 check "ceac-laptop package built" '[ -n "$laptop" ]'
+check "ceac-common package built" '[ -n "$common" ]'
 [ $fail -eq 0 ] || exit 1
 files_pi=$(dpkg-deb -c "$pi")
 files_laptop=$(dpkg-deb -c "$laptop")
+files_common=$(dpkg-deb -c "$common")
 check "pi has the controller" 'grep -q "$p/bin/ceac-controller$" <<< "$files_pi"'
 check "pi has the tracker" 'grep -q "$p/bin/ceac-tracker$" <<< "$files_pi"'
 check "pi has /etc/ceac/controller.yaml" 'grep -q "./etc/ceac/controller.yaml$" <<< "$files_pi"'
@@ -32,9 +35,18 @@ check "laptop has no controller" '! grep -q "ceac-controller$" <<< "$files_lapto
 check "pi depends on Fast DDS" 'dpkg-deb -f "$pi" Depends | grep -q "libfastrtps"'
 check "pi's configs are conffiles" 'dpkg-deb -I "$pi" conffiles | grep -q "^/etc/ceac/controller.yaml$"'
 check "pi depends on adduser" 'dpkg-deb -f "$pi" Depends | grep -q "adduser"'
+# ceac-clock: one binary in ceac-common, which both hosts' packages depend on; a unit on each.
+check "common has ceac-clock" 'grep -q "$p/bin/ceac-clock$" <<< "$files_common"'
+check "pi has no ceac-clock binary" '! grep -q "bin/ceac-clock$" <<< "$files_pi"'
+check "laptop has no ceac-clock binary" '! grep -q "bin/ceac-clock$" <<< "$files_laptop"'
+check "pi depends on ceac-common" 'dpkg-deb -f "$pi" Depends | grep -q "ceac-common"'
+check "laptop depends on ceac-common" 'dpkg-deb -f "$laptop" Depends | grep -q "ceac-common"'
+check "pi has the clock unit" 'grep -q "lib/systemd/system/ceac-clock.service$" <<< "$files_pi"'
+check "laptop has the reference clock unit" \
+  'grep -q "lib/systemd/system/ceac-clock-reference.service$" <<< "$files_laptop"'
 # The installed units, from the extracted packages.
 root="$out/root"
-dpkg-deb -x "$pi" "$root" && dpkg-deb -x "$laptop" "$root"
+dpkg-deb -x "$pi" "$root" && dpkg-deb -x "$laptop" "$root" && dpkg-deb -x "$common" "$root"
 if command -v systemd-analyze > /dev/null; then
   units="$root/${p#./}/lib/systemd/system"
   # The host's own units (sysinit.target, network-online.target, ...) that ours depend on.
@@ -45,5 +57,5 @@ if command -v systemd-analyze > /dev/null; then
   ours=$(grep -F "ceac" <<< "$msgs" || true)
   check "installed units verify: $ours" '[ -z "$ours" ]'
 fi
-[ $fail -eq 0 ] && echo "packages: $(basename "$pi") $(basename "$laptop")"
+[ $fail -eq 0 ] && echo "packages: $(basename "$pi") $(basename "$laptop") $(basename "$common")"
 exit $fail
