@@ -1,5 +1,6 @@
 # Task geometry and logic of the drawing / reaching task server: pure (Eigen only, no DDS/OpenCV).
-add_library(ceac_tasks STATIC geometry.cpp drawing.cpp reaching.cpp calibration.cpp session.cpp)
+add_library(ceac_tasks STATIC geometry.cpp drawing.cpp reaching.cpp calibration.cpp session.cpp
+                             feedback.cpp)
 target_include_directories(ceac_tasks PUBLIC ${CMAKE_SOURCE_DIR}/experiment)
 target_link_libraries(ceac_tasks PUBLIC ceac_contracts ceac_util Eigen3::Eigen)
 

@@ -43,7 +43,7 @@ double TaskSession::elapsed_at(int64_t t_ns) const {
 
 bool TaskSession::background_green() const {
   if (task_ != "drawing" || !zone_feedback_ || !path_ || !pen_) return false;
-  return in_zone_ && (pen_down_ || !config_.feedback_requires_pen_down);
+  return feedback_.green();
 }
 
 Status TaskSession::status() const {
@@ -107,6 +107,8 @@ Status TaskSession::handle(const Command& command, int64_t t_ns) {
     speed_ = command.speed;
     zone_feedback_ = command.zone_feedback;
     strokes_.clear();
+    ++trace_generation_;
+    feedback_.reset();
     was_down_ = false;
     in_zone_ = false;
     distance_m_ = 0.0;
@@ -127,6 +129,8 @@ Status TaskSession::handle(const Command& command, int64_t t_ns) {
     request_id_ = command.request_id;
     last_ns_ = t_ns;
     strokes_.clear();
+    ++trace_generation_;
+    feedback_.reset();
     was_down_ = false;
     if (round_) {
       // Reaching: the first target appears now; completion time counts from here.
@@ -169,6 +173,7 @@ std::vector<Status> TaskSession::update(const PenSample& sample) {
     was_down_ = false;
     pen_down_ = false;
     in_zone_ = false;
+    feedback_.update(sample.t_ns, false, distance_m_, config_.zone_half_width_m);
     lose_track();
     return {status()};
   }
@@ -186,6 +191,9 @@ std::vector<Status> TaskSession::update(const PenSample& sample) {
   if (path_) {
     distance_m_ = distance_to_path(*path_, xy);
     in_zone_ = distance_m_ <= config_.zone_half_width_m;
+    feedback_.update(sample.t_ns,
+                     zone_feedback_ && (pen_down_ || !config_.feedback_requires_pen_down),
+                     distance_m_, config_.zone_half_width_m);
   }
   const bool live = phase_ == Phase::kWaiting || phase_ == Phase::kRunning;
   if (live && task_ == "drawing") {

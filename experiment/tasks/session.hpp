@@ -10,6 +10,7 @@
 
 #include "contracts/contracts.hpp"
 #include "tasks/drawing.hpp"
+#include "tasks/feedback.hpp"
 #include "tasks/phase.hpp"
 #include "tasks/reaching.hpp"
 
@@ -55,6 +56,8 @@ struct SessionConfig {
   double pen_down_m = 0.002;        ///< pen down within this height above the surface (m)
   /// Green background only while the pen is also down (a hovering pen is not drawing).
   bool feedback_requires_pen_down = true;
+  /// Edge band and minimum interval of the shown colour (Status::in_zone stays the raw test).
+  ZoneFeedbackConfig feedback;
   DrawingDetectorConfig drawing;
   ReachingConfig reaching;
   /// Frames further apart than this (or going back in time) are a gap: the dwell and the
@@ -79,13 +82,18 @@ class TaskSession {
   const std::string& task() const { return task_; }
   const std::string& speed() const { return speed_; }
   bool zone_feedback() const { return zone_feedback_; }
-  /// Green background (in zone, feedback on, pen down if so configured).
+  /// Green background (in zone, feedback on, pen down if so configured), through the edge
+  /// hysteresis of ZoneFeedback.
   bool background_green() const;
+  const ZoneFeedback& feedback() const { return feedback_; }
   const Path* path() const { return path_ ? path_.get() : nullptr; }
   const Layout* layout() const { return layout_ ? layout_.get() : nullptr; }
   const ReachingRound* round() const { return round_ ? round_.get() : nullptr; }
   /// Pen-down strokes since the trial was started (a pen lift starts a new stroke).
   const std::vector<std::vector<Eigen::Vector2d>>& strokes() const { return strokes_; }
+  /// Changes whenever strokes() is cleared (load, start): the renderer draws the trace
+  /// incrementally and must start again then.
+  uint64_t trace_generation() const { return trace_generation_; }
   const std::optional<Eigen::Vector3d>& pen() const { return pen_; }
   const SessionConfig& config() const { return config_; }
 
@@ -107,6 +115,8 @@ class TaskSession {
   std::unique_ptr<DrawingTrialDetector> detector_;
   std::unique_ptr<ReachingRound> round_;
   std::vector<std::vector<Eigen::Vector2d>> strokes_;
+  uint64_t trace_generation_ = 0;
+  ZoneFeedback feedback_{config_.feedback};
   bool was_down_ = false;
   std::optional<Eigen::Vector3d> pen_;
   bool in_zone_ = false, pen_down_ = false;
