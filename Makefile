@@ -8,7 +8,7 @@ CMAKE_BUILD_TYPE ?= RelWithDebInfo
 DEB_PACKAGES := build-essential cmake ccache pkg-config \
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools \
   libeigen3-dev libopencv-dev libspdlog-dev libyaml-cpp-dev libcli11-dev \
-  libgtest-dev libgmock-dev libbenchmark-dev libboost-math-dev libsqlite3-dev libgpiod-dev libsystemd-dev \
+  libgtest-dev libgmock-dev libbenchmark-dev libboost-math-dev libsqlite3-dev libgpiod-dev libsystemd-dev libsdl2-dev \
   libplplot-dev plplot-driver-cairo nlohmann-json3-dev libssl-dev openssl python3 \
   clang-format clang-tidy
 

@@ -2,8 +2,12 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <optional>
 
 #include "tasks/geometry.hpp"
 #include "util/csv.hpp"
@@ -74,6 +78,109 @@ std::vector<CalibrationPoint> load_calibration_points(const std::string& file) {
     throw TaskFileError(e.what());
   }
   return points;
+}
+
+std::vector<Eigen::Vector2d> default_calibration_targets() {
+  return {{-0.30, 0.15}, {0.0, 0.15}, {0.30, 0.15}, {0.30, -0.15}, {0.0, -0.15}, {-0.30, -0.15}};
+}
+
+CalibrationProcedure::CalibrationProcedure(CalibrationProcedureConfig config)
+    : config_(std::move(config)) {}
+
+bool CalibrationProcedure::update(int64_t t_ns, const Eigen::Vector3d& p, bool valid) {
+  if (complete()) return false;
+  if (!valid || !p.allFinite()) {
+    have_anchor_ = false;
+    progress_ = 0.0;
+    return false;
+  }
+  // After a point, the pen must leave it first: one long hold is not two points.
+  if (!armed_) {
+    if ((p - points_.back().mocap_m).norm() < config_.min_move_m) return false;
+    armed_ = true;
+  }
+  if (!have_anchor_ || (p - anchor_).norm() > config_.still_radius_m) {
+    have_anchor_ = true;
+    anchor_ = p;
+    anchor_ns_ = t_ns;
+    sum_.setZero();
+    n_ = 0;
+  }
+  sum_ += p;
+  ++n_;
+  const double held_s = (t_ns - anchor_ns_) * 1e-9;
+  progress_ = config_.hold_s > 0 ? std::clamp(held_s / config_.hold_s, 0.0, 1.0) : 1.0;
+  if (held_s < config_.hold_s) return false;
+  points_.push_back({config_.targets_m[points_.size()], sum_ / static_cast<double>(n_)});
+  have_anchor_ = false;
+  armed_ = false;
+  progress_ = 0.0;
+  return true;
+}
+
+std::string CalibrationProcedure::instruction() const {
+  if (complete()) return "All points taken: fitting";
+  char text[96];
+  std::snprintf(text, sizeof text, "Touch P%zu with the pen tip and hold still for %.0f s",
+                points_.size() + 1, config_.hold_s);
+  return text;
+}
+
+std::string write_calibration_record(const std::string& dir,
+                                     const std::vector<CalibrationPoint>& points,
+                                     const CalibrationOptions& options) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  const std::string csv = dir + "/" + kCalibrationPointsFile;
+  {
+    std::ofstream out(csv);
+    out << "screen_x,screen_y,mocap_x,mocap_y,mocap_z\n";
+    char row[160];
+    for (const auto& p : points) {
+      std::snprintf(row, sizeof row, "%.6f,%.6f,%.6f,%.6f,%.6f\n", p.screen_m.x(), p.screen_m.y(),
+                    p.mocap_m.x(), p.mocap_m.y(), p.mocap_m.z());
+      out << row;
+    }
+    if (!out) throw std::runtime_error("cannot write " + csv);
+  }
+  bool accepted = false;
+  std::string reason;
+  std::optional<Calibration> fit;
+  try {
+    fit = fit_calibration(points, options);
+    accepted = true;
+  } catch (const CalibrationError& e) {
+    reason = e.what();
+    // The residual of a refused fit is still worth keeping: fit again without the limit.
+    CalibrationOptions loose = options;
+    loose.max_rms_m = 1e9;
+    try {
+      fit = fit_calibration(points, loose);
+    } catch (const CalibrationError&) {
+    }
+  }
+  std::string escaped;
+  for (char c : reason) {
+    if (c == '"' || c == '\\') escaped += '\\';
+    escaped += c;
+  }
+  char body[512];
+  if (fit)
+    std::snprintf(body, sizeof body,
+                  "{\"accepted\": %s, \"points\": %zu, \"rms_residual_m\": %.6f, "
+                  "\"max_residual_m\": %.6f, \"points_file\": \"%s\", \"reason\": \"",
+                  accepted ? "true" : "false", points.size(), fit->rms_residual_m,
+                  fit->max_residual_m, kCalibrationPointsFile);
+  else
+    std::snprintf(body, sizeof body,
+                  "{\"accepted\": false, \"points\": %zu, \"rms_residual_m\": null, "
+                  "\"max_residual_m\": null, \"points_file\": \"%s\", \"reason\": \"",
+                  points.size(), kCalibrationPointsFile);
+  const std::string json = dir + "/" + kCalibrationRecordFile;
+  std::ofstream out(json);
+  out << body << escaped << "\"}\n";
+  if (!out) throw std::runtime_error("cannot write " + json);
+  return json;
 }
 
 }  // namespace ceac::tasks

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 #include "util/csv.hpp"
@@ -31,8 +32,14 @@ Path parse_path(const std::string& csv_text, const std::string& source) {
   try {
     const util::CsvTable table = util::parse_csv(csv_text, source);
     const size_t cx = table.require("x"), cy = table.require("y");
+    const std::optional<size_t> cmark = table.find("mark"), crole = table.find("role");
     for (size_t r = 0; r < table.rows.size(); ++r) {
       const Eigen::Vector2d p(table.number(r, cx), table.number(r, cy));
+      const std::string role = crole ? table.rows[r][*crole] : std::string();
+      if (!role.empty() && role != "path" && role != "mark")
+        throw TaskFileError(table.where(r, *crole) + ": role '" + role + "' is not path or mark");
+      if (cmark && !table.rows[r][*cmark].empty()) path.marks.push_back({table.rows[r][*cmark], p});
+      if (role == "mark") continue;
       // A repeated point makes a zero-length segment: no direction for the start line, and
       // usually a copy-paste error in a hand-edited file.
       if (!path.points.empty() && (p - path.points.back()).norm() < 1e-9)

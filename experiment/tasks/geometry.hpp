@@ -14,18 +14,27 @@ class TaskFileError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// A named point shown beside the path (the line task's A, B, B').
+struct PathMark {
+  std::string label;
+  Eigen::Vector2d point_m{0, 0};
+};
+
 struct Path {
   std::string name;                     ///< file stem, e.g. "experimental_large"
   std::vector<Eigen::Vector2d> points;  ///< polyline (m); points[0] is the start
   bool closed = false;                  ///< last point coincides with the first
+  std::vector<PathMark> marks;          ///< optional labels (column `mark`)
 
   double length_m() const;
   /// Axis-aligned bounding box size (m): width, height.
   Eigen::Vector2d extent_m() const;
 };
 
-/// Parses CSV text with columns x,y (metres). Throws TaskFileError (util::CsvError text:
-/// "<source>:<line>:<col>: ...") for bad numbers, fewer than 2 points or repeated points.
+/// Parses CSV text with columns x,y (metres) and optional `mark` (a label shown at that point) and
+/// `role` (`path`, the default, or `mark`: a labelled point that is not on the path). Throws
+/// TaskFileError (util::CsvError text: "<source>:<line>:<col>: ...") for bad numbers, fewer than
+/// 2 points, repeated points, or a role other than path / mark.
 Path parse_path(const std::string& csv_text, const std::string& source);
 /// Whole file as text; throws TaskFileError "<file>: cannot open <what> file".
 std::string read_text_file(const std::string& file, const char* what);

@@ -1,38 +1,92 @@
 #include "tasks/render.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
-#include <opencv2/highgui.hpp>
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <stdexcept>
 
 namespace ceac::tasks {
 
-namespace {
-// BGR colours.
-const cv::Scalar kWhite(255, 255, 255);
-const cv::Scalar kGreen(140, 230, 140);    // in-zone background
-const cv::Scalar kZone(190, 190, 190);     // tolerance band (blended)
-const cv::Scalar kPathLine(120, 60, 20);   // dark blue centre line
-const cv::Scalar kStartLine(40, 40, 220);  // red start line
-const cv::Scalar kTrace(30, 30, 30);       // the participant's trace
-const cv::Scalar kText(20, 20, 20);
-const cv::Scalar kMuted(150, 150, 150);
-const cv::Scalar kCue(0, 140, 255);     // orange: the active target
-const cv::Scalar kInside(60, 180, 60);  // green: pen inside the target sphere
-const cv::Scalar kDone(210, 210, 210);
+namespace pal = palette;
 
-void centred_text(cv::Mat& image, const std::string& text, cv::Point centre, double scale,
-                  const cv::Scalar& colour, int thickness) {
-  int baseline = 0;
-  const cv::Size size =
-      cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, scale, thickness, &baseline);
-  cv::putText(image, text, {centre.x - size.width / 2, centre.y + size.height / 2},
-              cv::FONT_HERSHEY_SIMPLEX, scale, colour, thickness, cv::LINE_AA);
+namespace {
+constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
+
+double linear(double c8) {
+  const double c = c8 / 255.0;
+  return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
 }
+
+cv::Rect inflate(const cv::Rect& r, int by) {
+  return {r.x - by, r.y - by, r.width + 2 * by, r.height + 2 * by};
+}
+
+cv::Rect circle_rect(cv::Point c, int r) { return {c.x - r, c.y - r, 2 * r + 1, 2 * r + 1}; }
 }  // namespace
+
+double relative_luminance(const cv::Scalar& bgr) {
+  return 0.2126 * linear(bgr[2]) + 0.7152 * linear(bgr[1]) + 0.0722 * linear(bgr[0]);
+}
+
+double contrast_ratio(const cv::Scalar& a, const cv::Scalar& b) {
+  const double la = relative_luminance(a), lb = relative_luminance(b);
+  return (std::max(la, lb) + 0.05) / (std::min(la, lb) + 0.05);
+}
+
+std::vector<PlacedLabel> place_labels(const std::vector<LabelRequest>& requests,
+                                      const std::vector<cv::Rect>& obstacles, cv::Rect bounds) {
+  // Right, left, up, down, then the diagonals; each at 4 growing distances.
+  static const double kDir[8][2] = {{1, 0},        {-1, 0},        {0, -1},      {0, 1},
+                                    {0.71, -0.71}, {-0.71, -0.71}, {0.71, 0.71}, {-0.71, 0.71}};
+  constexpr int kRings = 4, kCandidates = 8 * kRings;
+  std::vector<PlacedLabel> placed;
+  placed.reserve(requests.size());
+  auto candidate = [](const LabelRequest& q, int k) {
+    const double* d = kDir[k % 8];
+    const int gap = 4 + (k / 8) * (q.size.height + 6);
+    const double dist = q.clearance_px + gap;
+    // The point at `dist` along the direction is the label's nearest edge / corner.
+    const double px = q.anchor.x + d[0] * dist, py = q.anchor.y + d[1] * dist;
+    const int w = q.size.width, h = q.size.height;
+    const int x = static_cast<int>(std::lround(d[0] > 0.1    ? px
+                                               : d[0] < -0.1 ? px - w
+                                                             : px - w / 2));
+    const int y = static_cast<int>(std::lround(d[1] > 0.1    ? py
+                                               : d[1] < -0.1 ? py - h
+                                                             : py - h / 2));
+    return cv::Rect(x, y, w, h);
+  };
+  for (const LabelRequest& q : requests) {
+    auto free_at = [&](const cv::Rect& r) {
+      if ((r & bounds) != r) return false;
+      for (const cv::Rect& o : obstacles)
+        if ((r & o).area() > 0) return false;
+      for (const PlacedLabel& p : placed)
+        if ((r & p.rect).area() > 0) return false;
+      return true;
+    };
+    PlacedLabel best;
+    if (q.preferred >= 0 && q.preferred < kCandidates && free_at(candidate(q, q.preferred))) {
+      best = {candidate(q, q.preferred), q.preferred};
+    } else {
+      for (int k = 0; k < kCandidates; ++k) {
+        if (free_at(candidate(q, k))) {
+          best = {candidate(q, k), k};
+          break;
+        }
+      }
+    }
+    if (best.candidate < 0) best.rect = candidate(q, 0);
+    placed.push_back(best);
+  }
+  return placed;
+}
+
+Renderer::Renderer(DisplayConfig config) : config_(config) {
+  int baseline = 0;
+  cap_px_at_scale1_ = std::max(1, cv::getTextSize("H", kFont, 1.0, 1, &baseline).height);
+  bounds_ = {0, 0, config_.width_px, config_.height_px};
+}
 
 cv::Point Renderer::to_px(const Eigen::Vector2d& p) const {
   return {static_cast<int>(std::lround(config_.width_px / 2.0 + p.x() * config_.px_per_m)),
@@ -44,49 +98,128 @@ Eigen::Vector2d Renderer::to_screen_m(const cv::Point2d& px) const {
           (config_.height_px / 2.0 - px.y) / config_.px_per_m};
 }
 
-void Renderer::render(const TaskSession& session, cv::Mat& image) const {
-  image.create(config_.height_px, config_.width_px, CV_8UC3);
-  if (session.task() == "drawing" && session.path() != nullptr) {
-    render_drawing(session, image);
-  } else if (session.task() == "reaching" && session.layout() != nullptr) {
-    render_reaching(session, image);
-  } else {
-    image.setTo(kWhite);
-  }
-  if (config_.show_status) render_status(session, image);
+int Renderer::mm_to_px(double mm) const {
+  return static_cast<int>(std::lround(mm * 1e-3 * config_.px_per_m));
 }
 
-const cv::Mat& Renderer::drawing_layer(const TaskSession& session, bool green) const {
+double Renderer::font_scale(double mm) const {
+  return mm * 1e-3 * config_.px_per_m / cap_px_at_scale1_;
+}
+
+int Renderer::font_thickness(double mm) const {
+  // Stroke ~1/8 of the cap height, as a bold-ish sans at reading distance.
+  return std::max(1, static_cast<int>(std::lround(mm * 1e-3 * config_.px_per_m / 8.0)));
+}
+
+namespace {
+struct TextBox {
+  cv::Size size;
+  int baseline = 0;
+};
+TextBox text_box(const std::string& text, double scale, int thickness) {
+  TextBox b;
+  b.size = cv::getTextSize(text, kFont, scale, thickness, &b.baseline);
+  return b;
+}
+/// Draws text whose bounding box (cap top to baseline) is `box`'s top-left at `at`.
+void text_at(cv::Mat& image, const std::string& text, cv::Point top_left, double scale,
+             const cv::Scalar& colour, int thickness) {
+  const TextBox b = text_box(text, scale, thickness);
+  cv::putText(image, text, {top_left.x, top_left.y + b.size.height}, kFont, scale, colour,
+              thickness, cv::LINE_AA);
+}
+void centred_text(cv::Mat& image, const std::string& text, cv::Point centre, double scale,
+                  const cv::Scalar& colour, int thickness) {
+  const TextBox b = text_box(text, scale, thickness);
+  cv::putText(image, text, {centre.x - b.size.width / 2, centre.y + b.size.height / 2}, kFont,
+              scale, colour, thickness, cv::LINE_AA);
+}
+}  // namespace
+
+void Renderer::mark(cv::Rect rect) {
+  rect &= bounds_;
+  if (rect.area() > 0 && !full_) changed_.push_back(rect);
+}
+
+void Renderer::mark_full() {
+  full_ = true;
+  changed_.assign(1, bounds_);
+}
+
+const cv::Mat& Renderer::render(const TaskSession& session) {
+  changed_.clear();
+  full_ = false;
+  segments_drawn_ = 0;
+  if (session.task() == "drawing" && session.path() != nullptr) {
+    render_drawing(session);
+  } else if (session.task() == "reaching" && session.layout() != nullptr) {
+    render_reaching(session);
+  } else {
+    render_blank();
+  }
+  return *out_;
+}
+
+void Renderer::render(const TaskSession& session, cv::Mat& image) { render(session).copyTo(image); }
+
+void Renderer::render_blank() {
+  if (mode_ != Mode::kBlank || frame_.size() != bounds_.size()) {
+    frame_.create(config_.height_px, config_.width_px, CV_8UC3);
+    frame_.setTo(pal::kWhite);
+    mode_ = Mode::kBlank;
+    mark_full();
+  }
+  out_ = &frame_;
+}
+
+// ---- drawing ------------------------------------------------------------------------------------
+
+void Renderer::draw_static_layer(const TaskSession& session, bool green, cv::Mat& image) const {
   const Path& path = *session.path();
-  const LayerKey key{&path, path.points.size(), path.name, session.speed(),
-                     session.config().zone_half_width_m};
-  cv::Mat& image = layer_[green ? 1 : 0];
-  if (layer_key_[green ? 1 : 0] == key && !image.empty() && image.cols == config_.width_px &&
-      image.rows == config_.height_px)
-    return image;
-  layer_key_[green ? 1 : 0] = key;
   image.create(config_.height_px, config_.width_px, CV_8UC3);
-  image.setTo(green ? kGreen : kWhite);
+  image.setTo(green ? pal::kGreen : pal::kWhite);
   std::vector<cv::Point> pts;
   pts.reserve(path.points.size());
   for (const auto& p : path.points) pts.push_back(to_px(p));
 
   // The tolerance zone: a band 2 x zone wide around the path (round joins = exact offset of a
-  // polyline), blended so the background colour shows through.
+  // polyline), opaque, so its contrast is the same on both backgrounds.
   const int band_px = std::max(
       1,
       static_cast<int>(std::lround(2.0 * session.config().zone_half_width_m * config_.px_per_m)));
-  cv::Mat overlay = image.clone();
-  cv::polylines(overlay, pts, false, kZone, band_px, cv::LINE_AA);
-  cv::addWeighted(overlay, 0.45, image, 0.55, 0.0, image);
-  cv::polylines(image, pts, false, kPathLine, 2, cv::LINE_AA);
+  cv::polylines(image, pts, path.closed, pal::kBand, band_px, cv::LINE_AA);
+  cv::polylines(image, pts, path.closed, pal::kPathLine, std::max(1, mm_to_px(0.8)), cv::LINE_AA);
 
+  const double text_scale = font_scale(config_.text_mm);
+  const int text_thick = font_thickness(config_.text_mm);
+  // Start line: yellow on black, visible on the band and on both backgrounds.
   const StartLine line = start_line(path);
   const auto ends = line.ends(0.025);
-  cv::line(image, to_px(ends.first), to_px(ends.second), kStartLine, 3, cv::LINE_AA);
+  const int line_px = std::max(2, mm_to_px(1.5));
+  cv::line(image, to_px(ends.first), to_px(ends.second), pal::kOutline, line_px + 4, cv::LINE_AA);
+  cv::line(image, to_px(ends.first), to_px(ends.second), pal::kStartCore, line_px, cv::LINE_AA);
   // Arrow along the drawing direction, so the participant knows which way to go.
-  cv::arrowedLine(image, to_px(line.origin + line.direction * 0.012),
-                  to_px(line.origin + line.direction * 0.045), kStartLine, 2, cv::LINE_AA, 0, 0.35);
+  const cv::Point a0 = to_px(line.origin + line.direction * 0.012);
+  const cv::Point a1 = to_px(line.origin + line.direction * 0.045);
+  cv::arrowedLine(image, a0, a1, pal::kOutline, line_px + 3, cv::LINE_AA, 0, 0.35);
+  cv::arrowedLine(image, a0, a1, pal::kStartCore, std::max(1, line_px - 1), cv::LINE_AA, 0, 0.35);
+
+  // End marker of an open path: a black disc with a white centre across the band.
+  if (!path.closed) {
+    const cv::Point e = to_px(path.points.back());
+    const int r = std::max(4, band_px / 2 + 2);
+    cv::circle(image, e, r, pal::kOutline, -1, cv::LINE_AA);
+    cv::circle(image, e, r / 2, pal::kWhite, -1, cv::LINE_AA);
+  }
+  // Named marks (A / B / B' of the line task): a tick across the band and the letter beside it.
+  for (const PathMark& m : path.marks) {
+    const cv::Point c = to_px(m.point_m);
+    const int half = band_px / 2 + mm_to_px(4);
+    cv::line(image, {c.x - half, c.y}, {c.x + half, c.y}, pal::kOutline, std::max(2, mm_to_px(1)),
+             cv::LINE_AA);
+    text_at(image, m.label, {c.x + half + mm_to_px(3), c.y - mm_to_px(config_.text_mm) / 2},
+            text_scale, pal::kText, text_thick);
+  }
 
   if (!session.speed().empty()) {
     // Above the path's bounding box.
@@ -96,36 +229,216 @@ const cv::Mat& Renderer::drawing_layer(const TaskSession& session, bool green) c
       cx_lo = std::min(cx_lo, p.x());
       cx_hi = std::max(cx_hi, p.x());
     }
+    const double s = font_scale(config_.title_mm);
+    const int t = font_thickness(config_.title_mm);
     cv::Point at = to_px({(cx_lo + cx_hi) / 2.0, top_m});
-    at.y = std::max(30, at.y - 45);
-    centred_text(image, session.speed(), at, 1.6, kText, 3);
+    at.y = std::max(mm_to_px(config_.title_mm), at.y - band_px - mm_to_px(config_.title_mm));
+    centred_text(image, session.speed(), at, s, pal::kText, t);
   }
-  return image;
 }
 
-void Renderer::render_drawing(const TaskSession& session, cv::Mat& image) const {
-  drawing_layer(session, session.background_green()).copyTo(image);
-  for (const auto& stroke : session.strokes()) {
-    if (stroke.size() == 1) cv::circle(image, to_px(stroke[0]), 1, kTrace, -1, cv::LINE_AA);
-    if (stroke.size() < 2) continue;
-    std::vector<cv::Point> s;
-    s.reserve(stroke.size());
-    for (const auto& p : stroke) s.push_back(to_px(p));
-    cv::polylines(image, s, false, kTrace, 3, cv::LINE_AA);
-  }
+void Renderer::rebuild_trace(const TaskSession& session) {
+  for (int i = 0; i < 2; ++i) layer_[i].copyTo(composite_[i]);
+  overlays_.clear();
+  strokes_done_ = 0;
+  points_done_ = 0;
+  trace_generation_ = session.trace_generation();
+  mark_full();
+}
 
+void Renderer::draw_new_trace(const TaskSession& session) {
+  const auto& strokes = session.strokes();
+  const int thick = std::max(2, mm_to_px(1.5));
+  while (strokes_done_ < strokes.size()) {
+    const auto& stroke = strokes[strokes_done_];
+    for (size_t j = points_done_; j < stroke.size(); ++j) {
+      const cv::Point b = to_px(stroke[j]);
+      cv::Rect r;
+      for (auto& image : composite_) {
+        if (j == 0) {
+          cv::circle(image, b, thick / 2, pal::kTrace, -1, cv::LINE_AA);
+        } else {
+          cv::line(image, to_px(stroke[j - 1]), b, pal::kTrace, thick, cv::LINE_AA);
+        }
+      }
+      if (j == 0) {
+        r = circle_rect(b, thick);
+      } else {
+        const cv::Point a = to_px(stroke[j - 1]);
+        r = inflate(cv::Rect(std::min(a.x, b.x), std::min(a.y, b.y), std::abs(a.x - b.x) + 1,
+                             std::abs(a.y - b.y) + 1),
+                    thick + 1);
+        ++segments_drawn_;
+      }
+      mark(r);
+    }
+    points_done_ = stroke.size();
+    // The last stroke may still grow: stay on it.
+    if (strokes_done_ + 1 == strokes.size()) break;
+    ++strokes_done_;
+    points_done_ = 0;
+  }
+}
+
+void Renderer::restore_overlays() {
+  // Put back in reverse order: overlapping overlays restore the oldest pixels last.
+  for (auto it = overlays_.rbegin(); it != overlays_.rend(); ++it) {
+    it->saved.copyTo(composite_[it->layer](it->rect));
+    mark(it->rect);
+  }
+  overlays_.clear();
+}
+
+void Renderer::save_overlay(int layer, cv::Rect rect) {
+  rect &= bounds_;
+  if (rect.area() <= 0) return;
+  overlays_.push_back({layer, rect, composite_[layer](rect).clone()});
+  mark(rect);
+}
+
+void Renderer::draw_status(const TaskSession& session, cv::Mat& image, int layer) {
+  const Status s = session.status();
+  char text[160];
+  std::snprintf(text, sizeof text, "%s  %s  %s  t=%.2f s", s.trial_id.c_str(), s.task.c_str(),
+                phase_name(s.phase), s.elapsed_s);
+  const double scale = font_scale(config_.text_mm * 0.6);
+  const int thick = font_thickness(config_.text_mm * 0.6);
+  const TextBox b = text_box(text, scale, thick);
+  const cv::Point at{10, config_.height_px - 10 - b.size.height - b.baseline};
+  const cv::Rect rect(at.x - 2, at.y - 2, b.size.width + 4, b.size.height + b.baseline + 6);
+  if (layer >= 0) save_overlay(layer, rect);
+  text_at(image, text, at, scale, pal::kMuted, thick);
+}
+
+void Renderer::render_drawing(const TaskSession& session) {
+  const Path& path = *session.path();
+  const LayerKey key{&path, path.points.size(), path.name, session.speed(),
+                     session.config().zone_half_width_m};
+  if (mode_ != Mode::kDrawing || !have_key_ || !(key == key_)) {
+    key_ = key;
+    have_key_ = true;
+    mode_ = Mode::kDrawing;
+    draw_static_layer(session, false, layer_[0]);
+    draw_static_layer(session, true, layer_[1]);
+    rebuild_trace(session);
+    shown_ = -1;
+  } else if (session.trace_generation() != trace_generation_) {
+    rebuild_trace(session);
+  } else {
+    restore_overlays();
+  }
+  draw_new_trace(session);
+
+  const int layer = session.background_green() ? 1 : 0;
+  if (layer != shown_) mark_full();
+  shown_ = layer;
+  cv::Mat& image = composite_[layer];
   if (session.pen()) {
     const cv::Point p = to_px(session.pen()->head<2>());
     const bool down = session.status().pen_down;
-    cv::circle(image, p, 6, down ? kTrace : kMuted, down ? -1 : 2, cv::LINE_AA);
+    const int r = std::max(4, mm_to_px(3));
+    save_overlay(layer, circle_rect(p, r + 3));
+    cv::circle(image, p, r, down ? pal::kTrace : pal::kMuted, down ? -1 : 2, cv::LINE_AA);
   }
+  if (config_.show_status) draw_status(session, image, layer);
+  out_ = &image;
 }
 
-void Renderer::render_reaching(const TaskSession& session, cv::Mat& image) const {
-  image.setTo(kWhite);
+// ---- reaching -----------------------------------------------------------------------------------
+
+void Renderer::render_reaching(const TaskSession& session) {
+  frame_.create(config_.height_px, config_.width_px, CV_8UC3);
+  frame_.setTo(pal::kWhite);
+  if (mode_ != Mode::kReaching) label_choice_.clear();
+  mode_ = Mode::kReaching;
+  mark_full();
   const Layout& layout = *session.layout();
   const ReachingRound* round = session.round();
   const size_t active = round && round->started() ? round->active_index() : layout.targets.size();
+  const double label_scale = font_scale(config_.text_mm);
+  const int label_thick = font_thickness(config_.text_mm);
+  const int cue_gap = mm_to_px(5), ring_gap = mm_to_px(11), ring_thick = mm_to_px(4);
+
+  label_obstacles_.clear();
+  std::vector<LabelRequest> requests;
+  std::vector<std::string> texts;
+  auto request = [&](cv::Point anchor, int clearance, const std::string& text) {
+    const TextBox b = text_box(text, label_scale, label_thick);
+    LabelRequest q;
+    q.anchor = anchor;
+    q.clearance_px = clearance;
+    q.size = {b.size.width + 4, b.size.height + b.baseline + 4};
+    q.preferred = requests.size() < label_choice_.size() ? label_choice_[requests.size()] : -1;
+    requests.push_back(q);
+    texts.push_back(text);
+  };
+
+  // Header: the cue in words, at the top.
+  std::string header;
+  if (round && round->started()) {
+    char h[64];
+    if (round->finished())
+      std::snprintf(h, sizeof h, "Round complete");
+    else
+      std::snprintf(h, sizeof h, "Target %d  (%zu / %zu)", round->active_target(), active + 1,
+                    layout.targets.size());
+    header = h;
+    const double s = font_scale(config_.title_mm);
+    const int t = font_thickness(config_.title_mm);
+    const TextBox b = text_box(header, s, t);
+    const cv::Point c{config_.width_px / 2, mm_to_px(config_.title_mm) + b.size.height / 2 + 4};
+    centred_text(frame_, header, c, s, pal::kText, t);
+    label_obstacles_.push_back(inflate(
+        cv::Rect(c.x - b.size.width / 2, c.y - b.size.height / 2, b.size.width, b.size.height), 4));
+  }
+
+  // The pen's cross and its height readout come first: nothing may cover the pen.
+  std::optional<cv::Point> pen_px;
+  if (session.pen()) {
+    pen_px = to_px(session.pen()->head<2>());
+    const int half = std::max(6, mm_to_px(5));
+    label_obstacles_.push_back(inflate(circle_rect(*pen_px, half), 2));
+  }
+  for (size_t i = 0; i < layout.targets.size(); ++i) {
+    const Target& t = layout.targets[i];
+    const cv::Point c = to_px(t.screen_m);
+    const int r = std::max(4, static_cast<int>(std::lround(t.radius_m * config_.px_per_m)));
+    const bool cued = i == active && round && !round->finished();
+    const int outer = cued ? r + ring_gap + ring_thick : r + 2;
+    label_obstacles_.push_back(circle_rect(c, outer + 2));
+  }
+  if (pen_px) {
+    char text[32];
+    std::snprintf(text, sizeof text, "z %.0f mm", session.pen()->z() * 1000.0);
+    request(*pen_px, std::max(6, mm_to_px(5)), text);
+  }
+  std::optional<size_t> countdown_label;
+  for (size_t i = 0; i < layout.targets.size(); ++i) {
+    const Target& t = layout.targets[i];
+    const cv::Point c = to_px(t.screen_m);
+    const int r = std::max(4, static_cast<int>(std::lround(t.radius_m * config_.px_per_m)));
+    const bool cued = i == active && round && !round->finished();
+    const int outer = cued ? r + ring_gap + ring_thick : r + 2;
+    char text[48];
+    std::snprintf(text, sizeof text, "%d  %.0f cm", t.id, t.depth_m * 100.0);
+    request(c, outer, text);
+    if (cued && round->in_sphere()) {
+      char left[16];
+      std::snprintf(left, sizeof left, "%.1f s", round->dwell_remaining_s());
+      countdown_label = requests.size();
+      request(c, outer, left);
+    }
+  }
+  const std::vector<PlacedLabel> placed = place_labels(requests, label_obstacles_, bounds_);
+  label_choice_.resize(placed.size());
+  label_rects_.clear();
+  label_texts_ = texts;
+  for (size_t k = 0; k < placed.size(); ++k) {
+    label_choice_[k] = placed[k].candidate;
+    label_rects_.push_back(placed[k].rect);
+  }
+
+  // Targets.
   for (size_t i = 0; i < layout.targets.size(); ++i) {
     const Target& t = layout.targets[i];
     const cv::Point c = to_px(t.screen_m);
@@ -133,102 +446,112 @@ void Renderer::render_reaching(const TaskSession& session, cv::Mat& image) const
     const bool done = round && round->started() && i < active;
     if (i == active && round && !round->finished()) {
       const bool inside = round->in_sphere();
-      const cv::Scalar colour = inside ? kInside : kCue;
-      cv::circle(image, c, r, colour, -1, cv::LINE_AA);
-      cv::circle(image, c, r + 10, colour, 3, cv::LINE_AA);
+      const cv::Scalar colour = inside ? pal::kInside : pal::kCue;
+      cv::circle(frame_, c, r, colour, -1, cv::LINE_AA);
+      cv::circle(frame_, c, r + cue_gap, colour, std::max(2, mm_to_px(1.5)), cv::LINE_AA);
       if (inside) {
-        // Countdown: the ring empties as the dwell runs, with the seconds left in large type.
-        const double left = round->dwell_remaining_s();
-        const double frac = left / std::max(1e-9, round->config().dwell_s);
-        cv::ellipse(image, c, {r + 22, r + 22}, -90.0, 0.0, 360.0 * frac, kInside, 8, cv::LINE_AA);
-        char text[16];
-        std::snprintf(text, sizeof text, "%.1f s", left);
-        centred_text(image, text, {c.x, c.y - r - 55}, 1.4, kText, 3);
+        // Countdown: the ring empties as the dwell runs.
+        const double frac = round->dwell_remaining_s() / std::max(1e-9, round->config().dwell_s);
+        const int rr = r + ring_gap + ring_thick / 2;
+        cv::ellipse(frame_, c, {rr, rr}, -90.0, 0.0, 360.0 * frac, pal::kInside, ring_thick,
+                    cv::LINE_AA);
       }
     } else {
-      cv::circle(image, c, r, done ? kDone : kMuted, done ? -1 : 2, cv::LINE_AA);
+      cv::circle(frame_, c, r, done ? pal::kDone : pal::kMuted, done ? -1 : 2, cv::LINE_AA);
     }
-    centred_text(image, std::to_string(t.id), c, 0.8, i == active ? kWhite : kText, 2);
   }
-  if (round && round->started()) {
-    char header[64];
-    if (round->finished())
-      std::snprintf(header, sizeof header, "Round complete");
-    else
-      std::snprintf(header, sizeof header, "Target %d  (%zu / %zu)", round->active_target(),
-                    active + 1, layout.targets.size());
-    centred_text(image, header, {config_.width_px / 2, 40}, 1.1, kText, 2);
+  // Labels (a white box, so that a label over a trace of nothing still reads).
+  for (size_t k = 0; k < placed.size(); ++k) {
+    const bool big = countdown_label && k == *countdown_label;
+    const cv::Scalar colour = big ? pal::kInside : (k == 0 && pen_px ? pal::kMuted : pal::kText);
+    text_at(frame_, texts[k], {placed[k].rect.x + 2, placed[k].rect.y + 2}, label_scale, colour,
+            label_thick);
   }
-  if (session.pen()) {
-    const Eigen::Vector3d pen = *session.pen();
-    const cv::Point p = to_px(pen.head<2>());
-    cv::drawMarker(image, p, kTrace, cv::MARKER_CROSS, 18, 2, cv::LINE_AA);
-    char text[32];
-    std::snprintf(text, sizeof text, "z %.0f mm", pen.z() * 1000.0);
-    cv::putText(image, text, {p.x + 40, p.y + 40}, cv::FONT_HERSHEY_SIMPLEX, 0.5, kMuted, 1,
-                cv::LINE_AA);
+  if (pen_px) {
+    const int half = std::max(6, mm_to_px(5));
+    cv::drawMarker(frame_, *pen_px, pal::kTrace, cv::MARKER_CROSS, 2 * half,
+                   std::max(2, mm_to_px(0.8)), cv::LINE_AA);
   }
+  if (config_.show_status) draw_status(session, frame_, -1);
+  out_ = &frame_;
 }
 
-void Renderer::render_status(const TaskSession& session, cv::Mat& image) const {
-  const Status s = session.status();
-  char text[160];
-  std::snprintf(text, sizeof text, "%s  %s  %s  t=%.2f s", s.trial_id.c_str(), s.task.c_str(),
-                phase_name(s.phase), s.elapsed_s);
-  cv::putText(image, text, {10, config_.height_px - 12}, cv::FONT_HERSHEY_SIMPLEX, 0.5, kMuted, 1,
-              cv::LINE_AA);
-}
+// ---- calibration --------------------------------------------------------------------------------
 
-HeadlessOutput::HeadlessOutput(std::string dir, double video_fps)
-    : dir_(std::move(dir)), fps_(video_fps) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir_, ec);
-  if (ec || !std::filesystem::is_directory(dir_))
-    throw std::runtime_error("cannot create output folder '" + dir_ + "': " + ec.message());
-}
-
-HeadlessOutput::~HeadlessOutput() { end_trial(); }
-
-bool HeadlessOutput::begin_trial(const std::string& trial_id, cv::Size size) {
-  end_trial();
-  const std::string file = dir_ + "/" + trial_id + ".avi";
-  return video_.open(file, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), fps_, size, true);
-}
-
-void HeadlessOutput::frame(const cv::Mat& image) {
-  if (!video_.isOpened()) return;
-  video_.write(image);
-  ++frames_;
-}
-
-void HeadlessOutput::end_trial() {
-  if (video_.isOpened()) video_.release();
-}
-
-std::string HeadlessOutput::snapshot(const std::string& name, const cv::Mat& image) const {
-  const std::string file = dir_ + "/" + name + ".png";
-  try {
-    return cv::imwrite(file, image) ? file : std::string();
-  } catch (const cv::Exception&) {
-    return {};
+const cv::Mat& Renderer::render_calibration(const CalibrationView& view) {
+  changed_.clear();
+  full_ = false;
+  mark_full();
+  const double s = font_scale(config_.text_mm);
+  const int t = font_thickness(config_.text_mm);
+  if (mode_ != Mode::kCalibration || calibration_key_ != view.targets_m ||
+      calibration_layer_.size() != bounds_.size()) {
+    mode_ = Mode::kCalibration;
+    calibration_key_ = view.targets_m;
+    cv::Mat& img = calibration_layer_;
+    img.create(config_.height_px, config_.width_px, CV_8UC3);
+    img.setTo(pal::kWhite);
+    const int line = std::max(1, mm_to_px(0.4));
+    // Horizontal ruler, 300 mm centred, 60 mm above the bottom edge: a tick every mm, longer
+    // every 5 and 10 mm, a number every 50 mm. Check it with a steel rule on the screen.
+    const double y_m = -config_.height_px / 2.0 / config_.px_per_m + 0.06;
+    for (int mm = -150; mm <= 150; ++mm) {
+      const int len = mm % 10 == 0 ? mm_to_px(8) : mm % 5 == 0 ? mm_to_px(5) : mm_to_px(3);
+      const cv::Point a = to_px({mm * 1e-3, y_m});
+      cv::line(img, a, {a.x, a.y - len}, pal::kRuler, line, cv::LINE_8);
+      if (mm % 50 == 0)
+        centred_text(img, std::to_string(mm + 150), {a.x, a.y + mm_to_px(6)}, s, pal::kText, t);
+    }
+    text_at(img, "mm", to_px({0.158, y_m + 0.004}), s, pal::kText, t);
+    // Vertical ruler, 200 mm, 40 mm from the left edge.
+    const double x_m = -config_.width_px / 2.0 / config_.px_per_m + 0.04;
+    for (int mm = -100; mm <= 100; ++mm) {
+      const int len = mm % 10 == 0 ? mm_to_px(8) : mm % 5 == 0 ? mm_to_px(5) : mm_to_px(3);
+      const cv::Point a = to_px({x_m, mm * 1e-3});
+      cv::line(img, a, {a.x + len, a.y}, pal::kRuler, line, cv::LINE_8);
+      if (mm % 50 == 0)
+        text_at(img, std::to_string(mm + 100), {a.x + mm_to_px(10), a.y - mm_to_px(3)}, s,
+                pal::kText, t);
+    }
+    // A 100 mm square at the centre: both sides should measure 100 mm.
+    cv::rectangle(img, to_px({-0.05, 0.05}), to_px({0.05, -0.05}), pal::kMuted, line, cv::LINE_8);
+    centred_text(img, "100 x 100 mm", to_px({0.0, 0.0}), s, pal::kMuted, t);
+    // The known points, labelled with their screen coordinates.
+    for (size_t i = 0; i < view.targets_m.size(); ++i) {
+      const cv::Point c = to_px(view.targets_m[i]);
+      const int arm = mm_to_px(8);
+      cv::line(img, {c.x - arm, c.y}, {c.x + arm, c.y}, pal::kRuler, line, cv::LINE_AA);
+      cv::line(img, {c.x, c.y - arm}, {c.x, c.y + arm}, pal::kRuler, line, cv::LINE_AA);
+      cv::circle(img, c, mm_to_px(4), pal::kRuler, line, cv::LINE_AA);
+      char text[64];
+      std::snprintf(text, sizeof text, "P%zu (%+.0f, %+.0f) mm", i + 1, view.targets_m[i].x() * 1e3,
+                    view.targets_m[i].y() * 1e3);
+      const TextBox b = text_box(text, s, t);
+      const bool left = view.targets_m[i].x() > 0.0;
+      text_at(img, text, {left ? c.x - arm - 6 - b.size.width : c.x + arm + 6, c.y + mm_to_px(4)},
+              s, pal::kText, t);
+    }
   }
-}
-
-WindowOutput::WindowOutput(std::string name, bool fullscreen) : name_(std::move(name)) {
-  cv::namedWindow(name_, cv::WINDOW_NORMAL);
-  if (fullscreen) cv::setWindowProperty(name_, cv::WND_PROP_FULLSCREEN, cv::WINDOW_FULLSCREEN);
-}
-
-WindowOutput::~WindowOutput() {
-  try {
-    cv::destroyWindow(name_);
-  } catch (const cv::Exception&) {
+  calibration_layer_.copyTo(frame_);
+  if (view.active < view.targets_m.size()) {
+    const cv::Point c = to_px(view.targets_m[view.active]);
+    const int r = mm_to_px(7);
+    cv::circle(frame_, c, r, pal::kCue, std::max(2, mm_to_px(1.2)), cv::LINE_AA);
+    if (view.hold_progress > 0.0)
+      cv::ellipse(frame_, c, {r + mm_to_px(3), r + mm_to_px(3)}, -90.0, 0.0,
+                  360.0 * std::min(1.0, view.hold_progress), pal::kInside, mm_to_px(2),
+                  cv::LINE_AA);
   }
-}
-
-int WindowOutput::show(const cv::Mat& image) {
-  cv::imshow(name_, image);
-  return cv::waitKey(1);
+  for (size_t i = 0; i < std::min(view.active, view.targets_m.size()); ++i)
+    cv::circle(frame_, to_px(view.targets_m[i]), mm_to_px(2), pal::kInside, -1, cv::LINE_AA);
+  if (view.pen_m) {
+    cv::drawMarker(frame_, to_px(*view.pen_m), pal::kCue, cv::MARKER_CROSS, mm_to_px(10),
+                   std::max(1, mm_to_px(0.6)), cv::LINE_AA);
+  }
+  if (!view.instruction.empty())
+    centred_text(frame_, view.instruction, {config_.width_px / 2, mm_to_px(12)}, s, pal::kText, t);
+  out_ = &frame_;
+  return frame_;
 }
 
 }  // namespace ceac::tasks

@@ -3,9 +3,11 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <opencv2/imgcodecs.hpp>
 
 #include "commands.hpp"
 #include "contracts/contracts.hpp"
+#include "tasks/calibration.hpp"
 #include "tasks/render.hpp"
 #include "tasks/session.hpp"
 
@@ -77,16 +79,23 @@ void add_snapshots_command(CLI::App& app, Run& run) {
       display.width_px = args->width_px;
       display.height_px = args->height_px;
       display.px_per_m = args->px_per_m;
-      const tasks::Renderer renderer(display);
-      const tasks::HeadlessOutput out(args->output);
-      cv::Mat image;
+      tasks::Renderer renderer(display);
+      std::error_code ec;
+      std::filesystem::create_directories(args->output, ec);
       int written = 0;
-      auto save = [&](const Script& s, const std::string& name) {
-        renderer.render(s.session, image);
-        const std::string file = out.snapshot(name, image);
-        if (file.empty()) throw std::runtime_error("cannot write " + name + ".png in " + out.dir());
+      auto write = [&](const cv::Mat& image, const std::string& name) {
+        const std::string file = args->output + "/" + name + ".png";
+        bool ok = false;
+        try {
+          ok = cv::imwrite(file, image);
+        } catch (const cv::Exception&) {
+        }
+        if (!ok) throw std::runtime_error("cannot write " + file);
         std::printf("%s\n", file.c_str());
         ++written;
+      };
+      auto save = [&](const Script& s, const std::string& name) {
+        write(renderer.render(s.session), name);
       };
 
       for (const char* size : {"large", "small"}) {
@@ -127,8 +136,29 @@ void add_snapshots_command(CLI::App& app, Run& run) {
           for (int i = 0; i < 125; ++i) s.pen(targets[k].centre_m());
         for (int i = 0; i < 48; ++i) s.pen(targets[2].centre_m() + Eigen::Vector3d(0.004, 0, 0));
         save(s, "reaching_countdown");
+        // The pen right over the cued target's centre, 3 cm above its top: label and depth clear.
+        s.pen(targets[3].centre_m() + Eigen::Vector3d(0, 0, 0.03));
+        save(s, "reaching_pen_over_target");
       }
-      std::fprintf(stderr, "ceac snapshots: %d images in %s\n", written, out.dir().c_str());
+      {
+        // The paper's 20 cm line with A / B / B', drawn out to B.
+        Script s(cfg);
+        s.command(contracts::TaskAction::kLoad, "drawing", "line_20cm", "SLOW");
+        s.command(contracts::TaskAction::kStart, "", "", "");
+        s.draw(0.0, 0.2, 0.0);
+        save(s, "line_20cm");
+      }
+      {
+        // Calibration: rulers, a 100 mm square, the known points; the third is being touched.
+        tasks::CalibrationView view;
+        view.targets_m = tasks::default_calibration_targets();
+        view.active = 2;
+        view.hold_progress = 0.6;
+        view.instruction = "Touch P3 with the pen tip and hold still";
+        view.pen_m = view.targets_m[2] + Eigen::Vector2d(0.001, -0.001);
+        write(renderer.render_calibration(view), "calibration");
+      }
+      std::fprintf(stderr, "ceac snapshots: %d images in %s\n", written, args->output.c_str());
       return 0;
     };
   });

@@ -10,5 +10,5 @@ target_include_directories(ceac_task_msg PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ceac_task_msg PUBLIC ceac_tasks ceac_msgs)
 
 add_executable(ceac-task main.cpp)
-target_link_libraries(ceac-task PRIVATE ceac_task_config ceac_task_msg ceac_tasks_render ceac_dds ceac_util
+target_link_libraries(ceac-task PRIVATE ceac_task_config ceac_task_msg ceac_tasks_render ceac_tasks_sdl ceac_dds ceac_util
                                         CLI11::CLI11)

@@ -1,7 +1,8 @@
 // ceac-task: the drawing / reaching task server. Pen-tip frames in (ceac/mocap/frame), commands
 // from the protocol runner (ceac/task/command: load, start, abort), the participant's screen out
-// (a full-screen window, or headless PNG snapshots + an MJPG video per trial), the task state on
-// ceac/task/state, a heartbeat on ceac/health/heartbeat.
+// (an SDL2 window with vsync, or headless), recorded in either mode as PNG snapshots and a
+// constant-rate MJPG video per trial with its frame times, written off the render thread; the task
+// state on ceac/task/state, a heartbeat on ceac/health/heartbeat.
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <atomic>
@@ -19,7 +20,9 @@
 #include "task_config.hpp"
 #include "task_msg.hpp"
 #include "tasks/calibration.hpp"
+#include "tasks/recorder.hpp"
 #include "tasks/render.hpp"
+#include "tasks/sdl_window.hpp"
 #include "tasks/session.hpp"
 #include "util/clock.hpp"
 #include "util/config.hpp"
@@ -87,18 +90,22 @@ struct QueuedFrame {
 int run(int argc, char** argv) {
   CLI::App app{
       "ceac-task: drawing / reaching task server (mocap frames in, screen + task state out)"};
-  std::string config_path, output_dir, latency_report;
+  std::string config_path, output_dir, latency_report, calibrate_dir;
   bool headless = false, fullscreen = false, windowed = false;
   double duration_s = 0.0;
   dds::ServiceOptions service;
   app.add_option("--config", config_path, "YAML configuration (deploy/task.yaml)");
-  app.add_flag("--headless", headless, "No window: PNG snapshots and an MJPG video per trial");
-  app.add_option("--output", output_dir, "Headless output folder");
+  app.add_flag("--headless", headless, "No window (the record is still written to --output)");
+  app.add_option("--output", output_dir,
+                 "Folder for each trial's video, frame times and snapshots (both modes)");
   app.add_flag("--fullscreen", fullscreen, "Full-screen window on the lab display");
   app.add_flag("--window", windowed, "Normal (not full-screen) window");
   app.add_option("--latency-report", latency_report,
                  "Write the pen-to-feedback latency summary (JSON) to this file at exit");
   app.add_option("--duration", duration_s, "Exit after this many seconds (0 = until SIGINT)");
+  app.add_option("--calibrate", calibrate_dir,
+                 "Calibration mode: show the rulers and known points, take a held pen on each, "
+                 "fit, and write screen_calibration.json / _points.csv into this session folder");
   dds::add_service_options(app, service);
   CLI11_PARSE(app, argc, argv);
 
@@ -117,7 +124,7 @@ int run(int argc, char** argv) {
     throw util::ConfigError("headless mode needs --output DIR (or output.dir in the config)");
 
   std::optional<tasks::Calibration> calibration;
-  if (!cfg.calibration_points.empty()) {
+  if (!cfg.calibration_points.empty() && calibrate_dir.empty()) {
     calibration = tasks::fit_calibration(tasks::load_calibration_points(cfg.calibration_points),
                                          cfg.calibration);
     log->info("screen calibration: {} points, RMS residual {:.2f} mm (max {:.2f} mm)",
@@ -127,12 +134,24 @@ int run(int argc, char** argv) {
 
   tasks::TaskSession session(cfg.session);
   tasks::Renderer renderer(cfg.display);
-  std::unique_ptr<tasks::HeadlessOutput> headless_out;
-  std::unique_ptr<tasks::WindowOutput> window_out;
-  if (cfg.headless) {
-    headless_out = std::make_unique<tasks::HeadlessOutput>(cfg.output_dir, cfg.video_fps);
-  } else {
-    window_out = std::make_unique<tasks::WindowOutput>("ceac-task", cfg.fullscreen);
+  std::unique_ptr<tasks::FrameRecorder> recorder;
+  std::unique_ptr<tasks::SdlWindow> window_out;
+  if (!cfg.output_dir.empty() && (cfg.video || cfg.snapshots)) {
+    tasks::RecorderConfig rc;
+    rc.fps = cfg.video_fps;
+    rc.scale = cfg.video_scale;
+    rc.video = cfg.video;
+    recorder = std::make_unique<tasks::FrameRecorder>(cfg.output_dir, rc);
+  }
+  if (!cfg.headless) {
+    tasks::SdlWindowConfig wc;
+    wc.fullscreen = cfg.fullscreen;
+    wc.vsync = cfg.vsync;
+    wc.display_index = cfg.display_index;
+    window_out = std::make_unique<tasks::SdlWindow>(
+        cv::Size(cfg.display.width_px, cfg.display.height_px), wc);
+    log->info("SDL window: video driver {}, renderer {}, vsync {}", window_out->driver(),
+              window_out->renderer(), window_out->vsync() ? "on" : "off");
   }
 
   dds::Participant participant(dds_options);
@@ -169,11 +188,10 @@ int run(int argc, char** argv) {
             cfg.session.layouts_dir);
   health.set_status(msg::SERVICE_OK, "idle");
 
-  Latency receive_to_frame, publish_to_frame;
+  Latency receive_to_frame, receive_to_presented, publish_to_frame;
   util::LoopStats loop_stats(0.0);
   uint64_t n_frames_in = 0, n_invalid = 0, n_commands = 0, n_rejected = 0, n_states = 0,
            n_rendered = 0;
-  cv::Mat image;
   const int64_t start_mono = util::monotonic_ns();
   int64_t last_frame_mono = start_mono, last_health_ns = 0;
   std::string video_trial;
@@ -183,9 +201,9 @@ int run(int argc, char** argv) {
     if (state_out.write(to_msg(s))) ++n_states;
   };
   auto snapshot = [&](const std::string& name) {
-    if (!headless_out || !cfg.snapshots) return;
-    renderer.render(session, image);
-    headless_out->snapshot(session.status().trial_id + "_" + name, image);
+    if (!recorder || !cfg.snapshots) return;
+    recorder->snapshot(session.status().trial_id + "_" + name, renderer.render(session));
+    dirty = true;  // the snapshot's render consumed the overlays' change list
   };
   auto on_event = [&](const tasks::Status& s, int acquired_count) {
     if (s.event == TaskEvent::kNone) return;
@@ -196,23 +214,30 @@ int run(int argc, char** argv) {
     }
     log->info("trial {} ({}): {}{}", s.trial_id, s.task, contracts::to_string(s.event),
               s.event == TaskEvent::kFinished ? fmt::format(" after {:.3f} s", s.elapsed_s) : "");
-    if (s.event == TaskEvent::kLoaded && headless_out) {
-      if (cfg.video) {
-        if (!headless_out->begin_trial(s.trial_id, {cfg.display.width_px, cfg.display.height_px}))
-          log->warn("cannot open the video of trial {} in {}", s.trial_id, cfg.output_dir);
-      }
+    if (s.event == TaskEvent::kLoaded && recorder) {
+      if (!video_trial.empty()) recorder->end_trial(util::monotonic_ns());
+      recorder->begin_trial(s.trial_id, {cfg.display.width_px, cfg.display.height_px});
       video_trial = s.trial_id;
     }
     if (s.event == TaskEvent::kTargetAcquired)
       snapshot("target_" + std::to_string(acquired_count));
     else
       snapshot(contracts::to_string(s.event));
-    if ((s.event == TaskEvent::kFinished || s.event == TaskEvent::kAborted) && headless_out) {
-      headless_out->end_trial();
+    if ((s.event == TaskEvent::kFinished || s.event == TaskEvent::kAborted) && recorder) {
+      recorder->end_trial(util::monotonic_ns());
       video_trial.clear();
     }
     health.publish_now();
   };
+  // Calibration mode: raw pen in, the calibration screen out, the record written at the end.
+  std::optional<tasks::CalibrationProcedure> procedure;
+  std::optional<tasks::Calibration> running_fit;  // shows the pen once 4 points are in
+  if (!calibrate_dir.empty()) {
+    procedure.emplace();
+    log->info("calibration mode: {} points; record to {}/{}", procedure->config().targets_m.size(),
+              calibrate_dir, tasks::kCalibrationRecordFile);
+  }
+  int calibration_exit = 0;
   int acquired = 0;
   std::vector<QueuedFrame> batch;
   batch.reserve(frames.capacity());
@@ -228,6 +253,52 @@ int run(int argc, char** argv) {
     frames.drain(batch);
     const int64_t now_mono = util::monotonic_ns();
     if (duration_s > 0 && util::ns_to_s(now_mono - start_mono) >= duration_s) break;
+
+    if (procedure) {
+      std::optional<Eigen::Vector3d> last_raw;
+      for (const auto& q : batch) {
+        ++n_frames_in;
+        last_frame_mono = q.received_mono_ns;
+        const Eigen::Vector3d raw(q.frame.pen_m()[0], q.frame.pen_m()[1], q.frame.pen_m()[2]);
+        if (q.frame.pen_valid() && raw.allFinite()) last_raw = raw;
+        if (procedure->update(q.frame.sample_time_ns(), raw, q.frame.pen_valid())) {
+          const auto& pt = procedure->points().back();
+          log->info(
+              "calibration point P{} at screen ({:.3f}, {:.3f}) m: mocap ({:.4f}, {:.4f}, "
+              "{:.4f}) m",
+              procedure->points().size(), pt.screen_m.x(), pt.screen_m.y(), pt.mocap_m.x(),
+              pt.mocap_m.y(), pt.mocap_m.z());
+          try {
+            running_fit = tasks::fit_calibration(procedure->points(), cfg.calibration);
+          } catch (const tasks::CalibrationError&) {
+            running_fit.reset();
+          }
+        }
+      }
+      tasks::CalibrationView view;
+      view.targets_m = procedure->config().targets_m;
+      view.active = procedure->active();
+      view.hold_progress = procedure->hold_progress();
+      view.instruction = procedure->instruction();
+      if (running_fit && last_raw) view.pen_m = running_fit->apply(*last_raw).head<2>();
+      const cv::Mat& image = renderer.render_calibration(view);
+      if (window_out) window_out->present(image, {});
+      if (procedure->complete()) {
+        const std::string file =
+            tasks::write_calibration_record(calibrate_dir, procedure->points(), cfg.calibration);
+        try {
+          const tasks::Calibration fit =
+              tasks::fit_calibration(procedure->points(), cfg.calibration);
+          log->info("calibration accepted: RMS residual {:.2f} mm (max {:.2f} mm); {}",
+                    fit.rms_residual_m * 1e3, fit.max_residual_m * 1e3, file);
+        } catch (const tasks::CalibrationError& e) {
+          log->error("{}; recorded in {}", e.what(), file);
+          calibration_exit = 2;
+        }
+        break;
+      }
+      continue;
+    }
 
     for (const auto& c : batch_commands) {
       ++n_commands;
@@ -269,18 +340,24 @@ int run(int argc, char** argv) {
 
     if (dirty) {
       loop_stats.tick(now_mono);
-      renderer.render(session, image);
-      if (headless_out) {
-        if (!video_trial.empty()) headless_out->frame(image);
-      } else {
-        const int key = window_out->show(image);
-        if (key == 27) log->info("ESC pressed on the task window (ignored: stop with SIGINT)");
+      const cv::Mat& image = renderer.render(session);
+      const int64_t ready_ns = util::monotonic_ns();
+      int64_t shown_ns = ready_ns;
+      if (window_out) {
+        if (!window_out->present(image, renderer.full_frame_changed() ? std::vector<cv::Rect>{}
+                                                                      : renderer.changed()))
+          log->warn("SDL present: {}", window_out->error());
+        shown_ns = util::monotonic_ns();  // after the flip (with vsync)
+        if (window_out->poll_quit())
+          log->info("window close / ESC on the task window (ignored: stop with SIGINT)");
       }
+      // The record gets the frame with the time it was shown; the copy is all this thread does.
+      if (recorder && !video_trial.empty()) recorder->frame(image, shown_ns);
       ++n_rendered;
       dirty = false;
       if (newest) {
-        // The frame is now written (headless) or handed to the window system (window mode).
-        receive_to_frame.add((util::monotonic_ns() - newest->received_mono_ns) * 1e-6);
+        receive_to_frame.add((ready_ns - newest->received_mono_ns) * 1e-6);
+        receive_to_presented.add((shown_ns - newest->received_mono_ns) * 1e-6);
         if (newest->frame.publish_time_ns() > 0)
           publish_to_frame.add((util::wall_ns() - newest->frame.publish_time_ns()) * 1e-6);
       }
@@ -314,22 +391,39 @@ int run(int argc, char** argv) {
     }
   }
 
+  if (recorder && !video_trial.empty()) recorder->end_trial(util::monotonic_ns());
+  tasks::RecorderStats rs;
+  if (recorder) {
+    recorder->flush();
+    rs = recorder->stats();
+  }
   log->info(
       "stopping: {} frames in, {} rendered, {} states out; latency sample->frame p50 {:.2f} ms, "
-      "p99 {:.2f} ms",
+      "p99 {:.2f} ms; record: {} shown, {} video frames, {} not encoded",
       n_frames_in, n_rendered, n_states, receive_to_frame.percentile(0.5),
-      receive_to_frame.percentile(0.99));
+      receive_to_frame.percentile(0.99), rs.shown, rs.video_frames, rs.not_encoded);
   if (!latency_report.empty()) {
     std::ofstream out(latency_report);
     if (!out) throw std::runtime_error("cannot write the latency report '" + latency_report + "'");
     out << "{\"mode\": \"" << (cfg.headless ? "headless" : "window")
         << "\", \"width_px\": " << cfg.display.width_px
         << ", \"height_px\": " << cfg.display.height_px
-        << ", \"video\": " << (cfg.headless && cfg.video ? "true" : "false")
+        << ", \"video\": " << (recorder && cfg.video ? "true" : "false")
+        << ", \"vsync\": " << (window_out && window_out->vsync() ? "true" : "false")
         << ",\n \"receive_to_frame_ms\": " << receive_to_frame.json()
-        << ",\n \"publish_to_frame_ms\": " << publish_to_frame.json() << "}\n";
+        << ",\n \"receive_to_presented_ms\": " << receive_to_presented.json()
+        << ",\n \"publish_to_frame_ms\": " << publish_to_frame.json()
+        << ",\n \"record\": {\"shown\": " << rs.shown << ", \"video_frames\": " << rs.video_frames
+        << ", \"repeated\": " << rs.repeated << ", \"replaced\": " << rs.replaced
+        << ", \"not_encoded\": " << rs.not_encoded << ", \"snapshots\": " << rs.snapshots
+        << ", \"errors\": " << rs.errors << "}}\n";
   }
-  return 0;
+  if (procedure && !procedure->complete()) {
+    log->warn("calibration stopped after {} of {} points; nothing written",
+              procedure->points().size(), procedure->config().targets_m.size());
+    return 2;
+  }
+  return calibration_exit;
 }
 
 }  // namespace

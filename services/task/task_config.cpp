@@ -24,12 +24,14 @@ TaskServiceConfig load_config(const std::string& file) {
   };
   r.reject_unknown("", {"paths_dir", "layouts_dir", "drawing", "reaching", "display", "output",
                         "mocap", "calibration", "heartbeat_period_s", "log_level"});
-  r.reject_unknown("drawing", {"zone_half_width_m", "pen_down_m", "feedback_requires_pen_down",
-                               "start_threshold_m", "start_radius_m", "end_radius_m",
-                               "immobile_radius_m", "immobile_s", "min_coverage"});
+  r.reject_unknown("drawing",
+                   {"zone_half_width_m", "pen_down_m", "feedback_requires_pen_down",
+                    "start_threshold_m", "start_radius_m", "end_radius_m", "immobile_radius_m",
+                    "immobile_s", "min_coverage", "edge_hysteresis_m", "min_switch_interval_s"});
   r.reject_unknown("reaching", {"sphere_radius_m", "dwell_s"});
-  r.reject_unknown("display", {"width_px", "height_px", "px_per_m", "show_status", "fullscreen"});
-  r.reject_unknown("output", {"dir", "video", "snapshots", "video_fps"});
+  r.reject_unknown("display", {"width_px", "height_px", "px_per_m", "show_status", "fullscreen",
+                               "vsync", "monitor", "text_mm", "title_mm"});
+  r.reject_unknown("output", {"dir", "video", "snapshots", "video_fps", "video_scale"});
   r.reject_unknown("mocap", {"source_id", "stale_s"});
   r.reject_unknown("calibration", {"points_file", "max_rms_m", "min_points", "min_spread_m"});
   auto& s = c.session;
@@ -39,6 +41,10 @@ TaskServiceConfig load_config(const std::string& file) {
   s.pen_down_m = r.get("drawing.pen_down_m", s.pen_down_m, util::positive());
   s.feedback_requires_pen_down =
       r.get("drawing.feedback_requires_pen_down", s.feedback_requires_pen_down);
+  s.feedback.edge_hysteresis_m =
+      r.get("drawing.edge_hysteresis_m", s.feedback.edge_hysteresis_m, util::non_negative());
+  s.feedback.min_switch_interval_s = r.get("drawing.min_switch_interval_s",
+                                           s.feedback.min_switch_interval_s, util::non_negative());
   auto& d = s.drawing;
   d.start_threshold_m =
       r.get("drawing.start_threshold_m", d.start_threshold_m, util::non_negative());
@@ -57,10 +63,15 @@ TaskServiceConfig load_config(const std::string& file) {
   c.display.px_per_m = r.get("display.px_per_m", c.display.px_per_m, util::positive());
   c.display.show_status = r.get("display.show_status", c.display.show_status);
   c.fullscreen = r.get("display.fullscreen", c.fullscreen);
+  c.vsync = r.get("display.vsync", c.vsync);
+  c.display_index = r.get("display.monitor", c.display_index);
+  c.display.text_mm = r.get("display.text_mm", c.display.text_mm, util::positive());
+  c.display.title_mm = r.get("display.title_mm", c.display.title_mm, util::positive());
   c.output_dir = path_key("output.dir", c.output_dir);
   c.video = r.get("output.video", c.video);
   c.snapshots = r.get("output.snapshots", c.snapshots);
   c.video_fps = r.get("output.video_fps", c.video_fps, util::positive());
+  c.video_scale = r.get("output.video_scale", c.video_scale, util::in_range(0.05, 1.0));
   c.mocap_source_id = r.get("mocap.source_id", c.mocap_source_id);
   c.mocap_stale_s = r.get("mocap.stale_s", c.mocap_stale_s, util::positive());
   c.calibration_points = path_key("calibration.points_file", c.calibration_points);

@@ -10,16 +10,19 @@
 namespace ceac::task {
 
 struct TaskServiceConfig {
-  tasks::SessionConfig session;           ///< folders, zone, pen-down height, detectors
-  tasks::DisplayConfig display;           ///< image size and scale
-  std::string output_dir;                 ///< headless output folder (PNG + .avi per trial)
-  bool headless = true;                   ///< false = window on the lab display
-  bool fullscreen = true;                 ///< window mode: full screen
-  double video_fps = 60.0;                ///< headless video frame rate (the mocap rate)
-  bool video = true;                      ///< headless: write an MJPG .avi per trial
-  bool snapshots = true;                  ///< headless: PNG at each event of a trial
-  std::string mocap_source_id;            ///< only frames with this source_id; empty = any
-  double mocap_stale_s = 0.5;             ///< no frame for this long during a trial -> DEGRADED (s)
+  tasks::SessionConfig session;  ///< folders, zone, pen-down height, detectors
+  tasks::DisplayConfig display;  ///< image size and scale
+  std::string output_dir;        ///< record folder (.avi + .frames.csv + PNG per trial); "" = none
+  bool headless = true;          ///< false = SDL window on the lab display
+  bool fullscreen = true;        ///< window mode: full screen
+  bool vsync = true;             ///< window mode: present at the display's refresh
+  int display_index = 0;         ///< window mode: the participant's monitor
+  double video_fps = 60.0;       ///< constant rate of the video (the display's refresh)
+  double video_scale = 0.5;      ///< video size / screen size (encoding cost: see RecorderConfig)
+  bool video = true;             ///< write an MJPG .avi per trial (with output_dir)
+  bool snapshots = true;         ///< PNG at each event of a trial (with output_dir)
+  std::string mocap_source_id;   ///< only frames with this source_id; empty = any
+  double mocap_stale_s = 0.5;    ///< no frame for this long during a trial -> DEGRADED (s)
   std::string calibration_points;         ///< CSV of touched points; empty = frames already in the
                                           ///< screen frame
   tasks::CalibrationOptions calibration;  ///< limits for refusing a bad fit
