@@ -157,8 +157,12 @@ void FrameRecorder::close_trial(int64_t end_ns) {
   if (pending_slot_ >= 0) {
     write_slot(pending_);
     // The last picture stays on screen until the end of the trial.
+    // An end far beyond the last frame is another clock's time, not a 10 s still screen.
+    const int64_t max_end = next_slot_ + static_cast<int64_t>(10.0 * config_.fps);
     const int64_t end_slot =
-        end_ns < 0 ? next_slot_ : std::llround((end_ns - t0_ns_) * 1e-9 * config_.fps);
+        end_ns < 0
+            ? next_slot_
+            : std::min<int64_t>(max_end, std::llround((end_ns - t0_ns_) * 1e-9 * config_.fps));
     uint64_t repeats = 0;
     while (next_slot_ < end_slot) {
       write_slot(pending_);

@@ -53,7 +53,8 @@ class FrameRecorder {
   void begin_trial(const std::string& trial_id, cv::Size size);
   /// A frame shown at shown_ns (any monotonic clock, the same for the whole trial).
   void frame(const cv::Mat& image, int64_t shown_ns);
-  /// Ends the trial's video at end_ns: the last picture fills the slots up to it.
+  /// Ends the trial's video at end_ns: the last picture fills the slots up to it (at most 10 s
+  /// past the last frame: a later end is taken for a clock mix-up).
   void end_trial(int64_t end_ns);
   /// Writes <dir>/<name>.png on the worker.
   void snapshot(const std::string& name, const cv::Mat& image);

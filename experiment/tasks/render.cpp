@@ -217,13 +217,16 @@ void Renderer::draw_static_layer(const TaskSession& session, bool green, cv::Mat
     const int half = band_px / 2 + mm_to_px(4);
     cv::line(image, {c.x - half, c.y}, {c.x + half, c.y}, pal::kOutline, std::max(2, mm_to_px(1)),
              cv::LINE_AA);
-    text_at(image, m.label, {c.x + half + mm_to_px(3), c.y - mm_to_px(config_.text_mm) / 2},
-            text_scale, pal::kText, text_thick);
+    // Beside the start line too (2.5 cm each side), which an A at the start would touch.
+    const int label_x = c.x + std::max(half, mm_to_px(25)) + mm_to_px(3);
+    text_at(image, m.label, {label_x, c.y - mm_to_px(config_.text_mm) / 2}, text_scale, pal::kText,
+            text_thick);
   }
 
   if (!session.speed().empty()) {
     // Above the path's bounding box.
     double top_m = path.points.front().y(), cx_lo = path.points.front().x(), cx_hi = cx_lo;
+    for (const auto& m : path.marks) top_m = std::max(top_m, m.point_m.y());
     for (const auto& p : path.points) {
       top_m = std::max(top_m, p.y());
       cx_lo = std::min(cx_lo, p.x());

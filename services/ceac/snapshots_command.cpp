@@ -136,8 +136,9 @@ void add_snapshots_command(CLI::App& app, Run& run) {
           for (int i = 0; i < 125; ++i) s.pen(targets[k].centre_m());
         for (int i = 0; i < 48; ++i) s.pen(targets[2].centre_m() + Eigen::Vector3d(0.004, 0, 0));
         save(s, "reaching_countdown");
-        // The pen right over the cued target's centre, 3 cm above its top: label and depth clear.
-        s.pen(targets[3].centre_m() + Eigen::Vector3d(0, 0, 0.03));
+        // The pen right over the cued target's centre, 3 cm above its top (outside the sphere):
+        // the number, the depth and the pen's height stay readable beside it.
+        s.pen(targets[2].centre_m() + Eigen::Vector3d(0, 0, 0.03));
         save(s, "reaching_pen_over_target");
       }
       {

@@ -419,3 +419,15 @@ TEST(SdlWindow, PresentsHeadlessWithTheDummyDriver) {
   EXPECT_FALSE(w.present(cv::Mat(10, 10, CV_8UC3), {}));  // wrong size: refused, not a crash
   EXPECT_FALSE(w.poll_quit());
 }
+
+TEST(Recorder, AnEndOnAnotherClockDoesNotWriteHoursOfVideo) {
+  ceac::test::TempDir dir;
+  FrameRecorder rec(dir.path().string(), {});
+  const cv::Size size(32, 18);
+  rec.begin_trial("clock", size);
+  cv::Mat img(size, CV_8UC3, cv::Scalar(0, 0, 0));
+  for (int k = 0; k < 60; ++k) rec.frame(img, 1'000'000'000 + k * kFrame);
+  rec.end_trial(4'000'000'000'000'000);  // a different clock's "now"
+  rec.flush();
+  EXPECT_LE(rec.stats().video_frames, 60u + 600u);
+}
