@@ -16,3 +16,8 @@ target_include_directories(bench_logger PRIVATE ${CMAKE_SOURCE_DIR}/tests/record
 target_link_libraries(bench_logger PRIVATE ceac_recording ceac_recording_codec ceac_dds ceac_util ceac_test_support)
 target_compile_definitions(bench_logger PRIVATE CEAC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                                                 CEAC_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+# The participant's screen per frame over a 60 s trial, old and new renderer (prints JSON).
+add_executable(bench_render bench_render.cpp)
+target_link_libraries(bench_render PRIVATE ceac_tasks_render ceac_tasks_sdl)
+target_compile_definitions(bench_render PRIVATE CEAC_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+set_target_properties(bench_render PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
