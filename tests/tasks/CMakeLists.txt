@@ -8,6 +8,10 @@ ceac_add_unit_test(test_tasks_natnet SOURCES test_natnet.cpp LIBS ceac_hw_mocap 
 ceac_add_dds_test(test_task_service DOMAIN 40 TIMEOUT 120 SOURCES test_task_service.cpp
                   LIBS ceac_dds ceac_tasks ceac_test_support)
 add_dependencies(test_task_service ceac-task)
+# Issue 18 helper domains 150..159.
+ceac_add_dds_test(test_task_calibrate DOMAIN 150 TIMEOUT 90 SOURCES test_task_calibrate.cpp
+                  LIBS ceac_dds ceac_tasks ceac_test_support)
+add_dependencies(test_task_calibrate ceac-task)
 
 # Latency probe for docs/tasks.md (run by hand against a running ceac-task; not a test).
 add_executable(task_latency_probe task_latency_probe.cpp)
