@@ -195,7 +195,7 @@ int run(int argc, char** argv) {
   const int64_t start_mono = util::monotonic_ns();
   int64_t last_frame_mono = start_mono, last_health_ns = 0;
   std::string video_trial;
-  bool dirty = true;
+  bool dirty = true, full_upload = true;
 
   auto publish = [&](const tasks::Status& s) {
     if (state_out.write(to_msg(s))) ++n_states;
@@ -203,7 +203,9 @@ int run(int argc, char** argv) {
   auto snapshot = [&](const std::string& name) {
     if (!recorder || !cfg.snapshots) return;
     recorder->snapshot(session.status().trial_id + "_" + name, renderer.render(session));
-    dirty = true;  // the snapshot's render consumed the overlays' change list
+    // That render's changes are not in the next one's list: the window uploads all of it.
+    dirty = true;
+    full_upload = true;
   };
   auto on_event = [&](const tasks::Status& s, int acquired_count) {
     if (s.event == TaskEvent::kNone) return;
@@ -344,9 +346,10 @@ int run(int argc, char** argv) {
       const int64_t ready_ns = util::monotonic_ns();
       int64_t shown_ns = ready_ns;
       if (window_out) {
-        if (!window_out->present(image, renderer.full_frame_changed() ? std::vector<cv::Rect>{}
-                                                                      : renderer.changed()))
+        const bool full = full_upload || renderer.full_frame_changed();
+        if (!window_out->present(image, full ? std::vector<cv::Rect>{} : renderer.changed()))
           log->warn("SDL present: {}", window_out->error());
+        full_upload = false;
         shown_ns = util::monotonic_ns();  // after the flip (with vsync)
         if (window_out->poll_quit())
           log->info("window close / ESC on the task window (ignored: stop with SIGINT)");
