@@ -15,7 +15,9 @@ processes:
   - name: logger
     command: [ceac-logger, --session-dir, runs/demo/sessions/demo01-demo]
   - name: tracker
-    command: [ceac-tracker, --config, deploy/tracker.yaml, --source, udp, --port, "5005"]
+    # The simulated participant stands upright at the start: calibrate on its first pose.
+    command: [ceac-tracker, --config, deploy/tracker.yaml, --source, udp, --port, "5005",
+              --calibration-file, none, --calibrate-on-first-pose]
   # Its simulated E-TWO; ceac session sets the law per arm condition (locked with the natural arm).
   - name: controller
     command: [ceac-controller, --config, deploy/controller.yaml, --sim]

@@ -4,6 +4,13 @@ source: udp                   # udp | csv | sim
 udp:
   bind: 127.0.0.1             # 0.0.0.0 on the Pi to hear the lab's tracker PC
   port: 5005
+  allowed_senders: [127.0.0.0/8]  # on the Pi: the tracker PC's address, e.g. [192.168.10.2]
+  max_rows_per_datagram: 64   # a datagram with more rows is refused whole
+  max_rows_per_poll: 256      # rows handled between publishing and reporting
+calibration:                  # docs/tracker-udp.md, "Calibration"
+  # file: /var/lib/ceac/tracker-vive-back.calibration   # default: <state dir>/tracker-<id>.calibration
+  # on_missing: wait          # default: wait for udp (valid = false until `ceac calibrate`),
+  #                           # first_pose for csv and sim
 csv:
   path: deploy/data/trunk_demo.csv
   speed: 1.0                  # timing factor (<= 0: as fast as possible)
@@ -25,3 +32,6 @@ validation:
   max_jump_m: 0.15            # SLAM relocalisation guard
   max_jump_deg: 30.0
   quaternion_norm_tolerance: 0.05
+  max_age_s: 0.05             # rows older than this (device time against arrival) are refused
+  clock_drift_ppm: 500        # allowed drift between the tracker PC's clock and ours
+  rebase_silence_s: 0.1       # a new time base only after the old one has been silent this long

@@ -1,8 +1,11 @@
 #include "tracker/pose.hpp"
 
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
 
 #include "kinematics/trunk_angle.hpp"
+#include "util/clock.hpp"
 #include "util/csv.hpp"
 
 namespace ceac::hw {
@@ -23,6 +26,14 @@ const char* to_string(Rejection r) {
       return "rejected_duplicate";
     case Rejection::kTimeJump:
       return "rejected_time_jump";
+    case Rejection::kBadIndex:
+      return "rejected_index";
+    case Rejection::kStale:
+      return "rejected_stale";
+    case Rejection::kSender:
+      return "rejected_sender";
+    case Rejection::kTooManyRows:
+      return "rejected_datagram_rows";
   }
   return "rejected_other";
 }
@@ -41,7 +52,23 @@ std::vector<std::string> split_rows(const std::string& datagram) {
   return rows;
 }
 
-util::Expected<PoseSample> parse_pose_row(const std::string& row) {
+namespace {
+// The index as the sender's counter: decimal digits only, below 2^64. strtod would read -4e18,
+// 2^64 or 1e300 as a number that the cast then turns into anything (it used to become 0).
+std::optional<uint64_t> parse_index(const std::string& c) {
+  if (c.empty() || c.size() > 20) return std::nullopt;
+  for (char ch : c)
+    if (ch < '0' || ch > '9') return std::nullopt;
+  errno = 0;
+  char* end = nullptr;
+  const unsigned long long v = std::strtoull(c.c_str(), &end, 10);
+  if (errno == ERANGE || end != c.c_str() + c.size()) return std::nullopt;
+  return static_cast<uint64_t>(v);
+}
+}  // namespace
+
+util::Expected<PoseSample> parse_pose_row(const std::string& row, Rejection* kind) {
+  if (kind) *kind = Rejection::kUnparsable;
   if (row.size() > 512)  // no legitimate row is this long
     return util::error_status("row of " + std::to_string(row.size()) + " characters (at most 512)");
   const auto cells = util::split_csv_line(row);
@@ -58,12 +85,30 @@ util::Expected<PoseSample> parse_pose_row(const std::string& row) {
     if (end != c.c_str() + c.size())
       return util::error_status("field " + std::to_string(i + 1) + " '" + c + "' is not a number");
   }
+  const auto index = parse_index(cells[0]);
+  if (!index) {
+    if (kind) *kind = Rejection::kBadIndex;
+    return util::error_status("index '" + cells[0] + "' is not an integer in [0, 2^64)");
+  }
   PoseSample s;
-  s.index = std::isfinite(v[0]) && v[0] >= 0 && v[0] < 1.8e19 ? static_cast<uint64_t>(v[0]) : 0;
+  s.index = *index;
   s.device_time_s = v[1];
   s.position_m = {v[2], v[3], v[4]};
   s.q_wxyz = {v[5], v[6], v[7], v[8]};
   return s;
+}
+
+double AgeEstimator::observe(double device_time_s, int64_t arrival_mono_ns, int64_t now_mono_ns) {
+  const double arrival_s = util::ns_to_s(arrival_mono_ns);
+  const double offset_s = arrival_s - device_time_s;
+  const double floor_s = have_min_ ? min_offset_s_ + drift_ * (arrival_s - min_at_s_) : 0.0;
+  if (!have_min_ || offset_s < floor_s) {
+    have_min_ = true;
+    min_offset_s_ = offset_s;
+    min_at_s_ = arrival_s;
+    return util::ns_to_s(now_mono_ns - arrival_mono_ns);
+  }
+  return offset_s - floor_s + util::ns_to_s(now_mono_ns - arrival_mono_ns);
 }
 
 bool PoseValidator::far(const PoseSample& a, const PoseSample& b) const {
@@ -75,7 +120,8 @@ bool PoseValidator::far(const PoseSample& a, const PoseSample& b) const {
   return std::sqrt(d2) > config_.max_jump_m || angle_deg > config_.max_jump_deg;
 }
 
-std::optional<Rejection> PoseValidator::check(PoseSample& s) {
+std::optional<Rejection> PoseValidator::check(PoseSample& s, int64_t now_mono_ns) {
+  if (now_mono_ns == 0) now_mono_ns = s.arrival_mono_ns;
   if (!std::isfinite(s.device_time_s)) return Rejection::kNonFinite;
   for (double x : s.position_m)
     if (!std::isfinite(x)) return Rejection::kNonFinite;
@@ -85,11 +131,16 @@ std::optional<Rejection> PoseValidator::check(PoseSample& s) {
                                                    s.q_wxyz[3], config_.quaternion_norm_tolerance);
   if (!q) return Rejection::kDegenerateQuaternion;
   s.q_wxyz = {q->w(), q->x(), q->y(), q->z()};
-  auto accept = [&] {
+  // Accepted as the stream's newest row; still refused if it is too old to act on (a stall of
+  // this process or a burst of datagrams queued on a link that was down).
+  auto accept = [&]() -> std::optional<Rejection> {
     last_ = s;
     have_last_ = true;
     clock_candidates_ = 0;
     have_pose_candidate_ = false;
+    if (config_.max_age_s <= 0) return std::nullopt;
+    last_age_s_ = age_.observe(s.device_time_s, s.arrival_mono_ns, now_mono_ns);
+    if (last_age_s_ > config_.max_age_s) return Rejection::kStale;
     return std::nullopt;
   };
   if (!have_last_) return accept();
@@ -97,14 +148,21 @@ std::optional<Rejection> PoseValidator::check(PoseSample& s) {
   const double dt = s.device_time_s - last_.device_time_s;
   if (dt == 0.0) return Rejection::kDuplicate;
   if (dt < 0.0 || dt > config_.max_time_gap_s) {
-    // A clock reset or jump, or one bad time stamp. Consecutive samples that agree with each
-    // other on a new time base become it; a lone outlier never does.
+    // A clock reset or jump, or one bad time stamp, or a replay. Consecutive samples that agree
+    // with each other on a new time base become it, but only once the current base has gone
+    // quiet: a sender whose clock was reset no longer sends on the old base, while replayed old
+    // rows arrive between the live ones. A lone outlier never becomes the base.
     const double step = s.device_time_s - clock_candidate_.device_time_s;
     const bool consistent = clock_candidates_ > 0 && step > 0.0 && step <= config_.max_time_gap_s &&
                             !far(s, clock_candidate_);
     clock_candidates_ = consistent ? clock_candidates_ + 1 : 1;
     clock_candidate_ = s;
-    if (clock_candidates_ >= config_.rebase_samples) return accept();
+    const bool base_quiet =
+        util::ns_to_s(s.arrival_mono_ns - last_.arrival_mono_ns) >= config_.rebase_silence_s;
+    if (clock_candidates_ >= config_.rebase_samples && base_quiet) {
+      age_.reset();  // the offset of the old base means nothing on the new one
+      return accept();
+    }
     return dt < 0.0 ? Rejection::kTimeBackwards : Rejection::kTimeJump;
   }
   clock_candidates_ = 0;

@@ -15,9 +15,10 @@
 namespace ceac::hw {
 
 struct PoseSample {
-  uint64_t index = 0;          ///< source's sample counter
-  double device_time_s = 0.0;  ///< source's timestamp (s)
-  int64_t arrival_ns = 0;      ///< wall clock when it reached us (ns)
+  uint64_t index = 0;           ///< source's sample counter
+  double device_time_s = 0.0;   ///< source's timestamp (s)
+  int64_t arrival_ns = 0;       ///< wall clock when it reached us (ns)
+  int64_t arrival_mono_ns = 0;  ///< the same instant on the monotonic clock (ages, silences)
   std::array<double, 3> position_m{};
   std::array<double, 4> q_wxyz{1, 0, 0, 0};
   bool tracking_valid = true;  ///< the source says tracking is OK
@@ -32,12 +33,18 @@ enum class Rejection {
   kJump,                  ///< position / orientation jump beyond the limit (SLAM relocalisation)
   kDuplicate,             ///< the same device time as the previous sample (a resent datagram)
   kTimeJump,              ///< device time more than max_time_gap_s ahead (a clock jump)
+  kBadIndex,              ///< index not an integer in [0, 2^64) (e.g. -4e18, 2^64, 1.5)
+  kStale,                 ///< older than max_age_s by its device time against arrival
+  kSender,                ///< a datagram from an address not in udp.allowed_senders
+  kTooManyRows,           ///< a datagram with more rows than udp.max_rows_per_datagram
 };
-constexpr int kRejectionKinds = 7;
+constexpr int kRejectionKinds = 11;
 const char* to_string(Rejection r);  ///< counter name, e.g. "rejected_jump"
 
-/// Parses one row; an unparsable row is a Status that says why (the caller counts it).
-util::Expected<PoseSample> parse_pose_row(const std::string& row);
+/// Parses one row; an unparsable row is a Status that says why (the caller counts it), and
+/// `*kind` (if given) says which rejection: kBadIndex for an index that is not a non-negative
+/// 64-bit integer, else kUnparsable.
+util::Expected<PoseSample> parse_pose_row(const std::string& row, Rejection* kind = nullptr);
 /// Splits a datagram into rows (one datagram may carry several, newline-separated).
 std::vector<std::string> split_rows(const std::string& datagram);
 
@@ -52,6 +59,33 @@ struct PoseValidatorConfig {
   double relocalisation_holdoff_s = 0.25;
   double max_time_gap_s = 5.0;  ///< a device time further ahead than this is a clock jump (s)
   int rebase_samples = 3;  ///< consecutive samples that establish a new time base after a reset
+  /// ... and only once the current time base has been silent this long (s, by arrival): rows
+  /// older than the live stream (replays) interleaved with it never become a new base.
+  double rebase_silence_s = 0.1;
+  /// A row older than this by its device time against arrival is never accepted (s; 0 = no
+  /// age check, e.g. for recordings replayed at another speed). Default ~4.5 periods at 90 Hz.
+  double max_age_s = 0.05;
+  /// How fast the two clocks may drift apart (ppm): the minimum offset is let rise by this.
+  double clock_drift_ppm = 500.0;
+};
+
+/// The age of rows from a sender whose clock is not synchronised with ours. offset = arrival -
+/// device time; its minimum over the stream is the fastest the link has been (latency + the
+/// clocks' difference), so a row's age beyond that minimum is offset - min + (now - arrival).
+/// The minimum rises at clock_drift_ppm so that a sender clock running slow is followed.
+class AgeEstimator {
+ public:
+  explicit AgeEstimator(double clock_drift_ppm = 500.0) : drift_(clock_drift_ppm * 1e-6) {}
+  /// The row's age (s) as of now_mono_ns; the row updates the minimum offset.
+  double observe(double device_time_s, int64_t arrival_mono_ns, int64_t now_mono_ns);
+  /// A new time base: forget the minimum.
+  void reset() { have_min_ = false; }
+
+ private:
+  double drift_;
+  bool have_min_ = false;
+  double min_offset_s_ = 0.0;
+  double min_at_s_ = 0.0;  // arrival (monotonic, s) of the row that set the minimum
 };
 
 /// Stateful checks across samples. A rejected sample does not become the comparison base, with
@@ -59,23 +93,31 @@ struct PoseValidatorConfig {
 ///   - a jump (SLAM relocalisation): once the new pose has held for relocalisation_holdoff_s it
 ///     is accepted (samples back at the old pose are accepted at once: a glitch);
 ///   - a clock reset or jump: rebase_samples consecutive samples on a consistent new time base
-///     are accepted as the new base.
+///     are accepted as the new base, once the current base has been silent rebase_silence_s.
+/// A row that passes becomes the base even if it is too old (kStale): it is the stream's own.
 /// Both end with a gap or a backward step in device time, on which the controller re-seeds.
 class PoseValidator {
  public:
-  explicit PoseValidator(PoseValidatorConfig config = {}) : config_(config) {}
-  /// nullopt if accepted (the quaternion is normalised in place), else the reason.
-  std::optional<Rejection> check(PoseSample& sample);
+  explicit PoseValidator(PoseValidatorConfig config = {})
+      : config_(config), age_(config.clock_drift_ppm) {}
+  /// nullopt if accepted (the quaternion is normalised in place), else the reason. now_mono_ns
+  /// is when the row is handled (0 = at its arrival): the age check uses it.
+  std::optional<Rejection> check(PoseSample& sample, int64_t now_mono_ns = 0);
   void reset() {
     have_last_ = false;
     clock_candidates_ = 0;
     have_pose_candidate_ = false;
+    age_.reset();
   }
+  /// The age (s) of the last row that reached the age check.
+  double last_age_s() const { return last_age_s_; }
 
  private:
   bool far(const PoseSample& a, const PoseSample& b) const;
 
   PoseValidatorConfig config_;
+  AgeEstimator age_;
+  double last_age_s_ = 0.0;
   bool have_last_ = false;
   PoseSample last_;
   int clock_candidates_ = 0;  // consecutive samples on a new time base

@@ -6,6 +6,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -22,7 +23,13 @@ namespace {
 
 class UdpSource : public PoseSource {
  public:
-  UdpSource(const std::string& address, int port) : where_(address + ":" + std::to_string(port)) {
+  explicit UdpSource(const UdpOptions& o)
+      : options_(o), where_(o.bind_address + ":" + std::to_string(o.port)) {
+    auto filter = SenderFilter::parse(o.allowed_senders);
+    if (!filter) throw std::invalid_argument("udp.allowed_senders: " + filter.status().message());
+    filter_ = std::move(*filter);
+    if (o.max_rows_per_poll < 1 || o.max_rows_per_datagram < 1)
+      throw std::invalid_argument("UDP row limits must be at least 1");
     fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
     if (fd_ < 0)
       throw std::runtime_error("cannot create UDP socket: " + std::string(strerror(errno)));
@@ -30,12 +37,14 @@ class UdpSource : public PoseSource {
     // the datagrams.
     int rcvbuf = 1 << 20;  // bursts must not overflow the kernel buffer
     ::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof(rcvbuf));
+    int on = 1;  // the kernel's arrival stamp: what a stall of this process cannot change
+    ::setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof(on));
     sockaddr_in addr{};
     addr.sin_family = AF_INET;
-    addr.sin_port = htons(static_cast<uint16_t>(port));
-    if (::inet_pton(AF_INET, address.c_str(), &addr.sin_addr) != 1) {
+    addr.sin_port = htons(static_cast<uint16_t>(o.port));
+    if (::inet_pton(AF_INET, o.bind_address.c_str(), &addr.sin_addr) != 1) {
       ::close(fd_);
-      throw std::runtime_error("UDP bind address '" + address + "' is not an IPv4 address");
+      throw std::runtime_error("UDP bind address '" + o.bind_address + "' is not an IPv4 address");
     }
     if (::bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0) {
       const std::string why = strerror(errno);
@@ -48,23 +57,67 @@ class UdpSource : public PoseSource {
   bool poll(int timeout_ms, std::vector<SourceEvent>& out) override {
     pollfd p{fd_, POLLIN, 0};
     if (::poll(&p, 1, timeout_ms) <= 0) return true;
-    // Drain what is queued, so a burst does not build latency, but at most kMaxDrain datagrams
-    // per call: under a flood the caller still publishes and reports its health.
-    constexpr int kMaxDrain = 256;
-    for (int k = 0; k < kMaxDrain; ++k) {
-      const ssize_t n = ::recv(fd_, buffer_.data(), buffer_.size(), MSG_DONTWAIT | MSG_TRUNC);
+    // Drain what is queued, so a burst does not build latency, but at most max_rows_per_poll
+    // rows (not datagrams: one 64 KiB datagram holds thousands) per call, so that under a
+    // flood the caller still publishes and reports its health.
+    int rows_left = options_.max_rows_per_poll;
+    while (rows_left > 0) {
+      sockaddr_in from{};
+      iovec iov{buffer_.data(), buffer_.size()};
+      alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec))];
+      msghdr msg{};
+      msg.msg_name = &from;
+      msg.msg_namelen = sizeof(from);
+      msg.msg_iov = &iov;
+      msg.msg_iovlen = 1;
+      msg.msg_control = control;
+      msg.msg_controllen = sizeof(control);
+      const ssize_t n = ::recvmsg(fd_, &msg, MSG_DONTWAIT | MSG_TRUNC);
       if (n < 0) break;
-      const int64_t arrival = util::wall_ns();
-      if (static_cast<size_t>(n) > buffer_.size()) {  // cut by the kernel: refuse it whole
+      const int64_t now_wall = util::wall_ns(), now_mono = util::monotonic_ns();
+      int64_t arrival = now_wall;
+      for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c))
+        if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+          timespec ts{};
+          std::memcpy(&ts, CMSG_DATA(c), sizeof(ts));
+          arrival = static_cast<int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+        }
+      // Both clocks read together: the monotonic instant of the kernel's stamp.
+      const int64_t arrival_mono = now_mono - std::max<int64_t>(0, now_wall - arrival);
+      --rows_left;
+      if (!filter_.allows(from.sin_addr.s_addr)) {
+        char text[INET_ADDRSTRLEN] = "?";
+        ::inet_ntop(AF_INET, &from.sin_addr, text, sizeof(text));
+        out.push_back({util::error_status(std::string("datagram from ") + text +
+                                          ", not in udp.allowed_senders"),
+                       Rejection::kSender});
+        continue;
+      }
+      if (static_cast<size_t>(n) > buffer_.size() || (msg.msg_flags & MSG_TRUNC)) {
+        // cut by the kernel: refuse it whole
         out.push_back({util::error_status("datagram of " + std::to_string(n) +
                                           " bytes, longer than the buffer")});
         continue;
       }
-      const auto rows = split_rows(std::string(buffer_.data(), static_cast<size_t>(n)));
+      const std::string datagram(buffer_.data(), static_cast<size_t>(n));
+      const size_t rows_in = count_rows(datagram);
+      if (rows_in > static_cast<size_t>(options_.max_rows_per_datagram)) {
+        out.push_back(
+            {util::error_status("datagram of " + std::to_string(rows_in) + " rows (at most " +
+                                std::to_string(options_.max_rows_per_datagram) + ")"),
+             Rejection::kTooManyRows});
+        continue;
+      }
+      const auto rows = split_rows(datagram);
       if (rows.empty()) out.push_back({util::error_status("datagram without a row")});
+      rows_left -= std::max<int>(0, static_cast<int>(rows.size()) - 1);
       for (const auto& row : rows) {
-        SourceEvent e{parse_pose_row(row)};
-        if (e.pose) e.pose->arrival_ns = arrival;
+        Rejection kind = Rejection::kUnparsable;
+        SourceEvent e{parse_pose_row(row, &kind), kind};
+        if (e.pose) {
+          e.pose->arrival_ns = arrival;
+          e.pose->arrival_mono_ns = arrival_mono;
+        }
         out.push_back(std::move(e));
       }
     }
@@ -73,6 +126,21 @@ class UdpSource : public PoseSource {
   std::string describe() const override { return "udp://" + where_; }
 
  private:
+  static size_t count_rows(const std::string& d) {
+    size_t rows = 0, len = 0;
+    for (char c : d) {
+      if (c == '\n') {
+        rows += len > 0;
+        len = 0;
+      } else if (c != '\r') {
+        ++len;
+      }
+    }
+    return rows + (len > 0);
+  }
+
+  UdpOptions options_;
+  SenderFilter filter_;
   int fd_ = -1;
   std::string where_;
   std::vector<char> buffer_ = std::vector<char>(65536);  // the largest UDP payload
@@ -128,6 +196,7 @@ class CsvSource : public PoseSource {
       PoseSample s = samples_[next_++];
       s.device_time_s += laps_ * lap;  // time keeps increasing across laps
       s.arrival_ns = util::wall_ns();
+      s.arrival_mono_ns = util::monotonic_ns();
       out.push_back({s});
       if (speed_ <= 0 && out.size() >= 64) break;
     }
@@ -166,6 +235,7 @@ class SimSource : public PoseSource {
     s.index = count_++;
     s.device_time_s = t;
     s.arrival_ns = util::wall_ns();
+    s.arrival_mono_ns = util::monotonic_ns();
     out.push_back({s});
     return true;
   }
@@ -206,8 +276,52 @@ PoseSample pose_for_flexion(double phi_deg) {
   return s;
 }
 
+util::Expected<SenderFilter> SenderFilter::parse(const std::vector<std::string>& entries) {
+  if (entries.empty())
+    return util::error_status("empty (list the tracker PC's address, or 0.0.0.0/0 for any)");
+  SenderFilter f;
+  for (const auto& e : entries) {
+    const size_t slash = e.find('/');
+    const std::string ip = e.substr(0, slash);
+    int bits = 32;
+    if (slash != std::string::npos) {
+      const std::string b = e.substr(slash + 1);
+      char* end = nullptr;
+      const long v = b.empty() ? -1 : std::strtol(b.c_str(), &end, 10);
+      if (v < 0 || v > 32 || end != b.c_str() + b.size())
+        return util::error_status("'" + e + "': prefix length must be 0..32");
+      bits = static_cast<int>(v);
+    }
+    in_addr a{};
+    if (::inet_pton(AF_INET, ip.c_str(), &a) != 1)
+      return util::error_status("'" + e + "' is not an IPv4 address or network");
+    const uint32_t mask = bits == 0 ? 0u : ~uint32_t{0} << (32 - bits);
+    f.nets_.push_back({ntohl(a.s_addr) & mask, mask});
+  }
+  return f;
+}
+
+bool SenderFilter::allows(uint32_t address_be) const {
+  const uint32_t a = ntohl(address_be);
+  for (const auto& n : nets_)
+    if ((a & n.mask) == n.address) return true;
+  return false;
+}
+
+bool SenderFilter::loopback_only() const {
+  for (const auto& n : nets_)
+    if (n.mask < 0xff000000u || (n.address >> 24) != 127u) return false;
+  return true;
+}
+
+std::unique_ptr<PoseSource> make_udp_source(const UdpOptions& options) {
+  return std::make_unique<UdpSource>(options);
+}
 std::unique_ptr<PoseSource> make_udp_source(const std::string& bind_address, int port) {
-  return std::make_unique<UdpSource>(bind_address, port);
+  UdpOptions o;
+  o.bind_address = bind_address;
+  o.port = port;
+  return make_udp_source(o);
 }
 std::unique_ptr<PoseSource> make_csv_source(const std::string& path, double speed, bool loop) {
   return std::make_unique<CsvSource>(path, speed, loop);

@@ -10,9 +10,11 @@
 
 namespace ceac::hw {
 
-/// One input item: a parsed pose, or the Status of an unparsable one (counted by the caller).
+/// One input item: a parsed pose, or the Status of a refused one and its kind (counted by the
+/// caller under to_string(kind)).
 struct SourceEvent {
   util::Expected<PoseSample> pose;
+  Rejection kind = Rejection::kUnparsable;  ///< why, when !pose
 };
 
 class PoseSource {
@@ -24,8 +26,43 @@ class PoseSource {
   virtual std::string describe() const = 0;
 };
 
-/// Text datagrams `index,time,x,y,z,qw,qx,qy,qz` (one or more rows each) on a UDP port.
-/// Throws std::runtime_error naming the address if the socket cannot be bound.
+/// IPv4 networks a datagram may come from (udp.allowed_senders).
+class SenderFilter {
+ public:
+  /// Each entry an IPv4 address ("10.0.0.5") or network ("10.0.0.0/24", "0.0.0.0/0" = any).
+  /// An empty list or a malformed entry is an error naming it.
+  static util::Expected<SenderFilter> parse(const std::vector<std::string>& entries);
+  /// Address in network byte order, as in sockaddr_in.
+  bool allows(uint32_t address_be) const;
+  /// True if every network is inside 127.0.0.0/8.
+  bool loopback_only() const;
+
+ private:
+  struct Net {
+    uint32_t address;  // host byte order, masked
+    uint32_t mask;
+  };
+  std::vector<Net> nets_;
+};
+
+struct UdpOptions {
+  std::string bind_address = "127.0.0.1";
+  int port = 5005;
+  /// Default: loopback only (as the default bind): a Pi that binds 0.0.0.0 must name the
+  /// tracker PC, not hear anyone who reaches the port.
+  std::vector<std::string> allowed_senders{"127.0.0.0/8"};
+  /// Rows handled per poll at most (whatever the datagrams' sizes), so that under a flood the
+  /// loop still publishes and reports; a datagram is never split.
+  int max_rows_per_poll = 256;
+  /// A datagram with more rows is refused whole (kTooManyRows) without parsing them.
+  int max_rows_per_datagram = 64;
+};
+
+/// Text datagrams `index,time,x,y,z,qw,qx,qy,qz` (one or more rows each) on a UDP port. Arrival
+/// times are the kernel's receive stamps (SO_TIMESTAMPNS): a stall of this process does not make
+/// queued rows look fresh. Throws std::runtime_error naming the address if the socket cannot be
+/// bound, std::invalid_argument for a bad allowed_senders list.
+std::unique_ptr<PoseSource> make_udp_source(const UdpOptions& options);
 std::unique_ptr<PoseSource> make_udp_source(const std::string& bind_address, int port);
 
 /// A recording with a header: `time` or `t` (s), `x,y,z` (optional), `qw,qx,qy,qz`, `index`

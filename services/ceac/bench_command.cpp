@@ -210,7 +210,9 @@ Stats run_platform(int domain, int port, int samples, double rate, const std::st
   group.start({"controller", controller, {}, true, 0});
   std::vector<std::string> tracker{
       sibling("ceac-tracker"), "--source", "udp", "--port", std::to_string(port), "--domain", d,
-      "--log-level",           "warn"};
+      "--log-level", "warn",
+      // The benchmark's synthetic rows (made-up times): nobody to calibrate, no age to check.
+      "--calibration-file", "none", "--calibrate-on-first-pose", "--max-age", "0"};
   tracker.insert(tracker.end(), secure_args.begin(), secure_args.end());
   group.start({"tracker", tracker, {}, true, 0});
 

@@ -185,7 +185,8 @@ TEST(DemoSession, RecordedAndExportedWithNoSampleLost) {
   services.push_back(std::make_unique<Process>(
       bin("ceac-tracker"),
       std::vector<std::string>{"--config", source("deploy/tracker.yaml"), "--source", "udp",
-                               "--port", port, "--domain", d},
+                               "--port", port, "--domain", d, "--calibration-file", "none",
+                               "--calibrate-on-first-pose"},
       dir.file("tracker.log")));
   services.push_back(std::make_unique<Process>(
       bin("ceac-controller"),

@@ -3,6 +3,7 @@
 // processes on the test's own DDS domain, and a test participant that watches their topics.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <map>
 #include <mutex>
 #include <sstream>
@@ -83,6 +84,18 @@ class LoopTest : public ::testing::Test {
 
   std::unique_ptr<Process> start_tracker(std::vector<std::string> extra = {}) {
     std::vector<std::string> args{"--domain", domain_arg(), "--log-level", "debug"};
+    // The synthetic participant stands upright at the start: calibrate on the first pose, and
+    // keep it in the test's own directory (a restart in a test finds it, as in the lab).
+    auto given = [&](const char* flag) {
+      return std::find(extra.begin(), extra.end(), flag) != extra.end() ||
+             std::find(extra.begin(), extra.end(), "--config") != extra.end();
+    };
+    if (!given("--calibration-file"))
+      args.insert(args.end(), {"--calibration-file", dir_.file("tracker.calibration"),
+                               "--calibrate-on-first-pose"});
+    // These tests' rows carry made-up times (t0 + k dt, sent on sleeps), not a clock: their age
+    // against arrival means nothing (test_tracker_integrity tests ages with real time stamps).
+    if (!given("--max-age")) args.insert(args.end(), {"--max-age", "0"});
     args.insert(args.end(), extra.begin(), extra.end());
     return std::make_unique<Process>(bin("ceac-tracker"), args, dir_.file("tracker.log"));
   }

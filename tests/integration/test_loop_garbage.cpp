@@ -239,8 +239,12 @@ TEST_F(LoopTest, TheTrackerSurvivesAClockResetAndPublishesADuplicateOnce) {
   udp.send(twice);
   udp.send(twice);
   ++i;
-  udp.send(row(i, 1e12, 0.0));    // a wild time stamp
-  for (int k = 0; k < 20; ++k) {  // then the tracker PC's clock restarts at 0
+  udp.send(row(i, 1e12, 0.0));  // a wild time stamp
+  // Then the tracker PC restarts: its old time base goes quiet (a new base is taken only after
+  // validation.rebase_silence_s, so that replays between live rows never become one), and its
+  // clock starts again at 0.
+  std::this_thread::sleep_for(150ms);
+  for (int k = 0; k < 20; ++k) {
     udp.send(row(i + k, k * 0.011, 0.0));
     std::this_thread::sleep_for(5ms);  // the stimulus: a tracker stream, not a synchronisation
   }

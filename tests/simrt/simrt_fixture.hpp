@@ -83,7 +83,8 @@ class StackTest : public ::testing::Test {
     tracker_ = std::make_unique<Process>(
         bin("ceac-tracker"),
         std::vector<std::string>{"--source", "udp", "--port", std::to_string(udp_port()),
-                                 "--domain", d()},
+                                 "--domain", d(), "--calibration-file", "none",
+                                 "--calibrate-on-first-pose"},
         dir_.file("tracker.log"));
     if (arm == "prosthesis")
       controller_ = std::make_unique<Process>(bin("ceac-controller"),

@@ -1,12 +1,19 @@
 // Tracker input: the lab's row format, validation by kind, simulated profiles; the E-TWO model.
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 
 #include "elbow/elbow_limits_config.hpp"
 #include "elbow/elbow_supervisor.hpp"
 #include "elbow/sim_elbow.hpp"
 #include "kinematics/trunk_angle.hpp"
+#include "tracker/calibration_store.hpp"
 #include "tracker/pose.hpp"
 #include "tracker/sources.hpp"
 
@@ -70,18 +77,235 @@ TEST(PoseValidator, RecoversFromAClockResetAndIgnoresALoneBadTimeStamp) {
   };
   for (int i = 0; i < 10; ++i) {
     auto p = row(1000.0 + 0.011 * i);
+    p.arrival_mono_ns = 5'000'000'000 + i * 11'000'000;
     ASSERT_FALSE(v.check(p));
   }
   auto outlier = row(1e12);  // one wild time stamp: refused, and the stream goes on
+  outlier.arrival_mono_ns = 5'105'000'000;
   EXPECT_EQ(v.check(outlier), Rejection::kTimeJump);
   auto next = row(1000.2);
+  next.arrival_mono_ns = 5'110'000'000;
   EXPECT_FALSE(v.check(next));
-  // The clock resets to 0: three consistent samples establish the new base.
+  // The clock resets to 0 (the sender restarted: the old base has gone quiet for 0.2 s): three
+  // consistent samples establish the new base.
   auto a = row(0.0), b = row(0.011), c = row(0.022), d = row(0.033);
+  int64_t at = next.arrival_mono_ns + 200'000'000;
+  for (auto* p : {&a, &b, &c, &d}) p->arrival_mono_ns = (at += 11'000'000);
   EXPECT_EQ(v.check(a), Rejection::kTimeBackwards);
   EXPECT_EQ(v.check(b), Rejection::kTimeBackwards);
   EXPECT_FALSE(v.check(c));
   EXPECT_FALSE(v.check(d));
+}
+
+// Issue 16, finding 9: an index of -4e18 or 2^64 was read as 0.
+TEST(PoseRow, AnIndexThatIsNotAUint64IsRefusedByName) {
+  for (const std::string bad :
+       {"-4e18", "18446744073709551616", "1.5", "-1", "1e3", "0x10", "+7"}) {
+    Rejection kind = Rejection::kUnparsable;
+    const auto r = parse_pose_row(bad + ",1.0,0,1.4,0,1,0,0,0", &kind);
+    EXPECT_FALSE(r) << bad;
+    EXPECT_EQ(kind, Rejection::kBadIndex) << bad;
+  }
+  Rejection kind = Rejection::kBadIndex;
+  const auto max = parse_pose_row("18446744073709551615,1.0,0,1.4,0,1,0,0,0", &kind);
+  ASSERT_TRUE(max);
+  EXPECT_EQ(max->index, 18446744073709551615u);
+  EXPECT_EQ(kind, Rejection::kUnparsable);  // untouched meaning: not an index problem
+  EXPECT_STREQ(to_string(Rejection::kBadIndex), "rejected_index");
+}
+
+namespace {
+PoseSample at(double device_t, int64_t arrival_mono_ns) {
+  PoseSample p = *parse_pose_row("0,1.0,0,1.4,0,1,0,0,0");
+  p.device_time_s = device_t;
+  p.arrival_mono_ns = arrival_mono_ns;
+  return p;
+}
+}  // namespace
+
+// Issue 16, finding 7: rows queued during a stall (of this process, or of the link) are old by
+// their device time against arrival, without any clock synchronisation.
+TEST(PoseValidator, RowsOlderThanTheBoundAreRefusedAfterAStall) {
+  PoseValidator v;                   // max_age_s 0.05
+  const int64_t t0 = 7'000'000'000;  // our monotonic clock; the sender's is 1000 s
+  // A live stream with 1-3 ms of jitter on the link.
+  for (int i = 0; i < 100; ++i) {
+    auto p = at(1000.0 + 0.01 * i, t0 + i * 10'000'000 + (i % 3) * 1'000'000);
+    ASSERT_FALSE(v.check(p, p.arrival_mono_ns + 100'000)) << i;
+  }
+  // Link down for 1 s; then 100 queued rows arrive at once.
+  const int64_t burst = t0 + 2'000'000'000;
+  int stale = 0, fresh = 0;
+  for (int i = 100; i < 200; ++i) {
+    auto p = at(1000.0 + 0.01 * i, burst + (i - 100) * 10'000);
+    const auto r = v.check(p, p.arrival_mono_ns);
+    (r == Rejection::kStale ? stale : fresh) += 1;
+    if (!r) {
+      EXPECT_GE(i, 196) << "a row older than 50 ms passed";
+    }
+  }
+  EXPECT_GE(stale, 95);
+  // This process stalled (rows stamped by the kernel on arrival, handled 1 s later): also old.
+  auto late = at(1000.0 + 0.01 * 210, burst + 100'000'000);
+  EXPECT_EQ(v.check(late, late.arrival_mono_ns + 1'000'000'000), Rejection::kStale);
+  auto live = at(1000.0 + 0.01 * 211, burst + 110'000'000);
+  EXPECT_FALSE(v.check(live, live.arrival_mono_ns + 1'000'000));
+}
+
+TEST(AgeEstimator, FollowsASenderClockThatDriftsWithinTheAllowance) {
+  AgeEstimator age(500.0);
+  // The sender's clock runs 200 ppm slow for an hour: ages stay near zero.
+  double worst = 0;
+  for (int i = 0; i < 360000; ++i) {
+    const int64_t arrival = 1'000'000'000 + static_cast<int64_t>(i) * 10'000'000;
+    const double device = i * 0.01 * (1.0 - 200e-6);
+    worst = std::max(worst, age.observe(device, arrival, arrival));
+  }
+  EXPECT_LT(worst, 0.005);
+}
+
+// Issue 16, finding 8: three old rows in consistent order passed as "a new time base".
+TEST(PoseValidator, ReplaysOlderThanTheLiveStreamNeverBecomeItsTimeBase) {
+  PoseValidator v;
+  const int64_t t0 = 9'000'000'000;
+  int accepted_old = 0;
+  for (int i = 0; i < 300; ++i) {
+    const int64_t now = t0 + static_cast<int64_t>(i) * 11'000'000;
+    auto live = at(500.0 + 0.011 * i, now);
+    ASSERT_FALSE(v.check(live, now)) << "live row " << i;
+    // Between two live rows: three replayed rows of a second ago, in consistent order.
+    for (int k = 0; k < 3; ++k) {
+      auto old = at(499.0 + 0.011 * i + 0.001 * k, now + (k + 1) * 1'000'000);
+      if (!v.check(old, old.arrival_mono_ns)) ++accepted_old;
+    }
+  }
+  EXPECT_EQ(accepted_old, 0);
+}
+
+TEST(SenderFilter, AddressesAndNetworks) {
+  auto f = SenderFilter::parse({"10.0.0.5", "192.168.1.0/24"});
+  ASSERT_TRUE(f);
+  auto be = [](const char* ip) {
+    in_addr a{};
+    inet_pton(AF_INET, ip, &a);
+    return a.s_addr;
+  };
+  EXPECT_TRUE(f->allows(be("10.0.0.5")));
+  EXPECT_FALSE(f->allows(be("10.0.0.6")));
+  EXPECT_TRUE(f->allows(be("192.168.1.77")));
+  EXPECT_FALSE(f->allows(be("192.168.2.1")));
+  EXPECT_FALSE(f->loopback_only());
+  EXPECT_TRUE(SenderFilter::parse({"127.0.0.0/8"})->loopback_only());
+  EXPECT_TRUE(SenderFilter::parse({"0.0.0.0/0"})->allows(be("8.8.8.8")));
+  for (const std::vector<std::string>& bad :
+       {std::vector<std::string>{}, {"10.0.0.1/33"}, {"host.lab"}, {"10.0.0.0/"}})
+    EXPECT_FALSE(SenderFilter::parse(bad));
+}
+
+namespace {
+struct LocalSender {
+  explicit LocalSender(const char* from_ip) {
+    fd = socket(AF_INET, SOCK_DGRAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    inet_pton(AF_INET, from_ip, &a.sin_addr);
+    bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a));
+  }
+  ~LocalSender() { close(fd); }
+  void send(int port, const std::string& d) const {
+    sockaddr_in to{};
+    to.sin_family = AF_INET;
+    to.sin_port = htons(static_cast<uint16_t>(port));
+    inet_pton(AF_INET, "127.0.0.1", &to.sin_addr);
+    sendto(fd, d.data(), d.size(), 0, reinterpret_cast<sockaddr*>(&to), sizeof(to));
+  }
+  int fd;
+};
+}  // namespace
+
+// Issue 16, finding 9: the drain limit counted datagrams (64 KiB datagrams of short rows held
+// valid rows back), and any host could send.
+TEST(UdpSource, TheDrainLimitCountsRowsAndSendersAreFiltered) {
+  UdpOptions o;
+  o.port = 23791;
+  o.allowed_senders = {"127.0.0.2"};
+  auto source = make_udp_source(o);
+  LocalSender good("127.0.0.2"), intruder("127.0.0.1");
+  std::string rows60, rows65;
+  for (int i = 0; i < 60; ++i) rows60 += std::to_string(i) + ",1.0,0,1.4,0,1,0,0,0\n";
+  rows65 = rows60;
+  for (int i = 0; i < 5; ++i) rows65 += "1,2\n";
+  for (int i = 0; i < 10; ++i) good.send(o.port, rows60);
+  good.send(o.port, rows65);
+  intruder.send(o.port, "1,1.0,0,1.4,0,1,0,0,0");
+  std::vector<SourceEvent> events;
+  size_t polls = 0, rows = 0, too_many = 0, sender = 0;
+  while (polls < 20 && rows + too_many + sender < 600 + 2) {
+    events.clear();
+    source->poll(100, events);
+    ++polls;
+    EXPECT_LE(events.size(), 256u + 60u) << "one poll handled more than its row budget";
+    for (const auto& e : events) {
+      if (e.pose)
+        ++rows;
+      else if (e.kind == Rejection::kTooManyRows)
+        ++too_many;
+      else if (e.kind == Rejection::kSender)
+        ++sender;
+    }
+  }
+  EXPECT_EQ(rows, 600u);
+  EXPECT_EQ(too_many, 1u);
+  EXPECT_EQ(sender, 1u);
+  EXPECT_GE(polls, 3u);
+}
+
+TEST(CalibrationStore, KeepsThePoseAndAnIdUniqueAcrossRestarts) {
+  char pattern[] = "/tmp/ceac-cal-XXXXXX";
+  const std::string dir = mkdtemp(pattern);
+  const std::string file = dir + "/sub/tracker-vive-back.calibration";
+  auto none = load_calibration(file);
+  ASSERT_TRUE(none);
+  EXPECT_FALSE(*none);
+  StoredCalibration c;
+  c.calibration_id = next_calibration_id(0, 1'765'000'000'123'000'000);
+  EXPECT_EQ(c.calibration_id, 1'765'000'000u);
+  c.source_id = "vive-back";
+  c.q_wxyz = {std::cos(0.15), -std::sin(0.15), 0, 0};
+  c.position_m = {0.1, 1.4, -0.2};
+  c.request_id = 42;
+  ASSERT_TRUE(save_calibration(file, c).ok());
+  auto back = load_calibration(file);
+  ASSERT_TRUE(back && *back);
+  EXPECT_EQ((*back)->calibration_id, c.calibration_id);
+  EXPECT_EQ((*back)->q_wxyz, c.q_wxyz);  // bit for bit: the same zero after a restart
+  EXPECT_EQ((*back)->position_m, c.position_m);
+  EXPECT_EQ((*back)->request_id, 42u);
+  // Two in the same second, or a clock set back: still a new id.
+  EXPECT_EQ(next_calibration_id(c.calibration_id, 1'765'000'000'500'000'000), c.calibration_id + 1);
+  EXPECT_EQ(next_calibration_id(c.calibration_id, 1'000'000'000), c.calibration_id + 1);
+  EXPECT_NE(next_calibration_id(0, 0), 0u);
+  { std::ofstream(file) << "calibration_id: [\n"; }
+  EXPECT_FALSE(load_calibration(file));  // exists but unusable: an error, not "none"
+  std::filesystem::remove_all(dir);
+}
+
+TEST(CalibrationWatch, ConfirmsOnlyANewValidCalibrationOfItsSource) {
+  CalibrationWatch w("vive-back");
+  EXPECT_FALSE(w.heard());
+  w.observe("other", 5, true, 1.0);
+  EXPECT_FALSE(w.heard());
+  w.observe("vive-back", 7, true, 3.0);
+  ASSERT_TRUE(w.heard());
+  w.requested();
+  w.observe("vive-back", 7, true, 3.0);   // still the old one
+  w.observe("vive-back", 8, false, 0.0);  // not valid
+  w.observe("other", 9, true, 0.0);
+  EXPECT_FALSE(w.confirmed());
+  w.observe("vive-back", 9, true, 0.1);
+  ASSERT_TRUE(w.confirmed());
+  EXPECT_EQ(*w.confirmed(), 9u);
+  EXPECT_EQ(w.before(), 7u);
 }
 
 TEST(SimSource, ProfilesAndPosesGiveTheIntendedFlexion) {
