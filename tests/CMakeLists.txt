@@ -57,6 +57,10 @@ foreach(case udp_replay:11 failsafe:12 garbage:13 params:14 sources:17 systemd:1
                     LIBS ceac_dds ceac_util ceac_test_support)
   add_dependencies(test_loop_${name} ${CEAC_LOOP_BINARIES})
 endforeach()
+# Issue 16's tracker findings (6-9) and `ceac calibrate`; domains 170..179 are the tracker's.
+ceac_add_dds_test(test_tracker_integrity DOMAIN 170 SOURCES integration/test_tracker_integrity.cpp
+                  LIBS ceac_dds ceac_util ceac_test_support)
+add_dependencies(test_tracker_integrity ${CEAC_LOOP_BINARIES})
 ceac_add_dds_test(test_launch DOMAIN 16 SOURCES integration/test_launch.cpp
                   LIBS ceac_dds ceac_test_support)
 add_dependencies(test_launch ${CEAC_LOOP_BINARIES})

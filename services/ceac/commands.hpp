@@ -30,6 +30,8 @@ void add_play_command(CLI::App& app, Run& run);
 void add_export_command(CLI::App& app, Run& run);
 /// `session`: run / resume a participant's protocol session through ceac-task (docs/protocol.md).
 void add_session_command(CLI::App& app, Run& run);
+/// `calibrate`: ceac-tracker takes the current posture as upright; waits for its new calibration.
+void add_calibrate_command(CLI::App& app, Run& run);
 /// `security init`: the lab's DDS-Security CAs, identities, governance, permissions.
 void add_security_command(CLI::App& app, Run& run);
 

@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   ceac::cli::add_monitor_command(app, run);
   ceac::cli::add_launch_command(app, run);
   ceac::cli::add_bench_command(app, run);
+  ceac::cli::add_calibrate_command(app, run);
 #if CEAC_WITH_EXPERIMENT
   ceac::cli::add_analyze_command(app, run);
   ceac::cli::add_stats_command(app, run);
