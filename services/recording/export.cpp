@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
@@ -70,6 +71,49 @@ void write_text(const fs::path& p, const std::string& text) {
   if (!out) throw std::runtime_error("cannot write '" + p.string() + "'");
 }
 
+// Who may write the session's events: the runner that opened the session (the writer of the
+// first session_start), and a runner that resumed it (a later session_start by another writer,
+// once every authorised writer has gone quiet). Anyone else on the domain - a forger writing
+// trial_start / trial_end, a second runner - is ignored. Without any session_start (a recording
+// made without `ceac session`), nothing can be checked.
+struct EventWriters {
+  bool checked = false;
+  std::set<std::string> authorised;
+  std::map<std::string, uint64_t> ignored;  // writer -> events ignored
+};
+
+EventWriters session_event_writers(const StoreReader& store, const SampleQuery& query) {
+  struct Seen {
+    std::string writer;
+    int64_t source_ns;
+    bool start;
+  };
+  std::vector<Seen> events;
+  Codec<dds::SessionEventTopic> codec;
+  store.for_each(query, [&](const TopicRow&, const Record& r) {
+    msg::SessionEvent e;
+    const bool start =
+        codec.deserialize(r.payload, e) && contracts::is(e.kind(), SessionEventKind::kSessionStart);
+    events.push_back({r.writer_guid, r.source_ns, start});
+    return true;
+  });
+  EventWriters w;
+  std::map<std::string, int64_t> last_ns;  // last event of each writer
+  for (const auto& e : events) last_ns[e.writer] = std::max(last_ns[e.writer], e.source_ns);
+  int64_t authorised_until = INT64_MIN;  // last event of the authorised writers so far
+  for (const auto& e : events) {
+    if (!e.start || w.authorised.count(e.writer)) continue;
+    if (w.checked && e.source_ns <= authorised_until) continue;  // overlaps the runner: not it
+    w.checked = true;
+    w.authorised.insert(e.writer);
+    authorised_until = std::max(authorised_until, last_ns[e.writer]);
+  }
+  if (!w.checked) return w;
+  for (const auto& e : events)
+    if (!w.authorised.count(e.writer)) ++w.ignored[e.writer];
+  return w;
+}
+
 }  // namespace
 
 ExportResult export_session(const ExportOptions& options) {
@@ -89,7 +133,21 @@ ExportResult export_session(const ExportOptions& options) {
   SampleQuery events_query;
   events_query.topics = {dds::SessionEventTopic::name};
   events_query.order_by_receipt = false;
+  const EventWriters writers = session_event_writers(store, events_query);
+  json ignored_writers = json::array();
+  for (const auto& [w, n] : writers.ignored)
+    ignored_writers.push_back({{"writer", w}, {"events", n}});
+  if (!writers.checked)
+    result.warnings.push_back(
+        "no session_start event: session event writers not checked (every writer accepted)");
+  uint64_t ignored_events = 0;
+  for (const auto& [w, n] : writers.ignored) ignored_events += n;
+  if (ignored_events > 0)
+    result.warnings.push_back(std::to_string(ignored_events) + " session events from " +
+                              std::to_string(writers.ignored.size()) +
+                              " writer(s) other than the session's runner ignored");
   store.for_each(events_query, [&](const TopicRow&, const Record& r) {
+    if (writers.checked && !writers.authorised.count(r.writer_guid)) return true;
     msg::SessionEvent e;
     if (!event_codec.deserialize(r.payload, e)) {
       result.warnings.push_back("undecodable SessionEvent (writer " + r.writer_guid + ", seq " +
@@ -333,6 +391,11 @@ ExportResult export_session(const ExportOptions& options) {
               {"recording", {{"db", db_path}, {"meta", meta}, {"samples_per_topic", topic_counts}}},
               {"trials", trials_json},
               {"not_exported", not_exported},
+              {"session_event_writers",
+               {{"checked", writers.checked},
+                {"authorised", writers.authorised},
+                {"ignored", ignored_writers},
+                {"rule", "writers of session_start, not overlapping an earlier runner"}}},
               {"warnings", result.warnings}};
   write_text(dir / "export.json", doc.dump(2) + "\n");
   return result;

@@ -267,5 +267,56 @@ TEST(Export, TrialsCsvAndPerTrialFiles) {
   EXPECT_NE(metrics.find("prosthesis-drawing-large-MEDIUM-2"), std::string::npos) << metrics;
 }
 
+// Issue 16, finding 4: forged ceac/session/events (another participant on the domain) were
+// exported as a completed trial. Only the session's runner - the writer of session_start - counts.
+TEST(Export, SessionEventsFromAnotherWriterAreIgnoredAndSaidSo) {
+  test::TempDir dir;
+  const std::string db = dir.file("recording.db");
+  const int64_t t0 = 1'700'000'000'000'000'000LL, s = 1'000'000'000LL;
+  const std::string runner(32, 'a'), forger(32, 'f');
+  {
+    recording::StoreWriter store(db);
+    Codec<dds::SessionEventTopic> ev;
+    const int64_t ev_id = store.topic_id(dds::SessionEventTopic::name, ev.type_name());
+    std::vector<Record> batch;
+    int64_t seq = 0;
+    std::vector<uint8_t> b;
+    auto add = [&](const std::string& writer, const msg::SessionEvent& e) {
+      ev.serialize(e, b);
+      Record r = make_record(ev_id, e.time_ns(), ++seq, b);
+      r.writer_guid = writer;
+      batch.push_back(std::move(r));
+    };
+    add(runner, test::trial_event(test::K::kSessionStart, "", t0));
+    add(runner, test::trial_event(test::K::kTrialStart, "real-1", t0 + 1 * s));
+    add(forger, test::trial_event(test::K::kSessionStart, "", t0 + 2 * s));  // overlaps
+    add(forger, test::trial_event(test::K::kTrialStart, "forged-1", t0 + 2 * s));
+    add(forger,
+        test::trial_event(test::K::kTrialEnd, "forged-1", t0 + 3 * s, {{"result", "finished"}}));
+    add(runner,
+        test::trial_event(test::K::kTrialEnd, "real-1", t0 + 4 * s, {{"result", "finished"}}));
+    ASSERT_TRUE(store.write_batch(batch).ok);
+  }
+  recording::ExportOptions options;
+  options.session_dir = dir.path().string();
+  options.source_dir = CEAC_SOURCE_DIR;
+  const auto result = recording::export_session(options);
+  ASSERT_EQ(result.trials.size(), 1u);
+  EXPECT_EQ(result.trials[0].trial_id, "real-1");
+  const auto exported = nlohmann::json::parse(test::read_file(dir.file("export.json")));
+  const auto& w = exported["session_event_writers"];
+  EXPECT_TRUE(w["checked"].get<bool>());
+  ASSERT_EQ(w["authorised"].size(), 1u);
+  EXPECT_EQ(w["authorised"][0], runner);
+  ASSERT_EQ(w["ignored"].size(), 1u);
+  EXPECT_EQ(w["ignored"][0]["writer"], forger);
+  EXPECT_EQ(w["ignored"][0]["events"], 3);
+  bool said = false;
+  for (const auto& warning : result.warnings)
+    said = said || warning.find("3 session events") != std::string::npos;
+  EXPECT_TRUE(said);
+  EXPECT_EQ(test::read_file(dir.file("trials.csv")).find("forged-1"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace ceac
