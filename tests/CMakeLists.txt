@@ -96,6 +96,10 @@ add_dependencies(test_clock_monitor ceac-clock)
 ceac_add_dds_test(test_launch_restart DOMAIN 191 SOURCES integration/test_launch_restart.cpp
                   LIBS ceac_test_support)
 add_dependencies(test_launch_restart ceac ceac-clock)
+# Issue 16's tracker findings (6-9) and `ceac calibrate`; domains 170..179 are the tracker's.
+ceac_add_dds_test(test_tracker_integrity DOMAIN 170 SOURCES integration/test_tracker_integrity.cpp
+                  LIBS ceac_dds ceac_util ceac_test_support)
+add_dependencies(test_tracker_integrity ${CEAC_LOOP_BINARIES})
 ceac_add_dds_test(test_launch DOMAIN 16 SOURCES integration/test_launch.cpp
                   LIBS ceac_dds ceac_test_support)
 add_dependencies(test_launch ${CEAC_LOOP_BINARIES})

@@ -7,6 +7,8 @@ target_sources(ceac PRIVATE monitor_command.cpp launch_command.cpp bench_command
 target_link_libraries(ceac PRIVATE ceac_dds)
 target_sources(ceac PRIVATE elbow_command.cpp)
 target_link_libraries(ceac PRIVATE ceac_hw_roboclaw)
+target_sources(ceac PRIVATE calibrate_command.cpp)
+target_link_libraries(ceac PRIVATE ceac_hw_tracker)
 target_compile_definitions(ceac PRIVATE CEAC_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 if(CEAC_BUILD_EXPERIMENT)
   target_compile_definitions(ceac PRIVATE CEAC_WITH_EXPERIMENT=1)
