@@ -30,8 +30,21 @@ Segments segments_for_stature(double stature_m, const AnthropometricRatios& r) {
 }
 
 namespace {
-Eigen::Matrix3d rot_x(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitX()).matrix(); }
-Eigen::Matrix3d rot_z(double a) { return Eigen::AngleAxisd(a, Eigen::Vector3d::UnitZ()).matrix(); }
+// Eigen::AngleAxisd(a, UnitX / UnitZ).toRotationMatrix() written out for the unit axis: the same
+// operations on the same values (so the same bits, signed zeros included: tested), without the
+// products by the axis' zeros (the simulation evaluates about fifty of these per step).
+Eigen::Matrix3d rot_x(double a) {
+  const double s = std::sin(a), c = std::cos(a);
+  Eigen::Matrix3d r;
+  r << (1.0 - c) + c, 0.0, 0.0, 0.0, 0.0 + c, 0.0 - s, 0.0, 0.0 + s, 0.0 + c;
+  return r;
+}
+Eigen::Matrix3d rot_z(double a) {
+  const double s = std::sin(a), c = std::cos(a);
+  Eigen::Matrix3d r;
+  r << 0.0 + c, 0.0 - s, 0.0, 0.0 + s, 0.0 + c, 0.0, 0.0, 0.0, (1.0 - c) + c;
+  return r;
+}
 }  // namespace
 
 Body::Body(Segments segments, ArmCondition arm, ArmGeometry geometry)
@@ -62,8 +75,13 @@ Eigen::Vector3d Body::elbow(const JointVector& q) const {
 }
 
 Eigen::Vector3d Body::pen(const JointVector& q) const {
-  const Eigen::Matrix3d ua = upper_arm_rotation(trunk_rotation(q), q);
-  const Eigen::Vector3d e = shoulder(q) + ua * Eigen::Vector3d(0.0, 0.0, -segments_.upper_arm_m);
+  const Eigen::Matrix3d trunk = trunk_rotation(q);
+  const Eigen::Matrix3d ua = upper_arm_rotation(trunk, q);
+  // shoulder(q), on the trunk rotation computed once.
+  const Eigen::Vector3d shoulder =
+      Eigen::Vector3d(0.0, 0.0, segments_.hip_height_m) +
+      trunk * Eigen::Vector3d(segments_.shoulder_offset_m, 0.0, segments_.trunk_m);
+  const Eigen::Vector3d e = shoulder + ua * Eigen::Vector3d(0.0, 0.0, -segments_.upper_arm_m);
   // Flexion turns the forearm (-Z of its frame) towards the front; -Y of the forearm frame is its
   // ventral side, where the pen points (down when the forearm is horizontal).
   const Eigen::Matrix3d fa = ua * rot_x(q[kElbow]);
@@ -76,7 +94,7 @@ Eigen::Vector3d Body::pen(const JointVector& q) const {
                                   -geometry_.prosthetic_forearm_m);
 }
 
-Eigen::Matrix<double, 3, kJointCount> Body::jacobian(const JointVector& q) const {
+Eigen::Matrix<double, 3, kJointCount> Body::jacobian_reference(const JointVector& q) const {
   Eigen::Matrix<double, 3, kJointCount> j;
   constexpr double h = 1e-6;
   for (int i = 0; i < kJointCount; ++i) {
@@ -84,6 +102,82 @@ Eigen::Matrix<double, 3, kJointCount> Body::jacobian(const JointVector& q) const
     a[i] += h;
     b[i] -= h;
     j.col(i) = (pen(a) - pen(b)) / (2.0 * h);
+  }
+  return j;
+}
+
+namespace {
+// The chain of pen() split into its stages, so that a perturbed joint re-evaluates only the
+// stages after it. Every stage is the same Eigen expression, on the same values, as in pen(),
+// so the result is bit-identical to jacobian_reference() (tested), at 15 instead of 70
+// elementary rotations and about a third of the 3x3 products.
+struct Chain {
+  Eigen::Matrix3d trunk, ua;
+  Eigen::Vector3d shoulder, elbow;
+};
+}  // namespace
+
+Eigen::Matrix<double, 3, kJointCount> Body::jacobian(const JointVector& q) const {
+  constexpr double h = 1e-6;
+  const Eigen::Vector3d hip(0.0, 0.0, segments_.hip_height_m);
+  const Eigen::Vector3d shoulder_local(segments_.shoulder_offset_m, 0.0, segments_.trunk_m);
+  const Eigen::Vector3d upper_arm(0.0, 0.0, -segments_.upper_arm_m);
+  Eigen::Vector3d tip;
+  if (arm_ == ArmCondition::kNatural) {
+    const double along = segments_.forearm_m + geometry_.pen_along_hand_fraction * segments_.hand_m;
+    tip = Eigen::Vector3d(0.0, -geometry_.pen_length_m, -along);
+  } else {
+    tip = Eigen::Vector3d(0.0, -geometry_.prosthetic_pen_length_m, -geometry_.prosthetic_forearm_m);
+  }
+  auto with_trunk = [&](const Eigen::Matrix3d& flex, const Eigen::Matrix3d& axial, Chain& c) {
+    c.trunk = flex * axial;
+    c.shoulder = hip + c.trunk * shoulder_local;
+  };
+  auto with_arm = [&](const Eigen::Matrix3d& abd, const Eigen::Matrix3d& sflex, Chain& c) {
+    c.ua = c.trunk * abd * sflex;
+    c.elbow = c.shoulder + c.ua * upper_arm;
+  };
+  auto tip_of = [&](const Chain& c, const Eigen::Matrix3d& el) -> Eigen::Vector3d {
+    const Eigen::Matrix3d fa = c.ua * el;
+    return c.elbow + fa * tip;
+  };
+  const Eigen::Matrix3d flex = rot_x(-q[kTrunkFlexion]), axial = rot_z(q[kTrunkRotation]);
+  const Eigen::Matrix3d abd = rot_z(-q[kShoulderAbduction]), sflex = rot_x(q[kShoulderFlexion]);
+  const Eigen::Matrix3d el = rot_x(q[kElbow]);
+  Chain base;
+  with_trunk(flex, axial, base);
+  with_arm(abd, sflex, base);
+
+  Eigen::Matrix<double, 3, kJointCount> j;
+  Eigen::Vector3d pen_at[2];
+  for (int i = 0; i < kJointCount; ++i) {
+    for (int s = 0; s < 2; ++s) {
+      const double v = s == 0 ? q[i] + h : q[i] - h;  // the value pen(a) / pen(b) would see
+      Chain c = base;
+      switch (i) {
+        case kTrunkFlexion:
+          with_trunk(rot_x(-v), axial, c);
+          with_arm(abd, sflex, c);
+          pen_at[s] = tip_of(c, el);
+          break;
+        case kTrunkRotation:
+          with_trunk(flex, rot_z(v), c);
+          with_arm(abd, sflex, c);
+          pen_at[s] = tip_of(c, el);
+          break;
+        case kShoulderFlexion:
+          with_arm(abd, rot_x(v), c);
+          pen_at[s] = tip_of(c, el);
+          break;
+        case kShoulderAbduction:
+          with_arm(rot_z(-v), sflex, c);
+          pen_at[s] = tip_of(c, el);
+          break;
+        default:
+          pen_at[s] = tip_of(c, rot_x(v));
+      }
+    }
+    j.col(i) = (pen_at[0] - pen_at[1]) / (2.0 * h);
   }
   return j;
 }

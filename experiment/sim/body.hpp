@@ -90,7 +90,12 @@ class Body {
   /// Trunk orientation (trunk frame -> W): flexion then axial rotation.
   Eigen::Matrix3d trunk_rotation(const JointVector& q_rad) const;
   /// d pen / d q (3 x 5), central differences (the chain is cheap; no singular formulas).
+  /// Evaluates only the part of the chain a perturbed joint changes: bit-identical to
+  /// jacobian_reference(), about 4x cheaper (the simulation's hot spot).
   Eigen::Matrix<double, 3, kJointCount> jacobian(const JointVector& q_rad) const;
+  /// The same central differences over ten full pen() evaluations (the code before issue 20):
+  /// the reference jacobian() is tested against, and the baseline of bench_sim.
+  Eigen::Matrix<double, 3, kJointCount> jacobian_reference(const JointVector& q_rad) const;
 
   const Segments& segments() const { return segments_; }
   ArmCondition arm() const { return arm_; }

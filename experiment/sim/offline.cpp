@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <optional>
 #include <random>
 #include <stdexcept>
@@ -68,6 +69,67 @@ std::optional<double> analysis_precision_mm(const std::vector<TrialRow>& rows,
   return std::nullopt;
 }
 
+// The distance of the pen to the drawing path, as tasks::distance_to_path computes it (the
+// minimum over all segments of the same per-segment formula, so the same bits), but visiting
+// only the chunks of consecutive segments whose bounding box can hold a closer point: the linear
+// scan over ~800 segments per recorded row was a quarter of a prosthesis block's time.
+class PathDistance {
+ public:
+  explicit PathDistance(const tasks::Path& path) : path_(path) {
+    const size_t n = path.points.size();
+    for (size_t i = 0; i + 1 < n; i += kChunk) {
+      Chunk c{i, std::min(i + kChunk, n - 1), path.points[i], path.points[i]};
+      for (size_t k = i; k <= c.end; ++k) {
+        c.lo = c.lo.cwiseMin(path.points[k]);
+        c.hi = c.hi.cwiseMax(path.points[k]);
+      }
+      chunks_.push_back(c);
+    }
+  }
+  double operator()(const Eigen::Vector2d& p) {
+    double best = std::numeric_limits<double>::infinity();
+    // Start from the chunk that held the last answer (the pen moves little between rows).
+    scan(chunks_[last_], p, best);
+    for (size_t c = 0; c < chunks_.size(); ++c) {
+      if (c == last_) continue;
+      const Chunk& k = chunks_[c];
+      const Eigen::Vector2d gap = (k.lo - p).cwiseMax(p - k.hi).cwiseMax(0.0);
+      // The box is a lower bound of every segment's distance; the margin covers rounding.
+      if (gap.norm() > best + 1e-9) continue;
+      if (scan(k, p, best)) last_ = c;
+    }
+    return best;
+  }
+
+ private:
+  static constexpr size_t kChunk = 16;
+  struct Chunk {
+    size_t begin, end;  // segments [begin, end)
+    Eigen::Vector2d lo, hi;
+  };
+  // consider_segment() of tasks/geometry.cpp over the whole path (window -inf..inf, no tie).
+  bool scan(const Chunk& c, const Eigen::Vector2d& p, double& best) const {
+    bool improved = false;
+    for (size_t i = c.begin; i < c.end; ++i) {
+      const Eigen::Vector2d& a = path_.points[i];
+      const Eigen::Vector2d ab = path_.points[i + 1] - a;
+      const double len = ab.norm();
+      if (len <= 0.0) continue;
+      const double u = std::clamp((p - a).dot(ab) / (len * len), 0.0, 1.0);
+      const Eigen::Vector2d q = a + u * ab;
+      const double d = (p - q).norm();
+      if (d < best) {
+        best = d;
+        improved = true;
+      }
+    }
+    return improved;
+  }
+  const tasks::Path& path_;
+  std::vector<Chunk> chunks_;
+  size_t last_ = 0;
+};
+
 // What the controller loop of the prosthesis does before every write (the service's limiter:
 // clamp, soft ROM with its braking margin).
 double limit_command(double omega, const hw::ElbowReading& r, const hw::ElbowLimits& l) {
@@ -111,11 +173,13 @@ TrialResult run_trial(SimulatedParticipant& participant, const TrialSpec& spec,
   tasks::Layout layout;
   std::unique_ptr<tasks::DrawingTrialDetector> detector;
   std::unique_ptr<tasks::ReachingRound> round;
+  std::unique_ptr<PathDistance> path_distance;
   if (spec.kind == TaskKind::kDrawing) {
     task_path.name = "simulated";
     task_path.points = spec.path;
     task_path.closed = (spec.path.front() - spec.path.back()).norm() < 1e-9;
     detector = std::make_unique<tasks::DrawingTrialDetector>(task_path, opt.drawing);
+    path_distance = std::make_unique<PathDistance>(task_path);
   } else {
     layout.name = "simulated";
     for (size_t i = 0; i < spec.targets.size(); ++i) {
@@ -211,7 +275,9 @@ TrialResult run_trial(SimulatedParticipant& participant, const TrialSpec& spec,
         ++rows_drawing;
         if (out.pen_m.z() <= opt.pen_down_m) {
           ++pen_down;
-          const double e = tasks::distance_to_path(task_path, out.pen_m.head<2>());
+          const double e = cfg.reference_code
+                               ? tasks::distance_to_path(task_path, out.pen_m.head<2>())
+                               : (*path_distance)(out.pen_m.head<2>());
           err_sum += e;
           result.max_error_mm = std::max(result.max_error_mm, 1000 * e);
         }

@@ -271,7 +271,7 @@ JointVector SimulatedParticipant::limit_weights(const JointVector& q, bool prost
 
 JointVector SimulatedParticipant::natural_command(const JointVector& q, const Eigen::Vector3d& v) {
   const UserParams& u = config_.user;
-  const auto j = body_.jacobian(q);
+  const auto j = jacobian(q);
   const JointVector w = u.weights.cwiseProduct(limit_weights(q, false));
   const JointVector posture = -u.posture_gain_per_s * u.posture_emphasis.cwiseProduct(q - q_pref_);
   return solve_ik<kJointCount>(j, w, u.damping_m, v, posture);
@@ -281,7 +281,7 @@ JointVector SimulatedParticipant::prosthesis_command(
     double dt, const JointVector& q, double elbow_ext_obs_rad_s, const Eigen::Vector3d& v,
     const Eigen::Vector3d& v_intended, const Eigen::Vector3d& aim, double phi_est_deg) {
   const UserParams& u = config_.user;
-  const auto j = body_.jacobian(q);
+  const auto j = jacobian(q);
   // 1. Plan with the arm it is used to: an internal, noise-free arm with a free elbow follows the
   //    reference with the natural arm's posture preferences (the motor plan). The wanted elbow
   //    speed is the plan's, plus a pull towards the plan's elbow angle (position-level, so that
@@ -293,7 +293,7 @@ JointVector SimulatedParticipant::prosthesis_command(
   const JointVector plan_posture =
       -u.posture_gain_per_s * u.posture_emphasis.cwiseProduct(plan_q_ - q_pref_);
   JointVector plan_qdot =
-      solve_ik<kJointCount>(body_.jacobian(plan_q_), w_plan, u.damping_m, plan_v, plan_posture);
+      solve_ik<kJointCount>(jacobian(plan_q_), w_plan, u.damping_m, plan_v, plan_posture);
   for (int i = 0; i < kJointCount; ++i) {
     const double m = rad(i == kElbow ? u.max_elbow_request_deg_s : u.max_speed_deg_s[i]);
     plan_qdot[i] = std::clamp(plan_qdot[i], -m, m);

@@ -125,6 +125,9 @@ struct ParticipantConfig {
   StartPosture start;
   UserParams user;
   uint64_t seed = 1;
+  /// The code before issue 20's speed work (Body::jacobian_reference, the linear scan of the path
+  /// in run_trial): the same bits, slower. For bench_sim's baseline and the identity test only.
+  bool reference_code = false;
 };
 
 /// The prosthesis as the participant perceives it (also the feedback in real-time mode).
@@ -198,6 +201,9 @@ class SimulatedParticipant {
                                  const Eigen::Vector3d& aim, double phi_est);
   JointVector limit_weights(const JointVector& q, bool prosthesis_elbow) const;
   double gauss() { return normal_(rng_); }
+  Eigen::Matrix<double, 3, kJointCount> jacobian(const JointVector& q) const {
+    return config_.reference_code ? body_.jacobian_reference(q) : body_.jacobian(q);
+  }
 
   ParticipantConfig config_;
   Body body_;

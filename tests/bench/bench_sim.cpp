@@ -1,6 +1,7 @@
 // The offline simulated participant: a whole drawing block (24 trials) + three reaching rounds,
-// and its real-time factor (simulated seconds per wall second). Baseline in the same run: one
-// natural-arm MEDIUM drawing trial.
+// and its real-time factor (simulated seconds per CPU second). Baselines in the same run: one
+// natural-arm MEDIUM drawing trial, and the prosthesis block on the code before issue 20's speed
+// work (ParticipantConfig::reference_code: the same bits, tests/sim/test_sim_golden.cpp).
 #include <benchmark/benchmark.h>
 
 #include "sim/offline.hpp"
@@ -8,7 +9,7 @@
 using namespace ceac::sim;
 
 namespace {
-double run_block(ArmCondition arm) {
+double run_block(ArmCondition arm, bool reference_code = false) {
   double simulated = 0;
   const SpeedTable speeds;
   int n = 0;
@@ -18,6 +19,7 @@ double run_block(ArmCondition arm) {
         ParticipantConfig c;
         c.arm = arm;
         c.seed = 1000 + n++;
+        c.reference_code = reference_code;
         SimulatedParticipant p(c);
         TrialSpec spec;
         spec.path = square_path(side);
@@ -28,6 +30,7 @@ double run_block(ArmCondition arm) {
     ParticipantConfig c;
     c.arm = arm;
     c.seed = 2000 + round;
+    c.reference_code = reference_code;
     SimulatedParticipant p(c);
     simulated += run_trial(p, reaching_trial()).duration_s;
   }
@@ -55,6 +58,14 @@ static void BM_BlockProsthesis(benchmark::State& state) {
   state.counters["real_time_factor"] = benchmark::Counter(simulated, benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_BlockProsthesis)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+static void BM_BlockProsthesisReferenceCode(benchmark::State& state) {
+  double simulated = 0;
+  for (auto _ : state) simulated += run_block(ArmCondition::kProsthesis, true);
+  state.counters["simulated_s"] = simulated / state.iterations();
+  state.counters["real_time_factor"] = benchmark::Counter(simulated, benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_BlockProsthesisReferenceCode)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 static void BM_BlockNatural(benchmark::State& state) {
   double simulated = 0;

@@ -3,3 +3,6 @@ ceac_add_unit_test(test_sim SOURCES test_sim.cpp LIBS ceac_sim ceac_analysis cea
 ceac_add_unit_test(test_simulate_cli SOURCES test_simulate_cli.cpp
                    LIBS ceac_sim ceac_test_support nlohmann_json::nlohmann_json)
 add_dependencies(test_simulate_cli ceac)
+# Issue 20: the optimised simulation gives the same bits as before.
+ceac_add_unit_test(test_sim_golden SOURCES test_sim_golden.cpp LIBS ceac_sim ceac_test_support)
+target_include_directories(test_sim_golden PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

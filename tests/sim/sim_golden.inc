@@ -1,0 +1,5 @@
+{"natural", false, Speed::kMedium, 11, 0x4d4c79a932b1ba57ull, 0x1.e5c28f5c28f5dp+3, 0x1.e7d6c19a701e2p-2, 0x1.8d2583939cfe8p+1},
+{"ceac", false, Speed::kSlow, 12, 0x3b7672b0887da669ull, 0x1.e1eb851e7399cp+4, 0x1.523422e354cb5p+0, 0x1.78a1e724a1cbp+3},
+{"ceac", false, Speed::kFast, 13, 0x8280649299215adaull, 0x1.2eb851eb851ecp+3, 0x1.9510e47a0903ap+1, 0x1.1cf58b543eea6p+4},
+{"ccc", false, Speed::kMedium, 14, 0xe10a326e39932221ull, 0x0p+0, 0x1.6581c264dad39p+0, 0x1.e747cd8b9599cp+2},
+{"ceac", true, Speed::kMedium, 15, 0xb7719e4c5a53ae50ull, 0x1.77d70a3d70a3ep+5, 0x0p+0, 0x0p+0},
