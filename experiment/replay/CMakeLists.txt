@@ -2,3 +2,8 @@
 add_library(ceac_replay STATIC replay.cpp)
 target_include_directories(ceac_replay PUBLIC ${CMAKE_SOURCE_DIR}/experiment)
 target_link_libraries(ceac_replay PUBLIC ceac_control ceac_kinematics ceac_util)
+# `ceac whatif`: another law on an exported session, open loop and through the twin (issue 20).
+add_library(ceac_whatif STATIC whatif.cpp)
+target_include_directories(ceac_whatif PUBLIC ${CMAKE_SOURCE_DIR}/experiment)
+target_link_libraries(ceac_whatif PUBLIC ceac_control ceac_analysis ceac_report ceac_sim ceac_hw_elbow
+                                         nlohmann_json::nlohmann_json)

@@ -100,7 +100,10 @@ void plot_xy(const std::string& png, const std::string& title, const std::string
   for (size_t i = 0; i < series.size(); ++i) {
     const auto& s = series[i];
     pls->col0(s.colour);
-    if (!s.x.empty()) pls->line(static_cast<int>(s.x.size()), s.x.data(), s.y.data());
+    if (!s.x.empty() && s.marker == 0)
+      pls->line(static_cast<int>(s.x.size()), s.x.data(), s.y.data());
+    else if (!s.x.empty())  // scatter (e.g. ceac tune's candidates)
+      pls->poin(static_cast<int>(s.x.size()), s.x.data(), s.y.data(), s.marker);
     pls->mtex("t", -1.5 - 1.2 * static_cast<double>(i), 0.03, 0.0, s.label.c_str());
   }
 }

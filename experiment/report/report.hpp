@@ -43,7 +43,8 @@ const std::vector<std::string>& metric_columns();
 struct Series {
   std::string label;
   std::vector<double> x, y;
-  int colour;  ///< PLplot colour-map-0 index
+  int colour;      ///< PLplot colour-map-0 index
+  int marker = 0;  ///< 0: a line through the points; else this PLplot symbol at each point
 };
 void plot_joint_angles(const std::string& png, const std::string& title,
                        const analysis::Trial& trial, const std::vector<bool>& elbow_active);

@@ -30,6 +30,12 @@ void add_play_command(CLI::App& app, Run& run);
 void add_export_command(CLI::App& app, Run& run);
 /// `session`: run / resume a participant's protocol session through ceac-task (docs/protocol.md).
 void add_session_command(CLI::App& app, Run& run);
+/// `whatif`: another law on an exported session, open loop / through the twin (issue 20).
+void add_whatif_command(CLI::App& app, Run& run);
+/// `simulate study`: simulated participants' sessions + the validation table (issue 20).
+void add_simulate_study(CLI::App* simulate, Run& run);
+/// `tune`: the CEAC gains searched over the twin, Pareto fronts (issue 20).
+void add_tune_command(CLI::App& app, Run& run);
 /// `security init`: the lab's DDS-Security CAs, identities, governance, permissions.
 void add_security_command(CLI::App& app, Run& run);
 

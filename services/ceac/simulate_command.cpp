@@ -259,6 +259,7 @@ void add_simulate_command(CLI::App& app, Run& run) {
       ->check(CLI::Range(0, 100))
       ->capture_default_str();
   block->callback([a, &run] { run = [a] { return run_block(*a); }; });
+  add_simulate_study(cmd, run);
 }
 
 }  // namespace ceac::cli

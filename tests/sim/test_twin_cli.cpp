@@ -1,0 +1,139 @@
+// Issue 20 from the command line: `ceac simulate study` writes sessions that the analysis reads as
+// recorded (exported) ones, plus the validation table; `ceac whatif` re-runs a law on such a
+// session's recorded trunk, open loop and through the twin.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <filesystem>
+
+#include "report/report.hpp"
+#include "support.hpp"
+#include "util/csv.hpp"
+
+using namespace ceac;
+
+namespace {
+// One participant, one repetition, one reaching round per arm: 2 x (6 + 1) trials.
+std::string small_study(const test::TempDir& dir) {
+  const auto r = test::run(test::bin("ceac") +
+                           " simulate study --participants 1 --repetitions 1 --rounds 1 --seed 4"
+                           " --output " +
+                           dir.file("study"));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("numbers inside the paper's mean"), std::string::npos) << r.output;
+  return dir.file("study/sessions/SIM01-sim");
+}
+
+double column_value(const util::CsvTable& t, size_t row, const std::string& name) {
+  return t.number(row, t.require(name));
+}
+}  // namespace
+
+TEST(TwinCli, SimulatedStudyIsAnExportedSessionWithItsValidationTable) {
+  test::TempDir dir;
+  const std::string session = small_study(dir);
+  const auto trials = report::read_session(session);  // as `ceac report` reads it
+  ASSERT_EQ(trials.size(), 14u);
+  EXPECT_EQ(std::count_if(trials.begin(), trials.end(),
+                          [](const auto& e) { return e.arm == "prosthesis"; }),
+            7);
+  const auto table = util::read_csv(dir.file("study/validation.csv"));
+  ASSERT_EQ(table.rows.size(), 36u);  // every number of the paper's Results in the issue
+  for (size_t r = 0; r < table.rows.size(); ++r)
+    EXPECT_EQ(column_value(table, r, "n"), 1) << r;  // each number has a simulated value
+  // `ceac report` accepts the session (its metrics for every trial).
+  const auto rep = test::run(test::bin("ceac") + " report " + session + " --out " +
+                             dir.file("report") + " --no-figures");
+  EXPECT_EQ(rep.exit_code, 0) << rep.output;
+  EXPECT_TRUE(std::filesystem::exists(dir.file("report/metrics.csv"))) << rep.output;
+}
+
+TEST(TwinCli, WhatIfReproducesTheRecordedLawAndDiffersForAnother) {
+  test::TempDir dir;
+  const std::string session = small_study(dir);
+  auto whatif = [&](const std::string& args, const std::string& out) {
+    const auto r = test::run(test::bin("ceac") + " whatif " + session + " " + args +
+                             " --no-figures --output " + dir.file(out));
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    return util::read_csv(dir.file(out + "/whatif.csv"));
+  };
+  const auto same = whatif("--controller ceac", "same");
+  const auto ccc = whatif("--controller ccc --gain 6", "ccc");
+  ASSERT_EQ(same.rows.size(), 14u);
+  const size_t id = same.require("trial_id"), arm = same.require("arm");
+  int prosthesis = 0;
+  for (size_t r = 0; r < same.rows.size(); ++r) {
+    if (same.rows[r][arm] != "prosthesis") continue;
+    ++prosthesis;
+    SCOPED_TRACE(same.rows[r][id]);
+    EXPECT_EQ(same.rows[r][same.require("trunk_source")], "phi_deg");
+    // The recorded law on its own recorded input gives back (nearly) the recorded elbow: the
+    // E-TWO's lag and noise and the 100 Hz rows vs the 90 Hz controller are the difference.
+    const double rms_same = column_value(same, r, "rms_difference_deg");
+    EXPECT_LT(rms_same, 3.0);
+    // Another law on the same trunk does not.
+    EXPECT_GT(column_value(ccc, r, "rms_difference_deg"), rms_same + 1.0);
+  }
+  EXPECT_EQ(prosthesis, 7);
+}
+
+TEST(TwinCli, WhatIfClosedLoopRunsEachGoalThroughTheTwin) {
+  test::TempDir dir;
+  const std::string session = small_study(dir);
+  const auto r = test::run(test::bin("ceac") + " whatif " + session +
+                           " --controller ceac --gain 4 --closed-loop --output " + dir.file("cl"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto t = util::read_csv(dir.file("cl/whatif.csv"));
+  ASSERT_EQ(t.rows.size(), 14u);
+  for (size_t row = 0; row < t.rows.size(); ++row) {
+    SCOPED_TRACE(t.rows[row][t.require("trial_id")]);
+    EXPECT_GT(column_value(t, row, "closed_completion_s"), 3.0);
+    EXPECT_GT(column_value(t, row, "recorded_completion_s"), 3.0);
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir.file("cl/figures/prosthesis_drawing_large_FAST_1.png")));
+  // Bad input is refused by name.
+  const auto bad = test::run(test::bin("ceac") + " whatif " + session + " --controller pid");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.output.find("--controller"), std::string::npos) << bad.output;
+}
+
+TEST(TwinCli, TuneReportsAParetoFrontWithThePapersGainsMarked) {
+  test::TempDir dir;
+  const auto r = test::run(
+      test::bin("ceac") + " tune --zeta 1,2 --fc 0.1 --gain 3,6 --seeds 1 --no-reaching --output " +
+      dir.file("tune"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto t = util::read_csv(dir.file("tune/tune.csv"));
+  ASSERT_EQ(t.rows.size(), 4u);  // the grid holds the paper's gains: nothing added
+  int paper = 0, front = 0;
+  std::vector<std::array<double, 3>> objectives;
+  for (size_t i = 0; i < t.rows.size(); ++i) {
+    paper += column_value(t, i, "paper") == 1;
+    front += column_value(t, i, "pareto_drawing") == 1;
+    objectives.push_back({column_value(t, i, "drawing_completion_s"),
+                          column_value(t, i, "drawing_precision_mm"),
+                          column_value(t, i, "drawing_trunk_rom_deg")});
+    EXPECT_GT(objectives.back()[0], 3.0);
+  }
+  EXPECT_EQ(paper, 1);
+  EXPECT_GE(front, 1);
+  // The front is what the table says: a row is on it iff no other row dominates it.
+  for (size_t i = 0; i < objectives.size(); ++i) {
+    bool dominated = false;
+    for (size_t j = 0; j < objectives.size(); ++j) {
+      if (i == j) continue;
+      bool no_worse = true, better = false;
+      for (int k = 0; k < 3; ++k) {
+        no_worse = no_worse && objectives[j][k] <= objectives[i][k];
+        better = better || objectives[j][k] < objectives[i][k];
+      }
+      dominated = dominated || (no_worse && better);
+    }
+    EXPECT_EQ(column_value(t, i, "pareto_drawing") == 1, !dominated) << i;
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir.file("tune/pareto_drawing.png")));
+  const auto bad = test::run(test::bin("ceac") + " tune --zeta -1 --output " + dir.file("x"));
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.output.find("deadzone"), std::string::npos) << bad.output;
+}
