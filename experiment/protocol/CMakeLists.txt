@@ -1,5 +1,5 @@
 # The study protocol (YAML -> ordered trials) and the session directory: pure, no DDS.
-add_library(ceac_protocol STATIC protocol.cpp session_store.cpp session_runner.cpp)
+add_library(ceac_protocol STATIC protocol.cpp session_store.cpp session_runner.cpp tlx.cpp)
 target_include_directories(ceac_protocol PUBLIC ${CMAKE_SOURCE_DIR}/experiment)
 target_compile_definitions(ceac_protocol PRIVATE CEAC_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(ceac_protocol PUBLIC ceac_contracts ceac_tasks ceac_util yaml-cpp
