@@ -74,4 +74,23 @@ std::optional<SessionEventKind> parse_session_event_kind(std::string_view text) 
   return parse(text, kAllSessionEventKinds);
 }
 
+namespace {
+constexpr std::string_view kRunning = "control running";
+constexpr std::string_view kLastStop = "; last stop: ";
+}  // namespace
+
+std::string running_detail(std::string_view last_stop_reason) {
+  std::string d(kRunning);
+  if (!last_stop_reason.empty()) d.append(kLastStop).append(last_stop_reason);
+  return d;
+}
+
+std::optional<std::string> last_stop_of(std::string_view detail) {
+  if (detail.substr(0, kRunning.size()) != kRunning) return std::nullopt;
+  const auto rest = detail.substr(kRunning.size());
+  if (rest.substr(0, kLastStop.size()) != kLastStop || rest.size() == kLastStop.size())
+    return std::nullopt;
+  return std::string(rest.substr(kLastStop.size()));
+}
+
 }  // namespace ceac::contracts

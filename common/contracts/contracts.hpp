@@ -53,6 +53,13 @@ std::optional<TaskAction> parse_task_action(std::string_view text);
 std::optional<TaskEvent> parse_task_event(std::string_view text);
 std::optional<SessionEventKind> parse_session_event_kind(std::string_view text);
 
+/// The controller's heartbeat detail while it runs: "control running", and after a stop
+/// "control running; last stop: <reason>", so that an operator whose link was down while the
+/// elbow stopped still reads why when it returns (ceac monitor's link events).
+std::string running_detail(std::string_view last_stop_reason);
+/// The reason in a running_detail(), or nothing when there is none.
+std::optional<std::string> last_stop_of(std::string_view detail);
+
 /// `text` spells `value` (a convenience for code that holds the wire string).
 inline bool is(std::string_view text, TaskAction value) { return text == to_string(value); }
 inline bool is(std::string_view text, TaskEvent value) { return text == to_string(value); }

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "clock/clock_offset.hpp"
+#include "contracts/contracts.hpp"
 #include "dds/clock_probe.hpp"
 #include "dds/endpoint.hpp"
 #include "util/clock.hpp"
@@ -226,7 +227,11 @@ struct Monitor::Impl {
                                gap->second.second >= now - util::s_to_ns(2.0);
       e.kind = host_silent ? "outage" : "stall";
     }
-    e.last_stop_reason = status != "ok" ? h.detail() : "unknown (running again on return)";
+    // Still stopped: its detail says why; running again: the controller keeps the last reason.
+    e.last_stop_reason =
+        status != "ok"
+            ? h.detail()
+            : contracts::last_stop_of(h.detail()).value_or("unknown (running again on return)");
     events.push_back(std::move(e));
     while (events.size() > 50) events.pop_front();
   }

@@ -91,7 +91,8 @@ struct LinkEvent {
   uint64_t beats_lost = 0;                         ///< heartbeat sequence numbers skipped
   std::map<std::string, uint64_t> counter_deltas;  ///< counters that rose across the silence
   std::string status_before, detail_before, status_after, detail_after;
-  /// The last stop reason known: the detail on return if still stopped, else "unknown".
+  /// The last stop reason known: the detail on return if still stopped, else the reason the
+  /// running controller keeps in its detail (contracts::running_detail), else "unknown".
   std::string last_stop_reason;
   int64_t returned_wall_ns = 0;
 };

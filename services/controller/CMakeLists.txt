@@ -6,4 +6,5 @@ target_link_libraries(ceac_controller_node PUBLIC ceac_control ceac_hw_elbow cea
                                                   ceac_hw_pwm ceac_util)
 
 add_executable(ceac-controller main.cpp)
-target_link_libraries(ceac-controller PRIVATE ceac_controller_node ceac_dds ceac_util CLI11::CLI11)
+target_link_libraries(ceac-controller PRIVATE ceac_controller_node ceac_contracts ceac_dds ceac_util
+                                              CLI11::CLI11)

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <thread>
 
+#include "contracts/contracts.hpp"
 #include "controller_config.hpp"
 #include "controller_node.hpp"
 #include "dds/endpoint.hpp"
@@ -243,13 +244,16 @@ int run(int argc, char** argv) {
   systemd.ready("control loop running, backend " + std::string(elbow->backend()));
 
   int64_t last_loop_report_ns = 0;
+  // Kept in the running detail: a monitor cut off while the elbow stopped reads why on return.
+  std::string last_stop_reason;
   while (!util::stop_requested()) {
     node.wait_for_input();
     controller::Iteration it = node.iterate();
     if (it.status_changed) {
       const bool ok = it.decision.status == control::LoopStatus::kRunning;
+      if (!ok) last_stop_reason = it.decision.detail;
       health.set_status(ok ? msg::SERVICE_OK : msg::SERVICE_DEGRADED,
-                        ok ? "control running" : it.decision.detail);
+                        ok ? contracts::running_detail(last_stop_reason) : it.decision.detail);
     }
     if (it.applied_wall_ns - last_loop_report_ns > 200'000'000) {
       last_loop_report_ns = it.applied_wall_ns;

@@ -297,6 +297,27 @@ TEST(ClockMonitor, UnreachableHostIsNotADeadServiceAndStopsAreReportedOnReturn) 
   EXPECT_EQ(e.last_stop_reason, "input stale: no trunk sample within 55.6 ms");
   EXPECT_EQ(host(monitor, "pi-test")->state, "ok");
   EXPECT_NE(monitor.to_table().find("stops+3"), std::string::npos);
+
+  // A second outage in which the controller stopped and recovered: it is running on return, and
+  // its running detail still says why it stopped.
+  pi.stop_responder();
+  pi.set_all_beating(false);
+  ASSERT_TRUE(eventually([&] { return host(monitor, "pi-test")->state == "unreachable"; }, 5s));
+  pi.set_controller(4, msg::SERVICE_OK,
+                    "control running; last stop: elbow write failed: motor disabled");
+  pi.start_responder();
+  pi.set_all_beating(true);
+  ASSERT_TRUE(eventually(
+      [&] {
+        size_t n = 0;
+        for (const auto& ev : monitor.events()) n += ev.service == "ceac-controller";
+        return n >= 2;
+      },
+      5s));
+  for (const auto& ev : monitor.events())
+    if (ev.service == "ceac-controller") e = ev;
+  EXPECT_EQ(e.status_after, "ok");
+  EXPECT_EQ(e.last_stop_reason, "elbow write failed: motor disabled");
 }
 
 // The real ceac-clock: a Pi instance on a clock shifted 40 ms, the laptop's --reference

@@ -32,6 +32,17 @@ void expect_complete_and_round_trip(const E (&all)[N],
   EXPECT_STREQ(to_string(static_cast<E>(N)), "?") << "a value is missing from the list";
 }
 
+TEST(Contracts, RunningDetailKeepsTheLastStopReason) {
+  EXPECT_EQ(running_detail(""), "control running");
+  EXPECT_EQ(running_detail("input stale: no trunk sample within 55.6 ms"),
+            "control running; last stop: input stale: no trunk sample within 55.6 ms");
+  EXPECT_EQ(last_stop_of(running_detail("elbow write failed: motor disabled")),
+            "elbow write failed: motor disabled");
+  EXPECT_FALSE(last_stop_of("control running"));
+  EXPECT_FALSE(last_stop_of("control running; last stop: "));
+  EXPECT_FALSE(last_stop_of("waiting for trunk input"));
+}
+
 TEST(Contracts, TaskActionsAreTheIdlWordsAndRoundTrip) {
   expect_complete_and_round_trip(kAllTaskActions, {{TaskAction::kLoad, msg::TASK_ACTION_LOAD},
                                                    {TaskAction::kStart, msg::TASK_ACTION_START},
