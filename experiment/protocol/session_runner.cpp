@@ -141,6 +141,8 @@ SessionStatus SessionRunner::run() {
   }
   const size_t next = store_.first_unfinished();
   if (status == "complete" && next < trials.size()) status = "incomplete";
+  if (status == "complete" && !current_arm_.empty() && options_.after_arm_condition)
+    options_.after_arm_condition(current_arm_);
   bus_.publish_event(contracts::to_string(contracts::SessionEventKind::kSessionEnd), "",
                      {{"participant", options_.participant},
                       {"status", status},
@@ -213,6 +215,8 @@ std::optional<TaskReport> SessionRunner::answer(uint64_t id, double timeout_s) {
 // Sets the arm condition's controller before its first trial.
 void SessionRunner::set_arm(const std::string& arm) {
   if (arm == current_arm_) return;
+  if (!current_arm_.empty() && options_.after_arm_condition)
+    options_.after_arm_condition(current_arm_);
   const auto& c = controller_for(protocol_, arm);
   say(strf("arm condition %s: controller mode %s (zeta %.3g deg, f_c %.3g Hz, lambda %.3g /s)",
            arm.c_str(), c.mode.c_str(), c.deadzone_deg, c.cutoff_hz, c.gain_per_s));

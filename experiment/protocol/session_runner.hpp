@@ -88,6 +88,9 @@ struct RunnerOptions {
   double placement_timeout_s = 10.0;  ///< --sim: then the trial starts anyway, with a warning
   double progress_period_s = 10.0;    ///< "... running N s" lines
   double timed_grace_s = 30.0;        ///< a timed trial's hard limit is its duration plus this
+  /// Called with an arm condition when its trials are over (before the next condition's
+  /// controller is set, and at the end of a complete session): the NASA-TLX (protocol/tlx.hpp).
+  std::function<void(const std::string& arm)> after_arm_condition;
 };
 
 enum class SessionStatus { kComplete, kIncomplete, kQuit, kInterrupted };

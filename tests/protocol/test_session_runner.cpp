@@ -8,10 +8,12 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "protocol/session_runner.hpp"
+#include "protocol/tlx.hpp"
 #include "support.hpp"
 #include "util/clock.hpp"
 
@@ -241,10 +243,12 @@ class SessionRunnerTest : public ::testing::Test {
     options.sim = sim;
     options.first_request_id = 100;
     options.now_ns = [this] { return clock_.now_ns; };
+    options.after_arm_condition = after_arm;
     proto::SessionRunner runner(protocol_, *store_, server_, bus_, *op_, options);
     return runner.run();
   }
   std::function<void(ScriptedOperator&)> script = [](ScriptedOperator&) {};
+  std::function<void(const std::string&)> after_arm;  // the NASA-TLX hook (issue 20)
   // Key conditions: a key typed during a trial is read by the trial (as on a terminal).
   std::function<bool()> running() {
     return [this] { return server_.running(); };
@@ -515,3 +519,29 @@ TEST_F(SessionRunnerTest, RefusedControllerParametersStopTheSession) {
 }
 
 }  // namespace
+
+// Issue 20: the NASA-TLX hook runs once per arm condition, after its last trial, with the
+// questionnaire answered from a scripted terminal.
+TEST_F(SessionRunnerTest, AfterEachArmConditionTheTlxHookAsksOnce) {
+  std::vector<std::pair<std::string, size_t>> calls;  // arm, trial_end events so far
+  std::vector<proto::TlxResponse> responses;
+  std::istringstream terminal(
+      "50\n40\n30\n20\n10\n0\n"
+      "60\n60\n60\n60\n60\n60\n");
+  after_arm = [&](const std::string& arm) {
+    size_t ended = 0;
+    for (const auto& e : bus_.events) ended += e.kind == "trial_end";
+    calls.emplace_back(arm, ended);
+    std::ostringstream prompts;
+    if (auto r = proto::ask_tlx(terminal, prompts, arm, false)) responses.push_back(*r);
+  };
+  EXPECT_EQ(run(false, protocol_yaml(dir_.path().string(), 2)), proto::SessionStatus::kComplete);
+  ASSERT_EQ(calls.size(), 2u);
+  EXPECT_EQ(calls[0], std::make_pair(std::string("prosthesis"), size_t{2}));
+  EXPECT_EQ(calls[1], std::make_pair(std::string("natural"), size_t{4}));
+  ASSERT_EQ(responses.size(), 2u);
+  EXPECT_DOUBLE_EQ(responses[0].raw_score(), 25.0);
+  EXPECT_DOUBLE_EQ(responses[1].raw_score(), 60.0);
+  const auto stats = proto::tlx_statistics(responses);
+  EXPECT_EQ(stats["prosthesis"]["raw_score"]["n"], 1);
+}
