@@ -10,11 +10,12 @@ DEB_PACKAGES := build-essential cmake ccache pkg-config \
   libeigen3-dev libopencv-dev libspdlog-dev libyaml-cpp-dev libcli11-dev \
   libgtest-dev libgmock-dev libbenchmark-dev libboost-math-dev libsqlite3-dev libgpiod-dev libsystemd-dev libsdl2-dev \
   libplplot-dev plplot-driver-cairo nlohmann-json3-dev libssl-dev openssl python3 \
-  clang-format clang-tidy \
-  g++-aarch64-linux-gnu qemu-user-static nftables
+  clang-format clang-tidy nftables
+# Only for the arm64 cross-build (make pi-arm64): installed by that target, not by make test.
+ARM64_PACKAGES := g++-aarch64-linux-gnu qemu-user-static
 
 .PHONY: all deps build test demo demo-secure bench format format-check tidy asan tsan gates clean \
-  packages pi-arm64 pi-arm64-test
+  packages pi-arm64 pi-arm64-test deps-arm64
 
 # Project sources for clang-format / clang-tidy. tests/analysis/reference_data.hpp is generated
 # (make_reference.py): left as written.
@@ -33,13 +34,21 @@ GATE_CTEST_ARGS ?=
 
 all: build
 
-deps:
-	@missing=$$(for p in $(DEB_PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q "install ok installed" || echo $$p; done); \
+# Installs the missing ones of the Debian packages $(1) (apt-get; sudo unless root).
+define install_debs
+	@missing=$$(for p in $(1); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q "install ok installed" || echo $$p; done); \
 	if [ -n "$$missing" ]; then \
 	  echo "make deps: installing missing Debian packages:" $$missing; \
 	  SUDO=$$( [ "$$(id -u)" -eq 0 ] || echo sudo ); \
 	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends $$missing; \
 	else echo "make deps: all Debian packages present"; fi
+endef
+
+deps:
+	$(call install_debs,$(DEB_PACKAGES))
+
+deps-arm64: deps
+	$(call install_debs,$(ARM64_PACKAGES))
 
 $(BUILD_DIR)/CMakeCache.txt:
 	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=$(CMAKE_BUILD_TYPE) -DCEAC_WERROR=ON
@@ -71,7 +80,7 @@ ARM64_SYSROOT ?= $(CURDIR)/build-arm64-sysroot
 $(ARM64_SYSROOT)/.ceac-sysroot:
 	./deploy/tools/make_arm64_sysroot.sh $(ARM64_SYSROOT)
 
-pi-arm64: deps $(ARM64_SYSROOT)/.ceac-sysroot
+pi-arm64: deps-arm64 $(ARM64_SYSROOT)/.ceac-sysroot
 	cmake -S . -B $(ARM64_DIR) -DCMAKE_BUILD_TYPE=$(CMAKE_BUILD_TYPE) -DCEAC_WERROR=ON \
 	  -DCMAKE_TOOLCHAIN_FILE=$(CURDIR)/cmake/aarch64-linux-gnu.cmake -DCEAC_ARM64_SYSROOT=$(ARM64_SYSROOT) \
 	  -DCEAC_BUILD_EXPERIMENT=OFF -DCEAC_BUILD_BENCHMARKS=OFF
