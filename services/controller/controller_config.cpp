@@ -71,7 +71,15 @@ ControllerConfig load_config(const std::string& path) {
                                              cfg.sim.position_noise_deg, util::non_negative());
   cfg.sim.motor_time_constant_s = r.get<double>("elbow.sim.motor_time_constant_s",
                                                 cfg.sim.motor_time_constant_s, util::positive());
-  if (r.has("elbow.roboclaw")) cfg.roboclaw = hw::roboclaw_config_from(r.child("elbow.roboclaw"));
+  if (r.has("elbow.roboclaw")) {
+    if (r.has("elbow.roboclaw.loop_period_s"))
+      throw util::ConfigError(path +
+                              ": key 'elbow.roboclaw.loop_period_s' is the controller's "
+                              "'loop.period_s': set that one");
+    cfg.roboclaw = hw::roboclaw_config_from(r.child("elbow.roboclaw"));
+  }
+  // The drive's wire-time check (one read()+write() per loop period) uses the loop's own period.
+  cfg.roboclaw.loop_period_s = c.loop_period_s;
   if (r.has("elbow.pwm")) cfg.pwm = hw::pwm_config_from(r.child("elbow.pwm"));
   return cfg;
 }

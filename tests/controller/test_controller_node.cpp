@@ -253,3 +253,21 @@ TEST(ControllerConfig, RealtimeAndLiveBoundsAreCheckedByName) {
   EXPECT_DOUBLE_EQ(controller::load_config(dir.file("c.yaml")).node.input_deadline_s, 0.07);
   EXPECT_NEAR(controller::load_config("").node.input_deadline_s, 5.0 / 90.0, 1e-12);
 }
+
+TEST(ControllerConfig, TheRoboclawWireCheckUsesTheLoopsOwnPeriod) {
+  test::TempDir dir;
+  test::write_file(dir.file("c.yaml"),
+                   "loop:\n  period_s: 0.01\nelbow:\n  roboclaw:\n"
+                   "    baud: 230400\n");
+  EXPECT_DOUBLE_EQ(controller::load_config(dir.file("c.yaml")).roboclaw.loop_period_s, 0.01);
+  test::write_file(dir.file("c.yaml"), "loop:\n  period_s: 0.002\n");
+  EXPECT_DOUBLE_EQ(controller::load_config(dir.file("c.yaml")).roboclaw.loop_period_s, 0.002);
+  // Two periods that could disagree are refused, naming the one to set.
+  test::write_file(dir.file("c.yaml"), "elbow:\n  roboclaw:\n    loop_period_s: 0.02\n");
+  try {
+    controller::load_config(dir.file("c.yaml"));
+    ADD_FAILURE() << "elbow.roboclaw.loop_period_s accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("loop.period_s"), std::string::npos) << e.what();
+  }
+}
