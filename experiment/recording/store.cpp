@@ -17,6 +17,10 @@ CREATE TABLE IF NOT EXISTS samples(id INTEGER PRIMARY KEY, topic_id INTEGER NOT 
                                    receipt_ns INTEGER NOT NULL, writer_guid TEXT NOT NULL,
                                    seq INTEGER NOT NULL, payload BLOB NOT NULL);
 CREATE UNIQUE INDEX IF NOT EXISTS samples_identity ON samples(topic_id, writer_guid, seq);
+CREATE TABLE IF NOT EXISTS idl(file TEXT PRIMARY KEY, types TEXT NOT NULL, text TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS logger_runs(id INTEGER PRIMARY KEY, start_ns INTEGER NOT NULL,
+                                       stop_ns INTEGER NOT NULL DEFAULT 0,
+                                       software_version TEXT NOT NULL DEFAULT '');
 )sql";
 
 std::string sqlite_message(sqlite3* db, int rc) {
@@ -134,6 +138,38 @@ void StoreWriter::set_meta(const std::string& key, const std::string& value) {
                      "': " + sqlite_message(db_, rc));
 }
 
+void StoreWriter::set_idl(const IdlRow& row) {
+  Statement set(db_, "INSERT OR REPLACE INTO idl(file, types, text) VALUES(?, ?, ?)");
+  sqlite3_bind_text(set.stmt, 1, row.file.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(set.stmt, 2, row.types.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(set.stmt, 3, row.text.c_str(), -1, SQLITE_TRANSIENT);
+  const int rc = sqlite3_step(set.stmt);
+  if (rc != SQLITE_DONE)
+    throw StoreError("cannot write the IDL of '" + row.file + "' to '" + path_ +
+                     "': " + sqlite_message(db_, rc));
+}
+
+int64_t StoreWriter::begin_logger_run(int64_t start_ns, const std::string& software_version) {
+  Statement add(db_, "INSERT INTO logger_runs(start_ns, software_version) VALUES(?, ?)");
+  sqlite3_bind_int64(add.stmt, 1, start_ns);
+  sqlite3_bind_text(add.stmt, 2, software_version.c_str(), -1, SQLITE_TRANSIENT);
+  const int rc = sqlite3_step(add.stmt);
+  if (rc != SQLITE_DONE)
+    throw StoreError("cannot record the logger start in '" + path_ +
+                     "': " + sqlite_message(db_, rc));
+  return sqlite3_last_insert_rowid(db_);
+}
+
+void StoreWriter::end_logger_run(int64_t run_id, int64_t stop_ns) {
+  Statement set(db_, "UPDATE logger_runs SET stop_ns = ? WHERE id = ?");
+  sqlite3_bind_int64(set.stmt, 1, stop_ns);
+  sqlite3_bind_int64(set.stmt, 2, run_id);
+  const int rc = sqlite3_step(set.stmt);
+  if (rc != SQLITE_DONE)
+    throw StoreError("cannot record the logger stop in '" + path_ +
+                     "': " + sqlite_message(db_, rc));
+}
+
 BatchResult StoreWriter::write_batch(const std::vector<Record>& records) {
   BatchResult result;
   auto fail = [&](int rc) {
@@ -214,6 +250,35 @@ std::map<std::string, std::string> StoreReader::meta() const {
     m[reinterpret_cast<const char*>(sqlite3_column_text(q.stmt, 0))] =
         reinterpret_cast<const char*>(sqlite3_column_text(q.stmt, 1));
   return m;
+}
+
+bool StoreReader::has_table(const char* name) const {
+  Statement q(db_, "SELECT 1 FROM sqlite_master WHERE type = 'table' AND name = ?");
+  sqlite3_bind_text(q.stmt, 1, name, -1, SQLITE_TRANSIENT);
+  return sqlite3_step(q.stmt) == SQLITE_ROW;
+}
+
+std::vector<IdlRow> StoreReader::idl() const {
+  std::vector<IdlRow> rows;
+  if (!has_table("idl")) return rows;
+  Statement q(db_, "SELECT file, types, text FROM idl ORDER BY file");
+  while (sqlite3_step(q.stmt) == SQLITE_ROW)
+    rows.push_back({reinterpret_cast<const char*>(sqlite3_column_text(q.stmt, 0)),
+                    reinterpret_cast<const char*>(sqlite3_column_text(q.stmt, 1)),
+                    reinterpret_cast<const char*>(sqlite3_column_text(q.stmt, 2))});
+  return rows;
+}
+
+std::vector<LoggerRun> StoreReader::logger_runs() const {
+  std::vector<LoggerRun> runs;
+  if (!has_table("logger_runs")) return runs;
+  Statement q(db_,
+              "SELECT id, start_ns, stop_ns, software_version FROM logger_runs ORDER BY start_ns");
+  while (sqlite3_step(q.stmt) == SQLITE_ROW)
+    runs.push_back({sqlite3_column_int64(q.stmt, 0), sqlite3_column_int64(q.stmt, 1),
+                    sqlite3_column_int64(q.stmt, 2),
+                    reinterpret_cast<const char*>(sqlite3_column_text(q.stmt, 3))});
+  return runs;
 }
 
 uint64_t StoreReader::count(const std::string& topic) const {

@@ -39,6 +39,23 @@ struct TopicRow {
   std::string type;
 };
 
+/// One IDL file the recorded types come from (table `idl`): a recording explains itself without
+/// the repository (docs/recording.md "Self-describing").
+struct IdlRow {
+  std::string file;   ///< e.g. "Mocap.idl"
+  std::string types;  ///< the fully qualified struct names it defines, comma-separated
+  std::string text;   ///< the IDL source as compiled into the recording software
+};
+
+/// One run of a logger on this database (table `logger_runs`): a restart inside a trial leaves a
+/// gap that the export flags.
+struct LoggerRun {
+  int64_t id = 0;
+  int64_t start_ns = 0;  ///< wall clock when the logger opened the database (ns since epoch)
+  int64_t stop_ns = 0;   ///< wall clock of its clean stop; 0 = it never stopped cleanly
+  std::string software_version;
+};
+
 /// Result of writing one batch.
 struct BatchResult {
   bool ok = true;
@@ -60,6 +77,12 @@ class StoreWriter {
   int64_t topic_id(const std::string& name, const std::string& type);
   /// Sets meta[key] = value (own transaction). Throws StoreError.
   void set_meta(const std::string& key, const std::string& value);
+  /// Stores (or replaces) the IDL text of `file`. Throws StoreError.
+  void set_idl(const IdlRow& row);
+  /// A logger run begins at `start_ns`; returns its id. Throws StoreError.
+  int64_t begin_logger_run(int64_t start_ns, const std::string& software_version);
+  /// The run ends cleanly at `stop_ns`. Throws StoreError.
+  void end_logger_run(int64_t run_id, int64_t stop_ns);
   /// Inserts all records in one transaction; on error rolls back and reports (never throws).
   BatchResult write_batch(const std::vector<Record>& records);
   const std::string& path() const { return path_; }
@@ -90,6 +113,10 @@ class StoreReader {
 
   std::vector<TopicRow> topics() const;
   std::map<std::string, std::string> meta() const;
+  /// The IDL files stored in the recording; empty for recordings made before the table existed.
+  std::vector<IdlRow> idl() const;
+  /// Logger runs in order of start; empty for recordings made before the table existed.
+  std::vector<LoggerRun> logger_runs() const;
   uint64_t count(const std::string& topic = {}) const;  ///< samples (of one topic, or all)
   /// Calls `f(topic, record)` for every matching sample, in order; stops when f returns false.
   void for_each(const SampleQuery& query,
@@ -98,6 +125,7 @@ class StoreReader {
   std::string integrity_check() const;
 
  private:
+  bool has_table(const char* name) const;
   sqlite3* db_ = nullptr;
   std::string path_;
 };

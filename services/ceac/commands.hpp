@@ -28,6 +28,8 @@ void add_simulate_command(CLI::App& app, Run& run);
 /// `play` (republish a recording on DDS) and `export` (recording -> trial CSVs + JSON).
 void add_play_command(CLI::App& app, Run& run);
 void add_export_command(CLI::App& app, Run& run);
+/// `dump`: a recording's samples with every field by name (JSON lines / CSV).
+void add_dump_command(CLI::App& app, Run& run);
 /// `session`: run / resume a participant's protocol session through ceac-task (docs/protocol.md).
 void add_session_command(CLI::App& app, Run& run);
 /// `security init`: the lab's DDS-Security CAs, identities, governance, permissions.

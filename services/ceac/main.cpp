@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   ceac::cli::add_simulate_command(app, run);
   ceac::cli::add_play_command(app, run);
   ceac::cli::add_export_command(app, run);
+  ceac::cli::add_dump_command(app, run);
   ceac::cli::add_session_command(app, run);
 #endif
   ceac::cli::add_security_command(app, run);

@@ -16,8 +16,10 @@
 #include "dds/health.hpp"
 #include "dds/raw_capture.hpp"
 #include "dds/service_options.hpp"
+#include "recording/build_info.hpp"
 #include "recording/codec.hpp"
 #include "recording/recorder.hpp"
+#include "recording/schema.hpp"
 #include "util/clock.hpp"
 #include "util/config.hpp"
 #include "util/guarded_main.hpp"
@@ -87,6 +89,7 @@ int run(int argc, char** argv) {
   // `ceac monitor` sees why the logger went away.
   std::unique_ptr<recording::StoreWriter> store_ptr;
   std::vector<std::pair<std::string, int64_t>> topic_ids;
+  int64_t logger_run = 0;
   try {
     const std::filesystem::path parent = std::filesystem::absolute(db_path).parent_path();
     if (access(parent.c_str(), W_OK) != 0)
@@ -94,8 +97,14 @@ int run(int argc, char** argv) {
                                parent.string() + "' is not writable");
     store_ptr = std::make_unique<recording::StoreWriter>(db_path);
     store_ptr->set_meta("software_version", CEAC_VERSION);
+    store_ptr->set_meta("software_commit",
+                        std::string(CEAC_GIT_COMMIT) + (CEAC_GIT_DIRTY ? "+changes" : ""));
     store_ptr->set_meta("last_logger_start_ns", std::to_string(util::wall_ns()));
     store_ptr->set_meta("domain", std::to_string(dds_options.domain_id));
+    // Self-describing: the IDL of every recorded type, and this run (a restart inside a trial
+    // leaves a gap that `ceac export` flags).
+    recording::write_schema(*store_ptr);
+    logger_run = store_ptr->begin_logger_run(util::wall_ns(), CEAC_VERSION);
     store_ptr->limit_pages(cfg.test_max_db_pages);
     recording::for_each_topic([&](auto tag) {
       using Tag = decltype(tag);
@@ -181,6 +190,11 @@ int run(int argc, char** argv) {
   readers.clear();
   recorder.flush();
   const auto c = publish_counters();
+  try {
+    store.end_logger_run(logger_run, util::wall_ns());
+  } catch (const recording::StoreError& e) {
+    log->error("{}", e.what());
+  }
   health.publish_now();
   log->info("stopped: {} received, {} committed, {} duplicates, {} dropped, {} write errors",
             c.received, c.committed, c.duplicates, c.dropped_queue_full, c.write_errors);

@@ -14,7 +14,9 @@
 #include <sstream>
 
 #include "contracts/contracts.hpp"
+#include "recording/build_info.hpp"
 #include "recording/codec.hpp"
+#include "recording/data_dictionary.hpp"
 #include "recording/store.hpp"
 
 namespace ceac::recording {
@@ -70,6 +72,219 @@ void write_text(const fs::path& p, const std::string& text) {
   if (!out) throw std::runtime_error("cannot write '" + p.string() + "'");
 }
 
+json read_session_json(const fs::path& file, std::vector<std::string>& warnings) {
+  if (!fs::exists(file)) return nullptr;
+  std::ifstream in(file);
+  json session = json::parse(in, nullptr, false);
+  if (session.is_discarded()) {
+    warnings.push_back("session.json is not valid JSON");
+    return nullptr;
+  }
+  return session;
+}
+
+// The session this export is of: session.json's id, else the first session_start's, else the
+// first event's. Events of any other session (a second session on the same domain, a replay) are
+// not this session's trials.
+std::string expected_session_id(const StoreReader& store, const json& session) {
+  if (session.is_object() && !str(session, "session_id").empty()) return str(session, "session_id");
+  Codec<dds::SessionEventTopic> codec;
+  std::string first, first_start;
+  SampleQuery q;
+  q.topics = {dds::SessionEventTopic::name};
+  q.order_by_receipt = false;
+  store.for_each(q, [&](const TopicRow&, const Record& r) {
+    msg::SessionEvent e;
+    if (!codec.deserialize(r.payload, e)) return true;
+    if (first.empty()) first = e.session_id();
+    if (contracts::is(e.kind(), SessionEventKind::kSessionStart)) {
+      first_start = e.session_id();
+      return false;
+    }
+    return true;
+  });
+  return first_start.empty() ? first : first_start;
+}
+
+// An attempt that began (trial_start) and never ended before the next trial_start of the same
+// trial or the next session_start: the session was killed (or lost its link) during it.
+json killed_attempt(const TrialSpan& span, const std::string& why) {
+  return {{"trial_id", span.trial_id},
+          {"kind", "killed"},
+          {"reason", why},
+          {"attempt", span.detail.value("attempt", json())},
+          {"time_ns", span.start_ns}};
+}
+
+// Logger runs that began inside [start, end]: the logger was (re)started during the trial, so
+// samples are missing between the previous run's end (or the trial start) and that start.
+json recording_gaps(const std::vector<LoggerRun>& runs, const TrialSpan& span) {
+  json gaps = json::array();
+  for (size_t i = 0; i < runs.size(); ++i) {
+    if (runs[i].start_ns <= span.start_ns || runs[i].start_ns > span.end_ns) continue;
+    int64_t from = span.start_ns;
+    if (i > 0 && runs[i - 1].stop_ns > 0) from = std::max(from, runs[i - 1].stop_ns);
+    gaps.push_back({{"logger_start_ns", runs[i].start_ns},
+                    {"previous_logger_stopped_cleanly", i > 0 && runs[i - 1].stop_ns > 0},
+                    {"at_most_s", (runs[i].start_ns - from) * 1e-9}});
+  }
+  return gaps;
+}
+
+// The runner's own record (progress.json) against the recording: a trial exported only if both
+// say it was completed; every protocol trial neither exported nor listed gets a not_exported
+// entry (never started, or missing from the recording).
+void reconcile_with_progress(const fs::path& progress_file, std::vector<TrialSpan>& done,
+                             json& not_exported, std::vector<std::string>& warnings) {
+  if (!fs::exists(progress_file)) return;
+  std::ifstream in(progress_file);
+  const json progress = json::parse(in, nullptr, false);
+  if (!progress.is_object() || !progress.contains("trials")) {
+    warnings.push_back("progress.json is not valid: the export uses the recording alone");
+    return;
+  }
+  const json& trials = progress["trials"];
+  std::set<std::string> listed;
+  for (const auto& n : not_exported) listed.insert(n["trial_id"].get<std::string>());
+  for (auto d = done.begin(); d != done.end();) {
+    const json entry = trials.value(d->trial_id, json::object());
+    const std::string status = entry.value("status", "");
+    if (!status.empty() && status != "done") {
+      warnings.push_back("trial '" + d->trial_id +
+                         "': recorded as completed, but progress.json says '" + status +
+                         "': not exported");
+      not_exported.push_back(
+          {{"trial_id", d->trial_id},
+           {"kind", "progress_disagrees"},
+           {"reason", "progress.json status '" + status + "'" +
+                          (entry.value("reason", "").empty() ? std::string()
+                                                             : ": " + entry.value("reason", ""))},
+           {"attempt", d->detail.value("attempt", json())},
+           {"time_ns", d->start_ns}});
+      listed.insert(d->trial_id);
+      d = done.erase(d);
+    } else {
+      ++d;
+    }
+  }
+  std::set<std::string> exported;
+  for (const auto& d : done) exported.insert(d.trial_id);
+  const json order = progress.value("order", json::array());
+  for (const auto& id_json : order) {
+    const std::string id = id_json.get<std::string>();
+    if (exported.count(id)) continue;
+    const json entry = trials.value(id, json::object());
+    const std::string status = entry.value("status", "pending");
+    if (status == "done") {
+      warnings.push_back("trial '" + id +
+                         "': progress.json says done, but the recording has no completed attempt");
+      not_exported.push_back(
+          {{"trial_id", id},
+           {"kind", "missing_from_recording"},
+           {"reason", "done in progress.json, no trial_start/trial_end pair recorded"},
+           {"attempt", entry.value("attempts", 0)},
+           {"time_ns", nullptr}});
+    } else if (!listed.count(id)) {
+      const int attempts = entry.value("attempts", 0);
+      not_exported.push_back(
+          {{"trial_id", id},
+           {"kind", attempts == 0 ? "not_started" : status},
+           {"reason", attempts == 0 ? "never started (progress.json: " + status + ")"
+                                    : entry.value("reason", "")},
+           {"attempt", attempts},
+           {"time_ns", nullptr}});
+    }
+  }
+}
+
+// Reaching layouts are copied next to the export like drawing paths (`layouts/`): the session
+// keeps the exact targets it ran, whatever happens to the repository.
+std::string copy_layout(const std::string& layout, const std::string& source_dir,
+                        const fs::path& dir, const std::string& trial_id,
+                        std::vector<std::string>& warnings) {
+  if (layout.empty()) return layout;
+  const fs::path src =
+      fs::path(layout).is_absolute() ? fs::path(layout) : fs::path(source_dir) / layout;
+  if (fs::exists(dir / layout)) return layout;
+  if (!fs::exists(src)) {
+    warnings.push_back("trial '" + trial_id + "': layout file '" + src.string() + "' not found");
+    return layout;
+  }
+  fs::create_directories(dir / "layouts");
+  fs::copy_file(src, dir / "layouts" / src.filename(), fs::copy_options::overwrite_existing);
+  return "layouts/" + src.filename().string();
+}
+
+// What the controller reported running during a trial (ControllerState: mode and parameters in
+// use), not what was requested: the state in force at trial_start, then every state in the trial.
+class ControllerInForce {
+ public:
+  void at_start(const msg::ControllerState& s) { last_before_ = s; }
+  void during(const msg::ControllerState& s) {
+    if (!seen_ && last_before_) add(*last_before_);
+    seen_ = true;
+    add(s);
+  }
+  /// null when the controller reported nothing around the trial.
+  json to_json() {
+    if (!seen_ && last_before_) add(*last_before_);
+    if (settings_.empty()) return nullptr;
+    const auto most = std::max_element(settings_.begin(), settings_.end(),
+                                       [](const auto& a, const auto& b) { return a.n < b.n; });
+    json seen = json::array();
+    for (const auto& c : settings_)
+      seen.push_back({{"mode", c.mode},
+                      {"deadzone_deg", c.deadzone_deg},
+                      {"cutoff_hz", c.cutoff_hz},
+                      {"gain_per_s", c.gain_per_s},
+                      {"states", c.n}});
+    return {{"source", "ceac/controller/state (reported, in use)"},
+            {"mode", most->mode},
+            {"deadzone_deg", most->deadzone_deg},
+            {"cutoff_hz", most->cutoff_hz},
+            {"gain_per_s", most->gain_per_s},
+            {"changed_during_trial", settings_.size() > 1},
+            {"settings_seen", seen},
+            {"statuses", statuses_}};
+  }
+
+ private:
+  struct Setting {
+    std::string mode;
+    double deadzone_deg, cutoff_hz, gain_per_s;
+    size_t n;
+  };
+  void add(const msg::ControllerState& s) {
+    statuses_[status_name(s.status())] = statuses_.value(status_name(s.status()), 0) + 1;
+    for (auto& c : settings_)
+      if (c.mode == s.mode() && c.deadzone_deg == s.deadzone_deg() &&
+          c.cutoff_hz == s.cutoff_hz() && c.gain_per_s == s.gain_per_s()) {
+        ++c.n;
+        return;
+      }
+    settings_.push_back({s.mode(), s.deadzone_deg(), s.cutoff_hz(), s.gain_per_s(), 1});
+  }
+  static const char* status_name(msg::ControllerStatus st) {
+    switch (st) {
+      case msg::CONTROLLER_RUNNING:
+        return "running";
+      case msg::CONTROLLER_STOPPED_NO_INPUT:
+        return "stopped_no_input";
+      case msg::CONTROLLER_STOPPED_INVALID:
+        return "stopped_invalid";
+      case msg::CONTROLLER_LOCKED:
+        return "locked";
+      case msg::CONTROLLER_FAULT:
+        return "fault";
+    }
+    return "unknown";
+  }
+  std::optional<msg::ControllerState> last_before_;
+  bool seen_ = false;
+  std::vector<Setting> settings_;
+  json statuses_ = json::object();
+};
+
 }  // namespace
 
 ExportResult export_session(const ExportOptions& options) {
@@ -78,6 +293,10 @@ ExportResult export_session(const ExportOptions& options) {
   const std::string db_path =
       options.db_path.empty() ? (dir / "recording.db").string() : options.db_path;
   StoreReader store(db_path);
+  const bool had_session_json = fs::exists(dir / "session.json");
+  const json session_file = read_session_json(dir / "session.json", result.warnings);
+  const std::string expected_session = expected_session_id(store, session_file);
+  std::map<std::string, size_t> other_sessions;  // ignored events per foreign session id
 
   // ---- session events -> trials ----
   Codec<dds::SessionEventTopic> event_codec;
@@ -96,12 +315,35 @@ ExportResult export_session(const ExportOptions& options) {
                                 std::to_string(r.seq) + ")");
       return true;
     }
+    if (!expected_session.empty() && e.session_id() != expected_session) {
+      ++other_sessions[e.session_id()];
+      return true;
+    }
     if (session_id.empty()) session_id = e.session_id();
     json detail = parse_detail(e.detail());
     std::string id = e.trial_id().empty() ? str(detail, "trial_id") : e.trial_id();
     if (participant.empty()) participant = str(detail, "participant");
     const std::string& kind = e.kind();
-    if (contracts::is(kind, SessionEventKind::kTrialStart)) {
+    if (contracts::is(kind, SessionEventKind::kSessionStart)) {
+      // A new run of the session: attempts still open were cut off by the end of the last run.
+      for (auto& [open_id, span] : open)
+        not_exported.push_back(
+            killed_attempt(span, "the session was restarted before this attempt ended"));
+      open.clear();
+    } else if (contracts::is(kind, SessionEventKind::kTrialStart)) {
+      if (auto it = open.find(id); it != open.end())
+        not_exported.push_back(
+            killed_attempt(it->second, "started again before this attempt ended"));
+      // The latest attempt decides: it supersedes an earlier completion (an aborted redo is not
+      // a completed trial).
+      for (auto d = done.begin(); d != done.end(); ++d)
+        if (d->trial_id == id) {
+          result.warnings.push_back("trial '" + id +
+                                    "' started again after it was completed (redo): the later "
+                                    "attempt decides");
+          done.erase(d);
+          break;
+        }
       open[id] = TrialSpan{id, r.source_ns, 0, detail};
       const std::string arm = str(detail, "arm");
       if (!arm.empty() && std::find(arms_seen.begin(), arms_seen.end(), arm) == arms_seen.end())
@@ -128,6 +370,15 @@ ExportResult export_session(const ExportOptions& options) {
     } else if (contracts::is(kind, SessionEventKind::kTrialAbort) ||
                contracts::is(kind, SessionEventKind::kTrialSkip)) {
       open.erase(id);
+      // An abort / skip after an earlier completion (a redo that was aborted, a trial skipped
+      // after it ran): the trial is not completed any more.
+      for (auto d = done.begin(); d != done.end(); ++d)
+        if (d->trial_id == id) {
+          result.warnings.push_back("trial '" + id + "': completed, then " + kind +
+                                    " on a later attempt: not exported");
+          done.erase(d);
+          break;
+        }
       not_exported.push_back({{"trial_id", id},
                               {"kind", kind},
                               {"reason", str(detail, "reason")},
@@ -142,11 +393,18 @@ ExportResult export_session(const ExportOptions& options) {
                             {"reason", "trial_start without trial_end in the recording"},
                             {"attempt", span.detail.value("attempt", json())},
                             {"time_ns", span.start_ns}});
+  for (const auto& [other, n] : other_sessions)
+    result.warnings.push_back(std::to_string(n) + " session events of session '" + other +
+                              "' ignored (this export is of '" + expected_session + "')");
+  reconcile_with_progress(dir / "progress.json", done, not_exported, result.warnings);
   std::set<std::string> exported_ids;
   for (const auto& d : done) exported_ids.insert(d.trial_id);
-  for (const auto& n : not_exported)
-    if (!exported_ids.count(n["trial_id"].get<std::string>()))
-      result.not_exported.push_back(n["trial_id"].get<std::string>());
+  for (const auto& n : not_exported) {
+    const std::string id = n["trial_id"].get<std::string>();
+    if (!exported_ids.count(id) && std::find(result.not_exported.begin(), result.not_exported.end(),
+                                             id) == result.not_exported.end())
+      result.not_exported.push_back(id);
+  }
 
   // ---- per trial: frames, with the latest task and controller state ----
   fs::create_directories(dir / "trials");
@@ -155,7 +413,10 @@ ExportResult export_session(const ExportOptions& options) {
   Codec<dds::ControllerStateTopic> controller_codec;
   std::ostringstream index;
   index << "trial_id,participant,arm,task,block,size,speed,repetition,path,layout,attempt,"
-           "completion_time_s,samples,start_ns,end_ns\n";
+           "completion_time_s,samples,start_ns,end_ns,controller_mode,controller_deadzone_deg,"
+           "controller_cutoff_hz,controller_gain_per_s,controller_changed,recording_gap,"
+           "task_server_completion_time_s\n";
+  const std::vector<LoggerRun> logger_runs = store.logger_runs();
   json trials_json = json::array();
   for (const TrialSpan& span : done) {
     const std::string task = str(span.detail, "task");
@@ -187,7 +448,8 @@ ExportResult export_session(const ExportOptions& options) {
            "phi_ref_deg,omega_deg_s,in_zone\n";
     std::optional<msg::TaskState> task_state;
     std::optional<msg::ControllerState> controller_state;
-    double last_t = -1e300;
+    ControllerInForce in_force;
+    double last_t = -1e300, max_frame_gap_s = 0;
     store.for_each(q, [&](const TopicRow& t, const Record& r) {
       if (t.name == dds::TaskStateTopic::name) {
         msg::TaskState s;
@@ -196,7 +458,13 @@ ExportResult export_session(const ExportOptions& options) {
       }
       if (t.name == dds::ControllerStateTopic::name) {
         msg::ControllerState s;
-        if (controller_codec.deserialize(r.payload, s)) controller_state = s;
+        if (controller_codec.deserialize(r.payload, s)) {
+          controller_state = s;
+          if (r.source_ns < span.start_ns)
+            in_force.at_start(s);
+          else
+            in_force.during(s);
+        }
         return true;
       }
       if (r.source_ns < span.start_ns) return true;
@@ -215,6 +483,7 @@ ExportResult export_session(const ExportOptions& options) {
         ++out.skipped_frames;
         return true;
       }
+      if (last_t > -1e300) max_frame_gap_s = std::max(max_frame_gap_s, t_s - last_t);
       last_t = t_s;
       const long target = (task == "drawing" || !task_state) ? 0 : task_state->active_target();
       csv << fmt(t_s);
@@ -254,7 +523,7 @@ ExportResult export_session(const ExportOptions& options) {
                                   "' not found");
       }
     } else {
-      layout = path;
+      layout = copy_layout(path, options.source_dir, dir, span.trial_id, result.warnings);
     }
     index << cell(span.trial_id) << ',' << cell(str(span.detail, "participant")) << ','
           << cell(str(span.detail, "arm")) << ',' << cell(task) << ','
@@ -262,27 +531,43 @@ ExportResult export_session(const ExportOptions& options) {
           << cell(str(span.detail, "speed")) << ',' << cell(str(span.detail, "repetition")) << ','
           << cell(path_rel) << ',' << cell(layout) << ',' << cell(str(span.detail, "attempt"))
           << ',' << cell(str(span.detail, "completion_time_s")) << ',' << out.rows << ','
-          << span.start_ns << ',' << span.end_ns << '\n';
+          << span.start_ns << ',' << span.end_ns;
+    const json controller = in_force.to_json();
+    const json gaps = recording_gaps(logger_runs, span);
+    if (!gaps.empty())
+      result.warnings.push_back("trial '" + span.trial_id +
+                                "': the logger (re)started during the trial; samples are missing "
+                                "(export.json trials[].recording_gaps)");
+    if (controller.is_null())
+      result.warnings.push_back("trial '" + span.trial_id +
+                                "': no ControllerState recorded: the controller in use is unknown");
+    // Extension columns (after the contract's): what the controller reported, the gap flag and
+    // the task server's completion time under a name that says whose it is.
+    index << ',' << (controller.is_null() ? "" : cell(controller["mode"].get<std::string>())) << ','
+          << (controller.is_null() ? "" : fmt(controller["deadzone_deg"].get<double>())) << ','
+          << (controller.is_null() ? "" : fmt(controller["cutoff_hz"].get<double>())) << ','
+          << (controller.is_null() ? "" : fmt(controller["gain_per_s"].get<double>())) << ','
+          << (controller.is_null()                             ? ""
+              : controller["changed_during_trial"].get<bool>() ? "1"
+                                                               : "0")
+          << ',' << (gaps.empty() ? 0 : 1) << ',' << cell(str(span.detail, "completion_time_s"))
+          << '\n';
     trials_json.push_back({{"trial_id", span.trial_id},
                            {"rows", out.rows},
                            {"skipped_frames", out.skipped_frames},
                            {"duration_s", (span.end_ns - span.start_ns) * 1e-9},
+                           {"max_frame_gap_s", max_frame_gap_s},
+                           {"controller", controller},
+                           {"recording_gaps", gaps},
                            {"conditions", span.detail}});
     result.trials.push_back(out);
   }
   write_text(dir / "trials.csv", index.str());
 
   // ---- metadata ----
-  json session = nullptr;
+  json session = session_file;
   const fs::path session_json = dir / "session.json";
-  if (fs::exists(session_json)) {
-    std::ifstream in(session_json);
-    session = json::parse(in, nullptr, false);
-    if (session.is_discarded()) {
-      result.warnings.push_back("session.json is not valid JSON");
-      session = nullptr;
-    }
-  } else {
+  if (!had_session_json) {
     // `ceac report` needs session.json; a recording made without `ceac session` gets a minimal one.
     json minimal = {{"session_id", session_id},
                     {"participant", participant},
@@ -324,6 +609,13 @@ ExportResult export_session(const ExportOptions& options) {
   if (participant.empty() && session.is_object()) participant = str(session, "participant");
   if (session_id.empty() && session.is_object()) session_id = str(session, "session_id");
   json doc = {{"software_version", CEAC_VERSION},
+              {"software",
+               {{"version", CEAC_VERSION},
+                {"commit", CEAC_GIT_COMMIT},
+                {"uncommitted_changes", CEAC_GIT_DIRTY != 0},
+                {"of",
+                 "the ceac export that wrote this file; the recording's "
+                 "logger: recording.meta.software_commit"}}},
               {"exported_at", iso_now()},
               {"session_id", session_id},
               {"participant", participant},
@@ -335,6 +627,7 @@ ExportResult export_session(const ExportOptions& options) {
               {"not_exported", not_exported},
               {"warnings", result.warnings}};
   write_text(dir / "export.json", doc.dump(2) + "\n");
+  write_data_dictionary(dir.string());
   return result;
 }
 

@@ -15,3 +15,10 @@ add_dependencies(test_play ceac)
 # The logger's raw capture (dds::TopicCapture) against typed writers: domain 130 (130..139).
 ceac_add_dds_test(test_raw_capture DOMAIN 130 SOURCES test_raw_capture.cpp
                   LIBS ceac_recording ceac_recording_codec ceac_dds ceac_util ceac_test_support)
+# Self-describing recordings: the stored IDL and `ceac dump` (unit, no DDS).
+ceac_add_unit_test(test_dump SOURCES test_dump.cpp
+                   LIBS ceac_recording_dump ceac_contracts nlohmann_json::nlohmann_json ceac_test_support)
+add_dependencies(test_dump ceac)
+# Session integrity and true metadata of `ceac export` (unit, no DDS).
+ceac_add_unit_test(test_export_integrity SOURCES test_export_integrity.cpp
+                   LIBS ceac_recording_export ceac_contracts nlohmann_json::nlohmann_json ceac_test_support)

@@ -89,6 +89,18 @@ TEST(Logger, RecordsEverySampleAndExports) {
   EXPECT_EQ(store.count(dds::ControllerStateTopic::name), static_cast<uint64_t>(kFrames));
   EXPECT_GT(store.count(dds::HeartbeatTopic::name), 0u);  // the logger's own, at least
   EXPECT_EQ(store.topics().size(), 12u);
+  // Self-describing: the IDL of every recorded type, and this logger run with its clean stop.
+  for (const auto& t : store.topics()) {
+    bool described = false;
+    for (const auto& idl : store.idl())
+      described =
+          described || ("," + idl.types + ",").find("," + t.type + ",") != std::string::npos;
+    EXPECT_TRUE(described) << t.type << " has no IDL in the recording";
+  }
+  const auto runs = store.logger_runs();
+  ASSERT_EQ(runs.size(), 1u);
+  EXPECT_GT(runs[0].start_ns, 0);
+  EXPECT_GT(runs[0].stop_ns, runs[0].start_ns);
   // Samples carry the writer identity, sequence numbers and both timestamps.
   recording::Codec<dds::TaskStateTopic> codec;
   recording::SampleQuery q;

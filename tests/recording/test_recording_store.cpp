@@ -226,9 +226,12 @@ TEST(Export, TrialsCsvAndPerTrialFiles) {
   EXPECT_EQ(result.not_exported[0], "prosthesis-drawing-large-FAST-1");
 
   const std::string index = test::read_file(dir.file("trials.csv"));
+  // The contract's columns first, unchanged; extensions after them (issue 19).
   EXPECT_EQ(index.substr(0, index.find('\n')),
             "trial_id,participant,arm,task,block,size,speed,repetition,path,layout,attempt,"
-            "completion_time_s,samples,start_ns,end_ns");
+            "completion_time_s,samples,start_ns,end_ns,controller_mode,controller_deadzone_deg,"
+            "controller_cutoff_hz,controller_gain_per_s,controller_changed,recording_gap,"
+            "task_server_completion_time_s");
   EXPECT_NE(index.find("prosthesis-drawing-large-MEDIUM-2,P01,prosthesis,drawing,drawing,large,"
                        "MEDIUM,2,paths/experimental_large.csv,,1,4.9,301,"),
             std::string::npos)

@@ -1,0 +1,134 @@
+#include "recording/data_dictionary.hpp"
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+namespace ceac::recording {
+
+namespace {
+
+using Json = nlohmann::ordered_json;
+
+struct Column {
+  const char* name;
+  const char* unit;  // "" = none
+  const char* meaning;
+};
+
+// Trial CSV (trials/<trial_id>.csv): the trial format of docs/analysis.md, plus extras.
+const Column kTrialColumns[] = {
+    {"t", "s", "time since trial_start (the frame's capture time minus the trial_start event's)"},
+    {"pen_x", "m", "pen tip in the task frame, x on the screen surface (right)"},
+    {"pen_y", "m", "pen tip in the task frame, y on the screen surface (up)"},
+    {"pen_z", "m", "pen tip height off the screen surface (0 = touching)"},
+    {"trunk_deg", "deg",
+     "trunk flexion measured by motion capture (MocapFrame.trunk_deg), + forward, absolute "
+     "(not relative to the calibration posture)"},
+    {"shoulder_deg", "deg", "shoulder flexion from motion capture"},
+    {"elbow_deg", "deg", "elbow flexion from motion capture, 0 = straight"},
+    {"target", "", "reaching: the cued target 1..9 (TaskState.active_target); 0 for drawing"},
+    {"elbow_active", "", "1 if the controller's commanded velocity was non-zero (motor moving)"},
+    {"phi_deg", "deg",
+     "trunk angle the controller used (ControllerState.phi_deg): from the VIVE tracker, relative "
+     "to the calibration posture, + forward; differs from trunk_deg by the calibration offset"},
+    {"phi_ref_deg", "deg", "the controller's reference posture (dynamic for CEAC, fixed for CCC)"},
+    {"omega_deg_s", "deg/s", "commanded elbow EXTENSION velocity after limits (+ extends)"},
+    {"in_zone", "", "drawing: 1 if the pen tip was inside the tolerance zone (TaskState.in_zone)"},
+};
+
+const Column kIndexColumns[] = {
+    {"trial_id", "", "unique, stable trial id, e.g. prosthesis-drawing-large-MEDIUM-2"},
+    {"participant", "", "participant id"},
+    {"arm", "", "natural | prosthesis (the paper's two arm conditions)"},
+    {"task", "", "drawing | reaching"},
+    {"block", "", "training | drawing | reaching_practice | reaching"},
+    {"size", "", "drawing: large | small"},
+    {"speed", "", "drawing: SLOW | MEDIUM | FAST (the speed instruction shown)"},
+    {"repetition", "", "1-based within its condition"},
+    {"path", "", "drawing: the path file, relative to this directory (copied to paths/)"},
+    {"layout", "", "reaching: the layout file, relative to this directory (copied to layouts/)"},
+    {"attempt", "", "runs of this trial started so far (a redo or a resume counts)"},
+    {"completion_time_s", "s",
+     "the TASK SERVER's completion time (trial_end event): its own detection of start and end; "
+     "the analysis' completion time is metrics.csv completion_time_s of `ceac report`"},
+    {"samples", "", "rows in the trial CSV"},
+    {"start_ns", "ns", "trial_start event source time, wall clock since the Unix epoch"},
+    {"end_ns", "ns", "trial_end event source time, wall clock since the Unix epoch"},
+    {"controller_mode", "",
+     "mode the controller REPORTED in use during the trial (ControllerState.mode): ceac, ccc, "
+     "locked; empty if no controller state was recorded"},
+    {"controller_deadzone_deg", "deg", "zeta in use (reported)"},
+    {"controller_cutoff_hz", "Hz", "f_c in use (reported)"},
+    {"controller_gain_per_s", "1/s", "lambda in use (reported)"},
+    {"controller_changed", "", "1 if the reported mode / parameters changed during the trial"},
+    {"recording_gap", "",
+     "1 if the logger (re)started during the trial: samples are missing (see export.json)"},
+    {"task_server_completion_time_s", "s", "same value as completion_time_s, named for its source"},
+};
+
+Json columns(const Column* begin, const Column* end) {
+  Json list = Json::array();
+  for (const Column* c = begin; c != end; ++c)
+    list.push_back({{"name", c->name}, {"unit", c->unit}, {"meaning", c->meaning}});
+  return list;
+}
+
+Json dictionary() {
+  return {
+      {"format", "ceac export data dictionary, version 1"},
+      {"conventions",
+       {"times in s relative to trial_start unless the name ends in _ns (ns since the Unix epoch, "
+        "wall clock)",
+        "units are in the column names (_deg, _m, _s, _hz, _per_s) and here",
+        "angles in degrees; flexion positive; trunk + forward",
+        "the elbow velocity is an EXTENSION velocity (+ extends), as in the paper",
+        "task frame: origin at the screen centre, x right, y up, z off the surface (m)",
+        "empty cell = no value (e.g. no controller state recorded)"}},
+      {"files",
+       {{{"file", "trials.csv"},
+         {"what", "one row per completed trial"},
+         {"columns", columns(std::begin(kIndexColumns), std::end(kIndexColumns))}},
+        {{"file", "trials/<trial_id>.csv"},
+         {"what", "one row per motion-capture frame of the trial (60 Hz in the lab)"},
+         {"columns", columns(std::begin(kTrialColumns), std::end(kTrialColumns))}},
+        {{"file", "export.json"},
+         {"what",
+          "session metadata: software version and commit, participant, conditions, per-trial "
+          "controller in use, recording gaps, trials not exported (aborted, skipped, killed, "
+          "never started) with reasons, warnings"}},
+        {{"file", "paths/, layouts/"}, {"what", "the drawing paths and reaching layouts used"}},
+        {{"file", "recording.db"},
+         {"what",
+          "every DDS sample (SQLite); `ceac dump` writes it as JSON lines / CSV with every field "
+          "by name; the IDL of every type is in its table `idl`"}}}}};
+}
+
+void write(const std::filesystem::path& p, const std::string& text) {
+  std::ofstream out(p);
+  out << text;
+  if (!out) throw std::runtime_error("cannot write '" + p.string() + "'");
+}
+
+}  // namespace
+
+std::string data_dictionary_json() { return dictionary().dump(2) + "\n"; }
+
+void write_data_dictionary(const std::string& dir) {
+  const Json d = dictionary();
+  write(std::filesystem::path(dir) / "data_dictionary.json", data_dictionary_json());
+  std::string md = "# Data dictionary (ceac export)\n\nConventions:\n\n";
+  for (const auto& c : d["conventions"]) md += "- " + c.get<std::string>() + "\n";
+  for (const auto& f : d["files"]) {
+    md += "\n## " + f["file"].get<std::string>() + "\n\n" + f["what"].get<std::string>() + ".\n";
+    if (!f.contains("columns")) continue;
+    md += "\n| column | unit | meaning |\n|---|---|---|\n";
+    for (const auto& c : f["columns"])
+      md += "| `" + c["name"].get<std::string>() + "` | " + c["unit"].get<std::string>() + " | " +
+            c["meaning"].get<std::string>() + " |\n";
+  }
+  write(std::filesystem::path(dir) / "data_dictionary.md", md);
+}
+
+}  // namespace ceac::recording
