@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -22,6 +23,13 @@ const std::vector<std::string> kArms{"natural", "prosthesis"};
 const std::vector<std::string> kSpeeds{"SLOW", "MEDIUM", "FAST"};
 const std::vector<std::string> kSizes{"large", "small"};
 const std::vector<std::string> kModes{"ceac", "ccc", "locked"};
+// Upper bounds: a protocol past them is a typo, not a study (the paper: 4 repetitions, 3 rounds).
+constexpr int kMaxCount = 100;           // repetitions, rounds
+constexpr double kMaxDuration_s = 3600;  // a training item, a trial's time-out
+// A reaching target must be one the screen shows (ids 1..9, TaskState.active_target) and lie
+// within reach above the screen: |x|, |y| <= 0.5 m from its centre, 0 <= depth <= 0.5 m.
+constexpr int kMaxTargetId = 9;
+constexpr double kMaxTargetOffset_m = 0.5;
 
 std::string join(const std::vector<std::string>& items) {
   std::string out;
@@ -47,10 +55,16 @@ class Reader {
   void map_keys(const YAML::Node& node, const std::string& key,
                 const std::vector<std::string>& known) const {
     if (!node.IsMap()) fail(key.empty() ? "<root>" : key, node, "must be a mapping");
+    std::map<std::string, int> lines;  // yaml-cpp keeps duplicates and reads the first: refuse
     for (const auto& item : node) {
       const std::string k = item.first.as<std::string>();
+      const std::string full = key.empty() ? k : key + "." + k;
       if (std::find(known.begin(), known.end(), k) == known.end())
-        fail(key.empty() ? k : key + "." + k, "unknown key (known: " + join(known) + ")");
+        fail(full, "unknown key (known: " + join(known) + ")");
+      const int line = item.first.Mark().line + 1;
+      if (const auto [it, fresh] = lines.emplace(k, line); !fresh)
+        fail(full, "duplicate key (lines " + std::to_string(it->second) + " and " +
+                       std::to_string(line) + "); give each key once");
     }
   }
 
@@ -73,6 +87,9 @@ class Reader {
   int count(const YAML::Node& node, const std::string& key, int min) const {
     const int v = scalar<int>(node, key, "integer");
     if (v < min) fail(key, node, "must be >= " + std::to_string(min));
+    if (v > kMaxCount)
+      fail(key, node,
+           "must be <= " + std::to_string(kMaxCount) + " (more makes a session of days)");
     return v;
   }
   double number(const YAML::Node& node, const std::string& key, double min_exclusive,
@@ -133,10 +150,23 @@ std::string checked_file(const Reader& r, const Protocol& p, const YAML::Node& n
   const std::string file = p.resolve(path);
   if (!fs::is_regular_file(file)) r.fail(key, node, "file not found: " + file);
   try {
-    if (layout)
-      tasks::load_layout(file);
-    else
+    if (layout) {
+      const auto l = tasks::load_layout(file);
+      for (const auto& t : l.targets) {
+        if (t.id > kMaxTargetId)
+          r.fail(key, node,
+                 "layout target " + std::to_string(t.id) + " out of range: ids are 1.." +
+                     std::to_string(kMaxTargetId) + " (the screen shows one digit)");
+        if (std::fabs(t.screen_m.x()) > kMaxTargetOffset_m ||
+            std::fabs(t.screen_m.y()) > kMaxTargetOffset_m || t.depth_m > kMaxTargetOffset_m)
+          r.fail(key, node,
+                 "layout target " + std::to_string(t.id) +
+                     " out of range: x, y and depth_m must lie within 0.5 m of the screen centre");
+      }
+    } else
       tasks::load_path(file);
+  } catch (const ProtocolError&) {
+    throw;
   } catch (const std::exception& e) {
     r.fail(key, node, std::string("unreadable ") + (layout ? "layout" : "path") + ": " + e.what());
   }
@@ -197,6 +227,8 @@ Protocol parse_protocol(const std::string& yaml_text, const std::string& source,
   }
   if (root["trial_timeout_s"])
     p.trial_timeout_s = r.number(root["trial_timeout_s"], "trial_timeout_s", 0, false);
+  if (p.trial_timeout_s > kMaxDuration_s)
+    r.fail("trial_timeout_s", root["trial_timeout_s"], "must be <= 3600 s");
 
   if (const auto t = root["training"]) {
     r.map_keys(t, "training", {"arms", "speed", "zone_feedback", "drawing", "reaching"});
@@ -224,6 +256,8 @@ Protocol parse_protocol(const std::string& yaml_text, const std::string& source,
         item.path =
             checked_file(r, p, list[i][file_key], k + "." + file_key, item.task == "reaching");
         item.duration_s = r.number(list[i]["duration_s"], k + ".duration_s", 0, false);
+        if (item.duration_s > kMaxDuration_s)
+          r.fail(k + ".duration_s", list[i]["duration_s"], "must be <= 3600 s");
         p.training.push_back(item);
       }
     }
@@ -280,6 +314,9 @@ Protocol parse_protocol(const std::string& yaml_text, const std::string& source,
 
   if (p.drawing_sizes.empty() && p.reaching_rounds == 0 && p.training.empty())
     throw ProtocolError(source + ": the protocol has no trials (no training, drawing or reaching)");
+  // E.g. training only, for no arm (training.arms: []): nothing to run.
+  if (expand(p, kArms).empty())
+    throw ProtocolError(source + ": the protocol expands to zero trials");
   return p;
 }
 

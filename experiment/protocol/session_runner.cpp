@@ -1,6 +1,7 @@
 #include "protocol/session_runner.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdarg>
 #include <cstdio>
 #include <stdexcept>
@@ -299,6 +300,8 @@ SessionRunner::TrialResult SessionRunner::run_trial(size_t index) {
         return end_aborted(t, key == 'a' ? "aborted by the operator" : "operator quit",
                            key == 'a' ? Outcome::kAborted : Outcome::kQuit);
       }
+      if (const double silent_s = server_.silent_for_s(); silent_s > options_.task_silence_s)
+        return end_aborted(t, task_server_dead(silent_s), Outcome::kAborted);
       const double in_trial_s = seconds_since(trial_begin_s);
       if (timed && in_trial_s >= t.duration_s) {
         abort_on_server(t);  // ends the current lap; the practice time is what counts
@@ -328,6 +331,11 @@ SessionRunner::TrialResult SessionRunner::run_trial(size_t index) {
         return end_aborted(t, "aborted on the task server", Outcome::kAborted);
     }
   }
+}
+
+std::string SessionRunner::task_server_dead(double silent_s) const {
+  if (std::isinf(silent_s)) return "ceac-task stopped during the trial (its last heartbeat)";
+  return strf("ceac-task stopped during the trial (no heartbeat for %.1f s)", silent_s);
 }
 
 SessionRunner::TrialResult SessionRunner::finish(const Trial& t, double completion_s, int laps,

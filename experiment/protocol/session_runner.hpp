@@ -37,6 +37,9 @@ class TaskServer {
   virtual void abort(uint64_t request_id, const Trial& trial) = 0;
   /// The next report within `timeout_s`, else nullopt.
   virtual std::optional<TaskReport> next_report(double timeout_s) = 0;
+  /// Seconds since the task server was last heard alive (its heartbeat); 0 while it is, or if
+  /// liveness is not known (then only the trial time-out applies). Infinity once it said it stops.
+  virtual double silent_for_s() const { return 0.0; }
 };
 
 /// The person running the session: keys in, messages out.
@@ -88,6 +91,9 @@ struct RunnerOptions {
   double placement_timeout_s = 10.0;  ///< --sim: then the trial starts anyway, with a warning
   double progress_period_s = 10.0;    ///< "... running N s" lines
   double timed_grace_s = 30.0;        ///< a timed trial's hard limit is its duration plus this
+  /// The task server silent this long (no heartbeat, at 2 Hz) is taken for dead: the running
+  /// trial is aborted at once instead of waiting out the trial time-out (s).
+  double task_silence_s = 3.0;
 };
 
 enum class SessionStatus { kComplete, kIncomplete, kQuit, kInterrupted };
@@ -131,6 +137,7 @@ class SessionRunner {
   TrialResult end_aborted(const Trial& t, const std::string& reason, Outcome outcome);
   TrialResult run_trial(size_t index);
   TrialResult finish(const Trial& t, double completion_s, int laps, double lap_sum_s);
+  std::string task_server_dead(double silent_s) const;
 
   const Protocol& protocol_;
   SessionStore& store_;

@@ -45,6 +45,36 @@ json controller_json(const ControllerSettings& c) {
 
 }  // namespace
 
+std::string protocol_hash(const Protocol& protocol, const std::vector<Trial>& trials) {
+  // Everything a trial runs with: its conditions, the content of its path / layout file, the
+  // controllers and the time-out. Comments and formatting of the YAML do not count.
+  json canonical = {{"controller",
+                     {{"prosthesis", controller_json(protocol.prosthesis)},
+                      {"natural", controller_json(protocol.natural)}}},
+                    {"trial_timeout_s", protocol.trial_timeout_s}};
+  json list = json::array();
+  for (const auto& t : trials) {
+    json j = trial_json(t, "");
+    j["zone_feedback"] = t.zone_feedback;
+    j["duration_s"] = t.duration_s;
+    std::ifstream in(t.file, std::ios::binary);
+    std::stringstream content;
+    content << in.rdbuf();
+    j["file_content"] = content.str();
+    list.push_back(j);
+  }
+  canonical["trials"] = list;
+  // FNV-1a, 64 bit: a change detector, not a security measure.
+  uint64_t h = 1469598103934665603ULL;
+  for (const unsigned char c : canonical.dump()) {
+    h ^= c;
+    h *= 1099511628211ULL;
+  }
+  char hex[17];
+  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(h));
+  return std::string("fnv1a64:") + hex;
+}
+
 bool is_finished(const std::string& status) { return status == "done" || status == "skipped"; }
 
 std::string iso8601_utc_now() {
@@ -175,6 +205,18 @@ SessionStore SessionStore::open(const SessionRequest& req, const Protocol& proto
                           "was created (" +
                           std::to_string(stored_ids.size()) + " stored, " +
                           std::to_string(ids.size()) + " now); start a new session");
+    // Same trial ids, other content (a speed, a path file, the controller, ...): the trials
+    // already recorded would not be comparable with the rest.
+    const std::string hash = protocol_hash(protocol, s.trials_);
+    if (!s.session_["protocol"].is_object()) s.session_["protocol"] = json::object();
+    const std::string stored_hash = s.session_["protocol"].value("hash", "");
+    if (!stored_hash.empty() && stored_hash != hash)
+      throw ProtocolError("cannot resume session '" + s.session_id_ + "': the protocol " +
+                          req.protocol_file +
+                          " (or a path / layout file it names) was edited since the session "
+                          "was created (" +
+                          stored_hash + " stored, " + hash + " now); start a new session");
+    if (stored_hash.empty()) s.session_["protocol"]["hash"] = hash;  // made before hashes
     if (fs::exists(progress_file, ec)) {
       const json p = read_json(progress_file);
       const json entries = p.value("trials", json::object());  // a named copy: items() views it
@@ -209,7 +251,8 @@ SessionStore SessionStore::open(const SessionRequest& req, const Protocol& proto
                    {{"file", req.protocol_file},
                     {"name", protocol.name},
                     {"description", protocol.description},
-                    {"content", req.protocol_text}}},
+                    {"content", req.protocol_text},
+                    {"hash", protocol_hash(protocol, s.trials_)}}},
                   {"controller",
                    {{"prosthesis", controller_json(protocol.prosthesis)},
                     {"natural", controller_json(protocol.natural)}}},

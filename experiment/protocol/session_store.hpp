@@ -84,6 +84,10 @@ class SessionStore {  // NOLINT(bugprone-exception-escape)
   bool resumed_ = false;
 };
 
+/// A hash of what the trials run with (conditions, path / layout file contents, controllers,
+/// time-out), stored in session.json `protocol.hash`: a resume with a different one is refused.
+std::string protocol_hash(const Protocol& protocol, const std::vector<Trial>& trials);
+
 /// The trial's conditions as the JSON of the SessionEvent detail (contract keys).
 nlohmann::json trial_json(const Trial& trial, const std::string& participant);
 

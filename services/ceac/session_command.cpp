@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <sstream>
@@ -131,8 +132,12 @@ class DdsTaskServer : public proto::TaskServer {
   explicit DdsTaskServer(dds::Participant& participant)
       : commands_(participant),
         states_(1024, &bell_),
-        states_in_(participant, [this](const msg::TaskState& s, const dds::fdds::SampleInfo&) {
-          states_.push(s);
+        states_in_(participant, [this](const msg::TaskState& s,
+                                       const dds::fdds::SampleInfo&) { states_.push(s); }),
+        health_in_(participant, [this](const msg::Heartbeat& h, const dds::fdds::SampleInfo&) {
+          if (h.service() != "ceac-task") return;
+          stopping_ = h.status() == msg::SERVICE_STOPPING;
+          last_heard_ns_ = util::monotonic_ns();
         }) {
     batch_.reserve(states_.capacity());
   }
@@ -165,6 +170,14 @@ class DdsTaskServer : public proto::TaskServer {
     r.elapsed_s = s.elapsed_s();
     return r;
   }
+  // ceac-task's heartbeat (2 Hz): silence, or its last STOPPING beat, means it is gone. Never
+  // heard (an old ceac-task, or its heartbeat not matched): unknown, only the time-out applies.
+  double silent_for_s() const override {
+    const int64_t heard = last_heard_ns_;
+    if (heard == 0) return 0.0;
+    if (stopping_) return std::numeric_limits<double>::infinity();
+    return util::ns_to_s(util::monotonic_ns() - heard);
+  }
 
  private:
   void command(uint64_t request_id, TaskAction action, const proto::Trial& t) {
@@ -187,6 +200,9 @@ class DdsTaskServer : public proto::TaskServer {
   std::vector<msg::TaskState> batch_;  // drained, not yet handed out (from next_)
   size_t next_ = 0;
   dds::Reader<dds::TaskStateTopic> states_in_;
+  std::atomic<int64_t> last_heard_ns_{0};  // monotonic, of ceac-task's last heartbeat
+  std::atomic<bool> stopping_{false};
+  dds::Reader<dds::HeartbeatTopic> health_in_;
 };
 
 /// Session events, the controller's parameters and ceac-sim's heartbeat over DDS.

@@ -168,6 +168,13 @@ TEST(Protocol, InvalidFilesNameKeyAndReason) {
       {std::string(kTiny) +
            "training:\n  drawing:\n    - {path: deploy/protocols/demo.yaml, duration_s: 5}\n",
        "training.drawing[0].path", "unreadable path"},
+      // Issue 19: duplicate keys (yaml-cpp would read the first silently), unbounded counts.
+      {with("repetitions: 2", "repetitions: 2\n  repetitions: 3"), "drawing.repetitions",
+       "duplicate key (lines 7 and 8)"},
+      {std::string(kTiny) + "name: other\n", "name", "duplicate key (lines 1 and 10)"},
+      {with("repetitions: 2", "repetitions: 1000000"), "drawing.repetitions", "must be <= 100"},
+      {with("rounds: 1", "rounds: 101"), "reaching.recorded.rounds", "must be <= 100"},
+      {std::string(kTiny) + "trial_timeout_s: 1e9\n", "trial_timeout_s", "must be <= 3600 s"},
   };
   for (const auto& c : cases) {
     const std::string e = error_of(c.yaml);
@@ -175,8 +182,27 @@ TEST(Protocol, InvalidFilesNameKeyAndReason) {
     EXPECT_NE(e.find(c.reason), std::string::npos) << c.key << ": " << e;
   }
   EXPECT_NE(error_of("name: x\n").find("no trials"), std::string::npos);
+  // Training only, for no arm: zero trials.
+  EXPECT_NE(error_of("name: x\ntraining:\n  arms: []\n  drawing:\n"
+                     "    - {path: experiment/paths/square.csv, duration_s: 5}\n")
+                .find("expands to zero trials"),
+            std::string::npos);
   EXPECT_NE(error_of("name: [x\n").find("YAML syntax error"), std::string::npos);
   EXPECT_THROW(proto::load_protocol("/no/such/protocol.yaml"), proto::ProtocolError);
+}
+
+// Out-of-range reaching layouts: a target id the screen cannot show, a target out of reach.
+TEST(Protocol, OutOfRangeLayoutsAreRefused) {
+  ceac::test::TempDir dir;
+  auto layout_error = [&](const std::string& rows) {
+    ceac::test::write_file(dir.file("layout.csv"), "target,x,y,depth_m\n" + rows);
+    return error_of(with("experiment/layouts/reaching_main.csv", dir.file("layout.csv")));
+  };
+  EXPECT_EQ(layout_error("1,0.1,0.1,0.05\n"), "");
+  EXPECT_NE(layout_error("1,0.1,0.1,0.05\n12,0,0,0\n").find("target 12 out of range: ids are 1..9"),
+            std::string::npos);
+  EXPECT_NE(layout_error("1,2.0,0.1,0.05\n").find("target 1 out of range"), std::string::npos);
+  EXPECT_NE(layout_error("1,0.1,0.1,3\n").find("reaching.recorded.layout"), std::string::npos);
 }
 
 TEST(SessionStore, CreatesResumesAndRefusesMismatches) {
@@ -255,6 +281,29 @@ TEST(SessionStore, CreatesResumesAndRefusesMismatches) {
   std::string more = kTiny;
   more.replace(more.find("repetitions: 2"), 14, "repetitions: 3");
   refused(req, proto::parse_protocol(more, "tiny.yaml", source("")), "other trials");
+  // Same trial ids, other content: a speed's zone feedback, a controller parameter, a path file.
+  refused(req,
+          proto::parse_protocol(std::string(kTiny) + "controller:\n  prosthesis: {gain_per_s: 5}\n",
+                                "tiny.yaml", source("")),
+          "was edited since the session was created");
+  refused(req,
+          proto::parse_protocol(with("repetitions: 2", "repetitions: 2\n  zone_feedback: false"),
+                                "tiny.yaml", source("")),
+          "was edited");
+  {
+    // The path file's content counts: the same name with other points is another trial.
+    const std::string moved = dir.file("small.csv");
+    std::filesystem::copy_file(source("experiment/paths/experimental_small.csv"), moved);
+    auto r2 = req;
+    r2.sessions_root = dir.file("sessions2");
+    const std::string yaml = with("experiment/paths/experimental_small.csv", moved);
+    proto::SessionStore::open(r2, proto::parse_protocol(yaml, "tiny.yaml", source("")));
+    std::ofstream(moved, std::ios::app) << "0.3,0.3\n";
+    refused(r2, proto::parse_protocol(yaml, "tiny.yaml", source("")), "was edited");
+  }
+  // A comment or a reformatting is not an edit.
+  EXPECT_NO_THROW(proto::SessionStore::open(
+      req, proto::parse_protocol(std::string("# a comment\n") + kTiny, "tiny.yaml", source(""))));
   EXPECT_THROW(proto::session_id_for("P 1/..", p), proto::ProtocolError);
   // --session-id and the participant are directory names too: no escaping the sessions root
   // (found in review: "../../escaped" created a directory outside it).

@@ -6,6 +6,7 @@
 
 #include <deque>
 #include <functional>
+#include <limits>
 #include <map>
 #include <optional>
 #include <string>
@@ -44,7 +45,15 @@ class FakeTaskServer : public proto::TaskServer {
   double finish_after_s = 2.0;  // a started trial's completion time; < 0: never finishes
   std::vector<Command> commands;
 
+  double silent_after_s = -1;  // >= 0: the server's heartbeat stops this long into a trial
+  bool said_stopping = false;  // its last heartbeat said STOPPING
+
   bool running() const { return running_; }
+  double silent_for_s() const override {
+    if (said_stopping && running_) return std::numeric_limits<double>::infinity();
+    if (silent_after_s < 0 || !running_) return 0.0;
+    return std::max(0.0, clock_.now_s() - started_s_ - silent_after_s);
+  }
   size_t count(const std::string& action) const {
     size_t n = 0;
     for (const auto& c : commands) n += c.action == action;
@@ -512,6 +521,35 @@ TEST_F(SessionRunnerTest, RefusedControllerParametersStopTheSession) {
     EXPECT_NE(std::string(e.what()).find("gain out of range"), std::string::npos) << e.what();
   }
   EXPECT_EQ(server_.commands.size(), 0u);
+}
+
+// Issue 19: ceac-task dies mid-trial. The runner notices within seconds (its heartbeat) and marks
+// the trial aborted with the reason, instead of waiting out the 60 s trial time-out.
+TEST_F(SessionRunnerTest, DeadTaskServerAbortsTheTrialWithinSeconds) {
+  server_.finish_after_s = -1;
+  server_.silent_after_s = 1.0;
+  ASSERT_EQ(run(false, protocol_yaml(dir_.path().string(), 1)), proto::SessionStatus::kIncomplete);
+  // Both trials (one per arm) are aborted the same way; the first is the prosthesis one.
+  const Event* abort = nullptr;
+  for (const auto& e : bus_.events)
+    if (e.kind == "trial_abort" && !abort) abort = &e;
+  ASSERT_TRUE(abort);
+  EXPECT_EQ(abort->trial_id, kP1);
+  EXPECT_NE(abort->detail["reason"].get<std::string>().find("ceac-task stopped during the trial"),
+            std::string::npos)
+      << abort->detail.dump();
+  EXPECT_EQ(progress(kP1).status, "aborted");
+  EXPECT_NE(progress(kP1).reason.find("no heartbeat for"), std::string::npos);
+  // Heartbeat silence past 3 s after the 1 s of life: aborted ~4 s into the trial, not at 60 s.
+  const double trial_s = (clock_.now_s() - 1.0);
+  EXPECT_LT(trial_s, 2 * 10.0) << "whole session took " << trial_s << " s of fake time";
+}
+
+TEST_F(SessionRunnerTest, TaskServerSayingItStopsAbortsAtOnce) {
+  server_.finish_after_s = -1;
+  server_.said_stopping = true;
+  ASSERT_EQ(run(false, protocol_yaml(dir_.path().string(), 1)), proto::SessionStatus::kIncomplete);
+  EXPECT_EQ(progress(kP1).reason, "ceac-task stopped during the trial (its last heartbeat)");
 }
 
 }  // namespace
