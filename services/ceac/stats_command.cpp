@@ -15,6 +15,8 @@ struct StatsArgs {
   std::string group;
   std::string by;
   bool json = false;
+  bool per_participant = false;
+  std::string participant = "participant";
 };
 }  // namespace
 
@@ -27,6 +29,12 @@ void add_stats_command(CLI::App& app, Run& run) {
   cmd->add_option("--group", args->group, "Column with the two groups (e.g. arm)")->required();
   cmd->add_option("--by", args->by, "Condition columns, comma-separated (e.g. size,speed)");
   cmd->add_flag("--json", args->json, "Print a JSON array instead of a table");
+  cmd->add_flag("--per-participant", args->per_participant,
+                "Average repetitions within each participant first; paired test where every "
+                "participant has both groups (n = participants)");
+  cmd->add_option("--participant-column", args->participant,
+                  "Column naming the participant (with --per-participant)")
+      ->capture_default_str();
   cmd->callback([args, &run] {
     run = [args]() -> int {
       analysis::StatsRequest req;
@@ -37,7 +45,9 @@ void add_stats_command(CLI::App& app, Run& run) {
       while (std::getline(by, col, ','))
         if (!col.empty()) req.by.push_back(col);
       const auto table = util::read_csv(args->metrics);
-      const auto rows = analysis::compare_groups(table, req);
+      const auto rows = args->per_participant ? analysis::compare_groups_per_participant(
+                                                    table, req, args->participant)
+                                              : analysis::compare_groups(table, req);
       const std::string out = args->json ? analysis::comparisons_json(rows, req) + "\n"
                                          : analysis::comparisons_table(rows, req);
       std::fputs(out.c_str(), stdout);

@@ -108,6 +108,17 @@ TEST(StatsCli, JsonAndTable) {
   auto table = run(bin("ceac") + " stats " + dir.file("m.csv") + " --metric t --group arm");
   ASSERT_EQ(table.exit_code, 0) << table.output;
   EXPECT_NE(table.output.find("ns"), std::string::npos) << table.output;
+  // --per-participant needs the participant column; with one it pairs (docs/analysis.md).
+  auto unnamed = run(bin("ceac") + " stats " + dir.file("m.csv") +
+                     " --metric t --group arm --per-participant");
+  EXPECT_NE(unnamed.exit_code, 0);
+  EXPECT_NE(unnamed.output.find("missing column 'participant'"), std::string::npos)
+      << unnamed.output;
+  auto paired = run(bin("ceac") + " stats " + dir.file("m.csv") +
+                    " --metric t --group arm --per-participant --participant-column size --json");
+  ASSERT_EQ(paired.exit_code, 0) << paired.output;
+  EXPECT_NE(paired.output.find("\"n\": [1, 1]"), std::string::npos) << paired.output;
+  EXPECT_NE(paired.output.find("\"stars\": \"n/a\""), std::string::npos) << paired.output;
   auto missing = run(bin("ceac") + " stats " + dir.file("m.csv") + " --metric x --group arm");
   EXPECT_NE(missing.exit_code, 0);
   EXPECT_NE(missing.output.find("m.csv:1: missing column 'x'"), std::string::npos)

@@ -80,3 +80,56 @@ TEST(Welch, IndependentOfTheUnit) {
     EXPECT_NEAR(r.p, ref.p, 1e-12) << unit;
   }
 }
+
+// Issue 19: "n/a" where no test can run, the paper's condition order, groups by name, and the
+// per-participant analysis (repetitions averaged within a participant, paired test).
+TEST(CompareGroups, NotApplicableAndThePapersOrder) {
+  EXPECT_EQ(stars(std::nan("")), "n/a");
+  const auto table = ceac::util::parse_csv(
+      "participant,arm,size,speed,time\n"
+      "P1,natural,small,FAST,1\nP1,prosthesis,small,FAST,2\n"
+      "P1,natural,large,MEDIUM,1\nP1,prosthesis,large,MEDIUM,2\n"
+      "P1,natural,large,SLOW,1\nP1,prosthesis,large,SLOW,2\n"
+      "P1,natural,small,SLOW,1\nP1,prosthesis,small,SLOW,2\n",
+      "m.csv");
+  StatsRequest req{"time", "arm", {"size", "speed"}};
+  const auto rows = compare_groups(table, req);
+  ASSERT_EQ(rows.size(), 4u);
+  std::vector<std::string> order;
+  for (const auto& r : rows) order.push_back(r.by_values[0] + " " + r.by_values[1]);
+  EXPECT_EQ(order,
+            (std::vector<std::string>{"large SLOW", "large MEDIUM", "small SLOW", "small FAST"}));
+  EXPECT_EQ(rows[0].n[0], 1u);
+  EXPECT_EQ(stars(rows[0].test.p), "n/a");  // n = 1: no test
+  EXPECT_NE(comparisons_json(rows, req).find("\"stars\": \"n/a\""), std::string::npos);
+  const auto text = comparisons_table(rows, req);
+  EXPECT_NE(text.find("mean±sd (n) natural"), std::string::npos) << text;
+  EXPECT_NE(text.find("mean±sd (n) prosthesis"), std::string::npos) << text;
+  EXPECT_EQ(text.find("(n) A"), std::string::npos) << text;
+}
+
+TEST(CompareGroups, PerParticipantAveragesRepetitionsAndPairs) {
+  // Three participants, two repetitions per arm: prosthesis slower by 1, 2, 3 s on average.
+  const auto table = ceac::util::parse_csv(
+      "participant,arm,time\n"
+      "P1,natural,10\nP1,natural,12\nP1,prosthesis,12\nP1,prosthesis,12\n"
+      "P2,natural,20\nP2,natural,20\nP2,prosthesis,21\nP2,prosthesis,23\n"
+      "P3,natural,30\nP3,natural,32\nP3,prosthesis,34\nP3,prosthesis,34\n",
+      "m.csv");
+  StatsRequest req{"time", "arm", {}};
+  const auto rows = compare_groups_per_participant(table, req, "participant");
+  ASSERT_EQ(rows.size(), 1u);
+  EXPECT_TRUE(rows[0].paired);
+  EXPECT_EQ(rows[0].n[0], 3u);                  // participants
+  EXPECT_DOUBLE_EQ(rows[0].mean[0], 62.0 / 3);  // participants' means 11, 20, 31
+  EXPECT_DOUBLE_EQ(rows[0].mean[1], 68.0 / 3);  // 12, 22, 34
+  // Differences natural - prosthesis: -1, -2, -3: mean -2, sd 1, t = -2 / (1 / sqrt 3).
+  EXPECT_NEAR(rows[0].test.t, -2.0 * std::sqrt(3.0), 1e-12);
+  EXPECT_DOUBLE_EQ(rows[0].test.df, 2.0);
+  // df = 2: two-sided p = 1 - |t| / sqrt(2 + t^2) (scipy.stats.ttest_rel gives the same).
+  EXPECT_NEAR(rows[0].test.p, 1 - 2 * std::sqrt(3.0) / std::sqrt(14.0), 1e-12);
+  EXPECT_NE(comparisons_json(rows, req).find("\"test\": \"paired\""), std::string::npos);
+  // Pooled, the paper's way: six values per arm, Welch.
+  EXPECT_FALSE(compare_groups(table, req)[0].paired);
+  EXPECT_EQ(compare_groups(table, req)[0].n[0], 6u);
+}
