@@ -215,6 +215,30 @@ std::string copy_layout(const std::string& layout, const std::string& source_dir
   return "layouts/" + src.filename().string();
 }
 
+// The tracker's calibration during a trial (TrunkAngle.calibration_id: +1 at every
+// re-calibration): phi_deg is relative to it, so a re-calibration inside a trial moves its zero.
+class TrunkCalibration {
+ public:
+  void add(const msg::TrunkAngle& a) {
+    ++samples_;
+    if (!a.valid()) ++invalid_;
+    if (std::find(ids_.begin(), ids_.end(), a.calibration_id()) == ids_.end())
+      ids_.push_back(a.calibration_id());
+  }
+  json to_json() const {
+    if (samples_ == 0) return nullptr;
+    return {{"source", "ceac/trunk/angle"},
+            {"calibration_ids", ids_},
+            {"recalibrated_during_trial", ids_.size() > 1},
+            {"samples", samples_},
+            {"invalid_samples", invalid_}};
+  }
+
+ private:
+  std::vector<uint32_t> ids_;
+  size_t samples_ = 0, invalid_ = 0;
+};
+
 // What the controller reported running during a trial (ControllerState: mode and parameters in
 // use), not what was requested: the state in force at trial_start, then every state in the trial.
 class ControllerInForce {
@@ -411,6 +435,7 @@ ExportResult export_session(const ExportOptions& options) {
   Codec<dds::MocapFrameTopic> frame_codec;
   Codec<dds::TaskStateTopic> task_codec;
   Codec<dds::ControllerStateTopic> controller_codec;
+  Codec<dds::TrunkAngleTopic> trunk_codec;
   std::ostringstream index;
   index << "trial_id,participant,arm,task,block,size,speed,repetition,path,layout,attempt,"
            "completion_time_s,samples,start_ns,end_ns,controller_mode,controller_deadzone_deg,"
@@ -422,7 +447,7 @@ ExportResult export_session(const ExportOptions& options) {
     const std::string task = str(span.detail, "task");
     SampleQuery q;
     q.topics = {dds::MocapFrameTopic::name, dds::TaskStateTopic::name,
-                dds::ControllerStateTopic::name};
+                dds::ControllerStateTopic::name, dds::TrunkAngleTopic::name};
     q.order_by_receipt = false;
     q.from_source_ns = span.start_ns - static_cast<int64_t>(options.state_lookback_s * 1e9);
     q.to_source_ns = span.end_ns;
@@ -449,11 +474,18 @@ ExportResult export_session(const ExportOptions& options) {
     std::optional<msg::TaskState> task_state;
     std::optional<msg::ControllerState> controller_state;
     ControllerInForce in_force;
+    TrunkCalibration calibration;
     double last_t = -1e300, max_frame_gap_s = 0;
     store.for_each(q, [&](const TopicRow& t, const Record& r) {
       if (t.name == dds::TaskStateTopic::name) {
         msg::TaskState s;
         if (task_codec.deserialize(r.payload, s)) task_state = s;
+        return true;
+      }
+      if (t.name == dds::TrunkAngleTopic::name) {
+        msg::TrunkAngle a;
+        if (r.source_ns >= span.start_ns && trunk_codec.deserialize(r.payload, a))
+          calibration.add(a);
         return true;
       }
       if (t.name == dds::ControllerStateTopic::name) {
@@ -558,6 +590,7 @@ ExportResult export_session(const ExportOptions& options) {
                            {"duration_s", (span.end_ns - span.start_ns) * 1e-9},
                            {"max_frame_gap_s", max_frame_gap_s},
                            {"controller", controller},
+                           {"trunk_calibration", calibration.to_json()},
                            {"recording_gaps", gaps},
                            {"conditions", span.detail}});
     result.trials.push_back(out);

@@ -31,6 +31,7 @@ class Recording {
     ev_ = store_.topic_id(dds::SessionEventTopic::name, ev.type_name());
     mf_ = store_.topic_id(dds::MocapFrameTopic::name, mf.type_name());
     cs_ = store_.topic_id(dds::ControllerStateTopic::name, cs.type_name());
+    ta_ = store_.topic_id(dds::TrunkAngleTopic::name, ta.type_name());
   }
   ~Recording() { EXPECT_TRUE(store_.write_batch(batch_).ok); }
 
@@ -69,6 +70,19 @@ class Recording {
       add(cs_, t);
     }
   }
+  /// Trunk angles every 10 ms in [from, to] under calibration `id`.
+  void trunk(int64_t from, int64_t to, uint32_t id) {
+    for (int64_t t = from; t <= to; t += kSecond / 100) {
+      msg::TrunkAngle a;
+      a.source_id("vive");
+      a.sample_time_ns(t);
+      a.phi_deg(3.0);
+      a.valid(true);
+      a.calibration_id(id);
+      ta.serialize(a, bytes_);
+      add(ta_, t);
+    }
+  }
   recording::StoreWriter& store() { return store_; }
 
  private:
@@ -86,7 +100,8 @@ class Recording {
   Codec<dds::SessionEventTopic> ev;
   Codec<dds::MocapFrameTopic> mf;
   Codec<dds::ControllerStateTopic> cs;
-  int64_t ev_ = 0, mf_ = 0, cs_ = 0, seq_ = 0;
+  Codec<dds::TrunkAngleTopic> ta;
+  int64_t ev_ = 0, mf_ = 0, cs_ = 0, ta_ = 0, seq_ = 0;
   uint64_t frame_ = 0, state_ = 0;
   std::vector<uint8_t> bytes_;
   std::vector<Record> batch_;
@@ -343,6 +358,27 @@ TEST(ExportMetadata, ControllerChangeDuringATrialIsSaid) {
   EXPECT_EQ(c["changed_during_trial"], true);
   EXPECT_EQ(c["mode"], "ccc");  // the setting with most states in the trial
   EXPECT_EQ(c["settings_seen"].size(), 2u);
+}
+
+TEST(ExportMetadata, TrunkCalibrationPerTrial) {
+  test::TempDir dir;
+  {
+    Recording r(dir.file("recording.db"));
+    r.frames(kT0, kT0 + 10 * kSecond);
+    r.trunk(kT0, kT0 + 7 * kSecond, 3);
+    r.trunk(kT0 + 7 * kSecond + kSecond / 100, kT0 + 10 * kSecond, 4);  // re-calibrated
+    r.event(test::K::kTrialStart, kA, kT0);
+    r.event(test::K::kTrialEnd, kA, kT0 + 4 * kSecond);
+    r.event(test::K::kTrialStart, kB, kT0 + 5 * kSecond);
+    r.event(test::K::kTrialEnd, kB, kT0 + 9 * kSecond);
+  }
+  const auto e = run_export(dir);
+  const json& a = (*e.trial(kA))["trunk_calibration"];
+  EXPECT_EQ(a["calibration_ids"], json::array({3}));
+  EXPECT_EQ(a["recalibrated_during_trial"], false);
+  const json& b = (*e.trial(kB))["trunk_calibration"];
+  EXPECT_EQ(b["calibration_ids"], json::array({3, 4}));
+  EXPECT_EQ(b["recalibrated_during_trial"], true);
 }
 
 TEST(ExportMetadata, DataDictionaryDescribesEveryExportedColumn) {
