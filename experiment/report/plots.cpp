@@ -1,4 +1,5 @@
-// The report's figures with PLplot (pngcairo). One plstream per figure; its destructor writes it.
+// The report's figures with PLplot's cairo drivers: PNG (pngcairo), SVG (svgcairo), PDF
+// (pdfcairo), at a size in mm. One plstream per file; its destructor writes it.
 #include <plstream.h>
 
 #include <algorithm>
@@ -6,20 +7,39 @@
 #include <limits>
 #include <memory>
 
+#include "analysis/stats.hpp"
 #include "report/report.hpp"
 
 namespace ceac::report {
 
 namespace {
+
+constexpr double kMmPerInch = 25.4;
+
 /// A white-background stream with a readable palette: 1 black, 2 red, 3 green, 4 orange, 5 blue,
-/// 6 grey, 7 light green (ribbon).
-plstream* open(const std::string& png, int width, int height) {
-  auto* pls = new plstream();
-  pls->sdev("pngcairo");
-  pls->sfnam(png.c_str());
-  pls->spage(0, 0, width, height, 0, 0);
+/// 6 grey, 7 light green (ribbon). Page in mm: pixels at the style's dpi for PNG, points (1/72 in)
+/// for the vector formats (what the cairo drivers take).
+std::unique_ptr<plstream> open(const std::string& file, const std::string& format, double width_mm,
+                               double height_mm, const FigureStyle& style, int cols, int rows) {
+  auto pls = std::make_unique<plstream>();
+  if (cols * rows > 1) pls->ssub(cols, rows);
+  const bool raster = format == "png";
+  const double unit_per_mm = (raster ? style.dpi : 72.0) / kMmPerInch;
+  pls->sdev((format + "cairo").c_str());
+  pls->sfnam(file.c_str());
+  pls->spage(raster ? style.dpi : 72.0, raster ? style.dpi : 72.0,
+             static_cast<PLINT>(std::lround(width_mm * unit_per_mm)),
+             static_cast<PLINT>(std::lround(height_mm * unit_per_mm)), 0, 0);
   pls->scolbg(255, 255, 255);
   pls->init();
+  // Character height in mm: PLplot's size is roughly the capital height, ~0.7 of the em. The
+  // cairo drivers take PLplot's mm at 72 per inch (checked: SVG glyphs come out at the size
+  // asked); a PNG at `dpi` needs its text, ticks and lines scaled by dpi / 72 to print the same.
+  const double scale = raster ? style.dpi / 72.0 : 1.0;
+  pls->schr(style.font_pt / 72.0 * kMmPerInch * 0.7 * scale, 1.0);
+  pls->smaj(1.5 * scale, 1.0);
+  pls->smin(0.8 * scale, 1.0);
+  pls->width(0.75 * scale);
   pls->scol0(1, 0, 0, 0);
   pls->scol0(2, 220, 30, 30);
   pls->scol0(3, 30, 150, 30);
@@ -29,6 +49,16 @@ plstream* open(const std::string& png, int width, int height) {
   pls->scol0(7, 190, 235, 190);
   pls->col0(1);
   return pls;
+}
+
+/// Draws `draw(pls)` once per format into base.<format>.
+template <typename Draw>
+void each_format(const std::string& base, double width_mm, double height_mm,
+                 const FigureStyle& style, Draw&& draw, int cols = 1, int rows = 1) {
+  for (const auto& format : style.formats) {
+    auto pls = open(base + "." + format, format, width_mm, height_mm, style, cols, rows);
+    draw(*pls);
+  }
 }
 
 void bounds(const std::vector<double>& v, double& lo, double& hi) {
@@ -42,11 +72,61 @@ void pad(double& lo, double& hi) {
   lo -= m;
   hi += m;
 }
+
+// One bar panel in the current subpage / viewport.
+void draw_bars(plstream& pls, const BarPanel& panel, const std::string names[2]) {
+  double lo = 0, hi = 0;
+  for (const auto& g : panel.groups)
+    for (int i = 0; i < 2; ++i)
+      if (std::isfinite(g.mean[i])) {
+        const double sd = std::isfinite(g.sd[i]) ? g.sd[i] : 0.0;
+        lo = std::min(lo, g.mean[i] - sd);
+        hi = std::max(hi, g.mean[i] + sd);
+      }
+  pad(lo, hi);
+  hi += 0.12 * (hi - lo);  // room for the stars
+  const double n = std::max<double>(1, static_cast<double>(panel.groups.size()));
+  pls.vsta();
+  pls.wind(0, n, lo, hi);
+  pls.col0(1);
+  pls.box("bc", 0, 0, "bcnstv", 0, 0);  // the x axis carries condition labels, not numbers
+  pls.lab("", panel.ylabel.c_str(), panel.title.c_str());
+  for (size_t k = 0; k < panel.groups.size(); ++k) {
+    const auto& g = panel.groups[k];
+    for (int i = 0; i < 2; ++i) {
+      if (!std::isfinite(g.mean[i])) continue;
+      const double x0 = k + 0.15 + 0.35 * i, x1 = x0 + 0.3;
+      const double x[4] = {x0, x1, x1, x0}, y[4] = {0, 0, g.mean[i], g.mean[i]};
+      pls.col0(i == 0 ? 6 : 2);
+      pls.fill(4, x, y);
+      pls.col0(1);
+      if (std::isfinite(g.sd[i])) {
+        const double xm[1] = {(x0 + x1) / 2}, ym[1] = {g.mean[i] - g.sd[i]},
+                     yp[1] = {g.mean[i] + g.sd[i]};
+        pls.erry(1, xm, ym, yp);
+      }
+    }
+    pls.col0(1);
+    double top = 0;
+    for (int i = 0; i < 2; ++i)
+      if (std::isfinite(g.mean[i]))
+        top = std::max(top, g.mean[i] + (std::isfinite(g.sd[i]) ? g.sd[i] : 0));
+    pls.ptex(k + 0.5, top + 0.04 * (hi - lo), 1, 0, 0.5, g.stars.c_str());
+    // Two lines under each pair (e.g. speed, then size): no label runs into the next.
+    pls.mtex("b", 1.2, (k + 0.5) / n, 0.5, g.label.c_str());
+    if (!g.sublabel.empty()) pls.mtex("b", 2.4, (k + 0.5) / n, 0.5, g.sublabel.c_str());
+  }
+  pls.col0(6);
+  pls.mtex("t", 0.4, 0.0, 0.0, (names[0] + " (grey)").c_str());
+  pls.col0(2);
+  pls.mtex("t", 0.4, 1.0, 1.0, (names[1] + " (red)").c_str());
+  pls.col0(1);
+}
+
 }  // namespace
 
-void plot_joint_angles(const std::string& png, const std::string& title, const analysis::Trial& t,
-                       const std::vector<bool>& active) {
-  std::unique_ptr<plstream> pls(open(png, 900, 450));
+void plot_joint_angles(const std::string& base, const FigureStyle& style, const std::string& title,
+                       const analysis::Trial& t, const std::vector<bool>& active) {
   std::vector<double> rel[3];
   const std::vector<double>* src[3] = {&t.trunk_deg, &t.shoulder_deg, &t.elbow_deg};
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
@@ -57,37 +137,39 @@ void plot_joint_angles(const std::string& png, const std::string& title, const a
   pad(lo, hi);
   const double ribbon = (hi - lo) * 0.06;
   const double top = hi + ribbon * 1.5;
-  pls->env(t.t_s.front(), t.t_s.back(), lo, top, 0, 0);
-  pls->lab("time (s)", "angle from start (deg)", title.c_str());
-  // Elbow-active ribbon along the top: filled boxes over the active intervals.
-  pls->col0(7);
-  for (size_t i = 0; i < active.size();) {
-    if (!active[i]) {
-      ++i;
-      continue;
+  each_format(base, style.column_mm, style.column_mm * 0.6, style, [&](plstream& pls) {
+    pls.env(t.t_s.front(), t.t_s.back(), lo, top, 0, 0);
+    pls.lab("time (s)", "joint angle from its start (deg)", title.c_str());
+    // Elbow-active ribbon along the top: filled boxes over the active intervals.
+    pls.col0(7);
+    for (size_t i = 0; i < active.size();) {
+      if (!active[i]) {
+        ++i;
+        continue;
+      }
+      size_t j = i;
+      while (j < active.size() && active[j]) ++j;
+      const double x[4] = {t.t_s[i], t.t_s[j - 1], t.t_s[j - 1], t.t_s[i]};
+      const double y[4] = {hi + 0.25 * ribbon, hi + 0.25 * ribbon, hi + 1.25 * ribbon,
+                           hi + 1.25 * ribbon};
+      pls.fill(4, x, y);
+      i = j;
     }
-    size_t j = i;
-    while (j < active.size() && active[j]) ++j;
-    const double x[4] = {t.t_s[i], t.t_s[j - 1], t.t_s[j - 1], t.t_s[i]};
-    const double y[4] = {hi + 0.25 * ribbon, hi + 0.25 * ribbon, hi + 1.25 * ribbon,
-                         hi + 1.25 * ribbon};
-    pls->fill(4, x, y);
-    i = j;
-  }
-  const int colours[3] = {2, 4, 3};
-  const char* names[3] = {"trunk", "shoulder", "elbow"};
-  for (int j = 0; j < 3; ++j) {
-    pls->col0(colours[j]);
-    pls->line(static_cast<int>(t.size()), t.t_s.data(), rel[j].data());
-    pls->mtex("t", -1.5 - 1.2 * j, 0.02, 0.0, names[j]);
-  }
-  pls->col0(3);
-  pls->mtex("t", -1.5, 0.98, 1.0, "ribbon: elbow active");
+    const int colours[3] = {2, 4, 3};
+    const char* names[3] = {"trunk", "shoulder", "elbow"};
+    for (int j = 0; j < 3; ++j) {
+      pls.col0(colours[j]);
+      pls.line(static_cast<int>(t.size()), t.t_s.data(), rel[j].data());
+      pls.mtex("t", -1.5 - 1.2 * j, 0.02, 0.0, names[j]);
+    }
+    pls.col0(3);
+    pls.mtex("t", -1.5, 0.98, 1.0, "ribbon: elbow active");
+  });
 }
 
-void plot_xy(const std::string& png, const std::string& title, const std::string& xlabel,
-             const std::string& ylabel, const std::vector<Series>& series, bool equal_axes) {
-  std::unique_ptr<plstream> pls(open(png, 600, 560));
+void plot_xy(const std::string& base, const FigureStyle& style, const std::string& title,
+             const std::string& xlabel, const std::string& ylabel,
+             const std::vector<Series>& series, bool equal_axes) {
   double xlo = std::numeric_limits<double>::infinity(), xhi = -xlo, ylo = xlo, yhi = -xlo;
   for (const auto& s : series) {
     bounds(s.x, xlo, xhi);
@@ -95,60 +177,43 @@ void plot_xy(const std::string& png, const std::string& title, const std::string
   }
   pad(xlo, xhi);
   pad(ylo, yhi);
-  pls->env(xlo, xhi, ylo, yhi, equal_axes ? 1 : 0, 0);
-  pls->lab(xlabel.c_str(), ylabel.c_str(), title.c_str());
-  for (size_t i = 0; i < series.size(); ++i) {
-    const auto& s = series[i];
-    pls->col0(s.colour);
-    if (!s.x.empty()) pls->line(static_cast<int>(s.x.size()), s.x.data(), s.y.data());
-    pls->mtex("t", -1.5 - 1.2 * static_cast<double>(i), 0.03, 0.0, s.label.c_str());
-  }
+  each_format(base, style.column_mm, style.column_mm * 0.9, style, [&](plstream& pls) {
+    pls.env(xlo, xhi, ylo, yhi, equal_axes ? 1 : 0, 0);
+    pls.lab(xlabel.c_str(), ylabel.c_str(), title.c_str());
+    for (size_t i = 0; i < series.size(); ++i) {
+      const auto& s = series[i];
+      pls.col0(s.colour);
+      if (!s.x.empty()) pls.line(static_cast<int>(s.x.size()), s.x.data(), s.y.data());
+      pls.mtex("t", -1.5 - 1.2 * static_cast<double>(i), 0.03, 0.0, s.label.c_str());
+    }
+  });
 }
 
-void plot_bars(const std::string& png, const std::string& title, const std::string& ylabel,
-               const std::string names[2], const std::vector<BarGroup>& groups) {
-  std::unique_ptr<plstream> pls(open(png, 160 + 110 * static_cast<int>(groups.size()), 420));
-  double lo = 0, hi = 0;
-  for (const auto& g : groups)
-    for (int i = 0; i < 2; ++i)
-      if (std::isfinite(g.mean[i])) {
-        const double sd = std::isfinite(g.sd[i]) ? g.sd[i] : 0.0;
-        lo = std::min(lo, g.mean[i] - sd);
-        hi = std::max(hi, g.mean[i] + sd);
-      }
-  pad(lo, hi);
-  hi += 0.1 * (hi - lo);  // room for the stars
-  const double n = static_cast<double>(groups.size());
-  pls->env(0, n, lo, hi, 0, -2);  // no axes: the x axis carries condition labels, not numbers
-  pls->box("bc", 0, 0, "bcnstv", 0, 0);
-  pls->lab("", ylabel.c_str(), title.c_str());
-  const int colours[2] = {1, 2};
-  for (size_t k = 0; k < groups.size(); ++k) {
-    const auto& g = groups[k];
-    for (int i = 0; i < 2; ++i) {
-      if (!std::isfinite(g.mean[i])) continue;
-      const double x0 = k + 0.15 + 0.35 * i, x1 = x0 + 0.3;
-      const double x[4] = {x0, x1, x1, x0}, y[4] = {0, 0, g.mean[i], g.mean[i]};
-      pls->col0(i == 0 ? 6 : 2);
-      pls->fill(4, x, y);
-      pls->col0(colours[i]);
-      if (std::isfinite(g.sd[i])) {
-        const double xm[1] = {(x0 + x1) / 2}, ym[1] = {g.mean[i] - g.sd[i]},
-                     yp[1] = {g.mean[i] + g.sd[i]};
-        pls->erry(1, xm, ym, yp);
-      }
-    }
-    pls->col0(1);
-    const double top = std::max(g.mean[0] + (std::isfinite(g.sd[0]) ? g.sd[0] : 0),
-                                g.mean[1] + (std::isfinite(g.sd[1]) ? g.sd[1] : 0));
-    pls->ptex(k + 0.5, (std::isfinite(top) ? top : 0) + 0.04 * (hi - lo), 1, 0, 0.5,
-              g.stars.c_str());
-    pls->mtex("b", 1.2, (k + 0.5) / n, 0.5, g.label.c_str());
-  }
-  pls->col0(6);
-  pls->mtex("t", 0.6, 0.0, 0.0, (names[0] + " (grey)").c_str());
-  pls->col0(2);
-  pls->mtex("t", 0.6, 1.0, 1.0, (names[1] + " (red)").c_str());
+void plot_bars(const std::string& base, const FigureStyle& style, const std::string& title,
+               const std::string& ylabel, const std::string names[2],
+               const std::vector<BarGroup>& groups) {
+  const double width_mm =
+      std::max(style.column_mm, 30.0 + 14.0 * static_cast<double>(groups.size()));
+  each_format(base, width_mm, style.column_mm * 0.75, style, [&](plstream& pls) {
+    pls.adv(0);
+    draw_bars(pls, {title, ylabel, groups}, names);
+  });
+}
+
+void plot_bar_panels(const std::string& base, const FigureStyle& style, int rows, int cols,
+                     const std::vector<BarPanel>& panels, const std::string names[2]) {
+  // A double column (2 x the column width) for grids wider than one panel.
+  const double width_mm = cols > 1 ? 2 * style.column_mm : style.column_mm;
+  const double height_mm = rows * style.column_mm * 0.55;
+  each_format(
+      base, width_mm, height_mm, style,
+      [&](plstream& pls) {
+        for (const auto& panel : panels) {
+          pls.adv(0);
+          draw_bars(pls, panel, names);
+        }
+      },
+      cols, rows);
 }
 
 }  // namespace ceac::report

@@ -1,5 +1,6 @@
 #include "report/report.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -63,6 +64,24 @@ const std::vector<std::string>& metric_columns() {
                                                 "total_movement_shoulder_deg",
                                                 "total_movement_elbow_deg"};
   return cols;
+}
+
+std::string metric_label(const std::string& metric) {
+  static const std::map<std::string, std::string> labels = {
+      {"completion_time_s", "completion time (s)"},
+      {"precision_mm", "precision (mm)"},
+      {"sparc", "smoothness, SPARC (-)"},
+      {"sparc_paper", "smoothness, SPARC as in the paper (-)"},
+      {"path_length_ratio", "path length ratio (-)"},
+      {"sjvi", "shoulder-elbow joint velocity index (-)"},
+      {"rom_trunk_deg", "trunk range of motion (deg)"},
+      {"rom_shoulder_deg", "shoulder range of motion (deg)"},
+      {"rom_elbow_deg", "elbow range of motion (deg)"},
+      {"total_movement_trunk_deg", "total trunk movement (deg)"},
+      {"total_movement_shoulder_deg", "total shoulder movement (deg)"},
+      {"total_movement_elbow_deg", "total elbow movement (deg)"}};
+  const auto it = labels.find(metric);
+  return it == labels.end() ? metric : it->second;
 }
 
 namespace {
@@ -185,6 +204,28 @@ size_t make_report(const std::vector<std::string>& dirs, const ReportOptions& op
   const auto table = util::read_csv(metrics_csv);
   std::string html_stats, json = "{";
   std::vector<std::string> bar_pngs;
+  // (task, metric) -> its comparisons, for the paper's composite figures.
+  std::map<std::pair<std::string, std::string>, std::vector<analysis::GroupComparison>> compared;
+  std::string group_names[2];
+  const std::string shown_format = std::find(opt.style.formats.begin(), opt.style.formats.end(),
+                                             "png") != opt.style.formats.end()
+                                       ? "png"
+                                   : opt.style.formats.empty() ? "png"
+                                                               : opt.style.formats.front();
+  auto bar_group = [](const analysis::GroupComparison& g, const std::string& task) {
+    BarGroup b;
+    // Drawing: speed on the first line, size on the second (the paper's order: sorted).
+    if (task == "drawing" && g.by_values.size() == 2) {
+      b.label = g.by_values[1];
+      b.sublabel = g.by_values[0];
+    } else {
+      for (const auto& v : g.by_values) b.label += (b.label.empty() ? "" : " ") + v;
+      if (b.label.empty()) b.label = "all";
+    }
+    for (int i = 0; i < 2; ++i) b.mean[i] = g.mean[i], b.sd[i] = g.sd[i];
+    b.stars = analysis::stars(g.test.p);
+    return b;
+  };
   for (const std::string task : {"drawing", "reaching"}) {
     util::CsvTable sub = table;
     sub.rows.clear();
@@ -218,25 +259,96 @@ size_t make_report(const std::vector<std::string>& dirs, const ReportOptions& op
       title.append(": ").append(metric);
       html_stats.append("<h3>").append(title).append("</h3><pre>");
       html_stats.append(html_escape(analysis::comparisons_table(rows, req))).append("</pre>\n");
+      compared[{task, metric}] = rows;
+      if (!rows.empty())
+        for (int i = 0; i < 2; ++i) group_names[i] = analysis::group_label(rows[0].groups[i]);
       if (opt.figures && !rows.empty()) {
         std::vector<BarGroup> groups;
-        for (const auto& g : rows) {
-          BarGroup b;
-          for (const auto& v : g.by_values) b.label += (b.label.empty() ? "" : " ") + v;
-          for (int i = 0; i < 2; ++i) b.mean[i] = g.mean[i], b.sd[i] = g.sd[i];
-          b.stars = analysis::stars(g.test.p);
-          groups.push_back(b);
-        }
-        std::string png = "figures/bars_";
-        png.append(task).append("_").append(metric).append(".png");
-        plot_bars((fs::path(opt.out_dir) / png).string(), title, metric, rows[0].groups, groups);
-        bar_pngs.push_back(png);
+        for (const auto& g : rows) groups.push_back(bar_group(g, task));
+        const std::string base = "figures/bars_" + task + "_" + metric;
+        plot_bars(
+            (fs::path(opt.out_dir) / base).string(), opt.style,
+            std::string(task == "drawing" ? "Drawing" : "Reaching") + ": " + metric_label(metric),
+            metric_label(metric), group_names, groups);
+        bar_pngs.push_back(base + "." + shown_format);
       }
     }
     json += "}";
   }
   json += "}\n";
   std::ofstream(fs::path(opt.out_dir) / "stats.json") << json;
+  // The paper's composite figures (named after them), from the same comparisons.
+  std::vector<std::pair<std::string, std::string>> composite_pngs;  // (caption, file)
+  if (opt.figures) {
+    auto panel = [&](const std::string& task, const std::string& metric, const std::string& size) {
+      BarPanel p;
+      p.ylabel = metric_label(metric);
+      p.title = size.empty() ? metric_label(metric) : size + " path";
+      for (const auto& g : compared[{task, metric}])
+        if (size.empty() || (!g.by_values.empty() && g.by_values[0] == size)) {
+          BarGroup b = bar_group(g, task);
+          b.sublabel.clear();  // the size is the panel's
+          p.groups.push_back(b);
+        }
+      return p;
+    };
+    auto sizes = [&]() {
+      // From every drawing metric: one may have no values (e.g. no trial completed).
+      std::vector<std::string> out;
+      for (const auto& [key, rows] : compared)
+        if (key.first == "drawing")
+          for (const auto& g : rows)
+            if (!g.by_values.empty() &&
+                std::find(out.begin(), out.end(), g.by_values[0]) == out.end())
+              out.push_back(g.by_values[0]);
+      std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) {
+        return analysis::paper_rank(a) < analysis::paper_rank(b);
+      });
+      return out;
+    };
+    auto write = [&](const std::string& name, const std::string& caption, int rows, int cols,
+                     const std::vector<BarPanel>& panels) {
+      bool any = false;
+      for (const auto& p : panels) any = any || !p.groups.empty();
+      if (!any) return;
+      const std::string base = "figures/" + name;
+      plot_bar_panels((fs::path(opt.out_dir) / base).string(), opt.style, rows, cols, panels,
+                      group_names);
+      composite_pngs.push_back({caption, base + "." + shown_format});
+    };
+    const auto drawing_sizes = sizes();
+    if (!drawing_sizes.empty()) {
+      std::vector<BarPanel> fig6, fig7;
+      for (const auto& size : drawing_sizes) {
+        for (const char* m : {"completion_time_s", "precision_mm"})
+          fig6.push_back(panel("drawing", m, size)), fig6.back().title += ": " + metric_label(m);
+        for (const char* joint : {"trunk", "shoulder", "elbow"})
+          for (const char* kind : {"rom_", "total_movement_"}) {
+            const std::string m = std::string(kind) + joint + "_deg";
+            fig7.push_back(panel("drawing", m, size));
+            fig7.back().title += ": " + metric_label(m);
+          }
+      }
+      const int n = static_cast<int>(drawing_sizes.size());
+      write("fig6_drawing_performance",
+            "Fig. 6: drawing performance, completion time and precision per size and speed", n, 2,
+            fig6);
+      write("fig7_drawing_posture",
+            "Fig. 7: drawing posture, range of motion and total movement per joint", 3 * n, 2,
+            fig7);
+    }
+    std::vector<BarPanel> fig9, fig10;
+    for (const char* m : {"completion_time_s", "path_length_ratio", "sparc"})
+      fig9.push_back(panel("reaching", m, ""));
+    for (const char* joint : {"trunk", "shoulder", "elbow"})
+      for (const char* kind : {"rom_", "total_movement_"})
+        fig10.push_back(panel("reaching", std::string(kind) + joint + "_deg", ""));
+    write("fig9_reaching_performance",
+          "Fig. 9: reaching performance, completion time, path length ratio and SPARC", 1, 3, fig9);
+    write("fig10_reaching_kinematics",
+          "Fig. 10: reaching joint kinematics, range of motion and total movement per joint", 3, 2,
+          fig10);
+  }
   // 3. Per-trial figures: joint angles + ribbon, path overlays, reaching projections.
   std::vector<std::pair<std::string, std::string>> trial_pngs;  // (caption, file)
   if (opt.figures) {
@@ -276,16 +388,16 @@ size_t make_report(const std::vector<std::string>& dirs, const ReportOptions& op
         series.push_back(std::move(s));
         if (!angles || e->speed == "MEDIUM") angles = e;
       }
-      const std::string png = "figures/paths_" + key + ".png";
-      plot_xy((fs::path(opt.out_dir) / png).string(), "pen paths " + key, "x (m)", "y (m)", series,
-              true);
-      trial_pngs.push_back({"Path overlay " + key, png});
+      const std::string png = "figures/paths_" + key;
+      plot_xy((fs::path(opt.out_dir) / png).string(), opt.style, "pen paths " + key,
+              "pen x on the surface (m)", "pen y on the surface (m)", series, true);
+      trial_pngs.push_back({"Path overlay " + key, png + "." + shown_format});
       const auto f = load(*angles);
-      const std::string apng = "figures/angles_" + key + ".png";
-      plot_joint_angles((fs::path(opt.out_dir) / apng).string(),
+      const std::string apng = "figures/angles_" + key;
+      plot_joint_angles((fs::path(opt.out_dir) / apng).string(), opt.style,
                         "joint angles " + angles->trial_id + " (" + angles->speed + ")", f,
                         elbow_active(f));
-      trial_pngs.push_back({"Joint angles " + angles->trial_id, apng});
+      trial_pngs.push_back({"Joint angles " + angles->trial_id, apng + "." + shown_format});
     }
     for (const auto& [participant, list] : rounds) {
       if (progress) progress(step++, total, "figures reaching " + participant);
@@ -312,11 +424,13 @@ size_t make_report(const std::vector<std::string>& dirs, const ReportOptions& op
           series.push_back({e->arm, pick(ax[0]), pick(ax[1]), colours[k]});
           ++k;
         }
-        const std::string png = "figures/reaching_" + participant + "_" + ax[0] + ax[1] + ".png";
-        plot_xy((fs::path(opt.out_dir) / png).string(),
+        const std::string png = "figures/reaching_" + participant + "_" + ax[0] + ax[1];
+        plot_xy((fs::path(opt.out_dir) / png).string(), opt.style,
                 "reaching " + participant + " (" + ax[0] + "-" + ax[1] + ")",
-                std::string(ax[0]) + " (m)", std::string(ax[1]) + " (m)", series, true);
-        trial_pngs.push_back({"Reaching " + participant + " " + ax[0] + "-" + ax[1], png});
+                std::string("pen ") + ax[0] + " (m)", std::string("pen ") + ax[1] + " (m)", series,
+                true);
+        trial_pngs.push_back(
+            {"Reaching " + participant + " " + ax[0] + "-" + ax[1], png + "." + shown_format});
       }
     }
     if (progress) progress(total, total, "figures done");
@@ -331,14 +445,21 @@ size_t make_report(const std::vector<std::string>& dirs, const ReportOptions& op
        << " could not be analysed. Metrics of every trial: <a href=\"metrics.csv\">metrics.csv"
           "</a>; statistics: <a href=\"stats.json\">stats.json</a> (Welch t-test per condition, "
           "repetitions beyond 3 SD excluded; ns p&gt;0.05, * p&le;0.05, ** p&le;0.01, *** "
-          "p&le;0.001).</p>\n";
+          "p&le;0.001, n/a: no test possible, e.g. n = 1). Groups: natural arm vs "
+          "prosthesis (CEAC).</p>\n";
   if (failed) {
     html << "<h2>Trials not analysed</h2><ul>";
     for (const auto& e : trials)
       if (!e.error.empty()) html << "<li>" << html_escape(e.trial_file + ": " + e.error) << "</li>";
     html << "</ul>\n";
   }
-  html << "<h2>Natural vs prosthesis</h2>\n";
+  if (!composite_pngs.empty()) {
+    html << "<h2>The paper's figures</h2>\n";
+    for (const auto& [caption, png] : composite_pngs)
+      html << "<figure><img src=\"" << png << "\"><figcaption>" << html_escape(caption)
+           << "</figcaption></figure>\n";
+  }
+  html << "<h2>Natural arm vs prosthesis (CEAC)</h2>\n";
   for (const auto& png : bar_pngs) html << "<img src=\"" << png << "\">\n";
   html << "<h2>Trials</h2>\n";
   for (const auto& [caption, png] : trial_pngs)

@@ -3,6 +3,8 @@
 
 #include <cstdio>
 #include <memory>
+#include <sstream>
+#include <stdexcept>
 
 #include "commands.hpp"
 #include "report/report.hpp"
@@ -14,6 +16,8 @@ struct ReportArgs {
   std::vector<std::string> sessions;
   std::string out = "report";
   bool no_figures = false;
+  std::string formats = "png";
+  report::FigureStyle style;
 };
 
 /// "\r[#########-----------]  12/54 label" on stderr; a plain line per step if not a terminal.
@@ -35,11 +39,32 @@ void add_report_command(CLI::App& app, Run& run) {
   cmd->add_option("SESSION", args->sessions, "Exported session directories")->required();
   cmd->add_option("--out", args->out, "Output directory")->capture_default_str();
   cmd->add_flag("--no-figures", args->no_figures, "Only metrics.csv and stats.json");
+  cmd->add_option("--format", args->formats, "Figure formats, comma-separated: png, svg, pdf")
+      ->capture_default_str();
+  cmd->add_option("--column-mm", args->style.column_mm,
+                  "Figure width: one journal column (mm); composite grids are two columns")
+      ->capture_default_str()
+      ->check(CLI::Range(30.0, 400.0));
+  cmd->add_option("--dpi", args->style.dpi, "PNG resolution (dots per inch)")
+      ->capture_default_str()
+      ->check(CLI::Range(50.0, 1200.0));
+  cmd->add_option("--font-pt", args->style.font_pt, "Text size as printed (pt)")
+      ->capture_default_str()
+      ->check(CLI::Range(4.0, 24.0));
   cmd->callback([args, &run] {
     run = [args]() -> int {
       report::ReportOptions options;
       options.out_dir = args->out;
       options.figures = !args->no_figures;
+      options.style = args->style;
+      options.style.formats.clear();
+      std::stringstream list(args->formats);
+      for (std::string f; std::getline(list, f, ',');) {
+        if (f != "png" && f != "svg" && f != "pdf")
+          throw std::runtime_error("--format: '" + f + "' is not one of png, svg, pdf");
+        options.style.formats.push_back(f);
+      }
+      if (options.style.formats.empty()) throw std::runtime_error("--format: no format given");
       const size_t failed = report::make_report(args->sessions, options, progress_bar);
       std::printf("%s/index.html\n", args->out.c_str());
       if (failed)

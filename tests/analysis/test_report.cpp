@@ -102,3 +102,63 @@ TEST(ReportCli, MalformedTrialListNamesFileAndLine) {
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("trials.csv:2:4"), std::string::npos) << r.output;
 }
+
+namespace {
+// PNG width and height from its IHDR chunk.
+std::pair<uint32_t, uint32_t> png_size(const std::string& file) {
+  const std::string b = ceac::test::read_file(file);
+  auto be32 = [&](size_t at) {
+    return (uint32_t(uint8_t(b[at])) << 24) | (uint32_t(uint8_t(b[at + 1])) << 16) |
+           (uint32_t(uint8_t(b[at + 2])) << 8) | uint32_t(uint8_t(b[at + 3]));
+  };
+  return b.size() > 24 ? std::make_pair(be32(16), be32(20)) : std::make_pair(0u, 0u);
+}
+}  // namespace
+
+// Issue 19: the three formats at a journal column's size, labels in words, the paper's composite
+// figures named after it, groups by name, n/a where no test can run.
+TEST(ReportCli, JournalFiguresInThreeFormats) {
+  TempDir dir;
+  make_session(dir.path() / "nat", "natural", 0.001);
+  make_session(dir.path() / "pro", "prosthesis", 0.003);
+  const auto out = dir.path() / "out";
+  auto r =
+      run(bin("ceac") + " report --format png,svg,pdf --column-mm 85 --dpi 300 --out " +
+          out.string() + " " + (dir.path() / "nat").string() + " " + (dir.path() / "pro").string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  for (const char* name :
+       {"fig6_drawing_performance", "fig7_drawing_posture", "fig9_reaching_performance",
+        "fig10_reaching_kinematics", "bars_drawing_precision_mm", "angles_P01_natural_large"})
+    for (const char* ext : {".png", ".svg", ".pdf"}) {
+      const auto f = out / "figures" / (std::string(name) + ext);
+      ASSERT_TRUE(std::filesystem::exists(f)) << f;
+      EXPECT_GT(std::filesystem::file_size(f), 1000u) << f;
+    }
+  // A column is 85 mm: 1004 px at 300 dpi; a composite grid two columns, 2008 px.
+  EXPECT_EQ(png_size((out / "figures/angles_P01_natural_large.png").string()).first, 1004u);
+  EXPECT_EQ(png_size((out / "figures/fig6_drawing_performance.png").string()).first, 2008u);
+  // The PDF page in points: 2 x 85 mm = 481.9 pt.
+  const std::string pdf =
+      ceac::test::read_file((out / "figures/fig6_drawing_performance.pdf").string());
+  EXPECT_NE(pdf.find("/MediaBox [ 0 0 482"), std::string::npos) << pdf.substr(0, 600);
+  const std::string svg =
+      ceac::test::read_file((out / "figures/fig6_drawing_performance.svg").string());
+  EXPECT_NE(svg.find("width=\"482"), std::string::npos) << svg.substr(0, 400);
+  // Groups by name, n/a for the single reaching round per arm (the figures' text is drawn as
+  // glyph outlines: checked by eye, docs/figures/).
+  const auto html = ceac::test::read_file((out / "index.html").string());
+  EXPECT_NE(html.find("Fig. 6: drawing performance"), std::string::npos);
+  EXPECT_NE(html.find("mean±sd (n) natural"), std::string::npos);
+  EXPECT_EQ(html.find("(n) A "), std::string::npos);
+  const auto stats = ceac::test::read_file((out / "stats.json").string());
+  EXPECT_NE(stats.find("\"stars\": \"n/a\""), std::string::npos);
+  // The paper's order in the statistics: SLOW, MEDIUM, FAST.
+  const auto slow = stats.find("\"speed\": \"SLOW\""), medium = stats.find("\"speed\": \"MEDIUM\""),
+             fast = stats.find("\"speed\": \"FAST\"");
+  EXPECT_LT(slow, medium);
+  EXPECT_LT(medium, fast);
+  auto bad = run(bin("ceac") + " report --format png,gif --out " + out.string() + " " +
+                 (dir.path() / "nat").string());
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.output.find("'gif' is not one of png, svg, pdf"), std::string::npos);
+}
