@@ -187,6 +187,8 @@ std::string comparisons_json(const std::vector<GroupComparison>& rows, const Sta
 }
 
 std::string comparisons_table(const std::vector<GroupComparison>& rows, const StatsRequest& req) {
+  // No comparison at all (e.g. a metric no trial has): say so, with no anonymous "A" / "B" header.
+  if (rows.empty()) return req.metric + ": no values to compare\n";
   std::string s;
   char buf[512];
   std::string head;
