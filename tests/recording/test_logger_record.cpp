@@ -91,6 +91,18 @@ TEST(Logger, RecordsEverySampleAndExports) {
   size_t table_topics = 0;  // every topic of the table is registered, recorded or not
   recording::for_each_topic([&](auto) { ++table_topics; });
   EXPECT_EQ(store.topics().size(), table_topics);
+  // Self-describing: the IDL of every recorded type, and this logger run with its clean stop.
+  for (const auto& t : store.topics()) {
+    bool described = false;
+    for (const auto& idl : store.idl())
+      described =
+          described || ("," + idl.types + ",").find("," + t.type + ",") != std::string::npos;
+    EXPECT_TRUE(described) << t.type << " has no IDL in the recording";
+  }
+  const auto runs = store.logger_runs();
+  ASSERT_EQ(runs.size(), 1u);
+  EXPECT_GT(runs[0].start_ns, 0);
+  EXPECT_GT(runs[0].stop_ns, runs[0].start_ns);
   // Samples carry the writer identity, sequence numbers and both timestamps.
   recording::Codec<dds::TaskStateTopic> codec;
   recording::SampleQuery q;
