@@ -161,7 +161,7 @@ std::vector<TrialResult> run(const std::string& session_dir, const Options& opt)
         report::Series wi{std::string(control::to_string(opt.mode)) + " what-if elbow", trial.t_s,
                           elbow, 3};
         report::Series trunk{"trunk input (rel.)", trial.t_s, phi, 9};
-        report::plot_xy((out / "figures" / (e.trial_id + ".png")).string(),
+        report::plot_xy((out / "figures" / e.trial_id).string(), report::FigureStyle{},
                         e.trial_id + ": " + control::to_string(opt.mode) + " on the recorded trunk",
                         "time (s)", "angle (deg)", {rec, wi, trunk}, false);
       }

@@ -73,11 +73,11 @@ int run_tune(TuneArgs a) {
       r.x.push_back(x.reaching_completion_s);
       r.y.push_back(x.reaching_trunk_rom_deg);
     }
-    report::plot_xy((fs::path(a.output) / "pareto_drawing.png").string(),
+    report::plot_xy((fs::path(a.output) / "pareto_drawing").string(), report::FigureStyle{},
                     "CEAC gains over the twin: drawing", "completion time (s)", "precision (mm)",
                     {all, front, paper}, false);
     if (!a.no_reaching)
-      report::plot_xy((fs::path(a.output) / "pareto_reaching.png").string(),
+      report::plot_xy((fs::path(a.output) / "pareto_reaching").string(), report::FigureStyle{},
                       "CEAC gains over the twin: reaching", "completion time (s)",
                       "trunk ROM (deg)", {rall, rfront, rpaper}, false);
   }

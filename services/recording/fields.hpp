@@ -212,4 +212,24 @@ inline Json to_json(const msg::SessionEvent& m) {
           {"detail", m.detail()}};
 }
 
+inline Json to_json(const msg::TimeRequest& m) {
+  return {
+      {"requester", m.requester()}, {"sequence_number", m.sequence_number()}, {"t1_ns", m.t1_ns()}};
+}
+
+inline Json to_json(const msg::TimeResponse& m) {
+  return {
+      {"host", m.host()},   {"requester", m.requester()}, {"sequence_number", m.sequence_number()},
+      {"t1_ns", m.t1_ns()}, {"t2_ns", m.t2_ns()},         {"t3_ns", m.t3_ns()}};
+}
+
+inline Json to_json(const msg::ClockOffset& m) {
+  return {{"host", m.host()},
+          {"reference_host", m.reference_host()},
+          {"measured_time_ns", m.measured_time_ns()},
+          {"offset_ns", m.offset_ns()},
+          {"round_trip_ns", m.round_trip_ns()},
+          {"samples", m.samples()}};
+}
+
 }  // namespace ceac::recording::fields
