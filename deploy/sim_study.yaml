@@ -14,10 +14,6 @@ processes:
   # The logger first, so that it has matched every writer before the session starts.
   - name: logger
     command: [ceac-logger, --session-dir, runs/demo/sessions/demo01-demo]
-  # The reference clock: one host here, so every offset is ~0; `ceac monitor` and the export
-  # use its probes (docs/deployment.md "Clocks").
-  - name: clock
-    command: [ceac-clock, --reference]
   - name: tracker
     # The simulated participant stands upright at the start: calibrate on its first pose.
     command: [ceac-tracker, --config, deploy/tracker.yaml, --source, udp, --port, "5005",
