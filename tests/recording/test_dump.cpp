@@ -109,7 +109,7 @@ TEST(Dump, FieldsAreTheIdlMembers) {
     EXPECT_FALSE(keys(j).empty());
     ++checked;
   });
-  EXPECT_EQ(checked, 12u);
+  EXPECT_EQ(checked, 15u);  // every topic of the table, the three clock topics included
   EXPECT_EQ(keys(recording::fields::to_json(msg::LoopStats{})), idl_members(idl, "LoopStats"));
   EXPECT_EQ(keys(recording::fields::to_json(msg::Counter{})), idl_members(idl, "Counter"));
 }

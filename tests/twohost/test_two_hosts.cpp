@@ -261,11 +261,17 @@ class TwoHosts : public LoopTest {
 TEST_F(TwoHosts, LinkFaultsStopTheElbowAndEverythingRecoversWithoutRestarts) {
   // --- the two hosts ---
   const std::string tracker_yaml = dir_.file("tracker.yaml");
+  // The tracker PC is the laptop here: the only sender the Pi's tracker accepts. Its rows are
+  // stamped on sleeps, not by a clock, so the row-age check is off (as in the loop tests), and
+  // the tracker calibrates on the first pose into this test's own file.
   write_file(tracker_yaml,
-             "source: udp\nudp:\n  bind: 0.0.0.0\n  port: " + std::to_string(udp_port()) + "\n");
+             "source: udp\nudp:\n  bind: 0.0.0.0\n  port: " + std::to_string(udp_port()) +
+                 "\n  allowed_senders: [" + std::string(kLaptopIp) + "/32]\n");
   auto pi_args = profile_args(true);
   auto tracker_args = pi_args;
-  tracker_args.insert(tracker_args.end(), {"--config", tracker_yaml});
+  tracker_args.insert(tracker_args.end(), {"--config", tracker_yaml, "--calibration-file",
+                                           dir_.file("tracker.calibration"),
+                                           "--calibrate-on-first-pose", "--max-age", "0"});
   auto controller_args = pi_args;
   controller_args.insert(controller_args.end(), {"--config", source("deploy/controller.yaml")});
   auto controller = start_controller(controller_args);
