@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstring>
 #include <deque>
+#include <random>
 #include <sstream>
 
 #include "clock/clock_offset.hpp"
@@ -63,7 +64,10 @@ struct TopicRecord {
     if (v.size() < kWindow) {
       v.push_back(x);
     } else {
-      v[static_cast<size_t>(std::rand()) % kWindow] = x;  // reservoir-ish: keep a sample of all
+      // Reservoir-ish: keep a sample of all. A generator of its own: std::rand has hidden
+      // global state that is not thread-safe (clang-tidy concurrency-mt-unsafe).
+      thread_local std::minstd_rand pick(0x5eed);
+      v[static_cast<size_t>(pick()) % kWindow] = x;
     }
   }
 };

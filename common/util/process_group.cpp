@@ -14,6 +14,8 @@
 #include <stdexcept>
 #include <thread>
 
+#include "util/errno_text.hpp"
+
 namespace ceac::util {
 
 ProcessGroup::~ProcessGroup() { stop_all(2.0); }
@@ -37,10 +39,9 @@ void ProcessGroup::start(const ProcessSpec& spec) {
 void ProcessGroup::spawn(Child& c) {
   const ProcessSpec& spec = c.spec;
   int pipe_fd[2];
-  if (pipe2(pipe_fd, O_CLOEXEC) != 0)
-    throw std::runtime_error("pipe: " + std::string(strerror(errno)));
+  if (pipe2(pipe_fd, O_CLOEXEC) != 0) throw std::runtime_error("pipe: " + util::errno_text(errno));
   const pid_t pid = fork();
-  if (pid < 0) throw std::runtime_error("fork: " + std::string(strerror(errno)));
+  if (pid < 0) throw std::runtime_error("fork: " + util::errno_text(errno));
   if (pid == 0) {
     setpgid(0, 0);  // its own group: a Ctrl-C in the terminal goes to us, we stop it in order
     dup2(pipe_fd[1], 1);

@@ -9,6 +9,7 @@
 #include <cstring>
 
 #include "util/clock.hpp"
+#include "util/errno_text.hpp"
 
 namespace ceac::hw::mocap {
 
@@ -64,7 +65,8 @@ void NatNetClient::send(const std::vector<uint8_t>& packet, uint64_t& counter) {
     ++counter;
   } else {
     ++send_failures_;
-    last_error_ = std::string("send to ") + options_.server_address + ": " + std::strerror(errno);
+    last_error_ =
+        std::string("send to ") + options_.server_address + ": " + util::errno_text(errno);
   }
 }
 

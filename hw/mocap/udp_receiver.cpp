@@ -11,6 +11,8 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "util/errno_text.hpp"
+
 namespace ceac::hw::mocap {
 
 namespace {
@@ -30,7 +32,8 @@ UdpReceiver::UdpReceiver(const std::string& bind_address, int port,
     throw std::runtime_error("NatNet port " + std::to_string(port) + " is not in 0..65535");
   const in_addr bind_addr = parse_address(bind_address, "bind address");
   socket_ = ::socket(AF_INET, SOCK_DGRAM, 0);
-  if (socket_ < 0) throw std::runtime_error(std::string("NatNet socket: ") + std::strerror(errno));
+  if (socket_ < 0)
+    throw std::runtime_error(std::string("NatNet socket: ") + util::errno_text(errno));
   const int on = 1;
   // Motive's data port is shared with other listeners (a recorder, Motive's own tools).
   setsockopt(socket_, SOL_SOCKET, SO_REUSEADDR, &on, sizeof on);
@@ -41,7 +44,7 @@ UdpReceiver::UdpReceiver(const std::string& bind_address, int port,
   addr.sin_port = htons(static_cast<uint16_t>(port));
   addr.sin_addr = bind_addr;
   if (::bind(socket_, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
-    const std::string why = std::strerror(errno);
+    const std::string why = util::errno_text(errno);
     ::close(socket_);
     throw std::runtime_error("NatNet: cannot bind " + bind_address + ":" + std::to_string(port) +
                              ": " + why);
@@ -54,7 +57,7 @@ UdpReceiver::UdpReceiver(const std::string& bind_address, int port,
     mreq.imr_multiaddr = parse_address(multicast_group, "multicast group");
     mreq.imr_interface = parse_address(multicast_interface, "multicast interface");
     if (setsockopt(socket_, IPPROTO_IP, IP_ADD_MEMBERSHIP, &mreq, sizeof mreq) != 0) {
-      const std::string why = std::strerror(errno);
+      const std::string why = util::errno_text(errno);
       ::close(socket_);
       throw std::runtime_error("NatNet: cannot join " + multicast_group + " on " +
                                multicast_interface + ": " + why);

@@ -10,6 +10,7 @@
 #include <mutex>
 
 #include "util/clock.hpp"
+#include "util/errno_text.hpp"
 
 namespace ceac::hw::roboclaw {
 
@@ -70,12 +71,12 @@ void SerialPort::open(const std::string& device, int baud) {
   // O_NONBLOCK so that open() does not wait for carrier detect; reads are bounded by poll().
   const int fd = ::open(device.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
   if (fd < 0)
-    throw SerialError("cannot open serial device '" + device + "': " + std::strerror(errno));
+    throw SerialError("cannot open serial device '" + device + "': " + util::errno_text(errno));
   termios tio{};
   if (tcgetattr(fd, &tio) != 0) {
     const int err = errno;
     ::close(fd);
-    throw SerialError("serial device '" + device + "' is not a terminal: " + std::strerror(err));
+    throw SerialError("serial device '" + device + "' is not a terminal: " + util::errno_text(err));
   }
   cfmakeraw(&tio);
   tio.c_cflag |= CLOCAL | CREAD;
@@ -90,7 +91,7 @@ void SerialPort::open(const std::string& device, int baud) {
     const int err = errno;
     ::close(fd);
     throw SerialError("cannot configure serial device '" + device + "' at " + std::to_string(baud) +
-                      " baud: " + std::strerror(err));
+                      " baud: " + util::errno_text(err));
   }
   fd_ = fd;
   device_ = device;

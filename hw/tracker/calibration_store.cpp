@@ -14,6 +14,7 @@
 #include <sstream>
 
 #include "util/config.hpp"
+#include "util/errno_text.hpp"
 
 namespace ceac::hw {
 
@@ -117,14 +118,15 @@ util::Status save_calibration(const std::string& path, const StoredCalibration& 
     return util::error_status("cannot create " + p.parent_path().string() + ": " + ec.message());
   const std::string tmp = path + ".tmp";
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) return util::error_status("cannot write " + tmp + ": " + std::strerror(errno));
+  if (fd < 0) return util::error_status("cannot write " + tmp + ": " + util::errno_text(errno));
   const bool written = ::write(fd, text.data(), text.size()) == static_cast<ssize_t>(text.size());
   const bool synced = written && ::fsync(fd) == 0;
   const int err = errno;
   ::close(fd);
   if (!synced || std::rename(tmp.c_str(), path.c_str()) != 0) {
     ::unlink(tmp.c_str());
-    return util::error_status("cannot write " + path + ": " + std::strerror(synced ? errno : err));
+    return util::error_status("cannot write " + path + ": " +
+                              util::errno_text(synced ? errno : err));
   }
   return util::ok_status();
 }

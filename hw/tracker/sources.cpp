@@ -16,6 +16,7 @@
 
 #include "util/clock.hpp"
 #include "util/csv.hpp"
+#include "util/errno_text.hpp"
 
 namespace ceac::hw {
 
@@ -31,8 +32,7 @@ class UdpSource : public PoseSource {
     if (o.max_rows_per_poll < 1 || o.max_rows_per_datagram < 1)
       throw std::invalid_argument("UDP row limits must be at least 1");
     fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    if (fd_ < 0)
-      throw std::runtime_error("cannot create UDP socket: " + std::string(strerror(errno)));
+    if (fd_ < 0) throw std::runtime_error("cannot create UDP socket: " + util::errno_text(errno));
     // No SO_REUSEADDR: a second tracker on the same port must fail to start, not silently take
     // the datagrams.
     int rcvbuf = 1 << 20;  // bursts must not overflow the kernel buffer
@@ -47,7 +47,7 @@ class UdpSource : public PoseSource {
       throw std::runtime_error("UDP bind address '" + o.bind_address + "' is not an IPv4 address");
     }
     if (::bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) != 0) {
-      const std::string why = strerror(errno);
+      const std::string why = util::errno_text(errno);
       ::close(fd_);
       throw std::runtime_error("cannot bind UDP " + where_ + ": " + why);
     }

@@ -63,8 +63,10 @@ std::string fmt(double v) {
 
 std::string iso_now() {
   const std::time_t t = std::time(nullptr);
+  std::tm utc{};
+  gmtime_r(&t, &utc);  // std::gmtime returns a buffer shared between threads
   char b[32];
-  std::strftime(b, sizeof b, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  std::strftime(b, sizeof b, "%Y-%m-%dT%H:%M:%SZ", &utc);
   return b;
 }
 
