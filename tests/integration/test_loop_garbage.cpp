@@ -27,13 +27,17 @@ TEST_F(LoopTest, GarbageDatagramsAreCountedAndNeverMoveTheElbow) {
   // end to end (discovery is not instantaneous on both sides).
   int good = 0;
   ASSERT_TRUE(send_upright_until_flowing(udp, angles, 100.0, 0.01, 10, good)) << logs();
-  // Every good row handled by the tracker, and what it published arrived here.
+  // Every good row handled by the tracker, and the angle of the last one arrived here: then no
+  // earlier one is still in flight. (Not "every published angle arrived": discovery is
+  // asymmetric, and the tracker's writer may match this best-effort reader after its first
+  // samples, which are then never sent here.)
   std::map<std::string, uint64_t> counted;
   ASSERT_TRUE(eventually(
       [&] {
         counted = latest_counters(beats, "ceac-tracker");
-        return counted["received"] >= static_cast<uint64_t>(good) &&
-               angles.size() >= counted["published"];
+        const auto all = angles.all();
+        return counted["received"] >= static_cast<uint64_t>(good) && !all.empty() &&
+               all.back().sequence_number() == static_cast<uint64_t>(good - 1);
       },
       10s))
       << "received " << counted["received"] << " of " << good << "\n"
