@@ -32,6 +32,20 @@ TEST(Logger, RecordsEverySampleAndExports) {
               test::matched(controller) && test::matched(commands))
       << logger.log();
   ASSERT_TRUE(test::eventually([&] { return health.ok(); }, std::chrono::seconds(5)));
+  // Discovery is asymmetric: the writers above can match the logger's readers before those have
+  // matched them, and what is written meanwhile is lost to the recording. A reliable sample on a
+  // topic this test does not count, from a writer created after the others, recorded by the
+  // logger, shows that it has discovered this participant's writers (announced in order).
+  dds::Writer<dds::TrackerCommandTopic> priming(p);
+  ASSERT_TRUE(test::matched(priming)) << logger.log();
+  ASSERT_TRUE(priming.write(msg::TrackerCommand{}));
+  ASSERT_TRUE(test::eventually(
+      [&] {
+        return recording::StoreReader(session + "/recording.db")
+                   .count(dds::TrackerCommandTopic::name) >= 1;
+      },
+      std::chrono::seconds(10)))
+      << logger.log();
 
   const std::string trial = "prosthesis-drawing-large-MEDIUM-2";
   constexpr int kFrames = 400;  // 400 Hz for 1 s: "modest" for best effort on loopback
