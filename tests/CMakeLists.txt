@@ -9,6 +9,9 @@ include(GoogleTest)
 # executables (NATIVE_ONLY below: qemu-user does not follow execve, and this host has no
 # binfmt_misc to do it).
 set(CEAC_NATIVE_ONLY_LABEL "")
+# tests/ helpers (support.hpp, status_testing.hpp): every test executable links them.
+add_library(ceac_test_support INTERFACE)
+target_include_directories(ceac_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 if(CMAKE_CROSSCOMPILING)
   set(CEAC_NATIVE_ONLY_LABEL native-only)
 endif()
@@ -16,7 +19,7 @@ endif()
 function(ceac_add_unit_test name)
   cmake_parse_arguments(ARG "NATIVE_ONLY" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main GTest::gmock)
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} ceac_test_support GTest::gtest_main GTest::gmock)
   target_compile_definitions(${name} PRIVATE CEAC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                                              CEAC_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
@@ -32,7 +35,7 @@ endfunction()
 function(ceac_add_dds_test name)
   cmake_parse_arguments(ARG "" "DOMAIN;TIMEOUT" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest_main GTest::gmock)
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} ceac_test_support GTest::gtest_main GTest::gmock)
   target_compile_definitions(${name} PRIVATE CEAC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                                              CEAC_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
@@ -46,9 +49,6 @@ function(ceac_add_dds_test name)
     set_tests_properties(${name} PROPERTIES LABELS ${CEAC_NATIVE_ONLY_LABEL})
   endif()
 endfunction()
-
-add_library(ceac_test_support INTERFACE)
-target_include_directories(ceac_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 
 ceac_add_unit_test(test_control SOURCES unit/test_control.cpp LIBS ceac_control)
 ceac_add_unit_test(test_trunk_angle SOURCES unit/test_trunk_angle.cpp LIBS ceac_kinematics)

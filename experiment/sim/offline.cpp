@@ -153,9 +153,12 @@ TrialResult run_trial(SimulatedParticipant& participant, const TrialSpec& spec,
     const ElbowFactory& make = factory ? factory : sim_elbow_factory();
     elbow = make(
         participant.prosthesis_start_flexion_deg(), [&now_ns] { return now_ns; }, elbow_seed);
-    if (auto e = elbow->configure()) throw std::runtime_error("elbow configure: " + *e);
-    if (auto e = elbow->activate()) throw std::runtime_error("elbow activate: " + *e);
-    if (!elbow->read(reading)) throw std::runtime_error("elbow read failed at start");
+    if (auto s = elbow->configure(); !s)
+      throw std::runtime_error(s.context("elbow configure").message());
+    if (auto s = elbow->activate(); !s)
+      throw std::runtime_error(s.context("elbow activate").message());
+    if (auto s = elbow->read(reading); !s)
+      throw std::runtime_error(s.context("elbow read at start").message());
   }
   control::TrunkController controller(cfg.law_params, cfg.law);
   kinematics::TrunkAngleEstimator estimator;
@@ -214,12 +217,13 @@ TrialResult run_trial(SimulatedParticipant& participant, const TrialSpec& spec,
         if (phi) ctrl = controller.update(*phi, dt_ctrl);
         tracker_acc = 0.0;
         omega = limit_command(ctrl.omega_deg_s, reading, opt.limits);
-        elbow->write(omega);
+        // A failed write leaves the model stopped (the backend's rule); the read below says so.
+        (void)elbow->write(omega);
       }
-      if (elbow->read(reading)) {
+      if (elbow->read(reading).ok()) {
         // At the soft stop the service's limiter holds the last write; keep the stop honest.
         omega = limit_command(omega, reading, opt.limits);
-        if (omega == 0.0) elbow->write(0.0);
+        if (omega == 0.0) (void)elbow->write(0.0);
         feedback = {reading.flexion_deg, reading.extension_velocity_deg_s, true};
       }
       if (ctrl.outside_deadzone && omega != 0.0) active_s += opt.dt_s;

@@ -6,10 +6,10 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
-#include <optional>
 #include <string>
 
 #include "control/soft_limit.hpp"
+#include "util/status.hpp"
 
 namespace ceac::hw {
 
@@ -41,13 +41,15 @@ inline double limited_velocity(double extension_velocity_deg_s, double flexion_d
                                limits.braking_time_s);
 }
 
+/// Every call that can fail returns a util::Status whose message names the device and what went
+/// wrong ("roboclaw: no reply to command 16 within the deadline"); an ok Status costs nothing.
 class ElbowInterface {
  public:
   virtual ~ElbowInterface() = default;
-  /// Opens the device. Errors at start-up: returns the reason (the service exits non-zero).
-  virtual std::optional<std::string> configure() = 0;
+  /// Opens the device. A failure at start-up: the service exits non-zero with the message.
+  virtual util::Status configure() = 0;
   /// Enables the motor (stopped).
-  virtual std::optional<std::string> activate() = 0;
+  virtual util::Status activate() = 0;
   /// Stops and disables the motor. Must be safe to call at any time, more than once, and from
   /// another thread while read() or write() runs (the controller's watchdog does).
   virtual void deactivate() = 0;
@@ -55,12 +57,13 @@ class ElbowInterface {
   /// write() in progress (deactivate() may wait for one). Returns true if the motor is stopped
   /// (or disabled) by this call; false if the backend cannot act while a driver call holds the
   /// device, in which case its hardware-side timeout is the documented last resort (RoboClaw:
-  /// drive_serial_timeout_s). The caller re-activates before writing again.
+  /// drive_serial_timeout_s). The caller re-activates before writing again. (A yes/no answer,
+  /// not a failure with a reason: nothing is left for the caller to report.)
   virtual bool emergency_stop() = 0;
-  /// Reads the joint. false on a read failure (the caller stops the motor).
-  virtual bool read(ElbowReading& out) = 0;
-  /// Applies an extension velocity (deg/s), already limited by the caller. false on failure.
-  virtual bool write(double extension_velocity_deg_s) = 0;
+  /// Reads the joint into `out`. On a failure the caller stops the motor.
+  virtual util::Status read(ElbowReading& out) = 0;
+  /// Applies an extension velocity (deg/s), already limited by the caller.
+  virtual util::Status write(double extension_velocity_deg_s) = 0;
   virtual const char* backend() const = 0;
 };
 

@@ -7,10 +7,9 @@
 // The caller re-seeds its control law when service() reports a re-activation.
 #include <atomic>
 #include <cstdint>
-#include <optional>
-#include <string>
 
 #include "elbow/elbow_interface.hpp"
+#include "util/status.hpp"
 
 namespace ceac::hw {
 
@@ -20,14 +19,14 @@ class ElbowSupervisor {
       : elbow_(elbow), retry_ns_(retry_interval_ns) {}
 
   struct Service {
-    bool reactivated = false;          ///< the elbow was re-activated now: re-seed the law
-    std::optional<std::string> error;  ///< a re-activation attempt failed now (its reason)
+    bool reactivated = false;  ///< the elbow was re-activated now: re-seed the law
+    util::Status error;        ///< a re-activation attempt failed now (its reason); else ok
   };
   /// Call once per iteration before read(): tries a due re-activation.
   Service service(int64_t now_ns);
-  /// Writes the command, or nothing while disabled. false if this write failed (the elbow is
-  /// then disabled and will be re-activated later).
-  bool write(double extension_velocity_deg_s, int64_t now_ns);
+  /// Writes the command, or nothing while disabled (ok). An error if this write failed: the
+  /// elbow is then disabled and will be re-activated later.
+  util::Status write(double extension_velocity_deg_s, int64_t now_ns);
   /// The elbow was deactivated elsewhere (thread-safe): re-activate it before writing again.
   void mark_deactivated() { disabled_ = true; }
   bool disabled() const { return disabled_; }

@@ -41,18 +41,18 @@ SimElbow::SimElbow(EtwoModelParams params, Clock clock, ElbowLimits limits)
       clock_(clock ? std::move(clock) : Clock(util::monotonic_ns)),
       limits_(limits) {}
 
-std::optional<std::string> SimElbow::configure() {
+util::Status SimElbow::configure() {
   std::lock_guard<std::mutex> lock(mutex_);
   last_ns_ = clock_();
-  return std::nullopt;
+  return util::ok_status();
 }
 
-std::optional<std::string> SimElbow::activate() {
+util::Status SimElbow::activate() {
   std::lock_guard<std::mutex> lock(mutex_);
   advance_locked();
   command_ = 0.0;
   active_ = true;
-  return std::nullopt;
+  return util::ok_status();
 }
 
 void SimElbow::deactivate() {
@@ -75,27 +75,28 @@ void SimElbow::advance_locked() {
   }
 }
 
-bool SimElbow::read(ElbowReading& out) {
+util::Status SimElbow::read(ElbowReading& out) {
   std::lock_guard<std::mutex> lock(mutex_);
   advance_locked();
   if (fault_) {
     out.fault = true;
     out.fault_detail = "simulated fault";
-    return false;
+    return util::error_status("sim: simulated fault");
   }
   out.flexion_deg = model_.measured_flexion_deg();
   out.extension_velocity_deg_s = model_.extension_velocity_deg_s();
   out.fault = false;
   out.fault_detail.clear();
-  return true;
+  return util::ok_status();
 }
 
-bool SimElbow::write(double extension_velocity_deg_s) {
+util::Status SimElbow::write(double extension_velocity_deg_s) {
   std::lock_guard<std::mutex> lock(mutex_);
   advance_locked();
-  if (fault_ || !active_) return false;
+  if (fault_) return util::error_status("sim: simulated fault");
+  if (!active_) return util::error_status("sim: write while not active");
   command_ = limited_velocity(extension_velocity_deg_s, model_.flexion_deg(), limits_);
-  return true;
+  return util::ok_status();
 }
 
 void SimElbow::inject_fault(bool fault) {

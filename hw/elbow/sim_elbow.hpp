@@ -49,16 +49,16 @@ class SimElbow : public ElbowInterface {
   /// further into a soft ROM limit from the model's position).
   explicit SimElbow(EtwoModelParams params = {}, Clock clock = {}, ElbowLimits limits = {});
 
-  std::optional<std::string> configure() override;
-  std::optional<std::string> activate() override;
+  util::Status configure() override;
+  util::Status activate() override;
   void deactivate() override;
   /// The model's calls never block for long: the same as deactivate().
   bool emergency_stop() override {
     deactivate();
     return true;
   }
-  bool read(ElbowReading& out) override;
-  bool write(double extension_velocity_deg_s) override;
+  util::Status read(ElbowReading& out) override;
+  util::Status write(double extension_velocity_deg_s) override;
   const char* backend() const override { return "sim"; }
 
   /// Test hooks: make reads / writes fail (a cable pulled).

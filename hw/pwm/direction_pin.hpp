@@ -2,8 +2,9 @@
 // The H-bridge direction input: one GPIO output. libgpiod on the Pi; the legacy sysfs GPIO ABI
 // (/sys/class/gpio, also what tests fake in a temporary directory); or anything a test injects.
 #include <memory>
-#include <optional>
 #include <string>
+
+#include "util/status.hpp"
 
 struct gpiod_chip;
 struct gpiod_line;
@@ -13,10 +14,10 @@ namespace ceac::hw::pwm {
 class DirectionPin {
  public:
   virtual ~DirectionPin() = default;
-  /// Claims the line as an output, driven low. Returns the error naming the line.
-  virtual std::optional<std::string> open() = 0;
-  /// Drives the line. false on failure.
-  virtual bool set(bool high) = 0;
+  /// Claims the line as an output, driven low. The error names the line.
+  virtual util::Status open() = 0;
+  /// Drives the line.
+  virtual util::Status set(bool high) = 0;
   /// Drives it low and gives it back. Safe to call more than once, or before open().
   virtual void release() = 0;
   virtual std::string describe() const = 0;
@@ -29,8 +30,8 @@ class GpiodDirectionPin : public DirectionPin {
   /// (on a Pi, the BCM GPIO number).
   GpiodDirectionPin(std::string chip, unsigned line, std::string consumer = "ceac-elbow");
   ~GpiodDirectionPin() override;
-  std::optional<std::string> open() override;
-  bool set(bool high) override;
+  util::Status open() override;
+  util::Status set(bool high) override;
   void release() override;
   std::string describe() const override;
 
@@ -46,8 +47,8 @@ class GpiodDirectionPin : public DirectionPin {
 class SysfsDirectionPin : public DirectionPin {
  public:
   SysfsDirectionPin(std::string root, unsigned gpio, int export_timeout_ms = 1000);
-  std::optional<std::string> open() override;
-  bool set(bool high) override;
+  util::Status open() override;
+  util::Status set(bool high) override;
   void release() override;
   std::string describe() const override;
 

@@ -70,31 +70,35 @@ PwmElbow::~PwmElbow() {
   if (pin_) pin_->release();
 }
 
-std::optional<std::string> PwmElbow::configure() {
+util::Status PwmElbow::configure() {
   std::lock_guard<std::mutex> lock(io_mutex_);
-  if (!(cfg_.max_velocity_deg_s > 0.0)) return std::string("pwm: max_velocity_deg_s must be > 0");
-  if (cfg_.period_ns <= 0) return std::string("pwm: period_ns must be > 0");
-  if (auto err = pwm_.open(cfg_.period_ns, cfg_.export_timeout_ms)) return "pwm: " + *err;
-  if (auto err = pin_->open()) return "pwm: direction pin: " + *err;
+  if (!(cfg_.max_velocity_deg_s > 0.0))
+    return util::error_status("pwm: max_velocity_deg_s must be > 0");
+  if (cfg_.period_ns <= 0) return util::error_status("pwm: period_ns must be > 0");
+  if (auto s = pwm_.open(cfg_.period_ns, cfg_.export_timeout_ms); !s) return s.context("pwm");
+  if (auto s = pin_->open(); !s) return s.context("pwm: direction pin");
   direction_ = 0;
-  if (!cfg_.position_file.empty() && !pwm::read_attr(cfg_.position_file))
-    return "pwm: cannot read the position sensor file '" + cfg_.position_file + "'";
+  if (!cfg_.position_file.empty()) {
+    if (auto text = pwm::read_attr(cfg_.position_file); !text)
+      return text.status().context("pwm: cannot read the position sensor file");
+  }
   estimate_deg_ = std::clamp(cfg_.initial_flexion_deg, cfg_.limits.min_flexion_deg,
                              cfg_.limits.max_flexion_deg);
   estimate_t_ns_ = util::monotonic_ns();
   applied_v_ = 0.0;
   configured_ = true;
-  return std::nullopt;
+  return util::ok_status();
 }
 
-std::optional<std::string> PwmElbow::activate() {
+util::Status PwmElbow::activate() {
   std::lock_guard<std::mutex> lock(io_mutex_);
-  if (!configured_) return std::string("pwm: activate() before a successful configure()");
+  if (!configured_) return util::error_status("pwm: activate() before a successful configure()");
   integrate(util::monotonic_ns());
-  if (!pwm_.set_duty_ns(0) || !pwm_.enable(true)) return "pwm: " + pwm_.last_error();
+  if (auto s = pwm_.set_duty_ns(0); !s) return s.context("pwm");
+  if (auto s = pwm_.enable(true); !s) return s.context("pwm");
   applied_v_ = 0.0;
   active_ = true;
-  return std::nullopt;
+  return util::ok_status();
 }
 
 void PwmElbow::deactivate() {
@@ -126,8 +130,8 @@ void PwmElbow::deactivate_locked() {
   if (was) integrate(util::monotonic_ns());
   applied_v_ = 0.0;
   // Best effort, both: a failed duty write must not prevent disabling the output.
-  pwm_.set_duty_ns(0);
-  pwm_.enable(false);
+  (void)pwm_.set_duty_ns(0);
+  (void)pwm_.enable(false);
 }
 
 void PwmElbow::integrate(int64_t now_ns) {
@@ -139,9 +143,9 @@ void PwmElbow::integrate(int64_t now_ns) {
                              cfg_.limits.max_flexion_deg);
 }
 
-bool PwmElbow::read(ElbowReading& out) {
+util::Status PwmElbow::read(ElbowReading& out) {
   std::lock_guard<std::mutex> lock(io_mutex_);
-  if (!configured_) return false;
+  if (!configured_) return util::error_status("pwm: read() before a successful configure()");
   const int64_t now = util::monotonic_ns();
   integrate(now);
   out.fault = false;
@@ -151,21 +155,20 @@ bool PwmElbow::read(ElbowReading& out) {
     const bool at_stop = (applied_v_ > 0.0 && estimate_deg_ <= cfg_.limits.min_flexion_deg) ||
                          (applied_v_ < 0.0 && estimate_deg_ >= cfg_.limits.max_flexion_deg);
     out.extension_velocity_deg_s = at_stop ? 0.0 : applied_v_;
-    return true;
+    return util::ok_status();
   }
   const auto text = pwm::read_attr(cfg_.position_file);
+  if (!text) return text.status().context("pwm: position sensor");
   double raw = 0.0;
   try {
-    if (!text) throw std::runtime_error("unreadable");
     raw = std::stod(*text);  // also accepts "nan" and "inf": refused below
   } catch (const std::exception&) {
-    last_error_ = "cannot read a number from " + cfg_.position_file;
-    return false;
+    return util::error_status("pwm: cannot read a number from " + cfg_.position_file + " ('" +
+                              *text + "')");
   }
-  if (!std::isfinite(raw)) {
-    last_error_ = "the position sensor file " + cfg_.position_file + " reads '" + *text + "'";
-    return false;
-  }
+  if (!std::isfinite(raw))
+    return util::error_status("pwm: the position sensor file " + cfg_.position_file + " reads '" +
+                              *text + "'");
   const double flexion = (raw - cfg_.adc_offset) / cfg_.adc_counts_per_deg;
   out.flexion_deg = flexion;
   out.extension_velocity_deg_s =
@@ -176,12 +179,12 @@ bool PwmElbow::read(ElbowReading& out) {
   last_measured_t_ns_ = now;
   have_measurement_ = true;
   estimate_deg_ = flexion;  // the soft ROM below uses the measurement when there is one
-  return true;
+  return util::ok_status();
 }
 
-bool PwmElbow::write(double extension_velocity_deg_s) {
+util::Status PwmElbow::write(double extension_velocity_deg_s) {
   std::lock_guard<std::mutex> lock(io_mutex_);
-  if (!active_) return false;
+  if (!active_) return util::error_status("pwm: write while not active");
   integrate(util::monotonic_ns());
   // The clamp is also the bridge's (100 % duty = max_velocity_deg_s); the soft ROM is on the
   // estimate (or the last measurement).
@@ -193,25 +196,18 @@ bool PwmElbow::write(double extension_velocity_deg_s) {
   const int want = v > 0.0 ? +1 : (v < 0.0 ? -1 : direction_);
   if (want != 0 && want != direction_) {
     // Reverse with the bridge unpowered: duty 0 first, then the direction pin.
-    if (!pwm_.set_duty_ns(0)) {
-      last_error_ = pwm_.last_error();
-      return false;
-    }
+    if (auto s = pwm_.set_duty_ns(0); !s) return s.context("pwm");
     applied_v_ = 0.0;
     const bool level = (want > 0) == (cfg_.extend_level == 1);
-    if (!pin_->set(level)) {
-      last_error_ = "cannot set the direction pin " + pin_->describe();
+    if (auto s = pin_->set(level); !s) {
       direction_ = 0;
-      return false;
+      return s.context("pwm: direction pin");
     }
     direction_ = want;
   }
-  if (!pwm_.set_duty_ns(duty)) {
-    last_error_ = pwm_.last_error();
-    return false;
-  }
+  if (auto s = pwm_.set_duty_ns(duty); !s) return s.context("pwm");
   applied_v_ = v;
-  return true;
+  return util::ok_status();
 }
 
 }  // namespace ceac::hw

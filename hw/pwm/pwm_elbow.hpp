@@ -52,17 +52,16 @@ class PwmElbow : public ElbowInterface {
   explicit PwmElbow(PwmElbowConfig config, std::unique_ptr<pwm::DirectionPin> pin = nullptr);
   ~PwmElbow() override;
 
-  std::optional<std::string> configure() override;
-  std::optional<std::string> activate() override;
+  util::Status configure() override;
+  util::Status activate() override;
   void deactivate() override;
   /// Disables the PWM output: under the device lock if it is free, else by writing 0 to the
   /// channel's `enable` file directly (an independent sysfs write; no shared state touched).
   bool emergency_stop() override;
-  bool read(ElbowReading& out) override;
-  bool write(double extension_velocity_deg_s) override;
+  util::Status read(ElbowReading& out) override;
+  util::Status write(double extension_velocity_deg_s) override;
   const char* backend() const override { return "pwm"; }
 
-  const std::string& last_error() const { return last_error_; }
   bool open_loop() const { return cfg_.position_file.empty(); }
 
  private:
@@ -86,7 +85,6 @@ class PwmElbow : public ElbowInterface {
   double last_measured_deg_ = 0.0;
   int64_t last_measured_t_ns_ = 0;
   bool have_measurement_ = false;
-  std::string last_error_;
 };
 
 }  // namespace ceac::hw

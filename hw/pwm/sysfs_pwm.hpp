@@ -5,8 +5,9 @@
 // Times are in nanoseconds; duty_cycle must never exceed period (the kernel refuses it).
 // The root is configurable so that tests run against a temporary directory.
 #include <cstdint>
-#include <optional>
 #include <string>
+
+#include "util/status.hpp"
 
 namespace ceac::hw::pwm {
 
@@ -15,17 +16,16 @@ class SysfsPwm {
   SysfsPwm(const std::string& root, int chip, int channel);
 
   /// Exports the channel if needed (waiting up to export_timeout_ms for the kernel to create
-  /// it), then sets duty 0, the period, and leaves it disabled. Returns the error, if any.
-  std::optional<std::string> open(int64_t period_ns, int export_timeout_ms);
-  /// Duty in ns, clamped to [0, period]. false on a write error (see last_error()).
-  bool set_duty_ns(int64_t duty_ns);
-  bool enable(bool on);
+  /// it), then sets duty 0, the period, and leaves it disabled.
+  util::Status open(int64_t period_ns, int export_timeout_ms);
+  /// Duty in ns, clamped to [0, period].
+  util::Status set_duty_ns(int64_t duty_ns);
+  util::Status enable(bool on);
 
   int64_t period_ns() const { return period_ns_; }
   int64_t duty_ns() const { return duty_ns_; }
   const std::string& chip_dir() const { return chip_dir_; }
   const std::string& channel_dir() const { return channel_dir_; }
-  const std::string& last_error() const { return last_error_; }
 
  private:
   std::string chip_dir_;
@@ -33,7 +33,6 @@ class SysfsPwm {
   int channel_;
   int64_t period_ns_ = 0;
   int64_t duty_ns_ = -1;  // unknown until first written
-  std::string last_error_;
 };
 
 }  // namespace ceac::hw::pwm

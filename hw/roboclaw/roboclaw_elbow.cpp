@@ -159,18 +159,20 @@ double RoboclawElbow::counts_to_deg(int32_t counts) const {
          (cfg_.encoder_sign * cfg_.counts_per_deg);
 }
 
-std::optional<std::string> RoboclawElbow::configure() {
+util::Status RoboclawElbow::configure() {
   std::lock_guard<std::mutex> lock(io_mutex_);
-  if (!(cfg_.counts_per_deg > 0.0)) return std::string("roboclaw: counts_per_deg must be > 0");
+  if (!(cfg_.counts_per_deg > 0.0))
+    return util::error_status("roboclaw: counts_per_deg must be > 0");
   if (cfg_.encoder_sign != 1 && cfg_.encoder_sign != -1)
-    return std::string("roboclaw: encoder_sign must be 1 or -1");
+    return util::error_status("roboclaw: encoder_sign must be 1 or -1");
   if (!(cfg_.limits.min_flexion_deg < cfg_.limits.max_flexion_deg))
-    return std::string("roboclaw: min_flexion_deg must be below max_flexion_deg");
-  if (const auto budget = wire_budget(cfg_); budget.problem) return "roboclaw: " + *budget.problem;
+    return util::error_status("roboclaw: min_flexion_deg must be below max_flexion_deg");
+  if (const auto budget = wire_budget(cfg_); budget.problem)
+    return util::error_status("roboclaw: " + *budget.problem);
   try {
     port_.open(cfg_.device, cfg_.baud);
   } catch (const roboclaw::SerialError& e) {
-    return std::string("roboclaw: ") + e.what();
+    return util::error_status(std::string("roboclaw: ") + e.what());
   }
   // Start-up is not time-critical: give the first exchange a generous budget.
   const int64_t budget_ns = std::max<int64_t>(200, cfg_.timeout_ms) * 1'000'000;
@@ -179,15 +181,16 @@ std::optional<std::string> RoboclawElbow::configure() {
     why << "roboclaw: no answer from address 0x" << std::hex << cfg_.address << std::dec << " on "
         << cfg_.device << " at " << cfg_.baud << " baud: " << client_.last_error();
     port_.close();
-    return why.str();
+    return util::error_status(why.str());
   }
   version_ = roboclaw::parse_firmware_version(firmware_);
   if (cfg_.status_format == "auto") {
     if (!version_) {
       port_.close();
-      return "roboclaw: cannot tell the firmware version from its reply '" + firmware_ +
-             "' (command 21), so not which status bit map it uses: set status_format: v4 "
-             "(firmware 4.x) or legacy (older)";
+      return util::error_status(
+          "roboclaw: cannot tell the firmware version from its reply '" + firmware_ +
+          "' (command 21), so not which status bit map it uses: set status_format: v4 "
+          "(firmware 4.x) or legacy (older)");
     }
     format_ = version_->major >= 4 ? roboclaw::StatusFormat::kV4 : roboclaw::StatusFormat::kLegacy;
   } else {
@@ -195,12 +198,13 @@ std::optional<std::string> RoboclawElbow::configure() {
                                              : roboclaw::StatusFormat::kV4;
   }
   configured_ = true;
-  return std::nullopt;
+  return util::ok_status();
 }
 
-std::optional<std::string> RoboclawElbow::activate() {
+util::Status RoboclawElbow::activate() {
   std::lock_guard<std::mutex> lock(io_mutex_);
-  if (!configured_) return std::string("roboclaw: activate() before a successful configure()");
+  if (!configured_)
+    return util::error_status("roboclaw: activate() before a successful configure()");
   const int64_t budget = util::monotonic_ns() + std::max<int64_t>(200, cfg_.timeout_ms) * 1'000'000;
   if (cfg_.drive_serial_timeout_s > 0.0) {
     const auto tenths =
@@ -210,7 +214,8 @@ std::optional<std::string> RoboclawElbow::activate() {
     const bool known_missing = version_ && version_->major < 4;
     const bool set = !known_missing && client_.set_serial_timeout(tenths, budget);
     if (!set && version_ && version_->major >= 4)
-      return "roboclaw: cannot set the drive serial timeout: " + client_.last_error();
+      return util::error_status("roboclaw: cannot set the drive serial timeout: " +
+                                client_.last_error());
     if (!set) {
       const bool first = missing_protection_.empty();
       missing_protection_ =
@@ -224,16 +229,17 @@ std::optional<std::string> RoboclawElbow::activate() {
     }
   }
   if (!client_.drive_m1_speed(0, budget))
-    return "roboclaw: cannot stop motor 1: " + client_.last_error();
+    return util::error_status("roboclaw: cannot stop motor 1: " + client_.last_error());
   uint32_t bits = 0;
   if (!client_.read_status(bits, format_, budget))
-    return "roboclaw: cannot read the drive status: " + client_.last_error();
+    return util::error_status("roboclaw: cannot read the drive status: " + client_.last_error());
   last_status_ = bits;
   if (const uint32_t errors = roboclaw::status::error_bits(bits, format_))
-    return "roboclaw: drive reports " + roboclaw::status::describe(errors, format_);
+    return util::error_status("roboclaw: drive reports " +
+                              roboclaw::status::describe(errors, format_));
   active_ = true;
   move_.reset();
-  return std::nullopt;
+  return util::ok_status();
 }
 
 void RoboclawElbow::deactivate() {
@@ -242,7 +248,7 @@ void RoboclawElbow::deactivate() {
   move_.reset();
   if (!port_.is_open()) return;
   // Speed 0 without a ramp: stop at once. Best effort within the usual budget.
-  client_.drive_m1_speed(0, deadline());
+  (void)client_.drive_m1_speed(0, deadline());
 }
 
 bool RoboclawElbow::emergency_stop() {
@@ -254,18 +260,21 @@ bool RoboclawElbow::emergency_stop() {
   return client_.drive_m1_speed(0, deadline());
 }
 
-bool RoboclawElbow::read(ElbowReading& out) {
+util::Status RoboclawElbow::read(ElbowReading& out) {
   std::lock_guard<std::mutex> lock(io_mutex_);
-  if (!configured_) return false;
+  if (!configured_) return util::error_status("roboclaw: read() before a successful configure()");
   const int64_t until = deadline();
   int32_t count = 0;
   uint8_t enc_status = 0;
   int32_t qpps = 0;
-  if (!client_.read_encoder_m1(count, enc_status, until)) return false;
-  if (!client_.read_speed_m1(qpps, until)) return false;
+  if (!client_.read_encoder_m1(count, enc_status, until))
+    return util::error_status("roboclaw: encoder: " + client_.last_error());
+  if (!client_.read_speed_m1(qpps, until))
+    return util::error_status("roboclaw: speed: " + client_.last_error());
   if (reads_++ % static_cast<unsigned>(cfg_.status_every) == 0) {
     uint32_t bits = 0;
-    if (!client_.read_status(bits, format_, until)) return false;
+    if (!client_.read_status(bits, format_, until))
+      return util::error_status("roboclaw: status: " + client_.last_error());
     last_status_ = bits;
   }
   out.flexion_deg = counts_to_deg(count);
@@ -277,12 +286,12 @@ bool RoboclawElbow::read(ElbowReading& out) {
   out.fault_detail = errors ? roboclaw::status::describe(errors, format_) : std::string();
   last_flexion_deg_ = out.flexion_deg;
   have_reading_ = true;
-  return true;
+  return util::ok_status();
 }
 
-bool RoboclawElbow::write(double extension_velocity_deg_s) {
+util::Status RoboclawElbow::write(double extension_velocity_deg_s) {
   std::lock_guard<std::mutex> lock(io_mutex_);
-  if (!active_) return false;
+  if (!active_) return util::error_status("roboclaw: write while not active");
   const int64_t until = deadline();
   double v = extension_velocity_deg_s;
   if (!std::isfinite(v)) v = 0.0;
@@ -298,7 +307,9 @@ bool RoboclawElbow::write(double extension_velocity_deg_s) {
   const auto accel = static_cast<uint32_t>(std::lround(cfg_.accel_deg_s2 * cfg_.counts_per_deg));
   if (qpps == 0 || cfg_.command_mode == "speed") {
     move_.reset();
-    return client_.drive_m1_speed_accel(accel, qpps, until);
+    if (!client_.drive_m1_speed_accel(accel, qpps, until))
+      return util::error_status("roboclaw: speed command: " + client_.last_error());
+    return util::ok_status();
   }
   // Position mode: move at |qpps| towards the ROM end we are heading to; the drive decelerates
   // and holds there on its own. The same move is not sent again: each command 65 restarts the
@@ -308,13 +319,13 @@ bool RoboclawElbow::write(double extension_velocity_deg_s) {
   if (move_ && move_->target_counts == next.target_counts &&
       std::abs(static_cast<double>(next.speed_qpps) - move_->speed_qpps) <=
           cfg_.resend_speed_fraction * move_->speed_qpps)
-    return true;
+    return util::ok_status();
   move_.reset();  // unknown if the command fails
   if (!client_.drive_m1_position(accel, next.speed_qpps, accel, next.target_counts,
                                  roboclaw::kExecuteImmediately, until))
-    return false;
+    return util::error_status("roboclaw: position command: " + client_.last_error());
   move_ = next;
-  return true;
+  return util::ok_status();
 }
 
 }  // namespace ceac::hw

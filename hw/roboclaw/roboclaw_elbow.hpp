@@ -85,15 +85,15 @@ class RoboclawElbow : public ElbowInterface {
   explicit RoboclawElbow(RoboclawElbowConfig config);
   ~RoboclawElbow() override;
 
-  std::optional<std::string> configure() override;
-  std::optional<std::string> activate() override;
+  util::Status configure() override;
+  util::Status activate() override;
   void deactivate() override;
   /// Sends speed 0 if the serial line is free; returns false while a packet is on the wire
   /// (a second packet would corrupt both): the drive's serial timeout
   /// (drive_serial_timeout_s, command 14) then stops the motor.
   bool emergency_stop() override;
-  bool read(ElbowReading& out) override;
-  bool write(double extension_velocity_deg_s) override;
+  util::Status read(ElbowReading& out) override;
+  util::Status write(double extension_velocity_deg_s) override;
   const char* backend() const override { return "roboclaw"; }
 
   const std::string& firmware_version() const { return firmware_; }
@@ -103,8 +103,6 @@ class RoboclawElbow : public ElbowInterface {
   /// set by activate() and logged once as a warning.
   const std::string& missing_protection() const { return missing_protection_; }
   const roboclaw::ClientStats& stats() const { return client_.stats(); }
-  /// Why the last read()/write() failed.
-  const std::string& last_error() const { return client_.last_error(); }
 
   int32_t deg_to_counts(double flexion_deg) const;
   double counts_to_deg(int32_t counts) const;

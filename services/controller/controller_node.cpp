@@ -86,7 +86,7 @@ void ControllerNode::note_deadline_missed(uint32_t total) {
 }
 
 util::Status ControllerNode::start() {
-  if (auto e = elbow_.activate()) return util::error_status("elbow activate: " + *e);
+  if (auto s = elbow_.activate(); !s) return s.context("elbow activate");
   last_iteration_mono_ = mono_();
   running_ = true;
   watchdog_ = std::thread([this] { watchdog_run(); });
@@ -186,12 +186,21 @@ Iteration ControllerNode::iterate() {
     activation_error_logged_ = false;
     loop_.force_reseed();
     spdlog::warn("elbow re-activated; control re-seeded");
-  } else if (service.error && !activation_error_logged_) {
+  } else if (!service.error && !activation_error_logged_) {
     activation_error_logged_ = true;
-    spdlog::error("elbow re-activation failed (retrying every 0.5 s): {}", *service.error);
+    spdlog::error("elbow re-activation failed (retrying every 0.5 s): {}", service.error.message());
   }
-  it.elbow_ok = elbow_.read(it.reading);
-  if (!it.elbow_ok) counters_.elbow_read_failures.fetch_add(1, std::memory_order_relaxed);
+  const util::Status read_status = elbow_.read(it.reading);
+  it.elbow_ok = read_status.ok();
+  if (!it.elbow_ok) {
+    const uint64_t failures =
+        counters_.elbow_read_failures.fetch_add(1, std::memory_order_relaxed) + 1;
+    // Counted each, said at most once a second, with the backend's reason.
+    if (now - last_read_failure_log_ns_ > 1'000'000'000) {
+      last_read_failure_log_ns_ = now;
+      spdlog::error("elbow read failed: {} (failures so far: {})", read_status.message(), failures);
+    }
+  }
   in.elbow_ok = it.elbow_ok;
   in.elbow_flexion_deg = it.reading.flexion_deg;
 
@@ -227,13 +236,14 @@ Iteration ControllerNode::iterate() {
     d.status = control::LoopStatus::kElbowFault;
     d.detail = "elbow disabled after a failure; re-activating";
   }
-  if (!supervisor_.write(d.command_deg_s, now)) {
+  if (auto written = supervisor_.write(d.command_deg_s, now); !written) {
     counters_.elbow_write_failures.fetch_add(1, std::memory_order_relaxed);
     loop_.force_reseed();
     d.command_deg_s = 0.0;
     d.status = control::LoopStatus::kElbowFault;
     d.detail = "elbow write failed: motor disabled";
-    spdlog::error("elbow write failed: motor disabled, re-activating in 0.5 s");
+    spdlog::error("elbow write failed ({}): motor disabled, re-activating in 0.5 s",
+                  written.message());
   }
   hw_lock.unlock();
   it.applied_wall_ns = wall_();
@@ -273,7 +283,7 @@ void ControllerNode::watchdog_run() {
       // if it is (a driver call that hangs), the backend's emergency_stop() acts without
       // waiting for it, or says it cannot, and the drive's own timeout is the last resort.
       if (elbow_mutex_.try_lock_for(std::chrono::milliseconds(2))) {
-        elbow_.write(0.0);
+        (void)elbow_.write(0.0);  // the stop's outcome is the supervisor's next check
         elbow_mutex_.unlock();
       } else {
         const bool stopped = elbow_.emergency_stop();
@@ -297,7 +307,7 @@ void ControllerNode::stop() {
   running_ = false;
   if (watchdog_.joinable()) watchdog_.join();
   std::lock_guard<std::timed_mutex> lock(elbow_mutex_);
-  elbow_.write(0.0);
+  (void)elbow_.write(0.0);  // deactivate() stops the motor whether this worked or not
   elbow_.deactivate();
 }
 

@@ -166,6 +166,7 @@ class ControllerNode {
   std::string last_param_message_;
   bool activation_error_logged_ = false;
   int64_t last_refusal_log_ns_ = 0;
+  int64_t last_read_failure_log_ns_ = 0;  ///< when an elbow read failure was last logged
 };
 
 }  // namespace ceac::controller

@@ -143,7 +143,8 @@ int run(int argc, char** argv) {
   const dds::ParticipantOptions dds_options = service.participant("ceac-controller");
 
   std::unique_ptr<hw::ElbowInterface> elbow = controller::make_elbow(cfg);
-  if (auto e = elbow->configure()) throw std::runtime_error("elbow configure: " + *e);
+  if (auto s = elbow->configure(); !s)
+    throw std::runtime_error(s.context("elbow configure").message());
   if (stop_motor) {
     // configure() left the output at duty 0 / disabled (PWM) or opened the port; deactivate()
     // sends the stop (RoboClaw speed 0) and disables it.

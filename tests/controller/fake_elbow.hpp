@@ -12,12 +12,12 @@ namespace ceac::test {
 
 class FakeElbow : public hw::ElbowInterface {
  public:
-  std::optional<std::string> configure() override { return std::nullopt; }
-  std::optional<std::string> activate() override {
+  util::Status configure() override { return util::ok_status(); }
+  util::Status activate() override {
     ++activations;
-    if (fail_activate) return std::string("fake: activation refused");
+    if (fail_activate) return util::error_status("fake: activation refused");
     active = true;
-    return std::nullopt;
+    return util::ok_status();
   }
   void deactivate() override {
     active = false;
@@ -28,7 +28,7 @@ class FakeElbow : public hw::ElbowInterface {
     active = false;
     return true;
   }
-  bool read(hw::ElbowReading& out) override {
+  util::Status read(hw::ElbowReading& out) override {
     ++reads;
     if (hang_next_read.exchange(false)) {
       hanging = true;
@@ -38,14 +38,15 @@ class FakeElbow : public hw::ElbowInterface {
     }
     out.flexion_deg = flexion_deg;
     out.extension_velocity_deg_s = last_command;
-    return !fail_read;
+    return fail_read ? util::error_status("fake: read failure") : util::ok_status();
   }
-  bool write(double v) override {
-    if (!active || fail_write) return false;
+  util::Status write(double v) override {
+    if (!active) return util::error_status("fake: write while not active");
+    if (fail_write) return util::error_status("fake: write failure");
     last_command = v;
     std::lock_guard<std::mutex> lock(mutex_);
     writes.push_back(v);
-    return true;
+    return util::ok_status();
   }
   const char* backend() const override { return "fake"; }
 

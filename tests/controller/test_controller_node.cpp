@@ -11,8 +11,11 @@
 #include "controller_config.hpp"
 #include "controller_node.hpp"
 #include "fake_elbow.hpp"
+#include "status_testing.hpp"
 #include "support.hpp"
 #include "util/clock.hpp"
+
+using ceac::test::IsOk;
 
 using namespace ceac;
 using namespace std::chrono_literals;
@@ -26,7 +29,7 @@ struct NodeRig {
   explicit NodeRig(controller::NodeConfig cfg = {}) : config(std::move(cfg)) {
     node = std::make_unique<controller::ControllerNode>(
         config, elbow, [this] { return now_ns.load(); }, [this] { return now_ns.load(); });
-    EXPECT_TRUE(elbow.activate() == std::nullopt);  // as start() does, without the watchdog
+    EXPECT_TRUE(IsOk(elbow.activate()));  // as start() does, without the watchdog
   }
 
   controller::TrunkInput sample(const std::string& source, const std::string& writer,

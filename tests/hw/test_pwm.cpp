@@ -14,8 +14,11 @@
 #include "pwm/direction_pin.hpp"
 #include "pwm/pwm_elbow.hpp"
 #include "pwm/sysfs_io.hpp"
+#include "status_testing.hpp"
 #include "support.hpp"
 #include "util/config.hpp"
+
+using ceac::test::IsOk;
 
 using ceac::hw::ElbowReading;
 using ceac::hw::PwmElbow;
@@ -86,13 +89,13 @@ struct PinLog {
 class RecordingPin : public ceac::hw::pwm::DirectionPin {
  public:
   RecordingPin(PinLog& log, std::string duty_file) : log_(log), duty_file_(std::move(duty_file)) {}
-  std::optional<std::string> open() override {
+  ceac::util::Status open() override {
     log_.open = true;
-    return std::nullopt;
+    return {};
   }
-  bool set(bool high) override {
+  ceac::util::Status set(bool high) override {
     log_.sets.emplace_back(high, read_file(duty_file_));
-    return true;
+    return {};
   }
   void release() override { log_.released = true; }
   std::string describe() const override { return "recording pin"; }
@@ -138,27 +141,27 @@ struct Rig {
 TEST(Pwm, ConfigureExportsAndSetsThePeriod) {
   Rig rig;
   auto elbow = rig.elbow(rig.config());
-  ASSERT_EQ(elbow->configure(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow->configure()));
   EXPECT_EQ(rig.kernel->exports(), 1);
   EXPECT_EQ(rig.kernel->exported(), "1");  // channel 1 written to export
   EXPECT_EQ(rig.attr("period"), "40000");
   EXPECT_EQ(rig.attr("duty_cycle"), "0");
   EXPECT_EQ(rig.attr("enable"), "0");  // configured, not yet enabled
   EXPECT_TRUE(rig.pin.open);
-  ASSERT_EQ(elbow->activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow->activate()));
   EXPECT_EQ(rig.attr("enable"), "1");
   EXPECT_EQ(rig.attr("duty_cycle"), "0");
   // A second configure on an already-exported channel does not export again.
   auto again = rig.elbow(rig.config());
-  ASSERT_EQ(again->configure(), std::nullopt);
+  ASSERT_TRUE(IsOk(again->configure()));
   EXPECT_EQ(rig.kernel->exports(), 1);
 }
 
 TEST(Pwm, DutyIsProportionalAndClamped) {
   Rig rig;
   auto elbow = rig.elbow(rig.config());
-  ASSERT_EQ(elbow->configure(), std::nullopt);
-  ASSERT_EQ(elbow->activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow->configure()));
+  ASSERT_TRUE(IsOk(elbow->activate()));
   ASSERT_TRUE(elbow->write(25.0));
   EXPECT_EQ(rig.attr("duty_cycle"), "20000");  // half of 40 us
   ASSERT_TRUE(elbow->write(-10.0));
@@ -176,8 +179,8 @@ TEST(Pwm, DutyIsProportionalAndClamped) {
 TEST(Pwm, DirectionFollowsTheSignWithTheBridgeOffWhileReversing) {
   Rig rig;
   auto elbow = rig.elbow(rig.config());
-  ASSERT_EQ(elbow->configure(), std::nullopt);
-  ASSERT_EQ(elbow->activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow->configure()));
+  ASSERT_TRUE(IsOk(elbow->activate()));
   ASSERT_TRUE(elbow->write(+10.0));  // extend -> extend_level 1
   ASSERT_TRUE(elbow->write(+20.0));  // same direction: pin untouched
   ASSERT_TRUE(elbow->write(-10.0));  // flex -> 0
@@ -193,8 +196,8 @@ TEST(Pwm, DirectionFollowsTheSignWithTheBridgeOffWhileReversing) {
   auto c = rig2.config();
   c.extend_level = 0;
   auto inverted = rig2.elbow(c);
-  ASSERT_EQ(inverted->configure(), std::nullopt);
-  ASSERT_EQ(inverted->activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(inverted->configure()));
+  ASSERT_TRUE(IsOk(inverted->activate()));
   ASSERT_TRUE(inverted->write(+10.0));
   ASSERT_EQ(rig2.pin.sets.size(), 1u);
   EXPECT_FALSE(rig2.pin.sets[0].first);
@@ -203,8 +206,8 @@ TEST(Pwm, DirectionFollowsTheSignWithTheBridgeOffWhileReversing) {
 TEST(Pwm, DeactivateSetsZeroAndDisables) {
   Rig rig;
   auto elbow = rig.elbow(rig.config());
-  ASSERT_EQ(elbow->configure(), std::nullopt);
-  ASSERT_EQ(elbow->activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow->configure()));
+  ASSERT_TRUE(IsOk(elbow->activate()));
   ASSERT_TRUE(elbow->write(30.0));
   ASSERT_NE(rig.attr("duty_cycle"), "0");
   elbow->deactivate();
@@ -224,10 +227,10 @@ TEST(Pwm, MissingPwmChipGivesAClearError) {
   PinLog log;
   PwmElbow elbow(c, std::make_unique<RecordingPin>(log, "/dev/null"));
   auto err = elbow.configure();
-  ASSERT_TRUE(err.has_value());
-  EXPECT_NE(err->find(tmp.file("pwmchip3")), std::string::npos) << *err;
-  EXPECT_NE(err->find("dtoverlay=pwm"), std::string::npos) << *err;
-  EXPECT_TRUE(elbow.activate().has_value());
+  ASSERT_FALSE(err.ok());
+  EXPECT_NE(err.message().find(tmp.file("pwmchip3")), std::string::npos) << err.message();
+  EXPECT_NE(err.message().find("dtoverlay=pwm"), std::string::npos) << err.message();
+  EXPECT_FALSE(elbow.activate().ok());
   EXPECT_FALSE(elbow.write(10.0));
   elbow.deactivate();
 }
@@ -237,8 +240,8 @@ TEST(Pwm, ChannelBeyondNpwmAndExportTimeoutAreReported) {
   auto c = rig.config();
   c.pwm_channel = 2;  // npwm = 2
   auto err = rig.elbow(c)->configure();
-  ASSERT_TRUE(err.has_value());
-  EXPECT_NE(err->find("channel 2 does not exist"), std::string::npos) << *err;
+  ASSERT_FALSE(err.ok());
+  EXPECT_NE(err.message().find("channel 2 does not exist"), std::string::npos) << err.message();
   // A chip whose export never produces the channel (no kernel thread here).
   TempDir tmp;
   fs::create_directories(tmp.path() / "pwmchip0");
@@ -249,8 +252,8 @@ TEST(Pwm, ChannelBeyondNpwmAndExportTimeoutAreReported) {
   PinLog log;
   PwmElbow elbow(c2, std::make_unique<RecordingPin>(log, "/dev/null"));
   err = elbow.configure();
-  ASSERT_TRUE(err.has_value());
-  EXPECT_NE(err->find("did not appear within 30 ms"), std::string::npos) << *err;
+  ASSERT_FALSE(err.ok());
+  EXPECT_NE(err.message().find("did not appear within 30 ms"), std::string::npos) << err.message();
 }
 
 TEST(Pwm, OpenLoopEstimateIntegratesTheCommand) {
@@ -258,8 +261,8 @@ TEST(Pwm, OpenLoopEstimateIntegratesTheCommand) {
   auto c = rig.config();
   c.initial_flexion_deg = 90.0;
   auto elbow = rig.elbow(c);
-  ASSERT_EQ(elbow->configure(), std::nullopt);
-  ASSERT_EQ(elbow->activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow->configure()));
+  ASSERT_TRUE(IsOk(elbow->activate()));
   ElbowReading r;
   ASSERT_TRUE(elbow->read(r));
   EXPECT_NEAR(r.flexion_deg, 90.0, 1e-6);
@@ -280,8 +283,8 @@ TEST(Pwm, SoftRomStopsOnTheEstimate) {
   c.initial_flexion_deg = 6.0;    // 1 deg from the 5 deg extension limit
   c.limits.braking_time_s = 0.0;  // the stop itself (the braking margin: test_tracker_input)
   auto elbow = rig.elbow(c);
-  ASSERT_EQ(elbow->configure(), std::nullopt);
-  ASSERT_EQ(elbow->activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow->configure()));
+  ASSERT_TRUE(IsOk(elbow->activate()));
   ASSERT_TRUE(elbow->write(50.0));
   ElbowReading r;
   // The estimate reaches the limit (1 deg at 50 deg/s: 20 ms) and stops on it.
@@ -304,7 +307,7 @@ TEST(Pwm, PotentiometerFileIsMeasured) {
   c.adc_counts_per_deg = 10.0;
   c.adc_offset = 34.0;
   auto elbow = rig.elbow(c);
-  ASSERT_EQ(elbow->configure(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow->configure()));
   ElbowReading r;
   ASSERT_TRUE(elbow->read(r));
   EXPECT_DOUBLE_EQ(r.flexion_deg, 120.0);
@@ -315,13 +318,15 @@ TEST(Pwm, PotentiometerFileIsMeasured) {
   EXPECT_DOUBLE_EQ(r.flexion_deg, 110.0);
   EXPECT_GT(r.extension_velocity_deg_s, 0.0);
   write_file(adc, "garbage");
-  EXPECT_FALSE(elbow->read(r));
-  EXPECT_NE(elbow->last_error().find(adc), std::string::npos);
+  auto failed = elbow->read(r);
+  EXPECT_FALSE(failed.ok());
+  EXPECT_NE(failed.message().find(adc), std::string::npos) << failed.message();
   // std::stod reads these as numbers; a NaN flexion would pass every soft-ROM comparison.
   for (const char* text : {"nan\n", "inf\n", "-inf\n"}) {
     write_file(adc, text);
-    EXPECT_FALSE(elbow->read(r)) << text;
-    EXPECT_NE(elbow->last_error().find(adc), std::string::npos) << elbow->last_error();
+    failed = elbow->read(r);
+    EXPECT_FALSE(failed.ok()) << text;
+    EXPECT_NE(failed.message().find(adc), std::string::npos) << failed.message();
   }
 }
 
@@ -329,7 +334,7 @@ TEST(Pwm, SysfsDirectionPinExportsAndDrives) {
   TempDir tmp;
   FakeExporter kernel(tmp.path(), "gpio", {"direction", "value"});
   ceac::hw::pwm::SysfsDirectionPin pin(tmp.path().string(), 23, 500);
-  ASSERT_EQ(pin.open(), std::nullopt);
+  ASSERT_TRUE(IsOk(pin.open()));
   EXPECT_EQ(kernel.exported(), "23");
   EXPECT_EQ(read_file(tmp.file("gpio23/direction")), "low");
   EXPECT_EQ(read_file(tmp.file("gpio23/value")), "0");
@@ -350,8 +355,8 @@ TEST(Pwm, SysfsDirectionPinThroughTheBackend) {
   c.gpio_sysfs_root = gpio.string();
   c.gpio_line = 17;
   PwmElbow elbow(c);
-  ASSERT_EQ(elbow.configure(), std::nullopt);
-  ASSERT_EQ(elbow.activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.configure()));
+  ASSERT_TRUE(IsOk(elbow.activate()));
   ASSERT_TRUE(elbow.write(10.0));
   EXPECT_EQ(read_file((gpio / "gpio17/value").string()), "1");
   ASSERT_TRUE(elbow.write(-10.0));
@@ -361,12 +366,12 @@ TEST(Pwm, SysfsDirectionPinThroughTheBackend) {
 TEST(Pwm, GpiodMissingChipGivesAClearError) {
   ceac::hw::pwm::GpiodDirectionPin pin("gpiochip-ceac-missing", 5);
   auto err = pin.open();
-  ASSERT_TRUE(err.has_value());
-  EXPECT_NE(err->find("gpiochip-ceac-missing"), std::string::npos) << *err;
+  ASSERT_FALSE(err.ok());
+  EXPECT_NE(err.message().find("gpiochip-ceac-missing"), std::string::npos) << err.message();
   EXPECT_FALSE(pin.set(true));
   pin.release();
   ceac::hw::pwm::GpiodDirectionPin by_path("/dev/gpiochip-ceac-missing", 5);
-  ASSERT_TRUE(by_path.open().has_value());
+  ASSERT_FALSE(by_path.open().ok());
 }
 
 TEST(Pwm, ConfigFromYaml) {
@@ -405,8 +410,8 @@ TEST(Pwm, EmergencyStopDisablesTheOutputWhileAReadHangs) {
   c.position_file = adc;
   c.adc_counts_per_deg = 10.0;
   auto elbow = rig.elbow(c);
-  ASSERT_FALSE(elbow->configure());
-  ASSERT_FALSE(elbow->activate());
+  ASSERT_TRUE(IsOk(elbow->configure()));
+  ASSERT_TRUE(IsOk(elbow->activate()));
   ASSERT_TRUE(elbow->write(-20.0));
   ASSERT_EQ(rig.attr("enable"), "1");
   // The ADC file now blocks: a FIFO.
@@ -415,7 +420,7 @@ TEST(Pwm, EmergencyStopDisablesTheOutputWhileAReadHangs) {
   std::atomic<bool> read_returned{false};
   std::thread loop([&] {
     ceac::hw::ElbowReading r;
-    elbow->read(r);
+    (void)elbow->read(r);  // what it reads is beside the point: it blocks
     read_returned = true;
   });
   // Open the writer end once the reader is there (ENXIO before): the read then blocks inside

@@ -9,9 +9,12 @@
 #include "roboclaw/elbow_calibration.hpp"
 #include "roboclaw/roboclaw_client.hpp"
 #include "roboclaw/roboclaw_elbow.hpp"
+#include "status_testing.hpp"
 #include "support.hpp"
 #include "util/clock.hpp"
 #include "util/config.hpp"
+
+using ceac::test::IsOk;
 
 using ceac::hw::ElbowReading;
 using ceac::hw::RoboclawElbow;
@@ -43,7 +46,7 @@ double ms_since(int64_t t0) { return (ceac::util::monotonic_ns() - t0) * 1e-6; }
 void drive_for(RoboclawElbow& elbow, double v, int duration_ms) {
   const int64_t t0 = ceac::util::monotonic_ns();
   while (ms_since(t0) < duration_ms) {
-    ASSERT_TRUE(elbow.write(v)) << elbow.last_error();
+    ASSERT_TRUE(IsOk(elbow.write(v)));
     std::this_thread::sleep_for(std::chrono::milliseconds(5));  // the loop's period (stimulus)
   }
 }
@@ -196,10 +199,10 @@ TEST(Roboclaw, ConfigureReadsFirmwareAndEncoder) {
   FakeRoboclaw fake;
   fake.set_encoder(1800);  // 90 deg at 20 counts/deg
   RoboclawElbow elbow(config_for(fake));
-  ASSERT_EQ(elbow.configure(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.configure()));
   EXPECT_EQ(elbow.firmware_version(), "USB Roboclaw 2x7a v4.2.8");
   ElbowReading r;
-  ASSERT_TRUE(elbow.read(r)) << elbow.last_error();
+  ASSERT_TRUE(IsOk(elbow.read(r)));
   EXPECT_DOUBLE_EQ(r.flexion_deg, 90.0);
   EXPECT_DOUBLE_EQ(r.extension_velocity_deg_s, 0.0);
   EXPECT_FALSE(r.fault);
@@ -212,7 +215,7 @@ TEST(Roboclaw, EncoderMappingOffsetAndSign) {
   c.encoder_sign = -1;
   fake.set_encoder(1000 - 20 * 45);  // counts fall with flexion: 45 deg
   RoboclawElbow elbow(c);
-  ASSERT_EQ(elbow.configure(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.configure()));
   ElbowReading r;
   ASSERT_TRUE(elbow.read(r));
   EXPECT_NEAR(r.flexion_deg, 45.0, 1e-9);
@@ -223,8 +226,8 @@ TEST(Roboclaw, EncoderMappingOffsetAndSign) {
 TEST(Roboclaw, ActivateStopsAndArmsTheDriveSerialTimeout) {
   FakeRoboclaw fake;
   RoboclawElbow elbow(config_for(fake));
-  ASSERT_EQ(elbow.configure(), std::nullopt);
-  ASSERT_EQ(elbow.activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.configure()));
+  ASSERT_TRUE(IsOk(elbow.activate()));
   EXPECT_EQ(fake.serial_timeout_tenths(), 5);
   EXPECT_EQ(fake.commanded_qpps(), 0);
 }
@@ -233,10 +236,10 @@ TEST(Roboclaw, SpeedCommandRoundTrip) {
   FakeRoboclaw fake;
   fake.set_encoder(1800);
   RoboclawElbow elbow(config_for(fake, "speed"));
-  ASSERT_EQ(elbow.configure(), std::nullopt);
-  ASSERT_EQ(elbow.activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.configure()));
+  ASSERT_TRUE(IsOk(elbow.activate()));
   // -10 deg/s extension = flexing at 10 deg/s = +200 counts/s with sign +1.
-  ASSERT_TRUE(elbow.write(-10.0)) << elbow.last_error();
+  ASSERT_TRUE(IsOk(elbow.write(-10.0)));
   EXPECT_EQ(fake.commanded_qpps(), 200);
   EXPECT_EQ(fake.commands().back(), rc::kDriveM1SpeedAccel);
   ElbowReading r;
@@ -255,8 +258,8 @@ TEST(Roboclaw, ElbowMovesInTheCommandedDirection) {
   FakeRoboclaw fake;
   fake.set_encoder(1800);
   RoboclawElbow elbow(config_for(fake));
-  ASSERT_EQ(elbow.configure(), std::nullopt);
-  ASSERT_EQ(elbow.activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.configure()));
+  ASSERT_TRUE(IsOk(elbow.activate()));
   ElbowReading r;
   drive_for(elbow, +40.0, 150);  // extend
   ASSERT_TRUE(elbow.read(r));
@@ -274,8 +277,8 @@ TEST(Roboclaw, DriveStopsAtTheRomLimitOnItsOwn) {
   FakeRoboclaw fake;
   fake.set_encoder(20 * 7);  // 7 deg, 2 deg from the 5 deg limit
   RoboclawElbow elbow(config_for(fake));
-  ASSERT_EQ(elbow.configure(), std::nullopt);
-  ASSERT_EQ(elbow.activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.configure()));
+  ASSERT_TRUE(IsOk(elbow.activate()));
   // One command, then silence from the Pi: the drive's move ends at the limit.
   ASSERT_TRUE(elbow.write(50.0));
   ElbowReading r;
@@ -295,8 +298,8 @@ TEST(Roboclaw, SpeedModeRefusesToLeaveTheRom) {
   FakeRoboclaw fake;
   fake.set_encoder(20 * 4);  // 4 deg: beyond the 5 deg soft limit
   RoboclawElbow elbow(config_for(fake, "speed"));
-  ASSERT_EQ(elbow.configure(), std::nullopt);
-  ASSERT_EQ(elbow.activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.configure()));
+  ASSERT_TRUE(IsOk(elbow.activate()));
   ElbowReading r;
   ASSERT_TRUE(elbow.read(r));
   ASSERT_TRUE(elbow.write(20.0));  // extending further: refused, speed 0
@@ -309,8 +312,8 @@ TEST(Roboclaw, DeactivateStopsTheMotor) {
   FakeRoboclaw fake;
   fake.set_encoder(1800);
   RoboclawElbow elbow(config_for(fake, "speed"));
-  ASSERT_EQ(elbow.configure(), std::nullopt);
-  ASSERT_EQ(elbow.activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.configure()));
+  ASSERT_TRUE(IsOk(elbow.activate()));
   ASSERT_TRUE(elbow.write(30.0));
   ASSERT_NE(fake.commanded_qpps(), 0);
   elbow.deactivate();
@@ -331,20 +334,20 @@ TEST(Roboclaw, CorruptReplyIsRetried) {
   // 60 ms: 24.5 ms per attempt, so that only the injected faults cause retries on a loaded
   // test machine.
   RoboclawElbow elbow(config_for(fake, "position", 60));
-  ASSERT_EQ(elbow.configure(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.configure()));
   fake.corrupt_next(1);
   ElbowReading r;
-  ASSERT_TRUE(elbow.read(r)) << elbow.last_error();
+  ASSERT_TRUE(IsOk(elbow.read(r)));
   EXPECT_DOUBLE_EQ(r.flexion_deg, 90.0);
   EXPECT_EQ(elbow.stats().crc_errors, 1u);
   EXPECT_GE(elbow.stats().retries, 1u);
   // A lost acknowledge: the write is retried within its budget and succeeds.
-  ASSERT_EQ(elbow.activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.activate()));
   const auto retries = elbow.stats().retries;
   const auto timeouts = elbow.stats().timeouts;
   fake.corrupt_next(1);
   const int64_t t0 = ceac::util::monotonic_ns();
-  ASSERT_TRUE(elbow.write(-10.0)) << elbow.last_error();
+  ASSERT_TRUE(IsOk(elbow.write(-10.0)));
   EXPECT_LT(ms_since(t0), 60 + 20);
   EXPECT_EQ(elbow.stats().retries, retries + 1);
   EXPECT_EQ(elbow.stats().timeouts, timeouts + 1);
@@ -353,13 +356,14 @@ TEST(Roboclaw, CorruptReplyIsRetried) {
 TEST(Roboclaw, PersistentCorruptionFailsCleanly) {
   FakeRoboclaw fake;
   RoboclawElbow elbow(config_for(fake, "position", 30));
-  ASSERT_EQ(elbow.configure(), std::nullopt);
-  ASSERT_EQ(elbow.activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.configure()));
+  ASSERT_TRUE(IsOk(elbow.activate()));
   fake.corrupt_next(1000);
   ElbowReading r;
   const int64_t t0 = ceac::util::monotonic_ns();
-  EXPECT_FALSE(elbow.read(r));
-  EXPECT_NE(elbow.last_error().find("CRC"), std::string::npos) << elbow.last_error();
+  const auto failed = elbow.read(r);
+  EXPECT_FALSE(failed.ok());
+  EXPECT_NE(failed.message().find("CRC"), std::string::npos) << failed.message();
   EXPECT_EQ(elbow.stats().crc_errors, 2u);  // max_attempts
   EXPECT_FALSE(elbow.write(10.0));          // lost acks too
   EXPECT_LT(ms_since(t0), 2 * 30 + 20);
@@ -368,34 +372,35 @@ TEST(Roboclaw, PersistentCorruptionFailsCleanly) {
 TEST(Roboclaw, SilentDriveTimesOutWithinTheBudget) {
   FakeRoboclaw fake;
   RoboclawElbow elbow(config_for(fake, "position", 30));
-  ASSERT_EQ(elbow.configure(), std::nullopt);
-  ASSERT_EQ(elbow.activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.configure()));
+  ASSERT_TRUE(IsOk(elbow.activate()));
   fake.set_silent(true);
   ElbowReading r;
   int64_t t0 = ceac::util::monotonic_ns();
-  EXPECT_FALSE(elbow.read(r));
+  const auto failed = elbow.read(r);
+  EXPECT_FALSE(failed.ok());
   EXPECT_LT(ms_since(t0), 30 + 20);  // timeout_ms = 30, retries included (+ scheduling slack)
   EXPECT_GE(ms_since(t0), 25);
-  EXPECT_NE(elbow.last_error().find("no reply"), std::string::npos) << elbow.last_error();
+  EXPECT_NE(failed.message().find("no reply"), std::string::npos) << failed.message();
   t0 = ceac::util::monotonic_ns();
   EXPECT_FALSE(elbow.write(10.0));
   EXPECT_LT(ms_since(t0), 30 + 20);
   // The drive answers again: so does the backend.
   fake.set_silent(false);
-  EXPECT_TRUE(elbow.read(r)) << elbow.last_error();
-  EXPECT_TRUE(elbow.write(10.0)) << elbow.last_error();
+  EXPECT_TRUE(IsOk(elbow.read(r)));
+  EXPECT_TRUE(IsOk(elbow.write(10.0)));
 }
 
 TEST(Roboclaw, DriveFaultIsReported) {
   FakeRoboclaw fake;
   RoboclawElbow elbow(config_for(fake));
-  ASSERT_EQ(elbow.configure(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.configure()));
   fake.set_status(rc::status::kEStop);
   auto err = elbow.activate();
-  ASSERT_TRUE(err.has_value());
-  EXPECT_NE(err->find("E-Stop"), std::string::npos) << *err;
+  ASSERT_FALSE(err.ok());
+  EXPECT_NE(err.message().find("E-Stop"), std::string::npos) << err.message();
   fake.set_status(rc::status::kM1OverCurrentWarning);  // a warning does not block
-  ASSERT_EQ(elbow.activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.activate()));
   fake.set_status(rc::status::kM1DriverFault);
   ElbowReading r;
   ASSERT_TRUE(elbow.read(r));  // first read() polls the status
@@ -426,10 +431,10 @@ TEST(Roboclaw, UnopenableDeviceGivesAClearError) {
   c.device = "/dev/does-not-exist-ttyCEAC";
   RoboclawElbow elbow(c);
   auto err = elbow.configure();
-  ASSERT_TRUE(err.has_value());
-  EXPECT_NE(err->find("/dev/does-not-exist-ttyCEAC"), std::string::npos) << *err;
-  EXPECT_NE(err->find("No such file"), std::string::npos) << *err;
-  EXPECT_TRUE(elbow.activate().has_value());
+  ASSERT_FALSE(err.ok());
+  EXPECT_NE(err.message().find("/dev/does-not-exist-ttyCEAC"), std::string::npos) << err.message();
+  EXPECT_NE(err.message().find("No such file"), std::string::npos) << err.message();
+  EXPECT_FALSE(elbow.activate().ok());
   ElbowReading r;
   EXPECT_FALSE(elbow.read(r));
   EXPECT_FALSE(elbow.write(1.0));
@@ -440,8 +445,9 @@ TEST(Roboclaw, NotATerminalGivesAClearError) {
   RoboclawElbowConfig c;
   c.device = "/dev/null";
   auto err = RoboclawElbow(c).configure();
-  ASSERT_TRUE(err.has_value());
-  EXPECT_NE(err->find("'/dev/null' is not a terminal"), std::string::npos) << *err;
+  ASSERT_FALSE(err.ok());
+  EXPECT_NE(err.message().find("'/dev/null' is not a terminal"), std::string::npos)
+      << err.message();
 }
 
 TEST(Roboclaw, NoAnswerAtConfigureNamesDeviceAndAddress) {
@@ -451,9 +457,9 @@ TEST(Roboclaw, NoAnswerAtConfigureNamesDeviceAndAddress) {
   const int64_t t0 = ceac::util::monotonic_ns();
   auto err = elbow.configure();
   EXPECT_LT(ms_since(t0), 300);
-  ASSERT_TRUE(err.has_value());
-  EXPECT_NE(err->find("address 0x80"), std::string::npos) << *err;
-  EXPECT_NE(err->find(fake.slave_path()), std::string::npos) << *err;
+  ASSERT_FALSE(err.ok());
+  EXPECT_NE(err.message().find("address 0x80"), std::string::npos) << err.message();
+  EXPECT_NE(err.message().find(fake.slave_path()), std::string::npos) << err.message();
 }
 
 TEST(Roboclaw, ConfigFromYaml) {
@@ -505,31 +511,31 @@ TEST(RoboclawStatus, OlderFirmwareIsDecodedWithTheOlderBitMap) {
   FakeRoboclaw fake(0x80, FakeRoboclaw::Firmware::kLegacy);
   // No serial timeout asked: the subject is the bit map alone.
   RoboclawElbow elbow(from_yaml(fake, "status_bytes: 2\ndrive_serial_timeout_s: 0"));
-  ASSERT_EQ(elbow.configure(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.configure()));
   // Older map: 0x0001 is an M1 over-current WARNING (the 4.x map would read it as E-Stop).
   fake.set_status(0x0001);
-  ASSERT_EQ(elbow.activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.activate()));
   ElbowReading r;
-  ASSERT_TRUE(elbow.read(r)) << elbow.last_error();
+  ASSERT_TRUE(IsOk(elbow.read(r)));
   EXPECT_FALSE(r.fault) << r.fault_detail;
   // Battery low warning and "M1 Home" are not errors (4.x: M2 Position Error, bit 14).
   fake.set_status(0x0800 | 0x4000);
   elbow.deactivate();
-  ASSERT_EQ(elbow.activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.activate()));
   // A real E-Stop (0x0004) is named E-Stop (4.x map: "Temperature 2 Error").
   fake.set_status(0x0004);
   elbow.deactivate();
   const auto err = elbow.activate();
-  ASSERT_TRUE(err.has_value());
-  EXPECT_NE(err->find("E-Stop"), std::string::npos) << *err;
-  EXPECT_EQ(err->find("Temperature"), std::string::npos) << *err;
+  ASSERT_FALSE(err.ok());
+  EXPECT_NE(err.message().find("E-Stop"), std::string::npos) << err.message();
+  EXPECT_EQ(err.message().find("Temperature"), std::string::npos) << err.message();
   // An M1 driver fault during the loop.
   fake.set_status(0);
-  ASSERT_EQ(elbow.activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.activate()));
   fake.set_status(0x0100);
   bool faulted = false;
   for (int i = 0; i < 12 && !faulted; ++i) {  // the status is polled every status_every reads
-    ASSERT_TRUE(elbow.read(r)) << elbow.last_error();
+    ASSERT_TRUE(IsOk(elbow.read(r)));
     faulted = r.fault;
   }
   EXPECT_TRUE(faulted);
@@ -540,49 +546,49 @@ TEST(RoboclawStatus, BitMapChosenByTheFirmwareVersion) {
   {
     FakeRoboclaw fake(0x80, FakeRoboclaw::Firmware::kLegacy);
     RoboclawElbow elbow(from_yaml(fake, ""));
-    ASSERT_EQ(elbow.configure(), std::nullopt);
+    ASSERT_TRUE(IsOk(elbow.configure()));
     EXPECT_EQ(elbow.status_format(), rc::StatusFormat::kLegacy);
     fake.set_status(0x0004);
     const auto err = elbow.activate();
-    ASSERT_TRUE(err.has_value());
-    EXPECT_NE(err->find("E-Stop"), std::string::npos) << *err;
+    ASSERT_FALSE(err.ok());
+    EXPECT_NE(err.message().find("E-Stop"), std::string::npos) << err.message();
   }
   {
     FakeRoboclaw fake;
     RoboclawElbow elbow(from_yaml(fake, ""));
-    ASSERT_EQ(elbow.configure(), std::nullopt);
+    ASSERT_TRUE(IsOk(elbow.configure()));
     EXPECT_EQ(elbow.status_format(), rc::StatusFormat::kV4);
     fake.set_status(rc::status::kM1OverCurrentWarning);
-    EXPECT_EQ(elbow.activate(), std::nullopt);
+    EXPECT_TRUE(IsOk(elbow.activate()));
   }
   {
     FakeRoboclaw fake;
     fake.set_version("Mystery drive\n");
     RoboclawElbow elbow(from_yaml(fake, ""));
     const auto err = elbow.configure();
-    ASSERT_TRUE(err.has_value());
-    EXPECT_NE(err->find("status_format"), std::string::npos) << *err;
+    ASSERT_FALSE(err.ok());
+    EXPECT_NE(err.message().find("status_format"), std::string::npos) << err.message();
     RoboclawElbow forced(from_yaml(fake, "status_format: v4"));
-    EXPECT_EQ(forced.configure(), std::nullopt);
+    EXPECT_TRUE(IsOk(forced.configure()));
   }
 }
 
 TEST(RoboclawStatus, OlderFirmwareWithoutSerialTimeoutStillActivates) {
   FakeRoboclaw fake(0x80, FakeRoboclaw::Firmware::kLegacy);
   RoboclawElbow elbow(from_yaml(fake, "status_bytes: 2"));  // drive_serial_timeout_s: 0.5
-  ASSERT_EQ(elbow.configure(), std::nullopt);
-  ASSERT_EQ(elbow.activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.configure()));
+  ASSERT_TRUE(IsOk(elbow.activate()));
   EXPECT_EQ(fake.count(14), 0);
   EXPECT_EQ(fake.unknown_packets(), 0);
   EXPECT_NE(elbow.missing_protection().find("serial timeout"), std::string::npos)
       << elbow.missing_protection();
   EXPECT_NE(elbow.missing_protection().find("NOT stop"), std::string::npos);
-  ASSERT_TRUE(elbow.write(-10.0)) << elbow.last_error();
+  ASSERT_TRUE(IsOk(elbow.write(-10.0)));
   // Firmware 4.x: command 14 is sent and nothing is missing.
   FakeRoboclaw fake4;
   RoboclawElbow elbow4(from_yaml(fake4, ""));
-  ASSERT_EQ(elbow4.configure(), std::nullopt);
-  ASSERT_EQ(elbow4.activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow4.configure()));
+  ASSERT_TRUE(IsOk(elbow4.activate()));
   EXPECT_EQ(fake4.serial_timeout_tenths(), 5);
   EXPECT_TRUE(elbow4.missing_protection().empty());
 }
@@ -595,11 +601,11 @@ TEST(RoboclawStatus, UnnamedBitsPrintedInHex) {
   // Through the backend: an unnamed error bit of the 4.x map.
   FakeRoboclaw fake;
   RoboclawElbow elbow(config_for(fake));
-  ASSERT_EQ(elbow.configure(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.configure()));
   fake.set_status(0x4000);
   const auto err = elbow.activate();
-  ASSERT_TRUE(err.has_value());
-  EXPECT_NE(err->find("0x00004000"), std::string::npos) << *err;
+  ASSERT_FALSE(err.ok());
+  EXPECT_NE(err.message().find("0x00004000"), std::string::npos) << err.message();
 }
 
 TEST(RoboclawStatus, FirmwareVersionParsed) {
@@ -655,16 +661,16 @@ TEST(RoboclawTiming, TwoAttemptsSurviveALostByte) {
   c.timeout_ms = 60;
   c.max_attempts = RoboclawElbowConfig{}.max_attempts;
   RoboclawElbow elbow(c);
-  ASSERT_EQ(elbow.configure(), std::nullopt);
-  ASSERT_EQ(elbow.activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.configure()));
+  ASSERT_TRUE(IsOk(elbow.activate()));
   fake.lose_last_byte_of_next(1);
   ElbowReading r;
   const int64_t t0 = ceac::util::monotonic_ns();
-  ASSERT_TRUE(elbow.read(r)) << elbow.last_error();
+  ASSERT_TRUE(IsOk(elbow.read(r)));
   EXPECT_LT(ms_since(t0), c.timeout_ms + 20);
   EXPECT_DOUBLE_EQ(r.flexion_deg, 90.0);
   fake.lose_last_byte_of_next(1);
-  ASSERT_TRUE(elbow.write(-10.0)) << elbow.last_error();
+  ASSERT_TRUE(IsOk(elbow.write(-10.0)));
   EXPECT_EQ(fake.unknown_packets(), 0);
   EXPECT_EQ(fake.bad_crc_packets(), 0);
 }
@@ -676,31 +682,32 @@ TEST(RoboclawTiming, SlowBaudRefusedAtStartUpWithTheNumbers) {
   c.max_attempts = RoboclawElbowConfig{}.max_attempts;
   c.baud = 9600;
   auto err = RoboclawElbow(c).configure();
-  ASSERT_TRUE(err.has_value());
+  ASSERT_FALSE(err.ok());
   // 26 bytes (encoder 9 + speed 9 + status 8) at 9600 baud = 27.1 ms; (30 - 11) / 2 = 9.5 ms.
-  EXPECT_NE(err->find("9600 baud"), std::string::npos) << *err;
-  EXPECT_NE(err->find("27.1 ms"), std::string::npos) << *err;
-  EXPECT_NE(err->find("9.5 ms"), std::string::npos) << *err;
+  EXPECT_NE(err.message().find("9600 baud"), std::string::npos) << err.message();
+  EXPECT_NE(err.message().find("27.1 ms"), std::string::npos) << err.message();
+  EXPECT_NE(err.message().find("9.5 ms"), std::string::npos) << err.message();
   EXPECT_EQ(fake.packets(), 0);  // refused before talking to the drive
   c.baud = 2400;
-  EXPECT_TRUE(RoboclawElbow(c).configure().has_value());
+  EXPECT_FALSE(RoboclawElbow(c).configure().ok());
   // 57600: each call fits an attempt, but read()+write() (48 bytes = 8.3 ms) not a 5 ms loop.
   c.baud = 57600;
   err = RoboclawElbow(c).configure();
-  ASSERT_TRUE(err.has_value());
-  EXPECT_NE(err->find("8.3 ms"), std::string::npos) << *err;
-  EXPECT_NE(err->find("loop_period_s 5.0 ms"), std::string::npos) << *err;
+  ASSERT_FALSE(err.ok());
+  EXPECT_NE(err.message().find("8.3 ms"), std::string::npos) << err.message();
+  EXPECT_NE(err.message().find("loop_period_s 5.0 ms"), std::string::npos) << err.message();
   for (int baud : {115200, 230400, 460800}) {
     c.baud = baud;
     RoboclawElbow ok(c);
-    EXPECT_EQ(ok.configure(), std::nullopt) << baud;
+    EXPECT_TRUE(IsOk(ok.configure())) << baud;
   }
   // The old default budget (20 ms over 3 attempts) cannot leave 10 ms before each retry.
   c.timeout_ms = 20;
   c.max_attempts = 3;
   err = RoboclawElbow(c).configure();
-  ASSERT_TRUE(err.has_value());
-  EXPECT_NE(err->find("timeout_ms 20 cannot hold 3 attempts"), std::string::npos) << *err;
+  ASSERT_FALSE(err.ok());
+  EXPECT_NE(err.message().find("timeout_ms 20 cannot hold 3 attempts"), std::string::npos)
+      << err.message();
 }
 
 TEST(RoboclawTiming, WireBudgetNumbers) {
@@ -723,9 +730,9 @@ TEST(RoboclawPositionMode, Command65OnlyWhenTheMoveChanges) {
   FakeRoboclaw fake;
   fake.set_encoder(1800);
   RoboclawElbow elbow(config_for(fake));
-  ASSERT_EQ(elbow.configure(), std::nullopt);
-  ASSERT_EQ(elbow.activate(), std::nullopt);
-  for (int i = 0; i < 20; ++i) ASSERT_TRUE(elbow.write(+40.0)) << elbow.last_error();
+  ASSERT_TRUE(IsOk(elbow.configure()));
+  ASSERT_TRUE(IsOk(elbow.activate()));
+  for (int i = 0; i < 20; ++i) ASSERT_TRUE(IsOk(elbow.write(+40.0)));
   EXPECT_EQ(fake.count(rc::kDriveM1SpeedAccelDeccelPosition), 1);
   EXPECT_EQ(fake.target(), elbow.deg_to_counts(5.0));
   for (int i = 0; i < 5; ++i) ASSERT_TRUE(elbow.write(-40.0));  // new target
@@ -740,7 +747,7 @@ TEST(RoboclawPositionMode, Command65OnlyWhenTheMoveChanges) {
   ASSERT_TRUE(elbow.write(-20.0));
   EXPECT_EQ(fake.count(rc::kDriveM1SpeedAccelDeccelPosition), 4);
   elbow.deactivate();  // and after a re-activation
-  ASSERT_EQ(elbow.activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.activate()));
   ASSERT_TRUE(elbow.write(-20.0));
   EXPECT_EQ(fake.count(rc::kDriveM1SpeedAccelDeccelPosition), 5);
 }
@@ -749,13 +756,13 @@ TEST(RoboclawPositionMode, FailedCommand65IsSentAgain) {
   FakeRoboclaw fake;
   fake.set_encoder(1800);
   RoboclawElbow elbow(config_for(fake, "position", 30));
-  ASSERT_EQ(elbow.configure(), std::nullopt);
-  ASSERT_EQ(elbow.activate(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.configure()));
+  ASSERT_TRUE(IsOk(elbow.activate()));
   fake.corrupt_next(100);  // every ack lost
   EXPECT_FALSE(elbow.write(+40.0));
   fake.corrupt_next(0);
   const int before = fake.count(rc::kDriveM1SpeedAccelDeccelPosition);
-  ASSERT_TRUE(elbow.write(+40.0)) << elbow.last_error();
+  ASSERT_TRUE(IsOk(elbow.write(+40.0)));
   EXPECT_EQ(fake.count(rc::kDriveM1SpeedAccelDeccelPosition), before + 1);
 }
 
@@ -869,9 +876,9 @@ TEST(RoboclawCalibration, StopsCountsPerDegreeSignRomAndConfig) {
   port.close();
   c.timeout_ms = 200;
   RoboclawElbow elbow(c);
-  ASSERT_EQ(elbow.configure(), std::nullopt);
+  ASSERT_TRUE(IsOk(elbow.configure()));
   ElbowReading reading;
-  ASSERT_TRUE(elbow.read(reading)) << elbow.last_error();
+  ASSERT_TRUE(IsOk(elbow.read(reading)));
   EXPECT_NEAR(reading.flexion_deg, 145.0, 0.01);
 
   // A power cycle loses the count; homing restores it: the extension stop reads -2 deg.
@@ -883,7 +890,7 @@ TEST(RoboclawCalibration, StopsCountsPerDegreeSignRomAndConfig) {
   const auto homed = cal::home(client2, c, quick_stall(), nullptr);
   ASSERT_TRUE(homed.ok()) << homed.status().message();
   EXPECT_EQ(*homed, static_cast<int32_t>(std::lround(2.0 * kCpd)));
-  ASSERT_TRUE(elbow.read(reading)) << elbow.last_error();
+  ASSERT_TRUE(IsOk(elbow.read(reading)));
   EXPECT_NEAR(reading.flexion_deg, -2.0, 0.01);
 }
 

@@ -31,13 +31,14 @@ double elbow_change_deg(const std::function<double(double)>& phi_deg, double dur
   m.position_noise_deg = 0.0;
   m.initial_flexion_deg = 100.0;
   hw::SimElbow elbow(m, [&now] { return now; });
-  elbow.configure();
-  elbow.activate();
+  // The model cannot fail these; a failure would show as no extension below.
+  (void)elbow.configure();
+  (void)elbow.activate();
   control::TrunkController c(params);
   const double dt = 1.0 / 90.0;
   for (double t = 0; t <= duration_s; t += dt) {
     now = util::s_to_ns(t);
-    elbow.write(c.update(phi_deg(t), dt).omega_deg_s);
+    (void)elbow.write(c.update(phi_deg(t), dt).omega_deg_s);
   }
   return 100.0 - elbow.true_flexion_deg();  // extension
 }

@@ -13,9 +13,12 @@
 #include "elbow/elbow_supervisor.hpp"
 #include "elbow/sim_elbow.hpp"
 #include "kinematics/trunk_angle.hpp"
+#include "status_testing.hpp"
 #include "tracker/calibration_store.hpp"
 #include "tracker/pose.hpp"
 #include "tracker/sources.hpp"
+
+using ceac::test::IsOk;
 
 using namespace ceac::hw;
 
@@ -354,7 +357,7 @@ struct ManualSimElbow {
   explicit ManualSimElbow(double initial_flexion_deg = 90.0, ElbowLimits limits = {})
       : elbow(
             params(initial_flexion_deg), [this] { return now; }, limits) {
-    EXPECT_FALSE(elbow.configure());
+    EXPECT_TRUE(IsOk(elbow.configure()));
   }
   static EtwoModelParams params(double initial_flexion_deg) {
     EtwoModelParams p;
@@ -372,7 +375,7 @@ TEST(SimElbow, FollowsCommandsThroughTheInterfaceAndStopsWhenDeactivated) {
   int64_t& now = sim.now;
   SimElbow& elbow = sim.elbow;
   EXPECT_FALSE(elbow.write(10.0));  // not active yet
-  ASSERT_FALSE(elbow.activate());
+  ASSERT_TRUE(IsOk(elbow.activate()));
   ASSERT_TRUE(elbow.write(20.0));
   now += 1'000'000'000;
   ElbowReading r;
@@ -393,7 +396,7 @@ TEST(SimElbow, EnforcesTheVelocityClampAndTheSoftRomOnItsOwn) {
   ManualSimElbow sim(70.0, ElbowLimits{30.0, 5.0, 135.0});
   int64_t& now = sim.now;
   SimElbow& elbow = sim.elbow;
-  ASSERT_FALSE(elbow.activate());
+  ASSERT_TRUE(IsOk(elbow.activate()));
   ASSERT_TRUE(elbow.write(1000.0));
   EXPECT_DOUBLE_EQ(elbow.commanded_deg_s(), 30.0);
   ASSERT_TRUE(elbow.write(-1000.0));
@@ -417,7 +420,7 @@ TEST(ElbowSupervisor, AFailedWriteDisablesTheMotorUntilItCanBeReactivated) {
   ManualSimElbow sim;
   int64_t& now = sim.now;
   SimElbow& elbow = sim.elbow;
-  ASSERT_FALSE(elbow.activate());
+  ASSERT_TRUE(IsOk(elbow.activate()));
   ceac::hw::ElbowSupervisor supervisor(elbow, 500'000'000);
   ASSERT_TRUE(supervisor.write(20.0, now));
   EXPECT_DOUBLE_EQ(elbow.commanded_deg_s(), 20.0);
@@ -466,7 +469,7 @@ TEST(ElbowLimits, TheTighterOfTwoSetsApplies) {
 TEST(SimElbow, FullSpeedIntoASoftLimitNeverPassesIt) {
   for (const double v : {-50.0, 50.0}) {
     ManualSimElbow sim(70.0, ElbowLimits{50.0, 5.0, 135.0});
-    ASSERT_FALSE(sim.elbow.activate());
+    ASSERT_TRUE(IsOk(sim.elbow.activate()));
     double lowest = 1e9, highest = -1e9;
     for (int i = 0; i < 1000; ++i) {  // 5 s at 200 Hz: far enough to reach either limit
       ASSERT_TRUE(sim.elbow.write(v));
