@@ -48,16 +48,22 @@ endif()
 # Set before any target, so every project target (libraries, services, tests) is instrumented;
 # the Debian libraries (Fast DDS, spdlog, GoogleTest, ...) are not.
 if(CEAC_SANITIZE STREQUAL "address,undefined")
-  # -fno-sanitize-recover: a UBSan finding aborts the process, so the test fails.
-  set(CEAC_SANITIZE_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=all
-                          -fno-omit-frame-pointer)
+  # -fno-sanitize-recover: a UBSan finding aborts the process, so the test fails. No `vptr`
+  # check: it needs the dynamic type of every polymorphic call and cost 40 % of the compile
+  # time (GCC 12, test_dds_roundtrip.cpp at -O1: 195 s with it, 138 s without).
+  set(CEAC_SANITIZE_FLAGS -fsanitize=address,undefined -fno-sanitize=vptr
+                          -fno-sanitize-recover=all -fno-omit-frame-pointer)
 elseif(CEAC_SANITIZE STREQUAL "thread")
   set(CEAC_SANITIZE_FLAGS -fsanitize=thread -fno-omit-frame-pointer)
 elseif(NOT CEAC_SANITIZE STREQUAL "")
   message(FATAL_ERROR "CEAC_SANITIZE='${CEAC_SANITIZE}': use '', 'address,undefined' or 'thread'")
 endif()
 if(CEAC_SANITIZE_FLAGS)
-  add_compile_options(${CEAC_SANITIZE_FLAGS})
+  # -Og -g1 after the build type's -O2 -g: GCC's optimiser is slow on instrumented code. Measured
+  # on test_dds_roundtrip.cpp (2 cores, load 5-7; docs/quality.md): plain -O2 -g 62 s; ASan+UBSan
+  # at -O2 -g 250 s, at -Og -g1 69 s; TSan at -O2 -g 68 s, at -Og -g1 39 s. -g1 keeps the line
+  # tables that the sanitizers' stack traces need.
+  add_compile_options(${CEAC_SANITIZE_FLAGS} -Og -g1)
   # GCC's -Wmaybe-uninitialized reports false positives under the sanitizers' instrumentation
   # (GCC 12: inside <regex>, included by Fast DDS's Log.hpp; the GCC manual warns of it). The
   # release build (`make test`, -Werror) keeps the warning.

@@ -31,4 +31,9 @@ function(ceac_add_idl_library target)
   target_link_libraries(${target} PUBLIC fastrtps fastcdr)
   # Generated code is not ours to warn about.
   target_compile_options(${target} PRIVATE -w)
+  # Nor to sanitize: it is fastddsgen's, like the Debian libraries it calls, and its 16 sources
+  # were the slowest of a sanitizer build. Our code that calls it stays instrumented.
+  if(CEAC_SANITIZE_FLAGS)
+    target_compile_options(${target} PRIVATE -fno-sanitize=all)
+  endif()
 endfunction()
