@@ -29,6 +29,9 @@ TSAN_DIR ?= build-tsan
 # OFF builds the Pi's set only (common/, hw/, tracker, controller and their tests): CI uses it to
 # keep the sanitizer jobs within its time budget (.ci/run).
 GATE_EXPERIMENT ?= ON
+# `all` builds and runs every test under the sanitizer; `gate` only the tests labelled `gate`
+# (unit tests of the libraries and the DDS suites: tests/CMakeLists.txt), which CI uses.
+GATE_SET ?= all
 # Extra ctest arguments for the sanitizer runs, e.g. GATE_CTEST_ARGS='-R test_loop'.
 GATE_CTEST_ARGS ?=
 
@@ -76,6 +79,10 @@ packages: build
 # tests/CMakeLists.txt).
 ARM64_DIR ?= build-arm64
 ARM64_SYSROOT ?= $(CURDIR)/build-arm64-sysroot
+# Empty: the whole Pi set. CI: `unit_gate_tests` (the unit tests of control, kinematics, util,
+# tracker input, the elbow backends and the controller node; tests/CMakeLists.txt), then ctest
+# runs the `gate` label only.
+ARM64_TARGETS ?=
 
 $(ARM64_SYSROOT)/.ceac-sysroot:
 	./deploy/tools/make_arm64_sysroot.sh $(ARM64_SYSROOT)
@@ -84,7 +91,7 @@ pi-arm64: deps-arm64 $(ARM64_SYSROOT)/.ceac-sysroot
 	cmake -S . -B $(ARM64_DIR) -DCMAKE_BUILD_TYPE=$(CMAKE_BUILD_TYPE) -DCEAC_WERROR=ON \
 	  -DCMAKE_TOOLCHAIN_FILE=$(CURDIR)/cmake/aarch64-linux-gnu.cmake -DCEAC_ARM64_SYSROOT=$(ARM64_SYSROOT) \
 	  -DCEAC_BUILD_EXPERIMENT=OFF -DCEAC_BUILD_BENCHMARKS=OFF
-	cmake --build $(ARM64_DIR) -j $(JOBS)
+	cmake --build $(ARM64_DIR) -j $(JOBS) $(if $(ARM64_TARGETS),--target $(ARM64_TARGETS))
 
 # Under the emulator (3-10x slower, its threads scheduled by a loaded host) tests with tight
 # real-time budgets can miss them. Excluded: the controller watchdog test, whose premise is that
@@ -95,7 +102,7 @@ pi-arm64: deps-arm64 $(ARM64_SYSROOT)/.ceac-sysroot
 ARM64_CTEST_EXCLUDE ?= TheWatchdogStopsAnElbowWhoseLoopIsStuckInADriverCall
 pi-arm64-test: pi-arm64
 	cd $(ARM64_DIR) && ctest --output-on-failure -j $(JOBS) --timeout 300 -LE native-only \
-	  -E '$(ARM64_CTEST_EXCLUDE)' --repeat until-pass:3
+	  $(if $(ARM64_TARGETS),-L gate) -E '$(ARM64_CTEST_EXCLUDE)' --repeat until-pass:3
 
 bench: build
 	./deploy/bench.sh $(BUILD_DIR)
@@ -123,8 +130,9 @@ SAN_ENV := ASAN_OPTIONS=detect_leaks=1:halt_on_error=1 \
 define sanitizer_run
 	cmake -S . -B $(1) -DCMAKE_BUILD_TYPE=$(CMAKE_BUILD_TYPE) -DCEAC_SANITIZE=$(2) -DCEAC_WERROR=ON \
 	  -DCEAC_BUILD_BENCHMARKS=OFF -DCEAC_BUILD_EXPERIMENT=$(GATE_EXPERIMENT)
-	cmake --build $(1) -j $(JOBS)
-	cd $(1) && $(SAN_ENV) ctest --output-on-failure -j $(JOBS) --timeout 300 $(GATE_CTEST_ARGS)
+	cmake --build $(1) -j $(JOBS) $(if $(filter gate,$(GATE_SET)),--target gate_tests)
+	cd $(1) && $(SAN_ENV) ctest --output-on-failure -j $(JOBS) --timeout 300 \
+	  $(if $(filter gate,$(GATE_SET)),-L gate) $(GATE_CTEST_ARGS)
 endef
 
 asan: deps

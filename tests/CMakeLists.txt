@@ -16,15 +16,34 @@ if(CMAKE_CROSSCOMPILING)
   set(CEAC_NATIVE_ONLY_LABEL native-only)
 endif()
 
+# GATE: the test is in the set CI runs under the sanitizers (label `gate`; the `gate_tests`
+# target builds them all; docs/quality.md): unit tests of the libraries and the DDS suites, which
+# fit CI's time budget where every process-level test would not. `unit_gate_tests` is its unit
+# tests alone (no DDS): what CI cross-builds for arm64 and runs under qemu.
+add_custom_target(gate_tests)
+add_custom_target(unit_gate_tests)
+function(ceac_gate_test name)
+  add_dependencies(gate_tests ${name})
+endfunction()
+
 function(ceac_add_unit_test name)
-  cmake_parse_arguments(ARG "NATIVE_ONLY" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "NATIVE_ONLY;GATE" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} ceac_test_support GTest::gtest_main GTest::gmock)
   target_compile_definitions(${name} PRIVATE CEAC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                                              CEAC_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  set(labels "")
   if(ARG_NATIVE_ONLY AND CEAC_NATIVE_ONLY_LABEL)
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 PROPERTIES LABELS ${CEAC_NATIVE_ONLY_LABEL})
+    list(APPEND labels ${CEAC_NATIVE_ONLY_LABEL})
+  endif()
+  if(ARG_GATE)
+    list(APPEND labels gate)
+    ceac_gate_test(${name})
+    add_dependencies(unit_gate_tests ${name})
+  endif()
+  if(labels)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 PROPERTIES LABELS "${labels}")
   else()
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30)
   endif()
@@ -32,8 +51,17 @@ endfunction()
 
 # DDS / process tests: one ctest entry per executable with its own DDS domain, so that ctest -j
 # never puts two of them on the same domain. Give each a DOMAIN unique in this file.
+# Under AddressSanitizer, processes with DDS participants run without its new/delete size check:
+# Debian's Fast DDS 2.9 (built with statistics) allocates a StatisticsWriterImpl (88 bytes) and
+# deletes it as an RTPSWriter (56 bytes) inside libfastrtps, on every DataWriter deletion. The
+# unit tests keep the check. The rest of ASAN_OPTIONS is the Makefile's SAN_ENV.
+set(CEAC_DDS_TEST_ENV "")
+if(CEAC_SANITIZE MATCHES "address")
+  set(CEAC_DDS_TEST_ENV "ASAN_OPTIONS=detect_leaks=1:halt_on_error=1:new_delete_type_mismatch=0")
+endif()
+
 function(ceac_add_dds_test name)
-  cmake_parse_arguments(ARG "" "DOMAIN;TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "GATE" "DOMAIN;TIMEOUT" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} ceac_test_support GTest::gtest_main GTest::gmock)
   target_compile_definitions(${name} PRIVATE CEAC_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
@@ -43,18 +71,29 @@ function(ceac_add_dds_test name)
     set(ARG_TIMEOUT 120)
   endif()
   add_test(NAME ${name} COMMAND ${name})
-  set_tests_properties(${name} PROPERTIES ENVIRONMENT "CEAC_TEST_DOMAIN=${ARG_DOMAIN}"
-                                          TIMEOUT ${ARG_TIMEOUT})
+  set(env "CEAC_TEST_DOMAIN=${ARG_DOMAIN}")
+  if(CEAC_DDS_TEST_ENV)
+    list(APPEND env "${CEAC_DDS_TEST_ENV}")
+  endif()
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "${env}" TIMEOUT ${ARG_TIMEOUT})
+  set(labels "")
   if(CEAC_NATIVE_ONLY_LABEL)
-    set_tests_properties(${name} PROPERTIES LABELS ${CEAC_NATIVE_ONLY_LABEL})
+    list(APPEND labels ${CEAC_NATIVE_ONLY_LABEL})
+  endif()
+  if(ARG_GATE)
+    list(APPEND labels gate)
+    ceac_gate_test(${name})
+  endif()
+  if(labels)
+    set_tests_properties(${name} PROPERTIES LABELS "${labels}")
   endif()
 endfunction()
 
-ceac_add_unit_test(test_control SOURCES unit/test_control.cpp LIBS ceac_control)
-ceac_add_unit_test(test_trunk_angle SOURCES unit/test_trunk_angle.cpp LIBS ceac_kinematics)
-ceac_add_unit_test(test_util SOURCES unit/test_util.cpp LIBS ceac_util)
-ceac_add_unit_test(test_clock_offset SOURCES unit/test_clock_offset.cpp LIBS ceac_clock)
-ceac_add_unit_test(test_contracts SOURCES unit/test_contracts.cpp LIBS ceac_contracts ceac_msgs)
+ceac_add_unit_test(test_control GATE SOURCES unit/test_control.cpp LIBS ceac_control)
+ceac_add_unit_test(test_trunk_angle GATE SOURCES unit/test_trunk_angle.cpp LIBS ceac_kinematics)
+ceac_add_unit_test(test_util GATE SOURCES unit/test_util.cpp LIBS ceac_util)
+ceac_add_unit_test(test_clock_offset GATE SOURCES unit/test_clock_offset.cpp LIBS ceac_clock)
+ceac_add_unit_test(test_contracts GATE SOURCES unit/test_contracts.cpp LIBS ceac_contracts ceac_msgs)
 if(CEAC_BUILD_EXPERIMENT)
   ceac_add_unit_test(test_replay SOURCES unit/test_replay.cpp LIBS ceac_replay ceac_test_support)
   add_dependencies(test_replay ceac)
@@ -76,7 +115,7 @@ set_tests_properties(test_headers_reachable_by_linking_util PROPERTIES PASS_REGU
                      "kinematics/trunk_angle.hpp: No such file")
 
 # Domains 10..99 are handed out here; keep them unique.
-ceac_add_dds_test(test_dds_roundtrip DOMAIN 10 SOURCES dds/test_dds_roundtrip.cpp
+ceac_add_dds_test(test_dds_roundtrip GATE DOMAIN 10 SOURCES dds/test_dds_roundtrip.cpp
                   LIBS ceac_dds ceac_test_support)
 
 # The control loop as real processes (ceac-tracker, ceac-controller, ceac monitor).
@@ -103,8 +142,8 @@ add_dependencies(test_tracker_integrity ${CEAC_LOOP_BINARIES})
 ceac_add_dds_test(test_launch DOMAIN 16 SOURCES integration/test_launch.cpp
                   LIBS ceac_dds ceac_test_support)
 add_dependencies(test_launch ${CEAC_LOOP_BINARIES})
-ceac_add_unit_test(test_control_loop SOURCES unit/test_control_loop.cpp LIBS ceac_control)
-ceac_add_unit_test(test_tracker_input SOURCES unit/test_tracker_input.cpp LIBS ceac_hw_tracker ceac_hw_elbow)
+ceac_add_unit_test(test_control_loop GATE SOURCES unit/test_control_loop.cpp LIBS ceac_control)
+ceac_add_unit_test(test_tracker_input GATE SOURCES unit/test_tracker_input.cpp LIBS ceac_hw_tracker ceac_hw_elbow)
 
 add_subdirectory(hw)
 add_subdirectory(controller)

@@ -1,5 +1,5 @@
 # The controller node in-process: fake elbow, fake clock, no DDS.
-ceac_add_unit_test(test_controller_node SOURCES test_controller_node.cpp
+ceac_add_unit_test(test_controller_node GATE SOURCES test_controller_node.cpp
                    LIBS ceac_controller_node ceac_test_support)
 # The real executable's --stop-motor (no DDS: it exits before creating a participant).
 ceac_add_unit_test(test_stop_motor NATIVE_ONLY SOURCES test_stop_motor.cpp LIBS ceac_test_support)
