@@ -100,10 +100,15 @@ add_dependencies(test_launch_restart ceac ceac-clock)
 ceac_add_dds_test(test_tracker_integrity DOMAIN 170 SOURCES integration/test_tracker_integrity.cpp
                   LIBS ceac_dds ceac_util ceac_test_support)
 add_dependencies(test_tracker_integrity ${CEAC_LOOP_BINARIES})
-# The tracker PC's OpenVR reader (deploy/tracker-pc) on a fake of the `openvr` bindings.
+# The tracker PC's OpenVR reader (deploy/tracker-pc) on a fake of the `openvr` bindings: its
+# unit tests (Python), and end to end into ceac-tracker; domains 210..219 are the tracker PC's.
 add_test(NAME test_tracker_pc_reader_py
          COMMAND python3 -m unittest discover -s ${CMAKE_CURRENT_SOURCE_DIR}/tracker_pc)
 set_tests_properties(test_tracker_pc_reader_py PROPERTIES LABELS "python;tracker-pc" TIMEOUT 120)
+ceac_add_dds_test(test_tracker_pc_reader DOMAIN 210 SOURCES integration/test_tracker_pc_reader.cpp
+                  LIBS ceac_dds ceac_util ceac_test_support)
+add_dependencies(test_tracker_pc_reader ceac-tracker)
+set_property(TEST test_tracker_pc_reader APPEND PROPERTY LABELS tracker-pc)
 ceac_add_dds_test(test_launch DOMAIN 16 SOURCES integration/test_launch.cpp
                   LIBS ceac_dds ceac_test_support)
 add_dependencies(test_launch ${CEAC_LOOP_BINARIES})
