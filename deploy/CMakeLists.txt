@@ -1,7 +1,8 @@
 # What `cmake --install` (and the Debian packages, CPack) put on each host, by role:
 #   pi:     ceac-tracker, ceac-controller, their configs in /etc/ceac, pi.xml, systemd units
 #   laptop: ceac (the CLI), ceac-task, ceac-logger, ceac-sim, ceac-mocap, their configs,
-#           laptop.xml and sim.xml, protocols, task paths and layouts, systemd units
+#           laptop.xml and sim.xml, protocols, task paths and layouts, systemd units, the
+#           tracker PC's reader (share/ceac/tracker-pc)
 #   common: ceac-clock, which both hosts run (its units are in pi and laptop)
 #   docs:   the documentation (share/doc/ceac), with either
 # A target missing from this build (e.g. CEAC_BUILD_EXPERIMENT=OFF: the Pi's set) is skipped.
@@ -29,6 +30,12 @@ install(FILES task.yaml mocap.yaml sim.yaml sim_study.yaml DESTINATION ${CEAC_CO
 install(FILES profiles/laptop.xml profiles/sim.xml DESTINATION ${CEAC_SHAREDIR}/profiles
         COMPONENT laptop)
 install(DIRECTORY protocols DESTINATION ${CEAC_SHAREDIR} COMPONENT laptop)
+# The tracker PC's OpenVR reader and its user unit (docs/tracker-pc.md): no package of ours runs
+# there (Windows, or a SteamVR PC), so the laptop carries them for the lab to copy across.
+install(PROGRAMS tracker-pc/ceac_openvr_reader.py DESTINATION ${CEAC_SHAREDIR}/tracker-pc
+        COMPONENT laptop)
+install(FILES tracker-pc/ceac-openvr-reader.service DESTINATION ${CEAC_SHAREDIR}/tracker-pc
+        COMPONENT laptop)
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/experiment/paths ${CMAKE_SOURCE_DIR}/experiment/layouts
         DESTINATION ${CEAC_SHAREDIR} COMPONENT laptop FILES_MATCHING PATTERN "*.csv")
 install(DIRECTORY ${CMAKE_SOURCE_DIR}/docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR} COMPONENT docs

@@ -44,6 +44,8 @@ check "laptop depends on ceac-common" 'dpkg-deb -f "$laptop" Depends | grep -q "
 check "pi has the clock unit" 'grep -q "lib/systemd/system/ceac-clock.service$" <<< "$files_pi"'
 check "laptop has the reference clock unit" \
   'grep -q "lib/systemd/system/ceac-clock-reference.service$" <<< "$files_laptop"'
+check "laptop carries the tracker PC's reader" \
+  'grep -q "share/ceac/tracker-pc/ceac_openvr_reader.py$" <<< "$files_laptop"'
 # The installed units, from the extracted packages.
 root="$out/root"
 dpkg-deb -x "$pi" "$root" && dpkg-deb -x "$laptop" "$root" && dpkg-deb -x "$common" "$root"
