@@ -11,8 +11,8 @@ application and never renders.
   ceac_openvr_reader.py --serial SERIAL --host 192.168.10.1 --port 5005
   ceac_openvr_reader.py --dry-run                           # print the rows, send nothing
 
-Exit codes: 0 stopped (Ctrl-C, SIGTERM, --max-rows), 2 SteamVR or the tracker not found within
---wait, 3 SteamVR quit while streaming, 64 bad arguments.
+Exit codes: 0 stopped (Ctrl-C, SIGTERM, --max-rows), 1 the `openvr` bindings missing, 2 SteamVR
+or the tracker not found within --wait, 3 SteamVR quit, 64 bad arguments.
 """
 import argparse
 import logging
@@ -312,9 +312,14 @@ def make_sender(host, port, bind):
     return sock, dest
 
 
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # 64 (EX_USAGE), so that 2 means only "not found"
+        self.print_usage(sys.stderr)
+        self.exit(EXIT_USAGE, "%s: error: %s\n" % (self.prog, message))
+
+
 def parse_args(argv):
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = _Parser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--host", default="127.0.0.1", help="ceac-tracker's host (the Pi)")
     ap.add_argument("--port", type=int, default=5005, help="ceac-tracker's udp.port")
     ap.add_argument("--bind", default="", help="source address to send from (default: any)")

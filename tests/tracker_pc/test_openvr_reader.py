@@ -387,8 +387,9 @@ class Process(unittest.TestCase):
             self.assertIn("VUT-B", f.read())
         self.assertEqual(r.stderr, b"")
 
-    def test_bad_arguments_exit_2_from_argparse(self):
-        self.assertEqual(self.run_reader("--port", "0").returncode, 2)
+    def test_bad_arguments_exit_64(self):
+        self.assertEqual(self.run_reader("--port", "0").returncode, reader.EXIT_USAGE)
+        self.assertEqual(self.run_reader("--no-such-option").returncode, reader.EXIT_USAGE)
 
     @unittest.skipIf(os.name == "nt", "POSIX signals")
     def test_sigint_and_sigterm_stop_cleanly(self):
