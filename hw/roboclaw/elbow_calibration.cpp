@@ -8,6 +8,7 @@
 #include <deque>
 #include <sstream>
 #include <thread>
+#include <utility>
 
 #include "util/clock.hpp"
 
@@ -27,13 +28,13 @@ util::Expected<int32_t> drive_to_stop(Client& client, int16_t duty, const StallD
     Client& c;
     std::function<int64_t()> d;
     ~StopOnExit() {
-      for (int i = 0; i < 3 && !c.drive_m1_duty(0, d()); ++i) {
+      for (int i = 0; i < 3 && !c.drive_m1_duty(0, d()).ok(); ++i) {
       }
     }
   } stop_on_exit{client, deadline};
 
-  if (!client.drive_m1_duty(duty, deadline()))
-    return util::error_status("cannot start the motor: " + client.last_error());
+  if (auto s = client.drive_m1_duty(duty, deadline()); !s.ok())
+    return s.context("cannot start the motor");
   const int64_t t0 = util::monotonic_ns();
   const auto sample_ns = static_cast<int64_t>(stall.sample_s * 1e9);
   const auto window_ns = static_cast<int64_t>(stall.window_s * 1e9);
@@ -41,10 +42,9 @@ util::Expected<int32_t> drive_to_stop(Client& client, int16_t duty, const StallD
   double peak_counts_per_s = 0.0;
   int64_t next_report = t0 + 1'000'000'000;
   for (;;) {
-    int32_t count = 0;
-    uint8_t st = 0;
-    if (!client.read_encoder_m1(count, st, deadline()))
-      return util::error_status("cannot read the encoder: " + client.last_error());
+    const auto encoder = client.read_encoder_m1(deadline());
+    if (!encoder) return encoder.status().context("cannot read the encoder");
+    const int32_t count = encoder->count;
     const int64_t now = util::monotonic_ns();
     history.emplace_back(now, count);
     while (history.size() > 2 && now - history[1].first >= window_ns) history.pop_front();
@@ -150,8 +150,9 @@ util::Expected<BenchResult> calibrate_on_bench(Client& client, const RoboclawElb
   const auto say = [&](const std::string& line) {
     if (op.say) op.say(line);
   };
-  if (!client.read_firmware_version(r.firmware, soon()))
-    return util::error_status("no answer from the drive: " + client.last_error());
+  auto firmware = client.read_firmware_version(soon());
+  if (!firmware) return firmware.status().context("no answer from the drive");
+  r.firmware = std::move(firmware).value();
   say("drive: " + r.firmware);
   const int16_t duty = duty_from_percent(o.duty_percent);
   char line[200];
@@ -194,15 +195,21 @@ util::Expected<BenchResult> calibrate_on_bench(Client& client, const RoboclawElb
   RoboclawElbowConfig zero = r.config;
   zero.offset_counts = 0;
   const int32_t count = counts_at(zero, here_deg);
-  int32_t back = 0;
-  uint8_t st = 0;
-  if (client.set_encoder_m1(count, soon()) && client.read_encoder_m1(back, st, soon()) &&
-      std::abs(static_cast<int64_t>(back) - count) <= 2) {
+  // Why the count could not be set, or empty when it was (and reads back within 2 counts).
+  std::string not_set;
+  if (auto s = client.set_encoder_m1(count, soon()); !s.ok()) {
+    not_set = s.message();
+  } else if (const auto back = client.read_encoder_m1(soon()); !back) {
+    not_set = back.status().message();
+  } else if (std::abs(static_cast<int64_t>(back->count) - count) > 2) {
+    not_set = "it reads back as " + std::to_string(back->count);
+  }
+  if (not_set.empty()) {
     r.config.offset_counts = 0;
     r.calibration.offset_counts = 0;
     say("count set to " + std::to_string(count) + " at this stop: offset_counts 0");
   } else {
-    say("could not set the count (" + client.last_error() + "): offset_counts " +
+    say("could not set the count (" + not_set + "): offset_counts " +
         std::to_string(r.config.offset_counts) + " holds until the drive is powered off");
   }
   r.yaml = calibration_yaml(r.config, r.calibration, r.stops, r.firmware);
@@ -215,8 +222,8 @@ util::Expected<int32_t> home(Client& client, const RoboclawElbowConfig& c,
   const auto at = drive_to_stop(client, duty_from_percent(c.home_duty_percent), stall, progress);
   if (!at) return at.status().context("homing");
   const int32_t count = counts_at(c, c.home_stop_flexion_deg);
-  if (!client.set_encoder_m1(count, soon()))
-    return util::error_status("cannot set the encoder count: " + client.last_error());
+  if (auto s = client.set_encoder_m1(count, soon()); !s.ok())
+    return s.context("cannot set the encoder count");
   return count;
 }
 

@@ -128,10 +128,12 @@ uint32_t get_u32(const uint8_t* p) {
          (static_cast<uint32_t>(p[2]) << 8) | static_cast<uint32_t>(p[3]);
 }
 
-bool Client::transact(const std::vector<uint8_t>& request, Reply kind, size_t n,
-                      std::vector<uint8_t>& data, int64_t deadline_ns) {
+util::Status Client::transact(const std::vector<uint8_t>& request, Reply kind, size_t n,
+                              std::vector<uint8_t>& data, int64_t deadline_ns) {
   const uint8_t command = request[1];
   const std::string what = "command " + std::to_string(command);
+  std::string why;  // the reason the last attempt failed
+  const auto fail = [&why](std::string reason) { why = std::move(reason); };
   for (int attempt = 0; attempt < max_attempts_; ++attempt) {
     if (attempt > 0) ++stats_.retries;
     if (attempt > 0 || resync_) {
@@ -140,10 +142,10 @@ bool Client::transact(const std::vector<uint8_t>& request, Reply kind, size_t n,
       // earlier would be appended to it.
       const int64_t quiet_at = last_activity_ns_ + silence_ns_;
       if (quiet_at >= deadline_ns) {
-        fail((attempt > 0 ? last_error_ + "; " : std::string("after a failed request: ")) +
+        fail((attempt > 0 ? why + "; " : std::string("after a failed request: ")) +
              "no time left to wait out the drive's packet timeout (" +
              std::to_string(silence_ns_ / 1'000'000) + " ms of silence)");
-        return false;
+        return util::error_status(why);
       }
       const int64_t wait = quiet_at - util::monotonic_ns();
       if (wait > 0) std::this_thread::sleep_for(std::chrono::nanoseconds(wait));
@@ -166,7 +168,7 @@ bool Client::transact(const std::vector<uint8_t>& request, Reply kind, size_t n,
     if (!port_.write_all(request.data(), request.size(), until)) {
       fail("cannot write " + what + " to " + port_.device());
       resync_ = true;
-      return false;
+      return util::error_status(why);
     }
     // write() returns when the bytes are queued; the last one is on the line a little later.
     last_activity_ns_ = util::monotonic_ns() + static_cast<int64_t>(request.size()) * byte_ns_;
@@ -194,7 +196,7 @@ bool Client::transact(const std::vector<uint8_t>& request, Reply kind, size_t n,
       data.clear();
       resync_ = false;
       ++stats_.transactions;
-      return true;
+      return util::ok_status();
     }
     uint16_t crc = crc16(request.data(), 2);
     data.clear();
@@ -250,12 +252,16 @@ bool Client::transact(const std::vector<uint8_t>& request, Reply kind, size_t n,
     }
     resync_ = false;
     ++stats_.transactions;
-    return true;
+    return util::ok_status();
   }
-  return false;
+  // The deadline passed before (another) attempt: `why` holds the last attempt's reason, or
+  // is empty when the call had no time for its first one.
+  return util::error_status(
+      why.empty() ? "the deadline passed before " + what + " was sent to " + port_.device() : why);
 }
 
-bool Client::write_command(uint8_t command, const std::vector<uint8_t>& data, int64_t deadline_ns) {
+util::Status Client::write_command(uint8_t command, const std::vector<uint8_t>& data,
+                                   int64_t deadline_ns) {
   std::vector<uint8_t> packet;
   packet.reserve(data.size() + 4);
   packet.push_back(address_);
@@ -268,78 +274,79 @@ bool Client::write_command(uint8_t command, const std::vector<uint8_t>& data, in
   return transact(packet, Reply::kAck, 0, none, deadline_ns);
 }
 
-bool Client::read_command(uint8_t command, size_t n, std::vector<uint8_t>& data,
-                          int64_t deadline_ns) {
+util::Status Client::read_command(uint8_t command, size_t n, std::vector<uint8_t>& data,
+                                  int64_t deadline_ns) {
   return transact({address_, command}, Reply::kFixed, n, data, deadline_ns);
 }
 
-bool Client::read_encoder_m1(int32_t& count, uint8_t& status_byte, int64_t deadline_ns) {
+util::Expected<EncoderM1> Client::read_encoder_m1(int64_t deadline_ns) {
   std::vector<uint8_t> d;
-  if (!read_command(kReadEncoderM1, 5, d, deadline_ns)) return false;
-  count = static_cast<int32_t>(get_u32(d.data()));
-  status_byte = d[4];
-  return true;
+  if (auto s = read_command(kReadEncoderM1, 5, d, deadline_ns); !s.ok()) return s;
+  EncoderM1 e;
+  e.count = static_cast<int32_t>(get_u32(d.data()));
+  e.status = d[4];
+  return e;
 }
 
-bool Client::read_speed_m1(int32_t& qpps, int64_t deadline_ns) {
+util::Expected<int32_t> Client::read_speed_m1(int64_t deadline_ns) {
   std::vector<uint8_t> d;
-  if (!read_command(kReadSpeedM1, 5, d, deadline_ns)) return false;
+  if (auto s = read_command(kReadSpeedM1, 5, d, deadline_ns); !s.ok()) return s;
   const int32_t raw = static_cast<int32_t>(get_u32(d.data()));
   // Older firmware reports the magnitude and the direction in the 5th byte; newer reports a
   // signed value and the same direction byte. Apply the byte only to a positive magnitude.
-  qpps = (d[4] == 1 && raw > 0) ? -raw : raw;
-  return true;
+  return (d[4] == 1 && raw > 0) ? -raw : raw;
 }
 
-bool Client::read_status(uint32_t& bits, StatusFormat format, int64_t deadline_ns) {
+util::Expected<uint32_t> Client::read_status(StatusFormat format, int64_t deadline_ns) {
   std::vector<uint8_t> d;
   const size_t n = format == StatusFormat::kLegacy ? 2 : 4;
-  if (!read_command(kReadStatus, n, d, deadline_ns)) return false;
-  bits = n == 2 ? static_cast<uint32_t>((d[0] << 8) | d[1]) : get_u32(d.data());
-  return true;
+  if (auto s = read_command(kReadStatus, n, d, deadline_ns); !s.ok()) return s;
+  return n == 2 ? static_cast<uint32_t>((d[0] << 8) | d[1]) : get_u32(d.data());
 }
 
-bool Client::read_firmware_version(std::string& text, int64_t deadline_ns) {
+util::Expected<std::string> Client::read_firmware_version(int64_t deadline_ns) {
   std::vector<uint8_t> d;
-  if (!transact({address_, kReadFirmwareVersion}, Reply::kTerminated, 0, d, deadline_ns))
-    return false;
-  text.clear();
+  if (auto s = transact({address_, kReadFirmwareVersion}, Reply::kTerminated, 0, d, deadline_ns);
+      !s.ok())
+    return s;
+  std::string text;
   for (uint8_t b : d)
     if (b != 0 && b != '\n') text.push_back(static_cast<char>(b));
-  return true;
+  return text;
 }
 
-bool Client::set_serial_timeout(uint8_t tenths_s, int64_t deadline_ns) {
+util::Status Client::set_serial_timeout(uint8_t tenths_s, int64_t deadline_ns) {
   return write_command(kSetSerialTimeout, {tenths_s}, deadline_ns);
 }
 
-bool Client::set_encoder_m1(int32_t count, int64_t deadline_ns) {
+util::Status Client::set_encoder_m1(int32_t count, int64_t deadline_ns) {
   std::vector<uint8_t> d;
   put_i32(d, count);
   return write_command(kSetEncoderM1, d, deadline_ns);
 }
 
-bool Client::drive_m1_duty(int16_t duty, int64_t deadline_ns) {
+util::Status Client::drive_m1_duty(int16_t duty, int64_t deadline_ns) {
   const auto u = static_cast<uint16_t>(duty);
   return write_command(kDriveM1Duty, {static_cast<uint8_t>(u >> 8), static_cast<uint8_t>(u)},
                        deadline_ns);
 }
 
-bool Client::drive_m1_speed(int32_t qpps, int64_t deadline_ns) {
+util::Status Client::drive_m1_speed(int32_t qpps, int64_t deadline_ns) {
   std::vector<uint8_t> d;
   put_i32(d, qpps);
   return write_command(kDriveM1Speed, d, deadline_ns);
 }
 
-bool Client::drive_m1_speed_accel(uint32_t accel_qpps2, int32_t qpps, int64_t deadline_ns) {
+util::Status Client::drive_m1_speed_accel(uint32_t accel_qpps2, int32_t qpps, int64_t deadline_ns) {
   std::vector<uint8_t> d;
   put_u32(d, accel_qpps2);
   put_i32(d, qpps);
   return write_command(kDriveM1SpeedAccel, d, deadline_ns);
 }
 
-bool Client::drive_m1_position(uint32_t accel_qpps2, uint32_t speed_qpps, uint32_t deccel_qpps2,
-                               int32_t position, uint8_t buffer, int64_t deadline_ns) {
+util::Status Client::drive_m1_position(uint32_t accel_qpps2, uint32_t speed_qpps,
+                                       uint32_t deccel_qpps2, int32_t position, uint8_t buffer,
+                                       int64_t deadline_ns) {
   std::vector<uint8_t> d;
   put_u32(d, accel_qpps2);
   put_u32(d, speed_qpps);

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "roboclaw/serial_port.hpp"
+#include "util/status.hpp"
 
 namespace ceac::hw::roboclaw {
 
@@ -117,6 +118,12 @@ struct ClientStats {
   uint64_t retries = 0;       ///< attempts beyond the first
 };
 
+/// Reply of command 16.
+struct EncoderM1 {
+  int32_t count = 0;
+  uint8_t status = 0;  ///< the drive's encoder status byte (underflow, direction, overflow)
+};
+
 /// Transactions on an open SerialPort. Every call takes a monotonic deadline that bounds it
 /// whole, retries and the silence before them included; none blocks past it.
 class Client {
@@ -130,24 +137,24 @@ class Client {
         byte_ns_(10'000'000'000LL / (baud > 0 ? baud : 115200)),
         silence_ns_(resend_silence_ns) {}
 
-  bool read_encoder_m1(int32_t& count, uint8_t& status, int64_t deadline_ns);
+  /// A failed call's Status says why, with the reason of each failed attempt that led to it
+  /// ("no reply to command 16 ... within the deadline; no time left to wait out ...").
+  util::Expected<EncoderM1> read_encoder_m1(int64_t deadline_ns);
   /// Signed speed in encoder counts per second (the direction byte applied).
-  bool read_speed_m1(int32_t& qpps, int64_t deadline_ns);
-  bool read_status(uint32_t& bits, StatusFormat format, int64_t deadline_ns);
-  bool read_firmware_version(std::string& text, int64_t deadline_ns);
+  util::Expected<int32_t> read_speed_m1(int64_t deadline_ns);
+  util::Expected<uint32_t> read_status(StatusFormat format, int64_t deadline_ns);
+  util::Expected<std::string> read_firmware_version(int64_t deadline_ns);
 
-  bool set_serial_timeout(uint8_t tenths_s, int64_t deadline_ns);
-  bool set_encoder_m1(int32_t count, int64_t deadline_ns);
+  util::Status set_serial_timeout(uint8_t tenths_s, int64_t deadline_ns);
+  util::Status set_encoder_m1(int32_t count, int64_t deadline_ns);
   /// Open-loop duty, -32767..32767 (= -100 %..100 %); no encoder or PID needed.
-  bool drive_m1_duty(int16_t duty, int64_t deadline_ns);
-  bool drive_m1_speed(int32_t qpps, int64_t deadline_ns);
-  bool drive_m1_speed_accel(uint32_t accel_qpps2, int32_t qpps, int64_t deadline_ns);
-  bool drive_m1_position(uint32_t accel_qpps2, uint32_t speed_qpps, uint32_t deccel_qpps2,
-                         int32_t position, uint8_t buffer, int64_t deadline_ns);
+  util::Status drive_m1_duty(int16_t duty, int64_t deadline_ns);
+  util::Status drive_m1_speed(int32_t qpps, int64_t deadline_ns);
+  util::Status drive_m1_speed_accel(uint32_t accel_qpps2, int32_t qpps, int64_t deadline_ns);
+  util::Status drive_m1_position(uint32_t accel_qpps2, uint32_t speed_qpps, uint32_t deccel_qpps2,
+                                 int32_t position, uint8_t buffer, int64_t deadline_ns);
 
   const ClientStats& stats() const { return stats_; }
-  /// Why the last failing call failed ("no reply to command 16 within the deadline", ...).
-  const std::string& last_error() const { return last_error_; }
   int max_attempts() const { return max_attempts_; }
 
  private:
@@ -155,11 +162,12 @@ class Client {
   /// One request with retries: sends `request` and reads the reply of `kind` (`n` data bytes
   /// for kFixed), checking the ack / CRC. Before a retry the line is left quiet for the
   /// resend silence. `data` receives the reply's data bytes.
-  bool transact(const std::vector<uint8_t>& request, Reply kind, size_t n,
-                std::vector<uint8_t>& data, int64_t deadline_ns);
-  bool write_command(uint8_t command, const std::vector<uint8_t>& data, int64_t deadline_ns);
-  bool read_command(uint8_t command, size_t n, std::vector<uint8_t>& data, int64_t deadline_ns);
-  void fail(std::string why) { last_error_ = std::move(why); }
+  util::Status transact(const std::vector<uint8_t>& request, Reply kind, size_t n,
+                        std::vector<uint8_t>& data, int64_t deadline_ns);
+  util::Status write_command(uint8_t command, const std::vector<uint8_t>& data,
+                             int64_t deadline_ns);
+  util::Status read_command(uint8_t command, size_t n, std::vector<uint8_t>& data,
+                            int64_t deadline_ns);
 
   SerialPort& port_;
   uint8_t address_;
@@ -169,7 +177,6 @@ class Client {
   int64_t last_activity_ns_ = 0;  ///< when the line last carried a byte (estimate)
   bool resync_ = false;  ///< the last attempt failed: leave the silence before the next request
   ClientStats stats_;
-  std::string last_error_;
 };
 
 }  // namespace ceac::hw::roboclaw

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <sstream>
+#include <utility>
 
 #include "elbow/elbow_limits_config.hpp"
 #include "util/clock.hpp"
@@ -176,13 +177,15 @@ util::Status RoboclawElbow::configure() {
   }
   // Start-up is not time-critical: give the first exchange a generous budget.
   const int64_t budget_ns = std::max<int64_t>(200, cfg_.timeout_ms) * 1'000'000;
-  if (!client_.read_firmware_version(firmware_, util::monotonic_ns() + budget_ns)) {
-    std::ostringstream why;
-    why << "roboclaw: no answer from address 0x" << std::hex << cfg_.address << std::dec << " on "
-        << cfg_.device << " at " << cfg_.baud << " baud: " << client_.last_error();
+  auto firmware = client_.read_firmware_version(util::monotonic_ns() + budget_ns);
+  if (!firmware) {
+    std::ostringstream what;
+    what << "roboclaw: no answer from address 0x" << std::hex << cfg_.address << std::dec << " on "
+         << cfg_.device << " at " << cfg_.baud << " baud";
     port_.close();
-    return util::error_status(why.str());
+    return firmware.status().context(what.str());
   }
+  firmware_ = std::move(firmware).value();
   version_ = roboclaw::parse_firmware_version(firmware_);
   if (cfg_.status_format == "auto") {
     if (!version_) {
@@ -212,10 +215,13 @@ util::Status RoboclawElbow::activate() {
     // Command 14 came with firmware 4.x: an older drive does not know it (no ack). Not a
     // reason to refuse the elbow, but the protection it gave is gone, and that is said.
     const bool known_missing = version_ && version_->major < 4;
-    const bool set = !known_missing && client_.set_serial_timeout(tenths, budget);
-    if (!set && version_ && version_->major >= 4)
-      return util::error_status("roboclaw: cannot set the drive serial timeout: " +
-                                client_.last_error());
+    bool set = false;
+    if (!known_missing) {
+      const util::Status s = client_.set_serial_timeout(tenths, budget);
+      if (!s.ok() && version_ && version_->major >= 4)
+        return s.context("roboclaw: cannot set the drive serial timeout");
+      set = s.ok();
+    }
     if (!set) {
       const bool first = missing_protection_.empty();
       missing_protection_ =
@@ -228,13 +234,12 @@ util::Status RoboclawElbow::activate() {
       if (first) spdlog::warn("roboclaw: {}", missing_protection_);
     }
   }
-  if (!client_.drive_m1_speed(0, budget))
-    return util::error_status("roboclaw: cannot stop motor 1: " + client_.last_error());
-  uint32_t bits = 0;
-  if (!client_.read_status(bits, format_, budget))
-    return util::error_status("roboclaw: cannot read the drive status: " + client_.last_error());
-  last_status_ = bits;
-  if (const uint32_t errors = roboclaw::status::error_bits(bits, format_))
+  if (auto s = client_.drive_m1_speed(0, budget); !s.ok())
+    return s.context("roboclaw: cannot stop motor 1");
+  const auto bits = client_.read_status(format_, budget);
+  if (!bits) return bits.status().context("roboclaw: cannot read the drive status");
+  last_status_ = *bits;
+  if (const uint32_t errors = roboclaw::status::error_bits(*bits, format_))
     return util::error_status("roboclaw: drive reports " +
                               roboclaw::status::describe(errors, format_));
   active_ = true;
@@ -257,30 +262,26 @@ bool RoboclawElbow::emergency_stop() {
   active_ = false;
   move_.reset();
   if (!port_.is_open()) return true;
-  return client_.drive_m1_speed(0, deadline());
+  return client_.drive_m1_speed(0, deadline()).ok();
 }
 
 util::Status RoboclawElbow::read(ElbowReading& out) {
   std::lock_guard<std::mutex> lock(io_mutex_);
   if (!configured_) return util::error_status("roboclaw: read() before a successful configure()");
   const int64_t until = deadline();
-  int32_t count = 0;
-  uint8_t enc_status = 0;
-  int32_t qpps = 0;
-  if (!client_.read_encoder_m1(count, enc_status, until))
-    return util::error_status("roboclaw: encoder: " + client_.last_error());
-  if (!client_.read_speed_m1(qpps, until))
-    return util::error_status("roboclaw: speed: " + client_.last_error());
+  const auto encoder = client_.read_encoder_m1(until);
+  if (!encoder) return encoder.status().context("roboclaw: encoder");
+  const auto qpps = client_.read_speed_m1(until);
+  if (!qpps) return qpps.status().context("roboclaw: speed");
   if (reads_++ % static_cast<unsigned>(cfg_.status_every) == 0) {
-    uint32_t bits = 0;
-    if (!client_.read_status(bits, format_, until))
-      return util::error_status("roboclaw: status: " + client_.last_error());
-    last_status_ = bits;
+    const auto bits = client_.read_status(format_, until);
+    if (!bits) return bits.status().context("roboclaw: status");
+    last_status_ = *bits;
   }
-  out.flexion_deg = counts_to_deg(count);
+  out.flexion_deg = counts_to_deg(encoder->count);
   // Flexion rate = counts rate / (sign * cpd); extension velocity is its opposite.
   out.extension_velocity_deg_s =
-      -static_cast<double>(qpps) / (cfg_.encoder_sign * cfg_.counts_per_deg);
+      -static_cast<double>(*qpps) / (cfg_.encoder_sign * cfg_.counts_per_deg);
   const uint32_t errors = roboclaw::status::error_bits(last_status_, format_);
   out.fault = errors != 0;
   out.fault_detail = errors ? roboclaw::status::describe(errors, format_) : std::string();
@@ -307,9 +308,7 @@ util::Status RoboclawElbow::write(double extension_velocity_deg_s) {
   const auto accel = static_cast<uint32_t>(std::lround(cfg_.accel_deg_s2 * cfg_.counts_per_deg));
   if (qpps == 0 || cfg_.command_mode == "speed") {
     move_.reset();
-    if (!client_.drive_m1_speed_accel(accel, qpps, until))
-      return util::error_status("roboclaw: speed command: " + client_.last_error());
-    return util::ok_status();
+    return client_.drive_m1_speed_accel(accel, qpps, until).context("roboclaw: speed command");
   }
   // Position mode: move at |qpps| towards the ROM end we are heading to; the drive decelerates
   // and holds there on its own. The same move is not sent again: each command 65 restarts the
@@ -321,9 +320,10 @@ util::Status RoboclawElbow::write(double extension_velocity_deg_s) {
           cfg_.resend_speed_fraction * move_->speed_qpps)
     return util::ok_status();
   move_.reset();  // unknown if the command fails
-  if (!client_.drive_m1_position(accel, next.speed_qpps, accel, next.target_counts,
-                                 roboclaw::kExecuteImmediately, until))
-    return util::error_status("roboclaw: position command: " + client_.last_error());
+  if (auto s = client_.drive_m1_position(accel, next.speed_qpps, accel, next.target_counts,
+                                         roboclaw::kExecuteImmediately, until);
+      !s.ok())
+    return s.context("roboclaw: position command");
   move_ = next;
   return util::ok_status();
 }

@@ -634,18 +634,15 @@ TEST(RoboclawTiming, RetryWaitsForTheDrivesPacketTimeout) {
   port.open(fake.slave_path(), 115200);
   rc::Client client(port, 0x80, 10);  // many attempts in 60 ms: each retry must still wait
   fake.lose_last_byte_of_next(1);
-  int32_t count = 0;
-  uint8_t st = 0;
-  ASSERT_TRUE(client.read_encoder_m1(count, st, ceac::util::monotonic_ns() + 60'000'000))
-      << client.last_error();
-  EXPECT_EQ(count, 1800);
+  const auto encoder = client.read_encoder_m1(ceac::util::monotonic_ns() + 60'000'000);
+  ASSERT_TRUE(IsOk(encoder));
+  EXPECT_EQ(encoder->count, 1800);
   EXPECT_GE(client.stats().retries, 1u);  // more only if a loaded machine delays a reply
   EXPECT_EQ(fake.discarded_partial_packets(), 1);
   EXPECT_EQ(fake.unknown_packets(), 0);  // no retry was glued onto the partial packet
   // A write the same way.
   fake.lose_last_byte_of_next(1);
-  ASSERT_TRUE(client.drive_m1_speed(300, ceac::util::monotonic_ns() + 60'000'000))
-      << client.last_error();
+  ASSERT_TRUE(IsOk(client.drive_m1_speed(300, ceac::util::monotonic_ns() + 60'000'000)));
   EXPECT_EQ(fake.commanded_qpps(), 300);
   EXPECT_EQ(fake.bad_crc_packets(), 0);
   EXPECT_EQ(fake.discarded_partial_packets(), 2);
@@ -936,6 +933,24 @@ TEST(RoboclawCalibration, NoEndStopWithinTheTimeLimit) {
   EXPECT_EQ(fake.commanded_qpps(), 0);  // stopped on the error too
 }
 
+TEST(RoboclawTiming, FailedCallSaysWhyEachAttemptFailed) {
+  // Two attempts in 5 ms: the first gets no reply (its last byte is lost), the second has no
+  // time to wait out the 11 ms of silence. The Status carries both reasons.
+  FakeRoboclaw fake;
+  rc::SerialPort port;
+  port.open(fake.slave_path(), 115200);
+  rc::Client client(port, 0x80, 2);
+  fake.lose_last_byte_of_next(1);
+  const auto failed = client.read_encoder_m1(ceac::util::monotonic_ns() + 5'000'000);
+  ASSERT_FALSE(IsOk(failed));
+  const std::string& why = failed.status().message();
+  EXPECT_EQ(why.find("no reply to command 16"), 0u) << why;
+  EXPECT_NE(why.find("; no time left to wait out the drive's packet timeout"), std::string::npos)
+      << why;
+  EXPECT_EQ(client.stats().timeouts, 1u);
+  EXPECT_EQ(client.stats().retries, 1u);
+}
+
 TEST(RoboclawTiming, RequestAfterAFailedOneWaitsForThePacketTimeoutToo) {
   // One attempt only: the request whose last byte was lost fails; the NEXT request (here at
   // once) must not be glued onto the partial packet the drive still holds.
@@ -945,20 +960,19 @@ TEST(RoboclawTiming, RequestAfterAFailedOneWaitsForThePacketTimeoutToo) {
   port.open(fake.slave_path(), 115200);
   rc::Client client(port, 0x80, 1);
   fake.lose_last_byte_of_next(1);
-  int32_t count = 0;
-  uint8_t st = 0;
-  EXPECT_FALSE(client.read_encoder_m1(count, st, ceac::util::monotonic_ns() + 5'000'000));
-  ASSERT_TRUE(client.read_encoder_m1(count, st, ceac::util::monotonic_ns() + 60'000'000))
-      << client.last_error();
-  EXPECT_EQ(count, 1800);
+  EXPECT_FALSE(IsOk(client.read_encoder_m1(ceac::util::monotonic_ns() + 5'000'000)));
+  const auto encoder = client.read_encoder_m1(ceac::util::monotonic_ns() + 60'000'000);
+  ASSERT_TRUE(IsOk(encoder));
+  EXPECT_EQ(encoder->count, 1800);
   EXPECT_EQ(fake.unknown_packets(), 0);
   EXPECT_EQ(fake.discarded_partial_packets(), 1);
   // Without the time to wait it out, the call says so instead of sending (unless the machine
   // was so slow that the 11 ms have passed anyway: then it is sent, and not glued).
   fake.lose_last_byte_of_next(1);
-  EXPECT_FALSE(client.read_encoder_m1(count, st, ceac::util::monotonic_ns() + 5'000'000));
-  if (!client.read_encoder_m1(count, st, ceac::util::monotonic_ns() + 5'000'000)) {
-    EXPECT_NE(client.last_error().find("packet timeout"), std::string::npos) << client.last_error();
+  EXPECT_FALSE(IsOk(client.read_encoder_m1(ceac::util::monotonic_ns() + 5'000'000)));
+  if (const auto again = client.read_encoder_m1(ceac::util::monotonic_ns() + 5'000'000); !again) {
+    EXPECT_NE(again.status().message().find("packet timeout"), std::string::npos)
+        << again.status().message();
   }
   EXPECT_EQ(fake.unknown_packets(), 0);
 }
