@@ -283,11 +283,12 @@ void dataset(Cursor& c, const NatNetVersion& v, int32_t type, NatNetModelDefs& d
 }
 }  // namespace
 
-std::optional<std::string> natnet_version_unsupported(const NatNetVersion& v) {
+util::Status check_natnet_version(const NatNetVersion& v) {
   if ((v.major == 3 && (v.minor == 0 || v.minor == 1)) ||
       (v.major == 4 && v.minor <= 3 && v.minor >= 0))
-    return std::nullopt;
-  return "NatNet " + v.str() + " is not supported (3.0, 3.1, 4.0, 4.1, 4.2, 4.3)";
+    return util::ok_status();
+  return util::error_status("NatNet " + v.str() +
+                            " is not supported (3.0, 3.1, 4.0, 4.1, 4.2, 4.3)");
 }
 
 std::optional<NatNetVersion> parse_natnet_version(const std::string& text) {
@@ -320,8 +321,8 @@ std::optional<int32_t> NatNetModelDefs::find_id(const std::string& name) const {
 
 NatNetParse parse_natnet_packet(const uint8_t* data, size_t size, NatNetVersion version) {
   NatNetParse result;
-  if (auto why = natnet_version_unsupported(version)) {
-    result.error = *why;
+  if (auto s = check_natnet_version(version); !s.ok()) {
+    result.error = s.message();
     return result;
   }
   uint16_t message = 0, payload = 0;
@@ -376,19 +377,14 @@ std::optional<NatNetVersion> parse_natnet_bitstream_response(const uint8_t* data
   return parse_natnet_version(reply.substr(prefix.size()));
 }
 
-NatNetModelDefParse parse_natnet_modeldef(const uint8_t* data, size_t size, NatNetVersion version) {
-  NatNetModelDefParse result;
-  if (auto why = natnet_version_unsupported(version)) {
-    result.error = *why;
-    return result;
-  }
+util::Expected<NatNetModelDefs> parse_natnet_modeldef(const uint8_t* data, size_t size,
+                                                      NatNetVersion version) {
+  if (auto s = check_natnet_version(version); !s.ok()) return s;
   uint16_t message = 0, payload = 0;
-  result.error = header_error(data, size, message, payload);
-  if (!result.error.empty()) return result;
-  if (message != kNatNetModelDef) {
-    result.error = "message " + std::to_string(message) + " is not NAT_MODELDEF";
-    return result;
-  }
+  if (auto why = header_error(data, size, message, payload); !why.empty())
+    return util::error_status(std::move(why));
+  if (message != kNatNetModelDef)
+    return util::error_status("message " + std::to_string(message) + " is not NAT_MODELDEF");
   Cursor c(data + 4, payload);
   NatNetModelDefs defs;
   c.count(defs.datasets, 4, "dataset");
@@ -410,12 +406,9 @@ NatNetModelDefParse parse_natnet_modeldef(const uint8_t* data, size_t size, NatN
       body.fail("bad rigid body description size " + std::to_string(bytes));
     c.adopt(body);
   }
-  if (!c.ok()) {
-    result.error = "NatNet " + version.str() + " model definitions: " + c.error();
-    return result;
-  }
-  result.defs = std::move(defs);
-  return result;
+  if (!c.ok())
+    return util::error_status("NatNet " + version.str() + " model definitions: " + c.error());
+  return defs;
 }
 
 namespace {

@@ -32,6 +32,8 @@
 #include <string>
 #include <vector>
 
+#include "util/status.hpp"
+
 namespace ceac::hw::mocap {
 
 // Message ids (NatNet SDK).
@@ -60,8 +62,8 @@ struct NatNetVersion {
   bool operator!=(const NatNetVersion& o) const { return !(*this == o); }
 };
 
-/// Empty if this parser decodes the version (3.0, 3.1, 4.0 .. 4.3), else why not.
-std::optional<std::string> natnet_version_unsupported(const NatNetVersion& v);
+/// Ok if this parser decodes the version (3.0, 3.1, 4.0 .. 4.3), else why not.
+util::Status check_natnet_version(const NatNetVersion& v);
 /// "3", "3.1", "4.2.0.0" -> version; nullopt if malformed (support is checked separately).
 std::optional<NatNetVersion> parse_natnet_version(const std::string& text);
 
@@ -126,12 +128,10 @@ struct NatNetModelDefs {
   /// The streaming id of the rigid body with this exact name.
   std::optional<int32_t> find_id(const std::string& name) const;
 };
-struct NatNetModelDefParse {
-  std::optional<NatNetModelDefs> defs;
-  std::string error;
-};
-/// Parses a NAT_MODELDEF datagram as the given version (bounds-checked like the frames).
-NatNetModelDefParse parse_natnet_modeldef(const uint8_t* data, size_t size, NatNetVersion version);
+/// Parses a NAT_MODELDEF datagram as the given version (bounds-checked like the frames); the
+/// error names the version and what was wrong.
+util::Expected<NatNetModelDefs> parse_natnet_modeldef(const uint8_t* data, size_t size,
+                                                      NatNetVersion version);
 
 // Requests, as the official clients send them (PacketClient.cpp).
 /// NAT_CONNECT: a 264-byte sender block, connection options (subscribed-data-only flag, the

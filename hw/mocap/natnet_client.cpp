@@ -15,8 +15,8 @@ namespace ceac::hw::mocap {
 
 NatNetClient::NatNetClient(NatNetClientOptions options) : options_(std::move(options)) {
   if (options_.version)
-    if (auto why = natnet_version_unsupported(*options_.version))
-      throw std::runtime_error("NatNet: " + *why);
+    if (auto s = check_natnet_version(*options_.version); !s.ok())
+      throw std::runtime_error("NatNet: " + s.message());
   data_ = std::make_unique<UdpReceiver>(options_.bind_address, options_.data_port,
                                         options_.multicast_group, options_.multicast_interface);
   if (!options_.server_address.empty()) {
@@ -65,8 +65,8 @@ void NatNetClient::send(const std::vector<uint8_t>& packet, uint64_t& counter) {
     ++counter;
   } else {
     ++send_failures_;
-    last_error_ =
-        std::string("send to ") + options_.server_address + ": " + util::errno_text(errno);
+    last_problem_ = util::error_status(std::string("send to ") + options_.server_address + ": " +
+                                       util::errno_text(errno));
   }
 }
 
@@ -127,14 +127,14 @@ bool NatNetClient::consume(const uint8_t* data, size_t size) {
       const auto v = version();
       if (!v) return true;  // not readable before the version is known; asked again later
       auto parsed = parse_natnet_modeldef(data, size, *v);
-      if (parsed.defs) {
-        model_defs_ = std::move(parsed.defs);
+      if (parsed) {
+        model_defs_ = std::move(parsed).value();
         ++model_defs_generation_;
         ++model_defs_in_;
         model_defs_wanted_ = false;
       } else {
         ++bad_model_defs_;
-        last_error_ = parsed.error;
+        last_problem_ = parsed.status();
       }
       return true;
     }

@@ -23,6 +23,7 @@
 
 #include "mocap/natnet.hpp"
 #include "mocap/udp_receiver.hpp"
+#include "util/status.hpp"
 
 namespace ceac::hw::mocap {
 
@@ -66,7 +67,10 @@ class NatNetClient {
   int command_local_port() const;
   /// Monotonic counters (connects_sent, keepalives_sent, server_infos, model_defs, ...).
   std::map<std::string, uint64_t> counters() const;
-  const std::string& last_error() const { return last_error_; }
+  /// The last failure the client got over by itself (a send to Motive, a model definition it
+  /// could not read: both retried every retry_period_s and counted in counters()); ok while
+  /// there was none. For the log: nothing to handle.
+  const util::Status& last_problem() const { return last_problem_; }
 
  private:
   void send(const std::vector<uint8_t>& packet, uint64_t& counter);
@@ -87,7 +91,7 @@ class NatNetClient {
   uint64_t connects_sent_ = 0, keepalives_sent_ = 0, modeldef_requests_ = 0,
            bitstream_requests_sent_ = 0, server_infos_ = 0, model_defs_in_ = 0, bad_model_defs_ = 0,
            replies_ = 0, send_failures_ = 0, reconnects_ = 0;
-  std::string last_error_;
+  util::Status last_problem_;
 };
 
 }  // namespace ceac::hw::mocap

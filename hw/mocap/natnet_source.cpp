@@ -9,8 +9,8 @@
 namespace ceac::hw::mocap {
 
 NatNetSource::NatNetSource(NatNetOptions options) : options_(std::move(options)) {
-  if (auto why = natnet_version_unsupported({options_.natnet_major, options_.natnet_minor}))
-    throw std::runtime_error("NatNet: " + *why);
+  if (auto s = check_natnet_version({options_.natnet_major, options_.natnet_minor}); !s.ok())
+    throw std::runtime_error("NatNet: " + s.message());
   udp_ = std::make_unique<UdpReceiver>(options_.bind_address, options_.port,
                                        options_.multicast_group, options_.multicast_interface);
 }

@@ -143,6 +143,7 @@ int run(int argc, char** argv) {
   int64_t last_health_ns = 0, last_frame_mono = 0;
   dds::InputHealth input_health(health, "publishing frames", "no frame for 0.5 s");
   uint64_t bad_logged = 0;
+  std::string problem_logged;  // the client's last problem, as last logged
   auto report = [&] {
     for (const auto& [name, value] : bridge.counters().as_map()) health.set_counter(name, value);
     if (udp)
@@ -198,6 +199,15 @@ int run(int argc, char** argv) {
         if (auto s = bridge.ingest_datagram(buffer.data(), static_cast<size_t>(n), util::wall_ns()))
           publish(*s);
         if (bridge.take_models_changed()) udp->refresh_model_defs();
+      }
+      // The client retries on its own; the reason goes to the log once per distinct text.
+      if (const auto& problem = udp->last_problem();
+          !problem.ok() && problem.message() != problem_logged) {
+        problem_logged = problem.message();
+        log->warn(
+            "NatNet client: {} (retried; counted in natnet_send_failures, "
+            "natnet_bad_model_defs)",
+            problem_logged);
       }
       if (bridge.counters().bad_packets > bad_logged) {
         bad_logged = bridge.counters().bad_packets;

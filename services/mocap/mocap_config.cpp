@@ -90,8 +90,8 @@ MocapConfig load_mocap_config(const std::string& path) {
     if (!v)
       throw ConfigError(path + ": key 'natnet.version': value '" + version +
                         "' is not auto or a version (3.1, 4.1, ...)");
-    if (auto why = hw::mocap::natnet_version_unsupported(*v))
-      throw ConfigError(path + ": key 'natnet.version': " + *why);
+    if (auto s = hw::mocap::check_natnet_version(*v); !s.ok())
+      throw ConfigError(path + ": key 'natnet.version': " + s.message());
     c.natnet_version = v;
   }
   c.server_address = r.get<std::string>("natnet.server_address", c.server_address);

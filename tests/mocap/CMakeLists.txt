@@ -7,9 +7,11 @@ add_dependencies(test_mocap_service ceac-mocap)
 # source under AddressSanitizer, so an over-read in the truncation / mutation tests aborts.
 ceac_add_unit_test(test_natnet_protocol SOURCES test_natnet_protocol.cpp
                    ${CMAKE_SOURCE_DIR}/hw/mocap/natnet.cpp LIBS Eigen3::Eigen ceac_test_support)
-# It compiles hw/mocap's source itself, so it takes that library's include root, not its link.
+# It compiles hw/mocap's source itself, so it takes that library's include root, not its link
+# (and util's, for the header-only util/status.hpp).
 target_include_directories(test_natnet_protocol
-                           PRIVATE $<TARGET_PROPERTY:ceac_hw_mocap,INTERFACE_INCLUDE_DIRECTORIES>)
+                           PRIVATE $<TARGET_PROPERTY:ceac_hw_mocap,INTERFACE_INCLUDE_DIRECTORIES>
+                                   $<TARGET_PROPERTY:ceac_util,INTERFACE_INCLUDE_DIRECTORIES>)
 # Under CEAC_SANITIZE=thread (make tsan) AddressSanitizer cannot be added; the ASan build
 # (make asan) instruments it anyway.
 if(CEAC_SANITIZE STREQUAL "")

@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cstring>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -30,6 +31,8 @@ class FakeMotive {
     std::vector<NatNetBodyDef> bodies = {{"Board", 4}, {"Pen", 2}};
     std::vector<NatNetBody> frame_bodies = {{4, 1.f, 1.f, 1.f}, {2, 0.1f, 0.2f, 0.3f}};
     std::chrono::milliseconds drop_after{300};  ///< silence after which streaming stops
+    /// Answer NAT_REQUEST_MODELDEF in this layout instead of the streamed one (a broken server).
+    std::optional<Bitstream> modeldef_layout;
   };
   explicit FakeMotive(Options o) : o_(std::move(o)) {
     fd_ = ::socket(AF_INET, SOCK_DGRAM, 0);
@@ -104,7 +107,7 @@ class FakeMotive {
       ++keepalives;
     } else if (id == kNatRequestModelDef) {
       ++modeldef_requests;
-      reply(natnet_modeldef(streamed_, o_.bodies), from);
+      reply(natnet_modeldef(o_.modeldef_layout.value_or(streamed_), o_.bodies), from);
     } else if (id == 2 &&
                std::string(reinterpret_cast<const char*>(d + 4),
                            strnlen(reinterpret_cast<const char*>(d + 4), n - 4)) == "Bitstream") {

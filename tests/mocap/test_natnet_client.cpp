@@ -11,6 +11,7 @@
 #include "fake_motive.hpp"
 #include "mocap/natnet_client.hpp"
 #include "mocap_config.hpp"
+#include "status_testing.hpp"
 #include "support.hpp"
 #include "util/config.hpp"
 
@@ -18,6 +19,7 @@ using ceac::hw::mocap::NatNetClient;
 using ceac::hw::mocap::NatNetClientOptions;
 using ceac::hw::mocap::NatNetVersion;
 using ceac::test::FakeMotive;
+using ceac::test::IsOk;
 using Clock = std::chrono::steady_clock;
 
 namespace {
@@ -159,7 +161,13 @@ TEST(NatNetClient, ThePenIsChosenByNameThroughTheModelDefinitions) {
     bo.pen_rigid_body_name = "Pen";
     ceac::mocap::Bridge bridge(bo);
     const Received r = receive_for(client, &bridge, 0.0, 0.8);
-    ASSERT_TRUE(client.model_defs()) << v.major << "." << v.minor << " " << client.last_error();
+    ASSERT_TRUE(client.model_defs())
+        << v.major << "." << v.minor << " " << client.last_problem().message();
+    const auto c = client.counters();
+    // Ok exactly while every definition was read and every send went out.
+    EXPECT_EQ(client.last_problem().ok(),
+              c.at("natnet_bad_model_defs") == 0 && c.at("natnet_send_failures") == 0)
+        << client.last_problem().message();
     EXPECT_GE(server.modeldef_requests, 1);
     ASSERT_TRUE(bridge.pen_id());
     EXPECT_EQ(*bridge.pen_id(), 7);
@@ -167,6 +175,29 @@ TEST(NatNetClient, ThePenIsChosenByNameThroughTheModelDefinitions) {
     // Frames before the definitions arrived are counted as unresolved, never as another body.
     EXPECT_EQ(bridge.counters().pen_missing, bridge.counters().pen_unresolved);
   }
+}
+
+TEST(NatNetClient, AnUnreadableModelDefinitionIsCountedAndSaysWhy) {
+  // The server answers the model-definition request in the 4.2 layout (rotation offsets) while
+  // 4.1 is configured: the client must refuse it, count it, say why, and go on asking.
+  FakeMotive::Options so;
+  so.version = {4, 1};
+  so.modeldef_layout = ceac::test::Bitstream{4, 2};
+  FakeMotive server(so);
+  NatNetClientOptions o = options_for(server);
+  o.want_model_defs = true;
+  o.version = NatNetVersion{4, 1};
+  NatNetClient client(o);
+  EXPECT_TRUE(IsOk(client.last_problem()));
+  std::vector<uint8_t> buf(65536);
+  const auto until = Clock::now() + std::chrono::seconds(3);
+  while (Clock::now() < until && client.counters().at("natnet_bad_model_defs") < 2)
+    (void)client.receive(buf.data(), buf.size(), 0.02);
+  EXPECT_GE(client.counters().at("natnet_bad_model_defs"), 2u);  // asked again after the first
+  EXPECT_FALSE(client.model_defs());
+  ASSERT_FALSE(client.last_problem().ok());
+  EXPECT_NE(client.last_problem().message().find("NatNet 4.1 model definitions"), std::string::npos)
+      << client.last_problem().message();
 }
 
 TEST(MocapConfigNatNet, VersionServerAndNameKeys) {

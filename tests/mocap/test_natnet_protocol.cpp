@@ -14,9 +14,11 @@
 
 #include "mocap/natnet.hpp"
 #include "mocap/natnet_packets.hpp"
+#include "status_testing.hpp"
 
 using namespace ceac::hw::mocap;
 using ceac::test::Bitstream;
+using ceac::test::IsOk;
 using ceac::test::NatNetBody;
 using ceac::test::NatNetFrameExtras;
 
@@ -120,11 +122,11 @@ TEST(NatNetVersions, VersionsParseAndUnsupportedOnesAreNamed) {
   EXPECT_EQ(*parse_natnet_version("4.2.0.0"), (NatNetVersion{4, 2}));
   EXPECT_FALSE(parse_natnet_version("four"));
   EXPECT_FALSE(parse_natnet_version("4.1x"));
-  for (const auto& b : kAll) EXPECT_FALSE(natnet_version_unsupported(as_version(b))) << name(b);
+  for (const auto& b : kAll) EXPECT_TRUE(IsOk(check_natnet_version(as_version(b)))) << name(b);
   for (NatNetVersion v : {NatNetVersion{2, 9}, NatNetVersion{4, 4}, NatNetVersion{5, 0}}) {
-    const auto why = natnet_version_unsupported(v);
-    ASSERT_TRUE(why);
-    EXPECT_NE(why->find(v.str()), std::string::npos) << *why;
+    const auto s = check_natnet_version(v);
+    ASSERT_FALSE(s.ok());
+    EXPECT_NE(s.message().find(v.str()), std::string::npos) << s.message();
     const auto frame = full_frame({4, 1});
     EXPECT_NE(parse_natnet_packet(frame.data(), frame.size(), v).error.find(v.str()),
               std::string::npos);
@@ -191,12 +193,12 @@ TEST(NatNetModelDefs, RigidBodiesAreFoundByNameInEveryLayout) {
     const auto packet =
         ceac::test::natnet_modeldef(b, {{"Board", 4}, {"Pen", 2, {"a", "b", "c", "d"}}});
     const auto r = parse_natnet_modeldef(packet.data(), packet.size(), as_version(b));
-    ASSERT_TRUE(r.defs) << name(b) << ": " << r.error;
-    ASSERT_EQ(r.defs->rigid_bodies.size(), 2u) << name(b);
+    ASSERT_TRUE(IsOk(r)) << name(b);
+    ASSERT_EQ(r->rigid_bodies.size(), 2u) << name(b);
     // The skeleton bone and the asset body named "Pen" are not the top-level rigid body.
-    EXPECT_EQ(*r.defs->find_id("Pen"), 2) << name(b);
-    EXPECT_EQ(*r.defs->find_id("Board"), 4);
-    EXPECT_FALSE(r.defs->find_id("pen"));  // exact names
+    EXPECT_EQ(*r->find_id("Pen"), 2) << name(b);
+    EXPECT_EQ(*r->find_id("Board"), 4);
+    EXPECT_FALSE(r->find_id("pen"));  // exact names
     for (size_t n = 0; n < packet.size(); ++n) {
       std::vector<uint8_t> cut(packet.begin(), packet.begin() + static_cast<long>(n));
       if (n >= 4) {
@@ -205,13 +207,13 @@ TEST(NatNetModelDefs, RigidBodiesAreFoundByNameInEveryLayout) {
       }
       std::unique_ptr<uint8_t[]> exact(new uint8_t[n + 1]);
       if (n > 0) std::memcpy(exact.get(), cut.data(), n);
-      EXPECT_FALSE(parse_natnet_modeldef(exact.get(), n, as_version(b)).defs) << n;
+      EXPECT_FALSE(parse_natnet_modeldef(exact.get(), n, as_version(b))) << n;
     }
   }
   // A 4.2 description (rotation offsets) read as 4.1 does not silently yield names.
   const auto v42 = ceac::test::natnet_modeldef({4, 2}, {{"Pen", 2}});
   const auto wrong = parse_natnet_modeldef(v42.data(), v42.size(), NatNetVersion{4, 1});
-  EXPECT_FALSE(wrong.defs && wrong.defs->find_id("Pen") == 2);
+  EXPECT_FALSE(wrong && wrong->find_id("Pen") == 2);
 }
 
 TEST(NatNetRequests, RequestsHaveTheOfficialClientLayout) {
