@@ -119,7 +119,7 @@ WireBudget wire_budget(const RoboclawElbowConfig& c) {
                   "silence (the drive's packet timeout), leaving %.1f ms per attempt; raise "
                   "timeout_ms or lower max_attempts",
                   c.timeout_ms, c.max_attempts, silence_ms, b.attempt_ms);
-    b.problem = buf;
+    b.problem = util::error_status(buf);
   } else if (!usb && std::max(b.read_ms, b.write_ms) > b.attempt_ms) {
     std::snprintf(buf, sizeof buf,
                   "%d baud is too slow for the loop: one read() is %d bytes = %.1f ms on the "
@@ -128,14 +128,14 @@ WireBudget wire_budget(const RoboclawElbowConfig& c) {
                   "230400 (the ISIR set-up) or 460800 baud, or raise timeout_ms",
                   c.baud, b.read_bytes, b.read_ms, b.write_bytes, b.write_ms, b.attempt_ms,
                   c.timeout_ms, c.max_attempts, silence_ms);
-    b.problem = buf;
+    b.problem = util::error_status(buf);
   } else if (!usb && b.cycle_ms > c.loop_period_s * 1000.0) {
     std::snprintf(buf, sizeof buf,
                   "%d baud is too slow for the loop: one read() + write() is %d bytes = %.1f ms "
                   "on the wire, longer than loop_period_s %.1f ms; use 230400 (the ISIR "
                   "set-up) or 460800 baud",
                   c.baud, b.read_bytes + b.write_bytes, b.cycle_ms, c.loop_period_s * 1000.0);
-    b.problem = buf;
+    b.problem = util::error_status(buf);
   }
   return b;
 }
@@ -168,8 +168,8 @@ util::Status RoboclawElbow::configure() {
     return util::error_status("roboclaw: encoder_sign must be 1 or -1");
   if (!(cfg_.limits.min_flexion_deg < cfg_.limits.max_flexion_deg))
     return util::error_status("roboclaw: min_flexion_deg must be below max_flexion_deg");
-  if (const auto budget = wire_budget(cfg_); budget.problem)
-    return util::error_status("roboclaw: " + *budget.problem);
+  if (const auto budget = wire_budget(cfg_); !budget.problem.ok())
+    return budget.problem.context("roboclaw");
   try {
     port_.open(cfg_.device, cfg_.baud);
   } catch (const roboclaw::SerialError& e) {

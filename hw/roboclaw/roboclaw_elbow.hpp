@@ -18,6 +18,7 @@
 #include "elbow/elbow_interface.hpp"
 #include "roboclaw/roboclaw_client.hpp"
 #include "roboclaw/serial_port.hpp"
+#include "util/status.hpp"
 
 namespace ceac::util {
 class ConfigReader;
@@ -70,9 +71,9 @@ struct WireBudget {
   int write_bytes = 0;   ///< one write(): the largest command + its ack
   double read_ms = 0.0;  ///< their time on the wire at the configured baud
   double write_ms = 0.0;
-  double cycle_ms = 0.0;               ///< read() + write()
-  double attempt_ms = 0.0;             ///< what one attempt has: (timeout - silences) / attempts
-  std::optional<std::string> problem;  ///< why the configuration cannot work, with the numbers
+  double cycle_ms = 0.0;    ///< read() + write()
+  double attempt_ms = 0.0;  ///< what one attempt has: (timeout - silences) / attempts
+  util::Status problem;     ///< ok, or why the configuration cannot work, with the numbers
 };
 WireBudget wire_budget(const RoboclawElbowConfig& config);
 

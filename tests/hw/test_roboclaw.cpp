@@ -715,10 +715,10 @@ TEST(RoboclawTiming, WireBudgetNumbers) {
   EXPECT_EQ(b.write_bytes, 22);
   EXPECT_NEAR(b.cycle_ms, 48 * 10.0 / 230.4, 1e-9);
   EXPECT_NEAR(b.attempt_ms, (30 - 11) / 2.0, 1e-9);
-  EXPECT_FALSE(b.problem.has_value());
+  EXPECT_TRUE(IsOk(b.problem));
   c.device = "/dev/ttyACM0";  // USB: no baud-limited line
   c.baud = 9600;
-  EXPECT_FALSE(ceac::hw::wire_budget(c).problem.has_value());
+  EXPECT_TRUE(IsOk(ceac::hw::wire_budget(c).problem));
 }
 
 // --- position mode: one command 65 per move (issue 21) -------------------------------------
@@ -778,7 +778,7 @@ TEST(RoboclawDefaults, MatchTheIsirHosmerSetUp) {
   // The QPPS ceiling allows the interface's 50 deg/s (1295000 / 23422 = 55.3 deg/s); the old
   // 2000 counts/s would have been 0.085 deg/s.
   EXPECT_GT(c.max_qpps / c.counts_per_deg, c.limits.max_velocity_deg_s);
-  EXPECT_FALSE(ceac::hw::wire_budget(c).problem.has_value());
+  EXPECT_TRUE(IsOk(ceac::hw::wire_budget(c).problem));
   RoboclawElbow elbow(c);
   // SAM's homing: the count is set to 2 x 23422 at its +2 deg end stop, 2 deg beyond straight.
   EXPECT_NEAR(elbow.counts_to_deg(46844), -2.0, 1e-9);
@@ -798,7 +798,7 @@ TEST(RoboclawDefaults, ShippedControllerConfigHasTheHosmerSection) {
   EXPECT_EQ(c.encoder_sign, d.encoder_sign);
   EXPECT_DOUBLE_EQ(c.limits.min_flexion_deg, 0.0);
   EXPECT_DOUBLE_EQ(c.limits.max_flexion_deg, 100.0);
-  EXPECT_FALSE(ceac::hw::wire_budget(c).problem.has_value());
+  EXPECT_TRUE(IsOk(ceac::hw::wire_budget(c).problem));
 }
 
 // --- the bench calibration (`ceac elbow calibrate`) against the fake's arm ------------------
