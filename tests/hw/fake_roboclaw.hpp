@@ -75,21 +75,28 @@ class FakeLineClock {
     return c;
   }
   void add(const std::string& device, FakeRoboclaw* fake) {
-    std::lock_guard<std::mutex> lock(m_);
-    fakes_[device] = fake;
-    hw::roboclaw::SerialPort::set_write_observer(
-        [this](const std::string& d, int64_t t, const uint8_t*, size_t n) { wrote(d, t, n); });
+    {
+      std::lock_guard<std::mutex> lock(m_);
+      fakes_[device] = fake;
+    }
+    // Installed once, outside m_, and never removed (this singleton outlives every port): the
+    // port calls the observer under its own lock and the observer takes m_, so taking the
+    // port's lock under m_ here was a lock-order inversion (ThreadSanitizer, make tsan).
+    std::call_once(observer_installed_, [this] {
+      hw::roboclaw::SerialPort::set_write_observer(
+          [this](const std::string& d, int64_t t, const uint8_t*, size_t n) { wrote(d, t, n); });
+    });
   }
   void remove(const std::string& device) {
     std::lock_guard<std::mutex> lock(m_);
     fakes_.erase(device);
-    if (fakes_.empty()) hw::roboclaw::SerialPort::set_write_observer(nullptr);
   }
 
  private:
   void wrote(const std::string& device, int64_t t_ns, size_t n);
   std::mutex m_;
   std::map<std::string, FakeRoboclaw*> fakes_;
+  std::once_flag observer_installed_;
 };
 
 class FakeRoboclaw {
