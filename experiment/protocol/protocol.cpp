@@ -194,7 +194,7 @@ Protocol parse_protocol(const std::string& yaml_text, const std::string& source,
   if (!root || root.IsNull()) throw ProtocolError(source + ": empty protocol file");
   r.map_keys(root, "",
              {"name", "description", "root", "arms", "controller", "training", "drawing",
-              "reaching", "trial_timeout_s"});
+              "reaching", "trial_timeout_s", "workload"});
   Protocol p;
   p.source = source;
   if (!root["name"]) r.fail("name", "missing required key");
@@ -229,6 +229,13 @@ Protocol parse_protocol(const std::string& yaml_text, const std::string& source,
     p.trial_timeout_s = r.number(root["trial_timeout_s"], "trial_timeout_s", 0, false);
   if (p.trial_timeout_s > kMaxDuration_s)
     r.fail("trial_timeout_s", root["trial_timeout_s"], "must be <= 3600 s");
+  if (const auto w = root["workload"]) {
+    r.map_keys(w, "workload", {"tlx", "weights"});
+    if (w["tlx"]) p.workload_tlx = r.boolean(w["tlx"], "workload.tlx");
+    if (w["weights"]) p.workload_weights = r.boolean(w["weights"], "workload.weights");
+    if (p.workload_weights && !p.workload_tlx)
+      r.fail("workload.weights", w["weights"], "needs workload.tlx: true (weights of what?)");
+  }
 
   if (const auto t = root["training"]) {
     r.map_keys(t, "training", {"arms", "speed", "zone_feedback", "drawing", "reaching"});

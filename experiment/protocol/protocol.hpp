@@ -64,6 +64,11 @@ struct Protocol {
 
   double trial_timeout_s = 180.0;  ///< default time-out of an untimed trial (s)
 
+  /// `workload: {tlx: true, weights: false}`: a NASA-TLX (protocol/tlx.hpp) on the operator's
+  /// terminal after each arm condition; with `weights`, also the 15 pairwise comparisons.
+  bool workload_tlx = false;
+  bool workload_weights = false;
+
   /// The absolute file of a path as written in the protocol.
   std::string resolve(const std::string& path) const;
 };

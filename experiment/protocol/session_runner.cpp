@@ -103,6 +103,10 @@ SessionStatus SessionRunner::run() {
   std::optional<size_t> last_run;
   for (size_t i = first; i < trials.size(); ++i) {
     if (is_finished(store_.progress(trials[i].id).status)) continue;
+    if (!after_finished_conditions(trials[i].arm)) {
+      status = op_.interrupted() ? "interrupted" : "quit";
+      break;
+    }
     TrialResult r;
     for (;;) {  // interactive: the same trial again after an abort / a redo
       if (op_.interactive()) {
@@ -142,8 +146,8 @@ SessionStatus SessionRunner::run() {
   }
   const size_t next = store_.first_unfinished();
   if (status == "complete" && next < trials.size()) status = "incomplete";
-  if (status == "complete" && !current_arm_.empty() && options_.after_arm_condition)
-    options_.after_arm_condition(current_arm_);
+  if ((status == "complete" || status == "incomplete") && !after_finished_conditions(""))
+    status = op_.interrupted() ? "interrupted" : "quit";
   bus_.publish_event(contracts::to_string(contracts::SessionEventKind::kSessionEnd), "",
                      {{"participant", options_.participant},
                       {"status", status},
@@ -216,8 +220,6 @@ std::optional<TaskReport> SessionRunner::answer(uint64_t id, double timeout_s) {
 // Sets the arm condition's controller before its first trial.
 void SessionRunner::set_arm(const std::string& arm) {
   if (arm == current_arm_) return;
-  if (!current_arm_.empty() && options_.after_arm_condition)
-    options_.after_arm_condition(current_arm_);
   const auto& c = controller_for(protocol_, arm);
   say(strf("arm condition %s: controller mode %s (zeta %.3g deg, f_c %.3g Hz, lambda %.3g /s)",
            arm.c_str(), c.mode.c_str(), c.deadzone_deg, c.cutoff_hz, c.gain_per_s));
@@ -335,6 +337,29 @@ SessionRunner::TrialResult SessionRunner::run_trial(size_t index) {
         return end_aborted(t, "aborted on the task server", Outcome::kAborted);
     }
   }
+}
+
+bool SessionRunner::condition_over(const std::string& arm) const {
+  bool any = false;
+  for (const auto& t : store_.trials())
+    if (t.arm == arm) {
+      if (!is_finished(store_.progress(t.id).status)) return false;
+      any = true;
+    }
+  return any;
+}
+
+// The hook for every condition before `upcoming_arm` in the arm order ("" = all) that is over and
+// not yet handed to it in this run. False if the operator quit in it.
+bool SessionRunner::after_finished_conditions(const std::string& upcoming_arm) {
+  if (!options_.after_arm_condition) return true;
+  for (const auto& arm : store_.arm_order()) {
+    if (arm == upcoming_arm) break;
+    if (conditions_after_.count(arm) || !condition_over(arm)) continue;
+    if (!options_.after_arm_condition(arm)) return false;
+    conditions_after_.insert(arm);
+  }
+  return true;
 }
 
 std::string SessionRunner::task_server_dead(double silent_s) const {

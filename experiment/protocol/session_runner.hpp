@@ -11,6 +11,7 @@
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <string>
 
 #include "protocol/protocol.hpp"
@@ -52,6 +53,12 @@ class Operator {
   virtual char poll_key(double timeout_s) = 0;
   /// A line typed after `prompt` (a skip reason); "" if none.
   virtual std::string read_line(const std::string& prompt) = 0;
+  /// An answer typed after `prompt` (a questionnaire's line, e.g. the NASA-TLX); nullopt if none
+  /// can come (unattended, the input closed, an interrupt). Default: none.
+  virtual std::optional<std::string> ask(const std::string& prompt) {
+    (void)prompt;
+    return std::nullopt;
+  }
   /// One line of progress for the operator.
   virtual void message(const std::string& text) = 0;
   /// Ctrl-C: the session stops at once, the running trial is aborted.
@@ -91,9 +98,12 @@ struct RunnerOptions {
   double placement_timeout_s = 10.0;  ///< --sim: then the trial starts anyway, with a warning
   double progress_period_s = 10.0;    ///< "... running N s" lines
   double timed_grace_s = 30.0;        ///< a timed trial's hard limit is its duration plus this
-  /// Called with an arm condition when its trials are over (before the next condition's
-  /// controller is set, and at the end of a complete session): the NASA-TLX (protocol/tlx.hpp).
-  std::function<void(const std::string& arm)> after_arm_condition;
+  /// Called once per run with each arm condition whose trials are all finished (done or
+  /// skipped): before the prompt of the next condition's first trial, or at the end of the
+  /// session; on a resume also for a condition finished in an earlier run (the hook knows what
+  /// it already has). The NASA-TLX (protocol/workload.hpp). False: the operator quit there (the
+  /// session ends as quit, or interrupted on Ctrl-C).
+  std::function<bool(const std::string& arm)> after_arm_condition;
   /// The task server silent this long (no heartbeat, at 2 Hz) is taken for dead: the running
   /// trial is aborted at once instead of waiting out the trial time-out (s).
   double task_silence_s = 3.0;
@@ -141,6 +151,8 @@ class SessionRunner {
   TrialResult run_trial(size_t index);
   TrialResult finish(const Trial& t, double completion_s, int laps, double lap_sum_s);
   std::string task_server_dead(double silent_s) const;
+  bool condition_over(const std::string& arm) const;
+  bool after_finished_conditions(const std::string& upcoming_arm);
 
   const Protocol& protocol_;
   SessionStore& store_;
@@ -151,6 +163,7 @@ class SessionRunner {
   uint64_t request_ = 0;
   double timeout_s_ = 180;
   std::string current_arm_;
+  std::set<std::string> conditions_after_;  ///< arms the after_arm_condition hook settled
   double started_s_ = 0;
 };
 

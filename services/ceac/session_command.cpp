@@ -30,6 +30,7 @@
 #include "protocol/protocol.hpp"
 #include "protocol/session_runner.hpp"
 #include "protocol/session_store.hpp"
+#include "protocol/workload.hpp"
 #include "util/clock.hpp"
 #include "util/inbound_queue.hpp"
 #include "util/signals.hpp"
@@ -94,6 +95,31 @@ class Keyboard {
     raw();
     return line;
   }
+  /// An answer typed by the operator (echoed, line editing on), waiting for Enter; nullopt on
+  /// Ctrl-C or the end of the input. Polls, so that Ctrl-C ends the wait (a blocking read would
+  /// restart after the signal).
+  std::optional<std::string> ask_line(const std::string& prompt) {
+    if (interactive_) cooked();  // before the prompt: what is typed after it is a line
+    std::fprintf(stderr, "%s", prompt.c_str());
+    std::fflush(stderr);
+    if (!interactive_) return std::nullopt;
+    std::string line;
+    std::optional<std::string> result;
+    for (;;) {
+      if (util::stop_requested()) break;
+      pollfd p{STDIN_FILENO, POLLIN, 0};
+      if (::poll(&p, 1, 100) <= 0) continue;
+      char c = 0;
+      if (::read(STDIN_FILENO, &c, 1) != 1) break;  // end of the input
+      if (c == '\n') {
+        result = line;
+        break;
+      }
+      line += c;
+    }
+    raw();
+    return result;
+  }
 
  private:
   void raw() {
@@ -119,6 +145,9 @@ class TerminalOperator : public proto::Operator {
     return keys_.poll_key(static_cast<int>(std::lround(timeout_s * 1000)));
   }
   std::string read_line(const std::string& prompt) override { return keys_.read_line(prompt); }
+  std::optional<std::string> ask(const std::string& prompt) override {
+    return keys_.ask_line(prompt);
+  }
   void message(const std::string& text) override { std::fprintf(stderr, "%s\n", text.c_str()); }
   bool interrupted() override { return util::stop_requested(); }
 
@@ -443,6 +472,14 @@ void add_session_command(CLI::App& app, Run& run) {
       options.trial_timeout_s = args->trial_timeout_s;
       // Request ids unique across runs of the session: stale states of a killed run never match.
       options.first_request_id = static_cast<uint64_t>(util::wall_ns() / 1000);
+      // The protocol's NASA-TLX after each arm condition, on this terminal (docs/protocol.md).
+      std::optional<proto::WorkloadSurvey> survey;
+      if (protocol.workload_tlx) {
+        survey.emplace(protocol, store, op, args->participant);
+        options.after_arm_condition = [&survey](const std::string& arm) {
+          return survey->after_condition(arm);
+        };
+      }
       proto::SessionRunner runner(protocol, store, server, bus, op, options);
       return proto::exit_code(runner.run());
     };

@@ -136,6 +136,16 @@ TEST(Protocol, ArmOrderAlternatesByParticipantNumber) {
   EXPECT_THROW(proto::parse_arm_order("natural,robot"), proto::ProtocolError);
 }
 
+TEST(Protocol, WorkloadIsOffUnlessAsked) {
+  const auto off = proto::parse_protocol(kTiny, "tiny.yaml", source(""));
+  EXPECT_FALSE(off.workload_tlx);
+  EXPECT_FALSE(off.workload_weights);
+  const auto on = proto::parse_protocol(
+      std::string(kTiny) + "workload: {tlx: true, weights: true}\n", "tiny.yaml", source(""));
+  EXPECT_TRUE(on.workload_tlx);
+  EXPECT_TRUE(on.workload_weights);
+}
+
 TEST(Protocol, InvalidFilesNameKeyAndReason) {
   EXPECT_EQ(error_of(kTiny), "");
   struct Case {
@@ -175,6 +185,12 @@ TEST(Protocol, InvalidFilesNameKeyAndReason) {
       {with("repetitions: 2", "repetitions: 1000000"), "drawing.repetitions", "must be <= 100"},
       {with("rounds: 1", "rounds: 101"), "reaching.recorded.rounds", "must be <= 100"},
       {std::string(kTiny) + "trial_timeout_s: 1e9\n", "trial_timeout_s", "must be <= 3600 s"},
+      // Issue 20: the NASA-TLX switch.
+      {std::string(kTiny) + "workload: {tlx: yes please}\n", "workload.tlx", "boolean"},
+      {std::string(kTiny) + "workload: {tlx: true, weighted: true}\n", "workload.weighted",
+       "unknown key (known: tlx, weights)"},
+      {std::string(kTiny) + "workload: {weights: true}\n", "workload.weights",
+       "needs workload.tlx: true"},
   };
   for (const auto& c : cases) {
     const std::string e = error_of(c.yaml);

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <deque>
+#include <filesystem>
 #include <functional>
 #include <limits>
 #include <map>
@@ -15,6 +16,7 @@
 
 #include "protocol/session_runner.hpp"
 #include "protocol/tlx.hpp"
+#include "protocol/workload.hpp"
 #include "support.hpp"
 #include "util/clock.hpp"
 
@@ -180,6 +182,7 @@ class ScriptedOperator : public proto::Operator {
   };
   std::deque<Key> keys;
   std::deque<std::string> lines;
+  std::deque<std::string> answers;  // questionnaire lines (ask), e.g. the NASA-TLX
   std::vector<std::string> messages;
   std::function<bool()> interrupt_when;
 
@@ -198,6 +201,13 @@ class ScriptedOperator : public proto::Operator {
     if (lines.empty()) return "";
     std::string l = lines.front();
     lines.pop_front();
+    return l;
+  }
+  std::optional<std::string> ask(const std::string& prompt) override {
+    messages.push_back(prompt);
+    if (answers.empty()) return std::nullopt;
+    std::string l = answers.front();
+    answers.pop_front();
     return l;
   }
   void message(const std::string& text) override { messages.push_back(text); }
@@ -253,11 +263,19 @@ class SessionRunnerTest : public ::testing::Test {
     options.first_request_id = 100;
     options.now_ns = [this] { return clock_.now_ns; };
     options.after_arm_condition = after_arm;
+    // A protocol with `workload: {tlx: true}`: the NASA-TLX as `ceac session` asks it.
+    std::optional<proto::WorkloadSurvey> survey;
+    if (protocol_.workload_tlx) {
+      survey.emplace(protocol_, *store_, *op_, "P07");
+      options.after_arm_condition = [&survey](const std::string& arm) {
+        return survey->after_condition(arm);
+      };
+    }
     proto::SessionRunner runner(protocol_, *store_, server_, bus_, *op_, options);
     return runner.run();
   }
   std::function<void(ScriptedOperator&)> script = [](ScriptedOperator&) {};
-  std::function<void(const std::string&)> after_arm;  // the NASA-TLX hook (issue 20)
+  std::function<bool(const std::string&)> after_arm;  // the NASA-TLX hook (issue 20)
   // Key conditions: a key typed during a trial is read by the trial (as on a terminal).
   std::function<bool()> running() {
     return [this] { return server_.running(); };
@@ -572,6 +590,7 @@ TEST_F(SessionRunnerTest, AfterEachArmConditionTheTlxHookAsksOnce) {
     calls.emplace_back(arm, ended);
     std::ostringstream prompts;
     if (auto r = proto::ask_tlx(terminal, prompts, arm, false)) responses.push_back(*r);
+    return true;
   };
   EXPECT_EQ(run(false, protocol_yaml(dir_.path().string(), 2)), proto::SessionStatus::kComplete);
   ASSERT_EQ(calls.size(), 2u);
@@ -582,4 +601,116 @@ TEST_F(SessionRunnerTest, AfterEachArmConditionTheTlxHookAsksOnce) {
   EXPECT_DOUBLE_EQ(responses[1].raw_score(), 60.0);
   const auto stats = proto::tlx_statistics(responses);
   EXPECT_EQ(stats["prosthesis"]["raw_score"]["n"], 1);
+}
+
+namespace {
+
+std::vector<json> tlx_lines(const std::string& file) {
+  std::vector<json> out;
+  std::istringstream in(ceac::test::read_file(file));
+  for (std::string line; std::getline(in, line);) out.push_back(json::parse(line));
+  return out;
+}
+
+size_t first_message(const ScriptedOperator& op, const std::string& part) {
+  for (size_t i = 0; i < op.messages.size(); ++i)
+    if (op.messages[i].find(part) != std::string::npos) return i;
+  return op.messages.size();
+}
+
+}  // namespace
+
+// Issue 20: `workload: {tlx: true, weights: true}` asks the NASA-TLX after each arm condition,
+// before the next condition's first prompt; a bad answer is refused and asked again; a quit is
+// recorded as quit (no score) and ends the session; the resume asks only what is not settled.
+TEST_F(SessionRunnerTest, TlxAfterEachConditionIsStoredAndAResumeDoesNotAskAgain) {
+  const std::string yaml =
+      protocol_yaml(dir_.path().string(), 1, "workload: {tlx: true, weights: true}\n");
+  script = [this](ScriptedOperator& op) {
+    op.keys = {{'s', at_prompt()}, {'s', at_prompt()}};
+    // prosthesis: six ratings (33 and "lots" refused), 15 comparisons (a 3 refused): the first
+    // of each pair, so mental 5, physical 4, ... frustration 0; natural: a quit.
+    op.answers = {"50", "33", "lots", "20", "35", "80", "60", "10"};
+    for (int i = 0; i < 15; ++i) {
+      if (i == 2) op.answers.push_back("3");
+      op.answers.push_back("1");
+    }
+    op.answers.push_back("40");
+    op.answers.push_back("quit");
+  };
+  ASSERT_EQ(run(true, yaml), proto::SessionStatus::kQuit);
+  EXPECT_EQ(progress(kP1).status, "done");
+  EXPECT_EQ(progress(kN1).status, "done");
+  EXPECT_TRUE(op_->said("'33' refused: physical needs a multiple of 5 between 0 and 100"));
+  EXPECT_TRUE(op_->said("'lots' refused"));
+  EXPECT_TRUE(op_->said("'3' refused: 1 or 2"));
+  // After the prosthesis trial, before the natural one is offered.
+  EXPECT_LT(first_message(*op_, "NASA-TLX after the prosthesis"),
+            first_message(*op_, "next: " + kN1));
+  EXPECT_GT(first_message(*op_, "NASA-TLX after the prosthesis"),
+            first_message(*op_, "finished " + kP1));
+  const std::string file = store_->directory() + "/tlx.jsonl";
+  auto lines = tlx_lines(file);
+  ASSERT_EQ(lines.size(), 2u);
+  EXPECT_EQ(lines[0]["arm"], "prosthesis");
+  EXPECT_EQ(lines[0]["participant"], "P07");
+  EXPECT_EQ(lines[0]["session_id"], "P07-unit");
+  EXPECT_EQ(lines[0]["status"], "rated");
+  EXPECT_EQ(lines[0]["rating"]["mental"], 50);
+  EXPECT_EQ(lines[0]["rating"]["physical"], 20);
+  EXPECT_EQ(lines[0]["rating"]["frustration"], 10);
+  EXPECT_EQ(lines[0]["weight"]["mental"], 5);
+  EXPECT_EQ(lines[0]["weight"]["frustration"], 0);
+  EXPECT_DOUBLE_EQ(lines[0]["raw_score"].get<double>(), 255.0 / 6);
+  EXPECT_DOUBLE_EQ(lines[0]["weighted_score"].get<double>(),
+                   (5 * 50 + 4 * 20 + 3 * 35 + 2 * 80 + 1 * 60) / 15.0);
+  EXPECT_FALSE(lines[0]["time_utc"].get<std::string>().empty());
+  EXPECT_EQ(lines[1]["arm"], "natural");
+  EXPECT_EQ(lines[1]["status"], "quit");
+  EXPECT_FALSE(lines[1].contains("raw_score")) << lines[1].dump();
+
+  // The resume: no trial left; the prosthesis questionnaire is settled, the natural one asked.
+  script = [](ScriptedOperator& op) {
+    op.answers = {"10", "10", "10", "10", "10", "10"};
+    for (int i = 0; i < 15; ++i) op.answers.push_back("2");
+  };
+  ASSERT_EQ(run(true, yaml), proto::SessionStatus::kComplete);
+  EXPECT_FALSE(op_->said("NASA-TLX after the prosthesis")) << "asked again on the resume";
+  EXPECT_TRUE(op_->said("NASA-TLX of the prosthesis condition: rated"));
+  EXPECT_TRUE(op_->said("NASA-TLX after the natural"));
+  EXPECT_TRUE(op_->answers.empty());
+  lines = tlx_lines(file);
+  ASSERT_EQ(lines.size(), 3u);
+  EXPECT_EQ(lines[2]["arm"], "natural");
+  EXPECT_EQ(lines[2]["status"], "rated");
+  EXPECT_DOUBLE_EQ(lines[2]["raw_score"].get<double>(), 10.0);
+  EXPECT_EQ(lines[2]["weight"]["frustration"], 5);  // the second of each pair
+  EXPECT_EQ(lines[2]["weight"]["mental"], 0);
+
+  // Once more: everything settled, nothing asked, nothing appended.
+  script = [](ScriptedOperator&) {};
+  ASSERT_EQ(run(true, yaml), proto::SessionStatus::kComplete);
+  EXPECT_FALSE(op_->said("NASA-TLX after"));
+  EXPECT_EQ(tlx_lines(file).size(), 3u);
+}
+
+// Unattended (--sim): nobody to answer; recorded as skipped with the reason, never as a score.
+TEST_F(SessionRunnerTest, TlxInAnUnattendedSessionIsRecordedAsSkipped) {
+  ASSERT_EQ(run(false, protocol_yaml(dir_.path().string(), 1, "workload: {tlx: true}\n")),
+            proto::SessionStatus::kComplete);
+  const auto lines = tlx_lines(store_->directory() + "/tlx.jsonl");
+  ASSERT_EQ(lines.size(), 2u);
+  for (const auto& l : lines) {
+    EXPECT_EQ(l["status"], "skipped");
+    EXPECT_NE(l["reason"].get<std::string>().find("unattended"), std::string::npos);
+    EXPECT_FALSE(l.contains("rating"));
+  }
+  EXPECT_EQ(lines[0]["arm"], "prosthesis");
+  EXPECT_EQ(lines[1]["arm"], "natural");
+}
+
+// Without `workload` nothing is asked and no tlx.jsonl is written (existing protocols unchanged).
+TEST_F(SessionRunnerTest, NoWorkloadKeyNoQuestionnaire) {
+  ASSERT_EQ(run(false, protocol_yaml(dir_.path().string(), 1)), proto::SessionStatus::kComplete);
+  EXPECT_FALSE(std::filesystem::exists(store_->directory() + "/tlx.jsonl"));
 }
