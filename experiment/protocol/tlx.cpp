@@ -302,6 +302,14 @@ std::string tlx_csv(const std::vector<TlxRecord>& records) {
   return out;
 }
 
+std::optional<size_t> export_tlx(const std::string& session_dir) {
+  const std::string file = session_dir + "/tlx.jsonl";
+  if (!std::ifstream(file)) return std::nullopt;
+  const auto rows = tlx_final(TlxLog(file).records());
+  write_file_atomic(session_dir + "/tlx.csv", tlx_csv(rows));
+  return rows.size();
+}
+
 json tlx_statistics(const std::vector<TlxResponse>& responses) {
   std::map<std::string, std::map<std::string, std::vector<double>>> v;
   for (const TlxResponse& r : responses) {

@@ -96,6 +96,11 @@ std::vector<TlxRecord> tlx_final(const std::vector<TlxRecord>& records);
 /// weighted (docs/data-formats.md).
 std::string tlx_csv(const std::vector<TlxRecord>& records);
 
+/// `ceac export`: SESSION_DIR/tlx.jsonl -> SESSION_DIR/tlx.csv (the tlx_final rows). The rows
+/// written; nullopt, and nothing written, if the session has no tlx.jsonl. Throws
+/// std::runtime_error naming file:line on a malformed tlx.jsonl.
+std::optional<size_t> export_tlx(const std::string& session_dir);
+
 /// Per condition: n, mean and SD (n - 1) of each subscale and of both scores (rated only).
 nlohmann::json tlx_statistics(const std::vector<TlxResponse>& responses);
 

@@ -9,7 +9,8 @@ target_link_libraries(ceac_recording_codec INTERFACE ceac_dds ceac_msgs fastrtps
 
 add_library(ceac_recording_export STATIC export.cpp clock_correction.cpp data_dictionary.cpp)
 target_link_libraries(ceac_recording_export PUBLIC ceac_recording ceac_recording_codec ceac_clock
-                                            PRIVATE ceac_contracts nlohmann_json::nlohmann_json)
+                                            PRIVATE ceac_contracts ceac_protocol
+                                                    nlohmann_json::nlohmann_json)
 
 add_library(ceac_recording_dds STATIC player.cpp)
 target_link_libraries(ceac_recording_dds PUBLIC ceac_recording ceac_recording_codec ceac_dds)

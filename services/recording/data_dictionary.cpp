@@ -68,6 +68,35 @@ const Column kIndexColumns[] = {
     {"task_server_completion_time_s", "s", "same value as completion_time_s, named for its source"},
 };
 
+// tlx.csv: the NASA-TLX after each arm condition (protocol `workload`, docs/protocol.md).
+const Column kTlxColumns[] = {
+    {"participant", "", "participant id"},
+    {"arm", "", "natural | prosthesis: the arm condition the questionnaire was about"},
+    {"status", "",
+     "rated | skipped (no questionnaire: the operator typed skip, or an unattended session) | "
+     "quit (stopped in the questionnaire, never completed); scores only when rated"},
+    {"time_utc", "", "ISO 8601 UTC when the questionnaire ended"},
+    {"mental", "0-100", "mental demand rating, steps of 5 (0 very low, 100 very high)"},
+    {"physical", "0-100", "physical demand rating, steps of 5"},
+    {"temporal", "0-100", "temporal demand (pace) rating, steps of 5"},
+    {"performance", "0-100",
+     "performance rating, steps of 5 (0 perfect, 100 failure: high = high workload)"},
+    {"effort", "0-100", "effort rating, steps of 5"},
+    {"frustration", "0-100", "frustration rating, steps of 5"},
+    {"weight_mental", "0-5",
+     "times mental demand was chosen in the 15 pairwise comparisons (weights sum to 15); empty "
+     "if the protocol asked no weights"},
+    {"weight_physical", "0-5", "as weight_mental, for physical demand"},
+    {"weight_temporal", "0-5", "as weight_mental, for temporal demand"},
+    {"weight_performance", "0-5", "as weight_mental, for performance"},
+    {"weight_effort", "0-5", "as weight_mental, for effort"},
+    {"weight_frustration", "0-5", "as weight_mental, for frustration"},
+    {"raw_score", "0-100", "Raw TLX: the mean of the six ratings"},
+    {"weighted_score", "0-100",
+     "weighted TLX: sum(weight x rating) / 15; empty if the protocol asked no weights"},
+    {"reason", "", "skipped / quit: why (commas replaced by ';')"},
+};
+
 Json columns(const Column* begin, const Column* end) {
   Json list = Json::array();
   for (const Column* c = begin; c != end; ++c)
@@ -93,6 +122,12 @@ Json dictionary() {
         {{"file", "trials/<trial_id>.csv"},
          {"what", "one row per motion-capture frame of the trial (60 Hz in the lab)"},
          {"columns", columns(std::begin(kTrialColumns), std::end(kTrialColumns))}},
+        {{"file", "tlx.csv"},
+         {"what",
+          "the NASA-TLX workload questionnaire, one row per participant and arm condition (only "
+          "when the protocol asked it: `workload: {tlx: true}`); from tlx.jsonl, which keeps "
+          "every attempt"},
+         {"columns", columns(std::begin(kTlxColumns), std::end(kTlxColumns))}},
         {{"file", "export.json"},
          {"what",
           "session metadata: software version and commit, participant, conditions, per-trial "

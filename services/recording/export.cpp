@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "contracts/contracts.hpp"
+#include "protocol/tlx.hpp"
 #include "recording/build_info.hpp"
 #include "recording/clock_correction.hpp"
 #include "recording/codec.hpp"
@@ -753,6 +754,16 @@ ExportResult export_session(const ExportOptions& options) {
                 {"ignored", ignored_writers},
                 {"rule", "writers of session_start, not overlapping an earlier runner"}}},
               {"warnings", result.warnings}};
+  // The NASA-TLX of the session (`ceac session`, protocol `workload`): tlx.csv. A malformed
+  // tlx.jsonl is said, not fatal: the trials are exported all the same.
+  try {
+    protocol::export_tlx(dir.string());
+  } catch (const std::exception& e) {
+    result.warnings.push_back(std::string("tlx.csv not written: ") + e.what());
+    std::error_code ec;
+    fs::remove(dir / "tlx.csv", ec);  // an older export's would pass for this one's
+    doc["warnings"] = result.warnings;
+  }
   write_text(dir / "export.json", doc.dump(2) + "\n");
   write_data_dictionary(dir.string());
   return result;

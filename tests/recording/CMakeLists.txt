@@ -25,3 +25,7 @@ add_dependencies(test_dump ceac)
 # Session integrity and true metadata of `ceac export` (unit, no DDS).
 ceac_add_unit_test(test_export_integrity SOURCES test_export_integrity.cpp
                    LIBS ceac_recording_export ceac_contracts nlohmann_json::nlohmann_json ceac_test_support)
+# Issue 20: the session's NASA-TLX exported as tlx.csv (unit, no DDS).
+ceac_add_unit_test(test_export_tlx SOURCES test_export_tlx.cpp
+                   LIBS ceac_recording_export ceac_contracts nlohmann_json::nlohmann_json
+                        ceac_test_support)
