@@ -1,6 +1,7 @@
 # `ceac report`: metrics of exported sessions, statistics, PLplot figures, one HTML page.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(PLPLOTCXX REQUIRED IMPORTED_TARGET plplot-c++)
-add_library(ceac_report STATIC report.cpp plots.cpp)
+add_library(ceac_report STATIC report.cpp plots.cpp workload.cpp)
 ceac_target_headers(ceac_report report ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(ceac_report PUBLIC ceac_analysis PRIVATE PkgConfig::PLPLOTCXX)
+target_link_libraries(ceac_report PUBLIC ceac_analysis nlohmann_json::nlohmann_json
+                                  PRIVATE PkgConfig::PLPLOTCXX)

@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "analysis/stats.hpp"
+#include "report/workload.hpp"
 #include "util/csv.hpp"
 
 namespace ceac::report {
@@ -275,6 +276,10 @@ size_t make_report(const std::vector<std::string>& dirs, const ReportOptions& op
     }
     json += "}";
   }
+  // The NASA-TLX of the sessions that asked it (tlx.csv): its figure, statistics and section.
+  const WorkloadSection workload = report_workload(dirs, opt, shown_format);
+  if (workload.present)
+    json += std::string(json.size() > 1 ? ", " : "") + "\"workload_tlx\": " + workload.stats.dump();
   json += "}\n";
   std::ofstream(fs::path(opt.out_dir) / "stats.json") << json;
   // The paper's composite figures (named after them), from the same comparisons.
@@ -461,6 +466,7 @@ size_t make_report(const std::vector<std::string>& dirs, const ReportOptions& op
   }
   html << "<h2>Natural arm vs prosthesis (CEAC)</h2>\n";
   for (const auto& png : bar_pngs) html << "<img src=\"" << png << "\">\n";
+  html << workload.html;
   html << "<h2>Trials</h2>\n";
   for (const auto& [caption, png] : trial_pngs)
     html << "<figure style=\"display:inline-block\"><img src=\"" << png << "\"><figcaption>"

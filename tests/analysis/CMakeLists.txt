@@ -5,3 +5,6 @@ ceac_add_unit_test(test_analysis
   LIBS ceac_analysis ceac_test_support)
 target_include_directories(test_analysis PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(test_analysis ceac)
+# Issue 20: the NASA-TLX section of the report (the library, no executable).
+ceac_add_unit_test(test_report_tlx SOURCES test_report_tlx.cpp
+                   LIBS ceac_report ceac_analysis ceac_test_support nlohmann_json::nlohmann_json)
