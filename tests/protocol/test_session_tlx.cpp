@@ -3,9 +3,13 @@
 // `workload: {tlx: true}`. After the prosthesis condition the six ratings are asked (a bad answer
 // refused and asked again), stored in tlx.jsonl; the operator quits; the resume does not ask the
 // prosthesis questionnaire again, asks the natural one, and a skip there is recorded as skipped.
+// Then `ceac export` of the recorded session writes tlx.csv with those numbers, and `ceac report`
+// the workload figure and its statistics.
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <csignal>
+#include <filesystem>
 #include <sstream>
 
 #include "session_fakes.hpp"
@@ -45,8 +49,14 @@ TEST(SessionTlx, AskedOnTheOperatorsTerminalStoredAndNotAskedAgainOnResume) {
                                          "--sessions",
                                          dir.file("sessions"),
                                          "--domain",
-                                         std::to_string(domain)};
-  const std::string tlx_file = dir.file("sessions/P07-tlx/tlx.jsonl");
+                                         std::to_string(domain),
+                                         "--require-logger"};
+  // The recording, for `ceac export` / `ceac report` at the end.
+  const std::string session_dir = dir.file("sessions/P07-tlx");
+  ceac::test::Process logger(ceac::test::bin("ceac-logger"),
+                             {"--session-dir", session_dir, "--domain", std::to_string(domain)},
+                             dir.file("logger.log"));
+  const std::string tlx_file = session_dir + "/tlx.jsonl";
   auto ended = [&](const std::string& trial) {
     for (const auto& e : rig.events.all())
       if (e.kind == K::kTrialEnd && e.trial_id == trial) return true;
@@ -145,4 +155,38 @@ TEST(SessionTlx, AskedOnTheOperatorsTerminalStoredAndNotAskedAgainOnResume) {
   EXPECT_EQ(lines[1]["status"], "skipped");
   EXPECT_EQ(lines[1]["reason"], "participant had to leave");
   EXPECT_FALSE(lines[1].contains("raw_score"));
+
+  // The export: tlx.csv, one row per condition, the numbers typed above.
+  logger.kill(SIGINT);
+  ASSERT_EQ(logger.wait(15s), 0) << logger.log();
+  ceac::test::Process exporter(ceac::test::bin("ceac"), {"export", session_dir},
+                               dir.file("export.log"));
+  ASSERT_EQ(exporter.wait(60s), 0) << exporter.log();
+  std::istringstream csv(ceac::test::read_file(session_dir + "/tlx.csv"));
+  std::vector<std::string> rows;
+  for (std::string l; std::getline(csv, l);) rows.push_back(l);
+  ASSERT_EQ(rows.size(), 3u) << ceac::test::read_file(session_dir + "/tlx.csv");
+  const std::string time = lines[0]["time_utc"];
+  EXPECT_EQ(rows[1], "P07,prosthesis,rated," + time + ",50,20,35,80,60,10,,,,,,,42.5000,,");
+  EXPECT_EQ(rows[2].rfind("P07,natural,skipped,", 0), 0u) << rows[2];
+  EXPECT_EQ(rows[2].substr(rows[2].size() - 26), ",,participant had to leave") << rows[2];
+
+  // The report: the workload figure in both formats, and the statistics (n/a: one rating).
+  ceac::test::Process report(
+      ceac::test::bin("ceac"),
+      {"report", session_dir, "--out", dir.file("report"), "--format", "png,svg"},
+      dir.file("report.log"));
+  const int rc = report.wait(90s);
+  // 3: a trial of the fast fake drawing may not pass the analysis; the workload does not depend
+  // on it.
+  EXPECT_TRUE(rc == 0 || rc == 3) << rc << report.log();
+  EXPECT_TRUE(std::filesystem::exists(dir.file("report/figures/workload_tlx.png"))) << report.log();
+  EXPECT_TRUE(std::filesystem::exists(dir.file("report/figures/workload_tlx.svg")));
+  const json stats = json::parse(ceac::test::read_file(dir.file("report/stats.json")));
+  const json& raw = stats["workload_tlx"]["measures"]["raw_score"];
+  EXPECT_EQ(raw["prosthesis"]["n"], 1) << stats.dump(2);
+  EXPECT_DOUBLE_EQ(raw["prosthesis"]["mean"].get<double>(), 42.5);
+  EXPECT_EQ(raw["natural"]["n"], 0);
+  EXPECT_EQ(raw["stars"], "n/a");
+  EXPECT_EQ(stats["workload_tlx"]["not_rated"]["skipped"], 1);
 }
