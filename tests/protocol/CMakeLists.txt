@@ -14,6 +14,6 @@ ceac_add_unit_test(test_session_runner SOURCES test_session_runner.cpp
                    LIBS ceac_protocol ceac_test_support)
 # Issue 20: the NASA-TLX questionnaire (scripted input).
 ceac_add_unit_test(test_tlx SOURCES test_tlx.cpp LIBS ceac_protocol ceac_test_support)
-ceac_add_dds_test(test_session_tlx DOMAIN 120 TIMEOUT 150 SOURCES test_session_tlx.cpp
+ceac_add_dds_test(test_session_tlx DOMAIN 200 TIMEOUT 150 SOURCES test_session_tlx.cpp
                   LIBS ceac_dds ceac_tasks ceac_test_support nlohmann_json::nlohmann_json)
 add_dependencies(test_session_tlx ceac ceac-task ceac-logger)

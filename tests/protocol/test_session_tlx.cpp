@@ -35,7 +35,7 @@ TEST(SessionTlx, AskedOnTheOperatorsTerminalStoredAndNotAskedAgainOnResume) {
   ceac::test::TempDir dir;
   ceac::test::write_square_session(dir, "tlx", "[FAST]", 1,
                                    "trial_timeout_s: 60\nworkload: {tlx: true}\n");
-  const int domain = ceac::test::test_domain(120);
+  const int domain = ceac::test::test_domain(200);
   ceac::test::SessionRig rig(dir, domain, "test-session-tlx");
   ASSERT_TRUE(rig.ready()) << rig.task.log();
   const std::string p1 = "prosthesis-drawing-small-FAST-1", n1 = "natural-drawing-small-FAST-1";
