@@ -9,7 +9,7 @@ DEB_PACKAGES := build-essential cmake ccache pkg-config \
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools \
   libeigen3-dev libopencv-dev libspdlog-dev libyaml-cpp-dev libcli11-dev \
   libgtest-dev libgmock-dev libbenchmark-dev libboost-math-dev libsqlite3-dev libgpiod-dev libsystemd-dev libsdl2-dev \
-  libplplot-dev plplot-driver-cairo nlohmann-json3-dev libssl-dev openssl python3 \
+  libplplot-dev plplot-driver-cairo nlohmann-json3-dev libssl-dev openssl python3 libtinyxml2-dev \
   clang-format clang-tidy nftables
 # Only for the arm64 cross-build (make pi-arm64): installed by that target, not by make test.
 ARM64_PACKAGES := g++-aarch64-linux-gnu qemu-user-static

@@ -1,24 +1,26 @@
 // The report's figures with PLplot's cairo drivers: PNG (pngcairo), SVG (svgcairo), PDF
 // (pdfcairo), at a size in mm. One plstream per file; its destructor writes it.
-#include <plstream.h>
-
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <limits>
 #include <memory>
+#include <stdexcept>
 
 #include "analysis/stats.hpp"
+#include "report/plot_stream.hpp"
 #include "report/report.hpp"
 
 namespace ceac::report {
 
-namespace {
+namespace detail {
 
 constexpr double kMmPerInch = 25.4;
 
-/// A white-background stream with a readable palette: 1 black, 2 red, 3 green, 4 orange, 5 blue,
-/// 6 grey, 7 light green (ribbon). Page in mm: pixels at the style's dpi for PNG, points (1/72 in)
-/// for the vector formats (what the cairo drivers take).
+// Page in mm: pixels at the style's dpi for PNG, points (1/72 in) for the vector formats (what
+// the cairo drivers take).
 std::unique_ptr<plstream> open(const std::string& file, const std::string& format, double width_mm,
                                double height_mm, const FigureStyle& style, int cols, int rows) {
   auto pls = std::make_unique<plstream>();
@@ -47,18 +49,12 @@ std::unique_ptr<plstream> open(const std::string& file, const std::string& forma
   pls->scol0(5, 30, 80, 220);
   pls->scol0(6, 150, 150, 150);
   pls->scol0(7, 190, 235, 190);
+  pls->scol0(8, 245, 190, 190);
+  pls->scol0(9, 130, 60, 170);
+  pls->scol0(10, 215, 215, 215);
+  pls->scol0(11, 170, 0, 40);
   pls->col0(1);
   return pls;
-}
-
-/// Draws `draw(pls)` once per format into base.<format>.
-template <typename Draw>
-void each_format(const std::string& base, double width_mm, double height_mm,
-                 const FigureStyle& style, Draw&& draw, int cols = 1, int rows = 1) {
-  for (const auto& format : style.formats) {
-    auto pls = open(base + "." + format, format, width_mm, height_mm, style, cols, rows);
-    draw(*pls);
-  }
 }
 
 void bounds(const std::vector<double>& v, double& lo, double& hi) {
@@ -72,6 +68,52 @@ void pad(double& lo, double& hi) {
   lo -= m;
   hi += m;
 }
+
+namespace {
+std::string xml_escape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '<')
+      o += "&lt;";
+    else if (c == '>')
+      o += "&gt;";
+    else if (c == '&')
+      o += "&amp;";
+    else if (c == '"')
+      o += "&quot;";
+    else
+      o += c;
+  }
+  return o;
+}
+}  // namespace
+
+void annotate_svg(const std::string& file, const Words& words) {
+  std::string svg;
+  {
+    std::ifstream in(file, std::ios::binary);
+    svg.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  const size_t root = svg.find("<svg");
+  const size_t end = root == std::string::npos ? root : svg.find('>', root);
+  if (end == std::string::npos) throw std::runtime_error(file + ": no <svg> element written");
+  std::string text = "\n<title>" + xml_escape(words.title) + "</title>\n<desc>";
+  for (size_t i = 0; i < words.labels.size(); ++i)
+    text += (i ? "\n" : "") + xml_escape(words.labels[i]);
+  text += "</desc>";
+  svg.insert(end + 1, text);
+  std::ofstream out(file, std::ios::binary | std::ios::trunc);
+  out << svg;
+  if (!out) throw std::runtime_error(file + ": write failed");
+}
+
+}  // namespace detail
+
+namespace {
+
+using detail::bounds;
+using detail::each_format;
+using detail::pad;
 
 // One bar panel in the current subpage / viewport.
 void draw_bars(plstream& pls, const BarPanel& panel, const std::string names[2]) {
@@ -123,6 +165,18 @@ void draw_bars(plstream& pls, const BarPanel& panel, const std::string names[2])
   pls.col0(1);
 }
 
+detail::Words bar_words(const std::string& title, const std::vector<BarPanel>& panels,
+                        const std::string names[2]) {
+  detail::Words w{title, {names[0], names[1]}};
+  for (const auto& p : panels) {
+    w.labels.push_back(p.title);
+    w.labels.push_back(p.ylabel);
+    for (const auto& g : p.groups)
+      w.labels.push_back(g.label + (g.sublabel.empty() ? "" : " " + g.sublabel) + ": " + g.stars);
+  }
+  return w;
+}
+
 }  // namespace
 
 void plot_joint_angles(const std::string& base, const FigureStyle& style, const std::string& title,
@@ -137,34 +191,40 @@ void plot_joint_angles(const std::string& base, const FigureStyle& style, const 
   pad(lo, hi);
   const double ribbon = (hi - lo) * 0.06;
   const double top = hi + ribbon * 1.5;
-  each_format(base, style.column_mm, style.column_mm * 0.6, style, [&](plstream& pls) {
-    pls.env(t.t_s.front(), t.t_s.back(), lo, top, 0, 0);
-    pls.lab("time (s)", "joint angle from its start (deg)", title.c_str());
-    // Elbow-active ribbon along the top: filled boxes over the active intervals.
-    pls.col0(7);
-    for (size_t i = 0; i < active.size();) {
-      if (!active[i]) {
-        ++i;
-        continue;
-      }
-      size_t j = i;
-      while (j < active.size() && active[j]) ++j;
-      const double x[4] = {t.t_s[i], t.t_s[j - 1], t.t_s[j - 1], t.t_s[i]};
-      const double y[4] = {hi + 0.25 * ribbon, hi + 0.25 * ribbon, hi + 1.25 * ribbon,
-                           hi + 1.25 * ribbon};
-      pls.fill(4, x, y);
-      i = j;
-    }
-    const int colours[3] = {2, 4, 3};
-    const char* names[3] = {"trunk", "shoulder", "elbow"};
-    for (int j = 0; j < 3; ++j) {
-      pls.col0(colours[j]);
-      pls.line(static_cast<int>(t.size()), t.t_s.data(), rel[j].data());
-      pls.mtex("t", -1.5 - 1.2 * j, 0.02, 0.0, names[j]);
-    }
-    pls.col0(3);
-    pls.mtex("t", -1.5, 0.98, 1.0, "ribbon: elbow active");
-  });
+  const detail::Words words{title,
+                            {"time (s)", "joint angle from its start (deg)", "trunk", "shoulder",
+                             "elbow", "ribbon: elbow active"}};
+  each_format(
+      base, style.column_mm, style.column_mm * 0.6, style,
+      [&](plstream& pls) {
+        pls.env(t.t_s.front(), t.t_s.back(), lo, top, 0, 0);
+        pls.lab("time (s)", "joint angle from its start (deg)", title.c_str());
+        // Elbow-active ribbon along the top: filled boxes over the active intervals.
+        pls.col0(7);
+        for (size_t i = 0; i < active.size();) {
+          if (!active[i]) {
+            ++i;
+            continue;
+          }
+          size_t j = i;
+          while (j < active.size() && active[j]) ++j;
+          const double x[4] = {t.t_s[i], t.t_s[j - 1], t.t_s[j - 1], t.t_s[i]};
+          const double y[4] = {hi + 0.25 * ribbon, hi + 0.25 * ribbon, hi + 1.25 * ribbon,
+                               hi + 1.25 * ribbon};
+          pls.fill(4, x, y);
+          i = j;
+        }
+        const int colours[3] = {2, 4, 3};
+        const char* names[3] = {"trunk", "shoulder", "elbow"};
+        for (int j = 0; j < 3; ++j) {
+          pls.col0(colours[j]);
+          pls.line(static_cast<int>(t.size()), t.t_s.data(), rel[j].data());
+          pls.mtex("t", -1.5 - 1.2 * j, 0.02, 0.0, names[j]);
+        }
+        pls.col0(3);
+        pls.mtex("t", -1.5, 0.98, 1.0, "ribbon: elbow active");
+      },
+      1, 1, words);
 }
 
 void plot_xy(const std::string& base, const FigureStyle& style, const std::string& title,
@@ -177,19 +237,24 @@ void plot_xy(const std::string& base, const FigureStyle& style, const std::strin
   }
   pad(xlo, xhi);
   pad(ylo, yhi);
-  each_format(base, style.column_mm, style.column_mm * 0.9, style, [&](plstream& pls) {
-    pls.env(xlo, xhi, ylo, yhi, equal_axes ? 1 : 0, 0);
-    pls.lab(xlabel.c_str(), ylabel.c_str(), title.c_str());
-    for (size_t i = 0; i < series.size(); ++i) {
-      const auto& s = series[i];
-      pls.col0(s.colour);
-      if (!s.x.empty() && s.marker == 0)
-        pls.line(static_cast<int>(s.x.size()), s.x.data(), s.y.data());
-      else if (!s.x.empty())  // scatter (e.g. ceac tune's candidates)
-        pls.poin(static_cast<int>(s.x.size()), s.x.data(), s.y.data(), s.marker);
-      pls.mtex("t", -1.5 - 1.2 * static_cast<double>(i), 0.03, 0.0, s.label.c_str());
-    }
-  });
+  detail::Words words{title, {xlabel, ylabel}};
+  for (const auto& s : series) words.labels.push_back(s.label);
+  each_format(
+      base, style.column_mm, style.column_mm * 0.9, style,
+      [&](plstream& pls) {
+        pls.env(xlo, xhi, ylo, yhi, equal_axes ? 1 : 0, 0);
+        pls.lab(xlabel.c_str(), ylabel.c_str(), title.c_str());
+        for (size_t i = 0; i < series.size(); ++i) {
+          const auto& s = series[i];
+          pls.col0(s.colour);
+          if (!s.x.empty() && s.marker == 0)
+            pls.line(static_cast<int>(s.x.size()), s.x.data(), s.y.data());
+          else if (!s.x.empty())  // scatter (e.g. ceac tune's candidates)
+            pls.poin(static_cast<int>(s.x.size()), s.x.data(), s.y.data(), s.marker);
+          pls.mtex("t", -1.5 - 1.2 * static_cast<double>(i), 0.03, 0.0, s.label.c_str());
+        }
+      },
+      1, 1, words);
 }
 
 void plot_bars(const std::string& base, const FigureStyle& style, const std::string& title,
@@ -197,10 +262,13 @@ void plot_bars(const std::string& base, const FigureStyle& style, const std::str
                const std::vector<BarGroup>& groups) {
   const double width_mm =
       std::max(style.column_mm, 30.0 + 14.0 * static_cast<double>(groups.size()));
-  each_format(base, width_mm, style.column_mm * 0.75, style, [&](plstream& pls) {
-    pls.adv(0);
-    draw_bars(pls, {title, ylabel, groups}, names);
-  });
+  each_format(
+      base, width_mm, style.column_mm * 0.75, style,
+      [&](plstream& pls) {
+        pls.adv(0);
+        draw_bars(pls, {title, ylabel, groups}, names);
+      },
+      1, 1, bar_words(title, {{title, ylabel, groups}}, names));
 }
 
 void plot_bar_panels(const std::string& base, const FigureStyle& style, int rows, int cols,
@@ -216,7 +284,7 @@ void plot_bar_panels(const std::string& base, const FigureStyle& style, int rows
           draw_bars(pls, panel, names);
         }
       },
-      cols, rows);
+      cols, rows, bar_words(std::filesystem::path(base).filename().string(), panels, names));
 }
 
 }  // namespace ceac::report

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <map>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 
 #include "analysis/stats.hpp"
@@ -47,6 +48,18 @@ std::vector<TrialEntry> read_session(const std::string& dir) {
     e.trial_file = (fs::path(dir) / "trials" / (e.trial_id + ".csv")).string();
     out.push_back(std::move(e));
   }
+  return out;
+}
+
+std::vector<std::string> parse_formats(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream list(text);
+  for (std::string f; std::getline(list, f, ',');) {
+    if (f != "png" && f != "svg" && f != "pdf")
+      throw std::invalid_argument("--format: '" + f + "' is not one of png, svg, pdf");
+    out.push_back(f);
+  }
+  if (out.empty()) throw std::invalid_argument("--format: no format given");
   return out;
 }
 

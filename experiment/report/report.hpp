@@ -31,6 +31,9 @@ struct FigureStyle {
   double font_pt = 7.0;                     ///< text size as printed
 };
 
+/// "png,svg,pdf" -> the formats; throws std::invalid_argument for an unknown or empty list.
+std::vector<std::string> parse_formats(const std::string& list);
+
 struct ReportOptions {
   std::string out_dir;                ///< where metrics.csv, stats.json, figures/, index.html go
   bool figures = true;                ///< draw the PLplot figures

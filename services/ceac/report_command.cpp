@@ -3,7 +3,6 @@
 
 #include <cstdio>
 #include <memory>
-#include <sstream>
 #include <stdexcept>
 
 #include "commands.hpp"
@@ -57,14 +56,7 @@ void add_report_command(CLI::App& app, Run& run) {
       options.out_dir = args->out;
       options.figures = !args->no_figures;
       options.style = args->style;
-      options.style.formats.clear();
-      std::stringstream list(args->formats);
-      for (std::string f; std::getline(list, f, ',');) {
-        if (f != "png" && f != "svg" && f != "pdf")
-          throw std::runtime_error("--format: '" + f + "' is not one of png, svg, pdf");
-        options.style.formats.push_back(f);
-      }
-      if (options.style.formats.empty()) throw std::runtime_error("--format: no format given");
+      options.style.formats = report::parse_formats(args->formats);
       const size_t failed = report::make_report(args->sessions, options, progress_bar);
       std::printf("%s/index.html\n", args->out.c_str());
       if (failed)

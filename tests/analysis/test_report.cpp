@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "analysis/trial.hpp"
+#include "figure_checks.hpp"
 #include "support.hpp"
 #include "util/csv.hpp"
 
@@ -144,6 +145,16 @@ TEST(ReportCli, JournalFiguresInThreeFormats) {
   const std::string svg =
       ceac::test::read_file((out / "figures/fig6_drawing_performance.svg").string());
   EXPECT_NE(svg.find("width=\"482"), std::string::npos) << svg.substr(0, 400);
+  // Cairo draws the text as glyph outlines: the SVG names what it shows in <title> and <desc>.
+  std::string error;
+  const std::string words =
+      ceac::test::svg_words((out / "figures/fig6_drawing_performance.svg").string(), &error);
+  EXPECT_EQ(words.rfind("fig6_drawing_performance\n", 0), 0u) << error << words;
+  EXPECT_NE(words.find("\nnatural arm\nprosthesis (CEAC)\n"), std::string::npos) << words;
+  EXPECT_NE(words.find("completion time (s)"), std::string::npos) << words;
+  const std::string angles =
+      ceac::test::svg_words((out / "figures/angles_P01_natural_large.svg").string());
+  EXPECT_NE(angles.find("joint angle from its start (deg)"), std::string::npos) << angles;
   // Groups by name, n/a for the single reaching round per arm (the figures' text is drawn as
   // glyph outlines: checked by eye, docs/figures/).
   const auto html = ceac::test::read_file((out / "index.html").string());
