@@ -1,8 +1,10 @@
 #include "report/report.hpp"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -25,6 +27,7 @@ std::vector<TrialEntry> read_session(const std::string& dir) {
   size_t idx[7];
   for (int i = 0; i < 7; ++i) idx[i] = table.require(cols[i]);
   const auto path_col = table.find("path");
+  const auto layout_col = table.find("layout"), mode_col = table.find("controller_mode");
   std::vector<TrialEntry> out;
   for (size_t r = 0; r < table.rows.size(); ++r) {
     const auto& row = table.rows[r];
@@ -46,6 +49,8 @@ std::vector<TrialEntry> read_session(const std::string& dir) {
       throw util::CsvError(table.where(r, path_col ? *path_col : 0) +
                            ": a drawing trial needs its path file");
     e.trial_file = (fs::path(dir) / "trials" / (e.trial_id + ".csv")).string();
+    if (layout_col) e.layout = row[*layout_col];
+    if (mode_col) e.controller_mode = row[*mode_col];
     out.push_back(std::move(e));
   }
   return out;
@@ -143,6 +148,64 @@ std::vector<bool> elbow_active(const analysis::Trial& t) {
   const auto v = analysis::derivative(t.t_s, t.elbow_deg);
   for (size_t i = 0; i < t.size(); ++i) active[i] = std::fabs(v[i]) >= 1.0;
   return active;
+}
+
+// ----- The paper's Fig. 3 and Fig. 8 from recorded trials -----
+
+/// A drawing trial on a line path (experiment/paths/line_20cm.csv and the like).
+bool is_line_trial(const TrialEntry& e) {
+  return e.task == "drawing" && fs::path(e.path_file).stem().string().rfind("line", 0) == 0;
+}
+
+/// A, B, B' from the path file's `mark` column; else its start and its farthest point.
+LineMarks line_marks(const std::string& path_file) {
+  LineMarks m{NAN, NAN, NAN};
+  const auto table = util::read_csv(path_file);
+  const size_t y = table.require("y");
+  const auto mark = table.find("mark");
+  for (size_t r = 0; mark && r < table.rows.size(); ++r) {
+    const std::string& name = table.rows[r][*mark];
+    if (name == "A") m.a_m = table.number(r, y);
+    if (name == "B") m.b_m = table.number(r, y);
+    if (name == "B'") m.b_prime_m = table.number(r, y);
+  }
+  if (!std::isfinite(m.a_m) && !table.rows.empty()) m.a_m = table.number(0, y);
+  if (!std::isfinite(m.b_m))
+    for (size_t r = 0; r < table.rows.size(); ++r)
+      if (!std::isfinite(m.b_m) || table.number(r, y) > m.b_m) m.b_m = table.number(r, y);
+  return m;
+}
+
+/// The arm of a trial in the paper's words, and its column order in Fig. 3 (CCC, CEAC, natural).
+std::pair<std::string, int> line_arm(const TrialEntry& e) {
+  if (e.arm == "natural") return {"natural arm", 3};
+  std::string mode = e.controller_mode;
+  for (char& c : mode) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  if (mode == "CCC") return {"CCC", 0};
+  if (mode == "CEAC") return {"CEAC", 1};
+  return {mode.empty() ? e.arm : e.arm + " (" + mode + ")", 2};
+}
+
+/// The layout of a reaching trial, in the session (`layouts/<file>` as the export copies it, or
+/// the name alone); "" if the session does not hold it.
+std::string layout_file(const TrialEntry& e) {
+  if (e.layout.empty()) return "";
+  const fs::path dir(e.session_dir), name(e.layout);
+  for (const fs::path& f : {dir / name, dir / "layouts" / name,
+                            dir / "layouts" / (e.layout + ".csv"), dir / (e.layout + ".csv")})
+    if (fs::is_regular_file(f)) return f.string();
+  return "";
+}
+
+/// The targets where the session holds no layout: the pen where each target's cue ended (the
+/// task server moves on once the pen has held the target's 1 cm sphere).
+std::vector<ReachTarget> targets_from_trial(const analysis::Trial& t) {
+  std::map<int, ReachTarget> last;
+  for (size_t i = 0; i < t.size(); ++i)
+    if (t.target[i] > 0) last[t.target[i]] = {t.target[i], t.x_m[i], t.y_m[i], t.z_m[i]};
+  std::vector<ReachTarget> out;
+  for (const auto& [id, target] : last) out.push_back(target);
+  return out;
 }
 
 const char* const kDrawingStats[] = {"completion_time_s",
@@ -446,6 +509,72 @@ size_t make_report(const std::vector<std::string>& dirs, const ReportOptions& op
             {"Reaching " + participant + " " + ax[0] + "-" + ax[1], png + "." + shown_format});
       }
     }
+    // The paper's Fig. 3 for recorded line trials: per participant, the first of each arm.
+    // participant -> (column order, label) -> its first trial
+    std::map<std::string, std::map<std::pair<int, std::string>, const TrialEntry*>> lines;
+    for (const auto& e : trials)
+      if (is_line_trial(e)) {  // drawn even if its metrics could not be computed
+        const auto [label, order] = line_arm(e);
+        lines[e.participant].insert({{order, label}, &e});  // keeps the first
+      }
+    for (const auto& [participant, list] : lines) {
+      std::vector<LineColumn> columns;
+      for (const auto& [key, e] : list) {
+        const int colours[4] = {9, 11, 4, 5};  // CCC purple, CEAC dark red, other, natural blue
+        try {
+          columns.push_back(line_column(key.second, analysis::load_trial(e->trial_file, 0),
+                                        colours[key.first], opt.analysis));
+        } catch (const std::exception&) {
+          continue;  // unreadable: listed under "Trials not analysed"
+        }
+        if (e->arm == "natural") columns.back().motor_active.clear();  // no motor
+      }
+      if (columns.empty()) continue;
+      const std::string base = "figures/fig3_line_demonstration_" + participant;
+      plot_line_demonstration((fs::path(opt.out_dir) / base).string(), opt.style,
+                              "line, participant " + participant, columns,
+                              line_marks(list.begin()->second->path_file));
+      composite_pngs.push_back({"Fig. 3: the line demonstration, participant " + participant +
+                                    " (pen path in the y-z plane, position and velocity, joint "
+                                    "angles with the motor-active ribbon)",
+                                base + "." + shown_format});
+    }
+    // The paper's Fig. 8: one reaching round per arm (the first) in 3-D, with the targets.
+    for (const auto& [participant, list] : rounds) {
+      std::vector<Path3> paths;
+      std::vector<ReachTarget> targets;
+      bool estimated = false;
+      std::set<std::string> arms;
+      for (const auto* e : list) {
+        if (arms.count(e->arm)) continue;
+        arms.insert(e->arm);
+        const auto t = load(*e);
+        // The controller that ran it where the session says (else the study's CEAC).
+        const std::string arm = e->arm != "natural" && !e->controller_mode.empty()
+                                    ? e->arm + " (" + line_arm(*e).first + ")"
+                                    : analysis::group_label(e->arm);
+        paths.push_back(
+            {arm + ", " + e->trial_id, t.x_m, t.y_m, t.z_m, e->arm == "natural" ? 5 : 2});
+        if (targets.empty()) {
+          const std::string layout = layout_file(*e);
+          estimated = layout.empty();
+          targets = estimated ? targets_from_trial(t) : load_targets(layout);
+        }
+      }
+      const std::string base = "figures/fig8_reaching_paths_" + participant;
+      plot_reaching_3d((fs::path(opt.out_dir) / base).string(), opt.style,
+                       "reaching, participant " + participant +
+                           (estimated ? " (targets: pen at acquisition)" : ""),
+                       targets, paths);
+      composite_pngs.push_back(
+          {"Fig. 8: reaching pen paths in 3-D with the nine targets (1 cm "
+           "spheres), participant " +
+               participant +
+               (estimated ? "; no layout in the session: targets placed "
+                            "where the pen acquired them"
+                          : ""),
+           base + "." + shown_format});
+    }
     if (progress) progress(total, total, "figures done");
   }
   // 4. The HTML page.
@@ -467,6 +596,11 @@ size_t make_report(const std::vector<std::string>& dirs, const ReportOptions& op
     html << "</ul>\n";
   }
   if (!composite_pngs.empty()) {
+    // In the paper's order: "Fig. 3: ..." before "Fig. 6: ...".
+    std::stable_sort(composite_pngs.begin(), composite_pngs.end(),
+                     [](const auto& a, const auto& b) {
+                       return std::atoi(a.first.c_str() + 5) < std::atoi(b.first.c_str() + 5);
+                     });
     html << "<h2>The paper's figures</h2>\n";
     for (const auto& [caption, png] : composite_pngs)
       html << "<figure><img src=\"" << png << "\"><figcaption>" << html_escape(caption)

@@ -2,6 +2,7 @@
 // `ceac report`: exported sessions -> one metrics CSV, the statistics, PLplot figures, one HTML
 // page. Session layout and outputs: docs/analysis.md.
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -13,8 +14,10 @@ namespace ceac::report {
 struct TrialEntry {
   std::string session_dir;  ///< the exported session directory
   std::string trial_id, participant, arm, task, size, speed, repetition;
-  std::string path_file;   ///< drawing: path CSV, resolved against the session directory
-  std::string trial_file;  ///< <session>/trials/<trial_id>.csv
+  std::string path_file;        ///< drawing: path CSV, resolved against the session directory
+  std::string trial_file;       ///< <session>/trials/<trial_id>.csv
+  std::string layout;           ///< reaching: the layout column as written (a file in the session)
+  std::string controller_mode;  ///< what the controller reported running ("" if not exported)
   analysis::Metrics metrics;
   std::string error;  ///< non-empty if the trial could not be analysed
 };
@@ -82,5 +85,49 @@ void plot_bars(const std::string& base, const FigureStyle& style, const std::str
 /// A rows x cols grid of bar panels (row-major), e.g. the paper's Fig. 6.
 void plot_bar_panels(const std::string& base, const FigureStyle& style, int rows, int cols,
                      const std::vector<BarPanel>& panels, const std::string names[2]);
+
+// ----- The paper's trial figures (paper_figures.cpp) -------------------------------------------
+
+/// One column of the line demonstration (the paper's Fig. 3): one arm / controller.
+struct LineColumn {
+  std::string label;                        ///< "CCC", "CEAC", "natural arm", ...
+  analysis::Trial line;                     ///< the forward-and-back line: pen y forward, z up
+  std::optional<analysis::Trial> extended;  ///< the same arm's line to B' (drawn in the y-z panel)
+  std::vector<bool> motor_active;           ///< ribbon, per row of `line`; empty: no motor
+  int colour = 1;                           ///< colour of its pen (the palette of plots.cpp)
+};
+/// The landmarks along the line (pen y, m): start A, nominal end B, extended target B' (NaN: none).
+struct LineMarks {
+  double a_m = 0.0, b_m = 0.20, b_prime_m = 0.30;
+};
+/// The paper's Fig. 3: a column per arm, rows: pen path in the y-z plane with A, B, B'; pen
+/// position and velocity against time; joint angles from their start against time with the
+/// motor-active ribbon. Written as <base>.<format>.
+void plot_line_demonstration(const std::string& base, const FigureStyle& style,
+                             const std::string& title, const std::vector<LineColumn>& columns,
+                             const LineMarks& marks);
+/// The motor-active samples of a trial: |omega_deg_s| > 0 where the trial has that column (the
+/// controller's limited command), else its `elbow_active` column; empty if it has neither.
+std::vector<bool> motor_active(const analysis::Trial& trial);
+/// A column of the line figure from a raw trial: the pen filtered as the analysis filters it.
+LineColumn line_column(const std::string& label, const analysis::Trial& raw, int colour,
+                       const analysis::AnalysisConfig& cfg = {});
+
+/// A reaching target: its number and the centre of its tolerance sphere (task frame, m).
+struct ReachTarget {
+  int id;
+  double x_m, y_m, z_m;
+};
+/// Reads a layout CSV `target,x,y,depth_m[,...]` (z = depth). Throws util::CsvError.
+std::vector<ReachTarget> load_targets(const std::string& file);
+/// The paper's Fig. 8: pen paths in 3-D with the targets as 1 cm spheres, their rods to the
+/// screen and their numbers; one path per arm (the paper: natural blue, prosthesis red).
+struct Path3 {
+  std::string label;
+  std::vector<double> x_m, y_m, z_m;
+  int colour;
+};
+void plot_reaching_3d(const std::string& base, const FigureStyle& style, const std::string& title,
+                      const std::vector<ReachTarget>& targets, const std::vector<Path3>& paths);
 
 }  // namespace ceac::report

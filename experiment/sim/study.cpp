@@ -74,12 +74,19 @@ void write_session(const std::string& dir_text, const SessionInfo& info,
       if (!fs::exists(dst)) fs::copy_file(t.path_file, dst);
       path_rel = "paths/" + fs::path(t.path_file).filename().string();
     }
+    // The layout is copied too, as `ceac export` copies it: the session names its targets.
+    std::string layout_rel;
+    if (t.task == "reaching" && !t.layout_file.empty()) {
+      fs::create_directories(dir / "layouts");
+      const fs::path dst = dir / "layouts" / fs::path(t.layout_file).filename();
+      if (!fs::exists(dst)) fs::copy_file(t.layout_file, dst);
+      layout_rel = "layouts/" + fs::path(t.layout_file).filename().string();
+    }
     char ct[32] = "";
     if (t.result.completed) std::snprintf(ct, sizeof ct, "%.3f", t.result.completion_time_s);
     index += t.trial_id + "," + info.participant + "," + t.arm + "," + t.task + "," + t.arm + "," +
              t.size + "," + t.speed + "," + std::to_string(t.repetition) + "," + path_rel + "," +
-             (t.task == "reaching" ? fs::path(t.layout_file).stem().string() : "") + ",1," + ct +
-             "," + std::to_string(t.result.rows.size()) + ",0," +
+             layout_rel + ",1," + ct + "," + std::to_string(t.result.rows.size()) + ",0," +
              std::to_string(static_cast<int64_t>(t.result.duration_s * 1e9)) + "\n";
   }
   write_text(dir / "trials.csv", index);

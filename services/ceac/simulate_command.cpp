@@ -1,5 +1,6 @@
 // ceac simulate: the simulated participant, offline (docs/simulation.md).
-//   ceac simulate line     [--arm natural|ccc|ceac|all] [--speed-cm-s V] --output DIR
+//   ceac simulate line     [--arm natural|ccc|ceac|all] [--speed-cm-s V] [--format png,svg,pdf]
+//                          --output DIR   (+ DIR/fig3_line_demonstration.<format>, the figure)
 //   ceac simulate drawing  --arm A --path PATH.csv --speed SLOW|MEDIUM|FAST --output DIR
 //   ceac simulate reaching --arm A [--layout LAYOUT.csv] --output DIR
 //   ceac simulate block    --arm A [--path-large P] [--path-small P] [--layout L] --output DIR
@@ -11,7 +12,9 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "analysis/trial.hpp"
 #include "commands.hpp"
+#include "report/report.hpp"
 #include "sim/offline.hpp"
 #include "tasks/geometry.hpp"
 #include "tasks/reaching.hpp"
@@ -31,6 +34,8 @@ struct SimArgs {
   double stature_m = 1.80;
   int rounds = 3;
   std::string output;
+  std::string formats = "png";  ///< line: the figure's formats
+  double dpi = 300.0;           ///< line: the PNG's resolution
 };
 
 // Paths and layouts are read by the task library, as ceac-task reads them (same checks, same
@@ -96,9 +101,42 @@ Json trial_json(const std::string& name, const sim::TrialResult& r, bool drawing
   return j;
 }
 
+// The paper's Fig. 3 from the trial files just written: a column per arm in the paper's order
+// (CCC, CEAC, natural arm), the 20 cm line with the same arm's line to B' in its path panel.
+std::vector<std::string> write_line_figure(const SimArgs& a, const std::vector<std::string>& arms,
+                                           const std::vector<std::string>& line_files,
+                                           const std::vector<std::string>& extended_files) {
+  report::FigureStyle style;
+  style.formats = report::parse_formats(a.formats);
+  style.dpi = a.dpi;
+  std::vector<report::LineColumn> columns;
+  for (const char* name : {"ccc", "ceac", "natural"})
+    for (size_t i = 0; i < arms.size(); ++i) {
+      if (arms[i] != name) continue;
+      const bool natural = arms[i] == "natural";
+      const std::string label = natural ? "natural arm" : arms[i] == "ccc" ? "CCC" : "CEAC";
+      report::LineColumn c = report::line_column(label, analysis::load_trial(line_files[i], 0),
+                                                 natural            ? 5
+                                                 : arms[i] == "ccc" ? 9
+                                                                    : 11);
+      if (natural) c.motor_active.clear();  // no motor: no ribbon
+      c.extended = report::line_column(label, analysis::load_trial(extended_files[i], 0), 1).line;
+      columns.push_back(std::move(c));
+    }
+  char title[96];
+  std::snprintf(title, sizeof title, "20 cm line at %g cm/s (simulated, seed %llu)", a.speed_cm_s,
+                static_cast<unsigned long long>(a.seed));
+  const std::string base = (std::filesystem::path(a.output) / "fig3_line_demonstration").string();
+  report::plot_line_demonstration(base, style, title, columns, report::LineMarks{0.0, 0.20, 0.30});
+  std::vector<std::string> files;
+  for (const auto& f : style.formats) files.push_back(base + "." + f);
+  return files;
+}
+
 int run_line(const SimArgs& a) {
   std::vector<std::string> arms = {"natural", "ccc", "ceac"};
   if (a.arm != "all") arms = {a.arm};
+  report::parse_formats(a.formats);  // refused before anything is simulated
   // All three first, so that bad input is refused before anything is printed.
   std::vector<sim::LineMetrics> metrics;
   for (const std::string& name : arms) {
@@ -110,10 +148,13 @@ int run_line(const SimArgs& a) {
                {"seed", a.seed},    {"arms", Json::array()}};
   std::printf("%-8s %22s %20s %16s %9s %11s %14s\n", "arm", "trunk_min_rel_start", "trunk_at_B_rel",
               "overshoot_B_mm", "reach_m", "reached_B'", "elbow_active");
+  std::vector<std::string> line_files, extended_files;
   for (size_t i = 0; i < arms.size(); ++i) {
     const sim::LineMetrics& m = metrics[i];
     const std::string f1 = save_trial(a, "line_" + arms[i], m.line);
     const std::string f2 = save_trial(a, "line_ext_" + arms[i], m.extended);
+    line_files.push_back(f1);
+    extended_files.push_back(f2);
     std::printf("%-8s %20.2f deg %16.2f deg %16.1f %9.3f %11s %14.2f\n", arms[i].c_str(),
                 m.trunk_min_rel_start_deg, m.trunk_at_b_rel_start_deg, 1000 * m.overshoot_at_b_m,
                 m.reach_m, m.reached_b_prime ? "yes" : "no", m.elbow_active_fraction);
@@ -130,6 +171,7 @@ int run_line(const SimArgs& a) {
     arm["extended_file"] = f2;
     summary["arms"].push_back(arm);
   }
+  summary["figure"] = write_line_figure(a, arms, line_files, extended_files);
   std::printf("%s\n", summary.dump().c_str());
   return 0;
 }
@@ -215,6 +257,12 @@ void add_simulate_command(CLI::App& app, Run& run) {
   line->add_option("--speed-cm-s", a->speed_cm_s, "Instructed speed (cm/s)")
       ->check(CLI::Range(0.1, 100.0))
       ->capture_default_str();
+  line->add_option("--format", a->formats,
+                   "Formats of the figure fig3_line_demonstration: png, svg, pdf (comma-separated)")
+      ->capture_default_str();
+  line->add_option("--dpi", a->dpi, "PNG resolution of the figure (dots per inch)")
+      ->capture_default_str()
+      ->check(CLI::Range(50.0, 1200.0));
   line->callback([a, line, &run] {
     if (line->count("--arm") == 0) a->arm = "all";  // the comparison is the point
     run = [a] { return run_line(*a); };

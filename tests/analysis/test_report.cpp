@@ -173,3 +173,132 @@ TEST(ReportCli, JournalFiguresInThreeFormats) {
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.output.find("'gif' is not one of png, svg, pdf"), std::string::npos);
 }
+
+namespace {
+// A forward-and-back line on experiment/paths/line_20cm.csv (y -0.1 -> 0.1 -> -0.1 m) in 8 s,
+// the pen lifted by `lift_m` on the return; with the motor's command columns if `motor`.
+ceac::analysis::Trial line_trial(double lift_m, bool motor, double trunk_back_deg) {
+  ceac::analysis::Trial t;
+  if (motor) t.extra_names = {"elbow_active", "phi_deg", "phi_ref_deg", "omega_deg_s"};
+  for (int i = 0; i < 8 * 60; ++i) {
+    const double time = i / 60.0, phase = 2 * M_PI * time / 8;
+    t.t_s.push_back(time);
+    t.x_m.push_back(0.0);
+    t.y_m.push_back(-0.1 + 0.2 * (1 - std::cos(phase)) / 2);
+    t.z_m.push_back(time > 4 ? lift_m * std::sin(phase - M_PI) : 0.0);
+    t.trunk_deg.push_back(10 * std::sin(phase) - trunk_back_deg * (time > 4 ? 1 : 0));
+    t.shoulder_deg.push_back(20 + 5 * std::sin(phase));
+    t.elbow_deg.push_back(90 - 20 * std::sin(phase / 2));
+    t.target.push_back(0);
+    const double omega = std::fabs(std::sin(phase)) > 0.5 ? 20 * std::sin(phase) : 0.0;
+    t.extra_cells.push_back(
+        motor ? std::vector<std::string>{omega != 0 ? "1" : "0", "0", "0", std::to_string(omega)}
+              : std::vector<std::string>{});
+  }
+  return t;
+}
+
+// One session with the three line trials (natural, CCC, CEAC) and one reaching round per arm
+// with the layout copied as `ceac export` copies it.
+void make_line_session(const std::filesystem::path& dir) {
+  std::filesystem::create_directories(dir / "trials");
+  std::filesystem::create_directories(dir / "paths");
+  std::filesystem::create_directories(dir / "layouts");
+  write_file((dir / "session.json").string(), "{\"participant\": \"P01\"}\n");
+  std::filesystem::copy_file(ceac::test::source("experiment/paths/line_20cm.csv"),
+                             dir / "paths/line_20cm.csv");
+  std::filesystem::copy_file(ceac::test::source("experiment/layouts/reaching_main.csv"),
+                             dir / "layouts/reaching_main.csv");
+  // Listed natural first: the figure puts them in the paper's order all the same.
+  std::string list =
+      "trial_id,participant,arm,task,size,speed,repetition,path,layout,"
+      "controller_mode\n";
+  const struct {
+    const char *id, *arm, *mode;
+    double lift, back;
+  } lines[] = {{"line_nat", "natural", "", 0.0, 0.0},
+               {"line_ceac", "prosthesis", "ceac", 0.0, 0.0},
+               {"line_ccc", "prosthesis", "ccc", 0.02, 8.0}};
+  for (const auto& l : lines) {
+    ceac::analysis::write_trial((dir / "trials" / (std::string(l.id) + ".csv")).string(),
+                                line_trial(l.lift, l.mode[0] != 0, l.back));
+    list += std::string(l.id) + ",P01," + l.arm + ",drawing,line,SLOW,1,paths/line_20cm.csv,," +
+            l.mode + "\n";
+  }
+  for (const char* arm : {"natural", "prosthesis"}) {
+    ceac::analysis::write_trial((dir / "trials" / (std::string(arm) + "_r1.csv")).string(),
+                                synthetic(true, 1, 0));
+    list += std::string(arm) + "_r1,P01," + arm + ",reaching,,,1,,layouts/reaching_main.csv," +
+            (arm[0] == 'p' ? "ceac" : "") + "\n";
+  }
+  write_file((dir / "trials.csv").string(), list);
+}
+}  // namespace
+
+// Issue 19: the paper's Fig. 3 (a recorded line trial per arm) and Fig. 8 (3-D reaching paths
+// with the layout's targets), in every requested format, valid, naming what they draw.
+TEST(ReportCli, LineAndReachingFiguresOfThePaper) {
+  TempDir dir;
+  make_line_session(dir.path() / "s");
+  const auto out = dir.path() / "out";
+  auto r = run(bin("ceac") + " report --format png,svg,pdf --dpi 150 --out " + out.string() + " " +
+               (dir.path() / "s").string());
+  ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 3) << r.output;  // 3: a trial not analysable
+  const std::string fig3 = (out / "figures/fig3_line_demonstration_P01").string(),
+                    fig8 = (out / "figures/fig8_reaching_paths_P01").string();
+  for (const std::string& base : {fig3, fig8}) {
+    for (const char* ext : {".png", ".svg", ".pdf"}) {
+      ASSERT_TRUE(std::filesystem::exists(base + ext)) << base + ext;
+      EXPECT_GT(std::filesystem::file_size(base + ext), 1000u) << base + ext;
+    }
+    EXPECT_TRUE(ceac::test::is_png(base + ".png")) << base;
+    EXPECT_TRUE(ceac::test::is_pdf(base + ".pdf")) << base;
+  }
+  // Fig. 3: three columns on two journal columns (2 x 88 mm at 150 dpi = 1039 px).
+  EXPECT_EQ(png_size(fig3 + ".png").first, 1039u);
+  std::string error;
+  const std::string w3 = ceac::test::svg_words(fig3 + ".svg", &error);
+  ASSERT_FALSE(w3.empty()) << error;
+  const size_t ccc = w3.find("\nCCC\n"), ceac = w3.find("\nCEAC\n"),
+               natural = w3.find("\nnatural arm\n");
+  ASSERT_NE(ccc, std::string::npos) << w3;
+  ASSERT_NE(ceac, std::string::npos) << w3;
+  ASSERT_NE(natural, std::string::npos) << w3;
+  EXPECT_LT(ccc, ceac);  // the paper's order, not the session's
+  EXPECT_LT(ceac, natural);
+  EXPECT_NE(w3.find("line, participant P01"), std::string::npos) << w3;
+  EXPECT_NE(w3.find("\nA at -10.0 cm\nB at 10.0 cm\nB' at 15.0 cm"), std::string::npos)
+      << w3;  // the path file's marks
+  EXPECT_TRUE(ceac::test::svg_strokes_colour(fig3 + ".svg", 130, 60, 170));  // CCC
+  EXPECT_TRUE(ceac::test::svg_strokes_colour(fig3 + ".svg", 170, 0, 40));    // CEAC
+  EXPECT_TRUE(ceac::test::svg_strokes_colour(fig3 + ".svg", 30, 80, 220));   // natural
+  // Fig. 8: both arms, the nine targets of the copied layout (not estimated from the pen).
+  const std::string w8 = ceac::test::svg_words(fig8 + ".svg", &error);
+  ASSERT_FALSE(w8.empty()) << error;
+  for (int k = 1; k <= 9; ++k)
+    EXPECT_NE(w8.find("\nT" + std::to_string(k)), std::string::npos) << k << "\n" << w8;
+  EXPECT_NE(w8.find("natural arm, natural_r1"), std::string::npos) << w8;
+  EXPECT_NE(w8.find("prosthesis (CEAC), prosthesis_r1"), std::string::npos) << w8;
+  EXPECT_EQ(w8.find("pen at acquisition"), std::string::npos) << w8;
+  EXPECT_TRUE(ceac::test::svg_strokes_colour(fig8 + ".svg", 30, 80, 220));    // natural blue
+  EXPECT_TRUE(ceac::test::svg_strokes_colour(fig8 + ".svg", 220, 30, 30));    // prosthesis red
+  EXPECT_TRUE(ceac::test::svg_strokes_colour(fig8 + ".svg", 150, 150, 150));  // grey targets
+  // The page shows them in the paper's order.
+  const auto html = ceac::test::read_file((out / "index.html").string());
+  const size_t f3 = html.find("Fig. 3: the line demonstration"), f8 = html.find("Fig. 8:");
+  ASSERT_NE(f3, std::string::npos);
+  ASSERT_NE(f8, std::string::npos);
+  EXPECT_LT(f3, f8);
+  EXPECT_NE(html.find("figures/fig3_line_demonstration_P01.png"), std::string::npos);
+
+  // Without the layout in the session the targets are placed where the pen acquired them, and
+  // the figure says so.
+  std::filesystem::remove(dir.path() / "s/layouts/reaching_main.csv");
+  r = run(bin("ceac") + " report --format svg --out " + (dir.path() / "o2").string() + " " +
+          (dir.path() / "s").string());
+  ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 3) << r.output;
+  const std::string est =
+      ceac::test::svg_words((dir.path() / "o2/figures/fig8_reaching_paths_P01.svg").string());
+  EXPECT_NE(est.find("pen at acquisition"), std::string::npos) << est;
+  EXPECT_NE(est.find("\nT9"), std::string::npos) << est;
+}

@@ -1,7 +1,9 @@
-# The simulated participant (issue 4).
+# The simulated participant (issue 4). tinyxml2 (a Fast DDS dependency): the figures' SVG checks.
+find_package(tinyxml2 CONFIG REQUIRED)
 ceac_add_unit_test(test_sim SOURCES test_sim.cpp LIBS ceac_sim ceac_analysis ceac_test_support)
 ceac_add_unit_test(test_simulate_cli SOURCES test_simulate_cli.cpp
-                   LIBS ceac_sim ceac_test_support nlohmann_json::nlohmann_json)
+                   LIBS ceac_sim ceac_test_support nlohmann_json::nlohmann_json
+                   tinyxml2::tinyxml2)
 add_dependencies(test_simulate_cli ceac)
 # Issue 20: the optimised simulation gives the same bits as before.
 ceac_add_unit_test(test_sim_golden SOURCES test_sim_golden.cpp LIBS ceac_sim ceac_test_support)

@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "figure_checks.hpp"
 #include "sim/offline.hpp"
 #include "support.hpp"
 
@@ -128,4 +129,64 @@ TEST(SimulateCli, FiguresThatDoNotApplyAreNull) {
     EXPECT_TRUE(j["targets_acquired"].is_null()) << j["targets_acquired"];
     EXPECT_TRUE(j["precision_mm"].is_number()) << j["precision_mm"];
   }
+}
+
+// Issue 19: `ceac simulate line` draws the paper's Fig. 3 from the trials it wrote, in every
+// requested format: a column per arm in the paper's order (CCC, CEAC, natural arm), each arm's pen
+// in its own colour. One arm draws one column.
+TEST(SimulateCli, LineDemonstrationWritesFigure3InEveryFormat) {
+  test::TempDir dir;
+  const auto r = test::run(test::bin("ceac") + " simulate line --format png,svg,pdf --dpi 100 " +
+                           "--output " + dir.file("line"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string base = dir.file("line/fig3_line_demonstration");
+  const json summary = last_json_line(r.output);
+  ASSERT_EQ(summary["figure"].size(), 3u) << summary.dump();
+  for (const char* ext : {".png", ".svg", ".pdf"}) {
+    ASSERT_TRUE(std::filesystem::exists(base + ext)) << base + ext;
+    EXPECT_GT(std::filesystem::file_size(base + ext), 1000u) << base + ext;
+  }
+  EXPECT_TRUE(test::is_png(base + ".png"));
+  EXPECT_TRUE(test::is_pdf(base + ".pdf"));
+  std::string error;
+  const std::string words = test::svg_words(base + ".svg", &error);
+  ASSERT_FALSE(words.empty()) << error;
+  EXPECT_NE(words.find("20 cm line at 8 cm/s (simulated, seed 1)"), std::string::npos) << words;
+  const size_t ccc = words.find("\nCCC\n"), ceac = words.find("\nCEAC\n"),
+               natural = words.find("\nnatural arm\n");
+  ASSERT_NE(ccc, std::string::npos) << words;
+  ASSERT_NE(ceac, std::string::npos) << words;
+  ASSERT_NE(natural, std::string::npos) << words;
+  EXPECT_LT(ccc, ceac);
+  EXPECT_LT(ceac, natural);
+  for (const char* label : {"pen forward, y (cm)", "pen height, z (cm)", "time (s)",
+                            "pen velocity forward (cm/s)", "joint angle from its start (deg)"})
+    EXPECT_NE(words.find(label), std::string::npos) << label;
+  // The three pens are drawn: CCC purple, CEAC dark red, natural blue (plot_stream.hpp).
+  EXPECT_TRUE(test::svg_strokes_colour(base + ".svg", 130, 60, 170));
+  EXPECT_TRUE(test::svg_strokes_colour(base + ".svg", 170, 0, 40));
+  EXPECT_TRUE(test::svg_strokes_colour(base + ".svg", 30, 80, 220));
+
+  // One arm, the default format: one column, PNG only.
+  const auto one = test::run(test::bin("ceac") + " simulate line --arm ceac --dpi 100 --output " +
+                             dir.file("one"));
+  ASSERT_EQ(one.exit_code, 0) << one.output;
+  EXPECT_TRUE(test::is_png(dir.file("one/fig3_line_demonstration.png")));
+  EXPECT_FALSE(std::filesystem::exists(dir.file("one/fig3_line_demonstration.svg")));
+  const auto svg_one = test::run(test::bin("ceac") + " simulate line --arm ceac --format svg " +
+                                 "--output " + dir.file("svg"));
+  ASSERT_EQ(svg_one.exit_code, 0) << svg_one.output;
+  const std::string one_svg = dir.file("svg/fig3_line_demonstration.svg");
+  const std::string one_words = test::svg_words(one_svg);
+  EXPECT_NE(one_words.find("\nCEAC\n"), std::string::npos) << one_words;
+  EXPECT_EQ(one_words.find("\nCCC\n"), std::string::npos) << one_words;
+  EXPECT_TRUE(test::svg_strokes_colour(one_svg, 170, 0, 40));
+  EXPECT_FALSE(test::svg_strokes_colour(one_svg, 130, 60, 170));
+  EXPECT_FALSE(test::svg_strokes_colour(one_svg, 30, 80, 220));
+
+  const auto bad =
+      test::run(test::bin("ceac") + " simulate line --format png,gif --output " + dir.file("bad"));
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.output.find("'gif' is not one of png, svg, pdf"), std::string::npos) << bad.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("bad")));  // refused before anything is written
 }
