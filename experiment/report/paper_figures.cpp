@@ -321,8 +321,7 @@ void plot_reaching_3d(const std::string& base, const FigureStyle& style, const s
   const double span = std::max({hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]});
   const double bx = 1.5 * (hi[0] - lo[0]) / span, by = 1.5 * (hi[1] - lo[1]) / span,
                bz = 1.5 * (hi[2] - lo[2]) / span;
-  detail::Words words{
-      title, {"pen right, x (cm)", "pen forward, y (cm)", "height above the screen, z (cm)"}};
+  detail::Words words{title, {"pen right, x (cm)", "pen forward, y (cm)", "pen height, z (cm)"}};
   for (const auto& p : paths) words.labels.push_back(p.label);
   for (const auto& t : targets) words.labels.push_back("T" + std::to_string(t.id));
   each_format(
@@ -334,7 +333,7 @@ void plot_reaching_3d(const std::string& base, const FigureStyle& style, const s
         pls.w3d(bx, by, bz, lo[0], hi[0], lo[1], hi[1], lo[2], hi[2], 30, -50);
         pls.col0(1);
         pls.box3("bnstu", "pen right, x (cm)", 0, 0, "bnstu", "pen forward, y (cm)", 0, 0, "bnstu",
-                 "height above the screen, z (cm)", 0, 0);
+                 "pen height, z (cm)", 0, 0);
         // Everything else is projected here and drawn in 2-D: plline3 writes one path per segment
         // (a megabyte of SVG for two rounds), and 3-D text (plptex3) lies sheared in its plane.
         PLStream* stream = nullptr;
