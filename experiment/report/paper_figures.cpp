@@ -165,7 +165,7 @@ void draw_angles_panel(plstream& pls, const LineColumn& c, const Ranges& r) {
   // The ribbon (the paper's: green = elbow motor active, red = inactive).
   if (c.motor_active.empty()) {
     pls.col0(6);
-    pls.ptex(0.5 * t_end, bottom + 0.35 * band, 0, 0, 0.5, "no motor");
+    pls.ptex(0.5 * t_end, bottom + 0.8 * band, 0, 0, 0.5, "no motor");
   } else {
     pls.col0(7);
     ribbon(pls, t.t_s, c.motor_active, true, bottom + 0.3 * band, bottom + 1.3 * band);
