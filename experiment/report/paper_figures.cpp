@@ -230,7 +230,7 @@ LineColumn line_column(const std::string& label, const analysis::Trial& raw, int
 
 void plot_line_demonstration(const std::string& base, const FigureStyle& style,
                              const std::string& title, const std::vector<LineColumn>& columns,
-                             const LineMarks& marks) {
+                             const LineMarks& marks, bool shared_time) {
   if (columns.empty()) return;
   Ranges r{{kInf, -kInf}, {-0.3, 1.0}, 0.0, {kInf, -kInf}, {kInf, -kInf}};  // z: a few mm of lift
   std::vector<std::vector<double>> velocity;
@@ -268,7 +268,9 @@ void plot_line_demonstration(const std::string& base, const FigureStyle& style,
     if (std::isfinite(y))
       words.labels.push_back(std::string(name) + " at " + fmt("%.1f cm", y * kCm));
   const int n = static_cast<int>(columns.size());
-  const double width_mm = n > 1 ? 2 * style.column_mm : style.column_mm;
+  // Two journal columns for up to three arms; wider for more (Fig. 4's five speeds), so that
+  // every panel keeps the width it has with three.
+  const double width_mm = n > 1 ? std::max(2.0, 0.66 * n) * style.column_mm : style.column_mm;
   each_format(
       base, width_mm, 3 * style.column_mm * 0.5, style,
       [&](plstream& pls) {
@@ -278,15 +280,19 @@ void plot_line_demonstration(const std::string& base, const FigureStyle& style,
           draw_path_panel(pls, columns[k], marks, r, columns[k].label);
           if (k == columns.size() / 2) pls.mtex("t", 3.4, 0.5, 0.5, title.c_str());
         }
+        auto own = [&](size_t k, Ranges c) {
+          if (!shared_time && columns[k].line.size() > 1) c.t_end = columns[k].line.t_s.back();
+          return c;
+        };
         Ranges rp = r;
         rp.y[1] = ypos_hi;
         for (size_t k = 0; k < columns.size(); ++k) {
           pls.adv(0);
-          draw_position_panel(pls, columns[k], marks, rp, velocity[k]);
+          draw_position_panel(pls, columns[k], marks, own(k, rp), velocity[k]);
         }
         for (size_t k = 0; k < columns.size(); ++k) {
           pls.adv(0);
-          draw_angles_panel(pls, columns[k], r);
+          draw_angles_panel(pls, columns[k], own(k, r));
         }
       },
       n, 3, words);

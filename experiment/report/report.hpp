@@ -102,10 +102,11 @@ struct LineMarks {
 };
 /// The paper's Fig. 3: a column per arm, rows: pen path in the y-z plane with A, B, B'; pen
 /// position and velocity against time; joint angles from their start against time with the
-/// motor-active ribbon. Written as <base>.<format>.
+/// motor-active ribbon. Written as <base>.<format>. `shared_time`: one time axis for all columns
+/// (else each its own, for the paper's Fig. 4: the same line at speeds 20 times apart).
 void plot_line_demonstration(const std::string& base, const FigureStyle& style,
                              const std::string& title, const std::vector<LineColumn>& columns,
-                             const LineMarks& marks);
+                             const LineMarks& marks, bool shared_time = true);
 /// The motor-active samples of a trial: |omega_deg_s| > 0 where the trial has that column (the
 /// controller's limited command), else its `elbow_active` column; empty if it has neither.
 std::vector<bool> motor_active(const analysis::Trial& trial);

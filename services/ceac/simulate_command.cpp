@@ -11,6 +11,8 @@
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
 
 #include "analysis/trial.hpp"
 #include "commands.hpp"
@@ -34,6 +36,7 @@ struct SimArgs {
   double stature_m = 1.80;
   int rounds = 3;
   std::string output;
+  std::string speeds;           ///< line: also Fig. 4, CEAC at these speeds (cm/s, a list)
   std::string formats = "png";  ///< line: the figure's formats
   double dpi = 300.0;           ///< line: the PNG's resolution
 };
@@ -133,10 +136,61 @@ std::vector<std::string> write_line_figure(const SimArgs& a, const std::vector<s
   return files;
 }
 
+// "1.5,3,30" -> speeds in cm/s, each in the range of --speed-cm-s.
+std::vector<double> parse_speeds(const std::string& text) {
+  std::vector<double> out;
+  std::stringstream list(text);
+  for (std::string item; std::getline(list, item, ',');) {
+    size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != item.size() || !(v >= 0.1 && v <= 100.0))
+      throw std::invalid_argument("--speeds: '" + item + "' is not a speed in 0.1..100 cm/s");
+    out.push_back(v);
+  }
+  return out;
+}
+
+// The paper's Fig. 4: the CEAC user draws the 20 cm line at each speed with the same gains; a
+// column per speed, each on its own time axis.
+Json run_speeds(const SimArgs& a, const std::vector<double>& speeds) {
+  const sim::ArmSetup ceac = arm_of("ceac");
+  report::FigureStyle style;
+  style.formats = report::parse_formats(a.formats);
+  style.dpi = a.dpi;
+  std::vector<report::LineColumn> columns;
+  Json out = Json::array();
+  for (double v : speeds) {
+    sim::SimulatedParticipant p(config_of(a, ceac));
+    const sim::TrialResult r = sim::run_trial(p, sim::line_trial(0.20, v / 100.0));
+    char name[48], label[48];
+    std::snprintf(name, sizeof name, "line_speed_%g", v);
+    std::snprintf(label, sizeof label, "%g cm/s", v);
+    const std::string file = save_trial(a, name, r);
+    columns.push_back(report::line_column(label, analysis::load_trial(file, 0), 11));
+    out.push_back({{"speed_cm_s", v},
+                   {"completed", r.completed},
+                   {"elbow_active_fraction", rounded(r.elbow_active_fraction, 3)},
+                   {"file", file}});
+  }
+  char title[96];
+  std::snprintf(title, sizeof title, "CEAC at %zu speeds (simulated, seed %llu)", speeds.size(),
+                static_cast<unsigned long long>(a.seed));
+  const std::string base = (std::filesystem::path(a.output) / "fig4_line_speeds").string();
+  report::plot_line_demonstration(base, style, title, columns, report::LineMarks{0.0, 0.20, NAN},
+                                  false);
+  return out;
+}
+
 int run_line(const SimArgs& a) {
   std::vector<std::string> arms = {"natural", "ccc", "ceac"};
   if (a.arm != "all") arms = {a.arm};
   report::parse_formats(a.formats);  // refused before anything is simulated
+  const std::vector<double> speeds = parse_speeds(a.speeds);
   // All three first, so that bad input is refused before anything is printed.
   std::vector<sim::LineMetrics> metrics;
   for (const std::string& name : arms) {
@@ -172,6 +226,13 @@ int run_line(const SimArgs& a) {
     summary["arms"].push_back(arm);
   }
   summary["figure"] = write_line_figure(a, arms, line_files, extended_files);
+  if (!speeds.empty()) {
+    summary["speeds"] = run_speeds(a, speeds);
+    summary["speeds_figure"] = Json::array();
+    for (const auto& f : report::parse_formats(a.formats))
+      summary["speeds_figure"].push_back(
+          (std::filesystem::path(a.output) / ("fig4_line_speeds." + f)).string());
+  }
   std::printf("%s\n", summary.dump().c_str());
   return 0;
 }
@@ -260,6 +321,9 @@ void add_simulate_command(CLI::App& app, Run& run) {
   line->add_option("--format", a->formats,
                    "Formats of the figure fig3_line_demonstration: png, svg, pdf (comma-separated)")
       ->capture_default_str();
+  line->add_option("--speeds", a->speeds,
+                   "Also the paper's Fig. 4 (fig4_line_speeds): CEAC at these speeds, cm/s, "
+                   "comma-separated, e.g. 1.5,3,7.5,15,30");
   line->add_option("--dpi", a->dpi, "PNG resolution of the figure (dots per inch)")
       ->capture_default_str()
       ->check(CLI::Range(50.0, 1200.0));

@@ -190,3 +190,36 @@ TEST(SimulateCli, LineDemonstrationWritesFigure3InEveryFormat) {
   EXPECT_NE(bad.output.find("'gif' is not one of png, svg, pdf"), std::string::npos) << bad.output;
   EXPECT_FALSE(std::filesystem::exists(dir.file("bad")));  // refused before anything is written
 }
+
+// The paper's Fig. 4: --speeds adds the CEAC line at each speed, a column per speed on its own
+// time axis; the slowest is drawn without the elbow (the paper's 1.5 cm/s line, compensatory).
+TEST(SimulateCli, LineSpeedsWriteFigure4) {
+  test::TempDir dir;
+  const auto r = test::run(test::bin("ceac") + " simulate line --arm ceac --speeds 1.5,30 " +
+                           "--format svg,pdf --output " + dir.file("s"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const json summary = last_json_line(r.output);
+  ASSERT_EQ(summary["speeds"].size(), 2u) << summary.dump();
+  EXPECT_EQ(summary["speeds"][0]["speed_cm_s"], 1.5);
+  EXPECT_LT(summary["speeds"][0]["elbow_active_fraction"].get<double>(), 0.05);
+  EXPECT_GT(summary["speeds"][1]["elbow_active_fraction"].get<double>(), 0.3);
+  const std::string base = dir.file("s/fig4_line_speeds");
+  EXPECT_TRUE(test::is_pdf(base + ".pdf"));
+  EXPECT_FALSE(std::filesystem::exists(base + ".png"));
+  std::string error;
+  const std::string words = test::svg_words(base + ".svg", &error);
+  ASSERT_FALSE(words.empty()) << error;
+  EXPECT_NE(words.find("CEAC at 2 speeds (simulated, seed 1)"), std::string::npos) << words;
+  const size_t slow = words.find("\n1.5 cm/s\n"), fast = words.find("\n30 cm/s\n");
+  ASSERT_NE(slow, std::string::npos) << words;
+  ASSERT_NE(fast, std::string::npos) << words;
+  EXPECT_LT(slow, fast);
+  EXPECT_EQ(words.find("B' at"), std::string::npos) << words;  // A and B only
+  // Two columns: 2 x 88 mm = 499 pt.
+  EXPECT_NE(test::read_file(base + ".svg").find("width=\"499"), std::string::npos);
+  const auto bad =
+      test::run(test::bin("ceac") + " simulate line --speeds 3,abc --output " + dir.file("bad"));
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.output.find("--speeds: 'abc' is not a speed"), std::string::npos) << bad.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("bad")));
+}
