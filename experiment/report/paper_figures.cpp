@@ -178,8 +178,8 @@ void draw_angles_panel(plstream& pls, const LineColumn& c, const Ranges& r) {
   double trunk_min = 0;
   for (int j = 0; j < 3; ++j) {
     const std::vector<double>& src = j == 0 ? t.trunk_deg : j == 1 ? t.shoulder_deg : t.elbow_deg;
-    std::vector<double> rel;
-    for (double v : src) rel.push_back(v - src.front());
+    std::vector<double> rel(src.size());
+    for (size_t i = 0; i < src.size(); ++i) rel[i] = src[i] - src.front();
     if (j == 0)
       for (double v : rel) trunk_min = std::min(trunk_min, v);
     pls.col0(colours[j]);

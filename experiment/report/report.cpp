@@ -204,6 +204,7 @@ std::vector<ReachTarget> targets_from_trial(const analysis::Trial& t) {
   for (size_t i = 0; i < t.size(); ++i)
     if (t.target[i] > 0) last[t.target[i]] = {t.target[i], t.x_m[i], t.y_m[i], t.z_m[i]};
   std::vector<ReachTarget> out;
+  out.reserve(last.size());
   for (const auto& [id, target] : last) out.push_back(target);
   return out;
 }
