@@ -1,5 +1,6 @@
 // ceac simulate: the simulated participant, offline (docs/simulation.md).
-//   ceac simulate line     [--arm natural|ccc|ceac|all] [--speed-cm-s V] --output DIR
+//   ceac simulate line     [--arm natural|ccc|ceac|all] [--speed-cm-s V] [--format png,svg,pdf]
+//                          --output DIR   (+ DIR/fig3_line_demonstration.<format>, the figure)
 //   ceac simulate drawing  --arm A --path PATH.csv --speed SLOW|MEDIUM|FAST --output DIR
 //   ceac simulate reaching --arm A [--layout LAYOUT.csv] --output DIR
 //   ceac simulate block    --arm A [--path-large P] [--path-small P] [--layout L] --output DIR
@@ -10,8 +11,12 @@
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <sstream>
+#include <stdexcept>
 
+#include "analysis/trial.hpp"
 #include "commands.hpp"
+#include "report/report.hpp"
 #include "sim/offline.hpp"
 #include "tasks/geometry.hpp"
 #include "tasks/reaching.hpp"
@@ -31,6 +36,9 @@ struct SimArgs {
   double stature_m = 1.80;
   int rounds = 3;
   std::string output;
+  std::string speeds;           ///< line: also Fig. 4, CEAC at these speeds (cm/s, a list)
+  std::string formats = "png";  ///< line: the figure's formats
+  double dpi = 300.0;           ///< line: the PNG's resolution
 };
 
 // Paths and layouts are read by the task library, as ceac-task reads them (same checks, same
@@ -96,9 +104,93 @@ Json trial_json(const std::string& name, const sim::TrialResult& r, bool drawing
   return j;
 }
 
+// The paper's Fig. 3 from the trial files just written: a column per arm in the paper's order
+// (CCC, CEAC, natural arm), the 20 cm line with the same arm's line to B' in its path panel.
+std::vector<std::string> write_line_figure(const SimArgs& a, const std::vector<std::string>& arms,
+                                           const std::vector<std::string>& line_files,
+                                           const std::vector<std::string>& extended_files) {
+  report::FigureStyle style;
+  style.formats = report::parse_formats(a.formats);
+  style.dpi = a.dpi;
+  std::vector<report::LineColumn> columns;
+  for (const char* name : {"ccc", "ceac", "natural"})
+    for (size_t i = 0; i < arms.size(); ++i) {
+      if (arms[i] != name) continue;
+      const bool natural = arms[i] == "natural";
+      const std::string label = natural ? "natural arm" : arms[i] == "ccc" ? "CCC" : "CEAC";
+      report::LineColumn c = report::line_column(label, analysis::load_trial(line_files[i], 0),
+                                                 natural            ? 5
+                                                 : arms[i] == "ccc" ? 9
+                                                                    : 11);
+      if (natural) c.motor_active.clear();  // no motor: no ribbon
+      c.extended = report::line_column(label, analysis::load_trial(extended_files[i], 0), 1).line;
+      columns.push_back(std::move(c));
+    }
+  char title[96];
+  std::snprintf(title, sizeof title, "20 cm line at %g cm/s (simulated, seed %llu)", a.speed_cm_s,
+                static_cast<unsigned long long>(a.seed));
+  const std::string base = (std::filesystem::path(a.output) / "fig3_line_demonstration").string();
+  report::plot_line_demonstration(base, style, title, columns, report::LineMarks{0.0, 0.20, 0.30});
+  std::vector<std::string> files;
+  for (const auto& f : style.formats) files.push_back(base + "." + f);
+  return files;
+}
+
+// "1.5,3,30" -> speeds in cm/s, each in the range of --speed-cm-s.
+std::vector<double> parse_speeds(const std::string& text) {
+  std::vector<double> out;
+  std::stringstream list(text);
+  for (std::string item; std::getline(list, item, ',');) {
+    size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != item.size() || !(v >= 0.1 && v <= 100.0))
+      throw std::invalid_argument("--speeds: '" + item + "' is not a speed in 0.1..100 cm/s");
+    out.push_back(v);
+  }
+  return out;
+}
+
+// The paper's Fig. 4: the CEAC user draws the 20 cm line at each speed with the same gains; a
+// column per speed, each on its own time axis.
+Json run_speeds(const SimArgs& a, const std::vector<double>& speeds) {
+  const sim::ArmSetup ceac = arm_of("ceac");
+  report::FigureStyle style;
+  style.formats = report::parse_formats(a.formats);
+  style.dpi = a.dpi;
+  std::vector<report::LineColumn> columns;
+  Json out = Json::array();
+  for (double v : speeds) {
+    sim::SimulatedParticipant p(config_of(a, ceac));
+    const sim::TrialResult r = sim::run_trial(p, sim::line_trial(0.20, v / 100.0));
+    char name[48], label[48];
+    std::snprintf(name, sizeof name, "line_speed_%g", v);
+    std::snprintf(label, sizeof label, "%g cm/s", v);
+    const std::string file = save_trial(a, name, r);
+    columns.push_back(report::line_column(label, analysis::load_trial(file, 0), 11));
+    out.push_back({{"speed_cm_s", v},
+                   {"completed", r.completed},
+                   {"elbow_active_fraction", rounded(r.elbow_active_fraction, 3)},
+                   {"file", file}});
+  }
+  char title[96];
+  std::snprintf(title, sizeof title, "CEAC at %zu speeds (simulated, seed %llu)", speeds.size(),
+                static_cast<unsigned long long>(a.seed));
+  const std::string base = (std::filesystem::path(a.output) / "fig4_line_speeds").string();
+  report::plot_line_demonstration(base, style, title, columns, report::LineMarks{0.0, 0.20, NAN},
+                                  false);
+  return out;
+}
+
 int run_line(const SimArgs& a) {
   std::vector<std::string> arms = {"natural", "ccc", "ceac"};
   if (a.arm != "all") arms = {a.arm};
+  report::parse_formats(a.formats);  // refused before anything is simulated
+  const std::vector<double> speeds = parse_speeds(a.speeds);
   // All three first, so that bad input is refused before anything is printed.
   std::vector<sim::LineMetrics> metrics;
   for (const std::string& name : arms) {
@@ -110,10 +202,13 @@ int run_line(const SimArgs& a) {
                {"seed", a.seed},    {"arms", Json::array()}};
   std::printf("%-8s %22s %20s %16s %9s %11s %14s\n", "arm", "trunk_min_rel_start", "trunk_at_B_rel",
               "overshoot_B_mm", "reach_m", "reached_B'", "elbow_active");
+  std::vector<std::string> line_files, extended_files;
   for (size_t i = 0; i < arms.size(); ++i) {
     const sim::LineMetrics& m = metrics[i];
     const std::string f1 = save_trial(a, "line_" + arms[i], m.line);
     const std::string f2 = save_trial(a, "line_ext_" + arms[i], m.extended);
+    line_files.push_back(f1);
+    extended_files.push_back(f2);
     std::printf("%-8s %20.2f deg %16.2f deg %16.1f %9.3f %11s %14.2f\n", arms[i].c_str(),
                 m.trunk_min_rel_start_deg, m.trunk_at_b_rel_start_deg, 1000 * m.overshoot_at_b_m,
                 m.reach_m, m.reached_b_prime ? "yes" : "no", m.elbow_active_fraction);
@@ -129,6 +224,14 @@ int run_line(const SimArgs& a) {
     arm["line_file"] = f1;
     arm["extended_file"] = f2;
     summary["arms"].push_back(arm);
+  }
+  summary["figure"] = write_line_figure(a, arms, line_files, extended_files);
+  if (!speeds.empty()) {
+    summary["speeds"] = run_speeds(a, speeds);
+    summary["speeds_figure"] = Json::array();
+    for (const auto& f : report::parse_formats(a.formats))
+      summary["speeds_figure"].push_back(
+          (std::filesystem::path(a.output) / ("fig4_line_speeds." + f)).string());
   }
   std::printf("%s\n", summary.dump().c_str());
   return 0;
@@ -215,6 +318,15 @@ void add_simulate_command(CLI::App& app, Run& run) {
   line->add_option("--speed-cm-s", a->speed_cm_s, "Instructed speed (cm/s)")
       ->check(CLI::Range(0.1, 100.0))
       ->capture_default_str();
+  line->add_option("--format", a->formats,
+                   "Formats of the figure fig3_line_demonstration: png, svg, pdf (comma-separated)")
+      ->capture_default_str();
+  line->add_option("--speeds", a->speeds,
+                   "Also the paper's Fig. 4 (fig4_line_speeds): CEAC at these speeds, cm/s, "
+                   "comma-separated, e.g. 1.5,3,7.5,15,30");
+  line->add_option("--dpi", a->dpi, "PNG resolution of the figure (dots per inch)")
+      ->capture_default_str()
+      ->check(CLI::Range(50.0, 1200.0));
   line->callback([a, line, &run] {
     if (line->count("--arm") == 0) a->arm = "all";  // the comparison is the point
     run = [a] { return run_line(*a); };
