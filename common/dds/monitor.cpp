@@ -448,9 +448,7 @@ std::vector<std::string> Monitor::warnings() const {
   for (const HostView& h : hosts()) {
     if (h.state == "unreachable")
       w.push_back("host " + h.host + " unreachable: all its services and its clock probe silent");
-    if (h.clock_warning && h.services > 0)
-      w.push_back("host " + h.host + ": " + h.clock_note);
-    else if (h.clock_warning && h.probed)
+    if (h.clock_warning && (h.services > 0 || h.probed))
       w.push_back("host " + h.host + ": " + h.clock_note);
   }
   for (const ServiceHealth& s : services())

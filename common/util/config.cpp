@@ -31,7 +31,7 @@ Rule<double> in_range(double lo, double hi) {
 }
 
 Rule<std::string> one_of(std::vector<std::string> choices) {
-  return [choices](const std::string& v) -> std::optional<std::string> {
+  return [choices = std::move(choices)](const std::string& v) -> std::optional<std::string> {
     if (std::find(choices.begin(), choices.end(), v) != choices.end()) return std::nullopt;
     std::string list;
     for (const auto& c : choices) list += (list.empty() ? "" : ", ") + c;
@@ -39,8 +39,8 @@ Rule<std::string> one_of(std::vector<std::string> choices) {
   };
 }
 
-ConfigReader::ConfigReader(YAML::Node root, std::string source)
-    : root_(std::move(root)), source_(std::move(source)) {}
+ConfigReader::ConfigReader(const YAML::Node& root, std::string source)
+    : root_(root), source_(std::move(source)) {}
 
 ConfigReader ConfigReader::from_file(const std::string& path) {
   try {

@@ -32,7 +32,7 @@ Rule<std::string> one_of(std::vector<std::string> choices);
 
 class ConfigReader {
  public:
-  ConfigReader(YAML::Node root, std::string source);
+  ConfigReader(const YAML::Node& root, std::string source);
   /// Loads a YAML file. Throws ConfigError naming the file on I/O or syntax errors.
   static ConfigReader from_file(const std::string& path);
 

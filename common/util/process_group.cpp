@@ -10,6 +10,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 #include <thread>
@@ -18,7 +19,14 @@
 
 namespace ceac::util {
 
-ProcessGroup::~ProcessGroup() { stop_all(2.0); }
+ProcessGroup::~ProcessGroup() {
+  try {
+    stop_all(2.0);
+  } catch (const std::exception& e) {
+    // A destructor must not throw; the children got SIGTERM/SIGKILL as far as stop_all came.
+    std::fprintf(stderr, "stopping the process group: %s\n", e.what());
+  }
+}
 
 namespace {
 double now_s() {
@@ -46,14 +54,17 @@ void ProcessGroup::spawn(Child& c) {
     setpgid(0, 0);  // its own group: a Ctrl-C in the terminal goes to us, we stop it in order
     dup2(pipe_fd[1], 1);
     dup2(pipe_fd[1], 2);
-    for (const auto& [k, v] : spec.env) setenv(k.c_str(), v.c_str(), 1);
+    // The forked child is single-threaded until exec: setenv and strerror are safe here.
+    for (const auto& [k, v] : spec.env)
+      setenv(k.c_str(), v.c_str(), 1);  // NOLINT(concurrency-mt-unsafe)
     std::vector<char*> argv;
     std::vector<std::string> copy = spec.command;
     argv.reserve(copy.size() + 1);
     for (auto& a : copy) argv.push_back(a.data());
     argv.push_back(nullptr);
     execvp(argv[0], argv.data());
-    fprintf(stderr, "cannot start '%s': %s\n", spec.command[0].c_str(), strerror(errno));
+    fprintf(stderr, "cannot start '%s': %s\n", spec.command[0].c_str(),
+            strerror(errno));  // NOLINT(concurrency-mt-unsafe)
     _exit(127);
   }
   close(pipe_fd[1]);

@@ -41,6 +41,7 @@ Trial trial_from_table(const util::CsvTable& table, size_t min_samples) {
       throw util::CsvError(table.where(r, col[0]) + ": column 't': time " + table.rows[r][col[0]] +
                            " does not increase (previous " + table.rows[r - 1][col[0]] + ")");
     std::vector<std::string> cells;
+    cells.reserve(extra.size());
     for (size_t c : extra) cells.push_back(table.rows[r][c]);
     trial.extra_cells.push_back(std::move(cells));
   }

@@ -79,7 +79,7 @@ class Reader {
   }
   std::string string_in(const YAML::Node& node, const std::string& key,
                         const std::vector<std::string>& choices) const {
-    const auto v = scalar<std::string>(node, key, "string");
+    auto v = scalar<std::string>(node, key, "string");
     if (std::find(choices.begin(), choices.end(), v) == choices.end())
       fail(key, node, "must be one of: " + join(choices));
     return v;
@@ -145,7 +145,7 @@ ControllerSettings controller(const Reader& r, const YAML::Node& node, const std
 // A geometry file must exist and parse (the task server would reject it mid-session otherwise).
 std::string checked_file(const Reader& r, const Protocol& p, const YAML::Node& node,
                          const std::string& key, bool layout) {
-  const auto path = r.scalar<std::string>(node, key, "string");
+  auto path = r.scalar<std::string>(node, key, "string");
   if (path.empty()) r.fail(key, node, "must not be empty");
   const std::string file = p.resolve(path);
   if (!fs::is_regular_file(file)) r.fail(key, node, "file not found: " + file);

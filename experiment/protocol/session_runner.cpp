@@ -299,7 +299,7 @@ SessionRunner::TrialResult SessionRunner::run_trial(size_t index) {
         abort_on_server(t);
         return end_aborted(t, "interrupted", Outcome::kInterrupted);
       }
-      const char key = op_.interactive() ? op_.poll_key(0) : 0;
+      const char key = op_.interactive() ? op_.poll_key(0) : '\0';
       if (key == 'a' || key == 'q' || key == 'k') {
         abort_on_server(t);
         if (key == 'k') return skip(t);

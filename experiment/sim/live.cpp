@@ -35,7 +35,7 @@ TrialSpec rest_spec() {
 double min_jerk(double tau) { return tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau); }
 }  // namespace
 
-LiveParticipant::LiveParticipant(ParticipantConfig config, LiveOptions options)
+LiveParticipant::LiveParticipant(const ParticipantConfig& config, LiveOptions options)
     : options_(options),
       participant_(config),
       rng_(config.seed ^ 0x5bd1e995a1b2c3d4ull) {  // own stream: the model's stays as offline

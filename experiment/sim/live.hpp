@@ -58,7 +58,7 @@ struct LiveOutput {
 class LiveParticipant {
  public:
   /// Throws std::invalid_argument as SimulatedParticipant does.
-  explicit LiveParticipant(ParticipantConfig config, LiveOptions options = {});
+  explicit LiveParticipant(const ParticipantConfig& config, LiveOptions options = {});
 
   /// A trial is loaded. Applied at once at rest or when ready (the participant places itself at
   /// its start), otherwise once the return to rest is over.

@@ -176,7 +176,7 @@ std::string write_calibration_record(const std::string& dir,
                   "{\"accepted\": false, \"points\": %zu, \"rms_residual_m\": null, "
                   "\"max_residual_m\": null, \"points_file\": \"%s\", \"reason\": \"",
                   points.size(), kCalibrationPointsFile);
-  const std::string json = dir + "/" + kCalibrationRecordFile;
+  std::string json = dir + "/" + kCalibrationRecordFile;
   std::ofstream out(json);
   out << body << escaped << "\"}\n";
   if (!out) throw std::runtime_error("cannot write " + json);

@@ -48,12 +48,13 @@ std::vector<PlacedLabel> place_labels(const std::vector<LabelRequest>& requests,
     // The point at `dist` along the direction is the label's nearest edge / corner.
     const double px = q.anchor.x + d[0] * dist, py = q.anchor.y + d[1] * dist;
     const int w = q.size.width, h = q.size.height;
+    const int half_w = w / 2, half_h = h / 2;  // whole pixels, as before
     const int x = static_cast<int>(std::lround(d[0] > 0.1    ? px
                                                : d[0] < -0.1 ? px - w
-                                                             : px - w / 2));
+                                                             : px - half_w));
     const int y = static_cast<int>(std::lround(d[1] > 0.1    ? py
                                                : d[1] < -0.1 ? py - h
-                                                             : py - h / 2));
+                                                             : py - half_h));
     return cv::Rect(x, y, w, h);
   };
   for (const LabelRequest& q : requests) {

@@ -6,7 +6,7 @@
 
 namespace ceac::tasks {
 
-SdlWindow::SdlWindow(cv::Size size, SdlWindowConfig config) : size_(size) {
+SdlWindow::SdlWindow(cv::Size size, const SdlWindowConfig& config) : size_(size) {
   if (SDL_InitSubSystem(SDL_INIT_VIDEO) != 0)
     throw std::runtime_error(std::string("SDL video: ") + SDL_GetError());
   const char* driver = SDL_GetCurrentVideoDriver();

@@ -24,7 +24,7 @@ struct SdlWindowConfig {
 class SdlWindow {
  public:
   /// Opens the window; throws std::runtime_error with SDL's reason.
-  SdlWindow(cv::Size size, SdlWindowConfig config);
+  SdlWindow(cv::Size size, const SdlWindowConfig& config);
   ~SdlWindow();
   SdlWindow(const SdlWindow&) = delete;
   SdlWindow& operator=(const SdlWindow&) = delete;

@@ -59,7 +59,7 @@ class Cursor {
     ok_ = false;
     return false;
   }
-  bool fail(std::string why) {
+  bool fail(const std::string& why) {
     if (ok_) error_ = why + " at byte " + std::to_string(offset_);
     ok_ = false;
     return false;

@@ -82,7 +82,7 @@ class Keyboard {
     pollfd p{STDIN_FILENO, POLLIN, 0};
     if (::poll(&p, 1, timeout_ms) <= 0) return 0;
     char c = 0;
-    return ::read(STDIN_FILENO, &c, 1) == 1 ? c : 0;
+    return ::read(STDIN_FILENO, &c, 1) == 1 ? c : '\0';
   }
   /// A line typed by the operator (echoed), e.g. a skip reason.
   std::string read_line(const std::string& prompt) {

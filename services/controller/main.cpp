@@ -44,7 +44,7 @@ msg::ControllerStatus to_msg(control::LoopStatus s) {
 /// The writer's identity: its DDS publication GUID, in hex.
 std::string writer_id(const dds::fdds::SampleInfo& info) {
   char hex[33];
-  for (int i = 0; i < 16; ++i)
+  for (size_t i = 0; i < 16; ++i)
     std::snprintf(hex + 2 * i, 3, "%02x", info.publication_handle.value[i]);
   return std::string(hex, 32);
 }
