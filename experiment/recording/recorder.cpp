@@ -5,7 +5,7 @@
 namespace ceac::recording {
 
 Recorder::Recorder(StoreWriter& store, RecorderConfig config, ErrorCallback on_error)
-    : store_(store), config_(config), on_error_(std::move(on_error)) {
+    : store_(store), config_(config), on_error_(std::move(on_error)), detector_(config_.gaps) {
   thread_ = std::thread([this] { run(); });
 }
 
@@ -39,6 +39,68 @@ void Recorder::flush() {
   flush_requested_ = true;
   wake_.notify_all();
   done_.wait(lock, [&] { return handled_ >= target; });
+}
+
+void Recorder::describe_participant(const std::string& prefix, const std::string& service,
+                                    const std::string& host, bool stopping) {
+  std::lock_guard<std::mutex> lock(gaps_mutex_);
+  detector_.describe_participant(prefix, service, host);
+  if (stopping) detector_.participant_stopped(prefix);
+}
+
+size_t Recorder::silent_streams(int64_t now_ns) const {
+  std::lock_guard<std::mutex> lock(gaps_mutex_);
+  return detector_.silent(now_ns);
+}
+
+// On the writer thread, after the batch's commit: the batch is in enqueue order, which for one
+// stream (one reader) is its receipt order.
+void Recorder::detect_gaps(const std::vector<Record>& batch) {
+  if (config_.gap_topics.empty()) return;
+  std::vector<GapRecord> gaps;
+  {
+    std::lock_guard<std::mutex> lock(gaps_mutex_);
+    for (const Record& r : batch) {
+      auto topic = config_.gap_topics.find(r.topic_id);
+      if (topic == config_.gap_topics.end()) continue;
+      if (auto gap = detector_.on_sample(topic->second, r.writer_guid, r.seq, r.receipt_ns))
+        gaps.push_back(std::move(*gap));
+    }
+  }
+  store_gaps(gaps);
+}
+
+void Recorder::store_gaps(const std::vector<GapRecord>& gaps) {
+  if (gaps.empty()) return;
+  std::string error;
+  try {
+    store_.add_gaps(gaps);
+  } catch (const StoreError& e) {
+    error = e.what();
+  }
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (error.empty()) {
+      counters_.gaps += gaps.size();
+    } else {
+      ++counters_.write_errors;
+      failing_ = true;  // the next successful commit reports the recovery
+    }
+  }
+  if (!error.empty() && on_error_) on_error_(error);
+}
+
+bool Recorder::close_gaps(int64_t now_ns) {
+  flush();
+  std::vector<GapRecord> open;
+  {
+    std::lock_guard<std::mutex> lock(gaps_mutex_);
+    open = detector_.close(now_ns);
+  }
+  const uint64_t errors_before = counters().write_errors;
+  // The writer thread is idle (flushed, no producers): the store is this thread's now.
+  store_gaps(open);
+  return counters().write_errors == errors_before;
 }
 
 RecorderCounters Recorder::counters() const {
@@ -77,6 +139,7 @@ void Recorder::run() {
     lock.unlock();
     const auto started = std::chrono::steady_clock::now();
     const BatchResult result = store_.write_batch(batch);
+    detect_gaps(batch);
     lock.lock();
     handled_ += batch.size();
     std::string report;

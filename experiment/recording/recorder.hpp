@@ -6,11 +6,13 @@
 #include <atomic>
 #include <condition_variable>
 #include <functional>
+#include <map>
 #include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "recording/gaps.hpp"
 #include "recording/store.hpp"
 
 namespace ceac::recording {
@@ -20,6 +22,9 @@ struct RecorderConfig {
   size_t max_queued = 2'000'000;         ///< records waiting for the writer before drops start
   size_t max_queued_bytes = 512u << 20;  ///< payload bytes waiting before drops start
   size_t max_batch = 20'000;  ///< records per transaction at most (bounds commit latency)
+  /// Topics (topics.id -> name) whose streams are watched for gaps (table `gaps`); empty = none.
+  std::map<int64_t, std::string> gap_topics;
+  GapConfig gaps;
 };
 
 struct RecorderCounters {
@@ -30,6 +35,7 @@ struct RecorderCounters {
   uint64_t write_errors = 0;        ///< failed commits
   uint64_t unstored = 0;            ///< records lost in failed commits
   uint64_t batches = 0;             ///< successful commits
+  uint64_t gaps = 0;                ///< gap records stored
   size_t queued = 0;                ///< waiting now
 };
 
@@ -51,8 +57,21 @@ class Recorder {
   void flush();
   RecorderCounters counters() const;
 
+  /// Gap detection (RecorderConfig::gap_topics): thread-safe. What a heartbeat of participant
+  /// `prefix` says about it: its name, and whether it is stopping (GapDetector).
+  void describe_participant(const std::string& prefix, const std::string& service,
+                            const std::string& host, bool stopping);
+  /// Watched streams silent beyond their threshold at `now_ns` (wall clock).
+  size_t silent_streams(int64_t now_ns) const;
+  /// The recording ends at `now_ns`: flushes, then stores an "open" gap for every watched stream
+  /// still silent. Call once, after the producers have stopped. False if the gaps could not be
+  /// stored (counted as a write error).
+  bool close_gaps(int64_t now_ns);
+
  private:
   void run();
+  void detect_gaps(const std::vector<Record>& batch);
+  void store_gaps(const std::vector<GapRecord>& gaps);
 
   StoreWriter& store_;
   RecorderConfig config_;
@@ -66,6 +85,8 @@ class Recorder {
   bool failing_ = false;
   bool flush_requested_ = false;
   RecorderCounters counters_;
+  mutable std::mutex gaps_mutex_;  // the detector: writer thread, heartbeat callbacks, counters
+  GapDetector detector_;
   std::thread thread_;
 };
 

@@ -3,6 +3,7 @@
 #include <sqlite3.h>
 
 #include <filesystem>
+#include <optional>
 
 namespace ceac::recording {
 
@@ -21,6 +22,13 @@ CREATE TABLE IF NOT EXISTS idl(file TEXT PRIMARY KEY, types TEXT NOT NULL, text 
 CREATE TABLE IF NOT EXISTS logger_runs(id INTEGER PRIMARY KEY, start_ns INTEGER NOT NULL,
                                        stop_ns INTEGER NOT NULL DEFAULT 0,
                                        software_version TEXT NOT NULL DEFAULT '');
+CREATE TABLE IF NOT EXISTS gaps(id INTEGER PRIMARY KEY, kind TEXT NOT NULL, topic TEXT NOT NULL,
+                                writer_guid TEXT NOT NULL, service TEXT NOT NULL,
+                                host TEXT NOT NULL, start_ns INTEGER NOT NULL,
+                                end_ns INTEGER NOT NULL, duration_s REAL NOT NULL,
+                                period_s REAL NOT NULL, threshold_s REAL NOT NULL,
+                                seq_before INTEGER NOT NULL, seq_after INTEGER NOT NULL,
+                                samples_lost INTEGER NOT NULL);
 )sql";
 
 std::string sqlite_message(sqlite3* db, int rc) {
@@ -150,6 +158,24 @@ void StoreWriter::set_idl(const IdlRow& row) {
 }
 
 int64_t StoreWriter::begin_logger_run(int64_t start_ns, const std::string& software_version) {
+  // The previous run's end: its clean stop, else (it died) the last sample it committed.
+  std::optional<int64_t> previous_end;
+  {
+    Statement q(db_,
+                "SELECT stop_ns, max(start_ns, (SELECT coalesce(max(receipt_ns), 0) FROM samples)) "
+                "FROM logger_runs ORDER BY id DESC LIMIT 1");
+    if (sqlite3_step(q.stmt) == SQLITE_ROW) {
+      const int64_t stop_ns = sqlite3_column_int64(q.stmt, 0);
+      previous_end = stop_ns > 0 ? stop_ns : sqlite3_column_int64(q.stmt, 1);
+    }
+  }
+  if (previous_end && *previous_end < start_ns) {
+    GapRecord g;
+    g.kind = "logger";
+    g.start_ns = *previous_end;
+    g.end_ns = start_ns;
+    add_gaps({g});
+  }
   Statement add(db_, "INSERT INTO logger_runs(start_ns, software_version) VALUES(?, ?)");
   sqlite3_bind_int64(add.stmt, 1, start_ns);
   sqlite3_bind_text(add.stmt, 2, software_version.c_str(), -1, SQLITE_TRANSIENT);
@@ -168,6 +194,38 @@ void StoreWriter::end_logger_run(int64_t run_id, int64_t stop_ns) {
   if (rc != SQLITE_DONE)
     throw StoreError("cannot record the logger stop in '" + path_ +
                      "': " + sqlite_message(db_, rc));
+}
+
+void StoreWriter::add_gaps(const std::vector<GapRecord>& gaps) {
+  if (gaps.empty()) return;
+  exec("BEGIN");
+  try {
+    Statement add(db_,
+                  "INSERT INTO gaps(kind, topic, writer_guid, service, host, start_ns, end_ns, "
+                  "duration_s, period_s, threshold_s, seq_before, seq_after, samples_lost) "
+                  "VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+    for (const GapRecord& g : gaps) {
+      sqlite3_reset(add.stmt);
+      int i = 0;
+      for (const std::string* text : {&g.kind, &g.topic, &g.writer_guid, &g.service, &g.host})
+        sqlite3_bind_text(add.stmt, ++i, text->c_str(), -1, SQLITE_TRANSIENT);
+      sqlite3_bind_int64(add.stmt, ++i, g.start_ns);
+      sqlite3_bind_int64(add.stmt, ++i, g.end_ns);
+      sqlite3_bind_double(add.stmt, ++i, g.duration_s());
+      sqlite3_bind_double(add.stmt, ++i, g.period_s);
+      sqlite3_bind_double(add.stmt, ++i, g.threshold_s);
+      sqlite3_bind_int64(add.stmt, ++i, g.seq_before);
+      sqlite3_bind_int64(add.stmt, ++i, g.seq_after);
+      sqlite3_bind_int64(add.stmt, ++i, g.samples_lost);
+      const int rc = sqlite3_step(add.stmt);
+      if (rc != SQLITE_DONE)
+        throw StoreError("cannot record a gap in '" + path_ + "': " + sqlite_message(db_, rc));
+    }
+    exec("COMMIT");
+  } catch (const StoreError&) {
+    sqlite3_exec(db_, "ROLLBACK", nullptr, nullptr, nullptr);
+    throw;
+  }
 }
 
 BatchResult StoreWriter::write_batch(const std::vector<Record>& records) {
@@ -279,6 +337,35 @@ std::vector<LoggerRun> StoreReader::logger_runs() const {
                     sqlite3_column_int64(q.stmt, 2),
                     reinterpret_cast<const char*>(sqlite3_column_text(q.stmt, 3))});
   return runs;
+}
+
+std::vector<GapRecord> StoreReader::gaps() const {
+  std::vector<GapRecord> rows;
+  if (!has_table("gaps")) return rows;
+  Statement q(db_,
+              "SELECT id, kind, topic, writer_guid, service, host, start_ns, end_ns, period_s, "
+              "threshold_s, seq_before, seq_after, samples_lost FROM gaps ORDER BY start_ns, id");
+  auto text = [&](int i) {
+    return std::string(reinterpret_cast<const char*>(sqlite3_column_text(q.stmt, i)));
+  };
+  while (sqlite3_step(q.stmt) == SQLITE_ROW) {
+    GapRecord g;
+    g.id = sqlite3_column_int64(q.stmt, 0);
+    g.kind = text(1);
+    g.topic = text(2);
+    g.writer_guid = text(3);
+    g.service = text(4);
+    g.host = text(5);
+    g.start_ns = sqlite3_column_int64(q.stmt, 6);
+    g.end_ns = sqlite3_column_int64(q.stmt, 7);
+    g.period_s = sqlite3_column_double(q.stmt, 8);
+    g.threshold_s = sqlite3_column_double(q.stmt, 9);
+    g.seq_before = sqlite3_column_int64(q.stmt, 10);
+    g.seq_after = sqlite3_column_int64(q.stmt, 11);
+    g.samples_lost = sqlite3_column_int64(q.stmt, 12);
+    rows.push_back(std::move(g));
+  }
+  return rows;
 }
 
 uint64_t StoreReader::count(const std::string& topic) const {

@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "recording/gaps.hpp"
+
 struct sqlite3;
 struct sqlite3_stmt;
 
@@ -79,10 +81,14 @@ class StoreWriter {
   void set_meta(const std::string& key, const std::string& value);
   /// Stores (or replaces) the IDL text of `file`. Throws StoreError.
   void set_idl(const IdlRow& row);
-  /// A logger run begins at `start_ns`; returns its id. Throws StoreError.
+  /// A logger run begins at `start_ns`; returns its id. If an earlier run exists, the time
+  /// nothing was recorded (its clean stop, or its last sample when it died, to `start_ns`) is
+  /// stored as a gap of kind "logger". Throws StoreError.
   int64_t begin_logger_run(int64_t start_ns, const std::string& software_version);
   /// The run ends cleanly at `stop_ns`. Throws StoreError.
   void end_logger_run(int64_t run_id, int64_t stop_ns);
+  /// Stores gap records (table `gaps`) in one transaction. Throws StoreError.
+  void add_gaps(const std::vector<GapRecord>& gaps);
   /// Inserts all records in one transaction; on error rolls back and reports (never throws).
   BatchResult write_batch(const std::vector<Record>& records);
   const std::string& path() const { return path_; }
@@ -117,6 +123,8 @@ class StoreReader {
   std::vector<IdlRow> idl() const;
   /// Logger runs in order of start; empty for recordings made before the table existed.
   std::vector<LoggerRun> logger_runs() const;
+  /// Gap records in order of start; empty for recordings made before the table existed.
+  std::vector<GapRecord> gaps() const;
   uint64_t count(const std::string& topic = {}) const;  ///< samples (of one topic, or all)
   /// Calls `f(topic, record)` for every matching sample, in order; stops when f returns false.
   void for_each(const SampleQuery& query,

@@ -6,10 +6,12 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <filesystem>
 #include <iostream>
 #include <memory>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 #include "dds/endpoint.hpp"
@@ -37,13 +39,21 @@ struct LoggerConfig {
   std::string log_level = "info";   ///< spdlog level
   /// Caps the database size in pages (writes then fail as on a full disk); tests only, 0 = none.
   uint64_t test_max_db_pages = 0;
+  /// Periodic topics watched for gaps (table `gaps`): a silence of a stream longer than
+  /// gap_periods of its own period, and at least gap_min_s, is recorded as a gap.
+  std::vector<std::string> gap_topics = {
+      dds::TrackerPoseTopic::name, dds::TrunkAngleTopic::name,      dds::ElbowCommandTopic::name,
+      dds::ElbowStateTopic::name,  dds::ControllerStateTopic::name, dds::HeartbeatTopic::name,
+      dds::MocapFrameTopic::name};
+  recording::GapConfig gaps;
 };
 
 LoggerConfig load_config(const std::string& path) {
   LoggerConfig c;
   auto r = util::ConfigReader::from_file(path);
-  r.reject_unknown("", {"commit_period_s", "max_queued", "heartbeat_period_s", "counters_period_s",
-                        "log_level", "test_max_db_pages"});
+  r.reject_unknown(
+      "", {"commit_period_s", "max_queued", "heartbeat_period_s", "counters_period_s", "log_level",
+           "test_max_db_pages", "gap_topics", "gap_periods", "gap_min_s"});
   c.commit_period_s = r.get("commit_period_s", c.commit_period_s, util::in_range(0.001, 0.1));
   c.max_queued = static_cast<size_t>(
       r.get<double>("max_queued", static_cast<double>(c.max_queued), util::positive()));
@@ -52,6 +62,15 @@ LoggerConfig load_config(const std::string& path) {
   c.log_level = r.get<std::string>("log_level", c.log_level);
   c.test_max_db_pages =
       static_cast<uint64_t>(r.get<double>("test_max_db_pages", 0.0, util::non_negative()));
+  c.gap_topics = r.get("gap_topics", c.gap_topics);
+  std::vector<std::string> known;
+  recording::for_each_topic([&](auto tag) { known.push_back(decltype(tag)::name); });
+  for (const std::string& name : c.gap_topics)
+    if (std::find(known.begin(), known.end(), name) == known.end())
+      throw util::ConfigError(path + ": key 'gap_topics': '" + name +
+                              "' is not a topic of the topic table");
+  c.gaps.periods = r.get("gap_periods", c.gaps.periods, util::in_range(1.5, 1000.0));
+  c.gaps.min_s = r.get("gap_min_s", c.gaps.min_s, util::positive());
   return c;
 }
 
@@ -127,6 +146,12 @@ int run(int argc, char** argv) {
   recording::RecorderConfig rcfg;
   rcfg.commit_period_s = cfg.commit_period_s;
   rcfg.max_queued = cfg.max_queued;
+  rcfg.gaps = cfg.gaps;
+  for (const std::string& name : cfg.gap_topics) {
+    auto it = std::find_if(topic_ids.begin(), topic_ids.end(),
+                           [&](const auto& t) { return t.first == name; });
+    if (it != topic_ids.end()) rcfg.gap_topics[it->second] = name;
+  }
   recording::Recorder recorder(store, rcfg, [&](const std::string& error) {
     if (error.empty()) {
       log->warn("recording writes succeed again");
@@ -146,6 +171,16 @@ int run(int argc, char** argv) {
     const int64_t topic_id = topic_ids[i++].second;
     readers.push_back(std::make_unique<dds::TopicCapture<Tag>>(
         capture_participant, [&recorder, topic_id](dds::CapturedSample&& c) {
+          if constexpr (std::is_same_v<Tag, dds::HeartbeatTopic>) {
+            // Heartbeats name the participant that sends them: its streams' gaps carry the
+            // service and host, and its last heartbeat ends its streams without a gap.
+            thread_local recording::Codec<Tag> codec;
+            msg::Heartbeat beat;
+            if (codec.deserialize(c.payload, beat))
+              recorder.describe_participant(
+                  recording::participant_prefix(recording::guid_hex(c.writer_guid.data())),
+                  beat.service(), beat.host(), beat.status() == msg::SERVICE_STOPPING);
+          }
           recording::Record r;
           r.topic_id = topic_id;
           r.receipt_ns = util::wall_ns();
@@ -176,6 +211,8 @@ int run(int argc, char** argv) {
     health.set_counter("unstored", c.unstored);
     health.set_counter("serialize_errors", 0);  // kept for monitors: nothing is re-encoded
     health.set_counter("queued", c.queued);
+    health.set_counter("gaps", c.gaps);
+    health.set_counter("silent_streams", recorder.silent_streams(util::wall_ns()));
     return c;
   };
   while (!util::stop_requested()) {
@@ -189,6 +226,7 @@ int run(int argc, char** argv) {
   // Stop taking samples, commit what is queued, report the final counts.
   readers.clear();
   recorder.flush();
+  recorder.close_gaps(util::wall_ns());
   const auto c = publish_counters();
   try {
     store.end_logger_run(logger_run, util::wall_ns());
@@ -196,8 +234,9 @@ int run(int argc, char** argv) {
     log->error("{}", e.what());
   }
   health.publish_now();
-  log->info("stopped: {} received, {} committed, {} duplicates, {} dropped, {} write errors",
-            c.received, c.committed, c.duplicates, c.dropped_queue_full, c.write_errors);
+  log->info(
+      "stopped: {} received, {} committed, {} duplicates, {} dropped, {} write errors, {} gaps",
+      c.received, c.committed, c.duplicates, c.dropped_queue_full, c.write_errors, c.gaps);
   return c.write_errors > 0 ? 2 : 0;
 }
 

@@ -25,3 +25,9 @@ add_dependencies(test_dump ceac)
 # Session integrity and true metadata of `ceac export` (unit, no DDS).
 ceac_add_unit_test(test_export_integrity SOURCES test_export_integrity.cpp
                    LIBS ceac_recording_export ceac_contracts nlohmann_json::nlohmann_json ceac_test_support)
+# Gap records (issue 17): the detector on a fake clock, table `gaps`, logger restarts (unit).
+ceac_add_unit_test(test_gaps SOURCES test_gaps.cpp LIBS ceac_recording ceac_test_support)
+# The real ceac-logger writes gap records (issue 17): DDS domain 220 (220..229).
+ceac_add_dds_test(test_logger_gaps DOMAIN 220 SOURCES test_logger_gaps.cpp
+                  LIBS ceac_recording ceac_recording_codec ceac_dds ceac_util ceac_test_support)
+add_dependencies(test_logger_gaps ceac-logger)
