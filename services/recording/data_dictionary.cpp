@@ -66,6 +66,10 @@ const Column kIndexColumns[] = {
     {"recording_gap", "",
      "1 if the logger (re)started during the trial: samples are missing (see export.json)"},
     {"task_server_completion_time_s", "s", "same value as completion_time_s, named for its source"},
+    {"stream_gaps", "",
+     "gaps of the trial's input streams (tracker, controller, elbow, motion capture, logger) "
+     "that overlap it: a link or service outage; 0 = none (list: export.json "
+     "trials[].stream_gaps, all gaps: recording.db table `gaps`)"},
 };
 
 Json columns(const Column* begin, const Column* end) {
@@ -102,7 +106,8 @@ Json dictionary() {
         {{"file", "recording.db"},
          {"what",
           "every DDS sample (SQLite); `ceac dump` writes it as JSON lines / CSV with every field "
-          "by name; the IDL of every type is in its table `idl`"}}}}};
+          "by name; the IDL of every type is in its table `idl`; silences of periodic streams "
+          "(link or service outages) and logger restarts are in its table `gaps`"}}}}};
 }
 
 void write(const std::filesystem::path& p, const std::string& text) {

@@ -199,6 +199,37 @@ json recording_gaps(const std::vector<LoggerRun>& runs, const TrialSpan& span) {
   return gaps;
 }
 
+// The topics a trial's data come from: the tracker input, the controller and elbow, the pen
+// (motion capture). A gap of one of them (or of the logger) overlapping the trial is listed.
+bool trial_depends_on(const GapRecord& g) {
+  static const std::set<std::string> topics = {
+      dds::TrackerPoseTopic::name, dds::TrunkAngleTopic::name,   dds::ControllerStateTopic::name,
+      dds::ElbowStateTopic::name,  dds::ElbowCommandTopic::name, dds::MocapFrameTopic::name};
+  return g.kind == "logger" || topics.count(g.topic) > 0;
+}
+
+// Gap records (table `gaps`, on the logger's clock) that overlap [start, end] (the session
+// runner's clock: both are the laptop's).
+json stream_gaps(const std::vector<GapRecord>& gaps, const TrialSpan& span) {
+  json list = json::array();
+  for (const GapRecord& g : gaps) {
+    if (!trial_depends_on(g) || g.start_ns >= span.end_ns || g.end_ns <= span.start_ns) continue;
+    const int64_t overlap_ns =
+        std::min(g.end_ns, span.end_ns) - std::max(g.start_ns, span.start_ns);
+    list.push_back({{"kind", g.kind},
+                    {"topic", g.topic},
+                    {"service", g.service},
+                    {"host", g.host},
+                    {"writer_guid", g.writer_guid},
+                    {"start_ns", g.start_ns},
+                    {"end_ns", g.end_ns},
+                    {"duration_s", g.duration_s()},
+                    {"in_trial_s", overlap_ns * 1e-9},
+                    {"samples_lost", g.samples_lost}});
+  }
+  return list;
+}
+
 // The runner's own record (progress.json) against the recording: a trial exported only if both
 // say it was completed; every protocol trial neither exported nor listed gets a not_exported
 // entry (never started, or missing from the recording).
@@ -526,8 +557,9 @@ ExportResult export_session(const ExportOptions& options) {
   index << "trial_id,participant,arm,task,block,size,speed,repetition,path,layout,attempt,"
            "completion_time_s,samples,start_ns,end_ns,controller_mode,controller_deadzone_deg,"
            "controller_cutoff_hz,controller_gain_per_s,controller_changed,recording_gap,"
-           "task_server_completion_time_s\n";
+           "task_server_completion_time_s,stream_gaps\n";
   const std::vector<LoggerRun> logger_runs = store.logger_runs();
+  const std::vector<GapRecord> gap_records = store.gaps();
   json trials_json = json::array();
   for (const TrialSpan& span : done) {
     const std::string task = str(span.detail, "task");
@@ -658,6 +690,12 @@ ExportResult export_session(const ExportOptions& options) {
       result.warnings.push_back("trial '" + span.trial_id +
                                 "': the logger (re)started during the trial; samples are missing "
                                 "(export.json trials[].recording_gaps)");
+    const json trial_stream_gaps = stream_gaps(gap_records, span);
+    if (!trial_stream_gaps.empty())
+      result.warnings.push_back("trial '" + span.trial_id +
+                                "': " + std::to_string(trial_stream_gaps.size()) +
+                                " gap(s) of its input streams (link or service outage) "
+                                "(export.json trials[].stream_gaps)");
     if (controller.is_null())
       result.warnings.push_back("trial '" + span.trial_id +
                                 "': no ControllerState recorded: the controller in use is unknown");
@@ -671,7 +709,7 @@ ExportResult export_session(const ExportOptions& options) {
               : controller["changed_during_trial"].get<bool>() ? "1"
                                                                : "0")
           << ',' << (gaps.empty() ? 0 : 1) << ',' << cell(str(span.detail, "completion_time_s"))
-          << '\n';
+          << ',' << trial_stream_gaps.size() << '\n';
     trials_json.push_back({{"trial_id", span.trial_id},
                            {"rows", out.rows},
                            {"skipped_frames", out.skipped_frames},
@@ -680,6 +718,7 @@ ExportResult export_session(const ExportOptions& options) {
                            {"controller", controller},
                            {"trunk_calibration", calibration.to_json()},
                            {"recording_gaps", gaps},
+                           {"stream_gaps", trial_stream_gaps},
                            {"conditions", span.detail}});
     result.trials.push_back(out);
   }
@@ -743,7 +782,11 @@ ExportResult export_session(const ExportOptions& options) {
               {"conditions", conditions},
               {"parameters", parameters},
               {"session", session},
-              {"recording", {{"db", db_path}, {"meta", meta}, {"samples_per_topic", topic_counts}}},
+              {"recording",
+               {{"db", db_path},
+                {"meta", meta},
+                {"samples_per_topic", topic_counts},
+                {"gaps", gap_records.size()}}},
               {"trials", trials_json},
               {"clocks", clocks.summary()},
               {"not_exported", not_exported},

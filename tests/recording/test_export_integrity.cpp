@@ -3,9 +3,12 @@
 // sessions are ignored, the runner's progress.json is reconciled with the recording; and the
 // true per-trial metadata: the controller each trial ran with, as the controller reported it.
 #include <gtest/gtest.h>
+#include <sqlite3.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 
 #include "recording/codec.hpp"
 #include "recording/export.hpp"
@@ -83,6 +86,25 @@ class Recording {
       add(ta_, t);
     }
   }
+  /// A completed trial: trial_start at `from`, trial_end at `to`.
+  void trial(const std::string& id, int64_t from, int64_t to) {
+    event(test::K::kTrialStart, id, from);
+    event(test::K::kTrialEnd, id, to);
+  }
+  /// A gap record of `topic` in [from, to], as the logger writes it.
+  void gap(const std::string& kind, const std::string& topic, int64_t from, int64_t to,
+           int64_t samples_lost = -1) {
+    recording::GapRecord g;
+    g.kind = kind;
+    g.topic = topic;
+    g.writer_guid = std::string(32, 'c');
+    g.service = "ceac-controller";
+    g.host = "pi";
+    g.start_ns = from;
+    g.end_ns = to;
+    g.samples_lost = samples_lost;
+    store_.add_gaps({g});
+  }
   recording::StoreWriter& store() { return store_; }
 
  private:
@@ -127,6 +149,28 @@ struct Exported {
     for (const auto& t : doc["trials"])
       if (t["trial_id"] == id) return &t;
     return nullptr;
+  }
+  /// The trials.csv cell of trial `id` in column `name` (no quoted commas in these tests).
+  std::string column(const std::string& id, const std::string& name) const {
+    auto split = [](const std::string& line) {
+      std::vector<std::string> cells;
+      std::istringstream in(line);
+      for (std::string c; std::getline(in, c, ',');) cells.push_back(c);
+      if (!line.empty() && line.back() == ',') cells.emplace_back();
+      return cells;
+    };
+    std::istringstream lines(index);
+    std::string line;
+    std::getline(lines, line);
+    const auto header = split(line);
+    const auto at = std::find(header.begin(), header.end(), name);
+    while (std::getline(lines, line)) {
+      const auto cells = split(line);
+      if (!cells.empty() && cells[0] == id && at != header.end() &&
+          static_cast<size_t>(at - header.begin()) < cells.size())
+        return cells[static_cast<size_t>(at - header.begin())];
+    }
+    return "<no " + name + " of " + id + ">";
   }
 };
 
@@ -298,16 +342,14 @@ TEST(ExportIntegrity, LoggerRestartInsideATrialIsFlagged) {
   EXPECT_NEAR((*a)["recording_gaps"][0]["at_most_s"].get<double>(), 2.0, 1e-9);
   EXPECT_NEAR((*a)["max_frame_gap_s"].get<double>(), 2.0, 0.02);
   EXPECT_TRUE((*e.trial(kB))["recording_gaps"].empty());
-  // trials.csv: the recording_gap column (second to last).
-  std::istringstream lines(e.index);
-  std::string header, row_a, row_b;
-  std::getline(lines, header);
-  std::getline(lines, row_a);
-  std::getline(lines, row_b);
-  EXPECT_NE(header.find(",recording_gap,task_server_completion_time_s"), std::string::npos);
-  EXPECT_NE(row_a.find(",1,"), std::string::npos);
-  EXPECT_EQ(row_a.substr(row_a.rfind(',', row_a.rfind(',') - 1)), ",1,") << row_a;
-  EXPECT_EQ(row_b.substr(row_b.rfind(',', row_b.rfind(',') - 1)), ",0,") << row_b;
+  // trials.csv: the recording_gap column; the logger's absence is also a gap of every stream.
+  EXPECT_NE(e.index.find(",recording_gap,task_server_completion_time_s"), std::string::npos);
+  EXPECT_EQ(e.column(kA, "recording_gap"), "1") << e.index;
+  EXPECT_EQ(e.column(kB, "recording_gap"), "0") << e.index;
+  EXPECT_EQ(e.column(kA, "stream_gaps"), "1") << e.index;
+  ASSERT_EQ((*a)["stream_gaps"].size(), 1u);
+  EXPECT_EQ((*a)["stream_gaps"][0]["kind"], "logger");
+  EXPECT_EQ(e.column(kB, "stream_gaps"), "0") << e.index;
 }
 
 // The controller each trial REALLY ran with: natural trials locked, prosthesis trials CEAC with
@@ -434,6 +476,67 @@ TEST(ExportMetadata, ReachingLayoutIsCopiedIntoTheSession) {
   EXPECT_NE(e.index.find(",,layouts/reaching_main.csv,"), std::string::npos) << e.index;
   EXPECT_EQ(test::read_file(dir.file("layouts/reaching_main.csv")),
             test::read_file(test::source("experiment/layouts/reaching_main.csv")));
+}
+
+// Issue 17: a trial overlapping a gap of one of its input streams (a link cut to the Pi) is
+// flagged, with the gaps listed; gaps of other streams or outside the trial are not.
+TEST(ExportIntegrity, TrialOverlappingAStreamGapIsFlagged) {
+  test::TempDir dir;
+  {
+    Recording r(dir.file("recording.db"));
+    r.frames(kT0, kT0 + 10 * kSecond);
+    r.controller(kT0, kT0 + 10 * kSecond, "ceac", 3.0);
+    r.trial(kA, kT0, kT0 + 4 * kSecond);
+    r.trial(kB, kT0 + 5 * kSecond, kT0 + 9 * kSecond);
+    r.gap("silence", dds::ControllerStateTopic::name, kT0 + 6 * kSecond, kT0 + 8 * kSecond, 199);
+    r.gap("silence", dds::HeartbeatTopic::name, kT0 + kSecond, kT0 + 3 * kSecond);   // not input
+    r.gap("silence", dds::MocapFrameTopic::name, kT0 - 3 * kSecond, kT0 - kSecond);  // before A
+    r.gap("open", dds::TrackerPoseTopic::name, kT0 + 8'500'000'000LL, kT0 + 20 * kSecond);
+  }
+  const auto e = run_export(dir);
+  ASSERT_EQ(e.result.trials.size(), 2u);
+  EXPECT_TRUE((*e.trial(kA))["stream_gaps"].empty());
+  EXPECT_EQ(e.column(kA, "stream_gaps"), "0") << e.index;
+  const json& b = (*e.trial(kB))["stream_gaps"];
+  ASSERT_EQ(b.size(), 2u) << b.dump();
+  EXPECT_EQ(b[0]["topic"], dds::ControllerStateTopic::name);
+  EXPECT_EQ(b[0]["kind"], "silence");
+  EXPECT_EQ(b[0]["service"], "ceac-controller");
+  EXPECT_EQ(b[0]["host"], "pi");
+  EXPECT_NEAR(b[0]["duration_s"].get<double>(), 2.0, 1e-9);
+  EXPECT_NEAR(b[0]["in_trial_s"].get<double>(), 2.0, 1e-9);
+  EXPECT_EQ(b[0]["samples_lost"], 199);
+  EXPECT_EQ(b[1]["kind"], "open");
+  EXPECT_NEAR(b[1]["in_trial_s"].get<double>(), 0.5, 1e-9);
+  EXPECT_EQ(e.column(kB, "stream_gaps"), "2") << e.index;
+  // Existing columns keep their meaning: the logger did not restart.
+  EXPECT_EQ(e.column(kB, "recording_gap"), "0") << e.index;
+  EXPECT_TRUE((*e.trial(kB))["recording_gaps"].empty());
+  EXPECT_EQ(e.doc["recording"]["gaps"], 4);
+  bool warned = false;
+  for (const auto& w : e.result.warnings)
+    warned = warned || (w.find("'" + kB + "': 2 gap(s)") != std::string::npos);
+  EXPECT_TRUE(warned);
+}
+
+// A recording made before the table `gaps` existed exports as before, with empty gap lists.
+TEST(ExportIntegrity, RecordingWithoutGapsTableExports) {
+  test::TempDir dir;
+  {
+    Recording r(dir.file("recording.db"));
+    r.frames(kT0, kT0 + 4 * kSecond);
+    r.trial(kA, kT0, kT0 + 3 * kSecond);
+  }
+  {
+    sqlite3* db = nullptr;
+    ASSERT_EQ(sqlite3_open(dir.file("recording.db").c_str(), &db), SQLITE_OK);
+    EXPECT_EQ(sqlite3_exec(db, "DROP TABLE gaps", nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_close(db);
+  }
+  const auto e = run_export(dir);
+  ASSERT_EQ(e.result.trials.size(), 1u);
+  EXPECT_TRUE((*e.trial(kA))["stream_gaps"].empty());
+  EXPECT_EQ(e.column(kA, "stream_gaps"), "0");
 }
 
 }  // namespace

@@ -231,7 +231,7 @@ TEST(Export, TrialsCsvAndPerTrialFiles) {
             "trial_id,participant,arm,task,block,size,speed,repetition,path,layout,attempt,"
             "completion_time_s,samples,start_ns,end_ns,controller_mode,controller_deadzone_deg,"
             "controller_cutoff_hz,controller_gain_per_s,controller_changed,recording_gap,"
-            "task_server_completion_time_s");
+            "task_server_completion_time_s,stream_gaps");
   EXPECT_NE(index.find("prosthesis-drawing-large-MEDIUM-2,P01,prosthesis,drawing,drawing,large,"
                        "MEDIUM,2,paths/experimental_large.csv,,1,4.9,301,"),
             std::string::npos)
