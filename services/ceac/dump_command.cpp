@@ -19,6 +19,7 @@ struct DumpArgs {
   std::string format = "jsonl";
   std::string output;  // "" = stdout
   bool list_topics = false;
+  std::string table;  // "" = the samples
 };
 
 void report(const recording::DumpResult& r) {
@@ -35,6 +36,19 @@ int run_dump(const DumpArgs& args) {
   if (args.list_topics) {
     for (const auto& t : store.topics())
       std::cout << t.name << ' ' << t.type << ' ' << store.count(t.name) << '\n';
+    return 0;
+  }
+  if (!args.table.empty()) {
+    // A table other than samples (gaps, logger_runs): one row per line, every column.
+    uint64_t rows = 0;
+    if (args.output.empty()) {
+      rows = recording::dump_table(store, args.table, args.format == "csv", std::cout);
+    } else {
+      std::ofstream out(args.output);
+      if (!out) throw std::runtime_error("cannot write '" + args.output + "'");
+      rows = recording::dump_table(store, args.table, args.format == "csv", out);
+    }
+    std::cerr << "ceac dump: " << rows << " rows of table " << args.table << "\n";
     return 0;
   }
   recording::DumpResult total;
@@ -95,6 +109,10 @@ void add_dump_command(CLI::App& app, Run& run) {
   cmd->add_option("--output", args->output,
                   "File (default: stdout); a directory for CSV of several topics");
   cmd->add_flag("--list-topics", args->list_topics, "List the recorded topics, types and counts");
+  cmd->add_option("--table", args->table,
+                  "Write this table instead of the samples: gaps (stream silences, logger "
+                  "restarts) or logger_runs")
+      ->check(CLI::IsMember(recording::dumpable_tables()));
   cmd->callback([args, &run] { run = [args] { return run_dump(*args); }; });
 }
 

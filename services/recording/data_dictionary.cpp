@@ -107,7 +107,8 @@ Json dictionary() {
          {"what",
           "every DDS sample (SQLite); `ceac dump` writes it as JSON lines / CSV with every field "
           "by name; the IDL of every type is in its table `idl`; silences of periodic streams "
-          "(link or service outages) and logger restarts are in its table `gaps`"}}}}};
+          "(link or service outages) and logger restarts are in its table `gaps` "
+          "(`ceac dump --table gaps`)"}}}}};
 }
 
 void write(const std::filesystem::path& p, const std::string& text) {

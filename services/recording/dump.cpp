@@ -170,6 +170,45 @@ DumpResult dump_csv(const StoreReader& store, const std::string& topic, std::ost
   return result;
 }
 
+std::vector<std::string> dumpable_tables() { return {"gaps", "logger_runs"}; }
+
+uint64_t dump_table(const StoreReader& store, const std::string& table, bool csv,
+                    std::ostream& out) {
+  std::vector<std::string> columns;
+  std::vector<std::vector<Json>> rows;
+  if (table == "gaps") {
+    columns = {"id",          "kind",       "topic",     "writer_guid", "service",
+               "host",        "start_ns",   "end_ns",    "duration_s",  "period_s",
+               "threshold_s", "seq_before", "seq_after", "samples_lost"};
+    for (const GapRecord& g : store.gaps())
+      rows.push_back({g.id, g.kind, g.topic, g.writer_guid, g.service, g.host, g.start_ns, g.end_ns,
+                      g.duration_s(), g.period_s, g.threshold_s, g.seq_before, g.seq_after,
+                      g.samples_lost});
+  } else if (table == "logger_runs") {
+    columns = {"id", "start_ns", "stop_ns", "software_version"};
+    for (const LoggerRun& r : store.logger_runs())
+      rows.push_back({r.id, r.start_ns, r.stop_ns, r.software_version});
+  } else {
+    throw std::invalid_argument("no table '" + table + "' to dump (gaps, logger_runs)");
+  }
+  if (csv) {
+    for (size_t i = 0; i < columns.size(); ++i) out << (i ? "," : "") << columns[i];
+    out << '\n';
+    for (const auto& row : rows) {
+      for (size_t i = 0; i < row.size(); ++i) out << (i ? "," : "") << csv_cell(row[i]);
+      out << '\n';
+    }
+  } else {
+    for (const auto& row : rows) {
+      Json line = Json::object();
+      for (size_t i = 0; i < row.size(); ++i) line[columns[i]] = row[i];
+      out << line.dump() << '\n';
+    }
+  }
+  if (!out) throw std::runtime_error("cannot write the dump");
+  return rows.size();
+}
+
 std::string csv_file_name(const std::string& topic) {
   std::string name = topic;
   for (char& c : name)

@@ -36,6 +36,16 @@ std::vector<std::string> csv_columns(const std::string& topic);
 /// unknown topic, StoreError on a read failure.
 DumpResult dump_csv(const StoreReader& store, const std::string& topic, std::ostream& out);
 
+/// The recording's tables other than samples that `ceac dump --table` writes: "gaps" (silences of
+/// periodic streams, logger restarts) and "logger_runs".
+std::vector<std::string> dumpable_tables();
+
+/// One row per line of `table` (dumpable_tables()), as JSON lines (`csv` false) or as CSV with a
+/// header; every column by its name. A recording made before the table existed has no rows.
+/// Returns the rows written. Throws std::invalid_argument for another table.
+uint64_t dump_table(const StoreReader& store, const std::string& table, bool csv,
+                    std::ostream& out);
+
 /// The file name of a topic's CSV table: "ceac/mocap/frame" -> "ceac_mocap_frame.csv".
 std::string csv_file_name(const std::string& topic);
 

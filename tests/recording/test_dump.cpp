@@ -246,6 +246,68 @@ TEST(Dump, CommandLine) {
   EXPECT_NE(bad.output.find("unknown topic 'no/such'"), std::string::npos) << bad.output;
 }
 
+// Table `gaps` (issue 17) and `logger_runs`: every column by name, JSON lines or CSV, by the API
+// and by `ceac dump --table`.
+TEST(Dump, GapsTable) {
+  test::TempDir dir;
+  {
+    recording::StoreWriter store(dir.file("recording.db"));
+    const int64_t run = store.begin_logger_run(100, "v");
+    store.end_logger_run(run, 200);
+    store.begin_logger_run(300, "v");  // a restart: a "logger" gap 200 -> 300
+    recording::GapRecord g;
+    g.kind = "silence";
+    g.topic = "ceac/controller/state";
+    g.writer_guid = std::string(32, 'a');
+    g.service = "ceac-controller";
+    g.host = "pi";
+    g.start_ns = 1'000'000'000;
+    g.end_ns = 6'000'000'000;
+    g.period_s = 0.01;
+    g.threshold_s = 1.0;
+    g.seq_before = 10;
+    g.seq_after = 511;
+    g.samples_lost = 500;
+    store.add_gaps({g});
+  }
+  const recording::StoreReader store(dir.file("recording.db"));
+  std::ostringstream jsonl, csv;
+  EXPECT_EQ(recording::dump_table(store, "gaps", false, jsonl), 2u);
+  EXPECT_EQ(recording::dump_table(store, "gaps", true, csv), 2u);
+  std::istringstream lines(jsonl.str());
+  std::string first, second;
+  std::getline(lines, first);
+  std::getline(lines, second);
+  const auto logger = nlohmann::json::parse(first), silence = nlohmann::json::parse(second);
+  EXPECT_EQ(logger["kind"], "logger");
+  EXPECT_EQ(logger["start_ns"], 200);
+  EXPECT_EQ(logger["end_ns"], 300);
+  EXPECT_EQ(silence["kind"], "silence");
+  EXPECT_EQ(silence["service"], "ceac-controller");
+  EXPECT_DOUBLE_EQ(silence["duration_s"].get<double>(), 5.0);
+  EXPECT_EQ(silence["samples_lost"], 500);
+  const std::string header =
+      "id,kind,topic,writer_guid,service,host,start_ns,end_ns,duration_s,period_s,threshold_s,"
+      "seq_before,seq_after,samples_lost";
+  EXPECT_EQ(csv.str().substr(0, csv.str().find('\n')), header);
+  EXPECT_NE(csv.str().find(",silence,ceac/controller/state," + std::string(32, 'a') +
+                           ",ceac-controller,pi,1000000000,6000000000,5.0,0.01,1.0,10,511,500\n"),
+            std::string::npos)
+      << csv.str();
+  std::ostringstream runs;
+  EXPECT_EQ(recording::dump_table(store, "logger_runs", true, runs), 2u);
+  EXPECT_EQ(runs.str(), "id,start_ns,stop_ns,software_version\n1,100,200,v\n2,300,0,v\n");
+  EXPECT_THROW(recording::dump_table(store, "samples", false, jsonl), std::invalid_argument);
+
+  const auto cli =
+      test::run(test::bin("ceac") + " dump " + dir.path().string() + " --table gaps --format csv");
+  EXPECT_EQ(cli.exit_code, 0) << cli.output;
+  EXPECT_NE(cli.output.find(header), std::string::npos) << cli.output;
+  EXPECT_NE(cli.output.find(",logger,,,,,200,300,"), std::string::npos) << cli.output;
+  EXPECT_NE(
+      test::run(test::bin("ceac") + " dump " + dir.path().string() + " --table nope").exit_code, 0);
+}
+
 // The Python snippet of docs/data-formats.md, run as a reader would: standard library only, on
 // a `ceac dump` and an exported trial CSV.
 TEST(Dump, DocumentedPythonSnippetReadsADumpAndATrial) {
