@@ -10,7 +10,8 @@
 // Faults, one after the other on the same processes (nothing is restarted): the link down for
 // 5 s, 100 % loss for 5 s, 10 % loss for 8 s (nftables in both namespaces; the kernel here has no
 // netem). After each of the first two: the controller stopped within its input deadline, resumed
-// re-seeded once rows came back, and both sides rediscovered each other. Skipped (with the reason)
+// re-seeded once rows came back, and both sides rediscovered each other; the recording holds a
+// gap record of the Pi's streams for the link-down outage. Skipped (with the reason)
 // only where network namespaces cannot be made: not root, or a container without CAP_SYS_ADMIN.
 #include <fcntl.h>
 #include <sched.h>
@@ -215,6 +216,60 @@ int64_t recorded(const std::string& db_path, const std::string& topic, int64_t f
   return n;
 }
 
+/// Heartbeat writers in the recording with at least `beats` samples each; 0 if any has fewer.
+int64_t heartbeat_writers(const std::string& db_path, int64_t beats) {
+  sqlite3* db = nullptr;
+  if (sqlite3_open_v2(db_path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
+    sqlite3_close(db);
+    return 0;
+  }
+  sqlite3_stmt* st = nullptr;
+  int64_t n = 0;
+  if (sqlite3_prepare_v2(db,
+                         "SELECT count(*), min(n) FROM (SELECT count(*) AS n FROM samples JOIN "
+                         "topics ON topics.id = samples.topic_id WHERE topics.name = "
+                         "'ceac/health/heartbeat' GROUP BY writer_guid)",
+                         -1, &st, nullptr) == SQLITE_OK &&
+      sqlite3_step(st) == SQLITE_ROW && sqlite3_column_int64(st, 1) >= beats)
+    n = sqlite3_column_int64(st, 0);
+  sqlite3_finalize(st);
+  sqlite3_close(db);
+  return n;
+}
+
+/// A row of the recording's table `gaps` (docs/recording.md "Gap records").
+struct GapRow {
+  std::string kind, topic, service;
+  int64_t start_ns = 0, end_ns = 0, samples_lost = 0;
+};
+
+/// The gap records that overlap [from_ns, to_ns).
+std::vector<GapRow> recorded_gaps(const std::string& db_path, int64_t from_ns, int64_t to_ns) {
+  std::vector<GapRow> rows;
+  sqlite3* db = nullptr;
+  if (sqlite3_open_v2(db_path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
+    sqlite3_close(db);
+    return rows;
+  }
+  sqlite3_stmt* st = nullptr;
+  if (sqlite3_prepare_v2(db,
+                         "SELECT kind, topic, service, start_ns, end_ns, samples_lost FROM gaps "
+                         "WHERE start_ns < ?2 AND end_ns > ?1 ORDER BY start_ns",
+                         -1, &st, nullptr) == SQLITE_OK) {
+    sqlite3_bind_int64(st, 1, from_ns);
+    sqlite3_bind_int64(st, 2, to_ns);
+    auto text = [&](int i) {
+      return std::string(reinterpret_cast<const char*>(sqlite3_column_text(st, i)));
+    };
+    while (sqlite3_step(st) == SQLITE_ROW)
+      rows.push_back({text(0), text(1), text(2), sqlite3_column_int64(st, 3),
+                      sqlite3_column_int64(st, 4), sqlite3_column_int64(st, 5)});
+  }
+  sqlite3_finalize(st);
+  sqlite3_close(db);
+  return rows;
+}
+
 /// What one fault did, from the controller's and the observer's own records.
 struct FaultFigures {
   int64_t start_ns = 0, end_ns = 0;      // fault injected / removed (wall clock)
@@ -307,6 +362,11 @@ TEST_F(TwoHosts, LinkFaultsStopTheElbowAndEverythingRecoversWithoutRestarts) {
   ASSERT_TRUE(eventually([&] { return running_since(0); }, 20s)) << all_logs();
   ASSERT_TRUE(eventually([&] { return logger_received() > 100; }, 20s))
       << "the laptop's logger never received the Pi's samples\n"
+      << all_logs();
+  // The logger watches a stream for gaps once it has seen its period (a few intervals): the 2 Hz
+  // heartbeats of the Pi's services need about 2 s of recording before the first fault.
+  ASSERT_TRUE(eventually([&] { return heartbeat_writers(db, 5) >= 3; }, 20s))
+      << "the logger did not record the Pi's heartbeats\n"
       << all_logs();
 
   // --- one fault: inject, hold, remove; the figures from the controller's own stamps ---
@@ -429,10 +489,30 @@ TEST_F(TwoHosts, LinkFaultsStopTheElbowAndEverythingRecoversWithoutRestarts) {
   EXPECT_GT(recorded(db, state_topic, down.end_ns, INT64_MAX), 0)
       << "nothing recorded after the link came back";
   // The controller's states of the outage itself never crossed the link (best effort): the
-  // recording has a hole there (0.2 s margin: samples in flight at the cut). ceac-logger writes
-  // no gap record yet (issue 17): the hole is all a reader of the recording sees.
+  // recording has a hole there (0.2 s margin: samples in flight at the cut).
   EXPECT_EQ(recorded(db, state_topic, down.start_ns + 200'000'000, down.end_ns), 0);
   std::cout << "[two-host] recording: controller states during the link-down outage: "
             << recorded(db, state_topic, down.start_ns, down.end_ns)
             << ", after it: " << recorded(db, state_topic, down.end_ns, INT64_MAX) << std::endl;
+  // ... and says so (issue 17): a gap record of the Pi's controller states and of its
+  // heartbeats spanning the outage, named by the controller's heartbeats, with samples lost.
+  const auto gaps = recorded_gaps(db, down.start_ns, down.end_ns);
+  auto spans_outage = [&](const std::string& topic, const std::string& service) {
+    for (const auto& g : gaps)
+      if (g.kind == "silence" && g.topic == topic && g.service == service &&
+          g.start_ns <= down.start_ns + 200'000'000 && g.end_ns >= down.end_ns &&
+          g.samples_lost > 0)
+        return true;
+    return false;
+  };
+  std::string listed;
+  for (const auto& g : gaps) {
+    listed += "  " + g.kind + " " + g.topic + " " + g.service + " " +
+              std::to_string((g.end_ns - g.start_ns) * 1e-9) + " s, " +
+              std::to_string(g.samples_lost) + " lost\n";
+  }
+  EXPECT_TRUE(spans_outage(state_topic, "ceac-controller")) << "gaps of the outage:\n" << listed;
+  EXPECT_TRUE(spans_outage("ceac/health/heartbeat", "ceac-controller")) << "gaps of the outage:\n"
+                                                                        << listed;
+  std::cout << "[two-host] recording: gap records of the link-down outage:\n" << listed;
 }
