@@ -66,6 +66,7 @@ void Recorder::detect_gaps(const std::vector<Record>& batch) {
       if (auto gap = detector_.on_sample(topic->second, r.writer_guid, r.seq, r.receipt_ns))
         gaps.push_back(std::move(*gap));
     }
+    for (GapRecord& g : detector_.take_ready()) gaps.push_back(std::move(g));
   }
   store_gaps(gaps);
 }
@@ -95,7 +96,8 @@ bool Recorder::close_gaps(int64_t now_ns) {
   std::vector<GapRecord> open;
   {
     std::lock_guard<std::mutex> lock(gaps_mutex_);
-    open = detector_.close(now_ns);
+    open = detector_.take_ready();
+    for (GapRecord& g : detector_.close(now_ns)) open.push_back(std::move(g));
   }
   const uint64_t errors_before = counters().write_errors;
   // The writer thread is idle (flushed, no producers): the store is this thread's now.

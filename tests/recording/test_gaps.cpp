@@ -144,6 +144,56 @@ TEST(GapDetector, FewSamplesOrAStoppedServiceAreNoGap) {
   EXPECT_FALSE(named.on_sample(kTopic, kGuid, t.seq, t.now_ns + 5 * kSecond));
 }
 
+// A service restarted (crash + supervisor): its new instance is a new participant, so its old
+// streams never resume; they end with a "restart" gap at the new instance's first sample, and
+// are no open gaps at close (which would flag every later trial).
+TEST(GapDetector, ARestartedServiceEndsItsOldStreamsWithARestartGap) {
+  const std::string old_prefix(24, 'a'), new_prefix(24, 'c');
+  const std::string new_guid = new_prefix + "00000103";
+  for (const bool heartbeat_first : {true, false}) {
+    SCOPED_TRACE(heartbeat_first ? "heartbeat first" : "data first");
+    GapDetector detector;
+    detector.describe_participant(old_prefix, "ceac-controller", "pi");
+    FakeStream s(detector, 10 * kMs);
+    s.run(100);
+    const int64_t last_ns = s.now_ns;
+    const int64_t first_ns = last_ns + 3 * kSecond;  // the crash, and the restart 3 s later
+    std::vector<GapRecord> gaps;
+    if (heartbeat_first) {
+      detector.describe_participant(new_prefix, "ceac-controller", "pi");
+      EXPECT_TRUE(detector.take_ready().empty());
+      EXPECT_EQ(detector.silent(first_ns - 1), 1u);  // still silent until the new one publishes
+      if (auto g = detector.on_sample(kTopic, new_guid, 1, first_ns)) gaps.push_back(*g);
+    } else {
+      EXPECT_FALSE(detector.on_sample(kTopic, new_guid, 1, first_ns));
+      EXPECT_FALSE(detector.on_sample(kTopic, new_guid, 2, first_ns + 10 * kMs));
+      detector.describe_participant(new_prefix, "ceac-controller", "pi");
+      gaps = detector.take_ready();
+    }
+    ASSERT_EQ(gaps.size(), 1u);
+    EXPECT_EQ(gaps[0].kind, "restart");
+    EXPECT_EQ(gaps[0].writer_guid, kGuid);  // the old instance's stream
+    EXPECT_EQ(gaps[0].service, "ceac-controller");
+    EXPECT_EQ(gaps[0].start_ns, last_ns);
+    EXPECT_EQ(gaps[0].end_ns, first_ns);
+    EXPECT_EQ(gaps[0].samples_lost, -1);
+    EXPECT_EQ(detector.silent(first_ns + 20 * kMs), 0u);
+    EXPECT_TRUE(detector.take_ready().empty());
+    EXPECT_TRUE(detector.close(first_ns + 50 * kMs).empty());
+  }
+  // The same service name on another host is another service: the silent one stays open.
+  GapDetector detector;
+  detector.describe_participant(old_prefix, "ceac-controller", "pi");
+  FakeStream s(detector, 10 * kMs);
+  s.run(100);
+  detector.describe_participant(new_prefix, "ceac-controller", "laptop");
+  EXPECT_FALSE(detector.on_sample(kTopic, new_guid, 1, s.now_ns + 3 * kSecond));
+  const auto open = detector.close(s.now_ns + 4 * kSecond);
+  ASSERT_EQ(open.size(), 1u);
+  EXPECT_EQ(open[0].kind, "open");
+  EXPECT_EQ(open[0].writer_guid, kGuid);
+}
+
 TEST(GapStore, RecorderStoresSilenceAndOpenGaps) {
   test::TempDir dir;
   const std::string db = dir.file("recording.db");

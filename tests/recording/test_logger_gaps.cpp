@@ -1,10 +1,13 @@
 // The real ceac-logger records a gap (issue 17): a service's heartbeats stop for 2 s and resume ->
 // one "silence" row in table `gaps`, named by the service's heartbeats; a service that falls
 // silent and never returns -> an "open" row when the logger stops; a service that says it stops
-// (SERVICE_STOPPING) -> none. Real Fast DDS on loopback.
+// (SERVICE_STOPPING) -> none; a service killed and started again (a new participant) -> one
+// "restart" row, not an open one. Real Fast DDS on loopback.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <iostream>
+#include <memory>
 
 #include "logger_harness.hpp"
 #include "recording/codec.hpp"
@@ -47,7 +50,7 @@ size_t recorded_beats(const std::string& db, const std::string& service) {
   return n;
 }
 
-TEST(LoggerGaps, SilenceThenResumeIsOneGapAndNeverResumedIsOpen) {
+TEST(LoggerGaps, SilenceRestartAndNeverResumedAreGaps) {
   test::TempDir dir;
   const std::string session = dir.file("S-P01"), db = session + "/recording.db";
   // Heartbeats only, at 10 Hz here: the threshold is gap_min_s (1 s), above 5 periods.
@@ -60,8 +63,9 @@ TEST(LoggerGaps, SilenceThenResumeIsOneGapAndNeverResumedIsOpen) {
   dds::Participant observer = test::make_participant("test-observer");
   test::LoggerHealth health(observer);
   FakeService pi("test-pi"), gone("test-gone"), stopping("test-stopping");
+  auto restarted = std::make_unique<FakeService>("test-restart");
   ASSERT_TRUE(test::matched(pi.writer) && test::matched(gone.writer) &&
-              test::matched(stopping.writer))
+              test::matched(stopping.writer) && test::matched(restarted->writer))
       << logger.log();
   ASSERT_TRUE(test::eventually([&] { return health.ok(); }, std::chrono::seconds(5)));
   // 10 Hz until the logger has recorded a few of each (it has discovered every writer).
@@ -71,37 +75,47 @@ TEST(LoggerGaps, SilenceThenResumeIsOneGapAndNeverResumedIsOpen) {
         pi.publish();
         gone.publish();
         stopping.publish();
+        restarted->publish();
         beat_10hz();
         return recorded_beats(db, "test-pi") >= 10 && recorded_beats(db, "test-gone") >= 10 &&
-               recorded_beats(db, "test-stopping") >= 10;
+               recorded_beats(db, "test-stopping") >= 10 &&
+               recorded_beats(db, "test-restart") >= 10;
       },
       std::chrono::seconds(15)))
       << logger.log();
   EXPECT_EQ(health.counter("silent_streams"), 0u);
-  // test-stopping says it stops; test-gone just stops; test-pi pauses 2 s (the deliberate pause),
-  // during which the logger's heartbeat shows both silent streams.
+  // test-stopping says it stops; test-gone just stops; test-restart dies (no last heartbeat) and
+  // comes back as a new participant; test-pi pauses 2 s (the deliberate pause), during which
+  // the logger's heartbeat shows the three silent streams.
   ASSERT_TRUE(stopping.publish(msg::SERVICE_STOPPING));
+  restarted.reset();
   const auto paused = std::chrono::steady_clock::now();
-  EXPECT_TRUE(test::eventually([&] { return health.counter("silent_streams") == 2; },
+  EXPECT_TRUE(test::eventually([&] { return health.counter("silent_streams") == 3; },
                                std::chrono::seconds(5)))
       << "silent_streams " << health.counter("silent_streams");
   std::this_thread::sleep_until(paused + std::chrono::seconds(2));
+  restarted = std::make_unique<FakeService>("test-restart");
+  ASSERT_TRUE(test::matched(restarted->writer));
   for (int i = 0; i < 20; ++i) {
     ASSERT_TRUE(pi.publish());
+    ASSERT_TRUE(restarted->publish());
     beat_10hz();
   }
-  // The silence row is written when test-pi resumes, while the logger runs.
-  ASSERT_TRUE(test::eventually([&] { return recording::StoreReader(db).gaps().size() == 1; },
+  // The silence and restart rows are written when the streams resume, while the logger runs.
+  ASSERT_TRUE(test::eventually([&] { return recording::StoreReader(db).gaps().size() == 2; },
                                std::chrono::seconds(5)))
       << logger.log();
   EXPECT_TRUE(
-      test::eventually([&] { return health.counter("gaps") == 1; }, std::chrono::seconds(5)));
+      test::eventually([&] { return health.counter("gaps") == 2; }, std::chrono::seconds(5)));
   logger.kill(SIGINT);
   ASSERT_EQ(logger.wait(), 0) << logger.log();
 
-  const auto gaps = recording::StoreReader(db).gaps();
-  ASSERT_EQ(gaps.size(), 2u);
-  const recording::GapRecord& silence = gaps[0];
+  auto gaps = recording::StoreReader(db).gaps();
+  ASSERT_EQ(gaps.size(), 3u);
+  std::sort(gaps.begin(), gaps.end(), [](const auto& a, const auto& b) {
+    return a.service < b.service;  // test-gone, test-pi, test-restart
+  });
+  const recording::GapRecord& silence = gaps[1];
   EXPECT_EQ(silence.kind, "silence");
   EXPECT_EQ(silence.topic, dds::HeartbeatTopic::name);
   EXPECT_EQ(silence.service, "test-pi");
@@ -112,9 +126,15 @@ TEST(LoggerGaps, SilenceThenResumeIsOneGapAndNeverResumedIsOpen) {
   EXPECT_DOUBLE_EQ(silence.threshold_s, 1.0);
   EXPECT_EQ(silence.samples_lost, 0);  // nothing was written during the pause
   EXPECT_EQ(silence.seq_after, silence.seq_before + 1);
+  const recording::GapRecord& restart = gaps[2];
+  EXPECT_EQ(restart.kind, "restart");
+  EXPECT_EQ(restart.service, "test-restart");
+  EXPECT_GE(restart.duration_s(), 1.9);
+  EXPECT_EQ(restart.samples_lost, -1);
   std::cout << "[logger-gaps] silence " << silence.duration_s() << " s (period " << silence.period_s
-            << " s), open " << gaps[1].duration_s() << " s" << std::endl;
-  const recording::GapRecord& open = gaps[1];
+            << " s), restart " << restart.duration_s() << " s, open " << gaps[0].duration_s()
+            << " s" << std::endl;
+  const recording::GapRecord& open = gaps[0];
   EXPECT_EQ(open.kind, "open");
   EXPECT_EQ(open.service, "test-gone");
   EXPECT_GT(open.duration_s(), 2.0);
