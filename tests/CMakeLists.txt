@@ -93,6 +93,9 @@ endforeach()
 ceac_add_dds_test(test_clock_monitor DOMAIN 190 SOURCES dds/test_clock_monitor.cpp
                   LIBS ceac_dds ceac_test_support)
 add_dependencies(test_clock_monitor ceac-clock)
+# The monitor's warning of a recording gap in progress (issue 17): domain 222 (220..229).
+ceac_add_dds_test(test_monitor_recording DOMAIN 222 SOURCES dds/test_monitor_recording.cpp
+                  LIBS ceac_dds ceac_test_support)
 ceac_add_dds_test(test_launch_restart DOMAIN 191 SOURCES integration/test_launch_restart.cpp
                   LIBS ceac_test_support)
 add_dependencies(test_launch_restart ceac ceac-clock)

@@ -453,10 +453,17 @@ std::vector<std::string> Monitor::warnings() const {
     else if (h.clock_warning && h.probed)
       w.push_back("host " + h.host + ": " + h.clock_note);
   }
-  for (const ServiceHealth& s : services())
+  for (const ServiceHealth& s : services()) {
     if (s.status == "missing")
       w.push_back("service " + s.service + " on " + s.host + " missing for " +
                   std::to_string(static_cast<int>(s.age_s)) + " s while its host answers");
+    // The logger's own count of streams silent beyond their gap threshold: the recording has a
+    // gap in progress (docs/recording.md "Gap records").
+    if (auto silent = s.counters.find("silent_streams");
+        s.service == "ceac-logger" && !s.stale && silent != s.counters.end() && silent->second > 0)
+      w.push_back("recording on " + s.host + ": " + std::to_string(silent->second) +
+                  " stream(s) silent beyond their gap threshold (a gap in progress)");
+  }
   for (const TopicStats& t : topics())
     if (t.latency_unknown_clock > 0)
       w.push_back("topic " + t.topic + ": " + std::to_string(t.latency_unknown_clock) +

@@ -1,0 +1,52 @@
+// `ceac monitor` warns while the logger reports a gap in progress (issue 17): its heartbeat
+// counter silent_streams > 0 (docs/recording.md "Gap records"), and stops when it is 0 again.
+#include <gtest/gtest.h>
+
+#include "dds/health.hpp"
+#include "dds/monitor.hpp"
+#include "support.hpp"
+
+namespace cdds = ceac::dds;
+
+namespace {
+
+cdds::ParticipantOptions options(const std::string& name) {
+  cdds::ParticipantOptions o;
+  o.domain_id = ceac::test::test_domain(222);
+  o.name = name;
+  return o;
+}
+
+bool warns_of_gap(const cdds::Monitor& monitor, const std::string& count) {
+  for (const auto& w : monitor.warnings())
+    if (w.find(": " + count + " stream(s) silent beyond their gap threshold") != std::string::npos)
+      return true;
+  return false;
+}
+
+TEST(MonitorRecording, WarnsWhileTheLoggerHasSilentStreams) {
+  cdds::Participant logger_participant(options("fake-logger"));
+  cdds::HealthReporter logger(logger_participant, "ceac-logger", 0.1);
+  logger.set_status(ceac::msg::SERVICE_OK, "recording");
+  logger.set_counter("silent_streams", 0);
+  cdds::Participant participant(options("monitor"));
+  cdds::MonitorOptions o;
+  o.probe_clocks = false;
+  cdds::Monitor monitor(participant, o);
+  ASSERT_TRUE(ceac::test::eventually(
+      [&] {
+        for (const auto& s : monitor.services())
+          if (s.service == "ceac-logger" && s.counters.count("silent_streams")) return true;
+        return false;
+      },
+      std::chrono::seconds(10)));
+  EXPECT_FALSE(warns_of_gap(monitor, "0"));
+  logger.set_counter("silent_streams", 2);
+  EXPECT_TRUE(
+      ceac::test::eventually([&] { return warns_of_gap(monitor, "2"); }, std::chrono::seconds(5)));
+  logger.set_counter("silent_streams", 0);
+  EXPECT_TRUE(
+      ceac::test::eventually([&] { return !warns_of_gap(monitor, "2"); }, std::chrono::seconds(5)));
+}
+
+}  // namespace
