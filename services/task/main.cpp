@@ -5,8 +5,8 @@
 // state on ceac/task/state, a heartbeat on ceac/health/heartbeat.
 #include <CLI/CLI.hpp>
 #include <algorithm>
-#include <cmath>
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -66,7 +66,8 @@ class Latency {
   double percentile(double q) const {
     if (values_.empty()) return 0.0;
     std::vector<double> v = values_;
-    const size_t k = std::min(v.size() - 1, static_cast<size_t>(std::lround(q * static_cast<double>(v.size() - 1))));
+    const size_t k = std::min(
+        v.size() - 1, static_cast<size_t>(std::lround(q * static_cast<double>(v.size() - 1))));
     std::nth_element(v.begin(), v.begin() + k, v.end());
     return v[k];
   }
