@@ -118,7 +118,8 @@ TEST(SessionTlx, AskedOnTheOperatorsTerminalStoredAndNotAskedAgainOnResume) {
     at = session.wait_for_output("next: " + n1, 15s, at);
     ASSERT_NE(at, std::string::npos) << session.output();
     session.type("q");
-    EXPECT_EQ(session.wait(15s), 3) << session.output();
+    // 60 s: on a loaded machine leaving the DDS domain took over 15 s after the quit was printed.
+    EXPECT_EQ(session.wait(60s), 3) << session.output();
   }
   auto lines = tlx_lines(tlx_file);
   ASSERT_EQ(lines.size(), 1u);
@@ -142,7 +143,7 @@ TEST(SessionTlx, AskedOnTheOperatorsTerminalStoredAndNotAskedAgainOnResume) {
     session.type("skip\n");
     ASSERT_NE(session.wait_for_output("reason: ", 15s, at), std::string::npos) << session.output();
     session.type("participant had to leave\n");
-    EXPECT_EQ(session.wait(15s), 0) << session.output();
+    EXPECT_EQ(session.wait(60s), 0) << session.output();  // as above: leaving DDS under load
     const std::string out = session.output();
     EXPECT_EQ(out.find("NASA-TLX after the prosthesis"), std::string::npos)
         << "asked again on the resume:\n"
