@@ -23,6 +23,9 @@ struct Words {
   std::string title;
   std::vector<std::string> labels;  ///< panel titles, axis labels, legend entries
 };
+/// `s` with < > & " as entities: safe in SVG/HTML text and in attribute values.
+std::string xml_escape(const std::string& s);
+
 /// Inserts <title> and <desc> (one label per line) after the root <svg> tag of `file`.
 void annotate_svg(const std::string& file, const Words& words);
 

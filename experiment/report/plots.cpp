@@ -69,7 +69,6 @@ void pad(double& lo, double& hi) {
   hi += m;
 }
 
-namespace {
 std::string xml_escape(const std::string& s) {
   std::string o;
   for (char c : s) {
@@ -86,7 +85,6 @@ std::string xml_escape(const std::string& s) {
   }
   return o;
 }
-}  // namespace
 
 void annotate_svg(const std::string& file, const Words& words) {
   std::string svg;

@@ -13,6 +13,7 @@
 #include <stdexcept>
 
 #include "analysis/stats.hpp"
+#include "report/plot_stream.hpp"
 #include "report/workload.hpp"
 #include "util/csv.hpp"
 
@@ -117,21 +118,6 @@ std::vector<double> metric_values(const analysis::Metrics& m) {
           m.total_movement_deg.trunk,
           m.total_movement_deg.shoulder,
           m.total_movement_deg.elbow};
-}
-
-std::string html_escape(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    if (c == '<')
-      o += "&lt;";
-    else if (c == '>')
-      o += "&gt;";
-    else if (c == '&')
-      o += "&amp;";
-    else
-      o += c;
-  }
-  return o;
 }
 
 /// Elbow-active samples: the recording's `elbow_active` column if it has one (the controller's
@@ -336,7 +322,8 @@ size_t make_report(const std::vector<std::string>& dirs, const ReportOptions& op
       std::string title = task;
       title.append(": ").append(metric);
       html_stats.append("<h3>").append(title).append("</h3><pre>");
-      html_stats.append(html_escape(analysis::comparisons_table(rows, req))).append("</pre>\n");
+      html_stats.append(detail::xml_escape(analysis::comparisons_table(rows, req)))
+          .append("</pre>\n");
       compared[{task, metric}] = rows;
       if (!rows.empty())
         for (int i = 0; i < 2; ++i) group_names[i] = analysis::group_label(rows[0].groups[i]);
@@ -598,7 +585,8 @@ size_t make_report(const std::vector<std::string>& dirs, const ReportOptions& op
   if (failed) {
     html << "<h2>Trials not analysed</h2><ul>";
     for (const auto& e : trials)
-      if (!e.error.empty()) html << "<li>" << html_escape(e.trial_file + ": " + e.error) << "</li>";
+      if (!e.error.empty())
+        html << "<li>" << detail::xml_escape(e.trial_file + ": " + e.error) << "</li>";
     html << "</ul>\n";
   }
   if (!composite_pngs.empty()) {
@@ -609,7 +597,7 @@ size_t make_report(const std::vector<std::string>& dirs, const ReportOptions& op
                      });
     html << "<h2>The paper's figures</h2>\n";
     for (const auto& [caption, png] : composite_pngs)
-      html << "<figure><img src=\"" << png << "\"><figcaption>" << html_escape(caption)
+      html << "<figure><img src=\"" << png << "\"><figcaption>" << detail::xml_escape(caption)
            << "</figcaption></figure>\n";
   }
   html << "<h2>Natural arm vs prosthesis (CEAC)</h2>\n";
@@ -618,7 +606,7 @@ size_t make_report(const std::vector<std::string>& dirs, const ReportOptions& op
   html << "<h2>Trials</h2>\n";
   for (const auto& [caption, png] : trial_pngs)
     html << "<figure style=\"display:inline-block\"><img src=\"" << png << "\"><figcaption>"
-         << html_escape(caption) << "</figcaption></figure>\n";
+         << detail::xml_escape(caption) << "</figcaption></figure>\n";
   html << "<h2>Statistics</h2>\n" << html_stats << "</body></html>\n";
   return failed;
 }
