@@ -2,6 +2,8 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+
 #include "util/clock.hpp"
 
 namespace ceac::dds {
@@ -44,7 +46,12 @@ HealthReporter::~HealthReporter() {
   }
   wake_.notify_all();
   thread_.join();
-  publish(msg::SERVICE_STOPPING, true);
+  StatusChange stopping;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopping = {msg::SERVICE_STOPPING, detail_};
+  }
+  publish(&stopping);
   // The last beat says the service stopped on purpose: let the (reliable) writer deliver it
   // before it is deleted, at most 0.5 s (with DDS-Security it was lost on exit).
   if (writer_) writer_->native()->wait_for_acknowledgments(to_duration(0.5));
@@ -56,7 +63,15 @@ void HealthReporter::set_status(msg::ServiceStatus status, std::string detail) {
     if (status == status_ && detail == detail_) return;
     status_ = status;
     detail_ = std::move(detail);
-    dirty_ = true;
+    if (pending_.size() >= kMaxPendingChanges) {
+      // Keep the faults: drop the oldest change that is not one (or the oldest of all).
+      auto victim = std::find_if(pending_.begin(), pending_.end(), [](const StatusChange& c) {
+        return c.status != msg::SERVICE_FAULT;
+      });
+      pending_.erase(victim != pending_.end() ? victim : pending_.begin());
+      status_changes_dropped_.fetch_add(1);
+    }
+    pending_.push_back({status_, detail_});
   }
   status_changes_.fetch_add(1);
   wake_.notify_one();
@@ -90,7 +105,7 @@ void HealthReporter::set_loop(const util::LoopSnapshot& loop) {
 
 void HealthReporter::publish_now() { publish(); }
 
-void HealthReporter::publish(msg::ServiceStatus override_status, bool use_override) {
+void HealthReporter::publish(const StatusChange* change) {
   msg::Heartbeat beat;
   beat.service(service_);
   beat.host(host_);
@@ -98,9 +113,8 @@ void HealthReporter::publish(msg::ServiceStatus override_status, bool use_overri
   beat.uptime_ns(util::monotonic_ns() - start_ns_);
   {
     std::lock_guard<std::mutex> lock(mutex_);
-    dirty_ = false;
-    beat.status(use_override ? override_status : status_);
-    beat.detail(detail_);
+    beat.status(change ? change->status : status_);
+    beat.detail(change ? change->detail : detail_);
     CounterMap counters = counters_;
     for (const auto& [name, source] : counter_sources_)
       counters[name] = source->load(std::memory_order_relaxed);
@@ -131,17 +145,23 @@ void HealthReporter::run() {
   auto next_beat = std::chrono::steady_clock::now();
   std::unique_lock<std::mutex> lock(mutex_);
   while (!stop_) {
-    const bool due = std::chrono::steady_clock::now() >= next_beat;
-    if (due || dirty_) {
+    if (!pending_.empty()) {
+      const StatusChange change = std::move(pending_.front());
+      pending_.pop_front();
+      lock.unlock();
+      publish(&change);
+      lock.lock();
+      continue;
+    }
+    if (std::chrono::steady_clock::now() >= next_beat) {
       lock.unlock();
       publish();
       lock.lock();
-      if (due)
-        next_beat = std::chrono::steady_clock::now() +
-                    std::chrono::duration_cast<std::chrono::steady_clock::duration>(period);
+      next_beat = std::chrono::steady_clock::now() +
+                  std::chrono::duration_cast<std::chrono::steady_clock::duration>(period);
       continue;
     }
-    wake_.wait_until(lock, next_beat, [this] { return stop_ || dirty_; });
+    wake_.wait_until(lock, next_beat, [this] { return stop_ || !pending_.empty(); });
   }
 }
 

@@ -11,6 +11,7 @@
 // a stalled transport) never stalls the caller.
 #include <atomic>
 #include <condition_variable>
+#include <deque>
 #include <functional>
 #include <map>
 #include <memory>
@@ -37,7 +38,10 @@ class HealthReporter {
   ~HealthReporter();  ///< publishes a last SERVICE_STOPPING heartbeat
 
   /// Never blocks on DDS. A change (status or detail) is published by the heartbeat thread
-  /// at once, in addition to the periodic beat.
+  /// at once, in addition to the periodic beat. Every change gets a beat of its own, in order,
+  /// even when the next change follows before the thread wakes: a FAULT that lasts a
+  /// millisecond still reaches the monitors. While the writer is blocked at most
+  /// kMaxPendingChanges wait; beyond that the oldest non-FAULT one is dropped (and counted).
   void set_status(msg::ServiceStatus status, std::string detail = {});
   msg::ServiceStatus status() const;
   void set_counter(const std::string& name, uint64_t value);
@@ -53,15 +57,22 @@ class HealthReporter {
   uint64_t beats() const { return sequence_.load(); }
   /// Status or detail changes so far (each one is published by the heartbeat thread).
   uint64_t status_changes() const { return status_changes_.load(); }
+  /// Changes that were never published on their own because kMaxPendingChanges were waiting.
+  uint64_t status_changes_dropped() const { return status_changes_dropped_.load(); }
+  static constexpr size_t kMaxPendingChanges = 16;
   /// Heartbeat readers matched (e.g. a running `ceac monitor`); 0 with a custom sink.
   int32_t matched() const { return writer_ ? writer_->matched() : 0; }
 
  private:
   void start();
   void run();
-  /// Copies the state under the mutex (short), then publishes outside it.
-  void publish(msg::ServiceStatus override_status = msg::SERVICE_STARTING,
-               bool use_override = false);
+  struct StatusChange {
+    msg::ServiceStatus status;
+    std::string detail;
+  };
+  /// Copies the state under the mutex (short), then publishes outside it; with `change`, that
+  /// status and detail instead of the current ones.
+  void publish(const StatusChange* change = nullptr);
 
   std::unique_ptr<Writer<HeartbeatTopic>> writer_;
   Sink sink_;
@@ -72,7 +83,7 @@ class HealthReporter {
   mutable std::mutex mutex_;  // the state below; never held across a DDS call
   std::condition_variable wake_;
   bool stop_ = false;
-  bool dirty_ = false;  // a status change waits to be published
+  std::deque<StatusChange> pending_;  // changes not yet published, oldest first
   msg::ServiceStatus status_ = msg::SERVICE_STARTING;
   std::string detail_;
   CounterMap counters_;
@@ -81,6 +92,7 @@ class HealthReporter {
   std::mutex publish_mutex_;  // one heartbeat write at a time (thread + publish_now)
   std::atomic<uint64_t> sequence_{0};
   std::atomic<uint64_t> status_changes_{0};
+  std::atomic<uint64_t> status_changes_dropped_{0};
   std::thread thread_;
 };
 

@@ -165,8 +165,54 @@ TEST(DdsHealth, ABlockedHeartbeatWriteNeverBlocksTheCaller) {
     EXPECT_EQ(entered.load(), 1);
     EXPECT_EQ(health.beats(), 0u);
     EXPECT_EQ(health.status_changes(), 1000u);
+    // The changes wait in a bounded queue, not in memory that grows with the stall.
+    EXPECT_EQ(health.status_changes_dropped(), 1000u - cdds::HealthReporter::kMaxPendingChanges);
     release();  // the transport recovers: the beats resume
     EXPECT_TRUE(ceac::test::eventually([&] { return health.beats() >= 3; }, 5s));
+  }
+}
+
+// A fault that clears before the heartbeat thread wakes (a disk full for one batch, then a
+// smaller batch fits) must still reach the monitors: every change is a beat of its own, in
+// order. While the writer is stalled the faults are kept over the other changes.
+TEST(DdsHealth, AFaultThatClearsAtOnceIsStillPublishedInOrder) {
+  std::mutex gate;
+  std::condition_variable released_cv;
+  bool released = false;
+  std::vector<std::pair<msg::ServiceStatus, std::string>> published;
+  std::atomic<int> entered{0};
+  {
+    cdds::HealthReporter health(
+        [&](const msg::Heartbeat& beat) {
+          ++entered;
+          std::unique_lock<std::mutex> lock(gate);
+          released_cv.wait_for(lock, 30s, [&] { return released; });
+          published.emplace_back(beat.status(), beat.detail());
+        },
+        "flicker-svc", 10.0);  // one periodic beat now, the next 10 s away
+    ASSERT_TRUE(ceac::test::eventually([&] { return entered.load() >= 1; }, 5s));
+    health.set_status(msg::SERVICE_FAULT, "disk full");
+    health.set_status(msg::SERVICE_OK, "writes succeed again");
+    for (int i = 0; i < 40; ++i)  // more flicker than the queue holds: the fault survives
+      health.set_status(i % 2 ? msg::SERVICE_OK : msg::SERVICE_DEGRADED, std::to_string(i));
+    {
+      std::lock_guard<std::mutex> lock(gate);
+      released = true;
+    }
+    released_cv.notify_all();
+    ASSERT_TRUE(ceac::test::eventually(
+        [&] {
+          std::lock_guard<std::mutex> lock(gate);
+          return published.size() >= 1 + cdds::HealthReporter::kMaxPendingChanges;
+        },
+        5s));
+    std::lock_guard<std::mutex> lock(gate);
+    ASSERT_GE(published.size(), 2u);
+    EXPECT_EQ(published[1].first, msg::SERVICE_FAULT);  // first change first
+    EXPECT_EQ(published[1].second, "disk full");
+    EXPECT_EQ(published[1 + cdds::HealthReporter::kMaxPendingChanges - 1].second, "39")
+        << "the newest change is published last";
+    EXPECT_EQ(health.status(), msg::SERVICE_OK);
   }
 }
 
