@@ -49,7 +49,9 @@ CEAC_TOPIC(ControllerStateTopic, ControllerState, "ceac/controller/state", false
 // that restarts gets the last request.
 CEAC_TOPIC(ControllerParametersTopic, ControllerParameters, "ceac/controller/parameters", true,
            true, 1, 0.0);
-CEAC_TOPIC(HeartbeatTopic, Heartbeat, "ceac/health/heartbeat", true, false, 1, 1.5);
+// Heartbeats keep 8 per service: a FAULT followed at once by an OK beat is not overwritten
+// before a monitor reads it.
+CEAC_TOPIC(HeartbeatTopic, Heartbeat, "ceac/health/heartbeat", true, false, 8, 1.5);
 CEAC_TOPIC(MocapFrameTopic, MocapFrame, "ceac/mocap/frame", false, false, 1, 0.0);
 CEAC_TOPIC(TaskCommandTopic, TaskCommand, "ceac/task/command", true, false, 16, 0.0);
 CEAC_TOPIC(TaskStateTopic, TaskState, "ceac/task/state", true, false, 16, 0.0);

@@ -166,7 +166,7 @@
           <deadline><period><sec>1</sec><nanosec>500000000</nanosec></period></deadline>
           <data_sharing><kind>OFF</kind></data_sharing>
         </qos>
-        <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+        <topic><historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos></topic>
     </data_writer>
     <data_reader profile_name="ceac/health/heartbeat">
         <qos>
@@ -175,7 +175,7 @@
           <deadline><period><sec>1</sec><nanosec>500000000</nanosec></period></deadline>
           <data_sharing><kind>OFF</kind></data_sharing>
         </qos>
-        <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+        <topic><historyQos><kind>KEEP_LAST</kind><depth>8</depth></historyQos></topic>
     </data_reader>
     <data_writer profile_name="ceac/mocap/frame">
         <qos>

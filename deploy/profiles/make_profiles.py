@@ -24,7 +24,7 @@ TOPICS = [
     ("ceac/elbow/state", False, False, 1, 0.05),
     ("ceac/controller/state", False, False, 1, 0.05),
     ("ceac/controller/parameters", True, True, 1, 0),
-    ("ceac/health/heartbeat", True, False, 1, 1.5),
+    ("ceac/health/heartbeat", True, False, 8, 1.5),
     ("ceac/mocap/frame", False, False, 1, 0),
     ("ceac/task/command", True, False, 16, 0),
     ("ceac/task/state", True, False, 16, 0),
