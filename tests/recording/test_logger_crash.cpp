@@ -111,14 +111,13 @@ TEST(LoggerCrash, FullDiskIsAFaultAndTheLoggerKeepsCounting) {
   msg::SessionEvent big = test::trial_event(test::K::kTrialStart, "x", util::wall_ns());
   big.detail(std::string(20000, 'x'));
   for (int i = 0; i < 20; ++i) events.write(big);
-  ASSERT_TRUE(test::eventually(
-      [&] {
-        auto b = health.last();
-        return b && b->status() == msg::SERVICE_FAULT;
-      },
-      std::chrono::seconds(5)))
+  // The fault may clear at once (a later, smaller batch still fits) and the FAULT beat be
+  // followed by an OK one: what matters is that the FAULT was announced.
+  ASSERT_TRUE(
+      test::eventually([&] { return health.last_fault().has_value(); }, std::chrono::seconds(5)))
       << logger.log();
-  EXPECT_NE(health.last()->detail().find("full"), std::string::npos) << health.last()->detail();
+  EXPECT_NE(health.last_fault()->detail().find("full"), std::string::npos)
+      << health.last_fault()->detail();
   // Counters follow the status within a counters period (0.2 s).
   EXPECT_TRUE(test::eventually([&] { return health.counter("write_errors") > 0; },
                                std::chrono::seconds(3)));
