@@ -12,6 +12,7 @@
 
 #include "dds/endpoint.hpp"
 #include "fake_motive.hpp"
+#include "mocap_bus.hpp"
 #include "support.hpp"
 
 namespace cdds = ceac::dds;
@@ -19,45 +20,7 @@ namespace msg = ceac::msg;
 using namespace std::chrono_literals;
 
 namespace {
-struct Bus {
-  explicit Bus(int domain) : participant(make(domain)) {}
-  static cdds::ParticipantOptions make(int domain) {
-    cdds::ParticipantOptions o;
-    o.domain_id = domain;
-    o.name = "test-mocap-natnet";
-    return o;
-  }
-  cdds::Participant participant;
-  std::mutex mutex;
-  std::vector<msg::MocapFrame> frames;
-  std::map<std::string, uint64_t> counters;
-  uint64_t counter(const std::string& name) {
-    std::lock_guard<std::mutex> lock(mutex);
-    auto it = counters.find(name);
-    return it == counters.end() ? 0 : it->second;
-  }
-  bool heard() {
-    std::lock_guard<std::mutex> lock(mutex);
-    return !counters.empty();
-  }
-  size_t valid() {
-    std::lock_guard<std::mutex> lock(mutex);
-    size_t n = 0;
-    for (const auto& f : frames) n += f.pen_valid() ? 1 : 0;
-    return n;
-  }
-  cdds::Reader<cdds::MocapFrameTopic> frame_reader{
-      participant, [this](const msg::MocapFrame& f, const cdds::fdds::SampleInfo&) {
-        std::lock_guard<std::mutex> lock(mutex);
-        frames.push_back(f);
-      }};
-  cdds::Reader<cdds::HeartbeatTopic> health{
-      participant, [this](const msg::Heartbeat& h, const cdds::fdds::SampleInfo&) {
-        if (h.service() != "ceac-mocap") return;
-        std::lock_guard<std::mutex> lock(mutex);
-        for (const auto& c : h.counters()) counters[c.name()] = c.value();
-      }};
-};
+using Bus = ceac::test::MocapBus;
 }  // namespace
 
 TEST(MocapNatNet, UnicastMotive3ConnectsFindsThePenByNameAndPublishes) {
@@ -75,7 +38,7 @@ TEST(MocapNatNet, UnicastMotive3ConnectsFindsThePenByNameAndPublishes) {
                              "\n  keepalive_period_s: 0.1\n  pen_rigid_body_name: Pen\n"
                              "transform:\n  translation_m: [1.0, 2.0, 0.0]\n"
                              "heartbeat_period_s: 0.1\n");
-  Bus bus(domain);
+  Bus bus(domain, "test-mocap-natnet");
   ceac::test::Process mocap(ceac::test::bin("ceac-mocap"),
                             {"--config", dir.file("mocap.yaml"), "--domain", std::to_string(domain),
                              "--log-level", "debug"},
@@ -122,7 +85,7 @@ TEST(MocapNatNet, ListenOnlyDefaultsReadMotive3Frames) {
   }();
   ceac::test::write_file(dir.file("mocap.yaml"),
                          "natnet:\n  pen_rigid_body_id: 2\nheartbeat_period_s: 0.1\n");
-  Bus bus(domain);
+  Bus bus(domain, "test-mocap-natnet");
   ceac::test::Process mocap(ceac::test::bin("ceac-mocap"),
                             {"--config", dir.file("mocap.yaml"), "--domain", std::to_string(domain),
                              "--bind", "127.0.0.1", "--port", std::to_string(port)},

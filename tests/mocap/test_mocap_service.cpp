@@ -12,6 +12,7 @@
 
 #include "bridge.hpp"
 #include "dds/endpoint.hpp"
+#include "mocap_bus.hpp"
 #include "mocap_config.hpp"
 #include "natnet_packets.hpp"
 #include "support.hpp"
@@ -44,43 +45,7 @@ int free_udp_port() {
   return ntohs(a.sin_port);
 }
 
-struct Collected {
-  std::mutex mutex;
-  std::vector<msg::MocapFrame> frames;
-  std::map<std::string, uint64_t> counters;  // of the latest ceac-mocap heartbeat
-  uint64_t counter(const std::string& name) {
-    std::lock_guard<std::mutex> lock(mutex);
-    auto it = counters.find(name);
-    return it == counters.end() ? 0 : it->second;
-  }
-  size_t size() {
-    std::lock_guard<std::mutex> lock(mutex);
-    return frames.size();
-  }
-};
-
-struct Bus {
-  explicit Bus(int domain) : participant(make(domain)) {}
-  static cdds::ParticipantOptions make(int domain) {
-    cdds::ParticipantOptions o;
-    o.domain_id = domain;
-    o.name = "test-mocap";
-    return o;
-  }
-  cdds::Participant participant;
-  Collected got;
-  cdds::Reader<cdds::MocapFrameTopic> frames{
-      participant, [this](const msg::MocapFrame& f, const cdds::fdds::SampleInfo&) {
-        std::lock_guard<std::mutex> lock(got.mutex);
-        got.frames.push_back(f);
-      }};
-  cdds::Reader<cdds::HeartbeatTopic> health{
-      participant, [this](const msg::Heartbeat& h, const cdds::fdds::SampleInfo&) {
-        if (h.service() != "ceac-mocap") return;
-        std::lock_guard<std::mutex> lock(got.mutex);
-        for (const auto& c : h.counters()) got.counters[c.name()] = c.value();
-      }};
-};
+using Bus = ceac::test::MocapBus;
 }  // namespace
 
 TEST(MocapBridge, CountsBadDatagramsByKindAndAppliesTipOffsetAndTransform) {
@@ -167,15 +132,16 @@ TEST(MocapService, NatNetOverUdpToDdsSurvivesGarbage) {
   ceac::test::write_file(
       dir.file("mocap.yaml"),
       std::string(kTransformYaml) + "natnet:\n  pen_rigid_body_id: 3\nheartbeat_period_s: 0.1\n");
-  Bus bus(domain);
+  Bus bus(domain, "test-mocap");
   ceac::test::Process mocap(
       ceac::test::bin("ceac-mocap"),
       {"--config", dir.file("mocap.yaml"), "--domain", std::to_string(domain), "--source", "natnet",
        "--bind", "127.0.0.1", "--port", std::to_string(port), "--log-level", "debug"},
       dir.file("mocap.log"));
-  ASSERT_TRUE(ceac::test::eventually([&] { return bus.frames.matched() > 0; }, 15s)) << mocap.log();
+  ASSERT_TRUE(ceac::test::eventually([&] { return bus.frame_reader.matched() > 0; }, 15s))
+      << mocap.log();
   ASSERT_TRUE(ceac::test::eventually(
-      [&] { return bus.got.counter("datagrams") == 0 && bus.health.counters().received > 0; }, 5s));
+      [&] { return bus.counter("datagrams") == 0 && bus.health.counters().received > 0; }, 5s));
 
   ceac::test::UdpSender udp(port);
   const auto good = natnet_frame(100, {{9, 7, 7, 7}, {3, 0.1f, 0.2f, 0.3f, 0, 0, 0, 1, true}});
@@ -193,9 +159,9 @@ TEST(MocapService, NatNetOverUdpToDdsSurvivesGarbage) {
   // Frames 100.. : pen tracked, then pen rotated (the tip offset is zero, so no effect), then lost.
   // Each one once the previous has come out (the frame topic keeps the last sample only).
   auto send_frame = [&](const std::vector<uint8_t>& frame) {
-    const size_t before = bus.got.size();
+    const size_t before = bus.size();
     udp.send(bytes(frame));
-    return ceac::test::eventually([&] { return bus.got.size() > before; }, 5s);
+    return ceac::test::eventually([&] { return bus.size() > before; }, 5s);
   };
   for (int i = 0; i < 10; ++i)
     ASSERT_TRUE(send_frame(
@@ -206,12 +172,12 @@ TEST(MocapService, NatNetOverUdpToDdsSurvivesGarbage) {
       << mocap.log();
   ASSERT_TRUE(send_frame(natnet_frame(111, {{9, 7, 7, 7}}))) << mocap.log();
 
-  ASSERT_TRUE(ceac::test::eventually([&] { return bus.got.size() >= 12; }, 5s))
-      << bus.got.size() << " frames\n"
+  ASSERT_TRUE(ceac::test::eventually([&] { return bus.size() >= 12; }, 5s))
+      << bus.size() << " frames\n"
       << mocap.log();
   {
-    std::lock_guard<std::mutex> lock(bus.got.mutex);
-    for (const auto& f : bus.got.frames) {
+    std::lock_guard<std::mutex> lock(bus.mutex);
+    for (const auto& f : bus.frames) {
       EXPECT_EQ(f.source_id(), "optitrack");
       EXPECT_GE(f.publish_time_ns(), f.sample_time_ns());
       EXPECT_TRUE(std::isnan(f.elbow_deg()));
@@ -225,18 +191,17 @@ TEST(MocapService, NatNetOverUdpToDdsSurvivesGarbage) {
         EXPECT_FALSE(f.pen_valid()) << f.frame();
       }
     }
-    EXPECT_EQ(bus.got.frames.back().frame(), 111u);
+    EXPECT_EQ(bus.frames.back().frame(), 111u);
   }
-  ASSERT_TRUE(ceac::test::eventually([&] { return bus.got.counter("frames_published") == 12; }, 3s))
+  ASSERT_TRUE(ceac::test::eventually([&] { return bus.counter("frames_published") == 12; }, 3s))
       << mocap.log();
-  EXPECT_EQ(bus.got.counter("frames_in"), 12u);
-  EXPECT_EQ(bus.got.counter("bad_packets"), 3u);
-  EXPECT_EQ(bus.got.counter("bad_packets_short_header"), 1u);
-  EXPECT_EQ(bus.got.counter("bad_packets_length_mismatch"), 1u);
-  EXPECT_EQ(bus.got.counter("bad_packets_truncated") + bus.got.counter("bad_packets_bad_count"),
-            1u);
-  EXPECT_EQ(bus.got.counter("other_messages"), 1u);
-  EXPECT_EQ(bus.got.counter("pen_missing"), 2u);
+  EXPECT_EQ(bus.counter("frames_in"), 12u);
+  EXPECT_EQ(bus.counter("bad_packets"), 3u);
+  EXPECT_EQ(bus.counter("bad_packets_short_header"), 1u);
+  EXPECT_EQ(bus.counter("bad_packets_length_mismatch"), 1u);
+  EXPECT_EQ(bus.counter("bad_packets_truncated") + bus.counter("bad_packets_bad_count"), 1u);
+  EXPECT_EQ(bus.counter("other_messages"), 1u);
+  EXPECT_EQ(bus.counter("pen_missing"), 2u);
   EXPECT_TRUE(mocap.running()) << mocap.log();
   mocap.kill(SIGTERM);
   EXPECT_EQ(mocap.wait(), 0) << mocap.log();
@@ -252,7 +217,7 @@ TEST(MocapService, CsvReplayPublishesEveryRow) {
            (i == 7 ? "0" : "1") + "," + std::to_string(90 + i) + "\n";
   ceac::test::write_file(dir.file("pen.csv"), csv);
   ceac::test::write_file(dir.file("mocap.yaml"), kTransformYaml);
-  Bus bus(domain);
+  Bus bus(domain, "test-mocap");
   const auto start = std::chrono::steady_clock::now();
   ceac::test::Process mocap(ceac::test::bin("ceac-mocap"),
                             {"--config", dir.file("mocap.yaml"), "--domain", std::to_string(domain),
@@ -261,11 +226,11 @@ TEST(MocapService, CsvReplayPublishesEveryRow) {
   ASSERT_EQ(mocap.wait(20000ms), 0) << mocap.log();
   const double took_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  ASSERT_TRUE(ceac::test::eventually([&] { return bus.got.size() >= rows; }, 2s));
-  std::lock_guard<std::mutex> lock(bus.got.mutex);
-  ASSERT_EQ(bus.got.frames.size(), static_cast<size_t>(rows));
+  ASSERT_TRUE(ceac::test::eventually([&] { return bus.size() >= rows; }, 2s));
+  std::lock_guard<std::mutex> lock(bus.mutex);
+  ASSERT_EQ(bus.frames.size(), static_cast<size_t>(rows));
   for (int i = 0; i < rows; ++i) {
-    const auto& f = bus.got.frames[static_cast<size_t>(i)];
+    const auto& f = bus.frames[static_cast<size_t>(i)];
     EXPECT_EQ(f.frame(), static_cast<uint64_t>(i));
     EXPECT_EQ(f.source_id(), "replay");
     EXPECT_DOUBLE_EQ(f.elbow_deg(), 90.0 + i);
@@ -279,7 +244,7 @@ TEST(MocapService, CsvReplayPublishesEveryRow) {
   }
   // Paced at 2x: 29 intervals of 1/60 s take ~0.24 s; sample times follow the same pace.
   const double span_s =
-      (bus.got.frames.back().sample_time_ns() - bus.got.frames.front().sample_time_ns()) * 1e-9;
+      (bus.frames.back().sample_time_ns() - bus.frames.front().sample_time_ns()) * 1e-9;
   EXPECT_NEAR(span_s, 29.0 / 60.0 / 2.0, 0.01);
   EXPECT_GT(took_s, 0.2);
 }
