@@ -2,8 +2,13 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "util/guarded_main.hpp"
 
-int main(int argc, char** argv) {
+namespace {
+
+// Everything, the CLI's set-up included, inside guarded_main: an exception while building the
+// command tree is an error message, not std::terminate.
+int run_cli(int argc, char** argv) {
   CLI::App app{"ceac - the CEAC prosthesis-control research platform (version " CEAC_VERSION ")"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(CEAC_VERSION));
@@ -36,10 +41,9 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
-  try {
-    return run ? run() : 0;
-  } catch (const std::exception& e) {
-    std::cerr << "ceac: error: " << e.what() << "\n";
-    return 1;
-  }
+  return run ? run() : 0;
 }
+
+}  // namespace
+
+int main(int argc, char** argv) { return ceac::util::guarded_main("ceac", run_cli, argc, argv); }
