@@ -87,6 +87,7 @@ inline CommandResult run(const std::string& command) {
 #include <csignal>
 #include <mutex>
 #include <thread>
+#include <utility>
 #include <vector>
 
 namespace ceac::test {
@@ -149,7 +150,10 @@ class ChildProcess {
 /// A real executable started for a test; its stdout+stderr go to a log file.
 class Process : public ChildProcess {
  public:
-  Process(const std::string& exe, const std::vector<std::string>& args, const std::string& log_path)
+  /// `env`: variables set for the child only (the test's own environment is never changed, so
+  /// no thread of the test can read it while it changes).
+  Process(const std::string& exe, const std::vector<std::string>& args, const std::string& log_path,
+          const std::vector<std::pair<std::string, std::string>>& env = {})
       : log_(log_path) {
     pid_ = fork();
     if (pid_ == 0) {
@@ -158,6 +162,9 @@ class Process : public ChildProcess {
         dup2(fd, 1);
         dup2(fd, 2);
       }
+      // The forked child has one thread: nothing reads the environment concurrently.
+      for (const auto& [name, value] : env)
+        setenv(name.c_str(), value.c_str(), 1);  // NOLINT(concurrency-mt-unsafe)
       exec(exe, args);
     }
   }

@@ -136,7 +136,9 @@ TEST(DemoSession, RecordedAndExportedWithNoSampleLost) {
     lab.dir = security_dir = dir.file("security");
     lab.days = 1;
     ceac::security::init(lab);
-    setenv("CEAC_SECURITY_DIR", security_dir.c_str(), 1);  // inherited by every child process
+    // Inherited by every child process. The only test of this executable, and no thread (no DDS
+    // participant) exists yet: nothing reads the environment concurrently.
+    setenv("CEAC_SECURITY_DIR", security_dir.c_str(), 1);  // NOLINT(concurrency-mt-unsafe)
   }
   const int domain = test_domain(80);
   const std::string d = std::to_string(domain);

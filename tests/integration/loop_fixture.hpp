@@ -99,10 +99,13 @@ class LoopTest : public ::testing::Test {
     args.insert(args.end(), extra.begin(), extra.end());
     return std::make_unique<Process>(bin("ceac-tracker"), args, dir_.file("tracker.log"));
   }
-  std::unique_ptr<Process> start_controller(std::vector<std::string> extra = {}) {
+  std::unique_ptr<Process> start_controller(
+      std::vector<std::string> extra = {},
+      const std::vector<std::pair<std::string, std::string>>& env = {}) {
     std::vector<std::string> args{"--domain", domain_arg(), "--sim"};
     args.insert(args.end(), extra.begin(), extra.end());
-    return std::make_unique<Process>(bin("ceac-controller"), args, dir_.file("controller.log"));
+    return std::make_unique<Process>(bin("ceac-controller"), args, dir_.file("controller.log"),
+                                     env);
   }
   std::string logs() const {
     return "--- tracker ---\n" + read_file(dir_.file("tracker.log")) + "--- controller ---\n" +

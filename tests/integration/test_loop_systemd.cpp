@@ -57,11 +57,8 @@ TEST_F(LoopTest, TheControllerSpeaksSystemdsNotifyProtocolWhileItsLoopRuns) {
   NotifySocket systemd(dir_.file("notify.sock"));
   ASSERT_TRUE(systemd.bound());
   // As systemd sets them for a Type=notify unit with WatchdogSec=0.4 (keep-alive every 0.2 s).
-  setenv("NOTIFY_SOCKET", dir_.file("notify.sock").c_str(), 1);
-  setenv("WATCHDOG_USEC", "400000", 1);
-  auto controller = start_controller();
-  unsetenv("NOTIFY_SOCKET");
-  unsetenv("WATCHDOG_USEC");
+  auto controller = start_controller(
+      {}, {{"NOTIFY_SOCKET", dir_.file("notify.sock")}, {"WATCHDOG_USEC", "400000"}});
   ASSERT_TRUE(eventually([&] { return systemd.count("READY=1") == 1; }, 20s)) << logs();
   ASSERT_TRUE(eventually([&] { return systemd.count("WATCHDOG=1") >= 5; }, 20s))
       << systemd.count("WATCHDOG=1") << " keep-alives\n"
