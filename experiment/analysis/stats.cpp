@@ -141,6 +141,7 @@ std::vector<GroupComparison> compare_groups(const util::CsvTable& table, const S
     if (cell.empty() || lower == "nan" || lower == "null") continue;  // metric not applicable
     const double v = table.number(r, metric);
     std::vector<std::string> key;
+    key.reserve(by.size());
     for (size_t c : by) key.push_back(row[c]);
     if (!values.count(key)) order.push_back(key);
     values[key][row[group] == names[0] ? 0 : 1].push_back(v);
@@ -250,6 +251,7 @@ std::vector<GroupComparison> compare_groups_per_participant(const util::CsvTable
     if (lower.empty() || lower == "nan" || lower == "null") continue;
     const double v = table.number(r, metric);
     std::vector<std::string> key;
+    key.reserve(by.size());
     for (size_t c : by) key.push_back(row[c]);
     if (!values.count(key)) order.push_back(key);
     values[key][row[who]][row[group] == names[0] ? 0 : 1].push_back(v);

@@ -5,7 +5,10 @@
 namespace ceac::recording {
 
 Recorder::Recorder(StoreWriter& store, RecorderConfig config, ErrorCallback on_error)
-    : store_(store), config_(config), on_error_(std::move(on_error)), detector_(config_.gaps) {
+    : store_(store),
+      config_(std::move(config)),
+      on_error_(std::move(on_error)),
+      detector_(config_.gaps) {
   thread_ = std::thread([this] { run(); });
 }
 

@@ -50,9 +50,9 @@ struct Statement {
 std::string guid_hex(const uint8_t* bytes16) {
   static const char* digits = "0123456789abcdef";
   std::string s(32, '0');
-  for (int i = 0; i < 16; ++i) {
+  for (size_t i = 0; i < 16; ++i) {
     s[2 * i] = digits[bytes16[i] >> 4];
-    s[2 * i + 1] = digits[bytes16[i] & 0xf];
+    s[(2 * i) + 1] = digits[bytes16[i] & 0xf];
   }
   return s;
 }

@@ -329,6 +329,7 @@ size_t make_report(const std::vector<std::string>& dirs, const ReportOptions& op
         for (int i = 0; i < 2; ++i) group_names[i] = analysis::group_label(rows[0].groups[i]);
       if (opt.figures && !rows.empty()) {
         std::vector<BarGroup> groups;
+        groups.reserve(rows.size());
         for (const auto& g : rows) groups.push_back(bar_group(g, task));
         const std::string base = "figures/bars_" + task + "_" + metric;
         plot_bars(

@@ -46,7 +46,7 @@ Eigen::Isometry3d rigid_from_matrix(const std::vector<double>& m, const std::str
   if (m.size() != 16) throw ConfigError(what + ": matrix must have 16 numbers (row-major 4x4)");
   Eigen::Matrix4d M;
   for (int r = 0; r < 4; ++r)
-    for (int c = 0; c < 4; ++c) M(r, c) = m[static_cast<size_t>(4 * r + c)];
+    for (int c = 0; c < 4; ++c) M(r, c) = m[(4 * static_cast<size_t>(r)) + static_cast<size_t>(c)];
   if (!M.allFinite() || (M.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-9)
     throw ConfigError(what + ": matrix last row must be [0, 0, 0, 1]");
   const Eigen::Matrix3d R = M.topLeftCorner<3, 3>();

@@ -112,8 +112,7 @@ Json dictionary() {
   return {
       {"format", "ceac export data dictionary, version 1"},
       {"conventions",
-       {"times in s relative to trial_start unless the name ends in _ns (ns since the Unix epoch, "
-        "wall clock)",
+       {"times: s from trial_start; names ending in _ns: ns since the Unix epoch (wall clock)",
         "units are in the column names (_deg, _m, _s, _hz, _per_s) and here",
         "angles in degrees; flexion positive; trunk + forward",
         "the elbow velocity is an EXTENSION velocity (+ extends), as in the paper",

@@ -16,6 +16,9 @@ namespace {
 using fields::Json;
 
 // Decodes one topic's payload into its fields; one Codec per topic (not thread-safe, like Codec).
+// clang-tidy 14 flags the implicit destructor: nlohmann::json's destructor grows a std::vector,
+// whose catch (...) { throw; } it counts as an exception; only bad_alloc could come out.
+// NOLINTNEXTLINE(bugprone-exception-escape)
 struct TopicDecoder {
   std::string type;
   std::function<bool(const std::vector<uint8_t>&, Json&)> decode;

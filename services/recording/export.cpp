@@ -30,6 +30,7 @@ using nlohmann::json;
 
 namespace {
 
+// NOLINTNEXTLINE(bugprone-exception-escape): see TopicDecoder in dump.cpp.
 struct TrialSpan {
   std::string trial_id;
   int64_t start_ns = 0, end_ns = 0;

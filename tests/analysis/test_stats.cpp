@@ -96,6 +96,7 @@ TEST(CompareGroups, NotApplicableAndThePapersOrder) {
   const auto rows = compare_groups(table, req);
   ASSERT_EQ(rows.size(), 4u);
   std::vector<std::string> order;
+  order.reserve(rows.size());
   for (const auto& r : rows) order.push_back(r.by_values[0] + " " + r.by_values[1]);
   EXPECT_EQ(order,
             (std::vector<std::string>{"large SLOW", "large MEDIUM", "small SLOW", "small FAST"}));

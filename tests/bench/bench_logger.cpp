@@ -18,6 +18,7 @@
 #include "support.hpp"
 #include "synthetic.hpp"
 #include "util/clock.hpp"
+#include "util/guarded_main.hpp"
 
 namespace {
 
@@ -35,9 +36,7 @@ double cpu_s(pid_t pid) {
   return static_cast<double>(utime + stime) / static_cast<double>(sysconf(_SC_CLK_TCK));
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   namespace dds = ceac::dds;
   namespace msg = ceac::msg;
   namespace test = ceac::test;
@@ -93,4 +92,10 @@ int main(int argc, char** argv) {
       argv[1], samples, static_cast<unsigned long long>(stored), all ? "" : " (timeout)",
       cpu1_s - cpu0_s, (cpu1_s - cpu0_s) * 1e6 / samples, wall_s, samples / wall_s);
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  return ceac::util::guarded_main("bench_logger", run, argc, argv);
 }

@@ -114,7 +114,10 @@ class FakeRoboclaw {
     master_ = posix_openpt(O_RDWR | O_NOCTTY);
     if (master_ < 0 || grantpt(master_) != 0 || unlockpt(master_) != 0)
       throw std::runtime_error("cannot create a pseudo-terminal");
-    slave_path_ = ptsname(master_);
+    char name[128] = {};
+    if (ptsname_r(master_, name, sizeof name) != 0)
+      throw std::runtime_error("cannot name the pseudo-terminal");
+    slave_path_ = name;
     // Hold the slave open (raw) so the master never sees EIO between client opens, and so no
     // line discipline (echo, CR/LF mapping) touches the binary packets.
     slave_hold_ = open(slave_path_.c_str(), O_RDWR | O_NOCTTY);

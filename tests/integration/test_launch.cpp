@@ -68,7 +68,7 @@ class Watch {
 };
 
 std::string launch_file(const TempDir& dir) {
-  const std::string path = dir.file("launch.yaml");
+  std::string path = dir.file("launch.yaml");
   write_file(path,
              "description: test\n"
              "processes:\n"

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <csignal>
 #include <filesystem>
+#include <stdexcept>
+#include <string>
 
 #include "loop_fixture.hpp"
 
@@ -19,7 +21,8 @@ class SenderFrom {
     sockaddr_in a{};
     a.sin_family = AF_INET;
     inet_pton(AF_INET, from_ip, &a.sin_addr);
-    bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof(a));
+    if (bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof(a)) != 0)
+      throw std::runtime_error(std::string("cannot bind a UDP socket to ") + from_ip);
     to_.sin_family = AF_INET;
     to_.sin_port = htons(static_cast<uint16_t>(port));
     inet_pton(AF_INET, "127.0.0.1", &to_.sin_addr);
@@ -264,7 +267,7 @@ TEST_F(TrackerIntegrity, DatagramsFlushedAtOnceAfterALinkOutageDoNotMoveTheElbow
   size_t stale_published = 0;
   for (const auto& a : angles.all())
     if (a.valid() && a.sequence_number() >= static_cast<uint64_t>(outage_from) &&
-        a.sequence_number() < static_cast<uint64_t>(outage_from + 90))
+        a.sequence_number() < static_cast<uint64_t>(outage_from) + 90)
       ++stale_published;
   EXPECT_EQ(stale_published, 0u);
   for (const auto& c : commands.all())

@@ -104,6 +104,7 @@ TEST(Protocol, DemoIsShort) {
   const auto trials = proto::expand(p, proto::arm_order_for(p, "P01"));
   ASSERT_EQ(trials.size(), 6u);
   std::vector<std::string> ids;
+  ids.reserve(trials.size());
   for (const auto& t : trials) ids.push_back(t.id);
   EXPECT_EQ(
       ids, (std::vector<std::string>{"natural-drawing-small-FAST-1", "natural-drawing-small-FAST-2",
@@ -250,7 +251,7 @@ TEST(SessionStore, CreatesResumesAndRefusesMismatches) {
   const std::string session_dir = dir.file("sessions/P03-tiny");
   // Nothing half-written left behind by the atomic writes.
   for (const auto& e : std::filesystem::directory_iterator(session_dir))
-    EXPECT_EQ(e.path().filename().string().rfind(".", 0), std::string::npos) << e.path();
+    EXPECT_EQ(e.path().filename().string().rfind('.', 0), std::string::npos) << e.path();
   const auto meta = nlohmann::json::parse(ceac::test::read_file(session_dir + "/session.json"));
   EXPECT_EQ(meta["participant"], "P03");
   EXPECT_DOUBLE_EQ(meta["stature_m"].get<double>(), 1.78);
@@ -279,7 +280,7 @@ TEST(SessionStore, CreatesResumesAndRefusesMismatches) {
   EXPECT_EQ(progress["order"].size(), 6u);
   EXPECT_EQ(progress["next"], ids[0]);
 
-  auto refused = [&](proto::SessionRequest r, const proto::Protocol& prot,
+  auto refused = [&](const proto::SessionRequest& r, const proto::Protocol& prot,
                      const std::string& what) {
     try {
       proto::SessionStore::open(r, prot);

@@ -50,7 +50,7 @@ inline msg::MocapFrame circle_frame(uint64_t i, int64_t time_ns, double n_per_tu
   return f;
 }
 
-inline msg::TaskState task_state(uint64_t i, int64_t time_ns, long target) {
+inline msg::TaskState task_state(uint64_t i, int64_t time_ns, int32_t target) {
   msg::TaskState s;
   s.request_id(i);
   s.time_ns(time_ns);

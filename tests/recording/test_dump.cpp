@@ -115,7 +115,7 @@ TEST(Dump, FieldsAreTheIdlMembers) {
 }
 
 std::string make_recording(test::TempDir& dir) {
-  const std::string db = dir.file("recording.db");
+  std::string db = dir.file("recording.db");
   recording::StoreWriter store(db);
   recording::write_schema(store);
   Codec<dds::MocapFrameTopic> mf;
@@ -138,10 +138,10 @@ std::string make_recording(test::TempDir& dir) {
     batch.push_back(r);
   };
   for (int i = 1; i <= 3; ++i) {
-    auto f = test::circle_frame(i, 1000 * i);
+    auto f = test::circle_frame(i, int64_t{1000} * i);
     if (i == 2) f.shoulder_deg(std::nan(""));  // an untracked joint
     mf.serialize(f, b);
-    add(mf_id, 1000 * i, b);
+    add(mf_id, int64_t{1000} * i, b);
   }
   msg::Heartbeat beat;
   beat.service("ceac-task");

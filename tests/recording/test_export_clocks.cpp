@@ -80,10 +80,10 @@ int first_active_row(const Recording& rec, nlohmann::json* export_json = nullptr
       }
     for (int i = -60; i <= 360; ++i) {
       const int64_t t = kT0 + i * kDt;
-      mf.serialize(test::circle_frame(static_cast<uint64_t>(i + 60), t), b);
+      mf.serialize(test::circle_frame(static_cast<uint64_t>(i) + 60, t), b);
       add(mf_id, kLaptop, t);
       const int64_t pi_t = t - 500 + rec.pi_offset_ns;
-      cs.serialize(test::controller_state(static_cast<uint64_t>(i + 60), pi_t, i < 100 ? 0 : 12.5),
+      cs.serialize(test::controller_state(static_cast<uint64_t>(i) + 60, pi_t, i < 100 ? 0 : 12.5),
                    b);
       add(cs_id, kPi, pi_t);
     }

@@ -136,6 +136,7 @@ void write_progress(const std::string& dir, const json& trials) {
                    json{{"session_id", "S-P01"}, {"order", order}, {"trials", trials}}.dump());
 }
 
+// NOLINTNEXTLINE(bugprone-exception-escape): nlohmann::json's destructor (see dump.cpp).
 struct Exported {
   recording::ExportResult result;
   json doc;

@@ -209,7 +209,7 @@ TEST(GapStore, RecorderStoresSilenceAndOpenGaps) {
     auto sample = [&](int64_t topic, const std::string& guid, int i) {
       recording::Record r;
       r.topic_id = topic;
-      r.source_ns = r.receipt_ns = kT0 + i * 10 * kMs;
+      r.source_ns = r.receipt_ns = kT0 + (int64_t{i} * 10 * kMs);
       r.writer_guid = guid;
       r.seq = i + 1;
       r.payload = {0, 1, 0, 0};

@@ -8,6 +8,8 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
+#include <string>
 
 #include "elbow/elbow_limits_config.hpp"
 #include "elbow/elbow_supervisor.hpp"
@@ -80,7 +82,7 @@ TEST(PoseValidator, RecoversFromAClockResetAndIgnoresALoneBadTimeStamp) {
   };
   for (int i = 0; i < 10; ++i) {
     auto p = row(1000.0 + 0.011 * i);
-    p.arrival_mono_ns = 5'000'000'000 + i * 11'000'000;
+    p.arrival_mono_ns = 5'000'000'000 + (int64_t{i} * 11'000'000);
     ASSERT_FALSE(v.check(p));
   }
   auto outlier = row(1e12);  // one wild time stamp: refused, and the stream goes on
@@ -133,14 +135,14 @@ TEST(PoseValidator, RowsOlderThanTheBoundAreRefusedAfterAStall) {
   const int64_t t0 = 7'000'000'000;  // our monotonic clock; the sender's is 1000 s
   // A live stream with 1-3 ms of jitter on the link.
   for (int i = 0; i < 100; ++i) {
-    auto p = at(1000.0 + 0.01 * i, t0 + i * 10'000'000 + (i % 3) * 1'000'000);
+    auto p = at(1000.0 + 0.01 * i, t0 + (int64_t{i} * 10'000'000) + (int64_t{i % 3} * 1'000'000));
     ASSERT_FALSE(v.check(p, p.arrival_mono_ns + 100'000)) << i;
   }
   // Link down for 1 s; then 100 queued rows arrive at once.
   const int64_t burst = t0 + 2'000'000'000;
   int stale = 0, fresh = 0;
   for (int i = 100; i < 200; ++i) {
-    auto p = at(1000.0 + 0.01 * i, burst + (i - 100) * 10'000);
+    auto p = at(1000.0 + 0.01 * i, burst + (int64_t{i - 100} * 10'000));
     const auto r = v.check(p, p.arrival_mono_ns);
     (r == Rejection::kStale ? stale : fresh) += 1;
     if (!r) {
@@ -178,7 +180,7 @@ TEST(PoseValidator, ReplaysOlderThanTheLiveStreamNeverBecomeItsTimeBase) {
     ASSERT_FALSE(v.check(live, now)) << "live row " << i;
     // Between two live rows: three replayed rows of a second ago, in consistent order.
     for (int k = 0; k < 3; ++k) {
-      auto old = at(499.0 + 0.011 * i + 0.001 * k, now + (k + 1) * 1'000'000);
+      auto old = at(499.0 + 0.011 * i + 0.001 * k, now + (int64_t{k + 1} * 1'000'000));
       if (!v.check(old, old.arrival_mono_ns)) ++accepted_old;
     }
   }
@@ -212,7 +214,8 @@ struct LocalSender {
     sockaddr_in a{};
     a.sin_family = AF_INET;
     inet_pton(AF_INET, from_ip, &a.sin_addr);
-    bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a));
+    if (bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof(a)) != 0)
+      throw std::runtime_error(std::string("cannot bind a UDP socket to ") + from_ip);
   }
   ~LocalSender() { close(fd); }
   void send(int port, const std::string& d) const {
