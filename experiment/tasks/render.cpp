@@ -151,6 +151,7 @@ const cv::Mat& Renderer::render(const TaskSession& session) {
   changed_.clear();
   full_ = false;
   segments_drawn_ = 0;
+  sprites_drawn_ = 0;
   if (session.task() == "drawing" && session.path() != nullptr) {
     render_drawing(session);
   } else if (session.task() == "reaching" && session.layout() != nullptr) {
@@ -301,17 +302,10 @@ void Renderer::save_overlay(int layer, cv::Rect rect) {
 }
 
 void Renderer::draw_status(const TaskSession& session, cv::Mat& image, int layer) {
-  const Status s = session.status();
-  char text[160];
-  std::snprintf(text, sizeof text, "%s  %s  %s  t=%.2f s", s.trial_id.c_str(), s.task.c_str(),
-                phase_name(s.phase), s.elapsed_s);
-  const double scale = font_scale(config_.text_mm * 0.6);
-  const int thick = font_thickness(config_.text_mm * 0.6);
-  const TextBox b = text_box(text, scale, thick);
-  const cv::Point at{10, config_.height_px - 10 - b.size.height - b.baseline};
-  const cv::Rect rect(at.x - 2, at.y - 2, b.size.width + 4, b.size.height + b.baseline + 6);
-  if (layer >= 0) save_overlay(layer, rect);
-  text_at(image, text, at, scale, pal::kMuted, thick);
+  cv::Rect box;
+  const Sprite text = status_sprite(session, &box);
+  save_overlay(layer, box);
+  draw(text, image);
 }
 
 void Renderer::render_drawing(const TaskSession& session) {
@@ -348,20 +342,178 @@ void Renderer::render_drawing(const TaskSession& session) {
   out_ = &image;
 }
 
+// ---- sprites: what is drawn over a static layer ------------------------------------------------
+
+Renderer::Sprite Renderer::Sprite::circle(cv::Point c, int r, const cv::Scalar& colour, int thick) {
+  Sprite s;
+  s.kind = kCircle;
+  s.at = c;
+  s.size = r;
+  s.thickness = thick;
+  s.colour = colour;
+  // Anti-aliasing reaches about a pixel past the stroke.
+  s.rect = circle_rect(c, r + std::max(0, thick) / 2 + 2);
+  return s;
+}
+
+Renderer::Sprite Renderer::Sprite::arc(cv::Point c, int r, double end_deg, const cv::Scalar& colour,
+                                       int thick) {
+  Sprite s = circle(c, r, colour, thick);
+  s.kind = kArc;
+  s.end_deg = end_deg;
+  return s;
+}
+
+Renderer::Sprite Renderer::Sprite::cross(cv::Point c, int size, const cv::Scalar& colour,
+                                         int thick) {
+  Sprite s;
+  s.kind = kCross;
+  s.at = c;
+  s.size = size;
+  s.thickness = thick;
+  s.colour = colour;
+  s.rect = circle_rect(c, size / 2 + thick + 2);
+  return s;
+}
+
+Renderer::Sprite Renderer::Sprite::label(const std::string& text, cv::Point origin, double scale,
+                                         const cv::Scalar& colour, int thick) {
+  Sprite s;
+  s.kind = kText;
+  s.at = origin;
+  s.text = text;
+  s.scale = scale;
+  s.thickness = thick;
+  s.colour = colour;
+  const TextBox b = text_box(text, scale, thick);
+  // Hershey strokes stand out of getTextSize's box by up to half their thickness.
+  s.rect = inflate(
+      cv::Rect(origin.x, origin.y - b.size.height, b.size.width, b.size.height + b.baseline),
+      thick + 2);
+  return s;
+}
+
+bool Renderer::Sprite::operator==(const Sprite& o) const {
+  return kind == o.kind && at == o.at && size == o.size && thickness == o.thickness &&
+         colour == o.colour && end_deg == o.end_deg && scale == o.scale && text == o.text &&
+         rect == o.rect;
+}
+
+void Renderer::draw(const Sprite& s, cv::Mat& image) const {
+  switch (s.kind) {
+    case Sprite::kCircle:
+      cv::circle(image, s.at, s.size, s.colour, s.thickness, cv::LINE_AA);
+      break;
+    case Sprite::kArc:
+      cv::ellipse(image, s.at, {s.size, s.size}, -90.0, 0.0, s.end_deg, s.colour, s.thickness,
+                  cv::LINE_AA);
+      break;
+    case Sprite::kCross:
+      cv::drawMarker(image, s.at, s.colour, cv::MARKER_CROSS, s.size, s.thickness, cv::LINE_AA);
+      break;
+    case Sprite::kText:
+      cv::putText(image, s.text, s.at, kFont, s.scale, s.colour, s.thickness, cv::LINE_AA);
+      break;
+  }
+}
+
+void Renderer::compose(const cv::Mat& base, bool base_changed, std::vector<Sprite> now) {
+  if (base_changed || full_redraw_ || frame_.size() != base.size()) {
+    base.copyTo(frame_);
+    for (const Sprite& s : now) draw(s, frame_);
+    sprites_drawn_ = now.size();
+    mark_full();
+  } else {
+    // Sprites kept from the last frame: the longest common subsequence of the two lists (so a
+    // label added in the middle does not make the ones after it "changed", and the kept ones stay
+    // in the same order). A sprite that is new, gone, moved or changed puts the static layer back
+    // under its old and new rectangles; any sprite meeting a rectangle put back is drawn again,
+    // whole, and its own rectangle put back first (so no pixel is blended twice). Sprites are
+    // drawn in list order, so every pixel ends as a full redraw would leave it.
+    const size_t n = sprites_.size(), m = now.size();
+    std::vector<int> lcs((n + 1) * (m + 1), 0);  // lcs[j * (m + 1) + i]: of the suffixes j.., i..
+    for (size_t j = n; j-- > 0;)
+      for (size_t i = m; i-- > 0;)
+        lcs[j * (m + 1) + i] = sprites_[j] == now[i]
+                                   ? lcs[(j + 1) * (m + 1) + i + 1] + 1
+                                   : std::max(lcs[(j + 1) * (m + 1) + i], lcs[j * (m + 1) + i + 1]);
+    std::vector<char> kept_old(n, 0), redraw(m, 1);
+    for (size_t j = 0, i = 0; j < n && i < m;) {
+      if (sprites_[j] == now[i]) {
+        kept_old[j] = 1;
+        redraw[i] = 0;
+        ++j;
+        ++i;
+      } else if (lcs[(j + 1) * (m + 1) + i] >= lcs[j * (m + 1) + i + 1]) {
+        ++j;
+      } else {
+        ++i;
+      }
+    }
+    std::vector<cv::Rect> damage;
+    auto add = [&](const cv::Rect& r) {
+      const cv::Rect c = r & bounds_;
+      if (c.area() > 0) damage.push_back(c);
+    };
+    for (size_t j = 0; j < n; ++j)
+      if (!kept_old[j]) add(sprites_[j].rect);
+    for (size_t i = 0; i < m; ++i)
+      if (redraw[i]) add(now[i].rect);
+    for (bool grew = !damage.empty(); grew;) {
+      grew = false;
+      for (size_t i = 0; i < now.size(); ++i) {
+        if (redraw[i]) continue;
+        for (size_t d = 0; d < damage.size(); ++d) {
+          if ((now[i].rect & damage[d]).area() > 0) {
+            redraw[i] = 1;
+            add(now[i].rect);
+            grew = true;
+            break;
+          }
+        }
+      }
+    }
+    for (const cv::Rect& d : damage) {
+      base(d).copyTo(frame_(d));
+      mark(d);
+    }
+    sprites_drawn_ = 0;
+    for (size_t i = 0; i < now.size(); ++i) {
+      if (!redraw[i]) continue;
+      draw(now[i], frame_);
+      ++sprites_drawn_;
+    }
+  }
+  sprites_ = std::move(now);
+  out_ = &frame_;
+}
+
+Renderer::Sprite Renderer::status_sprite(const TaskSession& session, cv::Rect* box) const {
+  const Status s = session.status();
+  char text[160];
+  std::snprintf(text, sizeof text, "%s  %s  %s  t=%.2f s", s.trial_id.c_str(), s.task.c_str(),
+                phase_name(s.phase), s.elapsed_s);
+  const double scale = font_scale(config_.text_mm * 0.6);
+  const int thick = font_thickness(config_.text_mm * 0.6);
+  const TextBox b = text_box(text, scale, thick);
+  const cv::Point at{10, config_.height_px - 10 - b.size.height - b.baseline};
+  if (box) *box = cv::Rect(at.x - 2, at.y - 2, b.size.width + 4, b.size.height + b.baseline + 6);
+  return Sprite::label(text, {at.x, at.y + b.size.height}, scale, pal::kMuted, thick);
+}
+
 // ---- reaching -----------------------------------------------------------------------------------
 
 void Renderer::render_reaching(const TaskSession& session) {
-  frame_.create(config_.height_px, config_.width_px, CV_8UC3);
-  frame_.setTo(pal::kWhite);
   if (mode_ != Mode::kReaching) label_choice_.clear();
-  mode_ = Mode::kReaching;
-  mark_full();
   const Layout& layout = *session.layout();
   const ReachingRound* round = session.round();
   const size_t active = round && round->started() ? round->active_index() : layout.targets.size();
   const double label_scale = font_scale(config_.text_mm);
   const int label_thick = font_thickness(config_.text_mm);
   const int cue_gap = mm_to_px(5), ring_gap = mm_to_px(11), ring_thick = mm_to_px(4);
+  // The static layer: the header and every target but the cued one (they change only when the
+  // cue moves on). Over it: the cued target, the labels, the pen, the operator line.
+  std::vector<Sprite> base, top;
 
   label_obstacles_.clear();
   std::vector<LabelRequest> requests;
@@ -378,7 +530,6 @@ void Renderer::render_reaching(const TaskSession& session) {
   };
 
   // Header: the cue in words, at the top.
-  std::string header;
   if (round && round->started()) {
     char h[64];
     if (round->finished())
@@ -386,12 +537,12 @@ void Renderer::render_reaching(const TaskSession& session) {
     else
       std::snprintf(h, sizeof h, "Target %d  (%zu / %zu)", round->active_target(), active + 1,
                     layout.targets.size());
-    header = h;
     const double s = font_scale(config_.title_mm);
     const int t = font_thickness(config_.title_mm);
-    const TextBox b = text_box(header, s, t);
+    const TextBox b = text_box(h, s, t);
     const cv::Point c{config_.width_px / 2, mm_to_px(config_.title_mm) + b.size.height / 2 + 4};
-    centred_text(frame_, header, c, s, pal::kText, t);
+    base.push_back(
+        Sprite::label(h, {c.x - b.size.width / 2, c.y + b.size.height / 2}, s, pal::kText, t));
     label_obstacles_.push_back(inflate(
         cv::Rect(c.x - b.size.width / 2, c.y - b.size.height / 2, b.size.width, b.size.height), 4));
   }
@@ -451,33 +602,43 @@ void Renderer::render_reaching(const TaskSession& session) {
     if (i == active && round && !round->finished()) {
       const bool inside = round->in_sphere();
       const cv::Scalar colour = inside ? pal::kInside : pal::kCue;
-      cv::circle(frame_, c, r, colour, -1, cv::LINE_AA);
-      cv::circle(frame_, c, r + cue_gap, colour, std::max(2, mm_to_px(1.5)), cv::LINE_AA);
+      top.push_back(Sprite::circle(c, r, colour, -1));
+      top.push_back(Sprite::circle(c, r + cue_gap, colour, std::max(2, mm_to_px(1.5))));
       if (inside) {
         // Countdown: the ring empties as the dwell runs.
         const double frac = round->dwell_remaining_s() / std::max(1e-9, round->config().dwell_s);
-        const int rr = r + ring_gap + ring_thick / 2;
-        cv::ellipse(frame_, c, {rr, rr}, -90.0, 0.0, 360.0 * frac, pal::kInside, ring_thick,
-                    cv::LINE_AA);
+        top.push_back(
+            Sprite::arc(c, r + ring_gap + ring_thick / 2, 360.0 * frac, pal::kInside, ring_thick));
       }
     } else {
-      cv::circle(frame_, c, r, done ? pal::kDone : pal::kMuted, done ? -1 : 2, cv::LINE_AA);
+      base.push_back(Sprite::circle(c, r, done ? pal::kDone : pal::kMuted, done ? -1 : 2));
     }
   }
-  // Labels (a white box, so that a label over a trace of nothing still reads).
+  // Labels.
   for (size_t k = 0; k < placed.size(); ++k) {
     const bool big = countdown_label && k == *countdown_label;
     const cv::Scalar colour = big ? pal::kInside : (k == 0 && pen_px ? pal::kMuted : pal::kText);
-    text_at(frame_, texts[k], {placed[k].rect.x + 2, placed[k].rect.y + 2}, label_scale, colour,
-            label_thick);
+    const TextBox b = text_box(texts[k], label_scale, label_thick);
+    top.push_back(Sprite::label(texts[k],
+                                {placed[k].rect.x + 2, placed[k].rect.y + 2 + b.size.height},
+                                label_scale, colour, label_thick));
   }
   if (pen_px) {
     const int half = std::max(6, mm_to_px(5));
-    cv::drawMarker(frame_, *pen_px, pal::kTrace, cv::MARKER_CROSS, 2 * half,
-                   std::max(2, mm_to_px(0.8)), cv::LINE_AA);
+    top.push_back(Sprite::cross(*pen_px, 2 * half, pal::kTrace, std::max(2, mm_to_px(0.8))));
   }
-  if (config_.show_status) draw_status(session, frame_, -1);
-  out_ = &frame_;
+  if (config_.show_status) top.push_back(status_sprite(session, nullptr));
+
+  const bool base_changed = mode_ != Mode::kReaching || base != reaching_base_sprites_ ||
+                            reaching_base_.size() != bounds_.size();
+  if (base_changed) {
+    reaching_base_.create(config_.height_px, config_.width_px, CV_8UC3);
+    reaching_base_.setTo(pal::kWhite);
+    for (const Sprite& s : base) draw(s, reaching_base_);
+    reaching_base_sprites_ = std::move(base);
+  }
+  mode_ = Mode::kReaching;
+  compose(reaching_base_, base_changed, std::move(top));
 }
 
 // ---- calibration --------------------------------------------------------------------------------
@@ -485,11 +646,13 @@ void Renderer::render_reaching(const TaskSession& session) {
 const cv::Mat& Renderer::render_calibration(const CalibrationView& view) {
   changed_.clear();
   full_ = false;
-  mark_full();
+  segments_drawn_ = 0;
+  sprites_drawn_ = 0;
   const double s = font_scale(config_.text_mm);
   const int t = font_thickness(config_.text_mm);
-  if (mode_ != Mode::kCalibration || calibration_key_ != view.targets_m ||
-      calibration_layer_.size() != bounds_.size()) {
+  const bool base_changed = mode_ != Mode::kCalibration || calibration_key_ != view.targets_m ||
+                            calibration_layer_.size() != bounds_.size();
+  if (base_changed) {
     mode_ = Mode::kCalibration;
     calibration_key_ = view.targets_m;
     cv::Mat& img = calibration_layer_;
@@ -536,25 +699,30 @@ const cv::Mat& Renderer::render_calibration(const CalibrationView& view) {
               s, pal::kText, t);
     }
   }
-  calibration_layer_.copyTo(frame_);
+  // Over the rulers and points: the active point's circle and hold ring, the points taken, the
+  // pen, the instruction.
+  std::vector<Sprite> top;
   if (view.active < view.targets_m.size()) {
     const cv::Point c = to_px(view.targets_m[view.active]);
     const int r = mm_to_px(7);
-    cv::circle(frame_, c, r, pal::kCue, std::max(2, mm_to_px(1.2)), cv::LINE_AA);
+    top.push_back(Sprite::circle(c, r, pal::kCue, std::max(2, mm_to_px(1.2))));
     if (view.hold_progress > 0.0)
-      cv::ellipse(frame_, c, {r + mm_to_px(3), r + mm_to_px(3)}, -90.0, 0.0,
-                  360.0 * std::min(1.0, view.hold_progress), pal::kInside, mm_to_px(2),
-                  cv::LINE_AA);
+      top.push_back(Sprite::arc(c, r + mm_to_px(3), 360.0 * std::min(1.0, view.hold_progress),
+                                pal::kInside, mm_to_px(2)));
   }
   for (size_t i = 0; i < std::min(view.active, view.targets_m.size()); ++i)
-    cv::circle(frame_, to_px(view.targets_m[i]), mm_to_px(2), pal::kInside, -1, cv::LINE_AA);
-  if (view.pen_m) {
-    cv::drawMarker(frame_, to_px(*view.pen_m), pal::kCue, cv::MARKER_CROSS, mm_to_px(10),
-                   std::max(1, mm_to_px(0.6)), cv::LINE_AA);
+    top.push_back(Sprite::circle(to_px(view.targets_m[i]), mm_to_px(2), pal::kInside, -1));
+  if (view.pen_m)
+    top.push_back(
+        Sprite::cross(to_px(*view.pen_m), mm_to_px(10), pal::kCue, std::max(1, mm_to_px(0.6))));
+  if (!view.instruction.empty()) {
+    const TextBox b = text_box(view.instruction, s, t);
+    top.push_back(
+        Sprite::label(view.instruction,
+                      {config_.width_px / 2 - b.size.width / 2, mm_to_px(12) + b.size.height / 2},
+                      s, pal::kText, t));
   }
-  if (!view.instruction.empty())
-    centred_text(frame_, view.instruction, {config_.width_px / 2, mm_to_px(12)}, s, pal::kText, t);
-  out_ = &frame_;
+  compose(calibration_layer_, base_changed, std::move(top));
   return frame_;
 }
 

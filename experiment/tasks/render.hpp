@@ -7,7 +7,11 @@
 // Cost per frame does not grow with the trial: the static layer of each background (band, path,
 // marks, text) is drawn once per path; the trace is drawn segment by segment onto a persistent
 // copy of each layer; the pen (and the operator line, if shown) are overlays whose pixels are put
-// back before the next frame. changed() lists what a frame changed, for a partial upload.
+// back before the next frame. The reaching and calibration frames are a static layer (header and
+// the targets not cued; rulers and points) drawn once per state of the round, with sprites over
+// it (the cued target and its countdown, labels, pen, instruction): only the sprites that changed,
+// and those they touch, are drawn again, on the layer's pixels put back under them.
+// changed() lists what a frame changed, for a partial upload.
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string>
@@ -96,6 +100,12 @@ class Renderer {
   bool full_frame_changed() const { return full_; }
   /// Trace segments drawn by the last render (incremental: the new ones only).
   size_t segments_drawn() const { return segments_drawn_; }
+  /// Reaching / calibration: sprites drawn by the last render (the changed ones and those they
+  /// touch; all of them after a change of the static layer).
+  size_t sprites_drawn() const { return sprites_drawn_; }
+  /// Reaching / calibration: the whole frame every time (static layer copied, every sprite
+  /// drawn), the reference the incremental frame is tested against and the bench's baseline.
+  void set_full_redraw(bool on) { full_redraw_ = on; }
 
   /// Reaching: the labels of the last frame and what they had to keep clear of (pen, rings,
   /// header), for tests.
@@ -122,6 +132,31 @@ class Renderer {
   void render_drawing(const TaskSession& session);
   void render_reaching(const TaskSession& session);
   void render_blank();
+
+  /// One primitive drawn over a static layer; `rect` bounds every pixel it can touch.
+  struct Sprite {
+    enum Kind { kCircle, kArc, kCross, kText } kind = kCircle;
+    cv::Point at;  ///< centre; for text the baseline origin (as cv::putText)
+    int size = 0;  ///< radius; marker size for the cross
+    int thickness = 1;
+    cv::Scalar colour;
+    double end_deg = 0.0;  ///< arc: from 12 o'clock, clockwise
+    double scale = 1.0;    ///< text: font scale
+    std::string text;
+    cv::Rect rect;
+    static Sprite circle(cv::Point c, int r, const cv::Scalar& colour, int thick);
+    static Sprite arc(cv::Point c, int r, double end_deg, const cv::Scalar& colour, int thick);
+    static Sprite cross(cv::Point c, int size, const cv::Scalar& colour, int thick);
+    static Sprite label(const std::string& text, cv::Point origin, double scale,
+                        const cv::Scalar& colour, int thick);
+    bool operator==(const Sprite& o) const;
+  };
+  void draw(const Sprite& sprite, cv::Mat& image) const;
+  /// frame_ = `base` with the sprites `now` over it, drawing only what differs from the last
+  /// frame's sprites (everything if `base_changed`).
+  void compose(const cv::Mat& base, bool base_changed, std::vector<Sprite> now);
+  /// The operator line; `box` gets the rectangle it covers.
+  Sprite status_sprite(const TaskSession& session, cv::Rect* box) const;
   void draw_static_layer(const TaskSession& session, bool green, cv::Mat& image) const;
   void rebuild_trace(const TaskSession& session);
   void draw_new_trace(const TaskSession& session);
@@ -157,6 +192,11 @@ class Renderer {
   std::vector<Overlay> overlays_;
 
   cv::Mat frame_;  // reaching / calibration / blank frames
+  bool full_redraw_ = false;
+  std::vector<Sprite> sprites_;  // over frame_'s static layer in the last frame
+  size_t sprites_drawn_ = 0;
+  cv::Mat reaching_base_;
+  std::vector<Sprite> reaching_base_sprites_;  // what reaching_base_ shows
   cv::Mat calibration_layer_;
   std::vector<Eigen::Vector2d> calibration_key_;
   std::vector<int> label_choice_;  // reaching: last candidate per label

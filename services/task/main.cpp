@@ -286,7 +286,9 @@ int run(int argc, char** argv) {
       view.instruction = procedure->instruction();
       if (running_fit && last_raw) view.pen_m = running_fit->apply(*last_raw).head<2>();
       const cv::Mat& image = renderer.render_calibration(view);
-      if (window_out) window_out->present(image, {});
+      if (window_out)
+        window_out->present(
+            image, renderer.full_frame_changed() ? std::vector<cv::Rect>{} : renderer.changed());
       if (procedure->complete()) {
         const std::string file =
             tasks::write_calibration_record(calibrate_dir, procedure->points(), cfg.calibration);

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <deque>
 #include <fstream>
+#include <functional>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 #include <random>
@@ -181,6 +182,153 @@ TEST(Display, ReachingLabelsNeverOverlapThePenRingsOrEachOther) {
   for (const auto& text : r.label_texts())
     countdown = countdown || (text.size() > 2 && text.compare(text.size() - 2, 2, " s") == 0);
   EXPECT_TRUE(countdown);
+}
+
+namespace {
+// A whole reaching round, one callback per pen sample: before the start, the approach to every
+// target (the pen crossing other targets' labels, which move out of its way), untracked frames, a
+// hold left half-way (the countdown resets), the four corners of the screen (labels against the
+// bounds), every dwell to the end, the pen after the round.
+void scripted_round(TaskSession& s, const std::function<void()>& frame) {
+  int64_t t = 1'000'000'000;
+  ASSERT_EQ(s.handle({1, "load", "r1", "reaching", "reaching_main", "", true}, t).event,
+            ceac::contracts::TaskEvent::kLoaded);
+  Vector3d pen(-0.3, -0.2, 0.12);
+  auto sample = [&](const Vector3d& p, bool valid = true) {
+    t += kFrame;
+    s.update({t, p, valid});
+    frame();
+  };
+  for (int k = 0; k < 6; ++k) sample(pen + Vector3d(0.01 * k, 0, 0));
+  s.handle({2, "start", "", "", "", "", true}, t);
+  frame();
+  const auto targets = s.layout()->targets;
+  for (size_t i = 0; i < targets.size(); ++i) {
+    const Vector3d goal = targets[i].centre_m() + Vector3d(0.002, -0.001, 0.0);
+    const Vector3d from = pen;
+    for (int k = 1; k <= 24; ++k) {
+      const double a = k / 24.0;
+      sample(from + a * (goal - from) + Vector3d(0, 0, 0.04 * std::sin(a * M_PI)));
+    }
+    if (i == 1)
+      for (int k = 0; k < 4; ++k) sample(goal, false);
+    if (i == 2) {
+      for (int k = 0; k < 60; ++k) sample(goal);
+      for (int k = 0; k < 5; ++k) sample(goal + Vector3d(0.0, 0.0, 0.03));
+    }
+    if (i == 4)
+      for (const Vector2d& c : {Vector2d(-0.46, 0.26), Vector2d(0.46, 0.26), Vector2d(0.46, -0.26),
+                                Vector2d(-0.46, -0.26)})
+        for (int k = 0; k < 3; ++k) sample({c.x(), c.y(), 0.05});
+    for (int k = 0; k < 125 && !s.round()->finished() && s.round()->active_index() == i; ++k)
+      sample(goal + Vector3d(0.0005 * std::sin(k), 0.0, 0.0));
+    pen = goal;
+  }
+  for (int k = 0; k < 20; ++k) sample(pen + Vector3d(0.005 * k, 0.004 * k, 0.01));
+}
+
+int pixels_differing(const cv::Mat& a, const cv::Mat& b) {
+  cv::Mat diff;
+  cv::absdiff(a, b, diff);
+  return cv::countNonZero(diff.reshape(1));
+}
+}  // namespace
+
+TEST(Display, IncrementalReachingFrameEqualsAFullRedrawPixelForPixel) {
+  for (const bool big : {true, false}) {
+    DisplayConfig d;  // 1280 x 720 with the operator line, and the lab's 1920 x 1080
+    if (big) {
+      d.width_px = 1920;
+      d.height_px = 1080;
+      d.px_per_m = 2064;
+    } else {
+      d.show_status = true;
+    }
+    SCOPED_TRACE(d.width_px);
+    TaskSession s(shipped());
+    Renderer inc(d), full(d);
+    full.set_full_redraw(true);
+    int frames = 0, differing = 0, countdowns = 0, labels_moved = 0, quiet = 0, overlaps = 0;
+    size_t max_sprites = 0, max_drawn_quiet = 0;
+    long max_area_quiet = 0;
+    std::vector<cv::Rect> last_labels;
+    scripted_round(s, [&] {
+      const cv::Mat& a = inc.render(s);
+      const cv::Mat& b = full.render(s);
+      ++frames;
+      if (pixels_differing(a, b) != 0) {
+        if (++differing <= 3) ADD_FAILURE() << "frame " << frames << " differs";
+      }
+      EXPECT_EQ(inc.label_rects(), full.label_rects());
+      // Labels clear of the pen, the rings, the header and each other, on every frame.
+      const auto& rects = inc.label_rects();
+      for (size_t i = 0; i < rects.size(); ++i) {
+        overlaps += (rects[i] & cv::Rect(0, 0, d.width_px, d.height_px)) != rects[i];
+        for (const auto& o : inc.label_obstacles()) overlaps += (rects[i] & o).area() > 0;
+        for (size_t j = i + 1; j < rects.size(); ++j) overlaps += (rects[i] & rects[j]).area() > 0;
+      }
+      max_sprites = std::max(max_sprites, full.sprites_drawn());
+      for (const auto& text : inc.label_texts())
+        countdowns += text.size() > 2 && text.compare(text.size() - 2, 2, " s") == 0;
+      // Target labels (the pen's is the first) that moved out of the pen's way.
+      const auto& labels = inc.label_rects();
+      const bool same_labels =
+          labels.size() == last_labels.size() &&
+          std::equal(labels.begin() + 1, labels.end(), last_labels.begin() + 1);
+      if (s.pen() && labels.size() == last_labels.size() && !same_labels) ++labels_moved;
+      last_labels = labels;
+      // Frames where only the pen (and its label) moved: a few sprites, a small area.
+      if (!inc.full_frame_changed() && same_labels && !s.round()->in_sphere() && !d.show_status) {
+        ++quiet;
+        max_drawn_quiet = std::max(max_drawn_quiet, inc.sprites_drawn());
+        long area = 0;
+        for (const auto& r : inc.changed()) area += r.area();
+        max_area_quiet = std::max(max_area_quiet, area);
+      }
+    });
+    EXPECT_EQ(differing, 0) << "of " << frames << " frames";
+    EXPECT_EQ(overlaps, 0);
+    ASSERT_TRUE(s.round()->finished());
+    EXPECT_GT(frames, 1300);
+    EXPECT_GT(countdowns, 900);
+    EXPECT_GT(labels_moved, 5);
+    EXPECT_GE(max_sprites, 12u);  // 10 labels, the pen, the cued target...
+    if (!d.show_status) {
+      EXPECT_GT(quiet, 100);
+      // The pen, its label and what they touch, not all 15; a small part of the frame.
+      EXPECT_LE(max_drawn_quiet, 5u);
+      EXPECT_LT(max_area_quiet, static_cast<long>(d.width_px) * d.height_px / 20);
+    }
+  }
+}
+
+TEST(Display, IncrementalCalibrationFrameEqualsAFullRedrawPixelForPixel) {
+  DisplayConfig d;
+  d.width_px = 1920;
+  d.height_px = 1080;
+  d.px_per_m = 2064;
+  Renderer inc(d), full(d);
+  full.set_full_redraw(true);
+  CalibrationView v;
+  v.targets_m = default_calibration_targets();
+  int frames = 0;
+  size_t max_drawn = 0;
+  for (size_t a = 0; a <= v.targets_m.size(); ++a) {
+    v.active = a;
+    v.instruction = a < v.targets_m.size() ? "Touch P" + std::to_string(a + 1) : "Fitting";
+    for (int k = 0; k < 30; ++k) {
+      v.hold_progress = k < 10 ? 0.0 : (k - 10) / 20.0;
+      if (a >= 4)
+        v.pen_m = v.targets_m[std::min(a, v.targets_m.size() - 1)] +
+                  Vector2d(0.002 * (30 - k), -0.001 * (30 - k));
+      const cv::Mat& x = inc.render_calibration(v);
+      EXPECT_EQ(pixels_differing(x, full.render_calibration(v)), 0) << a << " / " << k;
+      if (k > 0) max_drawn = std::max(max_drawn, inc.sprites_drawn());
+      ++frames;
+    }
+  }
+  EXPECT_EQ(frames, 210);
+  EXPECT_LE(max_drawn, 4u);  // the hold ring, the circle under it, the pen, ...: not all
 }
 
 TEST(Display, PlaceLabelsAvoidsObstaclesAndEachOther) {
