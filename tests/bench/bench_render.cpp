@@ -1,7 +1,12 @@
-// bench_render: the participant's screen over a 60 s SLOW trial on the large path at 1920 x 1080,
-// receive -> frame-ready (and -> presented through SDL2 with --present), per second of the trial,
-// for the incremental renderer with and without the recorder, and for the old renderer (the whole
-// trace redrawn every frame, kept here as it was) at the same trace lengths. Prints JSON.
+// bench_render: the participant's screen at 1920 x 1080, receive -> frame-ready and -> presented
+// (through SDL2 with --present), for the first and the last second of
+//   - a 60 s SLOW drawing trial on the large path: the incremental renderer with and without the
+//     recorder, and the old renderer (the whole trace redrawn every frame, kept here as it was);
+//   - a reaching round (nine targets, approach and 2 s dwell each, ~23 s): the incremental frame
+//     with and without the recorder, and the full redraw (Renderer::set_full_redraw);
+//   - a blank frame, uploaded whole: the floor of a present on this machine.
+// Baselines are measured in the same run; the ratios (last / first second, baseline / new) are in
+// the JSON on stdout, and a Markdown table of them goes to stderr.
 //
 //   build/tests/bench_render [--seconds 60] [--present] [--no-realtime] > bench.json
 //
@@ -16,6 +21,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <opencv2/imgproc.hpp>
 #include <string>
@@ -78,10 +84,6 @@ struct LegacyRenderer {
   }
 };
 
-struct Series {
-  std::vector<double> ms;  // per frame; NaN where not measured
-};
-
 double percentile(std::vector<double> v, double q) {
   v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return std::isnan(x); }), v.end());
   if (v.empty()) return NAN;
@@ -90,19 +92,27 @@ double percentile(std::vector<double> v, double q) {
   return v[k];
 }
 
-std::string summary(const std::vector<double>& ms, int fps) {
+struct Seconds {
+  double p50_first, p99_first, p50_last, p99_last;
+};
+Seconds seconds_of(const std::vector<double>& ms, int fps) {
   const size_t n = ms.size();
   const std::vector<double> first(ms.begin(), ms.begin() + std::min<size_t>(n, fps));
   const std::vector<double> last(ms.end() - std::min<size_t>(n, fps), ms.end());
+  return {percentile(first, 0.5), percentile(first, 0.99), percentile(last, 0.5),
+          percentile(last, 0.99)};
+}
+
+std::string summary(const std::vector<double>& ms, int fps) {
+  const Seconds s = seconds_of(ms, fps);
   char buf[512];
   std::snprintf(buf, sizeof buf,
                 "{\"p50\": %.3f, \"p99\": %.3f, \"max\": %.3f, \"first_s\": {\"p50\": %.3f, "
                 "\"p99\": %.3f}, \"last_s\": {\"p50\": %.3f, \"p99\": %.3f}, "
                 "\"last_over_first_p50\": %.2f, \"last_over_first_p99\": %.2f}",
-                percentile(ms, 0.5), percentile(ms, 0.99), percentile(ms, 1.0),
-                percentile(first, 0.5), percentile(first, 0.99), percentile(last, 0.5),
-                percentile(last, 0.99), percentile(last, 0.5) / percentile(first, 0.5),
-                percentile(last, 0.99) / percentile(first, 0.99));
+                percentile(ms, 0.5), percentile(ms, 0.99), percentile(ms, 1.0), s.p50_first,
+                s.p99_first, s.p50_last, s.p99_last, s.p50_last / s.p50_first,
+                s.p99_last / s.p99_first);
   return buf;
 }
 
@@ -111,11 +121,16 @@ struct Trial {
   std::vector<PenSample> samples;
 };
 
-Trial make_trial(double seconds, int fps) {
+SessionConfig session_config() {
   SessionConfig cfg;
   cfg.paths_dir = std::string(CEAC_SOURCE_DIR) + "/experiment/paths";
+  cfg.layouts_dir = std::string(CEAC_SOURCE_DIR) + "/experiment/layouts";
+  return cfg;
+}
+
+Trial make_trial(double seconds, int fps) {
   Trial t;
-  t.session = std::make_unique<TaskSession>(cfg);
+  t.session = std::make_unique<TaskSession>(session_config());
   t.session->handle({1, "load", "bench", "drawing", "experimental_large", "SLOW", true}, 1);
   t.session->handle({2, "start", "", "", "", "", true}, 1);
   const Path& p = *t.session->path();
@@ -131,6 +146,99 @@ Trial make_trial(double seconds, int fps) {
     t.samples.push_back({1'000'000'000 + k * 1'000'000'000LL / fps, {xy.x(), xy.y(), 0.0}, true});
   }
   return t;
+}
+
+/// The recorded reaching round: to each target in 0.4 s (an arc over the screen, the labels of
+/// the others moving out of the pen's way), then 2.2 s in its sphere (the countdown runs out).
+Trial make_round(int fps) {
+  Trial t;
+  t.session = std::make_unique<TaskSession>(session_config());
+  t.session->handle({1, "load", "bench", "reaching", "reaching_main", "", true}, 1);
+  t.session->handle({2, "start", "", "", "", "", true}, 1);
+  int64_t t_ns = 1'000'000'000;
+  Eigen::Vector3d pen(-0.3, -0.2, 0.12);
+  for (const Target& target : t.session->layout()->targets) {
+    const Eigen::Vector3d goal = target.centre_m() + Eigen::Vector3d(0.002, -0.001, 0.0);
+    const int approach = static_cast<int>(0.4 * fps), dwell = static_cast<int>(2.2 * fps);
+    for (int k = 1; k <= approach + dwell; ++k) {
+      const double a = std::min(1.0, static_cast<double>(k) / approach);
+      Eigen::Vector3d p = pen + a * (goal - pen);
+      p.z() += 0.04 * std::sin(a * M_PI);
+      p.x() += 0.0005 * std::sin(k);  // a hand is never quite still
+      t_ns += 1'000'000'000LL / fps;
+      t.samples.push_back({t_ns, p, true});
+    }
+    pen = goal;
+  }
+  return t;
+}
+
+struct Frame {
+  const cv::Mat* image = nullptr;
+  const std::vector<cv::Rect>* changed = nullptr;  ///< nullptr: upload the whole frame
+  double work = 0;                                 ///< segments / sprites drawn
+};
+
+struct Result {
+  std::vector<double> ready, shown, work;
+  bool recorded = false;
+  RecorderStats record{};
+};
+
+/// Feeds the trial's samples one per frame; `render` draws the frame after the update; frames
+/// for which `measure(k)` is false are updated but not drawn (NaN).
+Result run(Trial& t, const std::function<Frame()>& render, SdlWindow* window, bool record,
+           bool paced, int fps, const std::function<bool(size_t)>& measure = {}) {
+  Result out;
+  std::unique_ptr<FrameRecorder> rec;
+  const std::string dir = (std::filesystem::temp_directory_path() / "ceac-bench-render").string();
+  if (record) {
+    RecorderConfig rc;
+    rc.scale = 0.5;
+    rec = std::make_unique<FrameRecorder>(dir, rc);
+    const Frame f = render();
+    rec->begin_trial("bench", f.image->size());
+  } else {
+    render();  // the service renders on `load`: the static layers exist before the first sample
+  }
+  const int64_t start = now_ns();
+  for (size_t k = 0; k < t.samples.size(); ++k) {
+    if (paced) {
+      const int64_t due = start + static_cast<int64_t>(k) * 1'000'000'000 / fps;
+      while (now_ns() < due) std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+    const int64_t t_in = now_ns();
+    t.session->update(t.samples[k]);
+    if (measure && !measure(k)) {
+      out.ready.push_back(NAN);
+      out.shown.push_back(NAN);
+      out.work.push_back(NAN);
+      continue;
+    }
+    const Frame f = render();
+    // The recorder's copy is the render thread's share of the recording.
+    if (rec) rec->frame(*f.image, t.samples[k].t_ns);
+    const int64_t t_ready = now_ns();
+    if (window) window->present(*f.image, f.changed ? *f.changed : std::vector<cv::Rect>{});
+    const int64_t t_shown = now_ns();
+    out.ready.push_back((t_ready - t_in) * 1e-6);
+    out.shown.push_back((t_shown - t_in) * 1e-6);
+    out.work.push_back(f.work);
+  }
+  if (rec) {
+    rec->end_trial(t.samples.back().t_ns + 1'000'000'000 / fps);  // the frames' clock
+    rec->flush();
+    out.recorded = true;
+    out.record = rec->stats();
+    std::error_code ec;
+    std::filesystem::remove_all(dir, ec);
+  }
+  return out;
+}
+
+Frame frame_of(const Renderer& r, const cv::Mat& image, bool sprites) {
+  return {&image, r.full_frame_changed() ? nullptr : &r.changed(),
+          static_cast<double>(sprites ? r.sprites_drawn() : r.segments_drawn())};
 }
 
 }  // namespace
@@ -165,95 +273,101 @@ int main(int argc, char** argv) {
   }
   std::printf(
       "{\"width_px\": %d, \"height_px\": %d, \"seconds\": %.0f, \"path\": "
-      "\"experimental_large\", \"speed\": \"SLOW\"",
+      "\"experimental_large\", \"speed\": \"SLOW\", \"layout\": \"reaching_main\"",
       d.width_px, d.height_px, seconds);
   if (window)
     std::printf(", \"sdl\": {\"driver\": \"%s\", \"renderer\": \"%s\", \"vsync\": %s}",
                 window->driver().c_str(), window->renderer().c_str(),
                 window->vsync() ? "true" : "false");
 
-  // 1. The incremental renderer, no recording; 2. with the recorder (MJPG, half size).
-  for (int variant = 0; variant < 2; ++variant) {
-    const bool record = variant == 1;
-    Trial t = make_trial(seconds, kFps);
-    Renderer r(d);
-    std::unique_ptr<FrameRecorder> rec;
-    const std::string dir = (std::filesystem::temp_directory_path() / "ceac-bench-render").string();
-    if (record) {
-      RecorderConfig rc;
-      rc.scale = 0.5;
-      rec = std::make_unique<FrameRecorder>(dir, rc);
-      rec->begin_trial("bench", {d.width_px, d.height_px});
-    }
-    // The service renders on `load`: the static layers exist before the first pen sample.
-    r.render(*t.session);
-    std::vector<double> ready, shown, segs;
-    const int64_t start = now_ns();
-    for (size_t k = 0; k < t.samples.size(); ++k) {
-      if (realtime && record) {
-        const int64_t due = start + static_cast<int64_t>(k) * 1'000'000'000 / kFps;
-        while (now_ns() < due) std::this_thread::sleep_for(std::chrono::microseconds(200));
-      }
-      const int64_t t_in = now_ns();
-      t.session->update(t.samples[k]);
-      const cv::Mat& img = r.render(*t.session);
-      // The recorder's copy is the render thread's share of the recording.
-      if (rec) rec->frame(img, t.samples[k].t_ns);
-      const int64_t t_ready = now_ns();
-      if (window)
-        window->present(img, r.full_frame_changed() ? std::vector<cv::Rect>{} : r.changed());
-      const int64_t t_shown = now_ns();
-      ready.push_back((t_ready - t_in) * 1e-6);
-      shown.push_back((t_shown - t_in) * 1e-6);
-      segs.push_back(static_cast<double>(r.segments_drawn()));
-    }
-    std::printf(",\n \"%s\": {\"receive_to_ready_ms\": %s",
-                record ? "incremental_recording" : "incremental", summary(ready, kFps).c_str());
-    if (window) std::printf(", \"receive_to_presented_ms\": %s", summary(shown, kFps).c_str());
-    if (rec) {
-      rec->end_trial(t.samples.back().t_ns + 1'000'000'000 / kFps);  // the frames' clock
-      rec->flush();
-      const RecorderStats st = rec->stats();
+  struct Named {
+    std::string name;
+    Result result;
+  };
+  std::vector<Named> results;
+  auto report = [&](const std::string& name, Result r, const char* work_name) {
+    std::printf(",\n \"%s\": {\"receive_to_ready_ms\": %s", name.c_str(),
+                summary(r.ready, kFps).c_str());
+    if (window) std::printf(", \"receive_to_presented_ms\": %s", summary(r.shown, kFps).c_str());
+    if (r.recorded)
       std::printf(
           ", \"record\": {\"shown\": %llu, \"video_frames\": %llu, \"not_encoded\": "
           "%llu, \"repeated\": %llu}",
-          static_cast<unsigned long long>(st.shown),
-          static_cast<unsigned long long>(st.video_frames),
-          static_cast<unsigned long long>(st.not_encoded),
-          static_cast<unsigned long long>(st.repeated));
-      std::error_code ec;
-      std::filesystem::remove_all(dir, ec);
-    }
-    std::printf(", \"segments_per_frame_max\": %.0f}", percentile(segs, 1.0));
+          static_cast<unsigned long long>(r.record.shown),
+          static_cast<unsigned long long>(r.record.video_frames),
+          static_cast<unsigned long long>(r.record.not_encoded),
+          static_cast<unsigned long long>(r.record.repeated));
+    if (work_name)
+      std::printf(", \"%s_per_frame\": {\"p50\": %.0f, \"p99\": %.0f, \"max\": %.0f}", work_name,
+                  percentile(r.work, 0.5), percentile(r.work, 0.99), percentile(r.work, 1.0));
+    std::printf("}");
     std::fflush(stdout);
-  }
+    results.push_back({name, std::move(r)});
+  };
 
-  // 3. The old renderer at the same trace lengths: every frame of the first and last second,
-  // every 30th between (its cost depends on the trace length only).
+  // Drawing: the incremental renderer, without and with the recorder (MJPG, half size).
+  for (const bool record : {false, true}) {
+    Trial t = make_trial(seconds, kFps);
+    Renderer r(d);
+    Result res = run(
+        t, [&] { return frame_of(r, r.render(*t.session), false); }, window.get(), record,
+        record && realtime, kFps);
+    report(record ? "incremental_recording" : "incremental", std::move(res), "segments");
+  }
+  // The old renderer at the same trace lengths, the whole frame uploaded: every frame of the
+  // first and last second, every 30th between (its cost depends on the trace length only).
+  cv::Mat old_image;
   {
     Trial t = make_trial(seconds, kFps);
     Renderer geometry(d);
     LegacyRenderer old{geometry, {}, nullptr};
-    cv::Mat image;
-    old.render(*t.session, image);
-    std::vector<double> ms;
     const size_t n = t.samples.size();
-    for (size_t k = 0; k < n; ++k) {
-      const int64_t t_in = now_ns();
-      t.session->update(t.samples[k]);
-      const bool measure = k < kFps || k + kFps >= n || k % 30 == 0;
-      if (measure) old.render(*t.session, image);
-      ms.push_back(measure ? (now_ns() - t_in) * 1e-6 : NAN);
-    }
-    std::printf(",\n \"old_full_redraw\": {\"receive_to_ready_ms\": %s}",
-                summary(ms, kFps).c_str());
-    // The old recording: MJPG of the full frame on the render thread, per frame.
+    Result res = run(
+        t,
+        [&] {
+          old.render(*t.session, old_image);
+          return Frame{&old_image, nullptr, 0};
+        },
+        window.get(), false, false, kFps,
+        [&](size_t k) { return k < kFps || k + kFps >= n || k % 30 == 0; });
+    report("old_full_redraw", std::move(res), nullptr);
+  }
+  // Reaching: the incremental frame without and with the recorder, and the full redraw.
+  for (const int variant : {0, 1, 2}) {
+    Trial t = make_round(kFps);
+    Renderer r(d);
+    r.set_full_redraw(variant == 2);
+    Result res = run(
+        t, [&] { return frame_of(r, r.render(*t.session), true); }, window.get(), variant == 1,
+        variant == 1 && realtime, kFps);
+    if (!t.session->round()->finished()) std::fprintf(stderr, "reaching round not finished\n");
+    report(variant == 0   ? "reaching_incremental"
+           : variant == 1 ? "reaching_incremental_recording"
+                          : "reaching_full_redraw",
+           std::move(res), "sprites");
+  }
+  // A blank frame uploaded whole: what a present costs here whatever is drawn.
+  {
+    Trial t = make_trial(10.0, kFps);
+    Renderer r(d);
+    cv::Mat blank(d.height_px, d.width_px, CV_8UC3, cv::Scalar(255, 255, 255));
+    Result res = run(
+        t,
+        [&] {
+          return Frame{&blank, nullptr, 0};
+        },
+        window.get(), false, false, kFps);
+    report("blank_full_upload", std::move(res), nullptr);
+  }
+
+  // The old recording: MJPG of the full frame on the render thread, per frame.
+  {
     cv::VideoWriter w((std::filesystem::temp_directory_path() / "ceac-bench-old.avi").string(),
-                      cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 60.0, image.size(), true);
+                      cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), 60.0, old_image.size(), true);
     std::vector<double> enc;
     for (int k = 0; k < 30; ++k) {
       const int64_t t0 = now_ns();
-      w.write(image);
+      w.write(old_image);
       enc.push_back((now_ns() - t0) * 1e-6);
     }
     w.release();
@@ -261,6 +375,53 @@ int main(int argc, char** argv) {
     std::printf(",\n \"old_mjpg_write_on_render_thread_ms\": {\"p50\": %.3f, \"p99\": %.3f}",
                 percentile(enc, 0.5), percentile(enc, 0.99));
   }
-  std::printf("}\n");
+
+  // Ratios against the baselines of this run, on the presented times (ready without --present).
+  auto find = [&](const std::string& name) -> const Result& {
+    for (const auto& n : results)
+      if (n.name == name) return n.result;
+    return results.front().result;
+  };
+  auto times = [&](const Result& r) { return seconds_of(window ? r.shown : r.ready, kFps); };
+  const Seconds blank = times(find("blank_full_upload"));
+  std::printf(",\n \"ratios\": {\"measure\": \"%s\"", window ? "presented" : "ready");
+  for (const auto& [name, base] : std::vector<std::pair<std::string, std::string>>{
+           {"incremental", "old_full_redraw"},
+           {"incremental_recording", "old_full_redraw"},
+           {"reaching_incremental", "reaching_full_redraw"},
+           {"reaching_incremental_recording", "reaching_full_redraw"}}) {
+    const Seconds a = times(find(name)), b = times(find(base));
+    std::printf(
+        ", \"%s\": {\"last_over_first_p50\": %.2f, \"last_over_first_p99\": %.2f, "
+        "\"%s_over_this_p50_first_s\": %.2f, \"%s_over_this_p50_last_s\": %.2f, "
+        "\"over_blank_p50_last_s\": %.2f}",
+        name.c_str(), a.p50_last / a.p50_first, a.p99_last / a.p99_first, base.c_str(),
+        b.p50_first / a.p50_first, base.c_str(), b.p50_last / a.p50_last,
+        a.p50_last / blank.p50_last);
+  }
+  std::printf("}}\n");
+
+  // The table for docs/benchmarks.md.
+  std::fprintf(stderr,
+               "| variant | ready p50 first / last s | %s p50 / p99 first s | p50 / p99 last s | "
+               "last / first p50 | baseline / this, p50 last s |\n|---|---|---|---|---|---|\n",
+               window ? "presented" : "ready");
+  for (const auto& n : results) {
+    const Seconds s = times(n.result), ready = seconds_of(n.result.ready, kFps);
+    std::string vs = "—";
+    for (const auto& [name, base] : std::vector<std::pair<std::string, std::string>>{
+             {"incremental", "old_full_redraw"},
+             {"incremental_recording", "old_full_redraw"},
+             {"reaching_incremental", "reaching_full_redraw"},
+             {"reaching_incremental_recording", "reaching_full_redraw"}}) {
+      if (n.name != name) continue;
+      char b[64];
+      std::snprintf(b, sizeof b, "%.1f", times(find(base)).p50_last / s.p50_last);
+      vs = b;
+    }
+    std::fprintf(stderr, "| %s | %.3f / %.3f ms | %.3f / %.3f ms | %.3f / %.3f ms | %.2f | %s |\n",
+                 n.name.c_str(), ready.p50_first, ready.p50_last, s.p50_first, s.p99_first,
+                 s.p50_last, s.p99_last, s.p50_last / s.p50_first, vs.c_str());
+  }
   return 0;
 }
