@@ -1,5 +1,6 @@
 #include "tasks/recorder.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
@@ -37,6 +38,24 @@ cv::Mat FrameRecorder::take_buffer(const cv::Mat& like) {
     if (m.size() == like.size() && m.type() == like.type()) return m;
   }
   return cv::Mat(like.size(), like.type());
+}
+
+void FrameRecorder::prefill_pool(cv::Size size) {
+  // The render thread's copy into a fresh buffer first faults its pages in: 4-9 ms for a 1080p
+  // frame on the development VM, several times in the first second of every trial. Here, on the
+  // worker, at load, the buffers are made and touched once. Four cover an encoder that keeps up
+  // (one or two frames in flight) without holding queue_frames x 6 MB for good.
+  const size_t want = std::min<size_t>(4, config_.queue_frames + 2);
+  size_t have = 0;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const cv::Mat& m : pool_) have += m.size() == size && m.type() == CV_8UC3;
+  }
+  std::vector<cv::Mat> made;
+  for (; have < want; ++have) made.emplace_back(size, CV_8UC3, cv::Scalar::all(0));
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (cv::Mat& m : made)
+    if (pool_.size() < config_.queue_frames + 2) pool_.push_back(std::move(m));
 }
 
 void FrameRecorder::begin_trial(const std::string& trial_id, cv::Size size) {
@@ -198,6 +217,7 @@ void FrameRecorder::handle(Job& job) {
       index_.open(dir_ + "/" + job.name + ".frames.csv");
       if (!index_) error();
       index_ << "frame,shown_ns,t_s,video_frame,encoded\n";
+      prefill_pool(job.size);
       return;
     }
     case Kind::kFrame: {

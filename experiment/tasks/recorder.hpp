@@ -79,6 +79,8 @@ class FrameRecorder {
   void write_slot(const cv::Mat& image);
   void close_trial(int64_t end_ns);
   cv::Mat take_buffer(const cv::Mat& like);
+  /// Worker, at begin_trial: a few buffers of `size` in the pool, their pages touched.
+  void prefill_pool(cv::Size size);
 
   std::string dir_;
   RecorderConfig config_;

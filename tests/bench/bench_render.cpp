@@ -198,6 +198,7 @@ Result run(Trial& t, const std::function<Frame()>& render, SdlWindow* window, bo
     rec = std::make_unique<FrameRecorder>(dir, rc);
     const Frame f = render();
     rec->begin_trial("bench", f.image->size());
+    rec->flush();  // as at `load` in the service: the video opened, buffers ready, then the trial
   } else {
     render();  // the service renders on `load`: the static layers exist before the first sample
   }
