@@ -252,6 +252,8 @@ TEST(Display, IncrementalReachingFrameEqualsAFullRedrawPixelForPixel) {
     size_t max_sprites = 0, max_drawn_quiet = 0;
     long max_area_quiet = 0;
     std::vector<cv::Rect> last_labels;
+    cv::Mat previous;
+    long missed = 0;
     scripted_round(s, [&] {
       const cv::Mat& a = inc.render(s);
       const cv::Mat& b = full.render(s);
@@ -260,6 +262,16 @@ TEST(Display, IncrementalReachingFrameEqualsAFullRedrawPixelForPixel) {
         if (++differing <= 3) ADD_FAILURE() << "frame " << frames << " differs";
       }
       EXPECT_EQ(inc.label_rects(), full.label_rects());
+      // The window uploads only changed(): every pixel that differs from the last frame is in it.
+      if (!big) {
+        if (!previous.empty() && !inc.full_frame_changed()) {
+          cv::Mat diff;
+          cv::absdiff(a, previous, diff);
+          for (const auto& r : inc.changed()) diff(r).setTo(cv::Scalar::all(0));
+          missed += cv::countNonZero(diff.reshape(1));
+        }
+        a.copyTo(previous);
+      }
       // Labels clear of the pen, the rings, the header and each other, on every frame.
       const auto& rects = inc.label_rects();
       for (size_t i = 0; i < rects.size(); ++i) {
@@ -288,6 +300,7 @@ TEST(Display, IncrementalReachingFrameEqualsAFullRedrawPixelForPixel) {
     });
     EXPECT_EQ(differing, 0) << "of " << frames << " frames";
     EXPECT_EQ(overlaps, 0);
+    EXPECT_EQ(missed, 0) << "pixels changed outside changed()";
     ASSERT_TRUE(s.round()->finished());
     EXPECT_GT(frames, 1300);
     EXPECT_GT(countdowns, 900);
