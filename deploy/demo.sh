@@ -4,7 +4,8 @@
 #   2. start the simulated study in the background: ceac launch deploy/sim_study.yaml
 #      (tracker, controller --sim, task server --headless, simulated participant, logger)
 #   3. ceac session --sim: the demo protocol, performed by the simulated participant
-#   4. stop the services, 5. ceac export the recording, 6. ceac report, 7. print where things are.
+#   4. stop the services, 5. ceac export the recording, 6. ceac report (figures in PNG, SVG and
+#   PDF), 7. print where things are.
 # Usage: deploy/demo.sh [--secure] [BUILD_DIR]   (run from anywhere; outputs in runs/demo/)
 #   --secure: the study with DDS-Security (docs/security.md): a throw-away lab made by
 #   `ceac security init runs/demo/security`, every process on its role's identity
@@ -142,16 +143,21 @@ FAIL_LOG=$LOGS/export.log
 sed 's/^/  /' "$FAIL_LOG" | tail -n 20
 [ -s "$SESSION_DIR/trials.csv" ] || fail "ceac export wrote no trials.csv"
 
-banner "analysing: ceac report --out $REPORT $SESSION_DIR"
+# The figures as a paper takes them (SVG, PDF at a journal column's size) beside the PNGs; the
+# PNGs at 150 dpi (the default 300 would double the report's time for a screen's look).
+banner "analysing: ceac report --format png,svg,pdf --dpi 150 --out $REPORT $SESSION_DIR"
 FAIL_LOG=$LOGS/report.log
 report_rc=0
-"$BIN/ceac" report --out "$REPORT" "$SESSION_DIR" >"$FAIL_LOG" 2>&1 || report_rc=$?
+report_t0=$SECONDS
+"$BIN/ceac" report --format png,svg,pdf --dpi 150 --out "$REPORT" "$SESSION_DIR" >"$FAIL_LOG" 2>&1 \
+  || report_rc=$?
 case $report_rc in
   0) ;;
   3) echo "demo: note: some trials could not be analysed (listed in the report)" ;;
   *) fail "ceac report exited with $report_rc" ;;
 esac
 [ -s "$REPORT/index.html" ] || fail "ceac report wrote no index.html"
+echo "report written in $((SECONDS - report_t0)) s"
 
 banner "done in $(elapsed)"
 echo "trials (from $SESSION_DIR/trials.csv):"
@@ -161,7 +167,9 @@ awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
 echo ""
 echo "session:   $SESSION_DIR/ (session.json, progress.json, recording.db, trials.csv, trials/)"
 echo "report:    $ROOT/$REPORT/index.html"
-echo "figures:   $ROOT/$REPORT/figures/ ($(ls "$REPORT/figures" 2>/dev/null | wc -l) PNG files)"
+count() { find "$REPORT/figures" -maxdepth 1 -name "*.$1" 2>/dev/null | wc -l; }
+echo "figures:   $ROOT/$REPORT/figures/ ($(count png) PNG, $(count svg) SVG, $(count pdf) PDF;" \
+  "the paper's composites: fig*_*)"
 echo "metrics:   $REPORT/metrics.csv, $REPORT/stats.json"
 echo "task view: $OUT/task/ (headless video and snapshots per trial)"
 echo "logs:      $LOGS/"
