@@ -5,7 +5,8 @@
 #      (tracker, controller --sim, task server --headless, simulated participant, logger)
 #   3. ceac session --sim: the demo protocol, performed by the simulated participant
 #   4. stop the services, 5. ceac export the recording, 6. ceac report (figures in PNG, SVG and
-#   PDF), 7. print where things are.
+#   PDF), 7. ceac whatif: CEAC (the recorded law) and CCC on the recorded trunk, open loop,
+#   8. print where things are.
 # Usage: deploy/demo.sh [--secure] [BUILD_DIR]   (run from anywhere; outputs in runs/demo/)
 #   --secure: the study with DDS-Security (docs/security.md): a throw-away lab made by
 #   `ceac security init runs/demo/security`, every process on its role's identity
@@ -31,12 +32,13 @@ PROTOCOL=deploy/protocols/demo.yaml
 SESSION_DIR=$OUT/sessions/$PARTICIPANT-demo  # <participant>-<protocol name> (docs/protocol.md)
 LOGS=$OUT/logs
 REPORT=$OUT/report
+WHATIF=$OUT/whatif
 
 T0=$SECONDS
 step=0
 banner() {
   step=$((step + 1))
-  printf '\n== [%d/7 %s] %s ==\n' "$step" "$(elapsed)" "$*"
+  printf '\n== [%d/8 %s] %s ==\n' "$step" "$(elapsed)" "$*"
 }
 elapsed() { local s=$((SECONDS - T0)); printf '%02d:%02d' $((s / 60)) $((s % 60)); }
 
@@ -159,6 +161,17 @@ esac
 [ -s "$REPORT/index.html" ] || fail "ceac report wrote no index.html"
 echo "report written in $((SECONDS - report_t0)) s"
 
+# Open loop on the recorded trunk (docs/simulation.md, "What-if on recordings"): the recorded law
+# must give back the recorded elbow; another law shows what it would have done with that motion.
+banner "what-if on the recording: ceac whatif $SESSION_DIR --controller ceac|ccc"
+for law in ceac ccc; do
+  FAIL_LOG=$LOGS/whatif_$law.log
+  "$BIN/ceac" whatif "$SESSION_DIR" --controller "$law" --output "$WHATIF/$law" >"$FAIL_LOG" 2>&1 \
+    || fail "ceac whatif --controller $law"
+  echo "  --controller $law (elbow ROM / total recorded vs what-if, RMS difference in deg):"
+  grep -E '^(trial|natural|prosthesis)' "$FAIL_LOG" | sed 's/^/    /'
+done
+
 banner "done in $(elapsed)"
 echo "trials (from $SESSION_DIR/trials.csv):"
 awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
@@ -171,5 +184,6 @@ count() { find "$REPORT/figures" -maxdepth 1 -name "*.$1" 2>/dev/null | wc -l; }
 echo "figures:   $ROOT/$REPORT/figures/ ($(count png) PNG, $(count svg) SVG, $(count pdf) PDF;" \
   "the paper's composites: fig*_*)"
 echo "metrics:   $REPORT/metrics.csv, $REPORT/stats.json"
+echo "what-if:   $ROOT/$WHATIF/{ceac,ccc}/ (whatif.csv, trials/, figures/)"
 echo "task view: $OUT/task/ (headless video and snapshots per trial)"
 echo "logs:      $LOGS/"
