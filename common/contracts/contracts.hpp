@@ -60,6 +60,23 @@ std::string running_detail(std::string_view last_stop_reason);
 /// The reason in a running_detail(), or nothing when there is none.
 std::optional<std::string> last_stop_of(std::string_view detail);
 
+/// ceac-task's heartbeat counters that say what the participant saw: its display and the screen
+/// calibration it applies. They do not change while it runs and are in every beat, so that the
+/// logger records them whenever it joins and wherever ceac-task runs; `ceac export` writes them
+/// as export.json `display` / `screen_calibration`. Counters are integers: px/m is sent as px/km,
+/// residuals in nm; flags are 0 / 1.
+namespace task_heartbeat {
+inline constexpr const char* kDisplayWidthPx = "display_width_px";
+inline constexpr const char* kDisplayHeightPx = "display_height_px";
+inline constexpr const char* kDisplayPxPerKm = "display_px_per_km";
+inline constexpr const char* kDisplayHeadless = "display_headless";
+inline constexpr const char* kDisplayFullscreen = "display_fullscreen";
+inline constexpr const char* kDisplayVsync = "display_vsync";  ///< the window's, as presented
+inline constexpr const char* kCalibrationPoints = "screen_calibration_points";  ///< 0 = none
+inline constexpr const char* kCalibrationRmsNm = "screen_calibration_rms_residual_nm";
+inline constexpr const char* kCalibrationMaxNm = "screen_calibration_max_residual_nm";
+}  // namespace task_heartbeat
+
 /// `text` spells `value` (a convenience for code that holds the wire string).
 inline bool is(std::string_view text, TaskAction value) { return text == to_string(value); }
 inline bool is(std::string_view text, TaskEvent value) { return text == to_string(value); }

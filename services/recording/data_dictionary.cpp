@@ -72,6 +72,44 @@ const Column kIndexColumns[] = {
      "trials[].stream_gaps, all gaps: recording.db table `gaps`)"},
 };
 
+// export.json: the fields that describe what the participant saw (display, screen calibration).
+const Column kExportFields[] = {
+    {"display", "",
+     "ceac-task's display (from its heartbeats in the recording: contracts::task_heartbeat); "
+     "null if not recorded, with display_absent_reason"},
+    {"display.source", "", "where the facts come from (ceac-task's heartbeats)"},
+    {"display.width_px", "px", "width of the participant's screen image"},
+    {"display.height_px", "px", "height of the participant's screen image"},
+    {"display.px_per_m", "px/m",
+     "screen scale: pixels per metre on the screen surface (task frame metres to pixels)"},
+    {"display.width_m", "m", "width_px / px_per_m: the image's width on the screen"},
+    {"display.height_m", "m", "height_px / px_per_m"},
+    {"display.headless", "", "true: no window (the image only went to the record, a simulation)"},
+    {"display.fullscreen", "", "true: a full-screen window on the lab's display"},
+    {"display.vsync", "", "true: the window presented at the display's refresh (false headless)"},
+    {"display.heartbeats", "", "ceac-task heartbeats recorded with the setting given"},
+    {"display.settings_seen", "",
+     "distinct settings in ceac-task's heartbeats (> 1: it was restarted with another "
+     "configuration; the one of most heartbeats is given)"},
+    {"screen_calibration", "",
+     "the mocap -> screen calibration: the one ceac-task applied (its heartbeats), else the "
+     "procedure's record in the session folder (screen_calibration.json); null if neither, with "
+     "screen_calibration_absent_reason"},
+    {"screen_calibration.source", "",
+     "where the facts come from: ceac-task's heartbeats or screen_calibration.json"},
+    {"screen_calibration.applied_by_task_server", "",
+     "true: ceac-task applied it to every pen frame; false: it applied none; null: unknown"},
+    {"screen_calibration.accepted", "", "the fit passed its limits (RMS residual, points, spread)"},
+    {"screen_calibration.points", "", "screen points touched with the pen"},
+    {"screen_calibration.rms_residual_m", "m", "RMS distance fitted -> known point"},
+    {"screen_calibration.max_residual_m", "m", "the worst point's distance"},
+    {"screen_calibration.source_file", "",
+     "the record it was read from, relative to the session folder (null: from the heartbeats)"},
+    {"screen_calibration.session_record", "",
+     "the content of the session folder's screen_calibration.json (the procedure's record: "
+     "accepted, points, residuals, points_file, reason), null if there is none"},
+};
+
 // tlx.csv: the NASA-TLX after each arm condition (protocol `workload`, docs/protocol.md).
 const Column kTlxColumns[] = {
     {"participant", "", "participant id"},
@@ -136,7 +174,8 @@ Json dictionary() {
          {"what",
           "session metadata: software version and commit, participant, conditions, per-trial "
           "controller in use, recording gaps, trials not exported (aborted, skipped, killed, "
-          "never started) with reasons, warnings"}},
+          "never started) with reasons, the display and screen calibration, warnings"},
+         {"columns", columns(std::begin(kExportFields), std::end(kExportFields))}},
         {{"file", "paths/, layouts/"}, {"what", "the drawing paths and reaching layouts used"}},
         {{"file", "recording.db"},
          {"what",

@@ -409,6 +409,111 @@ class ControllerInForce {
   json statuses_ = json::object();
 };
 
+// What the participant saw: ceac-task's display and the screen calibration it applied, from its
+// heartbeats in the recording (contracts::task_heartbeat; they travel with the session over DDS,
+// wherever ceac-task runs), and the calibration procedure's record when it was run into the session
+// folder (`ceac-task --calibrate SESSION_DIR`: screen_calibration.json). Absent facts are null,
+// with the reason beside them.
+struct ScreenFacts {
+  json display = nullptr, display_reason = nullptr;
+  json calibration = nullptr, calibration_reason = nullptr;
+};
+
+ScreenFacts screen_facts(const StoreReader& store, const fs::path& dir,
+                         std::vector<std::string>& warnings) {
+  namespace hb = contracts::task_heartbeat;
+  // Distinct settings seen (a ceac-task restarted with another configuration) -> beats.
+  std::map<std::vector<uint64_t>, size_t> seen;
+  size_t beats = 0;
+  Codec<dds::HeartbeatTopic> codec;
+  SampleQuery q;
+  q.topics = {dds::HeartbeatTopic::name};
+  store.for_each(q, [&](const TopicRow&, const Record& r) {
+    msg::Heartbeat h;
+    if (!codec.deserialize(r.payload, h) || h.service() != "ceac-task") return true;
+    ++beats;
+    std::map<std::string, uint64_t> c;
+    for (const auto& counter : h.counters()) c[counter.name()] = counter.value();
+    std::vector<uint64_t> key;
+    for (const char* name :
+         {hb::kDisplayWidthPx, hb::kDisplayHeightPx, hb::kDisplayPxPerKm, hb::kDisplayHeadless,
+          hb::kDisplayFullscreen, hb::kDisplayVsync, hb::kCalibrationPoints, hb::kCalibrationRmsNm,
+          hb::kCalibrationMaxNm}) {
+      const auto it = c.find(name);
+      if (it == c.end()) return true;  // a ceac-task that did not report them
+      key.push_back(it->second);
+    }
+    ++seen[key];
+    return true;
+  });
+  ScreenFacts f;
+  std::optional<std::vector<uint64_t>> v;  // the setting of most beats
+  size_t most = 0;
+  for (const auto& [key, n] : seen)
+    if (n > most) most = n, v = key;
+  if (seen.size() > 1)
+    warnings.push_back("ceac-task ran with " + std::to_string(seen.size()) +
+                       " display / calibration settings during the recording; export.json "
+                       "display has the one of most heartbeats");
+  if (v) {
+    const double px_per_m = static_cast<double>((*v)[2]) * 1e-3;
+    f.display = {{"source", "ceac-task heartbeat (its configuration and window)"},
+                 {"width_px", (*v)[0]},
+                 {"height_px", (*v)[1]},
+                 {"px_per_m", px_per_m},
+                 {"width_m", px_per_m > 0 ? static_cast<double>((*v)[0]) / px_per_m : 0.0},
+                 {"height_m", px_per_m > 0 ? static_cast<double>((*v)[1]) / px_per_m : 0.0},
+                 {"headless", (*v)[3] != 0},
+                 {"fullscreen", (*v)[4] != 0},
+                 {"vsync", (*v)[5] != 0},
+                 {"heartbeats", most},
+                 {"settings_seen", seen.size()}};
+  } else {
+    f.display_reason = beats == 0 ? "no ceac-task heartbeat in the recording"
+                                  : "ceac-task's heartbeats carry no display counters (a "
+                                    "ceac-task older than the display record)";
+  }
+  json record = nullptr;
+  const fs::path record_file = dir / "screen_calibration.json";
+  if (fs::exists(record_file)) {
+    std::ifstream in(record_file);
+    record = json::parse(in, nullptr, false);
+    if (!record.is_object()) {
+      warnings.push_back("screen_calibration.json is not a JSON object: ignored");
+      record = nullptr;
+    }
+  }
+  if (v && (*v)[6] > 0) {
+    f.calibration = {{"source",
+                      "ceac-task heartbeat: its calibration.points_file, fitted and accepted at "
+                      "its start-up and applied to every pen frame"},
+                     {"applied_by_task_server", true},
+                     {"accepted", true},
+                     {"points", (*v)[6]},
+                     {"rms_residual_m", static_cast<double>((*v)[7]) * 1e-9},
+                     {"max_residual_m", static_cast<double>((*v)[8]) * 1e-9},
+                     {"source_file", nullptr},
+                     {"session_record", record}};
+  } else if (!record.is_null()) {
+    f.calibration = {{"source", "screen_calibration.json (ceac-task --calibrate SESSION_DIR)"},
+                     {"applied_by_task_server", v ? json(false) : json(nullptr)},
+                     {"accepted", record.value("accepted", json())},
+                     {"points", record.value("points", json())},
+                     {"rms_residual_m", record.value("rms_residual_m", json())},
+                     {"max_residual_m", record.value("max_residual_m", json())},
+                     {"source_file", "screen_calibration.json"},
+                     {"session_record", record}};
+  } else {
+    f.calibration_reason =
+        v ? "ceac-task applied no screen calibration (calibration.points_file empty) and the "
+            "session folder has no screen_calibration.json; a transform applied in ceac-mocap is "
+            "not recorded"
+          : "no screen_calibration.json in the session folder, and no ceac-task heartbeat with "
+            "calibration counters in the recording";
+  }
+  return f;
+}
+
 }  // namespace
 
 ExportResult export_session(const ExportOptions& options) {
@@ -767,6 +872,7 @@ ExportResult export_session(const ExportOptions& options) {
   if (session.is_object())
     for (const char* key : {"controller_parameters", "controller", "parameters"})
       if (session.contains(key)) parameters["session"] = session[key];
+  const ScreenFacts screen = screen_facts(store, dir, result.warnings);
   if (participant.empty() && session.is_object()) participant = str(session, "participant");
   if (session_id.empty() && session.is_object()) session_id = str(session, "session_id");
   json doc = {{"software_version", CEAC_VERSION},
@@ -782,6 +888,10 @@ ExportResult export_session(const ExportOptions& options) {
               {"participant", participant},
               {"conditions", conditions},
               {"parameters", parameters},
+              {"display", screen.display},
+              {"display_absent_reason", screen.display_reason},
+              {"screen_calibration", screen.calibration},
+              {"screen_calibration_absent_reason", screen.calibration_reason},
               {"session", session},
               {"recording",
                {{"db", db_path},

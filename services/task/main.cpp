@@ -159,6 +159,24 @@ int run(int argc, char** argv) {
   dds::Participant participant(dds_options);
   dds::Writer<dds::TaskStateTopic> state_out(participant);
   dds::HealthReporter health(participant, "ceac-task", cfg.heartbeat_period_s);
+  {
+    // What the participant saw, in every beat (contracts::task_heartbeat): the session's record.
+    namespace hb = contracts::task_heartbeat;
+    health.set_counter(hb::kDisplayWidthPx, static_cast<uint64_t>(cfg.display.width_px));
+    health.set_counter(hb::kDisplayHeightPx, static_cast<uint64_t>(cfg.display.height_px));
+    health.set_counter(hb::kDisplayPxPerKm,
+                       static_cast<uint64_t>(std::llround(cfg.display.px_per_m * 1e3)));
+    health.set_counter(hb::kDisplayHeadless, cfg.headless ? 1 : 0);
+    health.set_counter(hb::kDisplayFullscreen, !cfg.headless && cfg.fullscreen ? 1 : 0);
+    health.set_counter(hb::kDisplayVsync, window_out && window_out->vsync() ? 1 : 0);
+    health.set_counter(hb::kCalibrationPoints, calibration ? calibration->points : 0);
+    health.set_counter(
+        hb::kCalibrationRmsNm,
+        calibration ? static_cast<uint64_t>(std::llround(calibration->rms_residual_m * 1e9)) : 0);
+    health.set_counter(
+        hb::kCalibrationMaxNm,
+        calibration ? static_cast<uint64_t>(std::llround(calibration->max_residual_m * 1e9)) : 0);
+  }
 
   constexpr size_t kMaxQueued = 256;  // ~4 s at 60 Hz: a stalled renderer must not grow memory
   util::Doorbell bell;

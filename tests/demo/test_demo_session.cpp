@@ -358,6 +358,32 @@ TEST(DemoSession, RecordedAndExportedWithNoSampleLost) {
     else
       EXPECT_GT(active, 10);
   }
+
+  // What the participant saw, from ceac-task's heartbeats (the task.yaml above): its display, and
+  // no screen calibration (none configured, none in the session folder), said with a reason.
+  const auto meta = nlohmann::json::parse(read_file(session_dir + "/export.json"));
+  const auto& display = meta["display"];
+  ASSERT_TRUE(display.is_object()) << meta["display_absent_reason"];
+  EXPECT_EQ(display["width_px"], 320);
+  EXPECT_EQ(display["height_px"], 240);
+  EXPECT_DOUBLE_EQ(display["px_per_m"].get<double>(), 500.0);
+  EXPECT_DOUBLE_EQ(display["width_m"].get<double>(), 0.64);
+  EXPECT_EQ(display["headless"], true);
+  EXPECT_EQ(display["fullscreen"], false);
+  EXPECT_EQ(display["vsync"], false);
+  EXPECT_EQ(display["settings_seen"], 1);
+  EXPECT_TRUE(meta["display_absent_reason"].is_null());
+  EXPECT_TRUE(meta["screen_calibration"].is_null()) << meta["screen_calibration"];
+  EXPECT_NE(meta["screen_calibration_absent_reason"].get<std::string>().find("applied no screen"),
+            std::string::npos);
+  // The data dictionary next to the export names every display field the export wrote.
+  const auto dictionary = nlohmann::json::parse(read_file(session_dir + "/data_dictionary.json"));
+  std::set<std::string> described;
+  for (const auto& f : dictionary["files"])
+    if (f["file"] == "export.json")
+      for (const auto& c : f["columns"]) described.insert(c["name"].get<std::string>());
+  for (const auto& [key, value] : display.items())
+    EXPECT_TRUE(described.count("display." + key)) << key;
 }
 
 }  // namespace
