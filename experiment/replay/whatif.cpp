@@ -126,6 +126,17 @@ std::vector<TrialResult> run(const std::string& session_dir, const Options& opt)
         for (double v : trial.trunk_deg) phi.push_back(v - trial.trunk_deg.front());
       }
       control::TrunkController law(opt.params, opt.mode);
+      // CEAC's reference is a filter that ran before the trial (placement, the previous trial):
+      // where the session recorded it, the law starts from the recorded reference, not from the
+      // trial's first sample, or the same law on the same input drifts from the recorded elbow
+      // by the start's error (4-8 deg on the demo's recorded drawing trials). phi_ref0 stays the
+      // tracker's calibration posture, phi's zero.
+      const std::vector<double> recorded_ref = extra_column(trial, "phi_ref_deg");
+      if (opt.mode == control::Mode::kCeac && r.trunk_source == "phi_deg" &&
+          !recorded_ref.empty() && std::isfinite(recorded_ref.front())) {
+        law.calibrate(0.0);
+        law.reseed(recorded_ref.front());
+      }
       std::vector<double> elbow(trial.size()), omega(trial.size(), 0.0);
       std::vector<bool> active(trial.size(), false);
       elbow[0] = trial.elbow_deg[0];

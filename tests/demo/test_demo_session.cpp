@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -384,6 +385,35 @@ TEST(DemoSession, RecordedAndExportedWithNoSampleLost) {
       for (const auto& c : f["columns"]) described.insert(c["name"].get<std::string>());
   for (const auto& [key, value] : display.items())
     EXPECT_TRUE(described.count("display." + key)) << key;
+
+  // `ceac whatif` on the recorded session, open loop (docs/simulation.md): the recorded law (the
+  // protocol's CEAC, the paper's gains) on the recorded trunk gives back the recorded elbow (the
+  // E-TWO's lag, the 60 Hz rows vs the 90 Hz controller are the difference); CCC does not.
+  auto whatif = [&](const std::string& args, const std::string& out) {
+    const auto r = run(bin("ceac") + " whatif " + session_dir + " " + args +
+                       " --no-figures --output " + dir.file(out));
+    EXPECT_EQ(r.exit_code, 0) << r.output;
+    return read_csv(dir.file(out + "/whatif.csv"));
+  };
+  const auto same = whatif("--controller ceac", "whatif_ceac");
+  const auto other = whatif("--controller ccc --gain 6", "whatif_ccc");
+  ASSERT_EQ(same.size(), 2u);
+  ASSERT_EQ(other.size(), 2u);
+  int prosthesis = 0;
+  for (size_t r = 0; r < same.size(); ++r) {
+    if (same[r].at("arm") != "prosthesis") continue;
+    ++prosthesis;
+    SCOPED_TRACE(same[r].at("trial_id"));
+    ASSERT_EQ(other[r].at("trial_id"), same[r].at("trial_id"));
+    EXPECT_EQ(same[r].at("trunk_source"), "phi_deg");
+    const double rms_same = std::stod(same[r].at("rms_difference_deg"));
+    const double rms_other = std::stod(other[r].at("rms_difference_deg"));
+    std::printf("whatif on %s: rms same law %.2f deg, ccc gain 6 %.2f deg\n",
+                same[r].at("trial_id").c_str(), rms_same, rms_other);
+    EXPECT_LT(rms_same, 3.0);
+    EXPECT_GT(rms_other, rms_same + 1.0);
+  }
+  EXPECT_EQ(prosthesis, 1);
 }
 
 }  // namespace
