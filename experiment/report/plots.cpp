@@ -157,9 +157,9 @@ void draw_bars(plstream& pls, const BarPanel& panel, const std::string names[2])
     if (!g.sublabel.empty()) pls.mtex("b", 2.4, (k + 0.5) / n, 0.5, g.sublabel.c_str());
   }
   pls.col0(6);
-  pls.mtex("t", 0.4, 0.0, 0.0, (names[0] + " (grey)").c_str());
+  pls.mtex("t", 0.9, 0.0, 0.0, (names[0] + " (grey)").c_str());
   pls.col0(2);
-  pls.mtex("t", 0.4, 1.0, 1.0, (names[1] + " (red)").c_str());
+  pls.mtex("t", 0.9, 1.0, 1.0, (names[1] + " (red)").c_str());
   pls.col0(1);
 }
 

@@ -10,3 +10,8 @@ add_dependencies(test_analysis ceac)
 # Issue 20: the NASA-TLX section of the report (the library, no executable).
 ceac_add_unit_test(test_report_tlx SOURCES test_report_tlx.cpp
                    LIBS ceac_report ceac_analysis ceac_test_support nlohmann_json::nlohmann_json)
+# Issue 19: where the report's words sit in a figure (its PNG read back by OpenCV).
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
+ceac_add_unit_test(test_report_layout SOURCES test_report_layout.cpp
+                   LIBS ceac_report ceac_test_support opencv_core opencv_imgcodecs)
+target_include_directories(test_report_layout PRIVATE ${OpenCV_INCLUDE_DIRS})
