@@ -113,8 +113,9 @@ using detail::bounds;
 using detail::each_format;
 using detail::pad;
 
-// One bar panel in the current subpage / viewport.
-void draw_bars(plstream& pls, const BarPanel& panel, const std::string names[2]) {
+// One bar panel in the current subpage / viewport, on a page `page_width_mm` wide.
+void draw_bars(plstream& pls, const BarPanel& panel, const std::string names[2],
+               double page_width_mm, const FigureStyle& style) {
   double lo = 0, hi = 0;
   for (const auto& g : panel.groups)
     for (int i = 0; i < 2; ++i)
@@ -130,7 +131,18 @@ void draw_bars(plstream& pls, const BarPanel& panel, const std::string names[2])
   pls.wind(0, n, lo, hi);
   pls.col0(1);
   pls.box("bc", 0, 0, "bcnstv", 0, 0);  // the x axis carries condition labels, not numbers
-  pls.lab("", panel.ylabel.c_str(), panel.title.c_str());
+  // The legend words side by side above the frame if they fit (the sans font's glyphs advance
+  // ~0.55 em on average), else on two lines with the title above both: a narrow panel of a
+  // three-column grid (Fig. 9) wrote them over each other.
+  const std::string left = names[0] + " (grey)", right = names[1] + " (red)";
+  PLFLT vx0 = 0, vx1 = 1, vy0 = 0, vy1 = 1;
+  pls.gvpd(vx0, vx1, vy0, vy1);
+  const double panel_mm = (vx1 - vx0) * page_width_mm;
+  const double words_mm = static_cast<double>(left.size() + right.size() + 2) * 0.55 *
+                          style.font_pt / 72.0 * detail::kMmPerInch;
+  const bool stacked = words_mm > panel_mm;
+  pls.lab("", panel.ylabel.c_str(), stacked ? "" : panel.title.c_str());
+  if (stacked) pls.mtex("t", 3.4, 0.5, 0.5, panel.title.c_str());
   for (size_t k = 0; k < panel.groups.size(); ++k) {
     const auto& g = panel.groups[k];
     for (int i = 0; i < 2; ++i) {
@@ -157,9 +169,9 @@ void draw_bars(plstream& pls, const BarPanel& panel, const std::string names[2])
     if (!g.sublabel.empty()) pls.mtex("b", 2.4, (k + 0.5) / n, 0.5, g.sublabel.c_str());
   }
   pls.col0(6);
-  pls.mtex("t", 0.9, 0.0, 0.0, (names[0] + " (grey)").c_str());
+  pls.mtex("t", stacked ? 2.2 : 0.9, 0.0, 0.0, left.c_str());
   pls.col0(2);
-  pls.mtex("t", 0.9, 1.0, 1.0, (names[1] + " (red)").c_str());
+  pls.mtex("t", 0.9, 1.0, 1.0, right.c_str());
   pls.col0(1);
 }
 
@@ -264,7 +276,7 @@ void plot_bars(const std::string& base, const FigureStyle& style, const std::str
       base, width_mm, style.column_mm * 0.75, style,
       [&](plstream& pls) {
         pls.adv(0);
-        draw_bars(pls, {title, ylabel, groups}, names);
+        draw_bars(pls, {title, ylabel, groups}, names, width_mm, style);
       },
       1, 1, bar_words(title, {{title, ylabel, groups}}, names));
 }
@@ -279,7 +291,7 @@ void plot_bar_panels(const std::string& base, const FigureStyle& style, int rows
       [&](plstream& pls) {
         for (const auto& panel : panels) {
           pls.adv(0);
-          draw_bars(pls, panel, names);
+          draw_bars(pls, panel, names, width_mm, style);
         }
       },
       cols, rows, bar_words(std::filesystem::path(base).filename().string(), panels, names));
