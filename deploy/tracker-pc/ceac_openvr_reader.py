@@ -174,21 +174,56 @@ def steamvr_quitting(openvr, system):
     return False
 
 
+# How often the slots are searched for the followed serial while it is lost: a scan asks every
+# one of the 64 slots for its class (and the devices for serials), too much for every 11 ms poll.
+RESCAN_PERIOD_S = 0.5
+
+# Values string_property returns when a serial cannot be read: not a serial to follow.
+_NO_SERIAL = ("", "?")
+
+
+def find_serial(openvr, system, serial):
+    """The index of the connected device with `serial`, or None."""
+    for d in list_devices(openvr, system):
+        if d["serial"] == serial and d["connected"]:
+            return d["index"]
+    return None
+
+
 class Streamer:
     """Polls one device's pose and turns the valid ones into rows. `emit(bytes)` sends a row;
-    `clock()` is the row's time stamp (s). One call of step() is one poll."""
+    `clock()` is the row's time stamp (s). One call of step() is one poll.
 
-    def __init__(self, openvr, system, device_index, emit, clock=None, universe=None):
+    The device is followed by its serial (`serial`, default: the one its slot has now), not by
+    its slot: after a disconnect SteamVR may give it another slot and the old one to another
+    device. While the slot does not hold the serial, connected, nothing is sent, the slot is
+    re-checked every poll (a reconnect into the same slot resumes at once) and every slot is
+    searched every `rescan_s` for the serial; a device with another serial is never sent."""
+
+    def __init__(self, openvr, system, device_index, emit, clock=None, universe=None,
+                 serial=None, rescan_s=RESCAN_PERIOD_S):
         self.openvr = openvr
         self.system = system
         self.device_index = device_index
         self.emit = emit
         self.clock = clock or time.perf_counter
         self.universe = (openvr.TrackingUniverseStanding if universe is None else universe)
+        if serial is None:
+            serial = string_property(openvr, system, device_index, "Prop_SerialNumber_String")
+        # Without a serial a device in the slot cannot be told from ours: follow the slot only.
+        self.serial = None if serial in _NO_SERIAL else serial
+        if self.serial is None:
+            log.warning("device %d: no serial number: a reconnect into another slot will not "
+                        "be followed", device_index)
+        self.rescan_s = rescan_s
         self.next_index = 0  # rows sent: a gap at the receiver is a lost datagram
         self.state = None    # None before the first poll, "ok", or the problem
         self.skipped = {}    # problem -> polls not sent
         self.send_errors = 0
+        self.lost = 0        # times the device left its slot (disconnected or slot reused)
+        self.moves = 0       # times it was found again in another slot
+        self.scans = 0       # searches of every slot for the serial
+        self._next_scan_s = None  # while lost: when to search next
         self._send_failing = False
 
     def _set_state(self, state):
@@ -197,10 +232,38 @@ class Streamer:
         if state == "ok":
             log.info("device %d: tracking, sending rows (from index %d)", self.device_index,
                      self.next_index)
+        elif state in ("disconnected", "another device in the slot") and self.serial:
+            log.warning("device %d: %s: sending nothing; looking for serial %s in every slot "
+                        "every %g s", self.device_index, state, self.serial, self.rescan_s)
         else:
             log.warning("device %d: %s: sending nothing until it tracks again",
                         self.device_index, state)
         self.state = state
+
+    def _slot_problem(self, pose):
+        """Why the followed slot does not hold our device now, or None. Checked after the
+        poses are read: the previous poll's check (or the scan) saw our device before them."""
+        if not pose.bDeviceIsConnected:
+            return "disconnected"
+        if self.serial is not None:
+            serial = string_property(self.openvr, self.system, self.device_index,
+                                     "Prop_SerialNumber_String")
+            if serial != self.serial:
+                return "another device in the slot"
+        return None
+
+    def _search(self, t):
+        """While lost: every rescan_s, every slot for the serial; switches to its slot."""
+        if self.serial is None or t < self._next_scan_s:
+            return
+        self._next_scan_s = t + self.rescan_s
+        self.scans += 1
+        index = find_serial(self.openvr, self.system, self.serial)
+        if index is not None and index != self.device_index:
+            log.info("serial %s is now device %d (was %d): following it there", self.serial,
+                     index, self.device_index)
+            self.device_index = index
+            self.moves += 1
 
     def step(self):
         """One poll. Returns the row sent, or None."""
@@ -211,6 +274,17 @@ class Streamer:
         poses = self.system.getDeviceToAbsoluteTrackingPose(
             self.universe, 0.0, self.openvr.k_unMaxTrackedDeviceCount)
         pose = poses[self.device_index]
+        problem = self._slot_problem(pose)
+        if problem:
+            if self._next_scan_s is None:  # just lost: search at once, then every rescan_s
+                self.lost += 1
+                self._next_scan_s = t
+            self._set_state(problem)
+            self.skipped[problem] = self.skipped.get(problem, 0) + 1
+            # A slot found now is used from the next poll on, checked again after its poses.
+            self._search(t)
+            return None
+        self._next_scan_s = None
         problem = pose_problem(self.openvr, pose)
         self._set_state(problem or "ok")
         if problem:
@@ -236,8 +310,10 @@ class Streamer:
 
     def summary(self):
         skipped = ", ".join("%s %d" % kv for kv in sorted(self.skipped.items())) or "none"
-        return "sent %d rows; polls not sent: %s; send errors %d" % (
-            self.next_index, skipped, self.send_errors)
+        return ("sent %d rows; polls not sent: %s; send errors %d; device lost %d times, "
+                "found in another slot %d times (%d slot scans)" % (
+                    self.next_index, skipped, self.send_errors, self.lost, self.moves,
+                    self.scans))
 
 
 def init_openvr(openvr, app_type, wait_s, clock=None, sleep=None):
@@ -385,7 +461,8 @@ def run(a, openvr):
 
             def emit(row):
                 sock.sendto(row, dest)
-        streamer = Streamer(openvr, system, device["index"], emit)
+        # Followed by the serial seen now, also when --serial was not given (Streamer).
+        streamer = Streamer(openvr, system, device["index"], emit, serial=device["serial"])
         return stream(streamer, a.rate_hz, a.max_rows)
     finally:
         openvr.shutdown()  # VR_Shutdown, on every way out (Ctrl-C included)

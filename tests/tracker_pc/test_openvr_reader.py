@@ -1,6 +1,7 @@
 """deploy/tracker-pc/ceac_openvr_reader.py against the fake OpenVR bindings (fake_openvr/):
 the matrix -> row conversion, ceac-sim's framing, invalid poses, sequence numbers, device
-selection, init retries, UDP sending and the ways out (quit, Ctrl-C, SIGTERM).
+selection, following the tracker's serial across slots, init retries, UDP sending and the ways
+out (quit, Ctrl-C, SIGTERM).
 
   python3 -m unittest discover -s tests/tracker_pc -v       (ctest: test_tracker_pc_reader_py)
 """
@@ -240,6 +241,98 @@ class Streaming(unittest.TestCase):
         self.assertEqual(sum(r.levelno == logging.WARNING for r in logs.records), 1)
         self.assertEqual(s.send_errors, 2)
         self.assertEqual([r.split(b",")[0] for r in self.rows], [b"0", b"1"])
+
+
+GT = openvr.TrackedDeviceClass_GenericTracker
+A_AT = rot((0, 1, 0), 0, t=(0.0, 1.2, 0.0))  # the followed tracker's pose, wherever it is
+OTHER_AT = rot((0, 1, 0), 0, t=(2.0, 2.0, 2.0))  # any other device's: must never be sent
+
+
+def tracker(index, serial):
+    return {"index": index, "class": GT, "serial": serial, "model": "VIVE Ultimate Tracker"}
+
+
+class Reconnect(unittest.TestCase):
+    """The tracker re-paired or its driver restarted: SteamVR may give it another slot and its
+    old slot to another device. Followed by serial, never by slot."""
+
+    def setUp(self):
+        self.rows = []
+
+    def streamer(self, frames, step=0.125):
+        # 0.125 s polls (exact in binary) and the default 0.5 s rescan: one scan every 4 polls.
+        openvr.configure({"devices": DEVICES, "frames": frames})
+        system = openvr.init(openvr.VRApplication_Background)
+        return reader.Streamer(openvr, system, 4, self.rows.append,
+                               clock=Clock(start=100.0, step=step))
+
+    def assertOnlyOurs(self, rows):
+        for row in rows:
+            self.assertEqual(row.split(b",")[2:5], [b"0.000000", b"1.200000", b"0.000000"], row)
+
+    def test_follows_the_serial_to_another_slot_never_sending_the_old_slots_device(self):
+        others = {"5": pose(OTHER_AT)}  # VUT-B, connected throughout: not ours either
+        moved = [tracker(i, s) for i, s in ((4, "VUT-C"), (5, "VUT-B"))] + DEVICES[:2]
+        frames = ([dict(others, **{"4": pose(A_AT)})] * 5 +           # polls 0-4: sent
+                  [{"4": pose(A_AT, valid=False, connected=False)}] * 3 +  # 5-7: VUT-A gone
+                  # 8-27: slot 4 is another tracker now, tracking well
+                  [{"devices": moved, "4": pose(OTHER_AT)}] + [{}] * 19 +
+                  # 28-37: VUT-A back, in slot 9
+                  [{"devices": moved + [tracker(9, "VUT-A")], "9": pose(A_AT)}] + [{}] * 9)
+        s = self.streamer(frames)  # no serial given: the one in slot 4 at start, VUT-A
+        with self.assertLogs(LOG, level="INFO") as logs:
+            for _ in frames:
+                s.step()
+        self.assertOnlyOurs(self.rows)
+        # Scans at polls 5 (lost), 9, ..., 29: the one at 29 finds slot 9, sent from poll 30.
+        self.assertEqual(len(self.rows), 5 + 8)
+        self.assertEqual([int(r.split(b",")[0]) for r in self.rows], list(range(13)))
+        self.assertEqual((s.device_index, s.lost, s.moves, s.scans), (9, 1, 1, 7))
+        self.assertEqual(s.skipped, {"disconnected": 3, "another device in the slot": 22})
+        # Logged per change, not per poll: ok, disconnected, slot taken, moved, ok.
+        self.assertEqual(len(logs.records), 5, [r.getMessage() for r in logs.records])
+
+    def test_slots_are_rescanned_at_a_bounded_rate_until_the_serial_returns(self):
+        gone = [d for d in DEVICES if d["index"] != 4]
+        frames = ([{"4": pose(A_AT)}] * 2 +
+                  [{"devices": gone}] + [{}] * 39 +                   # 40 polls (5 s) lost
+                  [{"devices": gone + [tracker(6, "VUT-A")], "6": pose(A_AT)}] + [{}] * 9)
+        s = self.streamer(frames)
+        with self.assertLogs(LOG, level="INFO"):
+            for _ in frames[:42]:
+                s.step()
+            # Every 0.5 s (4 polls) from the loss, not every poll; each scan asks all 64 slots.
+            queries = openvr.class_queries[0]
+            self.assertEqual(queries, 10 * openvr.k_unMaxTrackedDeviceCount)
+            self.assertEqual(s.scans, 10)
+            for _ in frames[42:]:
+                s.step()
+        # Scans at polls 2, 6, ..., 38 above; the one at 42 finds slot 6, sent from poll 43.
+        self.assertEqual(len(self.rows), 2 + 9)
+        self.assertOnlyOurs(self.rows)
+        self.assertEqual(s.device_index, 6)
+        self.assertEqual(s.scans, 11)  # none while streaming again
+        self.assertEqual(openvr.class_queries[0], queries + openvr.k_unMaxTrackedDeviceCount)
+
+    def test_run_follows_the_tracker_it_picked_and_no_other(self):
+        # No --serial: run() picks VUT-A (slot 4, the first generic tracker) and follows it.
+        # VUT-B (slot 5) tracks throughout, VUT-C takes slot 4: neither is ever sent.
+        moved = DEVICES[:2] + [tracker(4, "VUT-C"), tracker(5, "VUT-B")]
+        openvr.configure({"devices": DEVICES, "after": "quit", "frames": (
+            [{"4": pose(A_AT), "5": pose(OTHER_AT)}] * 5 +
+            [{"devices": moved, "4": pose(OTHER_AT)}] * 30 +
+            [{"devices": moved + [tracker(12, "VUT-A")], "12": pose(A_AT)}] * 30)})
+        out = []
+        with mock.patch.object(reader.time, "perf_counter", Clock(step=0.05)), \
+                mock.patch.object(reader.time, "sleep"), \
+                mock.patch("sys.stdout") as stdout, self.assertLogs(LOG, level="INFO"):
+            stdout.write.side_effect = out.append
+            self.assertEqual(reader.run(reader.parse_args(["--dry-run"]), openvr),
+                             reader.EXIT_QUIT)
+        rows = "".join(out).encode().splitlines(keepends=True)
+        self.assertOnlyOurs(rows)
+        self.assertGreater(len(rows), 5 + 20)  # resumed from slot 12
+        self.assertEqual([int(r.split(b",")[0]) for r in rows], list(range(len(rows))))
 
 
 class Devices(unittest.TestCase):

@@ -8,9 +8,13 @@ The script (a dict, or JSON in the file named by $FAKE_OPENVR_SCRIPT):
       missing from a frame (or a key missing from a pose) keeps its last value. m is the 3x4
       HmdMatrix34 (rows), valid bPoseIsValid, result eTrackingResult, connected
       bDeviceIsConnected. A disconnected device also reads false from isTrackedDeviceConnected.
+      A frame may also hold "devices": a new slot table (as above) from that poll on, which is
+      how a script moves a device to another slot or puts another device in an old one. A slot
+      not in the table reads as empty (class Invalid, pose not connected) whatever it held.
   after: "hold" (default: the last frame forever) or "quit" (VREvent_Quit once the frames are
       used up)
-Calls are recorded in `calls` (names) and `init_types` (application types) for the tests.
+Calls are recorded in `calls` (names), `init_types` (application types) and `class_queries`
+(getTrackedDeviceClass calls: a scan of the slots asks every one) for the tests.
 """
 import json
 import os
@@ -53,6 +57,7 @@ IDENTITY = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]]
 
 calls = []
 init_types = []
+class_queries = [0]
 _script = None
 _state = {}
 
@@ -83,8 +88,10 @@ def configure(script):
     _script = script
     calls.clear()
     init_types.clear()
+    class_queries[0] = 0
     _state.clear()
-    _state.update(init_calls=0, frame=0, poses={}, quit_sent=False, initialised=False)
+    _state.update(init_calls=0, frame=0, poses={}, quit_sent=False, initialised=False,
+                  devices=list(script.get("devices", [])))
 
 
 def _ensure():
@@ -121,7 +128,7 @@ def shutdown():
 
 class _System:
     def _device(self, index):
-        for d in _script.get("devices", []):
+        for d in _state["devices"]:
             if d["index"] == index:
                 return d
         return None
@@ -132,6 +139,7 @@ class _System:
 
     def getTrackedDeviceClass(self, index):
         self._check()
+        class_queries[0] += 1
         d = self._device(index)
         return d["class"] if d else TrackedDeviceClass_Invalid
 
@@ -159,11 +167,16 @@ class _System:
         frame = _state["frame"]
         if frame < len(frames):
             for key, update in frames[frame].items():
-                _state["poses"].setdefault(int(key), {}).update(update)
+                if key == "devices":
+                    _state["devices"] = list(update)
+                else:
+                    _state["poses"].setdefault(int(key), {}).update(update)
         _state["frame"] = frame + 1
         n = count if isinstance(count, int) else k_unMaxTrackedDeviceCount
         out = [TrackedDevicePose_t() for _ in range(n)]
         for index, p in _state["poses"].items():
+            if self._device(index) is None:
+                continue  # an empty slot
             out[index] = TrackedDevicePose_t(p.get("m"), p.get("valid", False),
                                              p.get("result", TrackingResult_Uninitialized),
                                              p.get("connected", False))
