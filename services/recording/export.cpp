@@ -415,6 +415,7 @@ class ControllerInForce {
 // wherever ceac-task runs), and the calibration procedure's record when it was run into the session
 // folder (`ceac-task --calibrate SESSION_DIR`: screen_calibration.json). Absent facts are null,
 // with the reason beside them.
+// NOLINTNEXTLINE(bugprone-exception-escape): nlohmann::json's destructor (see dump.cpp).
 struct ScreenFacts {
   json display = nullptr, display_reason = nullptr;
   json calibration = nullptr, calibration_reason = nullptr;

@@ -22,7 +22,7 @@ std::vector<int> dark_runs(const cv::Mat& img) {
   for (int y = 0; y < img.rows; ++y) {
     int run = 0;
     for (int x = 0; x < img.cols; ++x) {
-      const cv::Vec3b p = img.at<cv::Vec3b>(y, x);
+      const cv::Vec3b& p = img.at<cv::Vec3b>(y, x);
       run = (p[0] < 80 && p[1] < 80 && p[2] < 80) ? run + 1 : 0;
       runs[static_cast<size_t>(y)] = std::max(runs[static_cast<size_t>(y)], run);
     }

@@ -87,7 +87,8 @@ struct LegacyRenderer {
 double percentile(std::vector<double> v, double q) {
   v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return std::isnan(x); }), v.end());
   if (v.empty()) return NAN;
-  const size_t k = std::min(v.size() - 1, static_cast<size_t>(q * (v.size() - 1) + 0.5));
+  const size_t k = std::min(
+      v.size() - 1, static_cast<size_t>(std::llround(q * static_cast<double>(v.size() - 1))));
   std::nth_element(v.begin(), v.begin() + k, v.end());
   return v[k];
 }
@@ -267,7 +268,9 @@ int main(int argc, char** argv) {
 
   std::unique_ptr<SdlWindow> window;
   if (present) {
-    if (!std::getenv("SDL_VIDEODRIVER")) setenv("SDL_VIDEODRIVER", "dummy", 1);
+    // Before any thread of this process exists: nothing reads the environment meanwhile.
+    if (!std::getenv("SDL_VIDEODRIVER"))
+      setenv("SDL_VIDEODRIVER", "dummy", 1);  // NOLINT(concurrency-mt-unsafe)
     SdlWindowConfig wc;
     wc.fullscreen = false;
     window = std::make_unique<SdlWindow>(cv::Size(d.width_px, d.height_px), wc);

@@ -471,8 +471,10 @@ TEST(Recorder, AStallIsRepeatedAndABurstReplacedSoTheTimeStaysTrue) {
   cv::Mat img(size, CV_8UC3, cv::Scalar(0, 0, 0));
   const int64_t t0 = 1'000'000'000;
   std::vector<int64_t> times;
-  for (int k = 0; k < 60; ++k) times.push_back(t0 + k * kFrame);             // 1 s normal
-  for (int k = 0; k < 6; ++k) times.push_back(t0 + 66 * kFrame + k * 1000);  // 100 ms stall, burst
+  times.reserve(600);
+  for (int k = 0; k < 60; ++k) times.push_back(t0 + k * kFrame);  // 1 s normal
+  for (int k = 0; k < 6; ++k)
+    times.push_back(t0 + 66 * kFrame + int64_t{k} * 1000);  // 100 ms stall, burst
   for (int k = 67; k < 600; ++k) times.push_back(t0 + k * kFrame);
   for (int64_t t : times) rec.frame(img, t);
   rec.end_trial(t0 + 600 * kFrame);
@@ -569,7 +571,8 @@ TEST(Display, CalibrationScreenHasRulerTicksAtKnownMillimetres) {
 }
 
 TEST(SdlWindow, PresentsHeadlessWithTheDummyDriver) {
-  setenv("SDL_VIDEODRIVER", "dummy", 1);
+  // ctest runs each case in a process of its own, and this one starts no thread before SDL does.
+  setenv("SDL_VIDEODRIVER", "dummy", 1);  // NOLINT(concurrency-mt-unsafe)
   SdlWindowConfig wc;
   wc.fullscreen = false;
   SdlWindow w({320, 180}, wc);
