@@ -23,26 +23,40 @@ TEST_F(LoopTest, UdpPosesInElbowCommandsOutMatchTheOfflineReplay) {
   UdpSender udp(udp_port());
   std::ostringstream csv;
   csv << "t,qw,qx,qy,qz\n";
+  csv.precision(12);
   const double rate = 100.0;
-  const int n = 400;
-  for (int i = 0; i < n; ++i) {
-    const double t = 10.0 + i / rate;  // the tracker PC's own clock
-    const double u = i / rate;
-    const double phi =
-        u < 0.5 ? 0.0 : (u < 2.0 ? 15.0 * std::sin(M_PI * (u - 0.5) / 3.0) : 15.0 - 6 * (u - 2.0));
-    const std::string r = row(static_cast<uint64_t>(i), t, phi);
-    udp.send(r);
+  int sent = 0;
+  auto send = [&](double phi) {
+    const double t = 10.0 + sent / rate;  // the tracker PC's own clock
+    udp.send(row(static_cast<uint64_t>(sent), t, phi));
     const double h = phi * M_PI / 360.0;
-    csv.precision(12);
     csv << t << "," << std::cos(h) << "," << -std::sin(h) << ",0,0\n";
+    ++sent;
     // The stimulus: the tracker PC's 100 Hz stream (not a synchronisation).
     std::this_thread::sleep_for(std::chrono::microseconds(static_cast<int>(1e6 / rate)));
+  };
+  // Upright rows until the controller consumes them: the tracker -> controller link is matched
+  // (the states above only show controller -> test). Rows lost before that are upright too, so
+  // the controller's reference starts where the replay's does.
+  auto consumed_any = [&] {
+    for (const auto& s : states.all())
+      if (s.input_sample_time_ns() != 0) return true;
+    return false;
+  };
+  while (!consumed_any() && sent < 2000) send(0.0);
+  ASSERT_TRUE(consumed_any()) << "no sample reached the controller in 20 s\n" << logs();
+  const int first = sent;  // the profile's first row
+  const int n = 400;
+  for (int i = 0; i < n; ++i) {
+    const double u = i / rate;
+    send(u < 0.5 ? 0.0
+                 : (u < 2.0 ? 15.0 * std::sin(M_PI * (u - 0.5) / 3.0) : 15.0 - 6 * (u - 2.0)));
   }
   // The controller consumed the last row (it always takes the newest sample).
   ASSERT_TRUE(eventually(
       [&] {
         for (const auto& s : states.all())
-          if (s.input_sequence_number() == static_cast<uint64_t>(n - 1)) return true;
+          if (s.input_sequence_number() == static_cast<uint64_t>(sent - 1)) return true;
         return false;
       },
       std::chrono::seconds(5)))
@@ -57,9 +71,11 @@ TEST_F(LoopTest, UdpPosesInElbowCommandsOutMatchTheOfflineReplay) {
 
   // Every controller iteration that consumed a sample names it: compare with the replay row.
   std::map<uint64_t, ceac::msg::ControllerState> by_input;
+  size_t profile_consumed = 0;
   for (const auto& s : states.all())
     if (s.input_sample_time_ns() != 0) by_input[s.input_sequence_number()] = s;
-  ASSERT_GT(by_input.size(), n * 0.9) << "controller consumed too few samples\n" << logs();
+  for (const auto& [seq, s] : by_input) profile_consumed += seq >= static_cast<uint64_t>(first);
+  ASSERT_GT(profile_consumed, n * 0.9) << "controller consumed too few samples\n" << logs();
   size_t compared = 0, moving = 0;
   for (const auto& [seq, s] : by_input) {
     ASSERT_LT(seq, replay.rows.size());
