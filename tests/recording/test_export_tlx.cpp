@@ -6,51 +6,24 @@
 #include <fstream>
 #include <sstream>
 
-#include "recording/codec.hpp"
 #include "recording/export.hpp"
-#include "recording/store.hpp"
 #include "support.hpp"
-#include "synthetic.hpp"
+#include "synthetic_recording.hpp"
 
 namespace ceac {
 namespace {
 
 using nlohmann::json;
 
-constexpr int64_t kT0 = 1'700'000'000'000'000'000LL;
-constexpr int64_t kSecond = 1'000'000'000LL;
+using test::kSecond;
+using test::kT0;
 const std::string kTrial = "prosthesis-drawing-large-MEDIUM-2";
 
 // One completed drawing trial with its frames.
 void write_recording(const std::string& db) {
-  recording::StoreWriter store(db);
-  recording::Codec<dds::SessionEventTopic> ev;
-  recording::Codec<dds::MocapFrameTopic> mf;
-  const int64_t ev_id = store.topic_id(dds::SessionEventTopic::name, ev.type_name());
-  const int64_t mf_id = store.topic_id(dds::MocapFrameTopic::name, mf.type_name());
-  std::vector<recording::Record> batch;
-  std::vector<uint8_t> bytes;
-  int64_t seq = 0;
-  auto add = [&](int64_t topic, int64_t t) {
-    recording::Record r;
-    r.topic_id = topic;
-    r.source_ns = t;
-    r.receipt_ns = t + 1000;
-    r.writer_guid = std::string(32, 'c');
-    r.seq = ++seq;
-    r.payload = bytes;
-    batch.push_back(std::move(r));
-  };
-  uint64_t frame = 0;
-  for (int64_t t = kT0; t <= kT0 + 4 * kSecond; t += 16'666'667) {
-    mf.serialize(test::circle_frame(++frame, t), bytes);
-    add(mf_id, t);
-  }
-  ev.serialize(test::trial_event(test::K::kTrialStart, kTrial, kT0), bytes);
-  add(ev_id, kT0);
-  ev.serialize(test::trial_event(test::K::kTrialEnd, kTrial, kT0 + 3 * kSecond), bytes);
-  add(ev_id, kT0 + 3 * kSecond);
-  EXPECT_TRUE(store.write_batch(batch).ok);
+  test::Recording rec(db);
+  rec.frames(kT0, kT0 + 4 * kSecond);
+  rec.trial(kTrial, kT0, kT0 + 3 * kSecond);
 }
 
 recording::ExportResult run_export(const test::TempDir& dir) {
