@@ -122,24 +122,42 @@ void pace(int fd, int port, int samples, double rate, const std::function<std::s
 Stats run_baseline(int port, int samples, double rate) {
   const int a_port = port + 1, b_port = port + 2, report_port = port + 3;
   const int report = udp_socket(report_port);
+  // Each child stamps a datagram's arrival with the kernel's receive time (SO_TIMESTAMPNS), as
+  // ceac-tracker's UDP source does (hw/tracker/sources.cpp): a stamp taken after recv() would
+  // leave the process's wake-up out of the baseline and in the platform's figure.
   auto child = [](int in_port, auto handle) {
     const pid_t pid = fork();
     if (pid == 0) {
       const int fd = udp_socket(in_port);
+      const int on = 1;
+      if (setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof(on)) != 0) _exit(2);
       char buf[512];
       for (;;) {
-        const ssize_t n = recv(fd, buf, sizeof(buf) - 1, 0);
+        iovec iov{buf, sizeof(buf) - 1};
+        alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec))];
+        msghdr msg{};
+        msg.msg_iov = &iov;
+        msg.msg_iovlen = 1;
+        msg.msg_control = control;
+        msg.msg_controllen = sizeof(control);
+        const ssize_t n = recvmsg(fd, &msg, 0);
         if (n <= 0) continue;
+        int64_t arrival_ns = util::wall_ns();
+        for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c))
+          if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
+            timespec ts{};
+            std::memcpy(&ts, CMSG_DATA(c), sizeof(ts));
+            arrival_ns = static_cast<int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+          }
         buf[n] = 0;
         if (std::strcmp(buf, "quit") == 0) _exit(0);
-        handle(fd, buf);
+        handle(fd, buf, arrival_ns);
       }
     }
     return pid;
   };
-  // A: like the tracker, stamps the arrival and parses the row, then forwards.
-  const pid_t a = child(a_port, [b_port](int fd, const char* row) {
-    const int64_t arrival = util::wall_ns();
+  // A: like the tracker, stamps the arrival (kernel time) and parses the row, then forwards.
+  const pid_t a = child(a_port, [b_port](int fd, const char* row, int64_t arrival) {
     double v[9];
     std::sscanf(row, "%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf,%lf", &v[0], &v[1], &v[2], &v[3], &v[4],
                 &v[5], &v[6], &v[7], &v[8]);
@@ -148,7 +166,7 @@ Stats run_baseline(int port, int samples, double rate) {
     send_to(fd, b_port, out);
   });
   // B: like the controller, stamps when it "applies" the command, then reports.
-  const pid_t b = child(b_port, [report_port](int fd, const char* msg) {
+  const pid_t b = child(b_port, [report_port](int fd, const char* msg, int64_t) {
     const int64_t applied = util::wall_ns();
     char out[160];
     std::snprintf(out, sizeof(out), "%.127s,%lld", msg, static_cast<long long>(applied));
