@@ -58,6 +58,9 @@ fdds::DataReaderQos reader_qos(const Participant& participant, const char* topic
       ReturnCode_t::RETCODE_OK)
     apply(q, qos, options);
   q.data_sharing().off();  // see writer_qos
+  // An explicit "no deadline" from the code wins over a profile too: the controller's trunk
+  // reader applies its deadline itself, off Fast DDS's receive path (services/controller).
+  if (options.deadline_s == 0.0) q.deadline().period = eprosima::fastrtps::c_TimeInfinite;
   return q;
 }
 

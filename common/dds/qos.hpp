@@ -10,7 +10,8 @@ namespace ceac::dds {
 
 /// Overrides on top of a topic's QoS for one endpoint.
 struct EndpointOptions {
-  double deadline_s = -1.0;  ///< < 0: the topic's default; 0: none; > 0: this period (s)
+  double deadline_s = -1.0;  ///< < 0: the topic's default; 0: none (readers: even when an XML
+                             ///< profile gives one); > 0: this period (s)
   int history_depth = -1;    ///< < 0: the topic's default; 0: KEEP_ALL; > 0: KEEP_LAST depth
   int reliable = -1;         ///< < 0: the topic's default; 0: best effort; 1: reliable
 };

@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
 
 #include "util/clock.hpp"
@@ -81,10 +82,6 @@ void ControllerNode::push_parameters(ParameterRequest request) {
   params_in_.push(std::move(request));
 }
 
-void ControllerNode::note_deadline_missed(uint32_t total) {
-  counters_.input_deadline_missed.store(total, std::memory_order_relaxed);
-}
-
 util::Status ControllerNode::start() {
   if (auto s = elbow_.activate(); !s) return s.context("elbow activate");
   last_iteration_mono_ = mono_();
@@ -122,6 +119,17 @@ void ControllerNode::apply_parameters(Iteration& it) {
   it.parameters_request_id = last_request_id_;
   it.parameters_accepted = last_accepted_;
   it.parameters_message = last_param_message_;
+}
+
+void ControllerNode::count_missed_deadlines(int64_t now) {
+  const int64_t deadline_ns = util::s_to_ns(cfg_.input_deadline_s);
+  if (last_accepted_arrival_ns_ == 0 || deadline_ns <= 0) return;
+  const auto missed =
+      static_cast<uint64_t>(std::max<int64_t>(0, now - last_accepted_arrival_ns_) / deadline_ns);
+  if (missed <= deadlines_missed_in_gap_) return;
+  counters_.input_deadline_missed.fetch_add(missed - deadlines_missed_in_gap_,
+                                            std::memory_order_relaxed);
+  deadlines_missed_in_gap_ = missed;
 }
 
 Iteration ControllerNode::iterate() {
@@ -170,9 +178,11 @@ Iteration ControllerNode::iterate() {
       continue;
     }
     last_accepted_arrival_ns_ = s.arrival_mono_ns;
+    deadlines_missed_in_gap_ = 0;
     trunk_batch_[kept++] = std::move(s);
   }
   trunk_batch_.resize(kept);
+  count_missed_deadlines(now);
 
   control::LoopInput in;
   // Stale: nothing from the followed source within the deadline. Only its own arrivals count.

@@ -51,7 +51,10 @@ struct NodeCounters {
   std::atomic<uint64_t> iterations{0};
   std::atomic<uint64_t> stops{0};
   std::atomic<uint64_t> reseeds{0};
-  std::atomic<uint64_t> input_deadline_missed{0};  ///< DDS reader deadline events (any source)
+  /// Input deadlines the followed source missed: each whole input.deadline_s without one of
+  /// its samples counts once (the loop's own count on arrival times; the trunk reader requests
+  /// no DDS deadline, whose per-sample timer restart sits on the receive path).
+  std::atomic<uint64_t> input_deadline_missed{0};
   std::atomic<uint64_t> input_stale{0};            ///< iterations stopped for a stale input
   std::atomic<uint64_t> input_refused{0};          ///< invalid samples (NaN, |phi| too large)
   std::atomic<uint64_t> input_foreign_source{0};   ///< samples of a source not followed
@@ -108,9 +111,6 @@ class ControllerNode {
   // ---- any thread (DDS callbacks): never block beyond one queue move
   void push_trunk(TrunkInput input);
   void push_parameters(ParameterRequest request);
-  /// A DDS requested-deadline miss on the trunk topic. Counted only: staleness is decided from
-  /// the followed source's own arrivals, so a dead second source cannot stop the elbow.
-  void note_deadline_missed(uint32_t total);
 
   // ---- the loop thread
   /// Activates the elbow and starts the watchdog. The reason on failure.
@@ -130,6 +130,8 @@ class ControllerNode {
 
  private:
   void apply_parameters(Iteration& it);
+  /// Adds the whole input deadlines elapsed since the followed source's last arrival.
+  void count_missed_deadlines(int64_t now);
   void watchdog_run();
 
   NodeConfig cfg_;
@@ -159,6 +161,7 @@ class ControllerNode {
   // Loop-thread state.
   uint64_t sequence_ = 0;
   int64_t last_accepted_arrival_ns_ = 0;  // 0 = none yet
+  uint64_t deadlines_missed_in_gap_ = 0;  // already counted since last_accepted_arrival_ns_
   control::LoopStatus previous_status_ = control::LoopStatus::kNoInput;
   bool previous_status_known_ = true;  // false: report the next status whatever it is
   uint64_t last_request_id_ = 0;

@@ -167,10 +167,13 @@ int run(int argc, char** argv) {
   for (const auto& [name, counter] : node.counters().named())
     health.add_counter_source(name, counter);
 
+  // No DDS deadline on this reader, whatever a profile says: Fast DDS 2.9 restarts a reader's
+  // deadline timer for every sample on the receive thread, before the sample reaches us
+  // (19-34 us of a 1 kHz sample's 135 us, docs/benchmarks.md). The node applies the input
+  // deadline itself, on the followed source's arrivals, and counts the misses; the tracker
+  // still offers the topic's deadline, and `ceac monitor` still requests it.
   dds::EndpointOptions input_qos;
-  // DDS needs requested >= offered deadline to match; the node applies the configured
-  // (possibly tighter) deadline to the followed source's own arrivals.
-  input_qos.deadline_s = std::max(cfg.node.input_deadline_s, dds::TrunkAngleTopic::qos.deadline_s);
+  input_qos.deadline_s = 0.0;
   dds::Reader<dds::TrunkAngleTopic>::Callbacks on_trunk;
   on_trunk.on_sample = [&](const msg::TrunkAngle& s, const dds::fdds::SampleInfo& info) {
     controller::TrunkInput in;
@@ -181,7 +184,6 @@ int run(int argc, char** argv) {
     in.writer = writer_id(info);
     node.push_trunk(std::move(in));
   };
-  on_trunk.on_deadline_missed = [&](uint32_t total) { node.note_deadline_missed(total); };
   dds::Reader<dds::TrunkAngleTopic> trunk_in(participant, on_trunk, input_qos);
   dds::Reader<dds::ControllerParametersTopic> params_in(
       participant, [&](const msg::ControllerParameters& p, const dds::fdds::SampleInfo&) {

@@ -89,21 +89,42 @@ TEST(ControllerNode, TheFollowedSourceDrivesAndItsSilenceStopsTheElbowWithinTheD
   EXPECT_EQ(rig.node->counters().stops.load(), 1u);
 }
 
-// Finding 1: five samples of a second source, then silence. DDS then reports a missed deadline
-// for the dead instance every period; none of them may stop the elbow.
-TEST(ControllerNode, DeadlineMissesOfAnotherSourceNeverStopTheElbow) {
+// Finding 1: five samples of a second source, then silence. Its silence is not the followed
+// source's: it may never stop the elbow, nor count as a missed input deadline.
+TEST(ControllerNode, ASilentSecondSourceNeverStopsTheElbow) {
   NodeRig rig;
   ASSERT_TRUE(drives(rig, "vive", "w1"));
   for (int i = 0; i < 5; ++i) rig.node->push_trunk(rig.sample("second", "w2", 0.0));
-  uint32_t missed = 0;
   for (int i = 0; i < 200; ++i) {
-    rig.node->note_deadline_missed(++missed);
     const auto it = rig.step("vive", "w1", 15.0);
     ASSERT_EQ(it.decision.status, control::LoopStatus::kRunning) << "iteration " << i;
   }
   EXPECT_EQ(rig.node->counters().stops.load(), 0u);
-  EXPECT_EQ(rig.node->counters().input_deadline_missed.load(), 200u);
+  EXPECT_EQ(rig.node->counters().input_deadline_missed.load(), 0u);
   EXPECT_EQ(rig.node->counters().input_foreign_source.load(), 5u);
+}
+
+// The node counts the followed source's missed input deadlines itself (the trunk reader has no
+// DDS deadline): one per whole deadline of silence, each counted once however often the loop
+// looks, and a new gap after a sample counts afresh.
+TEST(ControllerNode, EachWholeInputDeadlineOfSilenceCountsOnce) {
+  controller::NodeConfig cfg;
+  cfg.input_deadline_s = 0.05;
+  NodeRig rig(cfg);
+  ASSERT_TRUE(drives(rig, "vive", "w1"));
+  EXPECT_EQ(rig.node->counters().input_deadline_missed.load(), 0u);
+  for (int i = 0; i < 4; ++i) rig.idle();  // 40 ms: within the deadline
+  EXPECT_EQ(rig.node->counters().input_deadline_missed.load(), 0u);
+  for (int i = 0; i < 13; ++i) rig.idle();  // 170 ms: three whole deadlines
+  EXPECT_EQ(rig.node->counters().input_deadline_missed.load(), 3u);
+  rig.node->iterate();  // the same instant again: nothing new
+  EXPECT_EQ(rig.node->counters().input_deadline_missed.load(), 3u);
+  rig.step("vive", "w1", 0.0);
+  for (int i = 0; i < 6; ++i) rig.idle();  // 60 ms after the sample: one more
+  EXPECT_EQ(rig.node->counters().input_deadline_missed.load(), 4u);
+  // A foreign source's samples do not reset the followed source's gap.
+  for (int i = 0; i < 5; ++i) rig.step("second", "w2", 0.0);
+  EXPECT_EQ(rig.node->counters().input_deadline_missed.load(), 5u);
 }
 
 // Finding 2: a stray source heard first is followed; once it has been silent for the deadline

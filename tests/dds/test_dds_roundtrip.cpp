@@ -286,6 +286,18 @@ TEST(DdsProfiles, ShippedProfilesParseAndTheirTopicQosIsTheTable) {
   expect_profile_matches_table<cdds::TaskStateTopic>(from_xml);
   expect_profile_matches_table<cdds::SessionEventTopic>(from_xml);
 
+  // The profile's 50 ms deadline is what a reader gets by default; an explicit "none" from the
+  // code (the controller's trunk reader) wins over it.
+  using Trunk = cdds::TrunkAngleTopic;
+  const auto profile_reader = cdds::reader_qos(from_xml, Trunk::name, Trunk::qos, {});
+  EXPECT_NEAR(
+      profile_reader.deadline().period.seconds + profile_reader.deadline().period.nanosec * 1e-9,
+      Trunk::qos.deadline_s, 1e-9);
+  cdds::EndpointOptions no_deadline;
+  no_deadline.deadline_s = 0.0;
+  EXPECT_EQ(cdds::reader_qos(from_xml, Trunk::name, Trunk::qos, no_deadline).deadline().period,
+            eprosima::fastrtps::c_TimeInfinite);
+
   // A participant from the sim profile talks to one with the built-in loopback set-up.
   cdds::Participant built_in(options("built-in"));
   std::atomic<int> received{0};
