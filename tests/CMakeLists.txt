@@ -118,13 +118,21 @@ set_tests_properties(test_headers_reachable_by_linking_util PROPERTIES PASS_REGU
 ceac_add_dds_test(test_dds_roundtrip GATE DOMAIN 10 SOURCES dds/test_dds_roundtrip.cpp
                   LIBS ceac_dds ceac_test_support)
 
-# The control loop as real processes (ceac-tracker, ceac-controller, ceac monitor).
+# The control loop as real processes (ceac-tracker, ceac-controller, ceac monitor). name:domain,
+# and :gate for the safety cases CI also runs under the sanitizers (the services they start are
+# instrumented too; udp_replay needs `ceac replay`, which is not in the Pi's set).
 set(CEAC_LOOP_BINARIES ceac ceac-tracker ceac-controller)
-foreach(case udp_replay:11 failsafe:12 garbage:13 params:14 sources:17 systemd:18)
+foreach(case udp_replay:11 failsafe:12:gate garbage:13:gate params:14:gate sources:17:gate
+        systemd:18)
   string(REPLACE ":" ";" parts ${case})
   list(GET parts 0 name)
   list(GET parts 1 domain)
-  ceac_add_dds_test(test_loop_${name} DOMAIN ${domain} SOURCES integration/test_loop_${name}.cpp
+  set(gate "")
+  if("gate" IN_LIST parts)
+    set(gate GATE)
+  endif()
+  ceac_add_dds_test(test_loop_${name} ${gate} DOMAIN ${domain}
+                    SOURCES integration/test_loop_${name}.cpp
                     LIBS ceac_dds ceac_util ceac_test_support)
   add_dependencies(test_loop_${name} ${CEAC_LOOP_BINARIES})
 endforeach()
