@@ -1,6 +1,10 @@
 find_package(benchmark REQUIRED)
 add_executable(bench_controller bench_controller.cpp)
 target_link_libraries(bench_controller PRIVATE ceac_control ceac_kinematics benchmark::benchmark)
+# The trunk sample's hand-off to the loop thread: listener + doorbell vs WaitSet (prints JSON).
+add_executable(bench_handoff bench_handoff.cpp)
+target_link_libraries(bench_handoff PRIVATE ceac_dds ceac_util)
+set_target_properties(bench_handoff PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
 if(NOT CEAC_BUILD_EXPERIMENT)
   return()
 endif()
