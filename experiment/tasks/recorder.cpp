@@ -1,7 +1,13 @@
 #include "tasks/recorder.hpp"
 
+#include <sched.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -81,13 +87,134 @@ void FrameRecorder::frame(const cv::Mat& image, int64_t shown_ns) {
     ++stats_.shown;
     if (queued_frames_ < config_.queue_frames) {
       job.image = take_buffer(image);
+      job.whole = kWhole;
+      job.shown = kWhole;
       ++queued_frames_;
+      ++stats_.whole_copies;
     } else {
       ++stats_.not_encoded;
     }
   }
   // The copy is made outside the lock: the buffer is ours until it is queued.
   if (!job.image.empty()) image.copyTo(job.image);
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    jobs_.push_back(std::move(job));
+  }
+  wake_.notify_one();
+}
+
+bool FrameRecorder::take_delta(const ScreenDelta& delta, Job& job, bool need_shown) {
+  const int shown = delta.shown;
+  bool whole = false;
+  size_t bytes = 0, n_patches = 0;
+  std::array<bool, ScreenDelta::kCanvases> send{};
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    // What to pass on: the changes of each canvas the worker has an exact copy of (or that was
+    // reset); the shown canvas whole if its copy is not exact.
+    for (int c = 0; c < ScreenDelta::kCanvases; ++c) {
+      const ScreenDelta::Canvas& d = delta.canvases[c];
+      if (!d.reset.empty()) valid_[c] = true;
+      if (c == shown && !valid_[c] && need_shown) continue;  // copied whole below
+      send[c] = valid_[c] && !d.rects.empty();
+      if (!send[c]) continue;
+      for (const cv::Rect& r : d.rects) bytes += static_cast<size_t>(r.area()) * 3;
+      n_patches += d.rects.size();
+    }
+    whole = need_shown && shown >= 0 && !valid_[shown] && delta.canvases[shown].image &&
+            !delta.canvases[shown].image->empty();
+    const bool fits = queued_patch_bytes_ + bytes <= config_.queue_patch_bytes &&
+                      (!whole || queued_frames_ < config_.queue_frames);
+    if (!fits || (need_shown && shown < 0)) {
+      // Skipped: whatever this delta changed is no longer exact in the worker's copies.
+      for (int c = 0; c < ScreenDelta::kCanvases; ++c)
+        if (delta.canvases[c].touched()) valid_[c] = false;
+      return false;
+    }
+    if (whole) {
+      job.image = take_buffer(*delta.canvases[shown].image);
+      job.whole = shown;
+      ++queued_frames_;
+      ++stats_.whole_copies;
+      valid_[shown] = true;
+    }
+    queued_patch_bytes_ += bytes;
+    stats_.patches += n_patches;
+    stats_.patch_bytes += bytes;
+    if (!pixel_pool_.empty()) {
+      job.pixels = std::move(pixel_pool_.back());
+      pixel_pool_.pop_back();
+    }
+  }
+  // The copies are made outside the lock: the buffers are ours until queued.
+  job.shown = need_shown ? shown : -1;
+  for (int c = 0; c < ScreenDelta::kCanvases; ++c) job.resets[c] = delta.canvases[c].reset;
+  if (whole) delta.canvases[shown].image->copyTo(job.image);
+  job.pixels.resize(bytes);
+  job.patches.reserve(n_patches);
+  size_t at = 0;
+  for (int c = 0; c < ScreenDelta::kCanvases; ++c) {
+    if (!send[c]) continue;
+    const cv::Mat& image = *delta.canvases[c].image;
+    for (const cv::Rect& r : delta.canvases[c].rects) {
+      const size_t row = static_cast<size_t>(r.width) * 3;
+      job.patches.push_back({c, r, at});
+      for (int y = 0; y < r.height; ++y, at += row)
+        std::memcpy(job.pixels.data() + at, image.ptr<uint8_t>(r.y + y) + r.x * 3, row);
+    }
+  }
+  return true;
+}
+
+void FrameRecorder::frame(const ScreenDelta& delta, int64_t shown_ns) {
+  Job job;
+  job.kind = Kind::kFrame;
+  job.t_ns = shown_ns;
+  bool open = false;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    open = open_;
+    if (open) ++stats_.shown;
+  }
+  if (!open) {
+    // Between trials the changes still go to the worker's copies (so that the next trial's first
+    // frame needs no whole copy), but make no frame.
+    job.kind = Kind::kApply;
+    if (take_delta(delta, job, false)) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      jobs_.push_back(std::move(job));
+    }
+    wake_.notify_one();
+    return;
+  }
+  if (!take_delta(delta, job, true)) {
+    job = Job{};
+    job.kind = Kind::kFrame;
+    job.t_ns = shown_ns;
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++stats_.not_encoded;
+    jobs_.push_back(std::move(job));
+  } else {
+    std::lock_guard<std::mutex> lock(mutex_);
+    jobs_.push_back(std::move(job));
+  }
+  wake_.notify_one();
+}
+
+void FrameRecorder::snapshot(const std::string& name, const ScreenDelta& delta) {
+  Job job;
+  job.kind = Kind::kSnapshot;
+  job.name = name;
+  if (!take_delta(delta, job, true)) {
+    // Over the bounds: the frame is copied (a snapshot is an event, a few a trial).
+    job = Job{};
+    job.kind = Kind::kSnapshot;
+    job.name = name;
+    const ScreenDelta::Canvas* c = delta.shown >= 0 ? &delta.canvases[delta.shown] : nullptr;
+    if (!c || !c->image || c->image->empty()) return;
+    job.image = c->image->clone();
+  }
   {
     std::lock_guard<std::mutex> lock(mutex_);
     jobs_.push_back(std::move(job));
@@ -131,7 +258,19 @@ RecorderStats FrameRecorder::stats() const {
 }
 
 void FrameRecorder::run() {
+  // Lowest first: the encoder must never hold a core the render thread wants. A thread may lower
+  // its own priority without privileges (SCHED_IDLE: Linux >= 2.6.39 lets it switch into it).
+  bool priority_set = true;
+  const auto tid = static_cast<pid_t>(::syscall(SYS_gettid));
+  if (config_.worker_priority == RecorderConfig::Priority::kIdle) {
+    sched_param p{};
+    p.sched_priority = 0;
+    priority_set = ::sched_setscheduler(tid, SCHED_IDLE, &p) == 0;
+  } else if (config_.worker_priority == RecorderConfig::Priority::kNice19) {
+    priority_set = ::setpriority(PRIO_PROCESS, static_cast<id_t>(tid), 19) == 0;
+  }
   std::unique_lock<std::mutex> lock(mutex_);
+  stats_.worker_priority_set = priority_set;
   for (;;) {
     wake_.wait(lock, [&] { return stop_ || !jobs_.empty(); });
     if (jobs_.empty()) break;  // stop_ with nothing left
@@ -142,10 +281,13 @@ void FrameRecorder::run() {
     handle(job);
     lock.lock();
     busy_ = false;
-    if (job.kind == Kind::kFrame && !job.image.empty()) {
-      --queued_frames_;
-      if (pool_.size() < config_.queue_frames + 2) pool_.push_back(std::move(job.image));
-    }
+    if (job.whole >= 0) --queued_frames_;
+    // A whole copy went into the worker's canvas; the buffer it replaced comes back here.
+    if (job.whole >= 0 && !job.image.empty() && pool_.size() < config_.queue_frames + 2)
+      pool_.push_back(std::move(job.image));
+    queued_patch_bytes_ -= job.pixels.size();
+    if (job.pixels.capacity() > 0 && pixel_pool_.size() < 16)
+      pixel_pool_.push_back(std::move(job.pixels));
     if (jobs_.empty()) idle_.notify_all();
   }
   lock.unlock();
@@ -154,16 +296,52 @@ void FrameRecorder::run() {
   idle_.notify_all();
 }
 
-void FrameRecorder::write_slot(const cv::Mat& image) {
-  if (video_.isOpened() && image.empty()) {
+const cv::Mat* FrameRecorder::picture() const {
+  if (pending_canvas_ < 0 || canvases_[pending_canvas_].empty()) return nullptr;
+  return &canvases_[pending_canvas_];
+}
+
+void FrameRecorder::apply(Job& job) {
+  // Before the first change to the canvas the waiting picture is on: a snapshot's changes come
+  // between frames, so that picture is kept aside until its slot is written.
+  if (job.kind == Kind::kSnapshot && pending_slot_ >= 0 && pending_canvas_ >= 0 &&
+      pending_canvas_ != kHeld) {
+    bool touches = job.whole == pending_canvas_ || !job.resets[pending_canvas_].empty();
+    for (const Patch& p : job.patches) touches |= p.canvas == pending_canvas_;
+    if (touches) {
+      canvases_[pending_canvas_].copyTo(canvases_[kHeld]);
+      pending_canvas_ = kHeld;
+    }
+  }
+  for (int c = 0; c < ScreenDelta::kCanvases; ++c) {
+    if (job.resets[c].empty()) continue;
+    job.resets[c].copyTo(canvases_[c]);
+    job.resets[c].release();  // the renderer may write its layer again
+  }
+  if (job.whole >= 0) std::swap(canvases_[job.whole], job.image);
+  for (const Patch& p : job.patches) {
+    cv::Mat& canvas = canvases_[p.canvas];
+    if ((p.rect & cv::Rect(0, 0, canvas.cols, canvas.rows)) != p.rect) continue;  // never sent
+    const size_t row = static_cast<size_t>(p.rect.width) * 3;
+    for (int y = 0; y < p.rect.height; ++y)
+      std::memcpy(canvas.ptr<uint8_t>(p.rect.y + y) + p.rect.x * 3,
+                  job.pixels.data() + p.offset + y * row, row);
+  }
+}
+
+void FrameRecorder::write_slot(const cv::Mat* image) {
+  if (config_.picture_tap) config_.picture_tap(image ? *image : cv::Mat());
+  if (video_.isOpened() && !image) {
     // Only when the very first frame's pixels were skipped: a black slot keeps the time line.
     video_.write(cv::Mat::zeros(video_size_, CV_8UC3));
   } else if (video_.isOpened()) {
     if (config_.scale < 1.0) {
-      cv::resize(image, scaled_, video_size_, 0, 0, cv::INTER_AREA);
+      // A repeated slot encodes the same scaled picture again.
+      if (!scaled_current_) cv::resize(*image, scaled_, video_size_, 0, 0, cv::INTER_AREA);
+      scaled_current_ = true;
       video_.write(scaled_);
     } else {
-      video_.write(image);
+      video_.write(*image);
     }
   }
   ++next_slot_;
@@ -174,7 +352,7 @@ void FrameRecorder::write_slot(const cv::Mat& image) {
 void FrameRecorder::close_trial(int64_t end_ns) {
   if (!trial_) return;
   if (pending_slot_ >= 0) {
-    write_slot(pending_);
+    write_slot(picture());
     // The last picture stays on screen until the end of the trial.
     // An end far beyond the last frame is another clock's time, not a 10 s still screen.
     const int64_t max_end = next_slot_ + static_cast<int64_t>(10.0 * config_.fps);
@@ -184,12 +362,14 @@ void FrameRecorder::close_trial(int64_t end_ns) {
             : std::min<int64_t>(max_end, std::llround((end_ns - t0_ns_) * 1e-9 * config_.fps));
     uint64_t repeats = 0;
     while (next_slot_ < end_slot) {
-      write_slot(pending_);
+      write_slot(picture());
       ++repeats;
     }
     std::lock_guard<std::mutex> lock(mutex_);
     stats_.repeated += repeats;
   }
+  pending_slot_ = -1;
+  pending_canvas_ = -1;
   if (video_.isOpened()) video_.release();
   if (index_.is_open()) index_.close();
   trial_ = false;
@@ -207,7 +387,8 @@ void FrameRecorder::handle(Job& job) {
       shown_in_trial_ = 0;
       next_slot_ = 0;
       pending_slot_ = -1;
-      pending_.release();
+      pending_canvas_ = -1;
+      scaled_current_ = false;
       video_size_ = {std::max(2, static_cast<int>(std::lround(job.size.width * config_.scale))),
                      std::max(2, static_cast<int>(std::lround(job.size.height * config_.scale)))};
       if (config_.video &&
@@ -221,25 +402,36 @@ void FrameRecorder::handle(Job& job) {
       return;
     }
     case Kind::kFrame: {
-      if (!trial_) return;
+      if (!trial_) {
+        apply(job);  // the copies stay exact
+        return;
+      }
       if (shown_in_trial_ == 0) t0_ns_ = job.t_ns;
       const int64_t slot =
           std::max<int64_t>(0, std::llround((job.t_ns - t0_ns_) * 1e-9 * config_.fps));
       uint64_t repeats = 0, replaced = 0;
+      // The waiting picture is the last frame's, on the worker's canvases as they are before this
+      // frame's changes: its slots are written first.
       if (pending_slot_ >= 0 && slot > pending_slot_) {
-        write_slot(pending_);
+        write_slot(picture());
         while (next_slot_ < slot) {
-          write_slot(pending_);
+          write_slot(picture());
           ++repeats;
         }
       } else if (pending_slot_ >= 0) {
         ++replaced;  // a second frame in the same slot: the later one is what was on screen
       }
-      if (!job.image.empty()) job.image.copyTo(pending_);
+      apply(job);
+      const bool encoded = job.shown >= 0;
+      // Skipped pixels: the slot keeps the previous picture.
+      if (encoded) {
+        pending_canvas_ = job.shown;
+        scaled_current_ = false;
+      }
       pending_slot_ = std::max(pending_slot_, slot);
       if (index_)
         index_ << shown_in_trial_ << ',' << (job.t_ns) << ',' << (job.t_ns - t0_ns_) * 1e-9 << ','
-               << pending_slot_ << ',' << (job.image.empty() ? 0 : 1) << '\n';
+               << pending_slot_ << ',' << (encoded ? 1 : 0) << '\n';
       ++shown_in_trial_;
       std::lock_guard<std::mutex> lock(mutex_);
       stats_.repeated += repeats;
@@ -249,10 +441,18 @@ void FrameRecorder::handle(Job& job) {
     case Kind::kEnd:
       close_trial(job.t_ns);
       return;
+    case Kind::kApply:
+      apply(job);
+      return;
     case Kind::kSnapshot: {
+      const cv::Mat* image = &job.image;
+      if (job.shown >= 0) {
+        apply(job);
+        image = &canvases_[job.shown];
+      }
       bool ok = false;
       try {
-        ok = cv::imwrite(dir_ + "/" + job.name + ".png", job.image);
+        ok = !image->empty() && cv::imwrite(dir_ + "/" + job.name + ".png", *image);
       } catch (const cv::Exception&) {
         ok = false;
       }

@@ -147,6 +147,51 @@ void Renderer::mark_full() {
   changed_.assign(1, bounds_);
 }
 
+void Renderer::delta_reset(int canvas, const cv::Mat& source) {
+  ScreenDelta::Canvas& c = delta_.canvases[canvas];
+  c.reset = source;  // shared, not copied: `source` is not written while anyone holds it
+  c.rects.clear();
+}
+
+void Renderer::delta_rect(int canvas, cv::Rect rect) {
+  rect &= bounds_;
+  if (rect.area() <= 0) return;
+  std::vector<cv::Rect>& rects = delta_.canvases[canvas].rects;
+  if (rects.size() == 1 && rects.front() == bounds_) return;
+  // Nobody takes the delta (no recording) or many small changes: one copy of the whole canvas.
+  if (rects.size() >= 64) {
+    rects.assign(1, bounds_);
+    delta_.canvases[canvas].reset.release();
+    return;
+  }
+  rects.push_back(rect);
+}
+
+void Renderer::detach_shared(cv::Mat& image) {
+  if (image.empty()) return;
+  for (int k = 0; k < ScreenDelta::kCanvases; ++k) {
+    ScreenDelta::Canvas& c = delta_.canvases[k];
+    if (!c.reset.empty() && c.reset.data == image.data) {
+      c.reset.release();
+      c.rects.assign(1, bounds_);
+    }
+  }
+  // The count is changed atomically (acquire-release) by every holder: seeing 1 here means the
+  // recorder has finished reading the pixels, so they may be written.
+  if (image.u && __atomic_load_n(&image.u->refcount, __ATOMIC_ACQUIRE) > 1) image.release();
+}
+
+ScreenDelta Renderer::take_delta() {
+  cv::Mat* images[ScreenDelta::kCanvases] = {&composite_[0], &composite_[1], &frame_, &blank_};
+  ScreenDelta out = std::move(delta_);
+  delta_ = ScreenDelta{};
+  for (int k = 0; k < ScreenDelta::kCanvases; ++k) {
+    out.canvases[k].image = images[k];
+    if (out_ == images[k]) out.shown = k;
+  }
+  return out;
+}
+
 const cv::Mat& Renderer::render(const TaskSession& session) {
   changed_.clear();
   full_ = false;
@@ -165,19 +210,22 @@ const cv::Mat& Renderer::render(const TaskSession& session) {
 void Renderer::render(const TaskSession& session, cv::Mat& image) { render(session).copyTo(image); }
 
 void Renderer::render_blank() {
-  if (mode_ != Mode::kBlank || frame_.size() != bounds_.size()) {
-    frame_.create(config_.height_px, config_.width_px, CV_8UC3);
-    frame_.setTo(pal::kWhite);
+  if (mode_ != Mode::kBlank || blank_.size() != bounds_.size()) {
+    if (blank_.size() != bounds_.size())
+      blank_.create(config_.height_px, config_.width_px, CV_8UC3);
+    blank_.setTo(pal::kWhite);
     mode_ = Mode::kBlank;
     mark_full();
+    delta_reset(3, blank_);
   }
-  out_ = &frame_;
+  out_ = &blank_;
 }
 
 // ---- drawing ------------------------------------------------------------------------------------
 
-void Renderer::draw_static_layer(const TaskSession& session, bool green, cv::Mat& image) const {
+void Renderer::draw_static_layer(const TaskSession& session, bool green, cv::Mat& image) {
   const Path& path = *session.path();
+  detach_shared(image);
   image.create(config_.height_px, config_.width_px, CV_8UC3);
   image.setTo(green ? pal::kGreen : pal::kWhite);
   std::vector<cv::Point> pts;
@@ -243,7 +291,10 @@ void Renderer::draw_static_layer(const TaskSession& session, bool green, cv::Mat
 }
 
 void Renderer::rebuild_trace(const TaskSession& session) {
-  for (int i = 0; i < 2; ++i) layer_[i].copyTo(composite_[i]);
+  for (int i = 0; i < 2; ++i) {
+    layer_[i].copyTo(composite_[i]);
+    delta_reset(i, layer_[i]);
+  }
   overlays_.clear();
   strokes_done_ = 0;
   points_done_ = 0;
@@ -276,6 +327,8 @@ void Renderer::draw_new_trace(const TaskSession& session) {
         ++segments_drawn_;
       }
       mark(r);
+      delta_rect(0, r);  // drawn on both
+      delta_rect(1, r);
     }
     points_done_ = stroke.size();
     // The last stroke may still grow: stay on it.
@@ -290,6 +343,7 @@ void Renderer::restore_overlays() {
   for (auto it = overlays_.rbegin(); it != overlays_.rend(); ++it) {
     it->saved.copyTo(composite_[it->layer](it->rect));
     mark(it->rect);
+    delta_rect(it->layer, it->rect);
   }
   overlays_.clear();
 }
@@ -299,12 +353,15 @@ void Renderer::save_overlay(int layer, cv::Rect rect) {
   if (rect.area() <= 0) return;
   overlays_.push_back({layer, rect, composite_[layer](rect).clone()});
   mark(rect);
+  delta_rect(layer, rect);  // what is drawn over it next
 }
 
 void Renderer::draw_status(const TaskSession& session, cv::Mat& image, int layer) {
   cv::Rect box;
   const Sprite text = status_sprite(session, &box);
-  save_overlay(layer, box);
+  // The sprite's rectangle bounds the strokes (they stand out of the text box by half their
+  // thickness); both are put back.
+  save_overlay(layer, box | text.rect);
   draw(text, image);
 }
 
@@ -423,6 +480,8 @@ void Renderer::compose(const cv::Mat& base, bool base_changed, std::vector<Sprit
     for (const Sprite& s : now) draw(s, frame_);
     sprites_drawn_ = now.size();
     mark_full();
+    delta_reset(2, base);
+    for (const Sprite& s : now) delta_rect(2, s.rect);
   } else {
     // Sprites kept from the last frame: the longest common subsequence of the two lists (so a
     // label added in the middle does not make the ones after it "changed", and the kept ones stay
@@ -476,6 +535,7 @@ void Renderer::compose(const cv::Mat& base, bool base_changed, std::vector<Sprit
     for (const cv::Rect& d : damage) {
       base(d).copyTo(frame_(d));
       mark(d);
+      delta_rect(2, d);
     }
     sprites_drawn_ = 0;
     for (size_t i = 0; i < now.size(); ++i) {
@@ -632,6 +692,7 @@ void Renderer::render_reaching(const TaskSession& session) {
   const bool base_changed = mode_ != Mode::kReaching || base != reaching_base_sprites_ ||
                             reaching_base_.size() != bounds_.size();
   if (base_changed) {
+    detach_shared(reaching_base_);
     reaching_base_.create(config_.height_px, config_.width_px, CV_8UC3);
     reaching_base_.setTo(pal::kWhite);
     for (const Sprite& s : base) draw(s, reaching_base_);
@@ -656,6 +717,7 @@ const cv::Mat& Renderer::render_calibration(const CalibrationView& view) {
     mode_ = Mode::kCalibration;
     calibration_key_ = view.targets_m;
     cv::Mat& img = calibration_layer_;
+    detach_shared(img);
     img.create(config_.height_px, config_.width_px, CV_8UC3);
     img.setTo(pal::kWhite);
     const int line = std::max(1, mm_to_px(0.4));

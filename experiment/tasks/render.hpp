@@ -11,12 +11,14 @@
 // the targets not cued; rulers and points) drawn once per state of the round, with sprites over
 // it (the cued target and its countdown, labels, pen, instruction): only the sprites that changed,
 // and those they touch, are drawn again, on the layer's pixels put back under them.
-// changed() lists what a frame changed, for a partial upload.
+// changed() lists what a frame changed, for a partial upload; take_delta() what changed in each of
+// the renderer's images since it was last called, for the recorder's copy of the screen.
 #include <opencv2/core.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "tasks/screen_delta.hpp"
 #include "tasks/session.hpp"
 
 namespace ceac::tasks {
@@ -98,6 +100,11 @@ class Renderer {
   /// change, a new path or task.
   const std::vector<cv::Rect>& changed() const { return changed_; }
   bool full_frame_changed() const { return full_; }
+  /// What changed in each canvas since the last call (over every render in between), and the
+  /// canvas the last frame shows; the rectangles' pixels are to be read before the next render.
+  /// Canvases: 0 / 1 the drawing frame on white / green, 2 reaching and calibration, 3 blank.
+  /// Not taken, the list of a canvas collapses into one whole-frame rectangle at 64 entries.
+  ScreenDelta take_delta();
   /// Trace segments drawn by the last render (incremental: the new ones only).
   size_t segments_drawn() const { return segments_drawn_; }
   /// Reaching / calibration: sprites drawn by the last render (the changed ones and those they
@@ -157,7 +164,7 @@ class Renderer {
   void compose(const cv::Mat& base, bool base_changed, std::vector<Sprite> now);
   /// The operator line; `box` gets the rectangle it covers.
   Sprite status_sprite(const TaskSession& session, cv::Rect* box) const;
-  void draw_static_layer(const TaskSession& session, bool green, cv::Mat& image) const;
+  void draw_static_layer(const TaskSession& session, bool green, cv::Mat& image);
   void rebuild_trace(const TaskSession& session);
   void draw_new_trace(const TaskSession& session);
   void restore_overlays();
@@ -166,6 +173,13 @@ class Renderer {
   void draw_status(const TaskSession& session, cv::Mat& image, int layer);
   void mark(cv::Rect rect);
   void mark_full();
+  /// The delta: `canvas` became a copy of `source` / its `rect` was drawn.
+  void delta_reset(int canvas, const cv::Mat& source);
+  void delta_rect(int canvas, cv::Rect rect);
+  /// Before `image` is written again: if a delta not yet taken (or its taker) still holds it as
+  /// a reset source, this renderer's own pending reset of it is replaced by a whole-frame
+  /// rectangle, and `image` is left to the holder (a fresh buffer is made on the next create).
+  void detach_shared(cv::Mat& image);
 
   DisplayConfig config_;
   double cap_px_at_scale1_ = 22.0;  // Hershey simplex cap height at scale 1 (measured)
@@ -191,7 +205,8 @@ class Renderer {
   int shown_ = -1;                             // composite shown by the last frame
   std::vector<Overlay> overlays_;
 
-  cv::Mat frame_;  // reaching / calibration / blank frames
+  cv::Mat frame_;  // reaching / calibration frames
+  cv::Mat blank_;  // the blank frame (never written once made: a reset source)
   bool full_redraw_ = false;
   std::vector<Sprite> sprites_;  // over frame_'s static layer in the last frame
   size_t sprites_drawn_ = 0;
@@ -207,6 +222,7 @@ class Renderer {
   std::vector<cv::Rect> changed_;
   bool full_ = false;
   size_t segments_drawn_ = 0;
+  ScreenDelta delta_;
 };
 
 }  // namespace ceac::tasks

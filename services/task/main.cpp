@@ -222,7 +222,9 @@ int run(int argc, char** argv) {
   };
   auto snapshot = [&](const std::string& name) {
     if (!recorder || !cfg.snapshots) return;
-    recorder->snapshot(session.status().trial_id + "_" + name, renderer.render(session));
+    renderer.render(session);
+    // The worker writes its copy of the frame: no copy of the frame here.
+    recorder->snapshot(session.status().trial_id + "_" + name, renderer.take_delta());
     // That render's changes are not in the next one's list: the window uploads all of it.
     dirty = true;
     full_upload = true;
@@ -376,8 +378,9 @@ int run(int argc, char** argv) {
         if (window_out->poll_quit())
           log->info("window close / ESC on the task window (ignored: stop with SIGINT)");
       }
-      // The record gets the frame with the time it was shown; the copy is all this thread does.
-      if (recorder && !video_trial.empty()) recorder->frame(image, shown_ns);
+      // The record gets what changed in the frame (the changed rectangles, copied) with the time
+      // it was shown; between trials too, so that the worker's copy of the screen stays exact.
+      if (recorder) recorder->frame(renderer.take_delta(), shown_ns);
       ++n_rendered;
       dirty = false;
       if (newest) {

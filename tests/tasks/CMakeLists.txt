@@ -3,6 +3,8 @@ ceac_add_unit_test(test_tasks_geometry SOURCES test_geometry.cpp LIBS ceac_tasks
 ceac_add_unit_test(test_tasks_feedback SOURCES test_feedback.cpp LIBS ceac_tasks ceac_test_support)
 ceac_add_unit_test(test_tasks_display SOURCES test_display.cpp
                    LIBS ceac_tasks_render ceac_tasks_sdl ceac_test_support)
+ceac_add_unit_test(test_tasks_recorder SOURCES test_recorder.cpp
+                   LIBS ceac_tasks_render ceac_test_support)
 ceac_add_unit_test(test_task_msg SOURCES test_task_msg.cpp LIBS ceac_task_msg)
 ceac_add_unit_test(test_tasks_natnet SOURCES test_natnet.cpp LIBS ceac_hw_mocap ceac_test_support)
 ceac_add_dds_test(test_task_service DOMAIN 40 TIMEOUT 120 SOURCES test_task_service.cpp
