@@ -1,9 +1,12 @@
 // bench_render: the participant's screen at 1920 x 1080, receive -> frame-ready and -> presented
 // (through SDL2 with --present), for the first and the last second of
-//   - a 60 s SLOW drawing trial on the large path: the incremental renderer with and without the
+//   - a 60 s SLOW drawing trial on the large path: the incremental renderer without and with the
 //     recorder, and the old renderer (the whole trace redrawn every frame, kept here as it was);
 //   - a reaching round (nine targets, approach and 2 s dwell each, ~23 s): the incremental frame
-//     with and without the recorder, and the full redraw (Renderer::set_full_redraw);
+//     without and with the recorder, and the full redraw (Renderer::set_full_redraw);
+//   with the recorder three ways: given the renderer's changed rectangles (ScreenDelta) with its
+//   worker at SCHED_IDLE (the service's), the same with the worker at normal priority, and the
+//   whole frame copied with the worker at normal priority (the recorder before, the baseline);
 //   - a blank frame, uploaded whole: the floor of a present on this machine.
 // Baselines are measured in the same run; the ratios (last / first second, baseline / new) are in
 // the JSON on stdout, and a Markdown table of them goes to stderr.
@@ -176,6 +179,7 @@ Trial make_round(int fps) {
 
 struct Frame {
   const cv::Mat* image = nullptr;
+  Renderer* renderer = nullptr;  ///< its delta goes to the recorder (else the whole image)
   const std::vector<cv::Rect>* changed = nullptr;  ///< nullptr: upload the whole frame
   double work = 0;                                 ///< segments / sprites drawn
 };
@@ -186,16 +190,25 @@ struct Result {
   RecorderStats record{};
 };
 
+/// How the frames are recorded.
+struct Recording {
+  bool on = false;
+  bool whole = false;  ///< copy the whole frame (the recorder before) instead of the delta
+  RecorderConfig::Priority priority = RecorderConfig::Priority::kIdle;
+};
+
 /// Feeds the trial's samples one per frame; `render` draws the frame after the update; frames
 /// for which `measure(k)` is false are updated but not drawn (NaN).
-Result run(Trial& t, const std::function<Frame()>& render, SdlWindow* window, bool record,
-           bool paced, int fps, const std::function<bool(size_t)>& measure = {}) {
+Result run(Trial& t, const std::function<Frame()>& render, SdlWindow* window,
+           const Recording& record, bool paced, int fps,
+           const std::function<bool(size_t)>& measure = {}) {
   Result out;
   std::unique_ptr<FrameRecorder> rec;
   const std::string dir = (std::filesystem::temp_directory_path() / "ceac-bench-render").string();
-  if (record) {
+  if (record.on) {
     RecorderConfig rc;
     rc.scale = 0.5;
+    rc.worker_priority = record.priority;
     rec = std::make_unique<FrameRecorder>(dir, rc);
     const Frame f = render();
     rec->begin_trial("bench", f.image->size());
@@ -218,8 +231,12 @@ Result run(Trial& t, const std::function<Frame()>& render, SdlWindow* window, bo
       continue;
     }
     const Frame f = render();
-    // The recorder's copy is the render thread's share of the recording.
-    if (rec) rec->frame(*f.image, t.samples[k].t_ns);
+    // The recorder's copy (of the changed rectangles, or of the frame) is the render thread's
+    // share of the recording.
+    if (rec && f.renderer && !record.whole)
+      rec->frame(f.renderer->take_delta(), t.samples[k].t_ns);
+    else if (rec)
+      rec->frame(*f.image, t.samples[k].t_ns);
     const int64_t t_ready = now_ns();
     if (window) window->present(*f.image, f.changed ? *f.changed : std::vector<cv::Rect>{});
     const int64_t t_shown = now_ns();
@@ -238,8 +255,8 @@ Result run(Trial& t, const std::function<Frame()>& render, SdlWindow* window, bo
   return out;
 }
 
-Frame frame_of(const Renderer& r, const cv::Mat& image, bool sprites) {
-  return {&image, r.full_frame_changed() ? nullptr : &r.changed(),
+Frame frame_of(Renderer& r, const cv::Mat& image, bool sprites) {
+  return {&image, &r, r.full_frame_changed() ? nullptr : &r.changed(),
           static_cast<double>(sprites ? r.sprites_drawn() : r.segments_drawn())};
 }
 
@@ -296,11 +313,16 @@ int main(int argc, char** argv) {
     if (r.recorded)
       std::printf(
           ", \"record\": {\"shown\": %llu, \"video_frames\": %llu, \"not_encoded\": "
-          "%llu, \"repeated\": %llu}",
+          "%llu, \"repeated\": %llu, \"whole_copies\": %llu, \"patch_bytes_per_frame\": %.0f, "
+          "\"worker_priority_set\": %s}",
           static_cast<unsigned long long>(r.record.shown),
           static_cast<unsigned long long>(r.record.video_frames),
           static_cast<unsigned long long>(r.record.not_encoded),
-          static_cast<unsigned long long>(r.record.repeated));
+          static_cast<unsigned long long>(r.record.repeated),
+          static_cast<unsigned long long>(r.record.whole_copies),
+          static_cast<double>(r.record.patch_bytes) /
+              static_cast<double>(std::max<uint64_t>(1, r.record.shown)),
+          r.record.worker_priority_set ? "true" : "false");
     if (work_name)
       std::printf(", \"%s_per_frame\": {\"p50\": %.0f, \"p99\": %.0f, \"max\": %.0f}", work_name,
                   percentile(r.work, 0.5), percentile(r.work, 0.99), percentile(r.work, 1.0));
@@ -309,14 +331,22 @@ int main(int argc, char** argv) {
     results.push_back({name, std::move(r)});
   };
 
-  // Drawing: the incremental renderer, without and with the recorder (MJPG, half size).
-  for (const bool record : {false, true}) {
+  // The recorders compared (MJPG, half size): the delta at SCHED_IDLE (the service's), the delta
+  // at normal priority, the whole frame at normal priority (the recorder before this).
+  using P = RecorderConfig::Priority;
+  const std::vector<std::pair<std::string, Recording>> recordings = {
+      {"", {false, false, P::kNormal}},
+      {"_recording", {true, false, P::kIdle}},
+      {"_recording_normal_priority", {true, false, P::kNormal}},
+      {"_recording_whole_frame", {true, true, P::kNormal}}};
+  // Drawing: the incremental renderer, without and with the recorder.
+  for (const auto& [suffix, record] : recordings) {
     Trial t = make_trial(seconds, kFps);
     Renderer r(d);
     Result res = run(
         t, [&] { return frame_of(r, r.render(*t.session), false); }, window.get(), record,
-        record && realtime, kFps);
-    report(record ? "incremental_recording" : "incremental", std::move(res), "segments");
+        record.on && realtime, kFps);
+    report("incremental" + suffix, std::move(res), "segments");
   }
   // The old renderer at the same trace lengths, the whole frame uploaded: every frame of the
   // first and last second, every 30th between (its cost depends on the trace length only).
@@ -330,24 +360,24 @@ int main(int argc, char** argv) {
         t,
         [&] {
           old.render(*t.session, old_image);
-          return Frame{&old_image, nullptr, 0};
+          return Frame{&old_image, nullptr, nullptr, 0};
         },
-        window.get(), false, false, kFps,
+        window.get(), Recording{}, false, kFps,
         [&](size_t k) { return k < kFps || k + kFps >= n || k % 30 == 0; });
     report("old_full_redraw", std::move(res), nullptr);
   }
-  // Reaching: the incremental frame without and with the recorder, and the full redraw.
-  for (const int variant : {0, 1, 2}) {
+  // Reaching: the incremental frame without and with the recorders, and the full redraw.
+  for (size_t variant = 0; variant <= recordings.size(); ++variant) {
+    const bool full = variant == recordings.size();
+    const Recording record = full ? Recording{} : recordings[variant].second;
     Trial t = make_round(kFps);
     Renderer r(d);
-    r.set_full_redraw(variant == 2);
+    r.set_full_redraw(full);
     Result res = run(
-        t, [&] { return frame_of(r, r.render(*t.session), true); }, window.get(), variant == 1,
-        variant == 1 && realtime, kFps);
+        t, [&] { return frame_of(r, r.render(*t.session), true); }, window.get(), record,
+        record.on && realtime, kFps);
     if (!t.session->round()->finished()) std::fprintf(stderr, "reaching round not finished\n");
-    report(variant == 0   ? "reaching_incremental"
-           : variant == 1 ? "reaching_incremental_recording"
-                          : "reaching_full_redraw",
+    report(full ? "reaching_full_redraw" : "reaching_incremental" + recordings[variant].first,
            std::move(res), "sprites");
   }
   // A blank frame uploaded whole: what a present costs here whatever is drawn.
@@ -358,9 +388,9 @@ int main(int argc, char** argv) {
     Result res = run(
         t,
         [&] {
-          return Frame{&blank, nullptr, 0};
+          return Frame{&blank, nullptr, nullptr, 0};
         },
-        window.get(), false, false, kFps);
+        window.get(), Recording{}, false, kFps);
     report("blank_full_upload", std::move(res), nullptr);
   }
 
@@ -388,12 +418,20 @@ int main(int argc, char** argv) {
   };
   auto times = [&](const Result& r) { return seconds_of(window ? r.shown : r.ready, kFps); };
   const Seconds blank = times(find("blank_full_upload"));
+  // Each against its baseline: the renderer's against the old full redraws, the recorders' against
+  // the whole-frame recorder.
+  const std::vector<std::pair<std::string, std::string>> baselines = {
+      {"incremental", "old_full_redraw"},
+      {"incremental_recording", "incremental_recording_whole_frame"},
+      {"incremental_recording_normal_priority", "incremental_recording_whole_frame"},
+      {"incremental_recording_whole_frame", "old_full_redraw"},
+      {"reaching_incremental", "reaching_full_redraw"},
+      {"reaching_incremental_recording", "reaching_incremental_recording_whole_frame"},
+      {"reaching_incremental_recording_normal_priority",
+       "reaching_incremental_recording_whole_frame"},
+      {"reaching_incremental_recording_whole_frame", "reaching_full_redraw"}};
   std::printf(",\n \"ratios\": {\"measure\": \"%s\"", window ? "presented" : "ready");
-  for (const auto& [name, base] : std::vector<std::pair<std::string, std::string>>{
-           {"incremental", "old_full_redraw"},
-           {"incremental_recording", "old_full_redraw"},
-           {"reaching_incremental", "reaching_full_redraw"},
-           {"reaching_incremental_recording", "reaching_full_redraw"}}) {
+  for (const auto& [name, base] : baselines) {
     const Seconds a = times(find(name)), b = times(find(base));
     std::printf(
         ", \"%s\": {\"last_over_first_p50\": %.2f, \"last_over_first_p99\": %.2f, "
@@ -413,14 +451,11 @@ int main(int argc, char** argv) {
   for (const auto& n : results) {
     const Seconds s = times(n.result), ready = seconds_of(n.result.ready, kFps);
     std::string vs = "—";
-    for (const auto& [name, base] : std::vector<std::pair<std::string, std::string>>{
-             {"incremental", "old_full_redraw"},
-             {"incremental_recording", "old_full_redraw"},
-             {"reaching_incremental", "reaching_full_redraw"},
-             {"reaching_incremental_recording", "reaching_full_redraw"}}) {
+    for (const auto& [name, base] : baselines) {
       if (n.name != name) continue;
-      char b[64];
-      std::snprintf(b, sizeof b, "%.1f", times(find(base)).p50_last / s.p50_last);
+      char b[128];
+      std::snprintf(b, sizeof b, "%.1f (%s)", times(find(base)).p50_last / s.p50_last,
+                    base.c_str());
       vs = b;
     }
     std::fprintf(stderr, "| %s | %.3f / %.3f ms | %.3f / %.3f ms | %.3f / %.3f ms | %.2f | %s |\n",
