@@ -310,6 +310,8 @@ void FrameRecorder::apply(Job& job) {
     for (const Patch& p : job.patches) touches |= p.canvas == pending_canvas_;
     if (touches) {
       canvases_[pending_canvas_].copyTo(canvases_[kHeld]);
+      small_ok_[kHeld] = small_ok_[pending_canvas_];
+      if (small_ok_[kHeld]) small_[pending_canvas_].copyTo(small_[kHeld]);
       pending_canvas_ = kHeld;
     }
   }
@@ -317,8 +319,12 @@ void FrameRecorder::apply(Job& job) {
     if (job.resets[c].empty()) continue;
     job.resets[c].copyTo(canvases_[c]);
     job.resets[c].release();  // the renderer may write its layer again
+    small_ok_[c] = false;
   }
-  if (job.whole >= 0) std::swap(canvases_[job.whole], job.image);
+  if (job.whole >= 0) {
+    std::swap(canvases_[job.whole], job.image);
+    small_ok_[job.whole] = false;
+  }
   for (const Patch& p : job.patches) {
     cv::Mat& canvas = canvases_[p.canvas];
     if ((p.rect & cv::Rect(0, 0, canvas.cols, canvas.rows)) != p.rect) continue;  // never sent
@@ -326,23 +332,46 @@ void FrameRecorder::apply(Job& job) {
     for (int y = 0; y < p.rect.height; ++y)
       std::memcpy(canvas.ptr<uint8_t>(p.rect.y + y) + p.rect.x * 3,
                   job.pixels.data() + p.offset + y * row, row);
+    if (!small_ok_[p.canvas]) continue;
+    // The video-size copy follows the same rectangle, widened to whole f x f blocks: an area
+    // average by an integer factor is per block, so this is exactly the whole image resized.
+    const int f = factor_;
+    const int x0 = p.rect.x / f * f, y0 = p.rect.y / f * f;
+    const int x1 = std::min(canvas.cols, (p.rect.x + p.rect.width + f - 1) / f * f);
+    const int y1 = std::min(canvas.rows, (p.rect.y + p.rect.height + f - 1) / f * f);
+    const cv::Rect block(x0 / f, y0 / f, (x1 - x0) / f, (y1 - y0) / f);
+    cv::Mat dst = small_[p.canvas](block);
+    cv::resize(canvas(cv::Rect(x0, y0, x1 - x0, y1 - y0)), dst, block.size(), 0, 0, cv::INTER_AREA);
   }
 }
 
 void FrameRecorder::write_slot(const cv::Mat* image) {
-  if (config_.picture_tap) config_.picture_tap(image ? *image : cv::Mat());
-  if (video_.isOpened() && !image) {
-    // Only when the very first frame's pixels were skipped: a black slot keeps the time line.
-    video_.write(cv::Mat::zeros(video_size_, CV_8UC3));
-  } else if (video_.isOpened()) {
-    if (config_.scale < 1.0) {
+  const cv::Mat* video = nullptr;
+  if (image && (video_.isOpened() || config_.picture_tap)) {
+    if (image->size() == video_size_) {
+      video = image;
+    } else if (factor_ > 1 && pending_canvas_ >= 0 && image == &canvases_[pending_canvas_] &&
+               image->cols == video_size_.width * factor_ &&
+               image->rows == video_size_.height * factor_) {
+      // Kept at video size as the patches come (apply()): resized whole only after a reset.
+      if (!small_ok_[pending_canvas_]) {
+        cv::resize(*image, small_[pending_canvas_], video_size_, 0, 0, cv::INTER_AREA);
+        small_ok_[pending_canvas_] = true;
+      }
+      video = &small_[pending_canvas_];
+    } else {
       // A repeated slot encodes the same scaled picture again.
       if (!scaled_current_) cv::resize(*image, scaled_, video_size_, 0, 0, cv::INTER_AREA);
       scaled_current_ = true;
-      video_.write(scaled_);
-    } else {
-      video_.write(*image);
+      video = &scaled_;
     }
+  }
+  if (config_.picture_tap)
+    config_.picture_tap(image ? *image : cv::Mat(), video ? *video : cv::Mat());
+  if (video_.isOpened()) {
+    // No picture only when the very first frame's pixels were skipped: a black slot keeps the
+    // time line.
+    video_.write(video ? *video : cv::Mat::zeros(video_size_, CV_8UC3));
   }
   ++next_slot_;
   std::lock_guard<std::mutex> lock(mutex_);
@@ -391,6 +420,16 @@ void FrameRecorder::handle(Job& job) {
       scaled_current_ = false;
       video_size_ = {std::max(2, static_cast<int>(std::lround(job.size.width * config_.scale))),
                      std::max(2, static_cast<int>(std::lround(job.size.height * config_.scale)))};
+      {
+        // An integer factor (0.5 of 1920 x 1080): the video-size copies follow the patches.
+        const double inv = 1.0 / config_.scale;
+        const int f = static_cast<int>(std::lround(inv));
+        factor_ = f >= 2 && std::abs(inv - f) < 1e-9 && job.size.width == video_size_.width * f &&
+                          job.size.height == video_size_.height * f
+                      ? f
+                      : 0;
+        small_ok_.fill(false);
+      }
       if (config_.video &&
           !video_.open(dir_ + "/" + job.name + ".avi", cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
                        config_.fps, video_size_, true))

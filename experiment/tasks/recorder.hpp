@@ -49,9 +49,9 @@ struct RecorderConfig {
   /// The worker thread's scheduling (no privilege needed for any): SCHED_IDLE runs it only when
   /// nothing else of this process wants the core; nice 19 nearly so; normal as the caller.
   enum class Priority { kIdle, kNice19, kNormal } worker_priority = Priority::kIdle;
-  /// Tests: called on the worker with each video slot's picture, full size, before it is scaled
-  /// and encoded (empty: the black slot of a first frame whose pixels were skipped).
-  std::function<void(const cv::Mat&)> picture_tap;
+  /// Tests: called on the worker with each video slot's picture, full size and at video size (as
+  /// encoded), both empty for the black slot of a first frame whose pixels were skipped.
+  std::function<void(const cv::Mat& full, const cv::Mat& video)> picture_tap;
 };
 
 struct RecorderStats {
@@ -160,6 +160,11 @@ class FrameRecorder {
   int64_t pending_slot_ = -1;  // slot of the picture waiting (the last frame's)
   int pending_canvas_ = -1;    // where that picture is: canvases_[pending_canvas_]
   std::array<cv::Mat, kSlots> canvases_;
+  // At video size, when it is the screen divided by an integer factor_: each canvas's copy,
+  // updated rectangle by rectangle (valid if small_ok_); else scaled_, resized per picture.
+  int factor_ = 0;
+  std::array<cv::Mat, kSlots> small_;
+  std::array<bool, kSlots> small_ok_{};
   cv::Mat scaled_;
   bool scaled_current_ = false;  // scaled_ holds the picture waiting
 

@@ -12,6 +12,7 @@
 #include <functional>
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <thread>
 
 #include "support.hpp"
@@ -41,7 +42,15 @@ class Expected {
     queue_.push_back(image.clone());
   }
   /// On the worker: one call per video slot. A slot past the frames handed in repeats the last.
-  void encoded(const cv::Mat& picture) {
+  /// `video`, what is encoded, must be `picture` resized as a whole.
+  void encoded(const cv::Mat& picture, const cv::Mat& video) {
+    if (!picture.empty()) {
+      cv::Mat resized;
+      cv::resize(picture, resized, video.size(), 0, 0, cv::INTER_AREA);
+      std::lock_guard<std::mutex> lock(mutex_);
+      video_differing_ +=
+          video.empty() || cv::countNonZero(cv::Mat(resized != video).reshape(1)) > 0;
+    }
     std::lock_guard<std::mutex> lock(mutex_);
     if (!queue_.empty()) {
       last_ = std::move(queue_.front());
@@ -76,16 +85,20 @@ class Expected {
     std::lock_guard<std::mutex> lock(mutex_);
     return first_differing_;
   }
+  int video_differing() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return video_differing_;
+  }
 
  private:
   std::mutex mutex_;
   std::deque<cv::Mat> queue_;
   cv::Mat last_;
-  int slots_ = 0, differing_frames_ = 0, first_differing_ = -1;
+  int slots_ = 0, differing_frames_ = 0, first_differing_ = -1, video_differing_ = 0;
 };
 
 struct Recorded {
-  int frames = 0, slots = 0, differing = 0, first_differing = -1;
+  int frames = 0, slots = 0, differing = 0, first_differing = -1, video_differing = 0;
   RecorderStats stats;
   bool snapshot_equal = false;
   size_t frame_bytes = 0;
@@ -104,7 +117,8 @@ Recorded record_scripted(const std::function<void(int, ScreenDelta&)>& tamper = 
   Expected expected;
   RecorderConfig rc;
   rc.video = false;  // the pictures are compared before encoding (MJPG is lossy)
-  rc.picture_tap = [&](const cv::Mat& m) { expected.encoded(m); };
+  rc.scale = 0.5;    // as in the lab: the video-size copies follow the patches too
+  rc.picture_tap = [&](const cv::Mat& m, const cv::Mat& v) { expected.encoded(m, v); };
   FrameRecorder rec(dir.path().string(), rc);
   Recorded out;
   int64_t t = 1'000'000'000;
@@ -187,6 +201,7 @@ Recorded record_scripted(const std::function<void(int, ScreenDelta&)>& tamper = 
   out.slots = expected.slots();
   out.differing = expected.differing();
   out.first_differing = expected.first_differing();
+  out.video_differing = expected.video_differing();
   out.stats = rec.stats();
   out.frame_bytes = static_cast<size_t>(d.width_px) * d.height_px * 3;
   const cv::Mat png = cv::imread(dir.file("d1_snap.png"));
@@ -202,6 +217,7 @@ TEST(RecorderDelta, EveryEncodedPictureIsTheShownFramePixelForPixel) {
   // One slot per shown frame (the frames are one per slot), each the frame shown.
   EXPECT_NEAR(run.slots, run.frames, 2);
   EXPECT_EQ(run.differing, 0) << "first at slot " << run.first_differing;
+  EXPECT_EQ(run.video_differing, 0) << "video-size pictures not the shown frame resized";
   EXPECT_EQ(run.stats.not_encoded, 0u);
   EXPECT_TRUE(run.snapshot_equal);
   // The render thread's share: no whole frame (every canvas was reset from a shared layer or
@@ -231,7 +247,7 @@ TEST(RecorderDelta, APatchQueueOverItsBoundSkipsPixelsThenCopiesWhole) {
   rc.queue_patch_bytes = 12000;  // a few frames' pen overlays and trace
   std::mutex m;
   std::vector<cv::Mat> pictures;
-  rc.picture_tap = [&](const cv::Mat& p) {
+  rc.picture_tap = [&](const cv::Mat& p, const cv::Mat&) {
     // A slow encoder: the caller, not paced, gets ahead.
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
     std::lock_guard<std::mutex> lock(m);
