@@ -211,9 +211,11 @@ void Renderer::render(const TaskSession& session, cv::Mat& image) { render(sessi
 
 void Renderer::render_blank() {
   if (mode_ != Mode::kBlank || blank_.size() != bounds_.size()) {
-    if (blank_.size() != bounds_.size())
+    if (blank_.size() != bounds_.size()) {
+      // Made once and never written again: the recorder may be reading it.
       blank_.create(config_.height_px, config_.width_px, CV_8UC3);
-    blank_.setTo(pal::kWhite);
+      blank_.setTo(pal::kWhite);
+    }
     mode_ = Mode::kBlank;
     mark_full();
     delta_reset(3, blank_);
