@@ -16,7 +16,8 @@
 // With the recorder the frames are paced in real time (its encoder runs on its own thread at the
 // display's rate); without, as fast as they render. A pen sample is "received" when the loop takes
 // it; the figures are the render thread's own cost. The static layers are drawn at load, before
-// the trial, as in the service.
+// the trial, as in the service. The recorder gets the frame after the present (before "ready"
+// without --present), as ceac-task does; that hand-off is timed on its own (recorder_handoff_ms).
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -185,7 +186,7 @@ struct Frame {
 };
 
 struct Result {
-  std::vector<double> ready, shown, work;
+  std::vector<double> ready, shown, handoff, work;
   bool recorded = false;
   RecorderStats record{};
 };
@@ -227,21 +228,31 @@ Result run(Trial& t, const std::function<Frame()>& render, SdlWindow* window,
     if (measure && !measure(k)) {
       out.ready.push_back(NAN);
       out.shown.push_back(NAN);
+      out.handoff.push_back(NAN);
       out.work.push_back(NAN);
       continue;
     }
     const Frame f = render();
     // The recorder's copy (of the changed rectangles, or of the frame) is the render thread's
-    // share of the recording.
-    if (rec && f.renderer && !record.whole)
-      rec->frame(f.renderer->take_delta(), t.samples[k].t_ns);
-    else if (rec)
-      rec->frame(*f.image, t.samples[k].t_ns);
+    // share of the recording. As in ceac-task: with a window it is made after the flip (the
+    // frame is on screen, and the worker encodes in the time to the next frame), headless
+    // before the frame counts as ready.
+    auto hand_off = [&] {
+      if (rec && f.renderer && !record.whole)
+        rec->frame(f.renderer->take_delta(), t.samples[k].t_ns);
+      else if (rec)
+        rec->frame(*f.image, t.samples[k].t_ns);
+    };
+    const int64_t t_hand = now_ns();
+    if (!window) hand_off();
     const int64_t t_ready = now_ns();
     if (window) window->present(*f.image, f.changed ? *f.changed : std::vector<cv::Rect>{});
     const int64_t t_shown = now_ns();
+    if (window) hand_off();
+    const int64_t t_handed = now_ns();
     out.ready.push_back((t_ready - t_in) * 1e-6);
     out.shown.push_back((t_shown - t_in) * 1e-6);
+    out.handoff.push_back(((window ? t_handed - t_shown : t_ready - t_hand)) * 1e-6);
     out.work.push_back(f.work);
   }
   if (rec) {
@@ -310,6 +321,7 @@ int main(int argc, char** argv) {
     std::printf(",\n \"%s\": {\"receive_to_ready_ms\": %s", name.c_str(),
                 summary(r.ready, kFps).c_str());
     if (window) std::printf(", \"receive_to_presented_ms\": %s", summary(r.shown, kFps).c_str());
+    if (r.recorded) std::printf(", \"recorder_handoff_ms\": %s", summary(r.handoff, kFps).c_str());
     if (r.recorded)
       std::printf(
           ", \"record\": {\"shown\": %llu, \"video_frames\": %llu, \"not_encoded\": "
@@ -446,7 +458,8 @@ int main(int argc, char** argv) {
   // The table for docs/benchmarks.md.
   std::fprintf(stderr,
                "| variant | ready p50 first / last s | %s p50 / p99 first s | p50 / p99 last s | "
-               "last / first p50 | baseline / this, p50 last s |\n|---|---|---|---|---|---|\n",
+               "last / first p50 | baseline / this, p50 last s | recorder hand-off p50 / p99 |\n"
+               "|---|---|---|---|---|---|---|\n",
                window ? "presented" : "ready");
   for (const auto& n : results) {
     const Seconds s = times(n.result), ready = seconds_of(n.result.ready, kFps);
@@ -458,9 +471,17 @@ int main(int argc, char** argv) {
                     base.c_str());
       vs = b;
     }
-    std::fprintf(stderr, "| %s | %.3f / %.3f ms | %.3f / %.3f ms | %.3f / %.3f ms | %.2f | %s |\n",
+    std::string hand = "—";
+    if (n.result.recorded) {
+      char b[64];
+      std::snprintf(b, sizeof b, "%.3f / %.3f ms", percentile(n.result.handoff, 0.5),
+                    percentile(n.result.handoff, 0.99));
+      hand = b;
+    }
+    std::fprintf(stderr,
+                 "| %s | %.3f / %.3f ms | %.3f / %.3f ms | %.3f / %.3f ms | %.2f | %s | %s |\n",
                  n.name.c_str(), ready.p50_first, ready.p50_last, s.p50_first, s.p99_first,
-                 s.p50_last, s.p99_last, s.p50_last / s.p50_first, vs.c_str());
+                 s.p50_last, s.p99_last, s.p50_last / s.p50_first, vs.c_str(), hand.c_str());
   }
   return 0;
 }
