@@ -117,6 +117,9 @@ bool FrameRecorder::take_delta(const ScreenDelta& delta, Job& job, bool need_sho
       const ScreenDelta::Canvas& d = delta.canvases[c];
       if (!d.reset.empty()) valid_[c] = true;
       if (c == shown && !valid_[c] && need_shown) continue;  // copied whole below
+      // The patches are rows of 3-byte pixels (the renderer's BGR canvases); any other image is
+      // copied whole when shown.
+      if (!d.rects.empty() && !(d.image && d.image->type() == CV_8UC3)) valid_[c] = false;
       send[c] = valid_[c] && !d.rects.empty();
       if (!send[c]) continue;
       for (const cv::Rect& r : d.rects) bytes += static_cast<size_t>(r.area()) * 3;

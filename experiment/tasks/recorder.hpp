@@ -81,8 +81,8 @@ class FrameRecorder {
   /// A frame shown at shown_ns (any monotonic clock, the same for the whole trial), copied whole.
   void frame(const cv::Mat& image, int64_t shown_ns);
   /// The renderer's frame: what changed since its last delta (Renderer::take_delta()), read
-  /// before the renderer draws again. Pass every delta, recording or not (between trials too):
-  /// one not passed costs a whole copy of what it changed at its next use.
+  /// before the renderer draws again. Pass every delta taken, recording or not (between trials
+  /// too): one taken and dropped costs a whole copy of the canvases it changed when next shown.
   void frame(const ScreenDelta& delta, int64_t shown_ns);
   /// Ends the trial's video at end_ns: the last picture fills the slots up to it (at most 10 s
   /// past the last frame: a later end is taken for a clock mix-up).
