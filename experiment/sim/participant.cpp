@@ -438,7 +438,18 @@ StepOutput SimulatedParticipant::step(double dt, const ElbowFeedback& elbow, con
   // that small errors do not lift it.
   const Eigen::Vector3d aim =
       ref.p - Eigen::Vector3d(0, 0, spec_.kind == TaskKind::kDrawing ? u.press_depth_m : 0.0);
-  Eigen::Vector3d v_des = ref.v + u.pen_gain_per_s * (aim - pen_est);
+  Eigen::Vector3d error = aim - pen_est;
+  if (u.pen_resolution_m > 0.0) {
+    // Only what the eye resolves is corrected; drawing: along the surface (the height is felt
+    // through the contact), reaching: in space.
+    const bool drawing = spec_.kind == TaskKind::kDrawing;
+    const double e = drawing ? std::hypot(error.x(), error.y()) : error.norm();
+    const double visible = e > u.pen_resolution_m ? (e - u.pen_resolution_m) / e : 0.0;
+    error.x() *= visible;
+    error.y() *= visible;
+    if (!drawing) error.z() *= visible;
+  }
+  Eigen::Vector3d v_des = ref.v + u.pen_gain_per_s * error;
   if (v_des.norm() > u.max_pen_speed_m_s) v_des *= u.max_pen_speed_m_s / v_des.norm();
 
   JointVector cmd = prosthesis ? prosthesis_command(dt, q_est, seen.elbow_ext_rad_s, v_des, ref.v,

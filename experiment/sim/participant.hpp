@@ -70,7 +70,10 @@ struct UserParams {
   double pen_gain_per_s = 6.0;     ///< pen position error -> pen velocity (1/s)
   double press_depth_m = 0.004;    ///< drawing: aims this far into the (compliant) surface
   double max_pen_speed_m_s = 0.6;  ///< cap on the desired pen speed (m/s)
-  double damping_m = 0.03;         ///< damped least squares: regularises near singularities
+  /// Pen errors along the surface smaller than this are not seen, so not corrected (visual
+  /// resolution at the pen, m); above it only the excess is corrected. 0 = perfect vision.
+  double pen_resolution_m = 0.0;
+  double damping_m = 0.03;  ///< damped least squares: regularises near singularities
   JointVector weights = (JointVector() << 10, 20, 1, 1.5, 0.6).finished();  ///< effort per joint
   double posture_gain_per_s = 1.0;  ///< pull towards the preferred posture (null space, 1/s)
   JointVector posture_emphasis = (JointVector() << 1, 1, 0.1, 0.2, 0.1).finished();

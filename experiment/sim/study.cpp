@@ -139,4 +139,34 @@ std::vector<SessionTrial> run_protocol(const ParticipantConfig& base, const Prot
   return out;
 }
 
+StudyRun run_study(const Population& population, const StudyOptions& o,
+                   const std::function<void(const DrawnParticipant&)>& on_participant) {
+  std::mt19937_64 rng(o.seed);
+  StudyRun run;
+  for (int i = 1; i <= o.participants; ++i) {
+    const DrawnParticipant d = draw_participant(population, rng, i, o.seed);
+    ParticipantConfig c = d.config;
+    std::vector<SessionTrial> trials;
+    for (ArmCondition arm : o.arms) {
+      c.arm = arm;
+      auto t = run_protocol(c, o.files, o.repetitions, o.rounds, d.speeds);
+      for (const auto& x : t) run.simulated_s += x.result.duration_s;
+      trials.insert(trials.end(), std::make_move_iterator(t.begin()),
+                    std::make_move_iterator(t.end()));
+    }
+    SessionInfo info;
+    info.session_id = d.id + "-sim";
+    info.participant = d.id;
+    info.stature_m = c.stature_m;
+    info.seed = c.seed;
+    info.law_params = c.law_params;
+    info.user_json = d.user_json;
+    const std::string dir = (fs::path(o.output) / "sessions" / info.session_id).string();
+    write_session(dir, info, trials);
+    run.session_dirs.push_back(dir);
+    if (on_participant) on_participant(d);
+  }
+  return run;
+}
+
 }  // namespace ceac::sim

@@ -3,10 +3,12 @@
 // trials/<trial_id>.csv, paths/), so that `ceac report` and `ceac whatif` read it as they read a
 // recorded one (docs/simulation.md, "Simulated studies").
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "sim/offline.hpp"
+#include "sim/population.hpp"
 
 namespace ceac::sim {
 
@@ -46,5 +48,26 @@ struct ProtocolFiles {
 std::vector<SessionTrial> run_protocol(const ParticipantConfig& config, const ProtocolFiles& files,
                                        int repetitions = 4, int reaching_rounds = 3,
                                        const SpeedTable& speeds = {});
+
+/// A simulated study: `participants` drawn from a population perform the protocol with each of
+/// `arms` (CEAC with the paper's gains for the prosthesis); one session per participant in
+/// `output`/sessions/<id>-sim.
+struct StudyOptions {
+  int participants = 12;
+  int repetitions = 4;
+  int rounds = 3;
+  uint64_t seed = 1;
+  std::vector<ArmCondition> arms{ArmCondition::kNatural, ArmCondition::kProsthesis};
+  std::string output;
+  ProtocolFiles files;
+};
+struct StudyRun {
+  std::vector<std::string> session_dirs;
+  double simulated_s = 0.0;  ///< simulated time of all trials
+};
+/// Throws std::runtime_error (files) / std::invalid_argument (parameters). `on_participant` is
+/// called after each participant's session is written (progress).
+StudyRun run_study(const Population& population, const StudyOptions& options,
+                   const std::function<void(const DrawnParticipant&)>& on_participant = {});
 
 }  // namespace ceac::sim

@@ -13,9 +13,12 @@
 namespace ceac::sim {
 
 const std::vector<PaperNumber>& paper_numbers() {
-  // Fitted: the cruise speeds of SpeedTable (the natural arm's drawing completion times) and the
-  // reaching transport speed (the natural arm's reaching completion time) were chosen on these;
-  // every other number is held out (no parameter was set on it).
+  // Fitted (`ceac simulate fit`, sim/fit.hpp; docs/simulation.md "Fitted vs held out"): the
+  // natural arm's rows that its free parameters act on directly (cruise speeds and transport
+  // speed: completion times; pen resolution: precision; elbow and trunk weights: the joints'
+  // ROM and the drawing elbow's total movement). Held out: every prosthesis row (they test the
+  // controller model with the person fitted on the natural arm) and the natural reaching
+  // totals, path-length ratio, SPARC and SJVI.
   static const std::vector<PaperNumber> numbers = {
       {"drawing", "large MEDIUM", "completion_time_s", "prosthesis", 26.62, 4.71, false},
       {"drawing", "large MEDIUM", "completion_time_s", "natural", 20.68, 6.36, true},
@@ -26,17 +29,17 @@ const std::vector<PaperNumber>& paper_numbers() {
       {"drawing", "small FAST", "completion_time_s", "prosthesis", 9.86, 2.29, false},
       {"drawing", "small FAST", "completion_time_s", "natural", 6.69, 1.92, true},
       {"drawing", "large SLOW", "precision_mm", "prosthesis", 1.43, 0.44, false},
-      {"drawing", "large SLOW", "precision_mm", "natural", 1.13, 0.15, false},
+      {"drawing", "large SLOW", "precision_mm", "natural", 1.13, 0.15, true},
       {"drawing", "small SLOW", "precision_mm", "prosthesis", 1.54, 0.42, false},
-      {"drawing", "small SLOW", "precision_mm", "natural", 1.17, 0.33, false},
+      {"drawing", "small SLOW", "precision_mm", "natural", 1.17, 0.33, true},
       {"drawing", "large FAST", "rom_elbow_deg", "prosthesis", 42.5, 8.4, false},
-      {"drawing", "large FAST", "rom_elbow_deg", "natural", 30.8, 8.5, false},
+      {"drawing", "large FAST", "rom_elbow_deg", "natural", 30.8, 8.5, true},
       {"drawing", "large FAST", "total_movement_elbow_deg", "prosthesis", 90.2, 15.1, false},
-      {"drawing", "large FAST", "total_movement_elbow_deg", "natural", 109.2, 27.7, false},
+      {"drawing", "large FAST", "total_movement_elbow_deg", "natural", 109.2, 27.7, true},
       {"drawing", "small FAST", "rom_elbow_deg", "prosthesis", 22.2, 7.3, false},
-      {"drawing", "small FAST", "rom_elbow_deg", "natural", 25.8, 7.6, false},
+      {"drawing", "small FAST", "rom_elbow_deg", "natural", 25.8, 7.6, true},
       {"drawing", "small FAST", "total_movement_elbow_deg", "prosthesis", 45.0, 13.5, false},
-      {"drawing", "small FAST", "total_movement_elbow_deg", "natural", 90.6, 23.5, false},
+      {"drawing", "small FAST", "total_movement_elbow_deg", "natural", 90.6, 23.5, true},
       {"reaching", "", "completion_time_s", "prosthesis", 39.9, 5.4, false},
       {"reaching", "", "completion_time_s", "natural", 28.9, 2.2, true},
       {"reaching", "", "path_length_ratio", "prosthesis", 1.39, 0.10, false},
@@ -44,11 +47,11 @@ const std::vector<PaperNumber>& paper_numbers() {
       {"reaching", "", "sparc_paper", "prosthesis", -1200, 175, false},
       {"reaching", "", "sparc_paper", "natural", -865, 66, false},
       {"reaching", "", "rom_trunk_deg", "prosthesis", 28, 4.5, false},
-      {"reaching", "", "rom_trunk_deg", "natural", 37, 10.7, false},
+      {"reaching", "", "rom_trunk_deg", "natural", 37, 10.7, true},
       {"reaching", "", "total_movement_trunk_deg", "prosthesis", 167, 20.5, false},
       {"reaching", "", "total_movement_trunk_deg", "natural", 129, 29.4, false},
       {"reaching", "", "rom_elbow_deg", "prosthesis", 66, 14.1, false},
-      {"reaching", "", "rom_elbow_deg", "natural", 59, 8.2, false},
+      {"reaching", "", "rom_elbow_deg", "natural", 59, 8.2, true},
       {"reaching", "", "total_movement_elbow_deg", "prosthesis", 238, 64.8, false},
       {"reaching", "", "total_movement_elbow_deg", "natural", 371, 55.6, false},
       {"reaching", "", "sjvi", "prosthesis", 0.60, 0.05, false},
@@ -173,9 +176,10 @@ void write_validation(const std::string& csv_file, const std::string& md_file,
     md << line;
   }
   std::snprintf(line, sizeof line,
-                "\n%d of %zu numbers inside the paper's mean ± 1 SD (held out: %d of %d); "
-                "%d of %d prosthesis-natural differences in the paper's direction.\n",
-                inside, rows.size(), held_inside, held_n, dir_ok, dir_n);
+                "\n%d of %zu numbers inside the paper's mean ± 1 SD (fitted: %d of %zu, held out: "
+                "%d of %d); %d of %d prosthesis-natural differences in the paper's direction.\n",
+                inside, rows.size(), inside - held_inside, rows.size() - held_n, held_inside,
+                held_n, dir_ok, dir_n);
   md << line;
   if (!csv || !md) throw std::runtime_error(csv_file + ": write failed");
 }

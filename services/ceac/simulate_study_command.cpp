@@ -1,15 +1,18 @@
 // ceac simulate study --participants N --output DIR: simulated participants perform the paper's
 // protocol with both arms; their sessions (in the export layout) and the validation table against
 // the paper's Results (docs/simulation.md, "Simulated studies").
+// ceac simulate fit --output DIR: the population's free parameters fitted on the table's natural
+// arm rows (docs/simulation.md, "Fitted vs held out").
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <random>
 
 #include "commands.hpp"
+#include "sim/fit.hpp"
 #include "sim/study.hpp"
 #include "sim/validation.hpp"
 
@@ -24,92 +27,145 @@ struct StudyArgs {
   std::string output;
 };
 
-// The population (docs/simulation.md): stature N(1.83 m, 0.07) within the paper's 1.70-1.96 m;
-// per participant, one draw for both arms: its own pace for the instructed speeds (x N(1, 0.25)
-// within 0.6-1.6), its reaching speed (x N(1, 0.10)), visuomotor delay N(120 ms, 15 ms), pen gain
-// (x N(1, 0.10)), motor noise (12 % x N(1, 0.15)). The belief errors of ParticipantConfig come
-// on top (sd 8 %).
-struct Drawn {
-  double stature_m, pace, reach, delay_s, pen_gain, noise;
-};
-Drawn draw(std::mt19937_64& rng) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  Drawn d;
-  d.stature_m = std::clamp(1.83 + 0.07 * n(rng), 1.70, 1.96);
-  d.pace = std::clamp(1.0 + 0.25 * n(rng), 0.6, 1.6);
-  d.reach = std::clamp(1.0 + 0.10 * n(rng), 0.7, 1.3);
-  d.delay_s = std::clamp(0.12 + 0.015 * n(rng), 0.08, 0.16);
-  d.pen_gain = std::clamp(1.0 + 0.10 * n(rng), 0.7, 1.3);
-  d.noise = std::clamp(1.0 + 0.15 * n(rng), 0.6, 1.4);
-  return d;
+sim::ProtocolFiles protocol_files() {
+  const std::string src = CEAC_SOURCE_DIR;
+  return {src + "/experiment/paths/experimental_large.csv",
+          src + "/experiment/paths/experimental_small.csv",
+          src + "/experiment/layouts/reaching_main.csv"};
 }
 
+// The population is sim::Population's defaults (experiment/sim/population.hpp): the fitted
+// centres of `ceac simulate fit` and the a-priori spreads (docs/simulation.md "Population").
 int run_study(const StudyArgs& a) {
   namespace fs = std::filesystem;
-  const std::string src = CEAC_SOURCE_DIR;
-  sim::ProtocolFiles files{src + "/experiment/paths/experimental_large.csv",
-                           src + "/experiment/paths/experimental_small.csv",
-                           src + "/experiment/layouts/reaching_main.csv"};
-  std::mt19937_64 rng(a.seed);
-  std::vector<std::string> dirs;
+  sim::StudyOptions o;
+  o.participants = a.participants;
+  o.repetitions = a.repetitions;
+  o.rounds = a.rounds;
+  o.seed = a.seed;
+  o.output = a.output;
+  o.files = protocol_files();
   const auto t0 = std::chrono::steady_clock::now();
-  double simulated_s = 0;
-  for (int i = 1; i <= a.participants; ++i) {
-    const Drawn d = draw(rng);
-    char id[16];
-    std::snprintf(id, sizeof id, "SIM%02d", i);
-    sim::ParticipantConfig c;
-    c.stature_m = d.stature_m;
-    c.seed = a.seed * 100 + static_cast<uint64_t>(i);
-    c.user.reach_speed_m_s *= d.reach;
-    c.user.delay_s = d.delay_s;
-    c.user.pen_gain_per_s *= d.pen_gain;
-    c.user.motor_noise_fraction *= d.noise;
-    sim::SpeedTable speeds;
-    speeds.slow_m_s *= d.pace;
-    speeds.medium_m_s *= d.pace;
-    speeds.fast_m_s *= d.pace;
-    std::vector<sim::SessionTrial> trials;
-    for (sim::ArmCondition arm : {sim::ArmCondition::kNatural, sim::ArmCondition::kProsthesis}) {
-      c.arm = arm;
-      auto t = sim::run_protocol(c, files, a.repetitions, a.rounds, speeds);
-      for (auto& x : t) simulated_s += x.result.duration_s;
-      trials.insert(trials.end(), std::make_move_iterator(t.begin()),
-                    std::make_move_iterator(t.end()));
-    }
-    sim::SessionInfo info;
-    info.session_id = std::string(id) + "-sim";
-    info.participant = id;
-    info.stature_m = d.stature_m;
-    info.seed = c.seed;
-    info.law_params = c.law_params;
-    info.user_json = nlohmann::json{{"pace", d.pace},
-                                    {"reach_speed_m_s", c.user.reach_speed_m_s},
-                                    {"delay_s", d.delay_s},
-                                    {"pen_gain_per_s", c.user.pen_gain_per_s},
-                                    {"motor_noise_fraction", c.user.motor_noise_fraction}}
-                         .dump();
-    const std::string dir = (fs::path(a.output) / "sessions" / info.session_id).string();
-    sim::write_session(dir, info, trials);
-    dirs.push_back(dir);
-    std::fprintf(stderr, "ceac simulate study: %s (%.2f m) done\n", id, d.stature_m);
-  }
-  const auto rows = sim::validate(dirs);
+  const sim::StudyRun run = sim::run_study(sim::Population{}, o, [](const auto& d) {
+    std::fprintf(stderr, "ceac simulate study: %s (%.2f m) done\n", d.id.c_str(),
+                 d.config.stature_m);
+  });
+  const auto rows = sim::validate(run.session_dirs);
   const std::string csv = (fs::path(a.output) / "validation.csv").string();
   const std::string md = (fs::path(a.output) / "validation.md").string();
   sim::write_validation(csv, md, rows);
-  int inside = 0, dir_ok = 0, dir_n = 0;
+  int inside = 0, dir_ok = 0, dir_n = 0, fit_inside = 0, fit_n = 0;
   for (const auto& r : rows) {
     inside += r.inside;
+    if (r.paper.fitted) fit_n++, fit_inside += r.inside;
     if (r.direction_ok >= 0) dir_n++, dir_ok += r.direction_ok;
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("%d participants, %zu sessions in %s/sessions; %.0f s simulated in %.1f s\n",
-              a.participants, dirs.size(), a.output.c_str(), simulated_s, wall);
+              a.participants, run.session_dirs.size(), a.output.c_str(), run.simulated_s, wall);
   std::printf(
-      "validation: %d of %zu numbers inside the paper's mean +- 1 SD; %d of %d "
-      "differences in the paper's direction (%s, %s)\n",
-      inside, rows.size(), dir_ok, dir_n, csv.c_str(), md.c_str());
+      "validation: %d of %zu numbers inside the paper's mean +- 1 SD (fitted: %d of %d, held "
+      "out: %d of %zu); %d of %d differences in the paper's direction (%s, %s)\n",
+      inside, rows.size(), fit_inside, fit_n, inside - fit_inside, rows.size() - fit_n, dir_ok,
+      dir_n, csv.c_str(), md.c_str());
+  return 0;
+}
+
+struct FitArgs {
+  int participants = 4;
+  int repetitions = 1;
+  int rounds = 1;
+  uint64_t seed = 2;
+  int max_evaluations = 60;
+  double step = 0.15;
+  std::vector<std::string> start;  ///< name=value: another start than the defaults
+  std::string output;
+};
+
+// `ceac simulate fit`: the population's free centres (sim::fit_parameters) searched by
+// Nelder-Mead on the natural arm's fitted rows; writes fit.json (start, fitted values, losses),
+// fit_history.csv (every evaluation) and the fitted rows of the best population.
+int run_fit(const FitArgs& a) {
+  namespace fs = std::filesystem;
+  fs::create_directories(a.output);
+  sim::StudyOptions o;
+  o.participants = a.participants;
+  o.repetitions = a.repetitions;
+  o.rounds = a.rounds;
+  o.seed = a.seed;
+  o.output = (fs::path(a.output) / "work").string();
+  o.files = protocol_files();
+  const auto& params = sim::fit_parameters();
+  std::ofstream history(fs::path(a.output) / "fit_history.csv");
+  if (!history) throw std::runtime_error(a.output + "/fit_history.csv: cannot write");
+  history << "evaluation,loss";
+  for (const auto& p : params) history << "," << p.name;
+  history << "\n";
+  const auto t0 = std::chrono::steady_clock::now();
+  int evaluation = 0;
+  sim::NelderMeadOptions nm;
+  nm.max_evaluations = a.max_evaluations;
+  nm.initial_step = a.step;
+  sim::Population start;
+  std::string start_text;
+  for (const std::string& kv : a.start) {
+    const size_t eq = kv.find('=');
+    const auto it = std::find_if(params.begin(), params.end(),
+                                 [&](const auto& p) { return p.name == kv.substr(0, eq); });
+    if (eq == std::string::npos || it == params.end())
+      throw std::invalid_argument("--start " + kv + ": not name=value of a fitted parameter");
+    start.*(it->field) = std::stod(kv.substr(eq + 1));
+    start_text += " --start " + kv;
+  }
+  const sim::FitResult fit = sim::fit_population(
+      start, params,
+      [&](const sim::Population& pop) { return sim::fit_loss(sim::natural_arm_rows(pop, o)); }, nm,
+      [&](const sim::FitEvaluation& e) {
+        ++evaluation;
+        history << evaluation << "," << e.loss;
+        std::fprintf(stderr, "ceac simulate fit: %3d loss %8.3f", evaluation, e.loss);
+        for (size_t i = 0; i < params.size(); ++i) {
+          history << "," << e.values[i];
+          std::fprintf(stderr, " %s=%.4g", params[i].name.c_str(), e.values[i]);
+        }
+        history << "\n" << std::flush;
+        std::fprintf(stderr, "\n");
+      });
+  // The best population once more, for its rows.
+  const auto rows = sim::natural_arm_rows(fit.population, o);
+  nlohmann::ordered_json out;
+  out["command"] = "ceac simulate fit --participants " + std::to_string(a.participants) +
+                   " --repetitions " + std::to_string(a.repetitions) + " --rounds " +
+                   std::to_string(a.rounds) + " --seed " + std::to_string(a.seed) +
+                   " --max-evaluations " + std::to_string(a.max_evaluations) + " --step " +
+                   std::to_string(a.step) + start_text;
+  out["loss"] = "sum over the fitted rows of ((sim mean - paper mean) / paper SD)^2";
+  out["start_loss"] = fit.start_loss;
+  out["fitted_loss"] = fit.loss;
+  out["evaluations"] = fit.history.size();
+  for (const auto& p : params)
+    out["parameters"][p.name] = {{"start", start.*p.field},
+                                 {"fitted", fit.population.*p.field},
+                                 {"lower", p.lower},
+                                 {"upper", p.upper}};
+  for (const auto& r : rows)
+    if (r.paper.fitted)
+      out["fitted_rows"].push_back({{"task", r.paper.task},
+                                    {"condition", r.paper.condition},
+                                    {"metric", r.paper.metric},
+                                    {"paper_mean", r.paper.mean},
+                                    {"paper_sd", r.paper.sd},
+                                    {"sim_mean", r.sim_mean},
+                                    {"sim_sd", r.sim_sd}});
+  std::ofstream json(fs::path(a.output) / "fit.json");
+  json << out.dump(2) << "\n";
+  if (!json) throw std::runtime_error(a.output + "/fit.json: cannot write");
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("fit: loss %.3f -> %.3f in %zu evaluations (%.0f s)\n", fit.start_loss, fit.loss,
+              fit.history.size(), wall);
+  for (const auto& p : params)
+    std::printf("  %-18s %.4g -> %.4g\n", p.name.c_str(), start.*p.field, fit.population.*p.field);
+  std::printf("(%s/fit.json, %s/fit_history.csv)\n", a.output.c_str(), a.output.c_str());
   return 0;
 }
 }  // namespace
@@ -130,6 +186,30 @@ void add_simulate_study(CLI::App* simulate, Run& run) {
   cmd->add_option("--seed", a->seed, "Random seed (same seed, same study)")->capture_default_str();
   cmd->add_option("--output", a->output, "Output directory")->required();
   cmd->callback([a, &run] { run = [a] { return run_study(*a); }; });
+
+  auto f = std::make_shared<FitArgs>();
+  CLI::App* fit = simulate->add_subcommand(
+      "fit", "Fit the population's parameters on the natural arm's rows of the validation table");
+  fit->add_option("--participants", f->participants, "Participants per evaluation")
+      ->check(CLI::Range(1, 100))
+      ->capture_default_str();
+  fit->add_option("--repetitions", f->repetitions, "Drawing repetitions per condition")
+      ->check(CLI::Range(1, 10))
+      ->capture_default_str();
+  fit->add_option("--rounds", f->rounds, "Reaching rounds")
+      ->check(CLI::Range(1, 10))
+      ->capture_default_str();
+  fit->add_option("--seed", f->seed, "Seed of the fit's participants (not the study's)")
+      ->capture_default_str();
+  fit->add_option("--max-evaluations", f->max_evaluations, "Nelder-Mead evaluations")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  fit->add_option("--step", f->step, "Initial simplex edge (share of each parameter's range)")
+      ->check(CLI::Range(0.01, 0.5))
+      ->capture_default_str();
+  fit->add_option("--start", f->start, "name=value: start a parameter elsewhere (repeatable)");
+  fit->add_option("--output", f->output, "Output directory")->required();
+  fit->callback([f, &run] { run = [f] { return run_fit(*f); }; });
 }
 
 }  // namespace ceac::cli

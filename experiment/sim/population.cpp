@@ -1,0 +1,56 @@
+#include "sim/population.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+namespace ceac::sim {
+
+DrawnParticipant draw_participant(const Population& pop, std::mt19937_64& rng, int index,
+                                  uint64_t seed) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  // The order of the draws is part of the study's reproducibility (same seed, same people).
+  const double stature_m = std::clamp(pop.stature_mean_m + pop.stature_sd_m * n(rng), 1.70, 1.96);
+  const double pace = std::clamp(1.0 + pop.pace_sd * n(rng), 0.6, 1.6);
+  const double reach = std::clamp(1.0 + pop.reach_sd * n(rng), 0.7, 1.3);
+  const double delay_s = std::clamp(pop.delay_mean_s + pop.delay_sd_s * n(rng), 0.08, 0.16);
+  const double pen_gain = std::clamp(1.0 + pop.pen_gain_sd * n(rng), 0.7, 1.3);
+  const double noise = std::clamp(1.0 + pop.noise_sd * n(rng), 0.6, 1.4);
+  // Drawn even when the spread is 0, so that the other draws do not depend on it.
+  const double elbow_factor = std::exp(std::clamp(pop.weight_log_sd * n(rng), -1.0, 1.0));
+  const double trunk_factor = std::exp(std::clamp(pop.weight_log_sd * n(rng), -1.0, 1.0));
+
+  DrawnParticipant d;
+  char id[16];
+  std::snprintf(id, sizeof id, "SIM%02d", index);
+  d.id = id;
+  d.pace = pace;
+  ParticipantConfig& c = d.config;
+  c.stature_m = stature_m;
+  c.seed = seed * 100 + static_cast<uint64_t>(index);
+  c.user.reach_speed_m_s = pop.reach_speed_m_s * reach;
+  c.user.delay_s = delay_s;
+  c.user.pen_gain_per_s *= pen_gain;
+  c.user.motor_noise_fraction *= noise;
+  c.user.weights[kElbow] = pop.elbow_weight * elbow_factor;
+  c.user.weights[kTrunkFlexion] = pop.trunk_weight * trunk_factor;
+  c.user.pen_resolution_m = pop.pen_resolution_m;
+  d.speeds.slow_m_s = pop.slow_m_s * pace;
+  d.speeds.medium_m_s = pop.medium_m_s * pace;
+  d.speeds.fast_m_s = pop.fast_m_s * pace;
+  d.user_json = nlohmann::json{{"pace", pace},
+                               {"reach_speed_m_s", c.user.reach_speed_m_s},
+                               {"delay_s", delay_s},
+                               {"pen_gain_per_s", c.user.pen_gain_per_s},
+                               {"motor_noise_fraction", c.user.motor_noise_fraction},
+                               {"elbow_weight", c.user.weights[kElbow]},
+                               {"trunk_weight", c.user.weights[kTrunkFlexion]},
+                               {"pen_resolution_m", c.user.pen_resolution_m},
+                               {"cruise_speeds_m_s",
+                                {d.speeds.slow_m_s, d.speeds.medium_m_s, d.speeds.fast_m_s}}}
+                    .dump();
+  return d;
+}
+
+}  // namespace ceac::sim

@@ -1,0 +1,54 @@
+#pragma once
+// The simulated study's population (issue 20, docs/simulation.md "Population"): the
+// distributions the participants' user parameters are drawn from, once per participant and the
+// same for both arms and every condition. The centres marked *fitted* were chosen by
+// `ceac simulate fit` on the natural arm's rows of the validation table (sim/fit.hpp); the rest
+// are set a priori.
+#include <cstdint>
+#include <random>
+#include <string>
+
+#include "sim/participant.hpp"
+
+namespace ceac::sim {
+
+struct Population {
+  // Free in the fit (`ceac simulate fit`, sim/fit.hpp). These are the values set by hand before
+  // it (UserParams, SpeedTable).
+  double medium_m_s = 0.075;      ///< fitted: cruise speed for the instruction MEDIUM (m/s)
+  double fast_m_s = 0.170;        ///< fitted: cruise speed for FAST (m/s)
+  double reach_speed_m_s = 0.30;  ///< fitted: reaching transport speed (m/s)
+  double elbow_weight = 0.6;      ///< fitted: natural elbow's effort weight (UserParams::weights)
+  double trunk_weight = 10.0;     ///< fitted: trunk flexion's effort weight
+  double pen_resolution_m = 0.0;  ///< fitted: pen errors below this are not corrected (m)
+  // Set a priori (not fitted).
+  double slow_m_s = 0.040;       ///< cruise speed for SLOW (no natural SLOW time in the table)
+  double stature_mean_m = 1.83;  ///< N(mean, sd) within the paper's 1.70-1.96 m
+  double stature_sd_m = 0.07;
+  double pace_sd = 0.25;       ///< own pace for the instructed speeds: x N(1, sd) in 0.6-1.6
+  double reach_sd = 0.10;      ///< reaching speed x N(1, sd) in 0.7-1.3
+  double delay_mean_s = 0.12;  ///< visuomotor delay N(mean, sd) in 0.08-0.16 s
+  double delay_sd_s = 0.015;
+  double pen_gain_sd = 0.10;  ///< pen gain x N(1, sd) in 0.7-1.3
+  double noise_sd = 0.15;     ///< motor noise x N(1, sd) in 0.6-1.4
+  /// Movement strategy: the elbow and trunk weights x exp(N(0, sd)) each (clipped at +-1), set
+  /// before the fit, not on the SDs: people differ most in how they share a movement out.
+  double weight_log_sd = 0.3;
+};
+
+/// One participant as drawn.
+struct DrawnParticipant {
+  std::string id;  ///< SIM01, SIM02, ...
+  ParticipantConfig config;
+  SpeedTable speeds;
+  double pace = 1.0;
+  std::string user_json;  ///< the drawn parameters, recorded in session.json
+};
+
+/// Draws participant `index` (1-based) from the population. The draws of participant i come
+/// from `rng` in order, so the same seed gives the same participants; its trial seeds are
+/// seed * 100 + index.
+DrawnParticipant draw_participant(const Population& population, std::mt19937_64& rng, int index,
+                                  uint64_t seed);
+
+}  // namespace ceac::sim

@@ -1,0 +1,152 @@
+// The fit of the twin's population (issue 20, sim/fit.hpp) on synthetic problems: Nelder-Mead
+// finds known minima, the population fit recovers known parameter values within their bounds,
+// and the loss counts the fitted rows only.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "sim/fit.hpp"
+
+using namespace ceac;
+
+TEST(SimFit, NelderMeadFindsTheMinimumOfAnIllConditionedQuadratic) {
+  int calls = 0;
+  auto f = [&](const std::vector<double>& x) {
+    ++calls;
+    return std::pow(x[0] - 1.5, 2) + 10 * std::pow(x[1] + 0.5, 2) + std::pow(x[2] - 0.2, 2) +
+           0.5 * (x[0] - 1.5) * (x[2] - 0.2);
+  };
+  sim::NelderMeadOptions o;
+  o.max_evaluations = 2000;
+  o.initial_step = 0.5;
+  o.f_tolerance = 1e-14;
+  o.x_tolerance = 1e-7;
+  const auto r = sim::nelder_mead(f, {0.0, 0.0, 0.0}, o);
+  EXPECT_NEAR(r.x[0], 1.5, 1e-4);
+  EXPECT_NEAR(r.x[1], -0.5, 1e-4);
+  EXPECT_NEAR(r.x[2], 0.2, 1e-4);
+  EXPECT_LT(r.f, 1e-8);
+  EXPECT_EQ(r.evaluations, calls);
+  EXPECT_LT(r.evaluations, 2000);  // it converged, not ran out
+}
+
+TEST(SimFit, NelderMeadSolvesRosenbrockAndStopsAtItsBudget) {
+  auto rosen = [](const std::vector<double>& x) {
+    return 100 * std::pow(x[1] - x[0] * x[0], 2) + std::pow(1 - x[0], 2);
+  };
+  sim::NelderMeadOptions o;
+  o.max_evaluations = 3000;
+  o.initial_step = 0.5;
+  o.f_tolerance = 1e-16;
+  o.x_tolerance = 1e-9;
+  const auto r = sim::nelder_mead(rosen, {-1.2, 1.0}, o);
+  EXPECT_NEAR(r.x[0], 1.0, 1e-3);
+  EXPECT_NEAR(r.x[1], 1.0, 2e-3);
+  int calls = 0;
+  auto counted = [&](const std::vector<double>& x) { return ++calls, rosen(x); };
+  o.max_evaluations = 10;
+  const auto cut = sim::nelder_mead(counted, {-1.2, 1.0}, o);
+  EXPECT_EQ(calls, 10);  // the budget is exact, whatever step the search is in
+  EXPECT_EQ(cut.evaluations, 10);
+  EXPECT_LT(cut.f, rosen({-1.2, 1.0}));  // the best point it evaluated
+  EXPECT_THROW(sim::nelder_mead(rosen, {}, o), std::invalid_argument);
+}
+
+TEST(SimFit, PopulationFitRecoversKnownParametersOfASyntheticModel) {
+  // A synthetic "study": each parameter shows up in an observable, as in the real table
+  // (speeds -> completion times, resolution -> precision, weights -> ROM); the paper's numbers
+  // are the observables of a known population.
+  sim::Population truth;
+  truth.medium_m_s = 0.062;
+  truth.fast_m_s = 0.21;
+  truth.reach_speed_m_s = 0.41;
+  truth.elbow_weight = 2.4;
+  truth.trunk_weight = 6.0;
+  truth.pen_resolution_m = 0.0012;
+  auto observe = [](const sim::Population& p) {
+    return std::vector<double>{1.5 / p.medium_m_s,
+                               1.5 / p.fast_m_s + 0.2 / p.medium_m_s,
+                               9 * 2 + 3.0 / p.reach_speed_m_s,
+                               60 / std::sqrt(p.elbow_weight) + 2 * p.trunk_weight,
+                               40 / std::sqrt(p.trunk_weight),
+                               0.4 + 600 * p.pen_resolution_m};
+  };
+  const auto target = observe(truth);
+  auto loss = [&](const sim::Population& p) {
+    const auto o = observe(p);
+    double l = 0;
+    for (size_t i = 0; i < o.size(); ++i) l += std::pow((o[i] - target[i]) / (0.1 * target[i]), 2);
+    return l;
+  };
+  sim::NelderMeadOptions o;
+  o.max_evaluations = 3000;
+  o.f_tolerance = 1e-14;
+  o.x_tolerance = 1e-8;
+  int seen = 0;
+  const sim::Population start;  // the defaults: far from the truth
+  const auto fit = sim::fit_population(start, sim::fit_parameters(), loss, o,
+                                       [&](const sim::FitEvaluation&) { ++seen; });
+  EXPECT_GT(fit.start_loss, 10.0);
+  EXPECT_LT(fit.loss, 1e-6);
+  EXPECT_EQ(seen, static_cast<int>(fit.history.size()));
+  EXPECT_NEAR(fit.population.medium_m_s, truth.medium_m_s, 1e-3 * truth.medium_m_s);
+  EXPECT_NEAR(fit.population.fast_m_s, truth.fast_m_s, 1e-3 * truth.fast_m_s);
+  EXPECT_NEAR(fit.population.reach_speed_m_s, truth.reach_speed_m_s, 1e-3);
+  EXPECT_NEAR(fit.population.elbow_weight, truth.elbow_weight, 1e-2);
+  EXPECT_NEAR(fit.population.trunk_weight, truth.trunk_weight, 1e-2);
+  EXPECT_NEAR(fit.population.pen_resolution_m, truth.pen_resolution_m, 1e-5);
+  // What the fit does not search is left as it was.
+  EXPECT_EQ(fit.population.pace_sd, start.pace_sd);
+  EXPECT_EQ(fit.population.slow_m_s, start.slow_m_s);
+}
+
+TEST(SimFit, PopulationFitKeepsValuesWithinTheirBounds) {
+  // The optimum of this loss lies beyond the upper bound of every parameter.
+  auto loss = [](const sim::Population& p) { return -p.elbow_weight - 1000 * p.pen_resolution_m; };
+  const std::vector<sim::FitParameter> params = {sim::fit_parameters()[3],
+                                                 sim::fit_parameters()[5]};
+  sim::NelderMeadOptions o;
+  o.max_evaluations = 200;
+  const auto fit = sim::fit_population(sim::Population{}, params, loss, o);
+  for (const auto& e : fit.history) {
+    EXPECT_LE(e.values[0], params[0].upper);
+    EXPECT_GE(e.values[0], params[0].lower);
+    EXPECT_LE(e.values[1], params[1].upper);
+    EXPECT_GE(e.values[1], params[1].lower);
+  }
+  EXPECT_NEAR(fit.population.elbow_weight, params[0].upper, 1e-9);
+  EXPECT_NEAR(fit.population.pen_resolution_m, params[1].upper, 1e-12);
+  sim::Population outside;
+  outside.elbow_weight = 100;
+  EXPECT_THROW(sim::fit_population(outside, params, loss, o), std::invalid_argument);
+}
+
+TEST(SimFit, LossCountsTheFittedRowsOnly) {
+  std::vector<sim::ValidationRow> rows;
+  for (const auto& p : sim::paper_numbers()) {
+    sim::ValidationRow r;
+    r.paper = p;
+    r.n = 4;
+    // Fitted rows 1 SD high, held-out rows far off: only the first count.
+    r.sim_mean = p.fitted ? p.mean + p.sd : p.mean + 50 * p.sd;
+    rows.push_back(r);
+  }
+  int fitted = 0;
+  for (const auto& r : rows) fitted += r.paper.fitted;
+  EXPECT_EQ(fitted, 13);
+  EXPECT_NEAR(sim::fit_loss(rows), fitted, 1e-9);
+  // Every fitted row is the natural arm's: the prosthesis rows are all held out.
+  for (const auto& r : rows) {
+    if (r.paper.fitted) {
+      EXPECT_EQ(r.paper.arm, "natural") << r.paper.metric;
+    }
+  }
+  // A fitted row without a simulated value is penalised, not skipped.
+  for (auto& r : rows)
+    if (r.paper.fitted) {
+      r.n = 0;
+      r.sim_mean = std::nan("");
+      break;
+    }
+  EXPECT_NEAR(sim::fit_loss(rows), fitted - 1 + 100, 1e-9);
+}
