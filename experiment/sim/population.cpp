@@ -7,6 +7,17 @@
 
 namespace ceac::sim {
 
+Population hand_set_population() {
+  Population p;
+  p.medium_m_s = 0.075;
+  p.fast_m_s = 0.170;
+  p.reach_speed_m_s = 0.30;
+  p.elbow_weight = 0.6;
+  p.trunk_weight = 10.0;
+  p.pen_resolution_m = 0.0;
+  return p;
+}
+
 DrawnParticipant draw_participant(const Population& pop, std::mt19937_64& rng, int index,
                                   uint64_t seed) {
   std::normal_distribution<double> n(0.0, 1.0);

@@ -13,14 +13,19 @@
 namespace ceac::sim {
 
 struct Population {
-  // Free in the fit (`ceac simulate fit`, sim/fit.hpp). These are the values set by hand before
-  // it (UserParams, SpeedTable).
-  double medium_m_s = 0.075;      ///< fitted: cruise speed for the instruction MEDIUM (m/s)
-  double fast_m_s = 0.170;        ///< fitted: cruise speed for FAST (m/s)
-  double reach_speed_m_s = 0.30;  ///< fitted: reaching transport speed (m/s)
-  double elbow_weight = 0.6;      ///< fitted: natural elbow's effort weight (UserParams::weights)
-  double trunk_weight = 10.0;     ///< fitted: trunk flexion's effort weight
-  double pen_resolution_m = 0.0;  ///< fitted: pen errors below this are not corrected (m)
+  // Fitted (2026-12-18, docs/simulation.md "Fitted vs held out"): the lowest loss of three
+  // `ceac simulate fit --participants 12 --repetitions 2 --rounds 1 --seed 2` runs, the restart
+  //   --max-evaluations 100 --start medium_m_s=0.07976 --start fast_m_s=0.1883
+  //   --start reach_speed_m_s=0.4835 --start elbow_weight=3.834 --start trunk_weight=10
+  //   --start pen_resolution_m=0.001155
+  // (loss 14.8 over the 13 fitted rows; from hand_set_population(): 65.5). The fit's participants
+  // (seed 2) are not the study's (seed 1).
+  double medium_m_s = 0.08167;      ///< fitted: cruise speed for the instruction MEDIUM (m/s)
+  double fast_m_s = 0.2298;         ///< fitted: cruise speed for FAST (m/s)
+  double reach_speed_m_s = 0.4898;  ///< fitted: reaching transport speed (m/s)
+  double elbow_weight = 3.453;      ///< fitted: natural elbow's effort weight (UserParams::weights)
+  double trunk_weight = 9.927;      ///< fitted: trunk flexion's effort weight
+  double pen_resolution_m = 0.001193;  ///< fitted: pen errors below this are not corrected (m)
   // Set a priori (not fitted).
   double slow_m_s = 0.040;       ///< cruise speed for SLOW (no natural SLOW time in the table)
   double stature_mean_m = 1.83;  ///< N(mean, sd) within the paper's 1.70-1.96 m
@@ -35,6 +40,11 @@ struct Population {
   /// before the fit, not on the SDs: people differ most in how they share a movement out.
   double weight_log_sd = 0.3;
 };
+
+/// The population with the values set by hand before the fit (UserParams, SpeedTable of issue
+/// 4: MEDIUM 7.5, FAST 17 cm/s, transport 0.30 m/s, weights 0.6 / 10, perfect vision): where
+/// `ceac simulate fit` starts, so that it re-derives Population's defaults.
+Population hand_set_population();
 
 /// One participant as drawn.
 struct DrawnParticipant {

@@ -24,8 +24,20 @@ struct StudyArgs {
   int repetitions = 4;
   int rounds = 3;
   uint64_t seed = 1;
+  std::vector<std::string> set;  ///< name=value: a fitted centre changed (an ablation)
   std::string output;
 };
+
+// NAME=VALUE of one of sim::fit_parameters() into the population; throws naming the option.
+void apply_setting(sim::Population& pop, const std::string& option, const std::string& kv) {
+  const size_t eq = kv.find('=');
+  const auto& all = sim::fit_parameters();
+  const auto it = std::find_if(all.begin(), all.end(),
+                               [&](const auto& p) { return p.name == kv.substr(0, eq); });
+  if (eq == std::string::npos || it == all.end())
+    throw std::invalid_argument(option + " " + kv + ": not name=value of a fitted parameter");
+  pop.*(it->field) = std::stod(kv.substr(eq + 1));
+}
 
 sim::ProtocolFiles protocol_files() {
   const std::string src = CEAC_SOURCE_DIR;
@@ -46,7 +58,9 @@ int run_study(const StudyArgs& a) {
   o.output = a.output;
   o.files = protocol_files();
   const auto t0 = std::chrono::steady_clock::now();
-  const sim::StudyRun run = sim::run_study(sim::Population{}, o, [](const auto& d) {
+  sim::Population population;
+  for (const std::string& kv : a.set) apply_setting(population, "--set", kv);
+  const sim::StudyRun run = sim::run_study(population, o, [](const auto& d) {
     std::fprintf(stderr, "ceac simulate study: %s (%.2f m) done\n", d.id.c_str(),
                  d.config.stature_m);
   });
@@ -79,6 +93,7 @@ struct FitArgs {
   int max_evaluations = 60;
   double step = 0.15;
   std::vector<std::string> start;  ///< name=value: another start than the defaults
+  std::vector<std::string> free;   ///< the parameters searched (empty: all)
   std::string output;
 };
 
@@ -95,7 +110,14 @@ int run_fit(const FitArgs& a) {
   o.seed = a.seed;
   o.output = (fs::path(a.output) / "work").string();
   o.files = protocol_files();
-  const auto& params = sim::fit_parameters();
+  // --free: a subset of the parameters to search (the rest stay at their start values).
+  std::vector<sim::FitParameter> params;
+  for (const auto& p : sim::fit_parameters())
+    if (a.free.empty() || std::find(a.free.begin(), a.free.end(), p.name) != a.free.end())
+      params.push_back(p);
+  for (const std::string& name : a.free)
+    if (std::none_of(params.begin(), params.end(), [&](const auto& p) { return p.name == name; }))
+      throw std::invalid_argument("--free " + name + ": not a fitted parameter");
   std::ofstream history(fs::path(a.output) / "fit_history.csv");
   if (!history) throw std::runtime_error(a.output + "/fit_history.csv: cannot write");
   history << "evaluation,loss";
@@ -106,15 +128,10 @@ int run_fit(const FitArgs& a) {
   sim::NelderMeadOptions nm;
   nm.max_evaluations = a.max_evaluations;
   nm.initial_step = a.step;
-  sim::Population start;
+  sim::Population start = sim::hand_set_population();
   std::string start_text;
   for (const std::string& kv : a.start) {
-    const size_t eq = kv.find('=');
-    const auto it = std::find_if(params.begin(), params.end(),
-                                 [&](const auto& p) { return p.name == kv.substr(0, eq); });
-    if (eq == std::string::npos || it == params.end())
-      throw std::invalid_argument("--start " + kv + ": not name=value of a fitted parameter");
-    start.*(it->field) = std::stod(kv.substr(eq + 1));
+    apply_setting(start, "--start", kv);
     start_text += " --start " + kv;
   }
   const sim::FitResult fit = sim::fit_population(
@@ -139,6 +156,8 @@ int run_fit(const FitArgs& a) {
                    std::to_string(a.rounds) + " --seed " + std::to_string(a.seed) +
                    " --max-evaluations " + std::to_string(a.max_evaluations) + " --step " +
                    std::to_string(a.step) + start_text;
+  for (const auto& p : params)
+    out["command"] = out["command"].get<std::string>() + " --free " + p.name;
   out["loss"] = "sum over the fitted rows of ((sim mean - paper mean) / paper SD)^2";
   out["start_loss"] = fit.start_loss;
   out["fitted_loss"] = fit.loss;
@@ -184,6 +203,8 @@ void add_simulate_study(CLI::App* simulate, Run& run) {
       ->check(CLI::Range(0, 10))
       ->capture_default_str();
   cmd->add_option("--seed", a->seed, "Random seed (same seed, same study)")->capture_default_str();
+  cmd->add_option("--set", a->set,
+                  "name=value: change a fitted centre of the population (repeatable; ablations)");
   cmd->add_option("--output", a->output, "Output directory")->required();
   cmd->callback([a, &run] { run = [a] { return run_study(*a); }; });
 
@@ -208,6 +229,7 @@ void add_simulate_study(CLI::App* simulate, Run& run) {
       ->check(CLI::Range(0.01, 0.5))
       ->capture_default_str();
   fit->add_option("--start", f->start, "name=value: start a parameter elsewhere (repeatable)");
+  fit->add_option("--free", f->free, "Search only these parameters (repeatable; default all)");
   fit->add_option("--output", f->output, "Output directory")->required();
   fit->callback([f, &run] { run = [f] { return run_fit(*f); }; });
 }

@@ -8,7 +8,8 @@ add_dependencies(test_simulate_cli ceac)
 # Issue 20: the optimised simulation gives the same bits as before.
 ceac_add_unit_test(test_sim_golden SOURCES test_sim_golden.cpp LIBS ceac_sim ceac_test_support)
 target_include_directories(test_sim_golden PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-ceac_add_unit_test(test_twin_cli SOURCES test_twin_cli.cpp LIBS ceac_report ceac_util ceac_test_support)
+ceac_add_unit_test(test_twin_cli SOURCES test_twin_cli.cpp
+                   LIBS ceac_report ceac_util ceac_test_support nlohmann_json::nlohmann_json)
 add_dependencies(test_twin_cli ceac)
 # Issue 20: the population fit (Nelder-Mead and the parameter search) on synthetic problems.
 ceac_add_unit_test(test_sim_fit SOURCES test_sim_fit.cpp LIBS ceac_sim_validation)

@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <array>
 #include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "report/report.hpp"
 #include "support.hpp"
@@ -136,4 +138,32 @@ TEST(TwinCli, TuneReportsAParetoFrontWithThePapersGainsMarked) {
   const auto bad = test::run(test::bin("ceac") + " tune --zeta -1 --output " + dir.file("x"));
   EXPECT_NE(bad.exit_code, 0);
   EXPECT_NE(bad.output.find("deadzone"), std::string::npos) << bad.output;
+}
+
+TEST(TwinCli, FitWritesItsResultAndStudyRefusesAnUnknownParameter) {
+  test::TempDir dir;
+  // One evaluation of one participant: the tool's outputs, not the fit's quality (SimFit.*).
+  const auto r =
+      test::run(test::bin("ceac") + " simulate fit --participants 1 --max-evaluations 1 --output " +
+                dir.file("fit"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::ifstream in(dir.file("fit/fit.json"));
+  const auto fit = nlohmann::json::parse(in);
+  EXPECT_EQ(fit["evaluations"], 1);
+  EXPECT_EQ(fit["parameters"].size(), 6u);
+  EXPECT_EQ(fit["parameters"]["elbow_weight"]["start"], 0.6);  // the hand-set values
+  ASSERT_EQ(fit["fitted_rows"].size(), 13u);                   // the natural fit set
+  double loss = 0;
+  for (const auto& row : fit["fitted_rows"]) {
+    const double z = (row["sim_mean"].get<double>() - row["paper_mean"].get<double>()) /
+                     row["paper_sd"].get<double>();
+    loss += z * z;
+  }
+  EXPECT_NEAR(fit["fitted_loss"].get<double>(), loss, 1e-6 * loss);
+  EXPECT_EQ(util::read_csv(dir.file("fit/fit_history.csv")).rows.size(), 1u);
+
+  const auto bad = test::run(test::bin("ceac") + " simulate study --participants 1 --set nope=1" +
+                             " --output " + dir.file("study"));
+  EXPECT_EQ(bad.exit_code, 1) << bad.output;
+  EXPECT_NE(bad.output.find("nope=1"), std::string::npos) << bad.output;
 }
