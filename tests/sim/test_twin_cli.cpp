@@ -42,8 +42,16 @@ TEST(TwinCli, SimulatedStudyIsAnExportedSessionWithItsValidationTable) {
             7);
   const auto table = util::read_csv(dir.file("study/validation.csv"));
   ASSERT_EQ(table.rows.size(), 36u);  // every number of the paper's Results in the issue
-  for (size_t r = 0; r < table.rows.size(); ++r)
+  int fitted = 0;
+  for (size_t r = 0; r < table.rows.size(); ++r) {
     EXPECT_EQ(column_value(table, r, "n"), 1) << r;  // each number has a simulated value
+    // The file marks the fit set the fit's loss uses: natural-arm rows only.
+    if (column_value(table, r, "fitted") == 1) {
+      ++fitted;
+      EXPECT_EQ(table.rows[r][table.require("arm")], "natural") << r;
+    }
+  }
+  EXPECT_EQ(fitted, 13);
   // `ceac report` accepts the session (its metrics for every trial).
   const auto rep = test::run(test::bin("ceac") + " report " + session + " --out " +
                              dir.file("report") + " --no-figures");
