@@ -340,6 +340,23 @@ class TrunkCalibration {
   size_t samples_ = 0, invalid_ = 0;
 };
 
+// The names of ControllerStatus in export.json and the trial CSV's controller_status.
+const char* status_name(msg::ControllerStatus st) {
+  switch (st) {
+    case msg::CONTROLLER_RUNNING:
+      return "running";
+    case msg::CONTROLLER_STOPPED_NO_INPUT:
+      return "stopped_no_input";
+    case msg::CONTROLLER_STOPPED_INVALID:
+      return "stopped_invalid";
+    case msg::CONTROLLER_LOCKED:
+      return "locked";
+    case msg::CONTROLLER_FAULT:
+      return "fault";
+  }
+  return "unknown";
+}
+
 // What the controller reported running during a trial (ControllerState: mode and parameters in
 // use), not what was requested: the state in force at trial_start, then every state in the trial.
 class ControllerInForce {
@@ -388,21 +405,6 @@ class ControllerInForce {
         return;
       }
     settings_.push_back({s.mode(), s.deadzone_deg(), s.cutoff_hz(), s.gain_per_s(), 1});
-  }
-  static const char* status_name(msg::ControllerStatus st) {
-    switch (st) {
-      case msg::CONTROLLER_RUNNING:
-        return "running";
-      case msg::CONTROLLER_STOPPED_NO_INPUT:
-        return "stopped_no_input";
-      case msg::CONTROLLER_STOPPED_INVALID:
-        return "stopped_invalid";
-      case msg::CONTROLLER_LOCKED:
-        return "locked";
-      case msg::CONTROLLER_FAULT:
-        return "fault";
-    }
-    return "unknown";
   }
   std::optional<msg::ControllerState> last_before_;
   bool seen_ = false;
@@ -695,9 +697,10 @@ ExportResult export_session(const ExportOptions& options) {
     ExportedTrial out{span.trial_id, 0, 0};
     std::ostringstream csv;
     csv << "t,pen_x,pen_y,pen_z,trunk_deg,shoulder_deg,elbow_deg,target,elbow_active,phi_deg,"
-           "phi_ref_deg,omega_deg_s,in_zone\n";
+           "phi_ref_deg,omega_deg_s,in_zone,controller_status\n";
     std::optional<msg::TaskState> task_state;
     std::optional<msg::ControllerState> controller_state;
+    int64_t controller_state_ns = 0;  // its time on the reference clock
     // The controller's states on the laptop's clock (the Pi's may be off it): the one in force
     // at the start and every change during the trial.
     const auto controller_states =
@@ -726,8 +729,10 @@ ExportResult export_session(const ExportOptions& options) {
       }
       if (r.source_ns < span.start_ns) return true;
       while (next_state < controller_states.size() &&
-             controller_states[next_state].first <= r.source_ns)
+             controller_states[next_state].first <= r.source_ns) {
+        controller_state_ns = controller_states[next_state].first;
         controller_state = controller_states[next_state++].second;
+      }
       msg::MocapFrame f;
       if (!frame_codec.deserialize(r.payload, f) || f.source_id() != source) return true;
       int64_t time_ns = f.sample_time_ns();
@@ -755,7 +760,16 @@ ExportResult export_session(const ExportOptions& options) {
             << ',' << fmt(controller_state->omega_command_deg_s());
       else
         csv << ",0,,,";
-      csv << ',' << (task_state ? (task_state->in_zone() ? "1" : "0") : "") << '\n';
+      csv << ',' << (task_state ? (task_state->in_zone() ? "1" : "0") : "") << ',';
+      // The controller publishes a state every iteration (at least every loop period): one
+      // older than max_state_age_s means the recording lost it (link to the Pi cut, controller
+      // down), and its held status would claim a running controller nobody saw.
+      if (controller_state)
+        csv << (static_cast<double>(r.source_ns - controller_state_ns) >
+                        options.max_state_age_s * 1e9
+                    ? "no_state"
+                    : status_name(controller_state->status()));
+      csv << '\n';
       ++out.rows;
       return true;
     });

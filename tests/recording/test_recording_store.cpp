@@ -195,7 +195,15 @@ TEST(Export, TrialsCsvAndPerTrialFiles) {
       add(mf_id, t, b);
       ts.serialize(test::task_state(i + 60, t - 1000, 3), b);
       add(ts_id, t - 1000, b);
-      cs.serialize(test::controller_state(i + 60, t - 500, i < 100 ? 0.0 : 12.5), b);
+      // Frames 220-239: a tracker dropout (the controller reports it, stopped); 260-279: the
+      // recording lost the controller's states (a link cut).
+      if (i >= 260 && i < 280) continue;
+      msg::ControllerState state = test::controller_state(i + 60, t - 500, i < 100 ? 0.0 : 12.5);
+      if (i >= 220 && i < 240) {
+        state.status(msg::CONTROLLER_STOPPED_NO_INPUT);
+        state.omega_command_deg_s(0.0);
+      }
+      cs.serialize(state, b);
       add(cs_id, t - 500, b);
     }
     ev.serialize(test::trial_event(test::K::kTrialStart, "prosthesis-drawing-large-MEDIUM-2", t0),
@@ -243,7 +251,7 @@ TEST(Export, TrialsCsvAndPerTrialFiles) {
   std::getline(trial, line);
   EXPECT_EQ(line,
             "t,pen_x,pen_y,pen_z,trunk_deg,shoulder_deg,elbow_deg,target,elbow_active,phi_deg,"
-            "phi_ref_deg,omega_deg_s,in_zone");
+            "phi_ref_deg,omega_deg_s,in_zone,controller_status");
   std::vector<std::string> rows;
   while (std::getline(trial, line)) rows.push_back(line);
   ASSERT_EQ(rows.size(), 301u);
@@ -251,6 +259,14 @@ TEST(Export, TrialsCsvAndPerTrialFiles) {
   // Drawing: target 0; elbow inactive (omega 0) before frame 100 of the trial, active after.
   EXPECT_NE(rows[10].find(",0,0,4,2,0,"), std::string::npos) << rows[10];
   EXPECT_NE(rows[200].find(",0,1,4,2,12.5,"), std::string::npos) << rows[200];
+  // controller_status: the latest state's; no_state once it is older than 0.1 s.
+  auto status = [&](size_t k) { return rows[k].substr(rows[k].rfind(',') + 1); };
+  EXPECT_EQ(status(200), "running");
+  EXPECT_EQ(status(230), "stopped_no_input");
+  EXPECT_EQ(status(240), "running");
+  EXPECT_EQ(status(264), "running");  // 83 ms after the last state
+  EXPECT_EQ(status(270), "no_state");
+  EXPECT_EQ(status(280), "running");
   EXPECT_EQ(rows[300].substr(0, 5), "5.000");
 
   const auto exported = nlohmann::json::parse(test::read_file(dir.file("export.json")));
