@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "analysis/trial.hpp"
+#include "control/control_loop.hpp"
 #include "elbow/elbow_interface.hpp"
 #include "report/report.hpp"
 #include "sim/offline.hpp"
@@ -34,6 +35,36 @@ std::vector<double> extra_column(const analysis::Trial& trial, const std::string
     out.push_back(std::strtod(row[k].c_str(), nullptr));
   }
   return out;
+}
+
+// The extra column `name` as text; empty if the column is missing or any cell is empty.
+std::vector<std::string> extra_text(const analysis::Trial& trial, const std::string& name) {
+  const auto it = std::find(trial.extra_names.begin(), trial.extra_names.end(), name);
+  if (it == trial.extra_names.end()) return {};
+  const size_t k = static_cast<size_t>(it - trial.extra_names.begin());
+  std::vector<std::string> out;
+  out.reserve(trial.size());
+  for (const auto& row : trial.extra_cells) {
+    if (k >= row.size() || row[k].empty()) return {};
+    out.push_back(row[k]);
+  }
+  return out;
+}
+
+// What the recorded controller had at a row (the export's controller_status), as the service
+// hands it to control::ControlLoop: a fresh sample, a stale input (tracker dropout, link cut;
+// no_state: the recording lost the controller, so its input cannot be known fresh either), an
+// invalid sample, or an elbow fault. `locked` had fresh input: the what-if law runs.
+enum class RowInput { kFresh, kStale, kInvalid, kElbowFault };
+RowInput row_input(const std::string& status, size_t row) {
+  if (status == "running" || status == "locked") return RowInput::kFresh;
+  if (status == "stopped_no_input" || status == "no_state") return RowInput::kStale;
+  if (status == "stopped_invalid") return RowInput::kInvalid;
+  if (status == "fault") return RowInput::kElbowFault;
+  throw std::runtime_error("controller_status '" + status + "' at data row " +
+                           std::to_string(row + 1) +
+                           " is not running, stopped_no_input, stopped_invalid, locked, fault or "
+                           "no_state");
 }
 
 double rom(const std::vector<double>& v) {
@@ -125,7 +156,24 @@ std::vector<TrialResult> run(const std::string& session_dir, const Options& opt)
         r.trunk_source = "trunk_deg";
         for (double v : trial.trunk_deg) phi.push_back(v - trial.trunk_deg.front());
       }
-      control::TrunkController law(opt.params, opt.mode);
+      // Input availability per row: the recorded controller's status, where the export wrote
+      // it and the input is the controller's (phi_deg); else every row is fresh (exports before
+      // the column, natural trials on motion capture: today's behaviour, said in dropout_model).
+      std::vector<std::string> status;
+      if (r.trunk_source == "phi_deg") status = extra_text(trial, "controller_status");
+      r.dropout_model = status.empty() ? "none" : "recorded";
+      // The service's own loop (control::ControlLoop): a stale or invalid input stops the
+      // elbow at once and the next fresh sample re-seeds the law, so nothing jumps on resume.
+      // Its limits are the service's (hw::ElbowLimits: E-TWO speed, soft ROM with braking).
+      // max_dt_s is off: rows are motion-capture frames, not the controller's samples, and the
+      // recorded status already says when the controller's input was lost.
+      control::LoopConfig loop_config;
+      loop_config.max_velocity_deg_s = limits.max_velocity_deg_s;
+      loop_config.min_flexion_deg = limits.min_flexion_deg;
+      loop_config.max_flexion_deg = limits.max_flexion_deg;
+      loop_config.braking_time_s = limits.braking_time_s;
+      loop_config.max_dt_s = std::numeric_limits<double>::infinity();
+      control::ControlLoop loop(control::TrunkController(opt.params, opt.mode), loop_config);
       // CEAC's reference is a filter that ran before the trial (placement, the previous trial):
       // where the session recorded it, the law starts from the recorded reference, not from the
       // trial's first sample, or the same law on the same input drifts from the recorded elbow
@@ -134,20 +182,32 @@ std::vector<TrialResult> run(const std::string& session_dir, const Options& opt)
       const std::vector<double> recorded_ref = extra_column(trial, "phi_ref_deg");
       if (opt.mode == control::Mode::kCeac && r.trunk_source == "phi_deg" &&
           !recorded_ref.empty() && std::isfinite(recorded_ref.front())) {
-        law.calibrate(0.0);
-        law.reseed(recorded_ref.front());
+        loop.controller().calibrate(0.0);
+        loop.controller().reseed(recorded_ref.front());
       }
       std::vector<double> elbow(trial.size()), omega(trial.size(), 0.0);
-      std::vector<bool> active(trial.size(), false);
+      std::vector<bool> active(trial.size(), false), dropout(trial.size(), false);
       elbow[0] = trial.elbow_deg[0];
       size_t n_active = 0;
       for (size_t k = 0; k < trial.size(); ++k) {
         const double dt = k == 0 ? 0.0 : trial.t_s[k] - trial.t_s[k - 1];
         if (k > 0) elbow[k] = elbow[k - 1] - omega[k - 1] * dt;  // + omega = extension
-        const control::Output o = law.update(phi[k], dt);
-        omega[k] = hw::limited_velocity(o.omega_deg_s, elbow[k], limits);
-        active[k] = o.outside_deadzone && omega[k] != 0.0;
+        const RowInput input = status.empty() ? RowInput::kFresh : row_input(status[k], k);
+        control::LoopInput in;
+        in.elbow_flexion_deg = elbow[k];
+        in.elbow_ok = input != RowInput::kElbowFault;
+        in.input_stale = input == RowInput::kStale;
+        if (input == RowInput::kFresh || input == RowInput::kInvalid)
+          in.sample = control::TrunkSample{k, phi[k], trial.t_s[k], input == RowInput::kFresh, 0};
+        const control::LoopDecision d = loop.step(in);
+        omega[k] = d.command_deg_s;
+        active[k] = d.law.outside_deadzone && omega[k] != 0.0;
         n_active += active[k];
+        dropout[k] = input != RowInput::kFresh;
+        if (dropout[k]) {
+          ++r.dropout_rows;
+          r.dropout_s += dt;
+        }
       }
       r.duration_s = trial.t_s.back() - trial.t_s.front();
       r.recorded_rom_elbow_deg = rom(trial.elbow_deg);
@@ -161,10 +221,12 @@ std::vector<TrialResult> run(const std::string& session_dir, const Options& opt)
       r.active_fraction = static_cast<double>(n_active) / static_cast<double>(trial.size());
       {
         std::ofstream csv(out / "trials" / (e.trial_id + ".csv"));
-        csv << "t,phi_deg,recorded_elbow_deg,whatif_elbow_deg,whatif_omega_deg_s,whatif_active\n";
+        csv << "t,phi_deg,recorded_elbow_deg,whatif_elbow_deg,whatif_omega_deg_s,whatif_active,"
+               "dropout\n";
         for (size_t k = 0; k < trial.size(); ++k)
           csv << fmt(trial.t_s[k]) << ',' << fmt(phi[k]) << ',' << fmt(trial.elbow_deg[k]) << ','
-              << fmt(elbow[k]) << ',' << fmt(omega[k]) << ',' << (active[k] ? 1 : 0) << '\n';
+              << fmt(elbow[k]) << ',' << fmt(omega[k]) << ',' << (active[k] ? 1 : 0) << ','
+              << (dropout[k] ? 1 : 0) << '\n';
         if (!csv) throw std::runtime_error((out / "trials").string() + ": cannot write");
       }
       if (opt.figures) {
@@ -197,7 +259,7 @@ std::vector<TrialResult> run(const std::string& session_dir, const Options& opt)
          "recorded_total_elbow_deg,whatif_rom_elbow_deg,whatif_total_elbow_deg,"
          "rms_difference_deg,whatif_active_fraction,recorded_completion_s,closed_completion_s,"
          "recorded_precision_mm,closed_precision_mm,closed_rom_trunk_deg,closed_rom_elbow_deg,"
-         "error\n";
+         "error,dropout_model,dropout_rows,dropout_s\n";
   for (const TrialResult& r : results)
     csv << r.trial_id << ',' << r.arm << ',' << r.task << ',' << r.size << ',' << r.speed << ','
         << r.trunk_source << ',' << fmt(r.duration_s) << ',' << fmt(r.recorded_rom_elbow_deg) << ','
@@ -206,7 +268,8 @@ std::vector<TrialResult> run(const std::string& session_dir, const Options& opt)
         << fmt(r.active_fraction) << ',' << fmt(r.recorded_completion_s) << ','
         << fmt(r.closed_completion_s) << ',' << fmt(r.recorded_precision_mm) << ','
         << fmt(r.closed_precision_mm) << ',' << fmt(r.closed_rom_trunk_deg) << ','
-        << fmt(r.closed_rom_elbow_deg) << ",\"" << r.error << "\"\n";
+        << fmt(r.closed_rom_elbow_deg) << ",\"" << r.error << "\"," << r.dropout_model << ','
+        << r.dropout_rows << ',' << fmt(r.dropout_s) << '\n';
   if (!csv) throw std::runtime_error((out / "whatif.csv").string() + ": cannot write");
   return results;
 }

@@ -31,11 +31,11 @@ int run_whatif(const WhatIfArgs& a) {
   std::printf("what-if %s (zeta %.2f deg, f_c %.3f Hz, lambda %.2f 1/s) on %s: %zu trials\n",
               a.controller.c_str(), a.params.deadzone_deg, a.params.cutoff_hz, a.params.gain_per_s,
               a.session_dir.c_str(), results.size());
-  std::printf("%-34s %-10s %-8s %9s %9s %9s %9s %8s", "trial", "arm", "task", "rec_ROM", "wi_ROM",
-              "rec_tot", "wi_tot", "rms_deg");
+  std::printf("%-34s %-10s %-8s %9s %9s %9s %9s %8s %9s", "trial", "arm", "task", "rec_ROM",
+              "wi_ROM", "rec_tot", "wi_tot", "rms_deg", "dropout_s");
   if (a.closed_loop) std::printf(" %9s %9s %9s %9s", "rec_ct_s", "twin_ct_s", "rec_mm", "twin_mm");
   std::printf("\n");
-  size_t failed = 0;
+  size_t failed = 0, unmodelled = 0;
   for (const auto& r : results) {
     if (!r.error.empty()) {
       ++failed;
@@ -45,11 +45,22 @@ int run_whatif(const WhatIfArgs& a) {
     std::printf("%-34s %-10s %-8s %9.1f %9.1f %9.1f %9.1f %8.1f", r.trial_id.c_str(), r.arm.c_str(),
                 r.task.c_str(), r.recorded_rom_elbow_deg, r.whatif_rom_elbow_deg,
                 r.recorded_total_elbow_deg, r.whatif_total_elbow_deg, r.rms_difference_deg);
+    // "none": no recorded input status (an export before controller_status), not "no dropout".
+    if (r.dropout_model == "recorded")
+      std::printf(" %9.2f", r.dropout_s);
+    else
+      std::printf(" %9s", "none");
+    unmodelled += r.trunk_source == "phi_deg" && r.dropout_model != "recorded";
     if (a.closed_loop)
       std::printf(" %9.2f %9.2f %9.2f %9.2f", r.recorded_completion_s, r.closed_completion_s,
                   r.recorded_precision_mm, r.closed_precision_mm);
     std::printf("\n");
   }
+  if (unmodelled)
+    std::printf(
+        "note: %zu trial(s) on the controller's input without its recorded status "
+        "(controller_status, an older export): input dropouts not modelled (dropout_model none)\n",
+        unmodelled);
   std::printf("table: %s/whatif.csv; per trial: %s/trials/, figures: %s/figures/\n",
               o.out_dir.c_str(), o.out_dir.c_str(), o.out_dir.c_str());
   return failed ? 2 : 0;

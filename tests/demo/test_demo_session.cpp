@@ -408,10 +408,13 @@ TEST(DemoSession, RecordedAndExportedWithNoSampleLost) {
     SCOPED_TRACE(same[r].at("trial_id"));
     ASSERT_EQ(other[r].at("trial_id"), same[r].at("trial_id"));
     EXPECT_EQ(same[r].at("trunk_source"), "phi_deg");
+    // The export recorded the controller's status per row: the what-if models its dropouts.
+    EXPECT_EQ(same[r].at("dropout_model"), "recorded");
     const double rms_same = std::stod(same[r].at("rms_difference_deg"));
     const double rms_other = std::stod(other[r].at("rms_difference_deg"));
-    std::printf("whatif on %s: rms same law %.2f deg, ccc gain 6 %.2f deg\n",
-                same[r].at("trial_id").c_str(), rms_same, rms_other);
+    std::printf("whatif on %s: rms same law %.2f deg, ccc gain 6 %.2f deg, dropout rows %s\n",
+                same[r].at("trial_id").c_str(), rms_same, rms_other,
+                same[r].at("dropout_rows").c_str());
     EXPECT_LT(rms_same, 3.0);
     EXPECT_GT(rms_other, rms_same + 1.0);
   }

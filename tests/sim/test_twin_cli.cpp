@@ -78,6 +78,9 @@ TEST(TwinCli, WhatIfReproducesTheRecordedLawAndDiffersForAnother) {
     ++prosthesis;
     SCOPED_TRACE(same.rows[r][id]);
     EXPECT_EQ(same.rows[r][same.require("trunk_source")], "phi_deg");
+    // The simulated session records the controller's status: the twin never loses its input.
+    EXPECT_EQ(same.rows[r][same.require("dropout_model")], "recorded");
+    EXPECT_EQ(column_value(same, r, "dropout_rows"), 0);
     // The recorded law on its own recorded input gives back (nearly) the recorded elbow: the
     // E-TWO's lag and noise and the 100 Hz rows vs the 90 Hz controller are the difference.
     const double rms_same = column_value(same, r, "rms_difference_deg");
