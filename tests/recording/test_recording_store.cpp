@@ -284,6 +284,14 @@ TEST(Export, TrialsCsvAndPerTrialFiles) {
   EXPECT_TRUE(report.exit_code == 0 || report.exit_code == 3) << report.output;
   const std::string metrics = test::read_file(dir.file("report/metrics.csv"));
   EXPECT_NE(metrics.find("prosthesis-drawing-large-MEDIUM-2"), std::string::npos) << metrics;
+
+  // `ceac whatif` reads controller_status: the 20 stale rows and the 15 rows without a state
+  // (older than 0.1 s) are modelled as the dropout they were.
+  const auto whatif = test::run(test::bin("ceac") + " whatif --no-figures --output " +
+                                dir.file("whatif") + " " + dir.path().string());
+  EXPECT_EQ(whatif.exit_code, 0) << whatif.output;
+  const std::string table = test::read_file(dir.file("whatif/whatif.csv"));
+  EXPECT_NE(table.find(",recorded,35,0.583"), std::string::npos) << table;
 }
 
 // Issue 16, finding 4: forged ceac/session/events (another participant on the domain) were
