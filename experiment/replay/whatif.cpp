@@ -51,20 +51,15 @@ std::vector<std::string> extra_text(const analysis::Trial& trial, const std::str
   return out;
 }
 
-// What the recorded controller had at a row (the export's controller_status), as the service
-// hands it to control::ControlLoop: a fresh sample, a stale input (tracker dropout, link cut;
-// no_state: the recording lost the controller, so its input cannot be known fresh either), an
-// invalid sample, or an elbow fault. `locked` had fresh input: the what-if law runs.
-enum class RowInput { kFresh, kStale, kInvalid, kElbowFault };
-RowInput row_input(const std::string& status, size_t row) {
-  if (status == "running" || status == "locked") return RowInput::kFresh;
-  if (status == "stopped_no_input" || status == "no_state") return RowInput::kStale;
-  if (status == "stopped_invalid") return RowInput::kInvalid;
-  if (status == "fault") return RowInput::kElbowFault;
-  throw std::runtime_error("controller_status '" + status + "' at data row " +
-                           std::to_string(row + 1) +
-                           " is not running, stopped_no_input, stopped_invalid, locked, fault or "
-                           "no_state");
+// Whether the recorded controller ran on a fresh input at a row (the export's
+// controller_input_fresh): 1, or 0 where its loop had stopped (a stale input: tracker dropout,
+// link cut, a state the recording lost; an invalid sample; an elbow fault: the loop halts and
+// re-seeds on the next sample alike).
+bool fresh_cell(const std::string& cell, size_t row) {
+  if (cell == "1") return true;
+  if (cell == "0") return false;
+  throw std::runtime_error("controller_input_fresh '" + cell + "' at data row " +
+                           std::to_string(row + 1) + " is neither 0 nor 1");
 }
 
 double rom(const std::vector<double>& v) {
@@ -160,9 +155,9 @@ std::vector<TrialResult> run(const std::string& session_dir, const Options& opt)
       // it and the input is the controller's (phi_deg); else every row is fresh (exports before
       // the column, natural trials on motion capture: today's behaviour, said in dropout_model).
       std::vector<std::string> status;
-      if (r.trunk_source == "phi_deg") status = extra_text(trial, "controller_status");
+      if (r.trunk_source == "phi_deg") status = extra_text(trial, "controller_input_fresh");
       r.dropout_model = status.empty() ? "none" : "recorded";
-      // The service's own loop (control::ControlLoop): a stale or invalid input stops the
+      // The service's own loop (control::ControlLoop): a stale input stops the
       // elbow at once and the next fresh sample re-seeds the law, so nothing jumps on resume.
       // Its limits are the service's (hw::ElbowLimits: E-TWO speed, soft ROM with braking).
       // max_dt_s is off: rows are motion-capture frames, not the controller's samples, and the
@@ -192,18 +187,16 @@ std::vector<TrialResult> run(const std::string& session_dir, const Options& opt)
       for (size_t k = 0; k < trial.size(); ++k) {
         const double dt = k == 0 ? 0.0 : trial.t_s[k] - trial.t_s[k - 1];
         if (k > 0) elbow[k] = elbow[k - 1] - omega[k - 1] * dt;  // + omega = extension
-        const RowInput input = status.empty() ? RowInput::kFresh : row_input(status[k], k);
+        const bool fresh = status.empty() || fresh_cell(status[k], k);
         control::LoopInput in;
         in.elbow_flexion_deg = elbow[k];
-        in.elbow_ok = input != RowInput::kElbowFault;
-        in.input_stale = input == RowInput::kStale;
-        if (input == RowInput::kFresh || input == RowInput::kInvalid)
-          in.sample = control::TrunkSample{k, phi[k], trial.t_s[k], input == RowInput::kFresh, 0};
+        in.input_stale = !fresh;
+        if (fresh) in.sample = control::TrunkSample{k, phi[k], trial.t_s[k], true, 0};
         const control::LoopDecision d = loop.step(in);
         omega[k] = d.command_deg_s;
         active[k] = d.law.outside_deadzone && omega[k] != 0.0;
         n_active += active[k];
-        dropout[k] = input != RowInput::kFresh;
+        dropout[k] = !fresh;
         if (dropout[k]) {
           ++r.dropout_rows;
           r.dropout_s += dt;

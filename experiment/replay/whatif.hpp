@@ -10,9 +10,10 @@
 // beside the recorded one. The participant would of course have moved differently: this is what
 // the law does with *this* trunk motion, not a prediction of the trial.
 // The law runs in the controller service's loop (control::ControlLoop): where the export recorded
-// the controller's status per row (controller_status), rows whose input was stale (a tracker
-// dropout, a link cut) or invalid stop the what-if elbow and the next fresh row re-seeds the
-// law, as the service does; without that column every row is fresh.
+// per row whether the controller ran on a fresh input (controller_input_fresh), rows where it
+// did not (a tracker dropout, a link cut, an invalid sample, an elbow fault) stop the what-if elbow
+// and the next fresh row re-seeds the law, as the service does; without that column every row is
+// fresh.
 //
 // Closed loop (--closed-loop): the trial's movement goal (its drawing path and speed, or the
 // reaching layout) performed again by the digital twin with the prosthesis on the new law (the
@@ -43,12 +44,12 @@ struct TrialResult {
   double whatif_rom_elbow_deg = 0, whatif_total_elbow_deg = 0;
   double rms_difference_deg = 0;  ///< what-if elbow vs recorded elbow, over the trial
   double active_fraction = 0;     ///< share of samples with the law outside its deadzone
-  /// "recorded": the export's controller_status said per row whether the controller's input was
-  /// fresh, and rows where it was not are a dropout (command 0, the next fresh row re-seeds, as
+  /// "recorded": the export's controller_input_fresh said per row whether the controller's input
+  /// was fresh, and rows where it was not are a dropout (command 0, the next fresh row re-seeds, as
   /// control::ControlLoop does in the service); "none": no such column (an export before it, or
   /// the mocap trunk as input): every row is taken as fresh.
   std::string dropout_model = "none";
-  size_t dropout_rows = 0;  ///< rows modelled as a dropout (stale / invalid input, elbow fault)
+  size_t dropout_rows = 0;  ///< rows modelled as a dropout (controller_input_fresh 0)
   double dropout_s = 0;     ///< their time (s)
   // Closed loop (NaN unless run).
   bool closed_completed = false;

@@ -20,19 +20,19 @@ void write_text(const fs::path& file, const std::string& text) {
 }
 
 // The export's trial format: the analysis columns, then elbow_active, phi_deg, phi_ref_deg,
-// omega_deg_s, in_zone and the extension controller_status (docs/recording.md). in_zone is left
-// empty (no task server state); the twin's controller never loses its input: running.
+// omega_deg_s, in_zone and the extension controller_input_fresh (docs/recording.md). in_zone is
+// left empty (no task server state); the twin's controller never loses its input: 1.
 void write_export_trial(const fs::path& file, const SessionTrial& t) {
   std::ofstream out(file, std::ios::binary);
   if (!out) throw std::runtime_error(file.string() + ": cannot write");
   out << "t,pen_x,pen_y,pen_z,trunk_deg,shoulder_deg,elbow_deg,target,elbow_active,phi_deg,"
-         "phi_ref_deg,omega_deg_s,in_zone,controller_status\n";
+         "phi_ref_deg,omega_deg_s,in_zone,controller_input_fresh\n";
   const bool prosthesis = t.arm == "prosthesis";
   char line[320];
   for (const TrialRow& r : t.result.rows) {
     if (prosthesis)
       std::snprintf(line, sizeof line,
-                    "%.4f,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%d,%d,%.4f,%.4f,%.4f,,running\n", r.t_s,
+                    "%.4f,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%d,%d,%.4f,%.4f,%.4f,,1\n", r.t_s,
                     r.pen_m.x(), r.pen_m.y(), r.pen_m.z(), r.trunk_deg, r.shoulder_deg, r.elbow_deg,
                     r.target, r.elbow_active ? 1 : 0, r.phi_deg, r.phi_ref_deg, r.omega_deg_s);
     else  // no controller in the natural condition: its columns are empty, as in an export

@@ -45,7 +45,7 @@ int run_whatif(const WhatIfArgs& a) {
     std::printf("%-34s %-10s %-8s %9.1f %9.1f %9.1f %9.1f %8.1f", r.trial_id.c_str(), r.arm.c_str(),
                 r.task.c_str(), r.recorded_rom_elbow_deg, r.whatif_rom_elbow_deg,
                 r.recorded_total_elbow_deg, r.whatif_total_elbow_deg, r.rms_difference_deg);
-    // "none": no recorded input status (an export before controller_status), not "no dropout".
+    // "none": no recorded input status (an export before controller_input_fresh), not "no dropout".
     if (r.dropout_model == "recorded")
       std::printf(" %9.2f", r.dropout_s);
     else
@@ -59,7 +59,8 @@ int run_whatif(const WhatIfArgs& a) {
   if (unmodelled)
     std::printf(
         "note: %zu trial(s) on the controller's input without its recorded status "
-        "(controller_status, an older export): input dropouts not modelled (dropout_model none)\n",
+        "(controller_input_fresh, an older export): input dropouts not modelled (dropout_model "
+        "none)\n",
         unmodelled);
   std::printf("table: %s/whatif.csv; per trial: %s/trials/, figures: %s/figures/\n",
               o.out_dir.c_str(), o.out_dir.c_str(), o.out_dir.c_str());

@@ -36,11 +36,13 @@ const Column kTrialColumns[] = {
     {"phi_ref_deg", "deg", "the controller's reference posture (dynamic for CEAC, fixed for CCC)"},
     {"omega_deg_s", "deg/s", "commanded elbow EXTENSION velocity after limits (+ extends)"},
     {"in_zone", "", "drawing: 1 if the pen tip was inside the tolerance zone (TaskState.in_zone)"},
-    {"controller_status", "",
-     "extension: the controller's loop status (latest ControllerState.status): running, "
-     "stopped_no_input (trunk input stale: tracker dropout, link cut; the elbow stopped), "
-     "stopped_invalid, locked, fault; no_state if that state is older than 0.1 s (the recording "
-     "lost the controller); empty if no controller state was recorded"},
+    {"controller_input_fresh", "",
+     "extension: 1 if the controller ran on a fresh, valid trunk sample at this row (latest "
+     "ControllerState.status running, or locked by request); 0 if its loop had stopped on its "
+     "input or elbow (stopped_no_input: tracker dropout or link cut, no sample within the input "
+     "deadline; stopped_invalid; fault), or if that state is older than 0.1 s (the recording "
+     "lost the controller); empty if no controller state was recorded. During a 0 stretch "
+     "phi_deg holds the last sample the controller used"},
 };
 
 const Column kIndexColumns[] = {

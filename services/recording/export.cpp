@@ -340,7 +340,7 @@ class TrunkCalibration {
   size_t samples_ = 0, invalid_ = 0;
 };
 
-// The names of ControllerStatus in export.json and the trial CSV's controller_status.
+// The names of ControllerStatus in export.json.
 const char* status_name(msg::ControllerStatus st) {
   switch (st) {
     case msg::CONTROLLER_RUNNING:
@@ -697,7 +697,7 @@ ExportResult export_session(const ExportOptions& options) {
     ExportedTrial out{span.trial_id, 0, 0};
     std::ostringstream csv;
     csv << "t,pen_x,pen_y,pen_z,trunk_deg,shoulder_deg,elbow_deg,target,elbow_active,phi_deg,"
-           "phi_ref_deg,omega_deg_s,in_zone,controller_status\n";
+           "phi_ref_deg,omega_deg_s,in_zone,controller_input_fresh\n";
     std::optional<msg::TaskState> task_state;
     std::optional<msg::ControllerState> controller_state;
     int64_t controller_state_ns = 0;  // its time on the reference clock
@@ -761,14 +761,19 @@ ExportResult export_session(const ExportOptions& options) {
       else
         csv << ",0,,,";
       csv << ',' << (task_state ? (task_state->in_zone() ? "1" : "0") : "") << ',';
-      // The controller publishes a state every iteration (at least every loop period): one
-      // older than max_state_age_s means the recording lost it (link to the Pi cut, controller
-      // down), and its held status would claim a running controller nobody saw.
-      if (controller_state)
-        csv << (static_cast<double>(r.source_ns - controller_state_ns) >
-                        options.max_state_age_s * 1e9
-                    ? "no_state"
-                    : status_name(controller_state->status()));
+      // controller_input_fresh: 1 if the controller ran on a fresh, valid trunk sample
+      // (running, or locked by request), 0 if its loop had stopped on its input or elbow (it
+      // halts and re-seeds on the next sample). The controller publishes a state every loop
+      // period: one older than max_state_age_s means the recording lost it (link to the Pi cut,
+      // controller down), and its held status would claim input nobody saw: 0. A number, not
+      // the status name: readers take the trial CSV's cells as numbers.
+      if (controller_state) {
+        const auto st = controller_state->status();
+        const bool stale =
+            static_cast<double>(r.source_ns - controller_state_ns) > options.max_state_age_s * 1e9;
+        csv << (!stale && (st == msg::CONTROLLER_RUNNING || st == msg::CONTROLLER_LOCKED) ? '1'
+                                                                                          : '0');
+      }
       csv << '\n';
       ++out.rows;
       return true;

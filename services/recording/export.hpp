@@ -16,7 +16,7 @@ struct ExportOptions {
   /// A frame's own sample_time_ns is used for `t` unless it differs from its DDS source
   /// timestamp by more than this (another clock); then the source timestamp is used (s).
   double max_clock_offset_s = 10.0;
-  /// A frame whose latest ControllerState is older than this gets controller_status `no_state`
+  /// A frame whose latest ControllerState is older than this gets controller_input_fresh 0
   /// (the controller publishes one every loop period, 5 ms; the input deadline is 56 ms) (s).
   double max_state_age_s = 0.1;
 };

@@ -251,7 +251,7 @@ TEST(Export, TrialsCsvAndPerTrialFiles) {
   std::getline(trial, line);
   EXPECT_EQ(line,
             "t,pen_x,pen_y,pen_z,trunk_deg,shoulder_deg,elbow_deg,target,elbow_active,phi_deg,"
-            "phi_ref_deg,omega_deg_s,in_zone,controller_status");
+            "phi_ref_deg,omega_deg_s,in_zone,controller_input_fresh");
   std::vector<std::string> rows;
   while (std::getline(trial, line)) rows.push_back(line);
   ASSERT_EQ(rows.size(), 301u);
@@ -259,14 +259,14 @@ TEST(Export, TrialsCsvAndPerTrialFiles) {
   // Drawing: target 0; elbow inactive (omega 0) before frame 100 of the trial, active after.
   EXPECT_NE(rows[10].find(",0,0,4,2,0,"), std::string::npos) << rows[10];
   EXPECT_NE(rows[200].find(",0,1,4,2,12.5,"), std::string::npos) << rows[200];
-  // controller_status: the latest state's; no_state once it is older than 0.1 s.
-  auto status = [&](size_t k) { return rows[k].substr(rows[k].rfind(',') + 1); };
-  EXPECT_EQ(status(200), "running");
-  EXPECT_EQ(status(230), "stopped_no_input");
-  EXPECT_EQ(status(240), "running");
-  EXPECT_EQ(status(264), "running");  // 83 ms after the last state
-  EXPECT_EQ(status(270), "no_state");
-  EXPECT_EQ(status(280), "running");
+  // controller_input_fresh: 0 on the stale input, and once the latest state is older than 0.1 s.
+  auto fresh = [&](size_t k) { return rows[k].substr(rows[k].rfind(',') + 1); };
+  EXPECT_EQ(fresh(200), "1");
+  EXPECT_EQ(fresh(230), "0");
+  EXPECT_EQ(fresh(240), "1");
+  EXPECT_EQ(fresh(264), "1");  // 83 ms after the last state
+  EXPECT_EQ(fresh(270), "0");
+  EXPECT_EQ(fresh(280), "1");
   EXPECT_EQ(rows[300].substr(0, 5), "5.000");
 
   const auto exported = nlohmann::json::parse(test::read_file(dir.file("export.json")));
@@ -285,7 +285,7 @@ TEST(Export, TrialsCsvAndPerTrialFiles) {
   const std::string metrics = test::read_file(dir.file("report/metrics.csv"));
   EXPECT_NE(metrics.find("prosthesis-drawing-large-MEDIUM-2"), std::string::npos) << metrics;
 
-  // `ceac whatif` reads controller_status: the 20 stale rows and the 15 rows without a state
+  // `ceac whatif` reads controller_input_fresh: the 20 stale rows and the 15 rows without a state
   // (older than 0.1 s) are modelled as the dropout they were.
   const auto whatif = test::run(test::bin("ceac") + " whatif --no-figures --output " +
                                 dir.file("whatif") + " " + dir.path().string());

@@ -1,7 +1,7 @@
 // `ceac whatif` on a recorded input dropout (docs/simulation.md "What-if on recordings"): where the
-// export says the controller's input was stale (controller_status), the what-if elbow stops and
-// the law re-seeds on the next fresh row, as control::ControlLoop does in the service; an export
-// without that column keeps the bare law on every row (dropout_model none).
+// export says the controller's input was stale (controller_input_fresh), the what-if elbow stops
+// and the law re-seeds on the next fresh row, as control::ControlLoop does in the service; an
+// export without that column keeps the bare law on every row (dropout_model none).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -18,10 +18,8 @@ using namespace ceac;
 namespace {
 constexpr double kDt = 0.01;  // 100 Hz rows
 constexpr int kRows = 1000;   // 10 s
-// Dropout: 3-4 s the controller reported stale input, 4-5 s the recording lost its states.
-bool stale(int k) { return k >= 300 && k < 400; }
-bool lost(int k) { return k >= 400 && k < 500; }
-bool dropout(int k) { return stale(k) || lost(k); }
+// Dropout: 3-5 s the controller's input was not fresh (controller_input_fresh 0).
+bool dropout(int k) { return k >= 300 && k < 500; }
 
 // The recorded trunk: leans 0 -> 15 deg over 1-3 s (the law extends the elbow), the tracker
 // drops out at 3 s (phi_deg holds 15, as the export's as-of join holds the last state), and when
@@ -33,7 +31,8 @@ double phi_of(int k) {
   return std::min(15.0, 7.5 * (t - 1.0));
 }
 
-// An exported session of one prosthesis reaching trial; with_status: the controller_status column.
+// An exported session of one prosthesis reaching trial; with_status: the controller_input_fresh
+// column.
 std::string write_session(const test::TempDir& dir, bool with_status) {
   const std::string session = dir.file(with_status ? "new" : "old");
   std::filesystem::create_directories(session + "/trials");
@@ -44,12 +43,11 @@ std::string write_session(const test::TempDir& dir, bool with_status) {
   std::ofstream trial(session + "/trials/r1.csv");
   trial << "t,pen_x,pen_y,pen_z,trunk_deg,shoulder_deg,elbow_deg,target,elbow_active,phi_deg,"
            "phi_ref_deg,omega_deg_s,in_zone"
-        << (with_status ? ",controller_status" : "") << '\n';
+        << (with_status ? ",controller_input_fresh" : "") << '\n';
   for (int k = 0; k < kRows; ++k) {
     const double phi = dropout(k) ? 15.0 : phi_of(k);
     trial << k * kDt << ",0.1,0.1,0.0," << phi << ",40,90,1,0," << phi << ",0,0,";
-    if (with_status)
-      trial << ',' << (stale(k) ? "stopped_no_input" : lost(k) ? "no_state" : "running");
+    if (with_status) trial << ',' << (dropout(k) ? 0 : 1);
     trial << '\n';
   }
   return session;
