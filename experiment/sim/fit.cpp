@@ -150,6 +150,7 @@ FitResult fit_population(const Population& start, const std::vector<FitParameter
     return e.loss;
   };
   std::vector<double> u0;
+  u0.reserve(parameters.size());
   for (const FitParameter& p : parameters) u0.push_back(to_unit(p, start.*p.field));
   const NelderMeadResult nm = nelder_mead(objective, u0, options);
   result.population = population_at(nm.x);

@@ -16,7 +16,7 @@
 namespace ceac::tasks {
 
 FrameRecorder::FrameRecorder(std::string dir, RecorderConfig config)
-    : dir_(std::move(dir)), config_(config) {
+    : dir_(std::move(dir)), config_(std::move(config)) {
   std::error_code ec;
   std::filesystem::create_directories(dir_, ec);
   if (ec || !std::filesystem::is_directory(dir_))
@@ -164,7 +164,8 @@ bool FrameRecorder::take_delta(const ScreenDelta& delta, Job& job, bool need_sho
       const size_t row = static_cast<size_t>(r.width) * 3;
       job.patches.push_back({c, r, at});
       for (int y = 0; y < r.height; ++y, at += row)
-        std::memcpy(job.pixels.data() + at, image.ptr<uint8_t>(r.y + y) + r.x * 3, row);
+        std::memcpy(job.pixels.data() + at,
+                    image.ptr<uint8_t>(r.y + y) + static_cast<ptrdiff_t>(r.x) * 3, row);
     }
   }
   return true;
@@ -333,7 +334,7 @@ void FrameRecorder::apply(Job& job) {
     if ((p.rect & cv::Rect(0, 0, canvas.cols, canvas.rows)) != p.rect) continue;  // never sent
     const size_t row = static_cast<size_t>(p.rect.width) * 3;
     for (int y = 0; y < p.rect.height; ++y)
-      std::memcpy(canvas.ptr<uint8_t>(p.rect.y + y) + p.rect.x * 3,
+      std::memcpy(canvas.ptr<uint8_t>(p.rect.y + y) + static_cast<ptrdiff_t>(p.rect.x) * 3,
                   job.pixels.data() + p.offset + y * row, row);
     if (!small_ok_[p.canvas]) continue;
     // The video-size copy follows the same rectangle, widened to whole f x f blocks: an area

@@ -34,7 +34,7 @@ double phi_of(int k) {
 // An exported session of one prosthesis reaching trial; with_status: the controller_input_fresh
 // column.
 std::string write_session(const test::TempDir& dir, bool with_status) {
-  const std::string session = dir.file(with_status ? "new" : "old");
+  std::string session = dir.file(with_status ? "new" : "old");
   std::filesystem::create_directories(session + "/trials");
   std::ofstream(session + "/session.json") << "{\"session_id\": \"S\", \"stature_m\": 1.8}\n";
   std::ofstream(session + "/trials.csv")
