@@ -4,11 +4,12 @@
 // Asserts: the session completes; every trial has its trial_start and trial_end in the recording;
 // the export has both trial CSVs with rows; nothing was lost between DDS and the store (the
 // logger's own `received` counter equals the rows in its database, and every reliable topic's
-// samples, as this process counted them on DDS, are the rows of the database, writer by writer,
-// with no gap in the writers' sequence numbers); ceac-sim switched its arm from the session events
+// samples are in the database, writer by writer, from sequence number 1 with no gap and up to
+// the last this process received on DDS); ceac-sim switched its arm from the session events
 // (the controller moved the elbow only in the prosthesis trial).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -54,12 +55,20 @@ class Counter {
             p,
             [this](const typename TopicT::type&, const cdds::fdds::SampleInfo& info) {
               std::lock_guard<std::mutex> lock(mutex_);
-              ++per_writer_[guid_of(info)];
+              const std::string writer = guid_of(info);
+              ++per_writer_[writer];
+              auto& last = last_seq_[writer];
+              last = std::max(last, info.sample_identity.sequence_number().to64long());
             },
             keep_all()) {}
   std::map<std::string, uint64_t> per_writer() const {
     std::lock_guard<std::mutex> lock(mutex_);
     return per_writer_;
+  }
+  /// The highest writer sequence number this process received, per writer.
+  std::map<std::string, uint64_t> last_seq() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return last_seq_;
   }
 
  private:
@@ -71,6 +80,7 @@ class Counter {
   }
   mutable std::mutex mutex_;
   std::map<std::string, uint64_t> per_writer_;
+  std::map<std::string, uint64_t> last_seq_;
   cdds::Reader<TopicT> reader_;
 };
 
@@ -296,22 +306,33 @@ TEST(DemoSession, RecordedAndExportedWithNoSampleLost) {
     }
     return true;
   });
-  auto check_topic = [&](const char* topic, const std::map<std::string, uint64_t>& on_dds) {
+  // This process's reader may match a writer later than the logger did and miss its first
+  // samples (volatile topics: seen once at load ~5, 1232 of 1256 task states), so the bound is the
+  // writer's sequence number: the store holds 1..N of each writer without a gap, N at least the
+  // last one seen here, and at least as many rows as this process counted.
+  auto check_topic = [&](const char* topic, const auto& counter) {
     SCOPED_TRACE(topic);
+    const std::map<std::string, uint64_t> on_dds = counter.per_writer(),
+                                          last_on_dds = counter.last_seq();
     EXPECT_FALSE(on_dds.empty());
-    std::map<std::string, uint64_t> in_store;
+    std::set<std::string> writers_in_store, writers_on_dds;
     for (auto& [writer, s] : seqs[topic]) {
       std::sort(s.begin(), s.end());
-      in_store[writer] = s.size();
+      writers_in_store.insert(writer);
       EXPECT_EQ(s.front(), 1) << writer;
       EXPECT_EQ(s.back(), static_cast<int64_t>(s.size())) << writer << ": a gap";
+      const auto seen = on_dds.find(writer);
+      if (seen == on_dds.end()) continue;
+      EXPECT_GE(s.size(), seen->second) << writer;
+      EXPECT_GE(static_cast<uint64_t>(s.back()), last_on_dds.at(writer)) << writer;
     }
-    EXPECT_EQ(in_store, on_dds);
+    for (const auto& [writer, n] : on_dds) writers_on_dds.insert(writer);
+    EXPECT_EQ(writers_in_store, writers_on_dds);
   };
-  check_topic(cdds::SessionEventTopic::name, events_on_dds.per_writer());
-  check_topic(cdds::TaskCommandTopic::name, commands_on_dds.per_writer());
-  check_topic(cdds::TaskStateTopic::name, states_on_dds.per_writer());
-  check_topic(cdds::ControllerParametersTopic::name, parameters_on_dds.per_writer());
+  check_topic(cdds::SessionEventTopic::name, events_on_dds);
+  check_topic(cdds::TaskCommandTopic::name, commands_on_dds);
+  check_topic(cdds::TaskStateTopic::name, states_on_dds);
+  check_topic(cdds::ControllerParametersTopic::name, parameters_on_dds);
 
   const std::vector<std::string> trials = {"natural-drawing-small-FAST-1",
                                            "prosthesis-drawing-small-FAST-1"};
