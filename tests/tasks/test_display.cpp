@@ -12,6 +12,7 @@
 #include <random>
 #include <sstream>
 
+#include "session_fixture.hpp"
 #include "support.hpp"
 #include "tasks/calibration.hpp"
 #include "tasks/recorder.hpp"
@@ -20,28 +21,11 @@
 #include "tasks/session.hpp"
 
 using namespace ceac::tasks;
+using ceac::test::kFrame;
+using ceac::test::load;
+using ceac::test::shipped;
 using Eigen::Vector2d;
 using Eigen::Vector3d;
-
-namespace {
-constexpr int64_t kFrame = 16'666'667;
-
-SessionConfig shipped() {
-  SessionConfig cfg;
-  cfg.paths_dir = ceac::test::source("experiment/paths");
-  cfg.layouts_dir = ceac::test::source("experiment/layouts");
-  return cfg;
-}
-
-void load(TaskSession& s, const std::string& task, const std::string& path,
-          const std::string& speed = "SLOW", int64_t t = 1'000'000'000) {
-  Command c{1, "load", "t1", task, path, speed, true};
-  ASSERT_EQ(s.handle(c, t).event, ceac::contracts::TaskEvent::kLoaded);
-  Command st{2, "start", "", "", "", "", true};
-  s.handle(st, t);
-}
-
-}  // namespace
 
 TEST(Display, ContrastOfTheColoursUsed) {
   namespace pal = palette;

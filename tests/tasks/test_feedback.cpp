@@ -4,30 +4,18 @@
 
 #include <random>
 
+#include "session_fixture.hpp"
 #include "support.hpp"
 #include "tasks/feedback.hpp"
 #include "tasks/session.hpp"
 
 using namespace ceac::tasks;
+using ceac::test::kFrame;
+using ceac::test::load;
+using ceac::test::shipped;
 using Eigen::Vector2d;
 
 namespace {
-constexpr int64_t kFrame = 16'666'667;
-
-SessionConfig shipped() {
-  SessionConfig cfg;
-  cfg.paths_dir = ceac::test::source("experiment/paths");
-  cfg.layouts_dir = ceac::test::source("experiment/layouts");
-  return cfg;
-}
-
-void load(TaskSession& s, const std::string& task, const std::string& path) {
-  Command c{1, "load", "t1", task, path, "SLOW", true};
-  ASSERT_EQ(s.handle(c, 1'000'000'000).event, ceac::contracts::TaskEvent::kLoaded);
-  Command st{2, "start", "", "", "", "", true};
-  s.handle(st, 1'000'000'000);
-}
-
 /// Most changes of the shown colour in any 1 s window.
 int max_switches_per_second(const std::vector<int64_t>& switch_ns) {
   int best = 0;

@@ -15,25 +15,19 @@
 #include <opencv2/imgproc.hpp>
 #include <thread>
 
+#include "session_fixture.hpp"
 #include "support.hpp"
 #include "tasks/recorder.hpp"
 #include "tasks/render.hpp"
 #include "tasks/session.hpp"
 
 using namespace ceac::tasks;
+using ceac::test::kFrame;
+using ceac::test::shipped;
 using Eigen::Vector2d;
 using Eigen::Vector3d;
 
 namespace {
-constexpr int64_t kFrame = 16'666'667;
-
-SessionConfig shipped() {
-  SessionConfig cfg;
-  cfg.paths_dir = ceac::test::source("experiment/paths");
-  cfg.layouts_dir = ceac::test::source("experiment/layouts");
-  return cfg;
-}
-
 /// The frames the renderer showed, in order, against the pictures the worker encodes.
 class Expected {
  public:
