@@ -17,6 +17,7 @@
 #include "util/clock.hpp"
 #include "util/csv.hpp"
 #include "util/errno_text.hpp"
+#include "util/receive_stamp.hpp"
 
 namespace ceac::hw {
 
@@ -64,7 +65,7 @@ class UdpSource : public PoseSource {
     while (rows_left > 0) {
       sockaddr_in from{};
       iovec iov{buffer_.data(), buffer_.size()};
-      alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec))];
+      alignas(cmsghdr) char control[util::kReceiveStampControlBytes];
       msghdr msg{};
       msg.msg_name = &from;
       msg.msg_namelen = sizeof(from);
@@ -75,13 +76,7 @@ class UdpSource : public PoseSource {
       const ssize_t n = ::recvmsg(fd_, &msg, MSG_DONTWAIT | MSG_TRUNC);
       if (n < 0) break;
       const int64_t now_wall = util::wall_ns(), now_mono = util::monotonic_ns();
-      int64_t arrival = now_wall;
-      for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c))
-        if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
-          timespec ts{};
-          std::memcpy(&ts, CMSG_DATA(c), sizeof(ts));
-          arrival = static_cast<int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-        }
+      const int64_t arrival = util::kernel_receive_ns(msg, now_wall);
       // Both clocks read together: the monotonic instant of the kernel's stamp.
       const int64_t arrival_mono = now_mono - std::max<int64_t>(0, now_wall - arrival);
       --rows_left;

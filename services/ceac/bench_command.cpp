@@ -30,6 +30,7 @@
 #include "util/clock.hpp"
 #include "util/inbound_queue.hpp"
 #include "util/process_group.hpp"
+#include "util/receive_stamp.hpp"
 
 namespace ceac::cli {
 
@@ -134,7 +135,7 @@ Stats run_baseline(int port, int samples, double rate) {
       char buf[512];
       for (;;) {
         iovec iov{buf, sizeof(buf) - 1};
-        alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec))];
+        alignas(cmsghdr) char control[util::kReceiveStampControlBytes];
         msghdr msg{};
         msg.msg_iov = &iov;
         msg.msg_iovlen = 1;
@@ -142,13 +143,7 @@ Stats run_baseline(int port, int samples, double rate) {
         msg.msg_controllen = sizeof(control);
         const ssize_t n = recvmsg(fd, &msg, 0);
         if (n <= 0) continue;
-        int64_t arrival_ns = util::wall_ns();
-        for (cmsghdr* c = CMSG_FIRSTHDR(&msg); c != nullptr; c = CMSG_NXTHDR(&msg, c))
-          if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS) {
-            timespec ts{};
-            std::memcpy(&ts, CMSG_DATA(c), sizeof(ts));
-            arrival_ns = static_cast<int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-          }
+        const int64_t arrival_ns = util::kernel_receive_ns(msg, util::wall_ns());
         buf[n] = 0;
         if (std::strcmp(buf, "quit") == 0) _exit(0);
         handle(fd, buf, arrival_ns);
