@@ -16,6 +16,7 @@
 #include "dds/clock_probe.hpp"
 #include "dds/endpoint.hpp"
 #include "util/clock.hpp"
+#include "util/percentile.hpp"
 
 namespace ceac::dds {
 
@@ -27,12 +28,6 @@ Prefix prefix_of(const fdds::SampleInfo& info) {
   Prefix p{};
   std::memcpy(p.data(), info.sample_identity.writer_guid().guidPrefix.value, p.size());
   return p;
-}
-
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<size_t>(q * static_cast<double>(v.size())))];
 }
 
 /// A latency as received: raw (the writer's clock -> this clock) and which participant wrote it,
@@ -386,8 +381,8 @@ std::vector<TopicStats> Monitor::topics() const {
       std::vector<double> dev;
       dev.reserve(r.inter_arrival_s.size());
       for (double x : r.inter_arrival_s) dev.push_back(std::fabs(x - mean) * 1e3);
-      s.jitter_p50_ms = percentile(dev, 0.5);
-      s.jitter_p99_ms = percentile(dev, 0.99);
+      s.jitter_p50_ms = util::percentile(dev, 0.5);
+      s.jitter_p99_ms = util::percentile(dev, 0.99);
     }
     std::vector<double> latency, unknown;
     latency.reserve(r.latency.size());
@@ -405,10 +400,10 @@ std::vector<TopicStats> Monitor::topics() const {
     }
     s.latency_samples = latency.size();
     s.latency_unknown_clock = unknown.size();
-    s.latency_unknown_clock_p50_us = percentile(unknown, 0.5);
+    s.latency_unknown_clock_p50_us = util::percentile(unknown, 0.5);
     if (!latency.empty()) {
-      s.latency_p50_us = percentile(latency, 0.5);
-      s.latency_p99_us = percentile(latency, 0.99);
+      s.latency_p50_us = util::percentile(latency, 0.5);
+      s.latency_p99_us = util::percentile(latency, 0.99);
       s.latency_max_us = *std::max_element(latency.begin(), latency.end());
     }
     s.last_age_s = r.samples ? static_cast<double>(now - r.last_ns) * 1e-9 : -1.0;

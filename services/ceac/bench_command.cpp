@@ -29,6 +29,7 @@
 #include "security/lab_security.hpp"
 #include "util/clock.hpp"
 #include "util/inbound_queue.hpp"
+#include "util/percentile.hpp"
 #include "util/process_group.hpp"
 #include "util/receive_stamp.hpp"
 
@@ -50,14 +51,13 @@ struct Stats {
   double p50_us = 0, p99_us = 0, max_us = 0;
 };
 
-Stats summarise(std::vector<double> us) {
+Stats summarise(const std::vector<double>& us) {
   Stats s;
   s.n = us.size();
   if (us.empty()) return s;
-  std::sort(us.begin(), us.end());
-  s.p50_us = us[us.size() / 2];
-  s.p99_us = us[std::min(us.size() - 1, static_cast<size_t>(0.99 * us.size()))];
-  s.max_us = us.back();
+  s.p50_us = util::percentile(us, 0.5);
+  s.p99_us = util::percentile(us, 0.99);
+  s.max_us = *std::max_element(us.begin(), us.end());
   return s;
 }
 

@@ -21,6 +21,7 @@
 #include "util/clock.hpp"
 #include "util/guarded_main.hpp"
 #include "util/inbound_queue.hpp"
+#include "util/percentile.hpp"
 
 namespace {
 
@@ -28,15 +29,10 @@ namespace dds = ceac::dds;
 namespace fdds = ceac::dds::fdds;
 namespace msg = ceac::msg;
 namespace util = ceac::util;
+using util::percentile;
 using Trunk = dds::TrunkAngleTopic;
 
 constexpr double kLoopPeriodS = 0.005;  // the controller's default loop period (200 Hz)
-
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  return v[static_cast<size_t>(q * static_cast<double>(v.size() - 1))];
-}
 
 /// One sample per period, paced on the monotonic clock; publish_time_ns = just before write().
 void write_block(dds::Writer<Trunk>& writer, int samples, double rate_hz, uint64_t first_seq) {

@@ -8,6 +8,7 @@
 #include "util/errno_text.hpp"
 #include "util/loop_stats.hpp"
 #include "util/names.hpp"
+#include "util/percentile.hpp"
 #include "util/source_lock.hpp"
 
 using ceac::util::ConfigError;
@@ -125,6 +126,21 @@ TEST(LoopStats, PeriodsAndOverruns) {
   EXPECT_NEAR(s.period_max_s, 0.03, 1e-12);
   EXPECT_NEAR(s.period_p99_s, 0.03, 1e-12);
   EXPECT_NEAR(s.period_mean_s, (49 * 0.01 + 0.03) / 50, 1e-12);
+}
+
+// The monitor's and the latency benchmarks' convention: element floor(q * n) of the sorted
+// values, clamped to the last; 0 for no samples.
+TEST(Percentile, NearestRankAtOrAboveQ) {
+  const std::vector<double> ten = {9, 1, 8, 2, 7, 3, 6, 4, 5, 10};  // 1..10, shuffled
+  EXPECT_EQ(ceac::util::percentile(ten, 0.5), 6.0);
+  EXPECT_EQ(ceac::util::percentile(ten, 0.99), 10.0);
+  EXPECT_EQ(ceac::util::percentile(ten, 0.0), 1.0);
+  EXPECT_EQ(ceac::util::percentile(ten, 1.0), 10.0);
+  std::vector<double> hundred;
+  for (int i = 100; i >= 1; --i) hundred.push_back(i);
+  EXPECT_EQ(ceac::util::percentile(hundred, 0.99), 100.0);
+  EXPECT_EQ(ceac::util::percentile(hundred, 0.5), 51.0);
+  EXPECT_EQ(ceac::util::percentile({}, 0.5), 0.0);
 }
 
 TEST(SourceLock, FollowsTheConfiguredOrTheFirstSourceAndCountsTheOthers) {
