@@ -133,12 +133,11 @@ class TopicCapture : public AnyCapture, private fdds::DataReaderListener {
   /// the deadline: a capture keeps everything.
   static fdds::DataReaderQos qos(Participant& p) {
     EndpointOptions o;
-    o.deadline_s = 0.0;
+    o.deadline_s = 0.0;  // none, even where a profile gives one (reader_qos)
     o.history_depth = 1;
     o.reliable = TopicT::qos.reliable ? 1 : 0;
     fdds::DataReaderQos q = reader_qos(p, TopicT::name, TopicT::qos, o);
     q.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
-    q.deadline().period = eprosima::fastrtps::c_TimeInfinite;
     q.resource_limits().max_instances = 100;
     q.resource_limits().max_samples_per_instance = 2000;
     q.resource_limits().max_samples = 200000;
