@@ -108,6 +108,12 @@ TEST(LoggerCrash, FullDiskIsAFaultAndTheLoggerKeepsCounting) {
   test::LoggerHealth health(p);
   dds::Writer<dds::SessionEventTopic> events(p);
   ASSERT_TRUE(test::matched(events)) << logger.log();
+  // The heartbeat topic is volatile: a FAULT beat written before the logger's heartbeat writer
+  // has matched this reader is not resent, and the fault may clear within 0.1 s. Provoke it
+  // only once the logger's beats reach this reader (its events reader matching says nothing
+  // about its heartbeat writer).
+  ASSERT_TRUE(test::eventually([&] { return health.ok(); }, std::chrono::seconds(5)))
+      << logger.log();
   msg::SessionEvent big = test::trial_event(test::K::kTrialStart, "x", util::wall_ns());
   big.detail(std::string(20000, 'x'));
   for (int i = 0; i < 20; ++i) events.write(big);
