@@ -25,6 +25,7 @@
 #include "recording/codec.hpp"
 #include "recording/store.hpp"
 #include "security/lab_security.hpp"
+#include "sim_stack.hpp"
 #include "support.hpp"
 #include "util/clock.hpp"
 
@@ -84,59 +85,6 @@ class Counter {
   cdds::Reader<TopicT> reader_;
 };
 
-/// The latest heartbeat of each service.
-class Heartbeats {
- public:
-  explicit Heartbeats(cdds::Participant& p)
-      : reader_(p, [this](const msg::Heartbeat& h, const cdds::fdds::SampleInfo&) {
-          std::lock_guard<std::mutex> lock(mutex_);
-          latest_[h.service()] = h;
-        }) {}
-  std::optional<msg::Heartbeat> latest(const std::string& service) const {
-    std::lock_guard<std::mutex> lock(mutex_);
-    const auto it = latest_.find(service);
-    if (it == latest_.end()) return std::nullopt;
-    return it->second;
-  }
-  static uint64_t counter(const msg::Heartbeat& h, const std::string& name) {
-    for (const auto& c : h.counters())
-      if (c.name() == name) return c.value();
-    return UINT64_MAX;  // missing: never equal to a real count
-  }
-
- private:
-  mutable std::mutex mutex_;
-  std::map<std::string, msg::Heartbeat> latest_;
-  cdds::Reader<cdds::HeartbeatTopic> reader_;
-};
-
-std::vector<std::map<std::string, std::string>> read_csv(const std::string& path) {
-  std::vector<std::map<std::string, std::string>> rows;
-  std::istringstream in(read_file(path));
-  std::string line;
-  std::vector<std::string> header;
-  auto split = [](const std::string& l) {
-    std::vector<std::string> cells;
-    std::stringstream s(l);
-    std::string c;
-    while (std::getline(s, c, ',')) cells.push_back(c);
-    if (!l.empty() && l.back() == ',') cells.emplace_back();
-    return cells;
-  };
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    if (header.empty()) {
-      header = split(line);
-      continue;
-    }
-    const auto cells = split(line);
-    std::map<std::string, std::string> row;
-    for (size_t i = 0; i < header.size() && i < cells.size(); ++i) row[header[i]] = cells[i];
-    rows.push_back(row);
-  }
-  return rows;
-}
-
 TEST(DemoSession, RecordedAndExportedWithNoSampleLost) {
   TempDir dir;
   // CEAC_TEST_SECURE (ctest's test_demo_session_secure): the same study with DDS-Security, every
@@ -153,7 +101,6 @@ TEST(DemoSession, RecordedAndExportedWithNoSampleLost) {
   }
   const int domain = test_domain(80);
   const std::string d = std::to_string(domain);
-  const std::string port = std::to_string(23000 + domain * 10);  // as the simrt tests: unique
   const std::string sessions = dir.file("sessions");
   const std::string session_dir = sessions + "/demo01-demotest";
   write_file(dir.file("protocol.yaml"),
@@ -171,10 +118,7 @@ TEST(DemoSession, RecordedAndExportedWithNoSampleLost) {
                  "  speeds: [FAST]\n"
                  "  repetitions: 1\n"
                  "trial_timeout_s: 80\n");
-  // A small headless display without video: the rendering must not starve the 2 cores.
-  write_file(dir.file("task.yaml"),
-             "display:\n  width_px: 320\n  height_px: 240\n  px_per_m: 500\n"
-             "output:\n  video: false\n");
+  write_file(dir.file("task.yaml"), kSmallHeadlessTask);
 
   cdds::ParticipantOptions o;
   o.domain_id = domain;
@@ -188,41 +132,12 @@ TEST(DemoSession, RecordedAndExportedWithNoSampleLost) {
   Counter<cdds::TaskStateTopic> states_on_dds(participant);
   Counter<cdds::ControllerParametersTopic> parameters_on_dds(participant);
 
-  // The logger first: every other writer starts after it is recording.
-  auto logger = std::make_unique<Process>(
-      bin("ceac-logger"), std::vector<std::string>{"--session-dir", session_dir, "--domain", d},
-      dir.file("logger.log"));
+  SimStack stack(dir, domain);
+  stack.start_logger(session_dir);
   ASSERT_TRUE(eventually([&] { return heartbeats.latest("ceac-logger").has_value(); }, 15s))
       << read_file(dir.file("logger.log"));
-  std::vector<std::unique_ptr<Process>> services;
-  services.push_back(std::make_unique<Process>(
-      bin("ceac-tracker"),
-      std::vector<std::string>{"--config", source("deploy/tracker.yaml"), "--source", "udp",
-                               "--port", port, "--domain", d, "--calibration-file", "none",
-                               "--calibrate-on-first-pose"},
-      dir.file("tracker.log")));
-  services.push_back(std::make_unique<Process>(
-      bin("ceac-controller"),
-      std::vector<std::string>{"--config", source("deploy/controller.yaml"), "--sim", "--domain",
-                               d},
-      dir.file("controller.log")));
-  services.push_back(std::make_unique<Process>(
-      bin("ceac-task"),
-      std::vector<std::string>{"--config", dir.file("task.yaml"), "--headless", "--output",
-                               dir.file("task"), "--domain", d},
-      dir.file("task.log")));
-  // --arm prosthesis, but the first trial is natural: the session events must switch it.
-  services.push_back(std::make_unique<Process>(
-      bin("ceac-sim"),
-      std::vector<std::string>{"--config", source("services/sim/sim.yaml"), "--arm", "prosthesis",
-                               "--tracker-port", port, "--domain", d, "--seed", "1"},
-      dir.file("sim.log")));
-  auto logs = [&] {
-    std::string s;
-    for (const char* name : {"logger", "tracker", "controller", "task", "sim", "session"})
-      s += std::string("--- ") + name + " ---\n" + read_file(dir.file(std::string(name) + ".log"));
-    return s;
-  };
+  stack.start_services(dir.file("task.yaml"));
+  auto logs = [&] { return stack.logs(); };
   ASSERT_TRUE(eventually(
       [&] {
         return heartbeats.latest("ceac-controller").has_value() &&
@@ -253,8 +168,7 @@ TEST(DemoSession, RecordedAndExportedWithNoSampleLost) {
   // Stop the writers first (the task server publishes states as long as it runs), so that the
   // counts of this process and of the logger cover the same samples; then the logger, cleanly:
   // it commits its queue and publishes its final counters (STOPPING).
-  for (auto& p : services) p->kill(SIGTERM);
-  for (auto& p : services) EXPECT_EQ(p->wait(10s), 0) << logs();
+  stack.stop_services();
   // The logger took what the writers sent before they left: a beat of it published a whole beat
   // period after their exit (its counters are refreshed in between) has nothing queued. (Its
   // "received" keeps growing: it records its own heartbeats.)
@@ -270,8 +184,8 @@ TEST(DemoSession, RecordedAndExportedWithNoSampleLost) {
         10s))
         << "the logger did not settle after the writers stopped";
   }
-  logger->kill(SIGINT);
-  ASSERT_EQ(logger->wait(10s), 0) << logs();
+  stack.logger().kill(SIGINT);
+  ASSERT_EQ(stack.logger().wait(10s), 0) << logs();
   ASSERT_TRUE(eventually(
       [&] {
         const auto h = heartbeats.latest("ceac-logger");
