@@ -227,9 +227,15 @@ std::vector<TrialResult> run(const std::string& session_dir, const Options& opt)
         report::Series wi{std::string(control::to_string(opt.mode)) + " what-if elbow", trial.t_s,
                           elbow, 3};
         report::Series trunk{"trunk input (rel.)", trial.t_s, phi, 9};
+        // Where the recorded controller had no fresh input the what-if elbow holds: shaded, so
+        // a flat stretch of the what-if curve is not read as the law's deadzone.
+        std::vector<report::Shading> shading;
+        if (r.dropout_rows > 0)
+          shading.push_back(
+              {"grey: no fresh input (recorded)", report::spans_where(trial.t_s, dropout), 10});
         report::plot_xy((out / "figures" / e.trial_id).string(), report::FigureStyle{},
                         e.trial_id + ": " + control::to_string(opt.mode) + " on the recorded trunk",
-                        "time (s)", "angle (deg)", {rec, wi, trunk}, false);
+                        "time (s)", "angle (deg)", {rec, wi, trunk}, false, shading);
       }
       if (opt.closed_loop) {
         if (e.task == "drawing") {

@@ -8,6 +8,9 @@
 #include <limits>
 #include <memory>
 #include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "analysis/stats.hpp"
 #include "report/plot_stream.hpp"
@@ -189,6 +192,25 @@ detail::Words bar_words(const std::string& title, const std::vector<BarPanel>& p
 
 }  // namespace
 
+std::vector<std::pair<double, double>> spans_where(const std::vector<double>& x,
+                                                   const std::vector<bool>& flag) {
+  if (x.size() != flag.size())
+    throw std::invalid_argument("spans_where: " + std::to_string(x.size()) + " x values for " +
+                                std::to_string(flag.size()) + " flags");
+  std::vector<std::pair<double, double>> spans;
+  for (size_t i = 0; i < flag.size();) {
+    if (!flag[i]) {
+      ++i;
+      continue;
+    }
+    size_t j = i;
+    while (j < flag.size() && flag[j]) ++j;
+    spans.emplace_back(x[i], x[std::min(j, x.size() - 1)]);
+    i = j;
+  }
+  return spans;
+}
+
 void plot_joint_angles(const std::string& base, const FigureStyle& style, const std::string& title,
                        const analysis::Trial& t, const std::vector<bool>& active) {
   std::vector<double> rel[3];
@@ -204,6 +226,7 @@ void plot_joint_angles(const std::string& base, const FigureStyle& style, const 
   const detail::Words words{title,
                             {"time (s)", "joint angle from its start (deg)", "trunk", "shoulder",
                              "elbow", "ribbon: elbow active"}};
+  const auto active_spans = spans_where(t.t_s, active);
   each_format(
       base, style.column_mm, style.column_mm * 0.6, style,
       [&](plstream& pls) {
@@ -211,18 +234,11 @@ void plot_joint_angles(const std::string& base, const FigureStyle& style, const 
         pls.lab("time (s)", "joint angle from its start (deg)", title.c_str());
         // Elbow-active ribbon along the top: filled boxes over the active intervals.
         pls.col0(7);
-        for (size_t i = 0; i < active.size();) {
-          if (!active[i]) {
-            ++i;
-            continue;
-          }
-          size_t j = i;
-          while (j < active.size() && active[j]) ++j;
-          const double x[4] = {t.t_s[i], t.t_s[j - 1], t.t_s[j - 1], t.t_s[i]};
+        for (const auto& [x0, x1] : active_spans) {
+          const double x[4] = {x0, x1, x1, x0};
           const double y[4] = {hi + 0.25 * ribbon, hi + 0.25 * ribbon, hi + 1.25 * ribbon,
                                hi + 1.25 * ribbon};
           pls.fill(4, x, y);
-          i = j;
         }
         const int colours[3] = {2, 4, 3};
         const char* names[3] = {"trunk", "shoulder", "elbow"};
@@ -239,7 +255,8 @@ void plot_joint_angles(const std::string& base, const FigureStyle& style, const 
 
 void plot_xy(const std::string& base, const FigureStyle& style, const std::string& title,
              const std::string& xlabel, const std::string& ylabel,
-             const std::vector<Series>& series, bool equal_axes) {
+             const std::vector<Series>& series, bool equal_axes,
+             const std::vector<Shading>& shading) {
   double xlo = std::numeric_limits<double>::infinity(), xhi = -xlo, ylo = xlo, yhi = -xlo;
   for (const auto& s : series) {
     bounds(s.x, xlo, xhi);
@@ -249,11 +266,28 @@ void plot_xy(const std::string& base, const FigureStyle& style, const std::strin
   pad(ylo, yhi);
   detail::Words words{title, {xlabel, ylabel}};
   for (const auto& s : series) words.labels.push_back(s.label);
+  for (const auto& s : shading) words.labels.push_back(s.label);
   each_format(
       base, style.column_mm, style.column_mm * 0.9, style,
       [&](plstream& pls) {
         pls.env(xlo, xhi, ylo, yhi, equal_axes ? 1 : 0, 0);
         pls.lab(xlabel.c_str(), ylabel.c_str(), title.c_str());
+        // Shading first, so the series are drawn over it; the frame again over the shading.
+        for (size_t i = 0; i < shading.size(); ++i) {
+          pls.col0(shading[i].colour);
+          for (const auto& [x0, x1] : shading[i].spans) {
+            const double x[4] = {std::max(x0, xlo), std::min(x1, xhi), std::min(x1, xhi),
+                                 std::max(x0, xlo)};
+            const double y[4] = {ylo, ylo, yhi, yhi};
+            pls.fill(4, x, y);
+          }
+        }
+        // The words under the series' own, in black (light grey text on white does not read).
+        pls.col0(1);
+        for (size_t i = 0; i < shading.size(); ++i)
+          pls.mtex("t", -1.5 - 1.2 * static_cast<double>(series.size() + i), 0.03, 0.0,
+                   shading[i].label.c_str());
+        if (!shading.empty()) pls.box("bc", 0, 0, "bc", 0, 0);
         for (size_t i = 0; i < series.size(); ++i) {
           const auto& s = series[i];
           pls.col0(s.colour);

@@ -4,6 +4,7 @@
 #include <functional>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "analysis/metrics.hpp"
@@ -66,9 +67,21 @@ struct Series {
 };
 void plot_joint_angles(const std::string& base, const FigureStyle& style, const std::string& title,
                        const analysis::Trial& trial, const std::vector<bool>& elbow_active);
+/// Spans of x shaded behind the series of plot_xy over the whole height (e.g. where the
+/// controller had no fresh input), said in the legend.
+struct Shading {
+  std::string label;                             ///< legend words, e.g. "grey: input dropout"
+  std::vector<std::pair<double, double>> spans;  ///< [x0, x1] each
+  int colour = 10;                               ///< PLplot colour-map-0 index (light grey)
+};
+/// The spans where `flag` holds, row by row: a run of rows i..j-1 covers [x[i], x[j]] (it holds
+/// until the next row), or [x[i], x.back()] at the end. Sizes must match (std::invalid_argument).
+std::vector<std::pair<double, double>> spans_where(const std::vector<double>& x,
+                                                   const std::vector<bool>& flag);
 void plot_xy(const std::string& base, const FigureStyle& style, const std::string& title,
              const std::string& xlabel, const std::string& ylabel,
-             const std::vector<Series>& series, bool equal_axes);
+             const std::vector<Series>& series, bool equal_axes,
+             const std::vector<Shading>& shading = {});
 struct BarGroup {
   std::string label;      ///< condition, first line, e.g. "MEDIUM"
   double mean[2], sd[2];  ///< the two groups (natural, prosthesis)

@@ -14,4 +14,7 @@ add_dependencies(test_twin_cli ceac)
 # Issue 20: the population fit (Nelder-Mead and the parameter search) on synthetic problems.
 ceac_add_unit_test(test_sim_fit SOURCES test_sim_fit.cpp LIBS ceac_sim_validation)
 # `ceac whatif` on a recorded input dropout (in-process, no DDS).
-ceac_add_unit_test(test_whatif SOURCES test_whatif.cpp LIBS ceac_whatif ceac_util)
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
+ceac_add_unit_test(test_whatif SOURCES test_whatif.cpp
+                   LIBS ceac_whatif ceac_report ceac_util opencv_core opencv_imgcodecs)
+target_include_directories(test_whatif PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -6,10 +6,15 @@
 
 #include <cmath>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "control/trunk_controller.hpp"
 #include "elbow/elbow_interface.hpp"
 #include "replay/whatif.hpp"
+#include "report/report.hpp"
 #include "support.hpp"
 #include "util/csv.hpp"
 
@@ -129,4 +134,55 @@ TEST(WhatIfDropout, AnExportWithoutTheStatusKeepsTheBareLawOnEveryRow) {
   // ...which keeps moving through the dropout and jumps on resume: what the model removes.
   EXPECT_LT(cell(run.rows, 499, "whatif_elbow_deg"), cell(run.rows, 300, "whatif_elbow_deg") - 1.0);
   EXPECT_GT(cell(run.rows, 501, "whatif_omega_deg_s"), 20.0);
+}
+
+namespace {
+/// Columns of a figure holding pixels of the shading's colour (PLplot colour 10: 215, 215, 215).
+std::vector<int> shaded_columns(const std::string& png) {
+  const cv::Mat image = cv::imread(png, cv::IMREAD_COLOR);
+  EXPECT_FALSE(image.empty()) << png;
+  std::vector<int> columns;
+  for (int x = 0; x < image.cols; ++x) {
+    int n = 0;
+    for (int y = 0; y < image.rows; ++y) n += image.at<cv::Vec3b>(y, x) == cv::Vec3b(215, 215, 215);
+    if (n > image.rows / 4) columns.push_back(x);  // a band over the height, not a stray pixel
+  }
+  return columns;
+}
+}  // namespace
+
+TEST(WhatIfDropout, TheFigureShadesTheRecordedDropoutAndNothingElse) {
+  test::TempDir dir;
+  whatif::Options o;
+  o.mode = control::Mode::kCeac;
+  o.figures = true;
+  o.out_dir = dir.file("fig_new");
+  ASSERT_EQ(whatif::run(write_session(dir, true), o).at(0).error, "");
+  const cv::Mat image = cv::imread(dir.file("fig_new/figures/r1.png"), cv::IMREAD_COLOR);
+  const std::vector<int> band = shaded_columns(dir.file("fig_new/figures/r1.png"));
+  ASSERT_FALSE(band.empty()) << "no shaded band";
+  // One band, without a hole, where the dropout is: 3-5 s of a 0-10 s trial, so its centre is
+  // near the middle of the plot and it is a fifth of the plot wide (the plot: ~70-90 % of the
+  // figure's width).
+  EXPECT_EQ(band.back() - band.front() + 1, static_cast<int>(band.size())) << "not one band";
+  const double centre = (band.front() + band.back()) / 2.0 / image.cols;
+  const double width = static_cast<double>(band.size()) / image.cols;
+  EXPECT_GT(centre, 0.3);
+  EXPECT_LT(centre, 0.65);
+  EXPECT_GT(width, 0.2 * 0.65);
+  EXPECT_LT(width, 0.2 * 0.95);
+  // An export without the status has no dropout to shade.
+  o.out_dir = dir.file("fig_old");
+  ASSERT_EQ(whatif::run(write_session(dir, false), o).at(0).error, "");
+  EXPECT_TRUE(shaded_columns(dir.file("fig_old/figures/r1.png")).empty());
+}
+
+TEST(ReportSpans, ARunOfRowsLastsUntilTheNextRow) {
+  const std::vector<double> t = {0, 1, 2, 3, 4, 5};
+  using Spans = std::vector<std::pair<double, double>>;
+  EXPECT_EQ(report::spans_where(t, {false, true, true, false, false, true}),
+            (Spans{{1, 3}, {5, 5}}));
+  EXPECT_EQ(report::spans_where(t, {true, false, false, false, false, false}), (Spans{{0, 1}}));
+  EXPECT_TRUE(report::spans_where(t, std::vector<bool>(6, false)).empty());
+  EXPECT_THROW(report::spans_where(t, {true}), std::invalid_argument);
 }
