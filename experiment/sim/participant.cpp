@@ -282,12 +282,14 @@ JointVector SimulatedParticipant::prosthesis_command(
     const Eigen::Vector3d& v_intended, const Eigen::Vector3d& aim, double phi_est_deg) {
   const UserParams& u = config_.user;
   const auto j = jacobian(q);
-  // 1. Plan with the arm it is used to: an internal, noise-free arm with a free elbow follows the
-  //    reference with the natural arm's posture preferences (the motor plan). The wanted elbow
+  // 1. Plan as if the elbow were free: an internal, noise-free arm follows the reference with the
+  //    natural arm's posture preferences and the plan's effort weights (the motor plan: the
+  //    natural arm's unless the person has a strategy of its own for the prosthesis arm,
+  //    UserParams::prosthesis_plan_weights). The wanted elbow
   //    speed is the plan's, plus a pull towards the plan's elbow angle (position-level, so that
   //    the elbow comes back with the pen on the return instead of being left where the reach put
   //    it, the shoulder and trunk then doing the return alone).
-  const JointVector w_plan = u.weights.cwiseProduct(limit_weights(plan_q_, true));
+  const JointVector w_plan = u.plan_weights().cwiseProduct(limit_weights(plan_q_, true));
   const Eigen::Vector3d plan_pen = body_.pen(plan_q_) - task_origin_;
   const Eigen::Vector3d plan_v = v_intended + u.pen_gain_per_s * (aim - plan_pen);
   const JointVector plan_posture =

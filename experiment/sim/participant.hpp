@@ -8,8 +8,9 @@
 // signal-dependent motor noise and trunk sway.
 //
 // With the prosthesis the user cannot command the elbow. It plans the movement as if it could
-// (the arm it is used to), turns the planned elbow speed into a trunk lean against its own belief
-// of the controller's reference ("release"), holds the trunk inside the deadzone to stop the elbow
+// (by default with the arm it is used to; UserParams::prosthesis_plan_weights), turns the planned
+// elbow speed into a trunk lean against its own belief of the controller's reference ("release"),
+// holds the trunk inside the deadzone to stop the elbow
 // ("catch"), and moves the shoulder and trunk rotation to keep the pen on the reference. What it
 // knows is what a trained user knows: the law's shape (lean ahead of the reference -> extension
 // at about lambda per degree beyond zeta; the reference follows the trunk with a lag tau, not
@@ -20,7 +21,9 @@
 // cue) at the service's rate; each step returns the tracker orientation, the trunk angle, and what
 // the motion capture would report. No I/O, no DDS, no clock: the caller owns time.
 #include <Eigen/Geometry>
+#include <cmath>
 #include <deque>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -75,6 +78,20 @@ struct UserParams {
   double pen_resolution_m = 0.0;
   double damping_m = 0.03;  ///< damped least squares: regularises near singularities
   JointVector weights = (JointVector() << 10, 20, 1, 1.5, 0.6).finished();  ///< effort per joint
+  /// With the prosthesis: the effort weights of the motor plan (the internal arm with a free
+  /// elbow whose elbow speed the user asks of the prosthesis), per joint; NaN = that joint's
+  /// natural weight (`weights`), so the default plans with the natural arm. A property of the
+  /// person's strategy for the prosthesis arm (a trained user plans that arm its own way), the
+  /// same for every task and condition; the user's own joints still move with `weights`.
+  JointVector prosthesis_plan_weights =
+      JointVector::Constant(std::numeric_limits<double>::quiet_NaN());
+  /// The plan's weights: prosthesis_plan_weights where set, else the natural weights.
+  JointVector plan_weights() const {
+    JointVector w = weights;
+    for (int i = 0; i < kJointCount; ++i)
+      if (!std::isnan(prosthesis_plan_weights[i])) w[i] = prosthesis_plan_weights[i];
+    return w;
+  }
   double posture_gain_per_s = 1.0;  ///< pull towards the preferred posture (null space, 1/s)
   JointVector posture_emphasis = (JointVector() << 1, 1, 0.1, 0.2, 0.1).finished();
   double limit_margin_deg = 15.0;  ///< joints cost more within this of a limit

@@ -230,6 +230,48 @@ TEST(Tasks, ExperimentalPathsPaperOrdering) {
   }
 }
 
+// The prosthesis arm's motor plan (UserParams::prosthesis_plan_weights): unset, the user plans
+// with its natural weights (bit for bit the same trial as setting them to the natural values);
+// a costlier plan elbow asks less of the prosthesis (its range shrinks), a cheaper one more; the
+// natural arm ignores the parameter. (The range, not the total movement: on one trial the total
+// is dominated by the release-catch corrections and not monotonic in the weight.)
+TEST(Participant, ProsthesisPlanWeightsSetHowMuchTheProstheticElbowIsAskedToMove) {
+  TrialSpec spec;
+  spec.path = tasks::load_path(test::source("experiment/paths/experimental_large.csv")).points;
+  spec.speed_m_s = SpeedTable{}.fast_m_s;
+  auto run = [&](ArmCondition arm, double plan_elbow_weight) {
+    ParticipantConfig c = prosthesis(control::Mode::kCeac);
+    c.arm = arm;
+    c.user.prosthesis_plan_weights[kElbow] = plan_elbow_weight;
+    SimulatedParticipant p(c);
+    return run_trial(p, spec);
+  };
+  auto rom_deg = [](const TrialResult& r) {
+    double lo = 1e9, hi = -1e9;
+    for (const TrialRow& row : r.rows)
+      lo = std::min(lo, row.elbow_deg), hi = std::max(hi, row.elbow_deg);
+    return hi - lo;
+  };
+  const double natural_weight = UserParams{}.weights[kElbow];
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const TrialResult unset = run(ArmCondition::kProsthesis, nan);
+  const TrialResult same = run(ArmCondition::kProsthesis, natural_weight);
+  ASSERT_EQ(unset.rows.size(), same.rows.size());
+  for (size_t i = 0; i < unset.rows.size(); ++i)
+    ASSERT_EQ(unset.rows[i].elbow_deg, same.rows[i].elbow_deg);
+  const TrialResult costly = run(ArmCondition::kProsthesis, 10 * natural_weight);
+  const TrialResult cheap = run(ArmCondition::kProsthesis, natural_weight / 3);
+  ASSERT_TRUE(unset.completed && costly.completed && cheap.completed);
+  EXPECT_LT(rom_deg(costly), 0.7 * rom_deg(unset)) << rom_deg(costly) << " vs " << rom_deg(unset);
+  EXPECT_GT(rom_deg(cheap), rom_deg(unset)) << rom_deg(cheap) << " vs " << rom_deg(unset);
+  // The natural arm plans nothing for a prosthesis: the same trial bit for bit.
+  const TrialResult natural = run(ArmCondition::kNatural, nan);
+  const TrialResult natural_set = run(ArmCondition::kNatural, 10 * natural_weight);
+  ASSERT_EQ(natural.rows.size(), natural_set.rows.size());
+  for (size_t i = 0; i < natural.rows.size(); ++i)
+    ASSERT_EQ(natural.rows[i].elbow_deg, natural_set.rows[i].elbow_deg);
+}
+
 // A simulated trial is analysed like a recorded one: written in the trial format, read back by the
 // analysis, it gives the completion time the simulation reported (the task server's detector;
 // the paper's definition, on the zero-lag filtered trajectory in the analysis).
