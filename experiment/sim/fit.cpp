@@ -87,6 +87,7 @@ const std::vector<FitParameter>& fit_parameters() {
       {"elbow_weight", &Population::elbow_weight, 0.2, 10.0, true},
       {"trunk_weight", &Population::trunk_weight, 2.0, 50.0, true},
       {"pen_resolution_m", &Population::pen_resolution_m, 0.0, 0.004, false},
+      {"prosthesis_elbow_weight", &Population::prosthesis_elbow_weight, 0.05, 10.0, true},
   };
   return p;
 }
@@ -158,10 +159,19 @@ FitResult fit_population(const Population& start, const std::vector<FitParameter
   return result;
 }
 
-std::vector<ValidationRow> natural_arm_rows(const Population& population,
-                                            const StudyOptions& options) {
+std::vector<ArmCondition> fit_set_arms() {
+  std::vector<ArmCondition> arms{ArmCondition::kNatural};
+  for (const PaperNumber& p : paper_numbers())
+    if (p.fitted && p.arm == "prosthesis") {
+      arms.push_back(ArmCondition::kProsthesis);
+      break;
+    }
+  return arms;
+}
+
+std::vector<ValidationRow> fit_set_rows(const Population& population, const StudyOptions& options) {
   StudyOptions o = options;
-  o.arms = {ArmCondition::kNatural};
+  o.arms = fit_set_arms();
   std::filesystem::remove_all(std::filesystem::path(o.output) / "sessions");
   return validate(run_study(population, o).session_dirs);
 }

@@ -2,8 +2,10 @@
 // The fit of the simulated population's parameters (issue 20; `ceac simulate fit`,
 // docs/simulation.md "Fitted vs held out"): a Nelder-Mead search over a few population centres
 // minimising the sum of squared z-scores (simulated mean - paper mean) / paper SD over the
-// validation table's *fitted* rows only (PaperNumber::fitted: the natural arm's). Nothing is set
-// per condition: every parameter is a property of the person, the same for every task and arm.
+// validation table's *fitted* rows only (PaperNumber::fitted: the natural arm's, and the
+// prosthesis arm's elbow rows). Nothing is set per condition: every parameter is a property of
+// the person, the same for every task and condition (the prosthesis plan's weight: the same for
+// every task and condition of the prosthesis arm).
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -42,7 +44,7 @@ struct FitParameter {
 };
 /// The free parameters of the fit (docs/simulation.md): MEDIUM and FAST cruise speeds, the
 /// reaching transport speed, the natural elbow's and the trunk's effort weights, the pen's
-/// visual resolution.
+/// visual resolution, the prosthesis plan's elbow weight.
 const std::vector<FitParameter>& fit_parameters();
 
 /// Sum over the fitted rows of ((sim mean - paper mean) / paper SD)^2; a fitted row without a
@@ -65,11 +67,13 @@ FitResult fit_population(const Population& start, const std::vector<FitParameter
                          const NelderMeadOptions& options = {},
                          const std::function<void(const FitEvaluation&)>& on_evaluation = {});
 
+/// The arms the fitted rows need: the natural arm, and the prosthesis if a fitted row is its.
+std::vector<ArmCondition> fit_set_arms();
+
 /// What one evaluation of the real fit runs: `options.participants` drawn from the population
-/// (the study's seed scheme) perform the protocol with the natural arm only, their sessions are
-/// written to `options.output` (replaced), and the table is computed as `ceac simulate study`
-/// computes it. Returns the rows (fit_loss of them is the loss).
-std::vector<ValidationRow> natural_arm_rows(const Population& population,
-                                            const StudyOptions& options);
+/// (the study's seed scheme) perform the protocol with fit_set_arms() (options.arms ignored),
+/// their sessions are written to `options.output` (replaced), and the table is computed as
+/// `ceac simulate study` computes it. Returns the rows (fit_loss of them is the loss).
+std::vector<ValidationRow> fit_set_rows(const Population& population, const StudyOptions& options);
 
 }  // namespace ceac::sim

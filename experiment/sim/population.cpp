@@ -15,6 +15,7 @@ Population hand_set_population() {
   p.elbow_weight = 0.6;
   p.trunk_weight = 10.0;
   p.pen_resolution_m = 0.0;
+  p.prosthesis_elbow_weight = 0.6;  // before: the natural plan, the natural elbow's 0.6
   return p;
 }
 
@@ -31,6 +32,14 @@ DrawnParticipant draw_participant(const Population& pop, std::mt19937_64& rng, i
   // Drawn even when the spread is 0, so that the other draws do not depend on it.
   const double elbow_factor = std::exp(std::clamp(pop.weight_log_sd * n(rng), -1.0, 1.0));
   const double trunk_factor = std::exp(std::clamp(pop.weight_log_sd * n(rng), -1.0, 1.0));
+  // The prosthesis plan's factor from a stream of its own (participant and seed): added after
+  // the draws above, it leaves every other drawn value, and so the natural arm's trials, as
+  // they were.
+  std::seed_seq plan_seq{static_cast<uint32_t>(seed), static_cast<uint32_t>(seed >> 32),
+                         static_cast<uint32_t>(index), 0x706c616eu};
+  std::mt19937_64 plan_rng(plan_seq);
+  std::normal_distribution<double> plan_n(0.0, 1.0);  // n's saved value is rng's: not shared
+  const double plan_factor = std::exp(std::clamp(pop.weight_log_sd * plan_n(plan_rng), -1.0, 1.0));
 
   DrawnParticipant d;
   char id[16];
@@ -47,6 +56,7 @@ DrawnParticipant draw_participant(const Population& pop, std::mt19937_64& rng, i
   c.user.weights[kElbow] = pop.elbow_weight * elbow_factor;
   c.user.weights[kTrunkFlexion] = pop.trunk_weight * trunk_factor;
   c.user.pen_resolution_m = pop.pen_resolution_m;
+  c.user.prosthesis_plan_weights[kElbow] = pop.prosthesis_elbow_weight * plan_factor;
   d.speeds.slow_m_s = pop.slow_m_s * pace;
   d.speeds.medium_m_s = pop.medium_m_s * pace;
   d.speeds.fast_m_s = pop.fast_m_s * pace;
@@ -58,6 +68,7 @@ DrawnParticipant draw_participant(const Population& pop, std::mt19937_64& rng, i
                                {"elbow_weight", c.user.weights[kElbow]},
                                {"trunk_weight", c.user.weights[kTrunkFlexion]},
                                {"pen_resolution_m", c.user.pen_resolution_m},
+                               {"prosthesis_elbow_weight", c.user.prosthesis_plan_weights[kElbow]},
                                {"cruise_speeds_m_s",
                                 {d.speeds.slow_m_s, d.speeds.medium_m_s, d.speeds.fast_m_s}}}
                     .dump();

@@ -2,8 +2,8 @@
 // The simulated study's population (issue 20, docs/simulation.md "Population"): the
 // distributions the participants' user parameters are drawn from, once per participant and the
 // same for both arms and every condition. The centres marked *fitted* were chosen by
-// `ceac simulate fit` on the natural arm's rows of the validation table (sim/fit.hpp); the rest
-// are set a priori.
+// `ceac simulate fit` on the fitted rows of the validation table (sim/fit.hpp): the natural
+// arm's, and for the prosthesis plan the prosthesis arm's elbow rows; the rest are set a priori.
 #include <cstdint>
 #include <random>
 #include <string>
@@ -26,6 +26,12 @@ struct Population {
   double elbow_weight = 3.453;      ///< fitted: natural elbow's effort weight (UserParams::weights)
   double trunk_weight = 9.927;      ///< fitted: trunk flexion's effort weight
   double pen_resolution_m = 0.001193;  ///< fitted: pen errors below this are not corrected (m)
+  /// fitted: the elbow's effort weight in the prosthesis arm's motor plan
+  /// (UserParams::prosthesis_plan_weights), the person's own strategy for that arm. Run D: the
+  /// six centres above held, `--free prosthesis_elbow_weight --max-evaluations 30` from 3.453
+  /// (the natural elbow's: the plan before), loss 27.3 -> 21.7 over the 18 fitted rows (the
+  /// prosthesis elbow rows' part 12.4 -> 6.9; the natural part 14.8, unchanged).
+  double prosthesis_elbow_weight = 1.142;
   // Set a priori (not fitted).
   double slow_m_s = 0.040;       ///< cruise speed for SLOW (no natural SLOW time in the table)
   double stature_mean_m = 1.83;  ///< N(mean, sd) within the paper's 1.70-1.96 m
@@ -36,8 +42,9 @@ struct Population {
   double delay_sd_s = 0.015;
   double pen_gain_sd = 0.10;  ///< pen gain x N(1, sd) in 0.7-1.3
   double noise_sd = 0.15;     ///< motor noise x N(1, sd) in 0.6-1.4
-  /// Movement strategy: the elbow and trunk weights x exp(N(0, sd)) each (clipped at +-1), set
-  /// before the fit, not on the SDs: people differ most in how they share a movement out.
+  /// Movement strategy: the elbow and trunk weights and the prosthesis plan's elbow weight
+  /// x exp(N(0, sd)) each (clipped at +-1), set before the fit, not on the SDs: people differ
+  /// most in how they share a movement out.
   double weight_log_sd = 0.3;
 };
 

@@ -16,9 +16,11 @@ const std::vector<PaperNumber>& paper_numbers() {
   // Fitted (`ceac simulate fit`, sim/fit.hpp; docs/simulation.md "Fitted vs held out"): the
   // natural arm's rows that its free parameters act on directly (cruise speeds and transport
   // speed: completion times; pen resolution: precision; elbow and trunk weights: the joints'
-  // ROM and the drawing elbow's total movement). Held out: every prosthesis row (they test the
-  // controller model with the person fitted on the natural arm) and the natural reaching
-  // totals, path-length ratio, SPARC and SJVI.
+  // ROM and the drawing elbow's total movement), and the same elbow rows of the prosthesis arm
+  // (the prosthesis plan's elbow weight acts on them: drawing FAST ROM and total, reaching ROM;
+  // chosen before that fit). Held out: the other prosthesis rows (times, precision, trunk,
+  // shape and smoothness: they test the controller and the release-catch model) and the
+  // natural reaching totals, path-length ratio, SPARC and SJVI.
   static const std::vector<PaperNumber> numbers = {
       {"drawing", "large MEDIUM", "completion_time_s", "prosthesis", 26.62, 4.71, false},
       {"drawing", "large MEDIUM", "completion_time_s", "natural", 20.68, 6.36, true},
@@ -32,13 +34,13 @@ const std::vector<PaperNumber>& paper_numbers() {
       {"drawing", "large SLOW", "precision_mm", "natural", 1.13, 0.15, true},
       {"drawing", "small SLOW", "precision_mm", "prosthesis", 1.54, 0.42, false},
       {"drawing", "small SLOW", "precision_mm", "natural", 1.17, 0.33, true},
-      {"drawing", "large FAST", "rom_elbow_deg", "prosthesis", 42.5, 8.4, false},
+      {"drawing", "large FAST", "rom_elbow_deg", "prosthesis", 42.5, 8.4, true},
       {"drawing", "large FAST", "rom_elbow_deg", "natural", 30.8, 8.5, true},
-      {"drawing", "large FAST", "total_movement_elbow_deg", "prosthesis", 90.2, 15.1, false},
+      {"drawing", "large FAST", "total_movement_elbow_deg", "prosthesis", 90.2, 15.1, true},
       {"drawing", "large FAST", "total_movement_elbow_deg", "natural", 109.2, 27.7, true},
-      {"drawing", "small FAST", "rom_elbow_deg", "prosthesis", 22.2, 7.3, false},
+      {"drawing", "small FAST", "rom_elbow_deg", "prosthesis", 22.2, 7.3, true},
       {"drawing", "small FAST", "rom_elbow_deg", "natural", 25.8, 7.6, true},
-      {"drawing", "small FAST", "total_movement_elbow_deg", "prosthesis", 45.0, 13.5, false},
+      {"drawing", "small FAST", "total_movement_elbow_deg", "prosthesis", 45.0, 13.5, true},
       {"drawing", "small FAST", "total_movement_elbow_deg", "natural", 90.6, 23.5, true},
       {"reaching", "", "completion_time_s", "prosthesis", 39.9, 5.4, false},
       {"reaching", "", "completion_time_s", "natural", 28.9, 2.2, true},
@@ -50,7 +52,7 @@ const std::vector<PaperNumber>& paper_numbers() {
       {"reaching", "", "rom_trunk_deg", "natural", 37, 10.7, true},
       {"reaching", "", "total_movement_trunk_deg", "prosthesis", 167, 20.5, false},
       {"reaching", "", "total_movement_trunk_deg", "natural", 129, 29.4, false},
-      {"reaching", "", "rom_elbow_deg", "prosthesis", 66, 14.1, false},
+      {"reaching", "", "rom_elbow_deg", "prosthesis", 66, 14.1, true},
       {"reaching", "", "rom_elbow_deg", "natural", 59, 8.2, true},
       {"reaching", "", "total_movement_elbow_deg", "prosthesis", 238, 64.8, false},
       {"reaching", "", "total_movement_elbow_deg", "natural", 371, 55.6, false},

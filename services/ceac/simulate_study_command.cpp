@@ -1,8 +1,8 @@
 // ceac simulate study --participants N --output DIR: simulated participants perform the paper's
 // protocol with both arms; their sessions (in the export layout) and the validation table against
 // the paper's Results (docs/simulation.md, "Simulated studies").
-// ceac simulate fit --output DIR: the population's free parameters fitted on the table's natural
-// arm rows (docs/simulation.md, "Fitted vs held out").
+// ceac simulate fit --output DIR: the population's free parameters fitted on the table's fitted
+// rows (docs/simulation.md, "Fitted vs held out").
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -98,7 +98,7 @@ struct FitArgs {
 };
 
 // `ceac simulate fit`: the population's free centres (sim::fit_parameters) searched by
-// Nelder-Mead on the natural arm's fitted rows; writes fit.json (start, fitted values, losses),
+// Nelder-Mead on the table's fitted rows; writes fit.json (start, fitted values, losses),
 // fit_history.csv (every evaluation) and the fitted rows of the best population.
 int run_fit(const FitArgs& a) {
   namespace fs = std::filesystem;
@@ -136,7 +136,7 @@ int run_fit(const FitArgs& a) {
   }
   const sim::FitResult fit = sim::fit_population(
       start, params,
-      [&](const sim::Population& pop) { return sim::fit_loss(sim::natural_arm_rows(pop, o)); }, nm,
+      [&](const sim::Population& pop) { return sim::fit_loss(sim::fit_set_rows(pop, o)); }, nm,
       [&](const sim::FitEvaluation& e) {
         ++evaluation;
         history << evaluation << "," << e.loss;
@@ -149,7 +149,7 @@ int run_fit(const FitArgs& a) {
         std::fprintf(stderr, "\n");
       });
   // The best population once more, for its rows.
-  const auto rows = sim::natural_arm_rows(fit.population, o);
+  const auto rows = sim::fit_set_rows(fit.population, o);
   nlohmann::ordered_json out;
   out["command"] = "ceac simulate fit --participants " + std::to_string(a.participants) +
                    " --repetitions " + std::to_string(a.repetitions) + " --rounds " +
@@ -172,6 +172,7 @@ int run_fit(const FitArgs& a) {
       out["fitted_rows"].push_back({{"task", r.paper.task},
                                     {"condition", r.paper.condition},
                                     {"metric", r.paper.metric},
+                                    {"arm", r.paper.arm},
                                     {"paper_mean", r.paper.mean},
                                     {"paper_sd", r.paper.sd},
                                     {"sim_mean", r.sim_mean},
@@ -210,7 +211,7 @@ void add_simulate_study(CLI::App* simulate, Run& run) {
 
   auto f = std::make_shared<FitArgs>();
   CLI::App* fit = simulate->add_subcommand(
-      "fit", "Fit the population's parameters on the natural arm's rows of the validation table");
+      "fit", "Fit the population's parameters on the fitted rows of the validation table");
   fit->add_option("--participants", f->participants, "Participants per evaluation")
       ->check(CLI::Range(1, 100))
       ->capture_default_str();

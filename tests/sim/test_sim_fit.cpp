@@ -63,13 +63,15 @@ TEST(SimFit, PopulationFitRecoversKnownParametersOfASyntheticModel) {
   truth.elbow_weight = 2.4;
   truth.trunk_weight = 6.0;
   truth.pen_resolution_m = 0.0012;
+  truth.prosthesis_elbow_weight = 0.9;
   auto observe = [](const sim::Population& p) {
     return std::vector<double>{1.5 / p.medium_m_s,
                                1.5 / p.fast_m_s + 0.2 / p.medium_m_s,
                                9 * 2 + 3.0 / p.reach_speed_m_s,
                                60 / std::sqrt(p.elbow_weight) + 2 * p.trunk_weight,
                                40 / std::sqrt(p.trunk_weight),
-                               0.4 + 600 * p.pen_resolution_m};
+                               0.4 + 600 * p.pen_resolution_m,
+                               50 / std::sqrt(p.prosthesis_elbow_weight)};
   };
   const auto target = observe(truth);
   auto loss = [&](const sim::Population& p) {
@@ -83,7 +85,7 @@ TEST(SimFit, PopulationFitRecoversKnownParametersOfASyntheticModel) {
   o.f_tolerance = 1e-14;
   o.x_tolerance = 1e-8;
   int seen = 0;
-  const sim::Population start;  // the defaults: far from the truth
+  const sim::Population start = sim::hand_set_population();  // far from the truth
   const auto fit = sim::fit_population(start, sim::fit_parameters(), loss, o,
                                        [&](const sim::FitEvaluation&) { ++seen; });
   EXPECT_GT(fit.start_loss, 10.0);
@@ -95,6 +97,7 @@ TEST(SimFit, PopulationFitRecoversKnownParametersOfASyntheticModel) {
   EXPECT_NEAR(fit.population.elbow_weight, truth.elbow_weight, 1e-2);
   EXPECT_NEAR(fit.population.trunk_weight, truth.trunk_weight, 1e-2);
   EXPECT_NEAR(fit.population.pen_resolution_m, truth.pen_resolution_m, 1e-5);
+  EXPECT_NEAR(fit.population.prosthesis_elbow_weight, truth.prosthesis_elbow_weight, 1e-2);
   // What the fit does not search is left as it was.
   EXPECT_EQ(fit.population.pace_sd, start.pace_sd);
   EXPECT_EQ(fit.population.slow_m_s, start.slow_m_s);
@@ -133,14 +136,20 @@ TEST(SimFit, LossCountsTheFittedRowsOnly) {
   }
   int fitted = 0;
   for (const auto& r : rows) fitted += r.paper.fitted;
-  EXPECT_EQ(fitted, 13);
+  EXPECT_EQ(fitted, 18);
   EXPECT_NEAR(sim::fit_loss(rows), fitted, 1e-9);
-  // Every fitted row is the natural arm's: the prosthesis rows are all held out.
+  // The fitted prosthesis rows are its elbow rows (the prosthesis plan's): 5 of them, the
+  // prosthesis' times, precision, trunk and smoothness rows are all held out.
+  int prosthesis_fitted = 0;
   for (const auto& r : rows) {
-    if (r.paper.fitted) {
-      EXPECT_EQ(r.paper.arm, "natural") << r.paper.metric;
+    if (r.paper.fitted && r.paper.arm == "prosthesis") {
+      ++prosthesis_fitted;
+      EXPECT_NE(r.paper.metric.find("elbow"), std::string::npos) << r.paper.metric;
     }
   }
+  EXPECT_EQ(prosthesis_fitted, 5);
+  // So the fit simulates both arms.
+  EXPECT_EQ(sim::fit_set_arms().size(), 2u);
   // A fitted row without a simulated value is penalised, not skipped.
   for (auto& r : rows)
     if (r.paper.fitted) {
@@ -149,4 +158,39 @@ TEST(SimFit, LossCountsTheFittedRowsOnly) {
       break;
     }
   EXPECT_NEAR(sim::fit_loss(rows), fitted - 1 + 100, 1e-9);
+}
+
+TEST(SimPopulation, TheProsthesisPlanIsDrawnPerParticipantWithoutChangingTheOtherDraws) {
+  auto draw = [](const sim::Population& pop) {
+    std::mt19937_64 rng(5);
+    std::vector<sim::DrawnParticipant> out;
+    for (int i = 1; i <= 4; ++i) out.push_back(sim::draw_participant(pop, rng, i, 5));
+    return out;
+  };
+  sim::Population a, b;
+  b.prosthesis_elbow_weight = 4 * a.prosthesis_elbow_weight;
+  const auto da = draw(a), db = draw(b);
+  for (size_t i = 0; i < da.size(); ++i) {
+    const sim::UserParams &ua = da[i].config.user, &ub = db[i].config.user;
+    // Every other drawn value as it was: the natural arm's trials cannot change.
+    EXPECT_EQ(da[i].config.stature_m, db[i].config.stature_m);
+    EXPECT_EQ(ua.weights, ub.weights);
+    EXPECT_EQ(ua.delay_s, ub.delay_s);
+    EXPECT_EQ(da[i].speeds.fast_m_s, db[i].speeds.fast_m_s);
+    // The plan's elbow weight scales with its centre, its per-participant factor within e^+-1.
+    const double wa = ua.prosthesis_plan_weights[sim::kElbow];
+    EXPECT_NEAR(ub.prosthesis_plan_weights[sim::kElbow], 4 * wa, 1e-12 * wa);
+    EXPECT_GE(wa, a.prosthesis_elbow_weight * std::exp(-1.0));
+    EXPECT_LE(wa, a.prosthesis_elbow_weight * std::exp(1.0));
+    // Only the elbow of the plan is the person's own; the plan's other joints are natural.
+    EXPECT_TRUE(std::isnan(ua.prosthesis_plan_weights[sim::kTrunkFlexion]));
+    EXPECT_NE(da[i].user_json.find("\"prosthesis_elbow_weight\""), std::string::npos);
+  }
+  // People differ in it (the spread), and not in lockstep with the natural elbow.
+  EXPECT_NE(da[0].config.user.prosthesis_plan_weights[sim::kElbow],
+            da[1].config.user.prosthesis_plan_weights[sim::kElbow]);
+  sim::Population none = a;
+  none.weight_log_sd = 0.0;
+  EXPECT_EQ(draw(none)[2].config.user.prosthesis_plan_weights[sim::kElbow],
+            a.prosthesis_elbow_weight);
 }

@@ -45,13 +45,21 @@ TEST(TwinCli, SimulatedStudyIsAnExportedSessionWithItsValidationTable) {
   int fitted = 0;
   for (size_t r = 0; r < table.rows.size(); ++r) {
     EXPECT_EQ(column_value(table, r, "n"), 1) << r;  // each number has a simulated value
-    // The file marks the fit set the fit's loss uses: natural-arm rows only.
+    // The file marks the fit set the fit's loss uses: natural-arm rows and the prosthesis'
+    // elbow rows (the prosthesis plan's), no other prosthesis row.
     if (column_value(table, r, "fitted") == 1) {
       ++fitted;
-      EXPECT_EQ(table.rows[r][table.require("arm")], "natural") << r;
+      if (table.rows[r][table.require("arm")] != "natural") {
+        EXPECT_NE(table.rows[r][table.require("metric")].find("elbow"), std::string::npos) << r;
+      }
     }
   }
-  EXPECT_EQ(fitted, 13);
+  EXPECT_EQ(fitted, 18);
+  // The drawn prosthesis plan is recorded with the other user parameters.
+  std::ifstream session_json(session + "/session.json");
+  const auto user = nlohmann::json::parse(session_json)["user"];
+  EXPECT_GT(user["prosthesis_elbow_weight"].get<double>(), 0.0);
+  EXPECT_GT(user["elbow_weight"].get<double>(), 0.0);
   // `ceac report` accepts the session (its metrics for every trial).
   const auto rep = test::run(test::bin("ceac") + " report " + session + " --out " +
                              dir.file("report") + " --no-figures");
@@ -161,9 +169,10 @@ TEST(TwinCli, FitWritesItsResultAndStudyRefusesAnUnknownParameter) {
   std::ifstream in(dir.file("fit/fit.json"));
   const auto fit = nlohmann::json::parse(in);
   EXPECT_EQ(fit["evaluations"], 1);
-  EXPECT_EQ(fit["parameters"].size(), 6u);
+  EXPECT_EQ(fit["parameters"].size(), 7u);
   EXPECT_EQ(fit["parameters"]["elbow_weight"]["start"], 0.6);  // the hand-set values
-  ASSERT_EQ(fit["fitted_rows"].size(), 13u);                   // the natural fit set
+  EXPECT_EQ(fit["parameters"]["prosthesis_elbow_weight"]["start"], 0.6);
+  ASSERT_EQ(fit["fitted_rows"].size(), 18u);  // natural 13, prosthesis elbow 5
   double loss = 0;
   for (const auto& row : fit["fitted_rows"]) {
     const double z = (row["sim_mean"].get<double>() - row["paper_mean"].get<double>()) /
