@@ -76,6 +76,24 @@ inline std::vector<std::map<std::string, std::string>> read_csv(const std::strin
   return rows;
 }
 
+/// A protocol of one small-path drawing trial per arm (CEAC with the paper's gains, the natural
+/// arm's controller locked): `first_arm` first, at `speed`.
+inline std::string two_trial_protocol(const std::string& name, const std::string& first_arm,
+                                      const std::string& speed, int trial_timeout_s) {
+  const std::string second = first_arm == "natural" ? "prosthesis" : "natural";
+  return "name: " + name + "\nroot: " + source("") + "\narms: {order: fixed, first: [" + first_arm +
+         ", " + second +
+         "]}\n"
+         "controller:\n"
+         "  prosthesis: {mode: ceac, deadzone_deg: 2.0, cutoff_hz: 0.1, gain_per_s: 3.0}\n"
+         "  natural: {mode: locked}\n"
+         "drawing:\n"
+         "  sizes:\n"
+         "    - {size: small, path: experiment/paths/experimental_small.csv}\n"
+         "  speeds: [" +
+         speed + "]\n  repetitions: 1\ntrial_timeout_s: " + std::to_string(trial_timeout_s) + "\n";
+}
+
 /// A small headless display without video: the rendering must not starve the 2 cores.
 inline constexpr const char* kSmallHeadlessTask =
     "display:\n  width_px: 320\n  height_px: 240\n  px_per_m: 500\n"

@@ -103,21 +103,7 @@ TEST(DemoSession, RecordedAndExportedWithNoSampleLost) {
   const std::string d = std::to_string(domain);
   const std::string sessions = dir.file("sessions");
   const std::string session_dir = sessions + "/demo01-demotest";
-  write_file(dir.file("protocol.yaml"),
-             "name: demotest\n"
-             "root: " +
-                 source("") +
-                 "\n"
-                 "arms: {order: fixed, first: [natural, prosthesis]}\n"
-                 "controller:\n"
-                 "  prosthesis: {mode: ceac, deadzone_deg: 2.0, cutoff_hz: 0.1, gain_per_s: 3.0}\n"
-                 "  natural: {mode: locked}\n"
-                 "drawing:\n"
-                 "  sizes:\n"
-                 "    - {size: small, path: experiment/paths/experimental_small.csv}\n"
-                 "  speeds: [FAST]\n"
-                 "  repetitions: 1\n"
-                 "trial_timeout_s: 80\n");
+  write_file(dir.file("protocol.yaml"), two_trial_protocol("demotest", "natural", "FAST", 80));
   write_file(dir.file("task.yaml"), kSmallHeadlessTask);
 
   cdds::ParticipantOptions o;

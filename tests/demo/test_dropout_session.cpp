@@ -55,21 +55,7 @@ TEST(DropoutSession, AStaleTrunkInputStopsTheElbowAndTheWhatIfSeesIt) {
   const std::string trial = "prosthesis-drawing-small-MEDIUM-1";
   // The prosthesis trial first (small path, MEDIUM: ~12 s), so the dropout falls mid-trial; the
   // protocol needs both arms, the natural one follows.
-  write_file(dir.file("protocol.yaml"),
-             "name: dropout\n"
-             "root: " +
-                 source("") +
-                 "\n"
-                 "arms: {order: fixed, first: [prosthesis, natural]}\n"
-                 "controller:\n"
-                 "  prosthesis: {mode: ceac, deadzone_deg: 2.0, cutoff_hz: 0.1, gain_per_s: 3.0}\n"
-                 "  natural: {mode: locked}\n"
-                 "drawing:\n"
-                 "  sizes:\n"
-                 "    - {size: small, path: experiment/paths/experimental_small.csv}\n"
-                 "  speeds: [MEDIUM]\n"
-                 "  repetitions: 1\n"
-                 "trial_timeout_s: 120\n");
+  write_file(dir.file("protocol.yaml"), two_trial_protocol("dropout", "prosthesis", "MEDIUM", 120));
   write_file(dir.file("task.yaml"), kSmallHeadlessTask);
 
   cdds::ParticipantOptions o;
