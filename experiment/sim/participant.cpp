@@ -269,12 +269,20 @@ JointVector SimulatedParticipant::limit_weights(const JointVector& q, bool prost
   return w;
 }
 
-JointVector SimulatedParticipant::natural_command(const JointVector& q, const Eigen::Vector3d& v) {
+JointVector SimulatedParticipant::natural_command(const JointVector& q, const Eigen::Vector3d& v,
+                                                  const Eigen::Vector3d& v_correction) {
   const UserParams& u = config_.user;
   const auto j = jacobian(q);
-  const JointVector w = u.weights.cwiseProduct(limit_weights(q, false));
+  const JointVector limits = limit_weights(q, false);
+  const JointVector w = u.weights.cwiseProduct(limits);
   const JointVector posture = -u.posture_gain_per_s * u.posture_emphasis.cwiseProduct(q - q_pref_);
-  return solve_ik<kJointCount>(j, w, u.damping_m, v, posture);
+  // Unset: one velocity, one solution (the same bits as before the parameter existed).
+  if (!u.has_correction_weights()) return solve_ik<kJointCount>(j, w, u.damping_m, v, posture);
+  // The transport with the posture preferences and `weights`; the correction on top, resolved
+  // with its own weights (a least-effort correction, no posture pull of its own).
+  const JointVector wc = u.resolved_correction_weights().cwiseProduct(limits);
+  return solve_ik<kJointCount>(j, w, u.damping_m, v - v_correction, posture) +
+         weighted_pinv<kJointCount>(j, wc, u.damping_m) * v_correction;
 }
 
 JointVector SimulatedParticipant::prosthesis_command(
@@ -451,12 +459,17 @@ StepOutput SimulatedParticipant::step(double dt, const ElbowFeedback& elbow, con
     error.y() *= visible;
     if (!drawing) error.z() *= visible;
   }
-  Eigen::Vector3d v_des = ref.v + u.pen_gain_per_s * error;
-  if (v_des.norm() > u.max_pen_speed_m_s) v_des *= u.max_pen_speed_m_s / v_des.norm();
+  Eigen::Vector3d v_correction = u.pen_gain_per_s * error;  // the feedback part
+  Eigen::Vector3d v_des = ref.v + v_correction;
+  if (v_des.norm() > u.max_pen_speed_m_s) {
+    const double scale = u.max_pen_speed_m_s / v_des.norm();
+    v_des *= scale;
+    v_correction *= scale;
+  }
 
   JointVector cmd = prosthesis ? prosthesis_command(dt, q_est, seen.elbow_ext_rad_s, v_des, ref.v,
                                                     aim, deg(q_est[kTrunkFlexion]))
-                               : natural_command(q_est, v_des);
+                               : natural_command(q_est, v_des, v_correction);
   for (int i = 0; i < kJointCount; ++i) {
     const double m = rad(u.max_speed_deg_s[i]);
     cmd[i] = std::clamp(cmd[i], -m, m);

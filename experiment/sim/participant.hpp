@@ -92,6 +92,24 @@ struct UserParams {
       if (!std::isnan(prosthesis_plan_weights[i])) w[i] = prosthesis_plan_weights[i];
     return w;
   }
+  /// Natural arm: the effort weights with which the user resolves its fast feedback corrections
+  /// (the pen error part of the desired pen velocity, pen_gain_per_s times the seen error), per
+  /// joint; NaN = that joint's `weights`. The feedforward transport (the reference's velocity)
+  /// keeps `weights`. In human reaching, fast corrections are carried more by the distal joints
+  /// than the transport is: a lower elbow weight here gives small back-and-forth elbow motions
+  /// within the range the transport sets (more travel, about the same range). The prosthesis arm
+  /// does not use it: its elbow cannot take fast corrections, and its own joints' compensation
+  /// keeps `weights` (docs/simulation.md).
+  JointVector correction_weights = JointVector::Constant(std::numeric_limits<double>::quiet_NaN());
+  /// Whether any correction weight is set (else the natural arm resolves one velocity, as before).
+  bool has_correction_weights() const { return !correction_weights.array().isNaN().all(); }
+  /// The correction weights: correction_weights where set, else the natural weights.
+  JointVector resolved_correction_weights() const {
+    JointVector w = weights;
+    for (int i = 0; i < kJointCount; ++i)
+      if (!std::isnan(correction_weights[i])) w[i] = correction_weights[i];
+    return w;
+  }
   double posture_gain_per_s = 1.0;  ///< pull towards the preferred posture (null space, 1/s)
   JointVector posture_emphasis = (JointVector() << 1, 1, 0.1, 0.2, 0.1).finished();
   double limit_margin_deg = 15.0;  ///< joints cost more within this of a limit
@@ -215,7 +233,9 @@ class SimulatedParticipant {
   };
 
   Reference reference(double dt_s, const Eigen::Vector3d& pen_est, const TaskCue& cue);
-  JointVector natural_command(const JointVector& q_est, const Eigen::Vector3d& v_des);
+  /// v_des: the desired pen velocity; v_correction: its feedback part (inside v_des).
+  JointVector natural_command(const JointVector& q_est, const Eigen::Vector3d& v_des,
+                              const Eigen::Vector3d& v_correction);
   JointVector prosthesis_command(double dt_s, const JointVector& q_est, double elbow_ext_est,
                                  const Eigen::Vector3d& v_des, const Eigen::Vector3d& v_intended,
                                  const Eigen::Vector3d& aim, double phi_est);

@@ -303,3 +303,54 @@ TEST(Offline, TheAnalysisTimesASimulatedTrialAsTheTaskServerDid) {
     }
   }
 }
+
+// The natural arm's correction weights (UserParams::correction_weights): unset, the command is
+// the single solution of before (bit for bit the same trial as setting them to the natural
+// weights, which splits the solve in two); a cheaper elbow for the corrections than for the
+// transport makes the elbow do the small back-and-forth corrections: its total movement rises
+// while its range stays about the transport's. The prosthesis arm ignores the parameter.
+TEST(Participant, CorrectionWeightsMoveTheCorrectionsToTheElbowWithinItsRange) {
+  TrialSpec spec;
+  spec.path = tasks::load_path(test::source("experiment/paths/experimental_large.csv")).points;
+  spec.speed_m_s = SpeedTable{}.fast_m_s;
+  const double transport_elbow_weight = 3.0;  // the fitted population's order (3.45)
+  auto run = [&](ArmCondition arm, double correction_elbow_weight) {
+    ParticipantConfig c = prosthesis(control::Mode::kCeac);
+    c.arm = arm;
+    c.user.weights[kElbow] = transport_elbow_weight;
+    c.user.correction_weights[kElbow] = correction_elbow_weight;
+    SimulatedParticipant p(c);
+    return run_trial(p, spec);
+  };
+  // The elbow's range and total movement as the study computes them (the analysis, filtered).
+  test::TempDir dir;
+  const analysis::Path path =
+      analysis::load_path(test::source("experiment/paths/experimental_large.csv"));
+  auto elbow = [&](const TrialResult& r) {
+    write_trial_csv(dir.file("trial.csv"), r);
+    const analysis::Metrics m =
+        analysis::analyze_drawing(analysis::load_trial(dir.file("trial.csv"), 10), path);
+    return std::pair{m.rom_deg.elbow, m.total_movement_deg.elbow};
+  };
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const TrialResult unset = run(ArmCondition::kNatural, nan);
+  const TrialResult same = run(ArmCondition::kNatural, transport_elbow_weight);
+  const TrialResult cheap = run(ArmCondition::kNatural, transport_elbow_weight / 100);
+  ASSERT_TRUE(unset.completed && same.completed && cheap.completed);
+  ASSERT_EQ(unset.rows.size(), same.rows.size());
+  for (size_t i = 0; i < unset.rows.size(); ++i)
+    ASSERT_NEAR(unset.rows[i].elbow_deg, same.rows[i].elbow_deg, 1e-6) << i;
+  const auto [rom_unset, total_unset] = elbow(unset);
+  const auto [rom_cheap, total_cheap] = elbow(cheap);
+  // Measured: ROM 49.7 -> 50.6 deg, total 78.8 -> 86.4 deg (the corrections are a few mm/s
+  // against the transport's 17 cm/s, so the effect is modest; x1/10: total 82.3 deg).
+  EXPECT_GT(total_cheap, 1.06 * total_unset) << total_cheap << " vs " << total_unset;
+  EXPECT_GT(total_cheap - total_unset, 3 * std::fabs(rom_cheap - rom_unset))
+      << "ROM " << rom_unset << " -> " << rom_cheap;
+  // The prosthetic elbow takes no corrections: the prosthesis trial bit for bit.
+  const TrialResult pros = run(ArmCondition::kProsthesis, nan);
+  const TrialResult pros_set = run(ArmCondition::kProsthesis, transport_elbow_weight / 100);
+  ASSERT_EQ(pros.rows.size(), pros_set.rows.size());
+  for (size_t i = 0; i < pros.rows.size(); ++i)
+    ASSERT_EQ(pros.rows[i].elbow_deg, pros_set.rows[i].elbow_deg);
+}
