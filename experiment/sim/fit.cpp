@@ -88,6 +88,7 @@ const std::vector<FitParameter>& fit_parameters() {
       {"trunk_weight", &Population::trunk_weight, 2.0, 50.0, true},
       {"pen_resolution_m", &Population::pen_resolution_m, 0.0, 0.004, false},
       {"prosthesis_elbow_weight", &Population::prosthesis_elbow_weight, 0.05, 10.0, true},
+      {"correction_elbow_weight", &Population::correction_elbow_weight, 0.02, 10.0, true},
   };
   return p;
 }

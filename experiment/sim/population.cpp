@@ -16,6 +16,7 @@ Population hand_set_population() {
   p.trunk_weight = 10.0;
   p.pen_resolution_m = 0.0;
   p.prosthesis_elbow_weight = 0.6;  // before: the natural plan, the natural elbow's 0.6
+  p.correction_elbow_weight = 0.6;  // before: the corrections with the natural elbow's 0.6
   return p;
 }
 
@@ -40,6 +41,13 @@ DrawnParticipant draw_participant(const Population& pop, std::mt19937_64& rng, i
   std::mt19937_64 plan_rng(plan_seq);
   std::normal_distribution<double> plan_n(0.0, 1.0);  // n's saved value is rng's: not shared
   const double plan_factor = std::exp(std::clamp(pop.weight_log_sd * plan_n(plan_rng), -1.0, 1.0));
+  // The correction weight's factor, likewise from a stream of its own.
+  std::seed_seq correction_seq{static_cast<uint32_t>(seed), static_cast<uint32_t>(seed >> 32),
+                               static_cast<uint32_t>(index), 0x636f7272u};
+  std::mt19937_64 correction_rng(correction_seq);
+  std::normal_distribution<double> correction_n(0.0, 1.0);
+  const double correction_factor =
+      std::exp(std::clamp(pop.weight_log_sd * correction_n(correction_rng), -1.0, 1.0));
 
   DrawnParticipant d;
   char id[16];
@@ -57,21 +65,28 @@ DrawnParticipant draw_participant(const Population& pop, std::mt19937_64& rng, i
   c.user.weights[kTrunkFlexion] = pop.trunk_weight * trunk_factor;
   c.user.pen_resolution_m = pop.pen_resolution_m;
   c.user.prosthesis_plan_weights[kElbow] = pop.prosthesis_elbow_weight * plan_factor;
+  // Unset (NaN) stays unset: the natural arm's commands as before the parameter.
+  c.user.correction_weights[kElbow] = pop.correction_elbow_weight * correction_factor;
   d.speeds.slow_m_s = pop.slow_m_s * pace;
   d.speeds.medium_m_s = pop.medium_m_s * pace;
   d.speeds.fast_m_s = pop.fast_m_s * pace;
-  d.user_json = nlohmann::json{{"pace", pace},
-                               {"reach_speed_m_s", c.user.reach_speed_m_s},
-                               {"delay_s", delay_s},
-                               {"pen_gain_per_s", c.user.pen_gain_per_s},
-                               {"motor_noise_fraction", c.user.motor_noise_fraction},
-                               {"elbow_weight", c.user.weights[kElbow]},
-                               {"trunk_weight", c.user.weights[kTrunkFlexion]},
-                               {"pen_resolution_m", c.user.pen_resolution_m},
-                               {"prosthesis_elbow_weight", c.user.prosthesis_plan_weights[kElbow]},
-                               {"cruise_speeds_m_s",
-                                {d.speeds.slow_m_s, d.speeds.medium_m_s, d.speeds.fast_m_s}}}
-                    .dump();
+  d.user_json =
+      nlohmann::json{
+          {"pace", pace},
+          {"reach_speed_m_s", c.user.reach_speed_m_s},
+          {"delay_s", delay_s},
+          {"pen_gain_per_s", c.user.pen_gain_per_s},
+          {"motor_noise_fraction", c.user.motor_noise_fraction},
+          {"elbow_weight", c.user.weights[kElbow]},
+          {"trunk_weight", c.user.weights[kTrunkFlexion]},
+          {"pen_resolution_m", c.user.pen_resolution_m},
+          {"prosthesis_elbow_weight", c.user.prosthesis_plan_weights[kElbow]},
+          // null when unset (NaN): the natural weights
+          {"correction_elbow_weight", std::isnan(c.user.correction_weights[kElbow])
+                                          ? nlohmann::json(nullptr)
+                                          : nlohmann::json(c.user.correction_weights[kElbow])},
+          {"cruise_speeds_m_s", {d.speeds.slow_m_s, d.speeds.medium_m_s, d.speeds.fast_m_s}}}
+          .dump();
   return d;
 }
 

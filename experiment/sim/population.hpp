@@ -5,6 +5,7 @@
 // `ceac simulate fit` on the fitted rows of the validation table (sim/fit.hpp): the natural
 // arm's, and for the prosthesis plan the prosthesis arm's elbow rows; the rest are set a priori.
 #include <cstdint>
+#include <limits>
 #include <random>
 #include <string>
 
@@ -32,6 +33,10 @@ struct Population {
   /// (the natural elbow's: the plan before), loss 27.3 -> 21.7 over the 18 fitted rows (the
   /// prosthesis elbow rows' part 12.4 -> 6.9; the natural part 14.8, unchanged).
   double prosthesis_elbow_weight = 1.142;
+  /// The natural elbow's effort weight for the fast feedback corrections
+  /// (UserParams::correction_weights; the transport keeps elbow_weight). NaN = unset: the
+  /// corrections are resolved with the natural weights, as before the parameter.
+  double correction_elbow_weight = std::numeric_limits<double>::quiet_NaN();
   // Set a priori (not fitted).
   double slow_m_s = 0.040;       ///< cruise speed for SLOW (no natural SLOW time in the table)
   double stature_mean_m = 1.83;  ///< N(mean, sd) within the paper's 1.70-1.96 m
@@ -42,9 +47,9 @@ struct Population {
   double delay_sd_s = 0.015;
   double pen_gain_sd = 0.10;  ///< pen gain x N(1, sd) in 0.7-1.3
   double noise_sd = 0.15;     ///< motor noise x N(1, sd) in 0.6-1.4
-  /// Movement strategy: the elbow and trunk weights and the prosthesis plan's elbow weight
-  /// x exp(N(0, sd)) each (clipped at +-1), set before the fit, not on the SDs: people differ
-  /// most in how they share a movement out.
+  /// Movement strategy: the elbow and trunk weights, the prosthesis plan's elbow weight and the
+  /// correction elbow weight x exp(N(0, sd)) each (clipped at +-1), set before the fit, not on the
+  /// SDs: people differ most in how they share a movement out.
   double weight_log_sd = 0.3;
 };
 

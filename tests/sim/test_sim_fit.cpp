@@ -64,6 +64,7 @@ TEST(SimFit, PopulationFitRecoversKnownParametersOfASyntheticModel) {
   truth.trunk_weight = 6.0;
   truth.pen_resolution_m = 0.0012;
   truth.prosthesis_elbow_weight = 0.9;
+  truth.correction_elbow_weight = 0.3;
   auto observe = [](const sim::Population& p) {
     return std::vector<double>{1.5 / p.medium_m_s,
                                1.5 / p.fast_m_s + 0.2 / p.medium_m_s,
@@ -71,7 +72,8 @@ TEST(SimFit, PopulationFitRecoversKnownParametersOfASyntheticModel) {
                                60 / std::sqrt(p.elbow_weight) + 2 * p.trunk_weight,
                                40 / std::sqrt(p.trunk_weight),
                                0.4 + 600 * p.pen_resolution_m,
-                               50 / std::sqrt(p.prosthesis_elbow_weight)};
+                               50 / std::sqrt(p.prosthesis_elbow_weight),
+                               30 / std::sqrt(p.correction_elbow_weight) + p.elbow_weight};
   };
   const auto target = observe(truth);
   auto loss = [&](const sim::Population& p) {
@@ -98,6 +100,7 @@ TEST(SimFit, PopulationFitRecoversKnownParametersOfASyntheticModel) {
   EXPECT_NEAR(fit.population.trunk_weight, truth.trunk_weight, 1e-2);
   EXPECT_NEAR(fit.population.pen_resolution_m, truth.pen_resolution_m, 1e-5);
   EXPECT_NEAR(fit.population.prosthesis_elbow_weight, truth.prosthesis_elbow_weight, 1e-2);
+  EXPECT_NEAR(fit.population.correction_elbow_weight, truth.correction_elbow_weight, 1e-2);
   // What the fit does not search is left as it was.
   EXPECT_EQ(fit.population.pace_sd, start.pace_sd);
   EXPECT_EQ(fit.population.slow_m_s, start.slow_m_s);
@@ -193,4 +196,43 @@ TEST(SimPopulation, TheProsthesisPlanIsDrawnPerParticipantWithoutChangingTheOthe
   none.weight_log_sd = 0.0;
   EXPECT_EQ(draw(none)[2].config.user.prosthesis_plan_weights[sim::kElbow],
             a.prosthesis_elbow_weight);
+}
+
+TEST(SimPopulation, TheCorrectionWeightIsDrawnPerParticipantWithoutChangingTheOtherDraws) {
+  auto draw = [](const sim::Population& pop) {
+    std::mt19937_64 rng(5);
+    std::vector<sim::DrawnParticipant> out;
+    for (int i = 1; i <= 4; ++i) out.push_back(sim::draw_participant(pop, rng, i, 5));
+    return out;
+  };
+  sim::Population unset, a, b;
+  ASSERT_TRUE(std::isnan(unset.correction_elbow_weight));  // until fitted: as before
+  a.correction_elbow_weight = 0.5;
+  b.correction_elbow_weight = 2.0;
+  const auto du = draw(unset), da = draw(a), db = draw(b);
+  for (size_t i = 0; i < da.size(); ++i) {
+    const sim::UserParams &uu = du[i].config.user, &ua = da[i].config.user, &ub = db[i].config.user;
+    // Unset stays unset: the natural commands of before.
+    EXPECT_FALSE(uu.has_correction_weights());
+    EXPECT_NE(du[i].user_json.find("\"correction_elbow_weight\":null"), std::string::npos);
+    // Every other drawn value as it was (its factor has a stream of its own).
+    EXPECT_EQ(uu.weights, ua.weights);
+    EXPECT_EQ(uu.prosthesis_plan_weights[sim::kElbow], ua.prosthesis_plan_weights[sim::kElbow]);
+    EXPECT_EQ(du[i].config.stature_m, da[i].config.stature_m);
+    EXPECT_EQ(du[i].speeds.fast_m_s, da[i].speeds.fast_m_s);
+    // The elbow's correction weight scales with its centre, its factor within e^+-1; the other
+    // joints correct with their natural weights.
+    const double wa = ua.correction_weights[sim::kElbow];
+    EXPECT_NEAR(ub.correction_weights[sim::kElbow], 4 * wa, 1e-12 * wa);
+    EXPECT_GE(wa, 0.5 * std::exp(-1.0));
+    EXPECT_LE(wa, 0.5 * std::exp(1.0));
+    EXPECT_TRUE(std::isnan(ua.correction_weights[sim::kShoulderFlexion]));
+    EXPECT_NE(da[i].user_json.find("\"correction_elbow_weight\":"), std::string::npos);
+  }
+  EXPECT_NE(da[0].config.user.correction_weights[sim::kElbow],
+            da[1].config.user.correction_weights[sim::kElbow]);
+  // Not in lockstep with the transport's elbow weight.
+  EXPECT_NE(
+      da[0].config.user.correction_weights[sim::kElbow] / da[0].config.user.weights[sim::kElbow],
+      da[1].config.user.correction_weights[sim::kElbow] / da[1].config.user.weights[sim::kElbow]);
 }
