@@ -5,7 +5,6 @@
 // `ceac simulate fit` on the fitted rows of the validation table (sim/fit.hpp): the natural
 // arm's, and for the prosthesis plan the prosthesis arm's elbow rows; the rest are set a priori.
 #include <cstdint>
-#include <limits>
 #include <random>
 #include <string>
 
@@ -24,8 +23,10 @@ struct Population {
   double medium_m_s = 0.08167;      ///< fitted: cruise speed for the instruction MEDIUM (m/s)
   double fast_m_s = 0.2298;         ///< fitted: cruise speed for FAST (m/s)
   double reach_speed_m_s = 0.4898;  ///< fitted: reaching transport speed (m/s)
-  double elbow_weight = 3.453;      ///< fitted: natural elbow's effort weight (UserParams::weights)
-  double trunk_weight = 9.927;      ///< fitted: trunk flexion's effort weight
+  /// fitted: natural elbow's effort weight (UserParams::weights) for the transport; run C's 3.453,
+  /// refitted with the correction weight in run F (below).
+  double elbow_weight = 3.652;
+  double trunk_weight = 9.927;         ///< fitted: trunk flexion's effort weight
   double pen_resolution_m = 0.001193;  ///< fitted: pen errors below this are not corrected (m)
   /// fitted: the elbow's effort weight in the prosthesis arm's motor plan
   /// (UserParams::prosthesis_plan_weights), the person's own strategy for that arm. Run D: the
@@ -33,10 +34,13 @@ struct Population {
   /// (the natural elbow's: the plan before), loss 27.3 -> 21.7 over the 18 fitted rows (the
   /// prosthesis elbow rows' part 12.4 -> 6.9; the natural part 14.8, unchanged).
   double prosthesis_elbow_weight = 1.142;
-  /// The natural elbow's effort weight for the fast feedback corrections
-  /// (UserParams::correction_weights; the transport keeps elbow_weight). NaN = unset: the
-  /// corrections are resolved with the natural weights, as before the parameter.
-  double correction_elbow_weight = std::numeric_limits<double>::quiet_NaN();
+  /// fitted: the natural elbow's effort weight for the fast feedback corrections
+  /// (UserParams::correction_weights; the transport keeps elbow_weight; NaN = unset, the
+  /// corrections resolved with the natural weights). Run F: the other centres held at the values
+  /// above, `--free elbow_weight --free correction_elbow_weight --max-evaluations 40` from 3.453 /
+  /// 3.453, loss 21.755 -> 21.603 over the 18 fitted rows (a gain within the loss' noise between
+  /// neighbouring points, ~0.1: docs/simulation.md).
+  double correction_elbow_weight = 1.123;
   // Set a priori (not fitted).
   double slow_m_s = 0.040;       ///< cruise speed for SLOW (no natural SLOW time in the table)
   double stature_mean_m = 1.83;  ///< N(mean, sd) within the paper's 1.70-1.96 m

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "sim/fit.hpp"
 
@@ -206,7 +207,7 @@ TEST(SimPopulation, TheCorrectionWeightIsDrawnPerParticipantWithoutChangingTheOt
     return out;
   };
   sim::Population unset, a, b;
-  ASSERT_TRUE(std::isnan(unset.correction_elbow_weight));  // until fitted: as before
+  unset.correction_elbow_weight = std::numeric_limits<double>::quiet_NaN();  // as before
   a.correction_elbow_weight = 0.5;
   b.correction_elbow_weight = 2.0;
   const auto du = draw(unset), da = draw(a), db = draw(b);
