@@ -109,6 +109,7 @@ void SimulatedParticipant::start_trial(const TrialSpec& spec) {
   efference_.setZero();
   motor_noise_.setZero();
   sway_rad_ = 0.0;
+  self_motion_drive_ = self_motion_rad_ = self_motion_rate_rad_s_ = 0.0;
   t_s_ = 0.0;
   history_.clear();
   phi_ref_belief_ = phi_ref0_belief_ = deg(q_[kTrunkFlexion]);
@@ -277,12 +278,24 @@ JointVector SimulatedParticipant::natural_command(const JointVector& q, const Ei
   const JointVector w = u.weights.cwiseProduct(limits);
   const JointVector posture = -u.posture_gain_per_s * u.posture_emphasis.cwiseProduct(q - q_pref_);
   // Unset: one velocity, one solution (the same bits as before the parameter existed).
-  if (!u.has_correction_weights()) return solve_ik<kJointCount>(j, w, u.damping_m, v, posture);
-  // The transport with the posture preferences and `weights`; the correction on top, resolved
-  // with its own weights (a least-effort correction, no posture pull of its own).
-  const JointVector wc = u.resolved_correction_weights().cwiseProduct(limits);
-  return solve_ik<kJointCount>(j, w, u.damping_m, v - v_correction, posture) +
-         weighted_pinv<kJointCount>(j, wc, u.damping_m) * v_correction;
+  JointVector cmd;
+  if (!u.has_correction_weights()) {
+    cmd = solve_ik<kJointCount>(j, w, u.damping_m, v, posture);
+  } else {
+    // The transport with the posture preferences and `weights`; the correction on top, resolved
+    // with its own weights (a least-effort correction, no posture pull of its own).
+    const JointVector wc = u.resolved_correction_weights().cwiseProduct(limits);
+    cmd = solve_ik<kJointCount>(j, w, u.damping_m, v - v_correction, posture) +
+          weighted_pinv<kJointCount>(j, wc, u.damping_m) * v_correction;
+  }
+  if (u.elbow_self_motion_deg > 0.0) {
+    // The elbow's self-motion, projected into the (weighted) null space: the other joints move
+    // so that the pen stays (but for the damping's residual, which the pen loop corrects).
+    JointVector e = JointVector::Zero();
+    e[kElbow] = self_motion_rate_rad_s_;
+    cmd += e - weighted_pinv<kJointCount>(j, w, u.damping_m) * (j * e);
+  }
+  return cmd;
 }
 
 JointVector SimulatedParticipant::prosthesis_command(
@@ -467,6 +480,18 @@ StepOutput SimulatedParticipant::step(double dt, const ElbowFeedback& elbow, con
     v_correction *= scale;
   }
 
+  if (!prosthesis && u.elbow_self_motion_deg > 0.0) {
+    // Two first-order stages (each correlation time c): a smooth offset of sd
+    // elbow_self_motion_deg (the second stage of two equal ones has half the first's variance).
+    const double c = std::max(u.elbow_self_motion_corr_s, 1e-3);
+    const double as = std::exp(-dt / c);
+    self_motion_drive_ = as * self_motion_drive_ + std::sqrt(1.0 - as * as) * gauss();
+    const double next = as * self_motion_rad_ + (1.0 - as) * std::sqrt(2.0) *
+                                                    rad(u.elbow_self_motion_deg) *
+                                                    self_motion_drive_;
+    self_motion_rate_rad_s_ = (next - self_motion_rad_) / dt;
+    self_motion_rad_ = next;
+  }
   JointVector cmd = prosthesis ? prosthesis_command(dt, q_est, seen.elbow_ext_rad_s, v_des, ref.v,
                                                     aim, deg(q_est[kTrunkFlexion]))
                                : natural_command(q_est, v_des, v_correction);

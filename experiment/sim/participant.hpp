@@ -110,7 +110,13 @@ struct UserParams {
       if (!std::isnan(correction_weights[i])) w[i] = correction_weights[i];
     return w;
   }
-  double posture_gain_per_s = 1.0;  ///< pull towards the preferred posture (null space, 1/s)
+  /// Natural arm: the elbow's self-motion, a smooth random elbow offset (sd, deg) moved in the
+  /// arm's null space (the shoulder and trunk cancel it at the pen): motor-equivalent
+  /// variability, joint motion the task does not constrain and the user does not correct. 0 = none
+  /// (no random draws: the trials as before). Its correlation time: elbow_self_motion_corr_s.
+  double elbow_self_motion_deg = 0.0;
+  double elbow_self_motion_corr_s = 0.15;  ///< correlation time of each of its two stages (s)
+  double posture_gain_per_s = 1.0;         ///< pull towards the preferred posture (null space, 1/s)
   JointVector posture_emphasis = (JointVector() << 1, 1, 0.1, 0.2, 0.1).finished();
   double limit_margin_deg = 15.0;  ///< joints cost more within this of a limit
   JointVector max_speed_deg_s = (JointVector() << 25, 60, 150, 150, 200).finished();
@@ -259,6 +265,9 @@ class SimulatedParticipant {
   JointVector efference_ = JointVector::Zero();
   JointVector motor_noise_ = JointVector::Zero();
   double sway_rad_ = 0.0;
+  double self_motion_drive_ = 0.0;       // the self-motion's first stage (unit variance)
+  double self_motion_rad_ = 0.0;         // its elbow offset (rad)
+  double self_motion_rate_rad_s_ = 0.0;  // its rate this step (rad/s), moved in the null space
   double t_s_ = 0.0;
   double elbow_flexion_rad_ = 0.0;  // prosthesis: latest feedback
   double elbow_ext_rad_s_ = 0.0;

@@ -354,3 +354,51 @@ TEST(Participant, CorrectionWeightsMoveTheCorrectionsToTheElbowWithinItsRange) {
   for (size_t i = 0; i < pros.rows.size(); ++i)
     ASSERT_EQ(pros.rows[i].elbow_deg, pros_set.rows[i].elbow_deg);
 }
+
+// The natural elbow's self-motion (UserParams::elbow_self_motion_deg): 0 draws nothing (the
+// trial bit for bit as before); set, the elbow moves back and forth in the arm's null space: its
+// total movement rises much more than its range, and the pen (precision) barely changes.
+TEST(Participant, ElbowSelfMotionAddsTravelInTheNullSpace) {
+  TrialSpec spec;
+  spec.path = tasks::load_path(test::source("experiment/paths/experimental_large.csv")).points;
+  spec.speed_m_s = SpeedTable{}.fast_m_s;
+  auto run = [&](ArmCondition arm, double sd_deg) {
+    ParticipantConfig c = prosthesis(control::Mode::kCeac);
+    c.arm = arm;
+    c.user.weights[kElbow] = 3.0;
+    c.user.elbow_self_motion_deg = sd_deg;
+    SimulatedParticipant p(c);
+    return run_trial(p, spec);
+  };
+  test::TempDir dir;
+  const analysis::Path path =
+      analysis::load_path(test::source("experiment/paths/experimental_large.csv"));
+  auto metrics = [&](const TrialResult& r) {
+    write_trial_csv(dir.file("trial.csv"), r);
+    return analysis::analyze_drawing(analysis::load_trial(dir.file("trial.csv"), 10), path);
+  };
+  // Measured (corr 0.15 s): sd 0 / 1 / 2 / 4 deg: ROM 49.7 / 51.1 / 52.6 / 55.8 deg, total
+  // 78.8 / 84.9 / 105.0 / 164.8 deg, precision 1.02 / 1.02 / 1.05 / 1.14 mm.
+  const TrialResult none = run(ArmCondition::kNatural, 0.0);
+  const TrialResult some = run(ArmCondition::kNatural, 2.0);
+  ASSERT_TRUE(none.completed && some.completed);
+  const analysis::Metrics m0 = metrics(none), m2 = metrics(some);
+  EXPECT_GT(m2.total_movement_deg.elbow, 1.2 * m0.total_movement_deg.elbow);
+  EXPECT_LT(std::fabs(m2.rom_deg.elbow - m0.rom_deg.elbow),
+            0.25 * (m2.total_movement_deg.elbow - m0.total_movement_deg.elbow));
+  EXPECT_NEAR(m2.precision_mm, m0.precision_mm, 0.1);
+  // 0 is the model before: no draws, the default trial bit for bit.
+  ParticipantConfig c;
+  c.user.weights[kElbow] = 3.0;
+  SimulatedParticipant p(c);
+  const TrialResult before = run_trial(p, spec);
+  ASSERT_EQ(before.rows.size(), none.rows.size());
+  for (size_t k = 0; k < none.rows.size(); ++k)
+    ASSERT_EQ(before.rows[k].pen_m, none.rows[k].pen_m) << k;
+  // The prosthesis arm ignores it (its elbow is the E-TWO's).
+  const TrialResult pros = run(ArmCondition::kProsthesis, 0.0);
+  const TrialResult pros_set = run(ArmCondition::kProsthesis, 2.0);
+  ASSERT_EQ(pros.rows.size(), pros_set.rows.size());
+  for (size_t k = 0; k < pros.rows.size(); ++k)
+    ASSERT_EQ(pros.rows[k].elbow_deg, pros_set.rows[k].elbow_deg);
+}
