@@ -17,6 +17,7 @@ Population hand_set_population() {
   p.pen_resolution_m = 0.0;
   p.prosthesis_elbow_weight = 0.6;  // before: the natural plan, the natural elbow's 0.6
   p.correction_elbow_weight = 0.6;  // before: the corrections with the natural elbow's 0.6
+  p.elbow_self_motion_deg = 0.0;    // before: none
   return p;
 }
 
@@ -48,6 +49,12 @@ DrawnParticipant draw_participant(const Population& pop, std::mt19937_64& rng, i
   std::normal_distribution<double> correction_n(0.0, 1.0);
   const double correction_factor =
       std::exp(std::clamp(pop.weight_log_sd * correction_n(correction_rng), -1.0, 1.0));
+  // The self-motion's factor, likewise.
+  std::seed_seq self_seq{static_cast<uint32_t>(seed), static_cast<uint32_t>(seed >> 32),
+                         static_cast<uint32_t>(index), 0x73656c66u};
+  std::mt19937_64 self_rng(self_seq);
+  std::normal_distribution<double> self_n(0.0, 1.0);
+  const double self_factor = std::exp(std::clamp(pop.weight_log_sd * self_n(self_rng), -1.0, 1.0));
 
   DrawnParticipant d;
   char id[16];
@@ -67,6 +74,7 @@ DrawnParticipant draw_participant(const Population& pop, std::mt19937_64& rng, i
   c.user.prosthesis_plan_weights[kElbow] = pop.prosthesis_elbow_weight * plan_factor;
   // Unset (NaN) stays unset: the natural arm's commands as before the parameter.
   c.user.correction_weights[kElbow] = pop.correction_elbow_weight * correction_factor;
+  c.user.elbow_self_motion_deg = pop.elbow_self_motion_deg * self_factor;  // 0 stays 0
   d.speeds.slow_m_s = pop.slow_m_s * pace;
   d.speeds.medium_m_s = pop.medium_m_s * pace;
   d.speeds.fast_m_s = pop.fast_m_s * pace;
@@ -85,6 +93,7 @@ DrawnParticipant draw_participant(const Population& pop, std::mt19937_64& rng, i
           {"correction_elbow_weight", std::isnan(c.user.correction_weights[kElbow])
                                           ? nlohmann::json(nullptr)
                                           : nlohmann::json(c.user.correction_weights[kElbow])},
+          {"elbow_self_motion_deg", c.user.elbow_self_motion_deg},
           {"cruise_speeds_m_s", {d.speeds.slow_m_s, d.speeds.medium_m_s, d.speeds.fast_m_s}}}
           .dump();
   return d;

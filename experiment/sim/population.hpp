@@ -41,6 +41,9 @@ struct Population {
   /// 3.453, loss 21.755 -> 21.603 over the 18 fitted rows (a gain within the loss' noise between
   /// neighbouring points, ~0.1: docs/simulation.md).
   double correction_elbow_weight = 1.123;
+  /// The natural elbow's self-motion in the arm's null space (UserParams::elbow_self_motion_deg,
+  /// sd in deg; its correlation time the UserParams default, 0.15 s). 0 = none, as before it.
+  double elbow_self_motion_deg = 0.0;
   // Set a priori (not fitted).
   double slow_m_s = 0.040;       ///< cruise speed for SLOW (no natural SLOW time in the table)
   double stature_mean_m = 1.83;  ///< N(mean, sd) within the paper's 1.70-1.96 m
@@ -52,8 +55,8 @@ struct Population {
   double pen_gain_sd = 0.10;  ///< pen gain x N(1, sd) in 0.7-1.3
   double noise_sd = 0.15;     ///< motor noise x N(1, sd) in 0.6-1.4
   /// Movement strategy: the elbow and trunk weights, the prosthesis plan's elbow weight and the
-  /// correction elbow weight x exp(N(0, sd)) each (clipped at +-1), set before the fit, not on the
-  /// SDs: people differ most in how they share a movement out.
+  /// correction elbow weight x exp(N(0, sd)) each (the elbow's self-motion likewise) (clipped at
+  /// +-1), set before the fit, not on the SDs: people differ most in how they share a movement out.
   double weight_log_sd = 0.3;
 };
 

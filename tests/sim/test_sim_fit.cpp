@@ -66,6 +66,7 @@ TEST(SimFit, PopulationFitRecoversKnownParametersOfASyntheticModel) {
   truth.pen_resolution_m = 0.0012;
   truth.prosthesis_elbow_weight = 0.9;
   truth.correction_elbow_weight = 0.3;
+  truth.elbow_self_motion_deg = 1.7;
   auto observe = [](const sim::Population& p) {
     return std::vector<double>{1.5 / p.medium_m_s,
                                1.5 / p.fast_m_s + 0.2 / p.medium_m_s,
@@ -74,7 +75,8 @@ TEST(SimFit, PopulationFitRecoversKnownParametersOfASyntheticModel) {
                                40 / std::sqrt(p.trunk_weight),
                                0.4 + 600 * p.pen_resolution_m,
                                50 / std::sqrt(p.prosthesis_elbow_weight),
-                               30 / std::sqrt(p.correction_elbow_weight) + p.elbow_weight};
+                               30 / std::sqrt(p.correction_elbow_weight) + p.elbow_weight,
+                               50 + 20 * p.elbow_self_motion_deg};
   };
   const auto target = observe(truth);
   auto loss = [&](const sim::Population& p) {
@@ -102,6 +104,7 @@ TEST(SimFit, PopulationFitRecoversKnownParametersOfASyntheticModel) {
   EXPECT_NEAR(fit.population.pen_resolution_m, truth.pen_resolution_m, 1e-5);
   EXPECT_NEAR(fit.population.prosthesis_elbow_weight, truth.prosthesis_elbow_weight, 1e-2);
   EXPECT_NEAR(fit.population.correction_elbow_weight, truth.correction_elbow_weight, 1e-2);
+  EXPECT_NEAR(fit.population.elbow_self_motion_deg, truth.elbow_self_motion_deg, 1e-2);
   // What the fit does not search is left as it was.
   EXPECT_EQ(fit.population.pace_sd, start.pace_sd);
   EXPECT_EQ(fit.population.slow_m_s, start.slow_m_s);
@@ -236,4 +239,29 @@ TEST(SimPopulation, TheCorrectionWeightIsDrawnPerParticipantWithoutChangingTheOt
   EXPECT_NE(
       da[0].config.user.correction_weights[sim::kElbow] / da[0].config.user.weights[sim::kElbow],
       da[1].config.user.correction_weights[sim::kElbow] / da[1].config.user.weights[sim::kElbow]);
+}
+
+TEST(SimPopulation, TheElbowSelfMotionIsDrawnPerParticipantWithoutChangingTheOtherDraws) {
+  auto draw = [](const sim::Population& pop) {
+    std::mt19937_64 rng(5);
+    std::vector<sim::DrawnParticipant> out;
+    for (int i = 1; i <= 4; ++i) out.push_back(sim::draw_participant(pop, rng, i, 5));
+    return out;
+  };
+  sim::Population none, a;
+  none.elbow_self_motion_deg = 0.0;
+  a.elbow_self_motion_deg = 2.0;
+  const auto dn = draw(none), da = draw(a);
+  for (size_t i = 0; i < da.size(); ++i) {
+    const sim::UserParams &un = dn[i].config.user, &ua = da[i].config.user;
+    EXPECT_EQ(un.elbow_self_motion_deg, 0.0);  // none stays none: the trials of before
+    EXPECT_EQ(un.weights, ua.weights);
+    EXPECT_EQ(un.correction_weights[sim::kElbow], ua.correction_weights[sim::kElbow]);
+    EXPECT_EQ(un.prosthesis_plan_weights[sim::kElbow], ua.prosthesis_plan_weights[sim::kElbow]);
+    EXPECT_EQ(dn[i].speeds.fast_m_s, da[i].speeds.fast_m_s);
+    EXPECT_GE(ua.elbow_self_motion_deg, 2.0 * std::exp(-1.0));
+    EXPECT_LE(ua.elbow_self_motion_deg, 2.0 * std::exp(1.0));
+    EXPECT_NE(da[i].user_json.find("\"elbow_self_motion_deg\":"), std::string::npos);
+  }
+  EXPECT_NE(da[0].config.user.elbow_self_motion_deg, da[1].config.user.elbow_self_motion_deg);
 }
