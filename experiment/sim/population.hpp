@@ -43,6 +43,8 @@ struct Population {
   double correction_elbow_weight = 1.123;
   /// The natural elbow's self-motion in the arm's null space (UserParams::elbow_self_motion_deg,
   /// sd in deg; its correlation time the UserParams default, 0.15 s). 0 = none, as before it.
+  /// Run G (docs/simulation.md; free with elbow_weight, from 1 deg, 40 evaluations): the fit
+  /// went to 0 (it lengthened the natural reaching time), so 0 it stays.
   double elbow_self_motion_deg = 0.0;
   // Set a priori (not fitted).
   double slow_m_s = 0.040;       ///< cruise speed for SLOW (no natural SLOW time in the table)
