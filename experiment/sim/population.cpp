@@ -21,6 +21,17 @@ Population hand_set_population() {
   return p;
 }
 
+namespace {
+/// exp(N(0, log_sd)) clipped at e^+-1, from a stream of its own for (seed, participant, tag).
+double own_stream_factor(double log_sd, uint64_t seed, int index, uint32_t tag) {
+  std::seed_seq seq{static_cast<uint32_t>(seed), static_cast<uint32_t>(seed >> 32),
+                    static_cast<uint32_t>(index), tag};
+  std::mt19937_64 rng(seq);
+  std::normal_distribution<double> n(0.0, 1.0);
+  return std::exp(std::clamp(log_sd * n(rng), -1.0, 1.0));
+}
+}  // namespace
+
 DrawnParticipant draw_participant(const Population& pop, std::mt19937_64& rng, int index,
                                   uint64_t seed) {
   std::normal_distribution<double> n(0.0, 1.0);
@@ -34,27 +45,12 @@ DrawnParticipant draw_participant(const Population& pop, std::mt19937_64& rng, i
   // Drawn even when the spread is 0, so that the other draws do not depend on it.
   const double elbow_factor = std::exp(std::clamp(pop.weight_log_sd * n(rng), -1.0, 1.0));
   const double trunk_factor = std::exp(std::clamp(pop.weight_log_sd * n(rng), -1.0, 1.0));
-  // The prosthesis plan's factor from a stream of its own (participant and seed): added after
-  // the draws above, it leaves every other drawn value, and so the natural arm's trials, as
-  // they were.
-  std::seed_seq plan_seq{static_cast<uint32_t>(seed), static_cast<uint32_t>(seed >> 32),
-                         static_cast<uint32_t>(index), 0x706c616eu};
-  std::mt19937_64 plan_rng(plan_seq);
-  std::normal_distribution<double> plan_n(0.0, 1.0);  // n's saved value is rng's: not shared
-  const double plan_factor = std::exp(std::clamp(pop.weight_log_sd * plan_n(plan_rng), -1.0, 1.0));
-  // The correction weight's factor, likewise from a stream of its own.
-  std::seed_seq correction_seq{static_cast<uint32_t>(seed), static_cast<uint32_t>(seed >> 32),
-                               static_cast<uint32_t>(index), 0x636f7272u};
-  std::mt19937_64 correction_rng(correction_seq);
-  std::normal_distribution<double> correction_n(0.0, 1.0);
-  const double correction_factor =
-      std::exp(std::clamp(pop.weight_log_sd * correction_n(correction_rng), -1.0, 1.0));
-  // The self-motion's factor, likewise.
-  std::seed_seq self_seq{static_cast<uint32_t>(seed), static_cast<uint32_t>(seed >> 32),
-                         static_cast<uint32_t>(index), 0x73656c66u};
-  std::mt19937_64 self_rng(self_seq);
-  std::normal_distribution<double> self_n(0.0, 1.0);
-  const double self_factor = std::exp(std::clamp(pop.weight_log_sd * self_n(self_rng), -1.0, 1.0));
+  // The strategy weights added later (the prosthesis plan, the corrections, the self-motion)
+  // each draw from a stream of their own: they leave every draw above, and so the trials of
+  // the population before them, as they were.
+  const double plan_factor = own_stream_factor(pop.weight_log_sd, seed, index, 0x706c616eu);
+  const double correction_factor = own_stream_factor(pop.weight_log_sd, seed, index, 0x636f7272u);
+  const double self_factor = own_stream_factor(pop.weight_log_sd, seed, index, 0x73656c66u);
 
   DrawnParticipant d;
   char id[16];
