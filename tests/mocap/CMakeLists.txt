@@ -27,5 +27,5 @@ ceac_add_unit_test(test_natnet_client SOURCES test_natnet_client.cpp
 
 # ceac-mocap itself against the fake Motive (unicast handshake, pen by name) over DDS.
 ceac_add_dds_test(test_mocap_natnet DOMAIN 145 TIMEOUT 60 SOURCES test_mocap_natnet.cpp
-                  LIBS ceac_dds ceac_test_support)
+                  LIBS ceac_dds ceac_util ceac_test_support)
 add_dependencies(test_mocap_natnet ceac-mocap)

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "natnet_packets.hpp"
+#include "util/errno_text.hpp"
 
 namespace ceac::test {
 
@@ -42,8 +43,7 @@ class FakeMotive {
     a.sin_family = AF_INET;
     a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
     if (::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0)
-      throw std::runtime_error(std::string("fake Motive: cannot bind 127.0.0.1: ") +
-                               std::strerror(errno));
+      throw std::runtime_error("fake Motive: cannot bind 127.0.0.1: " + util::errno_text(errno));
     socklen_t len = sizeof a;
     getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &len);
     port_ = ntohs(a.sin_port);
