@@ -163,10 +163,7 @@ std::vector<TrialResult> run(const std::string& session_dir, const Options& opt)
       // max_dt_s is off: rows are motion-capture frames, not the controller's samples, and the
       // recorded status already says when the controller's input was lost.
       control::LoopConfig loop_config;
-      loop_config.max_velocity_deg_s = limits.max_velocity_deg_s;
-      loop_config.min_flexion_deg = limits.min_flexion_deg;
-      loop_config.max_flexion_deg = limits.max_flexion_deg;
-      loop_config.braking_time_s = limits.braking_time_s;
+      hw::set_loop_limits(loop_config, limits);
       loop_config.max_dt_s = std::numeric_limits<double>::infinity();
       control::ControlLoop loop(control::TrunkController(opt.params, opt.mode), loop_config);
       // CEAC's reference is a filter that ran before the trial (placement, the previous trial):

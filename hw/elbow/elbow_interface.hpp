@@ -8,6 +8,7 @@
 #include <memory>
 #include <string>
 
+#include "control/control_loop.hpp"
 #include "control/soft_limit.hpp"
 #include "util/status.hpp"
 
@@ -29,6 +30,15 @@ struct ElbowLimits {
   /// least 4x the drive's velocity lag plus one loop period, so the limit is never passed (s).
   double braking_time_s = 0.25;
 };
+
+/// The control loop's copy of the limits (control::LoopConfig holds the same four fields, so
+/// the loop and the backend enforce one set); the loop's other settings stay.
+inline void set_loop_limits(control::LoopConfig& loop, const ElbowLimits& limits) {
+  loop.max_velocity_deg_s = limits.max_velocity_deg_s;
+  loop.min_flexion_deg = limits.min_flexion_deg;
+  loop.max_flexion_deg = limits.max_flexion_deg;
+  loop.braking_time_s = limits.braking_time_s;
+}
 
 /// The backend side of the limits, the same in every backend: NaN -> 0, clamp to
 /// ±max_velocity_deg_s, then the soft ROM with its braking margin from `flexion_deg`

@@ -94,10 +94,7 @@ void apply_tighter_limits(ControllerConfig& c) {
                                                      : nullptr;
   hw::ElbowLimits limits = elbow_limits(c.node.limits);
   if (backend) limits = hw::tighter(limits, *backend, "limits and elbow." + c.backend + ".limits");
-  c.node.limits.max_velocity_deg_s = limits.max_velocity_deg_s;
-  c.node.limits.min_flexion_deg = limits.min_flexion_deg;
-  c.node.limits.max_flexion_deg = limits.max_flexion_deg;
-  c.node.limits.braking_time_s = limits.braking_time_s;
+  hw::set_loop_limits(c.node.limits, limits);
   c.roboclaw.limits = limits;
   c.pwm.limits = limits;
 }
