@@ -86,12 +86,7 @@ struct UserParams {
   JointVector prosthesis_plan_weights =
       JointVector::Constant(std::numeric_limits<double>::quiet_NaN());
   /// The plan's weights: prosthesis_plan_weights where set, else the natural weights.
-  JointVector plan_weights() const {
-    JointVector w = weights;
-    for (int i = 0; i < kJointCount; ++i)
-      if (!std::isnan(prosthesis_plan_weights[i])) w[i] = prosthesis_plan_weights[i];
-    return w;
-  }
+  JointVector plan_weights() const { return overridden(weights, prosthesis_plan_weights); }
   /// Natural arm: the effort weights with which the user resolves its fast feedback corrections
   /// (the pen error part of the desired pen velocity, pen_gain_per_s times the seen error), per
   /// joint; NaN = that joint's `weights`. The feedforward transport (the reference's velocity)
@@ -105,10 +100,11 @@ struct UserParams {
   bool has_correction_weights() const { return !correction_weights.array().isNaN().all(); }
   /// The correction weights: correction_weights where set, else the natural weights.
   JointVector resolved_correction_weights() const {
-    JointVector w = weights;
-    for (int i = 0; i < kJointCount; ++i)
-      if (!std::isnan(correction_weights[i])) w[i] = correction_weights[i];
-    return w;
+    return overridden(weights, correction_weights);
+  }
+  /// `base` with each joint that `overrides` sets (not NaN) replaced.
+  static JointVector overridden(const JointVector& base, const JointVector& overrides) {
+    return overrides.array().isNaN().select(base, overrides);
   }
   /// Natural arm: the elbow's self-motion, a smooth random elbow offset (sd, deg) moved in the
   /// arm's null space (the shoulder and trunk cancel it at the pen): motor-equivalent
