@@ -130,6 +130,29 @@ class PathDistance {
   size_t last_ = 0;
 };
 
+// A stream sampled on the simulation's step grid: due on the first step at or after each of its
+// instants (k / rate_hz from the first step), the phase carried from one to the next. Resetting a
+// counter on each firing instead (as this loop once did) rounds the period up to whole steps: a
+// 90 Hz tracker ran at 66.7 Hz and the 60 Hz mocap at 50 Hz on the 5 ms grid.
+class StepGrid {
+ public:
+  StepGrid(double rate_hz, double dt_s) : period_s_(1.0 / rate_hz), next_s_(dt_s) {
+    if (!(rate_hz > 0.0) || !std::isfinite(period_s_))
+      throw std::invalid_argument("offline options: a stream rate must be > 0 Hz");
+    if (!(dt_s > 0.0) || dt_s > period_s_ + 1e-12)
+      throw std::invalid_argument("offline options: dt_s must be > 0 and <= every stream period");
+  }
+  bool due(double t_s) {
+    // Tolerance: t_s is a sum of steps, the instants a product; both are exact to ~1e-12 s.
+    if (t_s + 1e-9 < next_s_) return false;
+    next_s_ += period_s_;
+    return true;
+  }
+
+ private:
+  double period_s_, next_s_;
+};
+
 // What the controller loop of the prosthesis does before every write (the service's limiter:
 // clamp, soft ROM with its braking margin).
 double limit_command(double omega, const hw::ElbowReading& r, const hw::ElbowLimits& l) {
@@ -168,8 +191,10 @@ TrialResult run_trial(SimulatedParticipant& participant, const TrialSpec& spec,
   ElbowFeedback feedback{reading.flexion_deg, 0.0, true};
   TaskCue cue;
   control::Output ctrl;
-  double omega = 0.0, tracker_acc = 1e9, record_acc = 1e9;
-  const double tracker_period = 1.0 / opt.tracker_rate_hz, record_period = 1.0 / opt.record_rate_hz;
+  double omega = 0.0;
+  // Both streams start on the first step; see StepGrid for why the phase is carried.
+  StepGrid tracker_grid(opt.tracker_rate_hz, opt.dt_s), mocap_grid(opt.mocap_rate_hz, opt.dt_s);
+  double last_tracker_t = std::nan("");
   // The task as the task server runs it: its own detector and reaching round, fed with the pen
   // as the motion capture reports it, at the mocap rate.
   tasks::Path task_path;
@@ -194,8 +219,6 @@ TrialResult run_trial(SimulatedParticipant& participant, const TrialSpec& spec,
     }
     round = std::make_unique<tasks::ReachingRound>(layout, opt.reaching);
   }
-  const double mocap_period = 1.0 / opt.mocap_rate_hz;
-  double mocap_acc = 1e9;
   double last_elbow = std::nan(""), active_s = 0;
   size_t pen_down = 0, rows_drawing = 0;
   double err_sum = 0;
@@ -205,17 +228,16 @@ TrialResult run_trial(SimulatedParticipant& participant, const TrialSpec& spec,
     t = out.t_s;
     now_ns = util::s_to_ns(t);
     if (prosthesis) {
-      tracker_acc += opt.dt_s;
-      if (tracker_acc >= tracker_period - 1e-9) {
+      if (tracker_grid.due(t)) {
         // The tracker: its orientation with a little noise about the flexion axis.
         const Eigen::Quaterniond noisy =
             Eigen::AngleAxisd(rad(opt.tracker_noise_deg * normal(rng)), Eigen::Vector3d::UnitX()) *
             out.tracker_to_world;
         if (!estimator.calibrated()) estimator.calibrate(noisy);
         const auto phi = estimator.flexion_deg(noisy);
-        const double dt_ctrl = tracker_acc > 1.0 ? 0.0 : tracker_acc;
+        const double dt_ctrl = std::isnan(last_tracker_t) ? 0.0 : t - last_tracker_t;
+        last_tracker_t = t;
         if (phi) ctrl = controller.update(*phi, dt_ctrl);
-        tracker_acc = 0.0;
         omega = limit_command(ctrl.omega_deg_s, reading, opt.limits);
         // A failed write leaves the model stopped (the backend's rule); the read below says so.
         (void)elbow->write(omega);
@@ -234,9 +256,8 @@ TrialResult run_trial(SimulatedParticipant& participant, const TrialSpec& spec,
 
     // The task, on each motion-capture frame.
     bool finished = false;
-    mocap_acc += opt.dt_s;
-    if (mocap_acc >= mocap_period - 1e-9) {
-      mocap_acc = 0.0;
+    const bool mocap_frame = mocap_grid.due(t);
+    if (mocap_frame) {
       if (detector) {
         const bool down = out.pen_m.z() <= opt.pen_down_m;
         if (detector->update(now_ns, out.pen_m.head<2>(), down) == tasks::DrawingEvent::kFinished) {
@@ -258,9 +279,7 @@ TrialResult run_trial(SimulatedParticipant& participant, const TrialSpec& spec,
       }
     }
 
-    record_acc += opt.dt_s;
-    if (record_acc >= record_period - 1e-9 || finished) {
-      record_acc = 0;
+    if (mocap_frame || finished) {
       TrialRow row;
       row.t_s = t;
       row.pen_m = out.pen_m;

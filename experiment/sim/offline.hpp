@@ -32,15 +32,19 @@ using ElbowFactory = std::function<std::unique_ptr<hw::ElbowInterface>(
 ElbowFactory sim_elbow_factory(hw::EtwoModelParams model = {});
 
 struct OfflineOptions {
-  double dt_s = 0.005;              ///< simulation step (s)
+  /// Simulation step (s). 1/180 s puts the 90 Hz tracker and the 60 Hz motion capture on the
+  /// step grid exactly (every 2nd / 3rd step); other rates fire on the first step at or after
+  /// each of their instants, so their mean rate is still exact (jitter below one step).
+  double dt_s = 1.0 / 180.0;
   double tracker_rate_hz = 90.0;    ///< VIVE tracker samples -> controller updates (Hz)
   double tracker_noise_deg = 0.05;  ///< tracker orientation noise (deg, about the flexion axis)
-  double record_rate_hz = 100.0;    ///< rows written to the trial (Hz)
   double max_duration_s = 120.0;    ///< a trial not finished by then is cut (completed = false)
   hw::ElbowLimits limits;           ///< velocity and soft ROM limits applied before each write
-  double mocap_rate_hz = 60.0;      ///< pen samples to the task logic (Hz), as the mocap sends
-  double reach_first_cue_s = 0.5;   ///< reaching: first target lit after this (s)
-  double pen_down_m = 0.002;        ///< drawing: pen down within 2 mm of the surface
+  /// Motion-capture frames (Hz), as the mocap sends: the pen to the task logic, and one trial
+  /// row per frame (plus the last step), as `ceac export` writes a recorded trial.
+  double mocap_rate_hz = 60.0;
+  double reach_first_cue_s = 0.5;  ///< reaching: first target lit after this (s)
+  double pen_down_m = 0.002;       ///< drawing: pen down within 2 mm of the surface
   /// The task server's own logic decides start, end and targets (experiment/tasks): the drawing
   /// trial's start / end detection and the reaching round (1 cm sphere, 2 s dwell).
   tasks::DrawingDetectorConfig drawing;
