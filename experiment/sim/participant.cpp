@@ -115,6 +115,7 @@ void SimulatedParticipant::start_trial(const TrialSpec& spec) {
   phi_ref_belief_ = phi_ref0_belief_ = deg(q_[kTrunkFlexion]);
   intent_deg_s_ = 0.0;
   engaged_ = false;
+  declined_direction_ = 0;
   lean_correction_deg_ = 0.0;
   last_request_deg_s_ = 0.0;
   ref_p_ = start_point(spec);
@@ -186,24 +187,7 @@ SimulatedParticipant::Reference SimulatedParticipant::reference(double dt,
     const double total = route_s_.back();
     double limit = total;
     if (next_dwell_ < n) limit = route_s_[next_dwell_];
-    size_t k = std::upper_bound(route_s_.begin(), route_s_.end(), s_ref_) - route_s_.begin();
-    k = std::clamp<size_t>(k, 1, n - 1);
-    // Speed limit here: the envelope sqrt(v_i^2 + 2 a |s - s_i|) of the nearby vertex limits
-    // (only vertices closer than v^2 / 2a can bind).
-    const double a2 = 2.0 * u.longitudinal_accel_m_s2;
-    const double reach = spec_.speed_m_s * spec_.speed_m_s / a2;
-    double v_lim = spec_.speed_m_s;
-    for (size_t i = k; i-- > 0;) {
-      const double d = s_ref_ - route_s_[i];
-      v_lim = std::min(v_lim, std::sqrt(route_v_[i] * route_v_[i] + a2 * std::max(d, 0.0)));
-      if (d > reach) break;
-    }
-    for (size_t i = k; i < n; ++i) {
-      const double d = route_s_[i] - s_ref_;
-      v_lim = std::min(v_lim, std::sqrt(route_v_[i] * route_v_[i] + a2 * std::max(d, 0.0)));
-      if (d > reach) break;
-    }
-    double sdot = std::max(v_lim, 0.004) * g;
+    double sdot = std::max(drawing_speed_limit(s_ref_), 0.004) * g;
     if (s_ref_ >= limit - 1e-9 && limit < total) {
       // Holding at a vertex: counts down once the pen has arrived.
       if (dwell_left_s_ < 0) dwell_left_s_ = spec_.dwell_s[next_dwell_];
@@ -218,13 +202,8 @@ SimulatedParticipant::Reference SimulatedParticipant::reference(double dt,
       }
     }
     s_ref_ = std::min(s_ref_ + sdot * dt, limit);
-    k = std::upper_bound(route_s_.begin(), route_s_.end(), s_ref_) - route_s_.begin();
-    k = std::clamp<size_t>(k, 1, n - 1);
-    const double len2 = route_s_[k] - route_s_[k - 1];
-    const double f2 = len2 > 0 ? std::clamp((s_ref_ - route_s_[k - 1]) / len2, 0.0, 1.0) : 0.0;
-    const Eigen::Vector3d tangent =
-        len2 > 0 ? Eigen::Vector3d((route_[k] - route_[k - 1]) / len2) : Eigen::Vector3d::Zero();
-    r.p = route_[k - 1] + f2 * (route_[k] - route_[k - 1]);
+    Eigen::Vector3d tangent;
+    r.p = route_point(s_ref_, &tangent);
     r.v = s_ref_ >= limit - 1e-12 ? Eigen::Vector3d::Zero() : Eigen::Vector3d(tangent * sdot);
     r.done = s_ref_ >= total - 1e-9;
   } else {
@@ -239,20 +218,127 @@ SimulatedParticipant::Reference SimulatedParticipant::reference(double dt,
     if (reach_target_ == 0) {
       r.p = ref_p_;
     } else {
-      const Eigen::Vector3d goal = spec_.targets[reach_target_ - 1];
       const double g =
           std::clamp(1.0 - (lag3 - 2 * u.lag_tolerance_m) / (2 * u.lag_stop_m), 0.0, 1.0);
       const double rate = g / reach_duration_s_;
       reach_tau_ = std::min(1.0, reach_tau_ + rate * dt);
-      const double s = min_jerk(reach_tau_), sd = min_jerk_rate(reach_tau_) * rate;
-      const double lift = (goal - reach_from_).norm() > 0.03 ? u.reach_lift_m : 0.0;
-      r.p = reach_from_ + s * (goal - reach_from_) + Eigen::Vector3d(0, 0, lift * 4 * s * (1 - s));
-      r.v = sd * (goal - reach_from_) + Eigen::Vector3d(0, 0, lift * 4 * (1 - 2 * s) * sd);
+      reach_point(reach_tau_, rate, &r.p, &r.v);
     }
     r.done = cue.finished;
   }
   ref_p_ = r.p;
   return r;
+}
+
+double SimulatedParticipant::drawing_speed_limit(double s) const {
+  const UserParams& u = config_.user;
+  const size_t n = route_.size();
+  size_t k = std::upper_bound(route_s_.begin(), route_s_.end(), s) - route_s_.begin();
+  k = std::clamp<size_t>(k, 1, n - 1);
+  // The envelope sqrt(v_i^2 + 2 a |s - s_i|) of the nearby vertex limits (only vertices closer
+  // than v^2 / 2a can bind).
+  const double a2 = 2.0 * u.longitudinal_accel_m_s2;
+  const double reach = spec_.speed_m_s * spec_.speed_m_s / a2;
+  double v_lim = spec_.speed_m_s;
+  for (size_t i = k; i-- > 0;) {
+    const double d = s - route_s_[i];
+    v_lim = std::min(v_lim, std::sqrt(route_v_[i] * route_v_[i] + a2 * std::max(d, 0.0)));
+    if (d > reach) break;
+  }
+  for (size_t i = k; i < n; ++i) {
+    const double d = route_s_[i] - s;
+    v_lim = std::min(v_lim, std::sqrt(route_v_[i] * route_v_[i] + a2 * std::max(d, 0.0)));
+    if (d > reach) break;
+  }
+  return v_lim;
+}
+
+Eigen::Vector3d SimulatedParticipant::route_point(double s, Eigen::Vector3d* tangent) const {
+  const size_t n = route_.size();
+  size_t k = std::upper_bound(route_s_.begin(), route_s_.end(), s) - route_s_.begin();
+  k = std::clamp<size_t>(k, 1, n - 1);
+  const double len = route_s_[k] - route_s_[k - 1];
+  const double f = len > 0 ? std::clamp((s - route_s_[k - 1]) / len, 0.0, 1.0) : 0.0;
+  *tangent = len > 0 ? Eigen::Vector3d((route_[k] - route_[k - 1]) / len) : Eigen::Vector3d::Zero();
+  return route_[k - 1] + f * (route_[k] - route_[k - 1]);
+}
+
+void SimulatedParticipant::reach_point(double tau, double rate, Eigen::Vector3d* p,
+                                       Eigen::Vector3d* v) const {
+  const Eigen::Vector3d goal = spec_.targets[reach_target_ - 1];
+  const double s = min_jerk(tau), sd = min_jerk_rate(tau) * rate;
+  const double lift = (goal - reach_from_).norm() > 0.03 ? config_.user.reach_lift_m : 0.0;
+  *p = reach_from_ + s * (goal - reach_from_) + Eigen::Vector3d(0, 0, lift * 4 * s * (1 - s));
+  *v = sd * (goal - reach_from_) + Eigen::Vector3d(0, 0, lift * 4 * (1 - 2 * s) * sd);
+}
+
+JointVector SimulatedParticipant::plan_velocity(const JointVector& plan_q,
+                                                const Eigen::Vector3d& v_ref,
+                                                const Eigen::Vector3d& aim) const {
+  const UserParams& u = config_.user;
+  const JointVector w_plan = u.plan_weights().cwiseProduct(limit_weights(plan_q, true));
+  const Eigen::Vector3d plan_pen = body_.pen(plan_q) - task_origin_;
+  const Eigen::Vector3d plan_v = v_ref + u.pen_gain_per_s * (aim - plan_pen);
+  const JointVector plan_posture =
+      -u.posture_gain_per_s * u.posture_emphasis.cwiseProduct(plan_q - q_pref_);
+  JointVector plan_qdot =
+      solve_ik<kJointCount>(jacobian(plan_q), w_plan, u.damping_m, plan_v, plan_posture);
+  for (int i = 0; i < kJointCount; ++i) {
+    const double m = rad(i == kElbow ? u.max_elbow_request_deg_s : u.max_speed_deg_s[i]);
+    plan_qdot[i] = std::clamp(plan_qdot[i], -m, m);
+  }
+  return plan_qdot;
+}
+
+void SimulatedParticipant::advance_plan(JointVector* plan_q, const JointVector& plan_qdot,
+                                        double dt) const {
+  *plan_q += plan_qdot * dt;
+  // The plan respects the same ranges as the body: the user's joint limits, the E-TWO's soft ROM.
+  for (int i = 0; i < kJointCount; ++i)
+    (*plan_q)[i] = i == kElbow ? std::clamp((*plan_q)[i], rad(kEtwoSoftRom.min_flexion_deg),
+                                            rad(kEtwoSoftRom.max_flexion_deg))
+                               : std::clamp((*plan_q)[i], rad(config_.limits.min_deg[i]),
+                                            rad(config_.limits.max_deg[i]));
+}
+
+double SimulatedParticipant::planned_excursion_deg(int direction, double end_deg_s,
+                                                   double cap_deg) const {
+  const UserParams& u = config_.user;
+  // The user runs its plan ahead along the reference it expects: the path at the instructed
+  // speed, no waiting for a lagging pen (drawing), the cued transport (reaching). A coarser step
+  // than the trial's (the look-ahead is a judgement, not the movement).
+  constexpr double kStep_s = 0.01;
+  const bool drawing = spec_.kind == TaskKind::kDrawing;
+  if (!drawing && reach_target_ == 0) return 0.0;
+  double limit = 0.0;
+  if (drawing) {
+    limit = route_s_.back();
+    if (next_dwell_ < route_.size()) limit = route_s_[next_dwell_];
+  }
+  JointVector q = plan_q_;
+  const double start_rad = q[kElbow];
+  double s = s_ref_, tau = reach_tau_;
+  const double rate = drawing ? 0.0 : 1.0 / reach_duration_s_;
+  const int steps = static_cast<int>(std::ceil(u.release_lookahead_s / kStep_s));
+  for (int step = 0; step < steps; ++step) {
+    Eigen::Vector3d p, v;
+    if (drawing) {
+      if (s >= limit - 1e-9) break;  // the path ends, or the user is to hold there
+      const double sdot = std::max(drawing_speed_limit(s), 0.004);
+      s = std::min(s + sdot * kStep_s, limit);
+      Eigen::Vector3d tangent;
+      p = route_point(s, &tangent) - Eigen::Vector3d(0, 0, u.press_depth_m);
+      v = s >= limit - 1e-12 ? Eigen::Vector3d::Zero() : Eigen::Vector3d(tangent * sdot);
+    } else {
+      tau = std::min(1.0, tau + rate * kStep_s);
+      reach_point(tau, rate, &p, &v);
+    }
+    const JointVector qdot = plan_velocity(q, v, p);
+    advance_plan(&q, qdot, kStep_s);
+    if (std::fabs(deg(q[kElbow] - start_rad)) >= cap_deg) break;
+    if (-deg(qdot[kElbow]) * direction < end_deg_s) break;  // slowed down or reversed: its end
+  }
+  return std::fabs(deg(q[kElbow] - start_rad));
 }
 
 JointVector SimulatedParticipant::limit_weights(const JointVector& q, bool prosthesis_elbow) const {
@@ -310,24 +396,8 @@ JointVector SimulatedParticipant::prosthesis_command(
   //    speed is the plan's, plus a pull towards the plan's elbow angle (position-level, so that
   //    the elbow comes back with the pen on the return instead of being left where the reach put
   //    it, the shoulder and trunk then doing the return alone).
-  const JointVector w_plan = u.plan_weights().cwiseProduct(limit_weights(plan_q_, true));
-  const Eigen::Vector3d plan_pen = body_.pen(plan_q_) - task_origin_;
-  const Eigen::Vector3d plan_v = v_intended + u.pen_gain_per_s * (aim - plan_pen);
-  const JointVector plan_posture =
-      -u.posture_gain_per_s * u.posture_emphasis.cwiseProduct(plan_q_ - q_pref_);
-  JointVector plan_qdot =
-      solve_ik<kJointCount>(jacobian(plan_q_), w_plan, u.damping_m, plan_v, plan_posture);
-  for (int i = 0; i < kJointCount; ++i) {
-    const double m = rad(i == kElbow ? u.max_elbow_request_deg_s : u.max_speed_deg_s[i]);
-    plan_qdot[i] = std::clamp(plan_qdot[i], -m, m);
-  }
-  plan_q_ += plan_qdot * dt;
-  // The plan respects the same ranges as the body: the user's joint limits, the E-TWO's soft ROM.
-  for (int i = 0; i < kJointCount; ++i)
-    plan_q_[i] = i == kElbow ? std::clamp(plan_q_[i], rad(kEtwoSoftRom.min_flexion_deg),
-                                          rad(kEtwoSoftRom.max_flexion_deg))
-                             : std::clamp(plan_q_[i], rad(config_.limits.min_deg[i]),
-                                          rad(config_.limits.max_deg[i]));
+  const JointVector plan_qdot = plan_velocity(plan_q_, v_intended, aim);
+  advance_plan(&plan_q_, plan_qdot, dt);
   const double plan_error_deg = deg(q[kElbow] - plan_q_[kElbow]);  // + = needs extension
   const double want_deg_s = -deg(plan_qdot[kElbow]) + u.plan_pull_per_s * plan_error_deg;
   intent_deg_s_ += (want_deg_s - intent_deg_s_) * (1.0 - std::exp(-dt / u.intent_smoothing_s));
@@ -351,9 +421,25 @@ JointVector SimulatedParticipant::prosthesis_command(
     const double k = u.release_trunk_per_elbow * belief_.tau_s() - 1.0 / belief_.gain_per_s;
     engage = std::max(engage, k > 0 ? belief_.deadzone_deg / k : 1e9);
   }
-  if (!engaged_ && std::fabs(intended_deg_s) > engage && std::fabs(intent_deg_s_) > engage &&
-      can_drive)
-    engaged_ = true;
+  bool release = !engaged_ && std::fabs(intended_deg_s) > engage &&
+                 std::fabs(intent_deg_s_) > engage && can_drive;
+  if (u.release_min_excursion_deg > 0.0) {
+    // Short elbow movements are not worth a release, however fast: judged once per movement
+    // (the plan looked ahead), a declined one is compensated until the plan's elbow slows down
+    // or turns (the end of the movement the look-ahead measured). Recovery is never declined.
+    const double end_deg_s = 0.5 * engage;
+    if (declined_direction_ != 0 && -deg(plan_qdot[kElbow]) * declined_direction_ < end_deg_s)
+      declined_direction_ = 0;
+    if (release && !recover) {
+      const int direction = intended_deg_s > 0 ? 1 : -1;
+      if (declined_direction_ != direction &&
+          planned_excursion_deg(direction, end_deg_s, u.release_min_excursion_deg) <
+              u.release_min_excursion_deg)
+        declined_direction_ = direction;
+      release = declined_direction_ != direction;
+    }
+  }
+  if (release) engaged_ = true;
   if (engaged_ && std::fabs(intent_deg_s_) < 0.5 * engage) engaged_ = false;
   // Back at the end of the path, the pen there, the user catches the elbow and holds: bringing
   // the elbow on to where the plan has it would lift the pen off the line.

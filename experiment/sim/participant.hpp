@@ -144,6 +144,16 @@ struct UserParams {
   double elbow_extrapolation = 0.0;   ///< share of the delay the seen elbow is extrapolated
   double slow_trunk_fraction = 0.8;   ///< compensating trunk speed, share of 2 pi f_c zeta
   double belief_error_sd = 0.08;      ///< relative error of the user's zeta, lambda, tau
+  /// The elbow excursion worth a release (deg): a movement whose plan moves the elbow less than
+  /// this is left to the shoulder and trunk (compensation), however fast. The excursion is the
+  /// motor plan's, looked ahead from its current state along the reference as the user knows it
+  /// (drawing: the path ahead at the instructed speed; reaching: the cued target's transport)
+  /// until the plan's elbow speed in the release's direction falls below the release's end
+  /// threshold (half the engage speed; a reversal included) or release_lookahead_s has passed.
+  /// Decided once per movement; the "always" recovery (plan_tolerance_deg) is not gated. 0 = no
+  /// such rule (no look-ahead: the trials as before it).
+  double release_min_excursion_deg = 0.0;
+  double release_lookahead_s = 2.0;  ///< how far ahead the user judges a movement (s)
 };
 
 /// Posture the participant starts from (deg); shoulder flexion is then solved for the table.
@@ -235,6 +245,21 @@ class SimulatedParticipant {
   };
 
   Reference reference(double dt_s, const Eigen::Vector3d& pen_est, const TaskCue& cue);
+  /// Drawing: the reference's speed limit at arc length s (curves, ends, holds; m/s).
+  double drawing_speed_limit(double s) const;
+  /// Drawing: the point of the path at arc length s and the path's unit tangent there.
+  Eigen::Vector3d route_point(double s, Eigen::Vector3d* tangent) const;
+  /// Reaching: the transport's reference point and velocity at progress tau (rate 1/s).
+  void reach_point(double tau, double rate, Eigen::Vector3d* p, Eigen::Vector3d* v) const;
+  /// The motor plan's joint velocities at plan posture plan_q for a reference velocity and aim
+  /// (clamped to the plan's speed limits), and one step of it within the plan's ranges.
+  JointVector plan_velocity(const JointVector& plan_q, const Eigen::Vector3d& v_ref,
+                            const Eigen::Vector3d& aim) const;
+  void advance_plan(JointVector* plan_q, const JointVector& plan_qdot, double dt_s) const;
+  /// The plan's elbow excursion (deg) over the movement ahead in `direction` (+1 extension, -1
+  /// flexion), looked ahead from the current plan and reference (UserParams::
+  /// release_min_excursion_deg); stops once it reaches cap_deg.
+  double planned_excursion_deg(int direction, double end_deg_s, double cap_deg) const;
   /// v_des: the desired pen velocity; v_correction: its feedback part (inside v_des).
   JointVector natural_command(const JointVector& q_est, const Eigen::Vector3d& v_des,
                               const Eigen::Vector3d& v_correction);
@@ -288,6 +313,7 @@ class SimulatedParticipant {
   double phi_ref0_belief_ = 0.0;
   double intent_deg_s_ = 0.0;
   bool engaged_ = false;
+  int declined_direction_ = 0;  // a movement judged too short for a release: its direction
   double lean_correction_deg_ = 0.0;
   double last_request_deg_s_ = 0.0;
   double pen_lag_m_ = 0.0;      // how far the perceived pen is behind the reference point (m)

@@ -427,3 +427,56 @@ TEST(Participant, ElbowSelfMotionAddsTravelInTheNullSpace) {
   for (size_t k = 0; k < pros.rows.size(); ++k)
     ASSERT_EQ(pros.rows[k].elbow_deg, pros_set.rows[k].elbow_deg);
 }
+
+// The release's amplitude rule (UserParams::release_min_excursion_deg): a movement whose motor
+// plan moves the elbow less than the threshold is drawn without a release (compensation), however
+// fast; a longer one is released as before. The look-ahead leaves no trace: a threshold below
+// every movement's excursion gives the trial of no rule bit for bit; the natural arm ignores it.
+TEST(Participant, ReleaseMinExcursionLeavesShortElbowMovementsToCompensation) {
+  auto run = [](ArmCondition arm, double length_m, double min_excursion_deg) {
+    ParticipantConfig c = prosthesis(control::Mode::kCeac);
+    c.arm = arm;
+    c.user.release_min_excursion_deg = min_excursion_deg;
+    SimulatedParticipant p(c);
+    return run_trial(p, line_trial(length_m, 0.075, 0.5));
+  };
+  auto released_rows = [](const TrialResult& r) {
+    return std::count_if(r.rows.begin(), r.rows.end(),
+                         [](const TrialRow& row) { return row.request_deg_s != 0.0; });
+  };
+  auto rom_deg = [](const TrialResult& r) {
+    double lo = 1e9, hi = -1e9;
+    for (const TrialRow& row : r.rows)
+      lo = std::min(lo, row.elbow_deg), hi = std::max(hi, row.elbow_deg);
+    return hi - lo;
+  };
+  // Measured (default user, CEAC, 7.5 cm/s): the plan's elbow extends 7.9 deg on the 5 cm line,
+  // 25.3 deg on the 20 cm line. No rule: the short line is released (ROM 17.2 deg, 180 rows).
+  const TrialResult short_free = run(ArmCondition::kProsthesis, 0.05, 0.0);
+  const TrialResult short_gated = run(ArmCondition::kProsthesis, 0.05, 10.0);
+  const TrialResult long_free = run(ArmCondition::kProsthesis, 0.20, 0.0);
+  const TrialResult long_gated = run(ArmCondition::kProsthesis, 0.20, 10.0);
+  ASSERT_TRUE(short_free.completed && short_gated.completed && long_free.completed &&
+              long_gated.completed);
+  EXPECT_GT(released_rows(short_free), 50);
+  EXPECT_GT(rom_deg(short_free), 8.0);
+  // Threshold 10 deg: the 5 cm line is compensated (the elbow barely moves: the mocap noise and
+  // the E-TWO's own noise), the 20 cm line still released.
+  EXPECT_EQ(released_rows(short_gated), 0);
+  EXPECT_LT(rom_deg(short_gated), 4.0);
+  EXPECT_GT(released_rows(long_gated), 100);
+  EXPECT_GT(rom_deg(long_gated), 25.0);
+  // Below every excursion: the same decisions, the same trial (the look-ahead changes no state).
+  for (const double length_m : {0.05, 0.20}) {
+    const TrialResult none = length_m < 0.1 ? short_free : long_free;
+    const TrialResult tiny = run(ArmCondition::kProsthesis, length_m, 1e-3);
+    ASSERT_EQ(none.rows.size(), tiny.rows.size());
+    for (size_t i = 0; i < none.rows.size(); ++i)
+      ASSERT_EQ(none.rows[i].elbow_deg, tiny.rows[i].elbow_deg) << i;
+  }
+  const TrialResult natural = run(ArmCondition::kNatural, 0.20, 0.0);
+  const TrialResult natural_set = run(ArmCondition::kNatural, 0.20, 10.0);
+  ASSERT_EQ(natural.rows.size(), natural_set.rows.size());
+  for (size_t i = 0; i < natural.rows.size(); ++i)
+    ASSERT_EQ(natural.rows[i].pen_m, natural_set.rows[i].pen_m) << i;
+}
