@@ -90,6 +90,7 @@ const std::vector<FitParameter>& fit_parameters() {
       {"prosthesis_elbow_weight", &Population::prosthesis_elbow_weight, 0.05, 10.0, true},
       {"correction_elbow_weight", &Population::correction_elbow_weight, 0.02, 10.0, true},
       {"elbow_self_motion_deg", &Population::elbow_self_motion_deg, 0.0, 8.0, false},
+      {"release_min_excursion_deg", &Population::release_min_excursion_deg, 0.0, 40.0, false},
   };
   return p;
 }

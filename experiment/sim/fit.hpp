@@ -45,7 +45,7 @@ struct FitParameter {
 /// The free parameters of the fit (docs/simulation.md): MEDIUM and FAST cruise speeds, the
 /// reaching transport speed, the natural elbow's and the trunk's effort weights, the pen's
 /// visual resolution, the prosthesis plan's elbow weight, the natural elbow's weight for the
-/// fast corrections and its self-motion.
+/// fast corrections and its self-motion, the release's excursion threshold.
 const std::vector<FitParameter>& fit_parameters();
 
 /// Sum over the fitted rows of ((sim mean - paper mean) / paper SD)^2; a fitted row without a

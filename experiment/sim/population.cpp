@@ -15,9 +15,10 @@ Population hand_set_population() {
   p.elbow_weight = 0.6;
   p.trunk_weight = 10.0;
   p.pen_resolution_m = 0.0;
-  p.prosthesis_elbow_weight = 0.6;  // before: the natural plan, the natural elbow's 0.6
-  p.correction_elbow_weight = 0.6;  // before: the corrections with the natural elbow's 0.6
-  p.elbow_self_motion_deg = 0.0;    // before: none
+  p.prosthesis_elbow_weight = 0.6;    // before: the natural plan, the natural elbow's 0.6
+  p.correction_elbow_weight = 0.6;    // before: the corrections with the natural elbow's 0.6
+  p.elbow_self_motion_deg = 0.0;      // before: none
+  p.release_min_excursion_deg = 0.0;  // before: every fast enough movement released
   return p;
 }
 
@@ -51,6 +52,7 @@ DrawnParticipant draw_participant(const Population& pop, std::mt19937_64& rng, i
   const double plan_factor = own_stream_factor(pop.weight_log_sd, seed, index, 0x706c616eu);
   const double correction_factor = own_stream_factor(pop.weight_log_sd, seed, index, 0x636f7272u);
   const double self_factor = own_stream_factor(pop.weight_log_sd, seed, index, 0x73656c66u);
+  const double excursion_factor = own_stream_factor(pop.weight_log_sd, seed, index, 0x72657863u);
 
   DrawnParticipant d;
   char id[16];
@@ -71,6 +73,8 @@ DrawnParticipant draw_participant(const Population& pop, std::mt19937_64& rng, i
   // Unset (NaN) stays unset: the natural arm's commands as before the parameter.
   c.user.correction_weights[kElbow] = pop.correction_elbow_weight * correction_factor;
   c.user.elbow_self_motion_deg = pop.elbow_self_motion_deg * self_factor;  // 0 stays 0
+  // 0 stays 0 too: no look-ahead, the prosthesis trials as before the rule.
+  c.user.release_min_excursion_deg = pop.release_min_excursion_deg * excursion_factor;
   d.speeds.slow_m_s = pop.slow_m_s * pace;
   d.speeds.medium_m_s = pop.medium_m_s * pace;
   d.speeds.fast_m_s = pop.fast_m_s * pace;
@@ -90,6 +94,7 @@ DrawnParticipant draw_participant(const Population& pop, std::mt19937_64& rng, i
                                           ? nlohmann::json(nullptr)
                                           : nlohmann::json(c.user.correction_weights[kElbow])},
           {"elbow_self_motion_deg", c.user.elbow_self_motion_deg},
+          {"release_min_excursion_deg", c.user.release_min_excursion_deg},
           {"cruise_speeds_m_s", {d.speeds.slow_m_s, d.speeds.medium_m_s, d.speeds.fast_m_s}}}
           .dump();
   return d;

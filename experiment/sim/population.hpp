@@ -46,6 +46,10 @@ struct Population {
   /// Run G (docs/simulation.md; free with elbow_weight, from 1 deg, 40 evaluations): the fit
   /// went to 0 (it lengthened the natural reaching time), so 0 it stays.
   double elbow_self_motion_deg = 0.0;
+  /// The elbow excursion worth a release with the prosthesis (UserParams::
+  /// release_min_excursion_deg, deg: shorter planned elbow movements are compensated). 0 = no
+  /// such rule, as before it. Run H (docs/simulation.md) decides whether it stays 0.
+  double release_min_excursion_deg = 0.0;
   // Set a priori (not fitted).
   double slow_m_s = 0.040;       ///< cruise speed for SLOW (no natural SLOW time in the table)
   double stature_mean_m = 1.83;  ///< N(mean, sd) within the paper's 1.70-1.96 m
@@ -57,7 +61,8 @@ struct Population {
   double pen_gain_sd = 0.10;  ///< pen gain x N(1, sd) in 0.7-1.3
   double noise_sd = 0.15;     ///< motor noise x N(1, sd) in 0.6-1.4
   /// Movement strategy: the elbow and trunk weights, the prosthesis plan's elbow weight and the
-  /// correction elbow weight x exp(N(0, sd)) each (the elbow's self-motion likewise) (clipped at
+  /// correction elbow weight x exp(N(0, sd)) each (the elbow's self-motion and the release's
+  /// excursion threshold likewise) (clipped at
   /// +-1), set before the fit, not on the SDs: people differ most in how they share a movement out.
   double weight_log_sd = 0.3;
 };

@@ -67,6 +67,7 @@ TEST(SimFit, PopulationFitRecoversKnownParametersOfASyntheticModel) {
   truth.prosthesis_elbow_weight = 0.9;
   truth.correction_elbow_weight = 0.3;
   truth.elbow_self_motion_deg = 1.7;
+  truth.release_min_excursion_deg = 12.0;
   auto observe = [](const sim::Population& p) {
     return std::vector<double>{1.5 / p.medium_m_s,
                                1.5 / p.fast_m_s + 0.2 / p.medium_m_s,
@@ -76,7 +77,8 @@ TEST(SimFit, PopulationFitRecoversKnownParametersOfASyntheticModel) {
                                0.4 + 600 * p.pen_resolution_m,
                                50 / std::sqrt(p.prosthesis_elbow_weight),
                                30 / std::sqrt(p.correction_elbow_weight) + p.elbow_weight,
-                               50 + 20 * p.elbow_self_motion_deg};
+                               50 + 20 * p.elbow_self_motion_deg,
+                               30 + 2 * p.release_min_excursion_deg};
   };
   const auto target = observe(truth);
   auto loss = [&](const sim::Population& p) {
@@ -90,7 +92,10 @@ TEST(SimFit, PopulationFitRecoversKnownParametersOfASyntheticModel) {
   o.f_tolerance = 1e-14;
   o.x_tolerance = 1e-8;
   int seen = 0;
-  const sim::Population start = sim::hand_set_population();  // far from the truth
+  sim::Population start = sim::hand_set_population();  // far from the truth
+  // Not on its bound: the simplex's first step there can leave the clamped region flat (as the
+  // real run H starts at 10 deg).
+  start.release_min_excursion_deg = 4.0;
   const auto fit = sim::fit_population(start, sim::fit_parameters(), loss, o,
                                        [&](const sim::FitEvaluation&) { ++seen; });
   EXPECT_GT(fit.start_loss, 10.0);
@@ -105,6 +110,7 @@ TEST(SimFit, PopulationFitRecoversKnownParametersOfASyntheticModel) {
   EXPECT_NEAR(fit.population.prosthesis_elbow_weight, truth.prosthesis_elbow_weight, 1e-2);
   EXPECT_NEAR(fit.population.correction_elbow_weight, truth.correction_elbow_weight, 1e-2);
   EXPECT_NEAR(fit.population.elbow_self_motion_deg, truth.elbow_self_motion_deg, 1e-2);
+  EXPECT_NEAR(fit.population.release_min_excursion_deg, truth.release_min_excursion_deg, 1e-2);
   // What the fit does not search is left as it was.
   EXPECT_EQ(fit.population.pace_sd, start.pace_sd);
   EXPECT_EQ(fit.population.slow_m_s, start.slow_m_s);
@@ -264,4 +270,32 @@ TEST(SimPopulation, TheElbowSelfMotionIsDrawnPerParticipantWithoutChangingTheOth
     EXPECT_NE(da[i].user_json.find("\"elbow_self_motion_deg\":"), std::string::npos);
   }
   EXPECT_NE(da[0].config.user.elbow_self_motion_deg, da[1].config.user.elbow_self_motion_deg);
+}
+
+TEST(SimPopulation, TheReleaseExcursionIsDrawnPerParticipantWithoutChangingTheOtherDraws) {
+  auto draw = [](const sim::Population& pop) {
+    std::mt19937_64 rng(5);
+    std::vector<sim::DrawnParticipant> out;
+    for (int i = 1; i <= 4; ++i) out.push_back(sim::draw_participant(pop, rng, i, 5));
+    return out;
+  };
+  sim::Population none, a;
+  none.release_min_excursion_deg = 0.0;
+  a.release_min_excursion_deg = 10.0;
+  const auto dn = draw(none), da = draw(a);
+  for (size_t i = 0; i < da.size(); ++i) {
+    const sim::UserParams &un = dn[i].config.user, &ua = da[i].config.user;
+    EXPECT_EQ(un.release_min_excursion_deg, 0.0);  // none stays none: the trials of before
+    EXPECT_EQ(un.weights, ua.weights);
+    EXPECT_EQ(un.correction_weights[sim::kElbow], ua.correction_weights[sim::kElbow]);
+    EXPECT_EQ(un.prosthesis_plan_weights[sim::kElbow], ua.prosthesis_plan_weights[sim::kElbow]);
+    EXPECT_EQ(un.elbow_self_motion_deg, ua.elbow_self_motion_deg);
+    EXPECT_EQ(dn[i].config.stature_m, da[i].config.stature_m);
+    EXPECT_EQ(dn[i].speeds.fast_m_s, da[i].speeds.fast_m_s);
+    EXPECT_GE(ua.release_min_excursion_deg, 10.0 * std::exp(-1.0));
+    EXPECT_LE(ua.release_min_excursion_deg, 10.0 * std::exp(1.0));
+    EXPECT_NE(da[i].user_json.find("\"release_min_excursion_deg\":"), std::string::npos);
+  }
+  EXPECT_NE(da[0].config.user.release_min_excursion_deg,
+            da[1].config.user.release_min_excursion_deg);
 }

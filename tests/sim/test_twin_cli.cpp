@@ -62,6 +62,7 @@ TEST(TwinCli, SimulatedStudyIsAnExportedSessionWithItsValidationTable) {
   EXPECT_GT(user["elbow_weight"].get<double>(), 0.0);
   EXPECT_TRUE(user.contains("correction_elbow_weight"));
   EXPECT_TRUE(user.contains("elbow_self_motion_deg"));
+  EXPECT_TRUE(user.contains("release_min_excursion_deg"));
   // `ceac report` accepts the session (its metrics for every trial).
   const auto rep = test::run(test::bin("ceac") + " report " + session + " --out " +
                              dir.file("report") + " --no-figures");
@@ -171,11 +172,12 @@ TEST(TwinCli, FitWritesItsResultAndStudyRefusesAnUnknownParameter) {
   std::ifstream in(dir.file("fit/fit.json"));
   const auto fit = nlohmann::json::parse(in);
   EXPECT_EQ(fit["evaluations"], 1);
-  EXPECT_EQ(fit["parameters"].size(), 9u);
+  EXPECT_EQ(fit["parameters"].size(), 10u);
   EXPECT_EQ(fit["parameters"]["elbow_weight"]["start"], 0.6);  // the hand-set values
   EXPECT_EQ(fit["parameters"]["prosthesis_elbow_weight"]["start"], 0.6);
   EXPECT_EQ(fit["parameters"]["correction_elbow_weight"]["start"], 0.6);
   EXPECT_EQ(fit["parameters"]["elbow_self_motion_deg"]["start"], 0.0);
+  EXPECT_EQ(fit["parameters"]["release_min_excursion_deg"]["start"], 0.0);
   ASSERT_EQ(fit["fitted_rows"].size(), 18u);  // natural 13, prosthesis elbow 5
   double loss = 0;
   for (const auto& row : fit["fitted_rows"]) {
