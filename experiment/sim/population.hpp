@@ -48,7 +48,10 @@ struct Population {
   double elbow_self_motion_deg = 0.0;
   /// The elbow excursion worth a release with the prosthesis (UserParams::
   /// release_min_excursion_deg, deg: shorter planned elbow movements are compensated). 0 = no
-  /// such rule, as before it. Run H (docs/simulation.md) decides whether it stays 0.
+  /// such rule, as before it. Run H (docs/simulation.md; free with prosthesis_elbow_weight, from
+  /// 10 deg / 1.142, 40 evaluations): best 12.8 deg / 1.098, loss 21.106, a gain over run F's
+  /// 21.603 below the 0.5 fixed before the run, and the small path's elbow range did not move:
+  /// rejected, so 0 it stays.
   double release_min_excursion_deg = 0.0;
   // Set a priori (not fitted).
   double slow_m_s = 0.040;       ///< cruise speed for SLOW (no natural SLOW time in the table)
