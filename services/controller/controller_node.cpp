@@ -12,6 +12,9 @@ namespace ceac::controller {
 namespace {
 constexpr size_t kTrunkQueue = 64;  // bounded: a flood cannot grow memory
 constexpr size_t kParamsQueue = 16;
+// The smallest delay of the last 2-4 s is the on-time path (util::QueueDelay); a clock step
+// that lengthens every delay is forgiven within 4 s (the elbow stopped meanwhile).
+constexpr int64_t kQueueDelayWindowNs = 2'000'000'000;
 }  // namespace
 
 std::vector<std::pair<const char*, const std::atomic<uint64_t>*>> NodeCounters::named() const {
@@ -20,6 +23,7 @@ std::vector<std::pair<const char*, const std::atomic<uint64_t>*>> NodeCounters::
           {"reseeds", &reseeds},
           {"input_deadline_missed", &input_deadline_missed},
           {"input_stale", &input_stale},
+          {"input_late", &input_late},
           {"input_refused", &input_refused},
           {"input_foreign_source", &input_foreign_source},
           {"input_source_switches", &input_source_switches},
@@ -65,6 +69,7 @@ ControllerNode::ControllerNode(const NodeConfig& config, hw::ElbowInterface& elb
       trunk_in_(kTrunkQueue, &doorbell_),
       params_in_(kParamsQueue, &doorbell_),
       source_(cfg_.input_source_id, util::s_to_ns(cfg_.input_deadline_s + cfg_.input_release_s)),
+      queue_delay_(kQueueDelayWindowNs),
       stats_(cfg_.loop_period_s) {
   trunk_batch_.reserve(kTrunkQueue);
   params_batch_.reserve(kParamsQueue);
@@ -153,6 +158,7 @@ Iteration ControllerNode::iterate() {
 
   // One source drives the elbow (the configured or the first heard, and its writer); the
   // others are dropped and counted, never mixed into the law.
+  const int64_t input_deadline_ns = util::s_to_ns(cfg_.input_deadline_s);
   size_t kept = 0;
   for (auto& s : trunk_batch_) {
     const auto verdict = source_.check(s.source_id, s.writer, s.arrival_mono_ns);
@@ -175,6 +181,22 @@ Iteration ControllerNode::iterate() {
     }
     if (!util::SourceLock::accepted(verdict)) {
       counters_.input_foreign_source.fetch_add(1, std::memory_order_relaxed);
+      continue;
+    }
+    if (verdict != util::SourceLock::Verdict::kFollowed) queue_delay_.reset();
+    // A sample that waited longer than the input deadline on its way (this process stalled and
+    // reads its socket's backlog, a queue in the network) is as stale as a missing one: it
+    // arrives "now" but shows the trunk of the past. It neither drives the law nor counts as
+    // input, so the loop stops on a stale input and re-seeds on the first sample on time.
+    if (queue_delay_.extra_ns(s.arrival_mono_ns, s.sample_time_ns) > input_deadline_ns) {
+      if (counters_.input_late.fetch_add(1, std::memory_order_relaxed) == 0 ||
+          now - last_late_log_ns_ > 1'000'000'000) {
+        last_late_log_ns_ = now;
+        spdlog::warn(
+            "trunk samples older than the input deadline ({} s) on arrival ignored "
+            "(late so far: {})",
+            cfg_.input_deadline_s, counters_.input_late.load(std::memory_order_relaxed));
+      }
       continue;
     }
     last_accepted_arrival_ns_ = s.arrival_mono_ns;

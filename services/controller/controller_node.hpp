@@ -25,6 +25,7 @@
 #include "elbow/elbow_supervisor.hpp"
 #include "util/inbound_queue.hpp"
 #include "util/loop_stats.hpp"
+#include "util/queue_delay.hpp"
 #include "util/source_lock.hpp"
 #include "util/status.hpp"
 
@@ -60,6 +61,7 @@ struct NodeCounters {
   std::atomic<uint64_t> input_foreign_source{0};   ///< samples of a source not followed
   std::atomic<uint64_t> input_source_switches{0};  ///< a silent source released for another
   std::atomic<uint64_t> input_dropped{0};          ///< samples dropped by a full input queue
+  std::atomic<uint64_t> input_late{0};  ///< samples that waited > the input deadline on the way
   std::atomic<uint64_t> elbow_read_failures{0};
   std::atomic<uint64_t> elbow_write_failures{0};
   std::atomic<uint64_t> parameters_accepted{0};
@@ -146,6 +148,7 @@ class ControllerNode {
   std::vector<TrunkInput> trunk_batch_;  // reserved once: draining does not allocate
   std::vector<ParameterRequest> params_batch_;
   util::SourceLock source_;
+  util::QueueDelay queue_delay_;  // the followed source's samples' wait on the way
   util::LoopStats stats_;
   NodeCounters counters_;
 
@@ -169,6 +172,7 @@ class ControllerNode {
   std::string last_param_message_;
   bool activation_error_logged_ = false;
   int64_t last_refusal_log_ns_ = 0;
+  int64_t last_late_log_ns_ = 0;
   int64_t last_read_failure_log_ns_ = 0;  ///< when an elbow read failure was last logged
 };
 

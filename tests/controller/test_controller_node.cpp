@@ -212,6 +212,42 @@ TEST(ControllerNode, AFloodOfSamplesIsBoundedAndCounted) {
   EXPECT_GE(rig.node->counters().input_dropped.load(), 1000u - 64u);
 }
 
+// A stall of the whole controller process (SIGSTOP, starvation): the trunk samples sent meanwhile
+// sit in its socket and reach the node in a burst when it runs again, each arriving "now". The
+// independent probe of 18 Dec saw the law re-seed on the oldest of them and then ride the backlog
+// to the present trunk angle, commanding -12 deg/s from a 2 s stall. Their delay on the way
+// (arrival - the tracker's stamp) gives them away: none may drive the elbow, and the first
+// sample on time re-seeds the law without a jump.
+TEST(ControllerNode, SamplesQueuedDuringAStallOfTheControllerNeverDriveTheElbow) {
+  NodeRig rig;
+  for (int i = 0; i < 20; ++i) rig.step("vive", "w1", 0.0);  // upright, on time
+  // 2 s stopped: the wearer leans from 0 to 20 deg meanwhile, 200 samples at 100 Hz wait.
+  const int64_t stall_start_ns = rig.now_ns;
+  rig.now_ns += 2'000 * kMs;
+  for (int i = 1; i <= 200; ++i) {
+    controller::TrunkInput in = rig.sample("vive", "w1", 20.0 * i / 200.0);
+    in.sample_time_ns = stall_start_ns + int64_t{i} * 10 * kMs;
+    rig.node->push_trunk(std::move(in));
+    if (i % 50 == 0) {  // drained over a few iterations, as the receive thread catches up
+      const auto it = rig.node->iterate();
+      EXPECT_EQ(it.command_deg_s, 0.0) << i;
+      if (i < 200) {
+        EXPECT_FALSE(it.enabled) << i;  // the 200th was sent "now": on time
+      }
+    }
+  }
+  EXPECT_GE(rig.node->counters().input_late.load(), 190u);
+  // On time again, at the lean the backlog ended on: re-seeded there, nothing moves.
+  for (int i = 0; i < 50; ++i) {
+    const auto it = rig.step("vive", "w1", 20.0);
+    EXPECT_EQ(it.command_deg_s, 0.0) << i;
+  }
+  // And the law still works: a further lean beyond the deadzone drives the elbow.
+  bool moved = false;
+  for (int i = 0; i < 50; ++i) moved = moved || rig.step("vive", "w1", 35.0).enabled;
+  EXPECT_TRUE(moved);
+}
+
 // The watchdog: the loop stuck inside a driver call (a read that never returns) must not keep
 // the motor running. The watchdog cannot take the hardware lock the stuck call holds, so it uses
 // the backend's emergency_stop(), says "stopped" every tick while the stall lasts, and the loop

@@ -1,6 +1,7 @@
 // Config, CSV and loop statistics helpers.
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <thread>
 
 #include "util/config.hpp"
@@ -9,6 +10,7 @@
 #include "util/loop_stats.hpp"
 #include "util/names.hpp"
 #include "util/percentile.hpp"
+#include "util/queue_delay.hpp"
 #include "util/source_lock.hpp"
 
 using ceac::util::ConfigError;
@@ -209,6 +211,7 @@ TEST(Names, SafeFileNamesStayInTheirFolder) {
 }
 
 // ---- InboundQueue / Doorbell: the callback -> loop hand-off of every service.
+#include <limits>
 #include <thread>
 
 #include "util/inbound_queue.hpp"
@@ -294,4 +297,49 @@ TEST(Expected, HoldsAValueOrTheStatus) {
   ceac::util::Expected<int> wrong = ceac::util::Status();
   EXPECT_FALSE(wrong.ok());
   EXPECT_NE(wrong.status().message().find("without a value"), std::string::npos);
+}
+
+// util::QueueDelay: the wait of a sample on its way, from two unsynchronised clocks.
+TEST(QueueDelay, TheClockOffsetCancelsAndABacklogShowsItsAge) {
+  constexpr int64_t kMs = 1'000'000;
+  ceac::util::QueueDelay q(2'000 * kMs);
+  const int64_t offset = 123'456'789'000;  // the sender's clock is far from ours
+  int64_t t = 10'000 * kMs;
+  EXPECT_EQ(q.extra_ns(t, t - offset - 1 * kMs), 0);  // the first sample: nothing to compare
+  for (int i = 0; i < 100; ++i) {
+    t += 10 * kMs;
+    // 1-3 ms of jitter on the way: at most 2 ms above the smallest.
+    EXPECT_LE(q.extra_ns(t, t - offset - (1 + i % 3) * kMs), 2 * kMs) << i;
+  }
+  // A 1 s stall: the samples sent meanwhile arrive together, oldest first.
+  const int64_t sent0 = t;
+  t += 1'000 * kMs;
+  for (int i = 1; i <= 100; ++i) {
+    const int64_t extra = q.extra_ns(t, sent0 + int64_t{i} * 10 * kMs - offset - 1 * kMs);
+    EXPECT_NEAR(static_cast<double>(extra), static_cast<double>((1'000 - 10 * i) * kMs), 3.0 * kMs)
+        << i;
+  }
+  EXPECT_EQ(q.extra_ns(t, 0), 0);  // unknown stamp: not judged
+}
+
+TEST(QueueDelay, AClockStepThatLengthensDelaysIsForgivenWithinTwoWindows) {
+  constexpr int64_t kMs = 1'000'000;
+  ceac::util::QueueDelay q(2'000 * kMs);
+  int64_t t = 0, sent = 5'000 * kMs;
+  for (int i = 0; i < 100; ++i, t += 10 * kMs, sent += 10 * kMs) q.extra_ns(t, sent);
+  sent -= 500 * kMs;  // the sender's clock steps back 0.5 s: every delay is 0.5 s longer
+  int64_t first_on_time_ms = -1;
+  for (int i = 0; i < 600; ++i, t += 10 * kMs, sent += 10 * kMs) {
+    if (q.extra_ns(t, sent) < 50 * kMs && first_on_time_ms < 0) first_on_time_ms = int64_t{i} * 10;
+  }
+  EXPECT_GT(first_on_time_ms, 0);      // judged late at first...
+  EXPECT_LE(first_on_time_ms, 4'000);  // ...and on time again within two windows
+  // A step forward (shorter delays) lowers the minimum at once.
+  sent += 800 * kMs;
+  EXPECT_EQ(q.extra_ns(t, sent), 0);
+  // Garbage stamps at the ends of int64 do not overflow.
+  EXPECT_GE(q.extra_ns(t, std::numeric_limits<int64_t>::min()), 0);
+  EXPECT_GE(q.extra_ns(t, std::numeric_limits<int64_t>::max()), 0);
+  q.reset();
+  EXPECT_EQ(q.extra_ns(t + 10 * kMs, sent + 10 * kMs), 0);
 }
