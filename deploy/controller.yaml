@@ -17,6 +17,7 @@ input:
   source_id: ""               # follow only this TrunkAngle source; "" = the first one heard
   release_s: 1.0              # a followed source silent for deadline_s + this is released (another may take over)
   max_abs_phi_deg: 120.0      # |phi| beyond this is refused as garbage (stop, re-seed)
+  start_max_abs_phi_deg: 5.0  # the law starts only within this of the tracker's upright (0 = anywhere)
 loop:
   period_s: 0.005             # the loop also runs on every sample
   watchdog_s: 0.1             # loop stalled longer than this: motor stopped, FAULT until it runs again

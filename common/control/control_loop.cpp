@@ -60,6 +60,16 @@ LoopDecision ControlLoop::step(const LoopInput& in) {
     if (std::fabs(s.phi_deg) > config_.max_abs_phi_deg)
       return refuse("trunk sample refused: phi " + std::to_string(s.phi_deg) +
                     " deg is not a trunk angle");
+    const bool starts =
+        !controller_.calibrated() || (have_last_ && s.calibration_id != last_.calibration_id);
+    if (starts && config_.start_max_abs_phi_deg > 0.0 &&
+        std::fabs(s.phi_deg) > config_.start_max_abs_phi_deg) {
+      have_last_ = false;  // the start is this sample's successor: no dt across the wait
+      controller_.reset();
+      return refuse("waiting for the upright start posture: phi " + std::to_string(s.phi_deg) +
+                    " deg, more than " + std::to_string(config_.start_max_abs_phi_deg) +
+                    " deg from the tracker's calibration");
+    }
     double dt = have_last_ ? s.device_time_s - last_.device_time_s : 0.0;
     if (have_last_ && (!(dt > 0.0) || dt > config_.max_dt_s)) need_reseed_ = true;
     if (have_last_ && s.calibration_id != last_.calibration_id) {
@@ -69,6 +79,11 @@ LoopDecision ControlLoop::step(const LoopInput& in) {
     last_ = s;
     have_last_ = true;
     if (need_reseed_ || !controller_.calibrated()) {
+      // With a start window, phi_ref0 is the tracker's calibration posture (phi = 0, the upright
+      // start posture of the paper), and phi_ref starts at phi: no jump. Without one, the
+      // first sample is taken as upright (the law's own calibrate()).
+      if (!controller_.calibrated() && config_.start_max_abs_phi_deg > 0.0)
+        controller_.calibrate(0.0);
       controller_.reseed(s.phi_deg);  // calibrates if not calibrated yet
       need_reseed_ = false;
       d.reseeded = true;

@@ -9,6 +9,8 @@
 //   - dt from the source's timestamps, clamped: dt <= 0 or > max_dt is a dropout (re-seed);
 //   - the source recalibrated (phi jumps to the new zero): the law recalibrates on that sample,
 //     omega = 0 (a calibration taken while leaning must not turn into elbow motion);
+//   - the law starts only near the calibration posture (start_max_abs_phi_deg), so that a
+//     controller restarted mid-lean does not take the lean as its upright reference;
 //   - the command is clamped to the actuator maximum and to the soft ROM limits.
 #include <cstdint>
 #include <optional>
@@ -25,6 +27,11 @@ struct LoopConfig {
   double braking_time_s = 0.25;      ///< towards a limit, speed <= distance / this (soft_limit.hpp)
   double max_dt_s = 0.2;             ///< a gap between samples longer than this is a dropout (s)
   double max_abs_phi_deg = 120.0;    ///< |phi| beyond this is not a trunk angle: refused (deg)
+  /// > 0: the law starts only on a sample within this of the tracker's calibration posture
+  /// (deg), and takes that posture (phi = 0) as its upright phi_ref0, phi_ref starting at phi.
+  /// A controller (re)started while the wearer leans must not take the lean as upright, or
+  /// standing up drives the elbow to its limit. 0: the first sample is upright (offline use).
+  double start_max_abs_phi_deg = 0.0;
 };
 
 struct TrunkSample {

@@ -35,6 +35,8 @@ ControllerConfig load_config(const std::string& path) {
   c.input_release_s = r.get<double>("input.release_s", c.input_release_s, util::in_range(0.0, 60));
   c.limits.max_abs_phi_deg =
       r.get<double>("input.max_abs_phi_deg", c.limits.max_abs_phi_deg, util::in_range(10, 180));
+  c.limits.start_max_abs_phi_deg = r.get<double>(
+      "input.start_max_abs_phi_deg", c.limits.start_max_abs_phi_deg, util::in_range(0, 45));
   c.loop_period_s = r.get<double>("loop.period_s", c.loop_period_s, util::in_range(0.0002, 0.1));
   c.watchdog_s = r.get<double>("loop.watchdog_s", c.watchdog_s, util::in_range(0.005, 5));
   c.live.max_deadzone_deg =

@@ -31,9 +31,15 @@ struct RealtimeConfig {
 
 /// What the node itself needs (no backend details).
 struct NodeConfig {
-  std::string mode = "ceac";   ///< ceac | ccc | locked
-  control::Parameters law;     ///< zeta, f_c, lambda (paper defaults)
-  control::LoopConfig limits;  ///< actuator max, soft ROM limits, max dt, max |phi|
+  std::string mode = "ceac";  ///< ceac | ccc | locked
+  control::Parameters law;    ///< zeta, f_c, lambda (paper defaults)
+  /// Actuator max, soft ROM limits, max dt, max |phi|; the law starts only within 5 deg of the
+  /// tracker's calibration posture (input.start_max_abs_phi_deg).
+  control::LoopConfig limits = [] {
+    control::LoopConfig l;
+    l.start_max_abs_phi_deg = 5.0;
+    return l;
+  }();
   /// Trunk input older than this stops the elbow (s). Default: input.deadline_periods periods
   /// of the tracker's input.rate_hz (5 / 90 Hz = 55.6 ms); input.deadline_s sets it directly.
   double input_deadline_s = 5.0 / 90.0;

@@ -2,7 +2,10 @@
 // actuator clamp, soft ROM limits.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <tuple>
+#include <vector>
 
 #include "control/control_loop.hpp"
 
@@ -216,4 +219,47 @@ TEST(ControlLoop, ANewCalibrationOfTheSourceIsANewStartNotAMovement) {
     in.sample->calibration_id = 1;
     ASSERT_EQ(loop.step(in).command_deg_s, 0.0) << i;
   }
+}
+
+// A controller (re)started while the wearer leans (the independent probe of 18 Dec: started at
+// +20 deg, the wearer then stood upright): with the first sample as upright, phi_ref0 was the
+// lean, the freeze held phi_ref there, and standing up flexed the elbow to its soft limit at up
+// to 30 deg/s. With a start window the law waits for the upright posture of the tracker's
+// calibration and takes that as phi_ref0.
+TEST(ControlLoop, AStartMidLeanWaitsForTheUprightPostureAndNeverTakesTheLeanAsUpright) {
+  LoopConfig cfg;
+  cfg.start_max_abs_phi_deg = 5.0;
+  double t = 0;
+  auto run_start_mid_lean = [&](LoopConfig c) {
+    ControlLoop loop(TrunkController{}, c);
+    double flexion = 90.0, worst_flex_rate = 0.0;
+    uint64_t seq = 0;
+    std::vector<LoopDecision> decisions;
+    auto at = [&](double phi) {
+      const LoopDecision d = loop.step(sample(++seq, phi, t += 0.011, true, flexion));
+      flexion -= d.command_deg_s * 0.011;  // + extends
+      worst_flex_rate = std::min(worst_flex_rate, d.command_deg_s);
+      decisions.push_back(d);
+    };
+    for (int i = 0; i < 90; ++i) at(20.0);                   // 1 s held at +20 deg
+    for (int i = 0; i <= 90; ++i) at(20.0 - 20.0 * i / 90);  // 1 s back to upright
+    for (int i = 0; i < 270; ++i) at(0.0);                   // 3 s upright
+    return std::make_tuple(flexion, worst_flex_rate, decisions, loop.controller().phi_ref0_deg());
+  };
+  const auto [flexion, worst_rate, decisions, ref0] = run_start_mid_lean(cfg);
+  for (int i = 0; i < 90; ++i) {
+    EXPECT_EQ(decisions[i].status, LoopStatus::kInvalidInput) << i;
+    EXPECT_EQ(decisions[i].command_deg_s, 0.0) << i;
+    EXPECT_NE(decisions[i].detail.find("upright start posture"), std::string::npos);
+  }
+  EXPECT_EQ(ref0, 0.0);              // the tracker's upright, not the lean
+  EXPECT_NEAR(flexion, 90.0, 10.0);  // a CEAC transient at most, never the limit
+  EXPECT_GT(worst_rate, -10.0);      // the start at <= 5 deg bounds it: lambda (5 - zeta)
+  // The same start without the window (the old rule): the lean becomes upright.
+  const auto [old_flexion, old_rate, old_decisions, old_ref0] = run_start_mid_lean(LoopConfig{});
+  EXPECT_EQ(old_ref0, 20.0);
+  EXPECT_GT(old_flexion, 125.0);  // driven towards the 135 deg soft limit
+  // A new calibration of the tracker while leaning gives phi ~ 0 at once: it starts at once.
+  ControlLoop loop(TrunkController{}, cfg);
+  EXPECT_EQ(loop.step(sample(1, 0.3, 0.0)).status, LoopStatus::kRunning);
 }
