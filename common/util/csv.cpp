@@ -3,8 +3,10 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <system_error>
 
 namespace ceac::util {
 
@@ -70,7 +72,10 @@ std::vector<double> CsvTable::numbers(size_t column) const {
 CsvTable parse_csv(const std::string& text, const std::string& source) {
   CsvTable table;
   table.source = source;
-  std::istringstream in(text);
+  // A UTF-8 byte-order mark (spreadsheets' "CSV UTF-8") is not part of the first column's name:
+  // kept, it made "missing column 't'" for a header that prints as 't'.
+  const bool bom = text.compare(0, 3, "\xEF\xBB\xBF") == 0;
+  std::istringstream in(bom ? text.substr(3) : text);
   std::string line;
   size_t line_no = 0;
   bool have_header = false;
@@ -96,10 +101,15 @@ CsvTable parse_csv(const std::string& text, const std::string& source) {
 }
 
 CsvTable read_csv(const std::string& path) {
+  // A directory opens as a stream on Linux and reads as nothing: it would be an "empty file".
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw CsvError(path + ": is a directory, not a CSV file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw CsvError(path + ": cannot open file");
   std::ostringstream text;
   text << in.rdbuf();
+  if (in.bad()) throw CsvError(path + ": read failed");
   return parse_csv(text.str(), path);
 }
 

@@ -99,6 +99,25 @@ TEST(Csv, ParsesAndReportsFileLineColumn) {
   EXPECT_FALSE(ceac::util::parse_double(""));
 }
 
+TEST(Csv, ReadsAByteOrderMarkAndCrlfAndNamesADirectory) {
+  // What a spreadsheet's "CSV UTF-8" export writes: a BOM before the header, CRLF line ends.
+  auto t = ceac::util::parse_csv("\xEF\xBB\xBFt,phi_deg\r\n0,1\r\n0.1,2\r\n", "bom.csv");
+  ASSERT_EQ(t.header.size(), 2u);
+  EXPECT_EQ(t.header[0], "t");
+  EXPECT_EQ(t.require("t"), 0u);
+  ASSERT_EQ(t.rows.size(), 2u);
+  EXPECT_DOUBLE_EQ(t.number(1, 1), 2.0);
+  // A BOM anywhere else is data, and still an error in a number.
+  auto u = ceac::util::parse_csv(
+      "t\n\xEF\xBB\xBF"
+      "1\n",
+      "mid.csv");
+  EXPECT_THROW(u.number(0, 0), ceac::util::CsvError);
+  const std::string dir = ::testing::TempDir();
+  std::string e = error_of([&] { ceac::util::read_csv(dir); });
+  EXPECT_NE(e.find("is a directory"), std::string::npos) << e;
+}
+
 TEST(ErrnoText, NamesTheErrorFromAnyThread) {
   EXPECT_EQ(ceac::util::errno_text(ENOENT), "No such file or directory");
   EXPECT_EQ(ceac::util::errno_text(EACCES), "Permission denied");
