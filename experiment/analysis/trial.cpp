@@ -10,7 +10,32 @@ namespace ceac::analysis {
 namespace {
 const char* const kColumns[] = {"t",         "pen_x",        "pen_y",     "pen_z",
                                 "trunk_deg", "shoulder_deg", "elbow_deg", "target"};
+
+// Beyond these a cell is not a pen position (m) or a joint angle (deg) but a unit mistake (a
+// file in mm) or garbage: refused with its place. Unbounded, one pen_x of 1e308 made the
+// precision's 1 mm resampling of the drawn curve loop for ever, and a trial in mm took
+// ~20 s to give a precision of 116 m.
+constexpr double kMaxAbsPosition_m = 10.0;
+constexpr double kMaxAbsAngle_deg = 360.0;
+
+struct Bound {
+  double limit;
+  const char* what;  ///< "a position in m"
+  const char* hint;  ///< appended to the message
+};
+constexpr Bound kPosition{kMaxAbsPosition_m, "a position in m", "; is the file in mm?"};
+constexpr Bound kAngle{kMaxAbsAngle_deg, "a joint angle in deg", ""};
+
+void check_bound(const util::CsvTable& table, size_t row, size_t column, double value,
+                 const Bound& bound) {
+  if (std::fabs(value) <= bound.limit) return;
+  char limit[32];
+  std::snprintf(limit, sizeof limit, "%g", bound.limit);
+  throw util::CsvError(table.where(row, column) + ": column '" + table.header[column] + "': '" +
+                       table.rows[row][column] + "' is not " + bound.what + " (beyond +-" + limit +
+                       bound.hint + ")");
 }
+}  // namespace
 
 Trial trial_from_table(const util::CsvTable& table, size_t min_samples) {
   size_t col[8];
@@ -31,7 +56,12 @@ Trial trial_from_table(const util::CsvTable& table, size_t min_samples) {
   for (auto* s : series) s->reserve(n);
   trial.target.reserve(n);
   for (size_t r = 0; r < n; ++r) {
-    for (int i = 0; i < 7; ++i) series[i]->push_back(table.number(r, col[i]));
+    for (int i = 0; i < 7; ++i) {
+      const double v = table.number(r, col[i]);
+      if (i >= 1 && i <= 3) check_bound(table, r, col[i], v, kPosition);
+      if (i >= 4) check_bound(table, r, col[i], v, kAngle);
+      series[i]->push_back(v);
+    }
     const double target = table.number(r, col[7]);
     if (target != std::floor(target) || target < 0 || target > 9)
       throw util::CsvError(table.where(r, col[7]) + ": column 'target': '" + table.rows[r][col[7]] +
@@ -83,6 +113,11 @@ Path load_path(const std::string& file) {
   path.source = file;
   path.x_m = table.numbers(table.require("x"));
   path.y_m = table.numbers(table.require("y"));
+  const size_t xc = table.require("x"), yc = table.require("y");
+  for (size_t r = 0; r < path.size(); ++r) {
+    check_bound(table, r, xc, path.x_m[r], kPosition);
+    check_bound(table, r, yc, path.y_m[r], kPosition);
+  }
   if (path.size() < 2)
     throw util::CsvError(file + ":" + std::to_string(table.lines.empty() ? 1 : table.lines.back()) +
                          ":1: a path needs at least 2 points, got " + std::to_string(path.size()));

@@ -85,6 +85,51 @@ TEST(AnalyzeCli, MalformedInputNamesFileLineColumn) {
   expect_error(rows(5), ":6:1:", "only 5 samples");
 }
 
+TEST(AnalyzeCli, RefusesValuesNoPenOrJointCanHave) {
+  // One pen_x of 1e308 made the precision's resampling loop for ever: `timeout` turns that hang
+  // into exit 124 here. Each value is refused with its place instead.
+  TempDir dir;
+  std::istringstream lines(drawing_csv());
+  std::ostringstream huge, mm;
+  std::string line;
+  for (int i = 0; std::getline(lines, line); ++i) {
+    huge << (i == 50 ? "0.8166666,1e308,0.002,0,0,20,90,0,n" : line) << "\n";
+    if (i == 0) {
+      mm << line << "\n";
+      continue;
+    }
+    auto cells = ceac::util::split_csv_line(line);
+    for (int c = 1; c <= 3; ++c) cells[c] = std::to_string(std::stod(cells[c]) * 1000);  // in mm
+    for (size_t c = 0; c < cells.size(); ++c) mm << (c ? "," : "") << cells[c];
+    mm << "\n";
+  }
+  write_file(dir.file("huge.csv"), huge.str());
+  write_file(dir.file("mm.csv"), mm.str());
+  write_file(dir.file("path.csv"), "x,y\n0,0\n0.2,0\n");
+  write_file(dir.file("path_mm.csv"), "x,y\n0,0\n200,0\n");
+  const std::string analyze = "timeout 60 " + bin("ceac") + " analyze --task drawing --path ";
+  auto r = run(analyze + dir.file("path.csv") + " " + dir.file("huge.csv"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find(dir.file("huge.csv") + ":51:2: column 'pen_x': '1e308'"),
+            std::string::npos)
+      << r.output;
+  r = run(analyze + dir.file("path.csv") + " " + dir.file("mm.csv"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("column 'pen_x'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("mm?"), std::string::npos) << r.output;
+  write_file(dir.file("trial.csv"), drawing_csv());
+  r = run(analyze + dir.file("path_mm.csv") + " " + dir.file("trial.csv"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find(dir.file("path_mm.csv") + ":3:1: column 'x': '200'"), std::string::npos)
+      << r.output;
+  // A joint angle no joint has (trunk_deg 1e300 gave a trunk ROM of 1e299 deg).
+  write_file(dir.file("angle.csv"), rows(40, 7, "0.1166,0,0,0,1e300,0,0,0"));
+  r = run("timeout 60 " + bin("ceac") + " analyze --task reaching " + dir.file("angle.csv"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find(dir.file("angle.csv") + ":9:5: column 'trunk_deg'"), std::string::npos)
+      << r.output;
+}
+
 TEST(AnalyzeCli, DrawingNeedsAPath) {
   TempDir dir;
   write_file(dir.file("trial.csv"), drawing_csv());
