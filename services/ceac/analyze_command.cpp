@@ -1,5 +1,6 @@
 // ceac analyze: the paper's metrics of one trial, as one JSON object on stdout.
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <stdexcept>
 
@@ -34,6 +35,13 @@ void add_analyze_command(CLI::App& app, Run& run) {
       const analysis::AnalysisConfig cfg;
       if (args->task == "drawing" && args->path.empty())
         throw std::invalid_argument("--task drawing needs --path PATH.csv");
+      // The filtered trial written over the raw one (or over the path) would lose the recording.
+      std::error_code ec;
+      for (const std::string* input : {&args->trial, &args->path})
+        if (!args->filtered_out.empty() && !input->empty() &&
+            std::filesystem::equivalent(args->filtered_out, *input, ec))
+          throw std::invalid_argument("--filtered-out " + args->filtered_out + " is the input " +
+                                      *input + ": it would be overwritten; give another file");
       const auto trial = analysis::load_trial(args->trial, analysis::min_samples(cfg));
       analysis::Trial filtered;
       analysis::Metrics m;

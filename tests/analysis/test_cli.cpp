@@ -130,6 +130,25 @@ TEST(AnalyzeCli, RefusesValuesNoPenOrJointCanHave) {
       << r.output;
 }
 
+TEST(AnalyzeCli, FilteredOutNeverOverwritesTheInput) {
+  TempDir dir;
+  const std::string raw = drawing_csv();
+  write_file(dir.file("trial.csv"), raw);
+  write_file(dir.file("path.csv"), "x,y\n0,0\n0.2,0\n");
+  const std::string analyze =
+      bin("ceac") + " analyze --task drawing --path " + dir.file("path.csv");
+  // The same file, also by another name: refused, the raw trial kept byte for byte.
+  for (const std::string& out : {dir.file("trial.csv"), dir.path().string() + "/./trial.csv"}) {
+    auto r = run(analyze + " --filtered-out " + out + " " + dir.file("trial.csv"));
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find("--filtered-out"), std::string::npos) << r.output;
+    EXPECT_EQ(ceac::test::read_file(dir.file("trial.csv")), raw);
+  }
+  auto r = run(analyze + " --filtered-out " + dir.file("path.csv") + " " + dir.file("trial.csv"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_EQ(ceac::test::read_file(dir.file("path.csv")), "x,y\n0,0\n0.2,0\n");
+}
+
 TEST(AnalyzeCli, DrawingNeedsAPath) {
   TempDir dir;
   write_file(dir.file("trial.csv"), drawing_csv());
