@@ -1,8 +1,10 @@
 #include "replay/replay.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <stdexcept>
 
+#include "control/control_loop.hpp"
 #include "util/csv.hpp"
 
 namespace ceac::replay {
@@ -80,6 +82,13 @@ std::vector<ReplayRow> replay_file(const std::string& input_csv, const ReplayOpt
       phi = *flexion;
     } else {
       phi = table.number(r, *phi_col);
+      // The controller refuses such a sample as no trunk angle (LoopConfig::max_abs_phi_deg);
+      // through the bare law one phi of 1e308 made omega and theta inf.
+      const double max_abs_phi_deg = control::LoopConfig{}.max_abs_phi_deg;
+      if (std::fabs(phi) > max_abs_phi_deg)
+        throw util::CsvError(table.where(r, *phi_col) + ": column 'phi_deg': '" +
+                             table.rows[r][*phi_col] + "' is not a trunk angle (beyond +-" +
+                             std::to_string(static_cast<int>(max_abs_phi_deg)) + " deg)");
     }
     t_s.push_back(t);
     phi_deg.push_back(phi);

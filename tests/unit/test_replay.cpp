@@ -97,6 +97,15 @@ TEST(ReplayCli, MalformedInputNamesFileLineAndColumn) {
   EXPECT_NE(r.output.find("q.csv:3:2"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("degenerate quaternion"), std::string::npos) << r.output;
 
+  // No trunk bends 1e308 deg: refused as the controller refuses it (the law alone gave inf).
+  write_file(dir.file("huge.csv"), "t,phi_deg\n0,1\n0.01,1e308\n0.02,3\n");
+  r = run(bin("ceac") + " replay --input " + dir.file("huge.csv") + " --output " +
+          dir.file("o.csv"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("huge.csv:3:2: column 'phi_deg': '1e308' is not a trunk angle"),
+            std::string::npos)
+      << r.output;
+
   r = run(bin("ceac") + " replay --input " + dir.file("missing.csv") + " --output " +
           dir.file("o.csv"));
   EXPECT_NE(r.exit_code, 0);
