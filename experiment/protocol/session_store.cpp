@@ -36,6 +36,22 @@ json read_json(const std::string& file) {
   }
 }
 
+/// `obj[key]` as T, `fallback` if absent; a wrong type is a ProtocolError naming the file and the
+/// key (nlohmann's own message, "type must be number, but is string", names neither).
+template <typename T>
+T field(const json& obj, const std::string& key, const T& fallback, const std::string& file,
+        const std::string& where) {
+  const auto it = obj.find(key);
+  if (it == obj.end() || it->is_null()) return fallback;
+  try {
+    return it->get<T>();
+  } catch (const json::exception&) {
+    throw ProtocolError(file + ": key '" + where + key + "': value " + it->dump() +
+                        " has the wrong type (" + json(fallback).type_name() +
+                        " expected); fix or restore the file");
+  }
+}
+
 json controller_json(const ControllerSettings& c) {
   return {{"mode", c.mode},
           {"deadzone_deg", c.deadzone_deg},
@@ -166,21 +182,24 @@ SessionStore SessionStore::open(const SessionRequest& req, const Protocol& proto
   if (fs::exists(session_file, ec)) {
     s.resumed_ = true;
     s.session_ = read_json(session_file);
+    if (!s.session_.is_object())
+      throw ProtocolError(session_file + ": not a session record (a JSON object expected)");
     auto refuse = [&](const std::string& field, const std::string& stored, const std::string& now) {
       throw ProtocolError("cannot resume session '" + s.session_id_ + "' (" + session_file +
                           "): " + field + " is '" + stored + "' there, '" + now +
                           "' now; use another --sessions directory or the original " + field);
     };
-    const std::string participant = s.session_.value("participant", "");
+    const std::string participant =
+        field<std::string>(s.session_, "participant", "", session_file, "");
     if (participant != req.participant) refuse("participant", participant, req.participant);
-    const double stature = s.session_.value("stature_m", 0.0);
+    const double stature = field(s.session_, "stature_m", 0.0, session_file, "");
     if (std::fabs(stature - req.stature_m) > 1e-6) {
       std::ostringstream a, b;
       a << stature;
       b << req.stature_m;
       refuse("stature_m", a.str(), b.str());
     }
-    s.arm_order_ = s.session_.value("arm_order", std::vector<std::string>{});
+    s.arm_order_ = field(s.session_, "arm_order", std::vector<std::string>{}, session_file, "");
     if (!req.arm_order.empty() && req.arm_order != s.arm_order_) {
       auto j = [](const std::vector<std::string>& v) {
         return v.size() == 2 ? v[0] + "," + v[1] : std::string("?");
@@ -194,8 +213,16 @@ SessionStore SessionStore::open(const SessionRequest& req, const Protocol& proto
 
   if (s.resumed_) {
     std::vector<std::string> stored_ids;
-    for (const auto& t : s.session_.value("trials", json::array()))
-      stored_ids.push_back(t.value("trial_id", ""));
+    const json stored = field(s.session_, "trials", json::array(), session_file, "");
+    if (!stored.is_array())
+      throw ProtocolError(session_file + ": key 'trials': a list of trials expected");
+    for (size_t i = 0; i < stored.size(); ++i) {
+      if (!stored[i].is_object())
+        throw ProtocolError(session_file + ": key 'trials[" + std::to_string(i) +
+                            "]': a trial object expected");
+      stored_ids.push_back(field<std::string>(stored[i], "trial_id", "", session_file,
+                                              "trials[" + std::to_string(i) + "]."));
+    }
     std::vector<std::string> ids;
     for (const auto& t : s.trials_) ids.push_back(t.id);
     if (ids != stored_ids)
@@ -209,7 +236,8 @@ SessionStore SessionStore::open(const SessionRequest& req, const Protocol& proto
     // already recorded would not be comparable with the rest.
     const std::string hash = protocol_hash(protocol, s.trials_);
     if (!s.session_["protocol"].is_object()) s.session_["protocol"] = json::object();
-    const std::string stored_hash = s.session_["protocol"].value("hash", "");
+    const std::string stored_hash =
+        field<std::string>(s.session_["protocol"], "hash", "", session_file, "protocol.");
     if (!stored_hash.empty() && stored_hash != hash)
       throw ProtocolError("cannot resume session '" + s.session_id_ + "': the protocol " +
                           req.protocol_file +
@@ -218,20 +246,33 @@ SessionStore SessionStore::open(const SessionRequest& req, const Protocol& proto
                           stored_hash + " stored, " + hash + " now); start a new session");
     if (stored_hash.empty()) s.session_["protocol"]["hash"] = hash;  // made before hashes
     if (fs::exists(progress_file, ec)) {
+      // Refused rather than read as "all pending": the next save would overwrite the record of
+      // the trials already done with nothing.
       const json p = read_json(progress_file);
-      const json entries = p.value("trials", json::object());  // a named copy: items() views it
+      if (!p.is_object() || !p.contains("trials") || !p["trials"].is_object())
+        throw ProtocolError(progress_file +
+                            ": not a progress record (no 'trials' object); fix or restore the "
+                            "file (docs/protocol.md)");
+      const json entries = p["trials"];  // a named copy: items() views it
       for (const auto& [id, entry] : entries.items()) {
+        const std::string at = "trials." + id + ".";
+        if (!entry.is_object())
+          throw ProtocolError(progress_file + ": key 'trials." + id + "': an object expected");
         TrialProgress tp;
-        tp.status = entry.value("status", "pending");
-        tp.reason = entry.value("reason", "");
-        tp.attempts = entry.value("attempts", 0);
-        tp.completion_time_s = entry.value("completion_time_s", -1.0);
-        tp.updated = entry.value("updated", "");
+        tp.status = field<std::string>(entry, "status", "pending", progress_file, at);
+        if (tp.status != "pending" && tp.status != "done" && tp.status != "aborted" &&
+            tp.status != "skipped" && tp.status != "redo")
+          throw ProtocolError(progress_file + ": key '" + at + "status': value '" + tp.status +
+                              "': must be one of: pending, done, aborted, skipped, redo");
+        tp.reason = field<std::string>(entry, "reason", "", progress_file, at);
+        tp.attempts = field(entry, "attempts", 0, progress_file, at);
+        tp.completion_time_s = field(entry, "completion_time_s", -1.0, progress_file, at);
+        tp.updated = field<std::string>(entry, "updated", "", progress_file, at);
         s.progress_[id] = tp;
       }
     }
     s.session_["updated"] = iso8601_utc_now();
-    s.session_["resumes"] = s.session_.value("resumes", 0) + 1;
+    s.session_["resumes"] = field(s.session_, "resumes", 0, session_file, "") + 1;
   } else {
     fs::create_directories(s.dir_, ec);
     if (ec) throw ProtocolError(s.dir_ + ": cannot create the session directory: " + ec.message());

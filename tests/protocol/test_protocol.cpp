@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <set>
 
 #include "protocol/protocol.hpp"
@@ -334,6 +335,69 @@ TEST(SessionStore, CreatesResumesAndRefusesMismatches) {
   r.participant = "../etc";
   refused(r, p, "participant id");
   EXPECT_FALSE(std::filesystem::exists(dir.file("escaped")));
+}
+
+// A hand-edited or damaged session record: refused naming the file and the key, and never
+// rewritten (before: nlohmann's "type must be number, but is string" alone, and a progress.json
+// without its trials was read as "all pending" and overwritten so).
+TEST(SessionStore, MalformedRecordsAreRefusedByFileAndKeyAndKept) {
+  ceac::test::TempDir dir;
+  const auto p = proto::parse_protocol(kTiny, "tiny.yaml", source(""));
+  proto::SessionRequest req;
+  req.sessions_root = dir.file("sessions");
+  req.participant = "P03";
+  req.stature_m = 1.78;
+  req.protocol_file = "tiny.yaml";
+  req.protocol_text = kTiny;
+  std::string first;
+  {
+    auto s = proto::SessionStore::open(req, p);
+    first = s.trials()[0].id;
+    s.begin_attempt(first);
+    s.mark(first, "done", "", 4.5);
+  }
+  const std::string progress_file = dir.file("sessions/P03-tiny/progress.json");
+  const std::string session_file = dir.file("sessions/P03-tiny/session.json");
+  const std::string good_progress = ceac::test::read_file(progress_file);
+  const std::string good_session = ceac::test::read_file(session_file);
+  auto refused = [&](const std::string& file, const std::string& text,
+                     const std::vector<std::string>& what) {
+    ceac::test::write_file(file, text);
+    try {
+      proto::SessionStore::open(req, p);
+      ADD_FAILURE() << "resume accepted with " << text;
+    } catch (const proto::ProtocolError& e) {
+      for (const auto& w : what)
+        EXPECT_NE(std::string(e.what()).find(w), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(ceac::test::read_file(file), text) << "the damaged file was rewritten";
+    ceac::test::write_file(progress_file, good_progress);
+    ceac::test::write_file(session_file, good_session);
+  };
+  auto edited = [](const std::string& text, const std::function<void(nlohmann::json&)>& edit) {
+    auto j = nlohmann::json::parse(text);
+    edit(j);
+    return j.dump();
+  };
+  refused(
+      progress_file,
+      edited(good_progress, [&](nlohmann::json& j) { j["trials"][first]["attempts"] = "many"; }),
+      {progress_file, "trials." + first + ".attempts", "\"many\""});
+  refused(
+      progress_file,
+      edited(good_progress, [&](nlohmann::json& j) { j["trials"][first]["status"] = "wibble"; }),
+      {progress_file, "trials." + first + ".status", "wibble", "must be one of"});
+  refused(progress_file, "{\"session_id\": 5}", {progress_file, "not a progress record"});
+  refused(progress_file, "[]", {progress_file, "not a progress record"});
+  refused(session_file, edited(good_session, [](nlohmann::json& j) { j["stature_m"] = "tall"; }),
+          {session_file, "stature_m", "\"tall\""});
+  refused(session_file, edited(good_session, [](nlohmann::json& j) { j["trials"] = 3; }),
+          {session_file, "'trials'"});
+  refused(session_file, "7", {session_file, "not a session record"});
+  // The intact record still resumes, with the trial done.
+  auto s = proto::SessionStore::open(req, p);
+  EXPECT_EQ(s.progress(first).status, "done");
+  EXPECT_EQ(s.first_unfinished(), 1u);
 }
 
 TEST(SessionStore, AtomicWriteReplacesWholeFile) {
