@@ -1,6 +1,7 @@
 #include "protocol/session_store.hpp"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -50,6 +51,34 @@ T field(const json& obj, const std::string& key, const T& fallback, const std::s
                         " has the wrong type (" + json(fallback).type_name() +
                         " expected); fix or restore the file");
   }
+}
+
+/// Takes the session's lock (session.lock in its directory) or says who holds it. flock, not a
+/// pid file: the kernel drops it when the holder exits, however it exits (kill -9 included), so a
+/// crashed run never blocks the resume.
+std::shared_ptr<const int> lock_session(const std::string& dir, const std::string& session_id) {
+  const std::string file = dir + "/session.lock";
+  const int fd = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) throw ProtocolError(file + ": cannot create the session lock: " + errno_text());
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const bool held = errno == EWOULDBLOCK;
+    const std::string why = errno_text();
+    char pid[32] = {0};
+    const ssize_t n = ::pread(fd, pid, sizeof pid - 1, 0);
+    ::close(fd);
+    if (!held) throw ProtocolError(file + ": cannot lock the session: " + why);
+    throw ProtocolError("session '" + session_id + "' is open in another ceac session (pid " +
+                        (n > 0 ? std::string(pid, static_cast<size_t>(n)) : std::string("?")) +
+                        ", " + file + "): one run of a session at a time; let it end first");
+  }
+  const std::string me = std::to_string(::getpid());
+  if (::ftruncate(fd, 0) != 0 || ::pwrite(fd, me.data(), me.size(), 0) < 0) {
+    // Only the message of a later refusal would lack the pid: not worth failing the session.
+  }
+  return std::shared_ptr<const int>(new int(fd), [](const int* p) {
+    ::close(*p);
+    delete p;
+  });
 }
 
 json controller_json(const ControllerSettings& c) {
@@ -179,6 +208,7 @@ SessionStore SessionStore::open(const SessionRequest& req, const Protocol& proto
   const std::string session_file = s.dir_ + "/session.json";
   const std::string progress_file = s.dir_ + "/progress.json";
   std::error_code ec;
+  if (fs::is_directory(s.dir_, ec)) s.lock_ = lock_session(s.dir_, s.session_id_);
   if (fs::exists(session_file, ec)) {
     s.resumed_ = true;
     s.session_ = read_json(session_file);
@@ -276,6 +306,10 @@ SessionStore SessionStore::open(const SessionRequest& req, const Protocol& proto
   } else {
     fs::create_directories(s.dir_, ec);
     if (ec) throw ProtocolError(s.dir_ + ": cannot create the session directory: " + ec.message());
+    if (!s.lock_) s.lock_ = lock_session(s.dir_, s.session_id_);
+    if (fs::exists(session_file, ec))  // created meanwhile by a run that has ended since
+      throw ProtocolError("session '" + s.session_id_ + "' was created by another run meanwhile (" +
+                          session_file + "): run the command again to resume it");
     const std::string now = iso8601_utc_now();
     json trials = json::array();
     for (const auto& t : s.trials_) {

@@ -5,6 +5,7 @@
 // Both written to a temporary file, flushed, then renamed over the old one: a crash leaves the old
 // or the new file, never a torn one. Pure file I/O: no DDS.
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -48,6 +49,8 @@ class SessionStore {  // NOLINT(bugprone-exception-escape)
  public:
   /// Creates the session, or resumes it if session.json exists. A resume is refused (ProtocolError
   /// naming the field) if the participant, stature, arm order or the expanded trial ids differ.
+  /// Refused as well while another store (another `ceac session`) has the session open: two runs
+  /// would each overwrite the other's progress.
   static SessionStore open(const SessionRequest& request, const Protocol& protocol);
 
   bool resumed() const { return resumed_; }
@@ -82,6 +85,9 @@ class SessionStore {  // NOLINT(bugprone-exception-escape)
   std::map<std::string, TrialProgress> progress_;
   nlohmann::json session_;
   bool resumed_ = false;
+  /// The session directory's session.lock, flock'ed while this store lives (closed, and so
+  /// released, by the last copy; the kernel releases it if the process dies).
+  std::shared_ptr<const int> lock_;
 };
 
 /// A hash of what the trials run with (conditions, path / layout file contents, controllers,

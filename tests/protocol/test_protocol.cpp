@@ -1,6 +1,7 @@
 // The protocol library: the shipped protocols' expansion, the arm-order alternation, validation
 // errors naming key and reason, and the session directory's create / resume / progress.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -398,6 +399,45 @@ TEST(SessionStore, MalformedRecordsAreRefusedByFileAndKeyAndKept) {
   auto s = proto::SessionStore::open(req, p);
   EXPECT_EQ(s.progress(first).status, "done");
   EXPECT_EQ(s.first_unfinished(), 1u);
+}
+
+// The same session started twice at once (two terminals, a re-run while the first still
+// runs): the second is refused while the first has it open, with the first's pid; once the
+// first has ended the second resumes. Before: both ran and each overwrote the other's
+// progress.json.
+TEST(SessionStore, OneRunOfASessionAtATime) {
+  ceac::test::TempDir dir;
+  const auto p = proto::parse_protocol(kTiny, "tiny.yaml", source(""));
+  proto::SessionRequest req;
+  req.sessions_root = dir.file("sessions");
+  req.participant = "P03";
+  req.stature_m = 1.78;
+  req.protocol_file = "tiny.yaml";
+  req.protocol_text = kTiny;
+  {
+    auto first = proto::SessionStore::open(req, p);
+    const std::string id = first.trials()[0].id;
+    first.mark(id, "done", "", 3.0);
+    try {
+      proto::SessionStore::open(req, p);
+      ADD_FAILURE() << "a second run of the open session was accepted";
+    } catch (const proto::ProtocolError& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("is open in another ceac session"), std::string::npos) << m;
+      EXPECT_NE(m.find("pid " + std::to_string(::getpid())), std::string::npos) << m;
+    }
+    // The refused run wrote nothing: the first's record stands.
+    const auto progress =
+        nlohmann::json::parse(ceac::test::read_file(dir.file("sessions/P03-tiny/progress.json")));
+    EXPECT_EQ(progress["trials"][id]["status"], "done");
+    // Another session in the same root is not affected.
+    auto other = req;
+    other.participant = "P05";
+    EXPECT_NO_THROW(proto::SessionStore::open(other, p));
+  }
+  auto again = proto::SessionStore::open(req, p);
+  EXPECT_TRUE(again.resumed());
+  EXPECT_EQ(again.first_unfinished(), 1u);
 }
 
 TEST(SessionStore, AtomicWriteReplacesWholeFile) {

@@ -253,6 +253,9 @@ class SessionRunnerTest : public ::testing::Test {
     request.stature_m = 1.8;
     request.protocol_file = "unit.yaml";
     request.protocol_text = yaml;
+    // Each run is a new run of the command: the previous one has ended (and released the
+    // session's lock) before this one opens it.
+    store_.reset();
     store_.emplace(proto::SessionStore::open(request, protocol_));
     op_.emplace(clock_, interactive);
     script(*op_);
@@ -453,6 +456,7 @@ TEST_F(SessionRunnerTest, TrialTimeoutOptionOverridesTheProtocols) {
   request.sessions_root = dir_.file("sessions");
   request.participant = "P07";
   request.stature_m = 1.8;
+  store_.reset();  // the previous run ended first (the session's lock)
   store_.emplace(proto::SessionStore::open(request, protocol_));
   ScriptedOperator op(clock_, false);
   proto::RunnerOptions options;
