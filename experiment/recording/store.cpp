@@ -1,7 +1,9 @@
 #include "recording/store.hpp"
 
 #include <sqlite3.h>
+#include <unistd.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <optional>
 
@@ -265,10 +267,51 @@ BatchResult StoreWriter::write_batch(const std::vector<Record>& records) {
 
 // ---- reader ----
 
+namespace {
+
+/// "file:" URI of `path` with SQLite's URI syntax characters escaped.
+std::string file_uri(const std::string& path) {
+  std::string uri = "file:";
+  for (const unsigned char c : std::filesystem::absolute(path).string()) {
+    if (c == '%' || c == '?' || c == '#' || c < 0x21 || c > 0x7e) {
+      char hex[4];
+      std::snprintf(hex, sizeof hex, "%%%02X", c);
+      uri += hex;
+    } else {
+      uri += static_cast<char>(c);
+    }
+  }
+  return uri;
+}
+
+/// A WAL recording in a directory nobody can write (a read-only mount, an archive): SQLite
+/// cannot create the -shm file it needs to read it and says "unable to open database file".
+/// With no -shm and no unmerged -wal nobody is writing and everything is in the file, so it is
+/// read as immutable. Returns the URI to open, or "" for the ordinary open; throws when the
+/// log holds transactions that a read-only directory keeps from being read.
+std::string read_only_uri(const std::string& path) {
+  std::error_code ec;
+  const auto dir = std::filesystem::absolute(path).parent_path();
+  if (::access(dir.c_str(), W_OK) == 0 || std::filesystem::exists(path + "-shm", ec)) return "";
+  const auto wal_bytes = std::filesystem::file_size(path + "-wal", ec);
+  if (!ec && wal_bytes > 0)
+    throw StoreError("cannot read recording '" + path + "': its directory is read-only and " +
+                     path + "-wal holds transactions not yet in the file (the logger did not " +
+                     "stop cleanly); copy the session directory to writable storage and read it "
+                     "there");
+  return file_uri(path) + "?immutable=1";
+}
+
+}  // namespace
+
 StoreReader::StoreReader(const std::string& path) : path_(path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) throw StoreError("no recording at '" + path + "'");
-  const int rc = sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READONLY, nullptr);
+  const std::string immutable = read_only_uri(path);
+  const int rc = immutable.empty()
+                     ? sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READONLY, nullptr)
+                     : sqlite3_open_v2(immutable.c_str(), &db_,
+                                       SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, nullptr);
   if (rc != SQLITE_OK) {
     const std::string m = sqlite_message(db_, rc);
     sqlite3_close(db_);

@@ -1,7 +1,9 @@
 // The recording store, the recorder's queue + writer thread, and the export, without DDS.
 #include <gtest/gtest.h>
 #include <sqlite3.h>
+#include <unistd.h>
 
+#include <filesystem>
 #include <fstream>
 #include <regex>
 
@@ -88,6 +90,84 @@ TEST(RecordingStore, UnwritablePathIsAClearError) {
     FAIL() << "no error";
   } catch (const recording::StoreError& e) {
     EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
+  }
+}
+
+namespace {
+/// `source` bind-mounted read-only at a new directory (an archived session on read-only
+/// storage); unmounted at scope exit. Needs root (CI and the dev machines run as root).
+class ReadOnlyMount {
+ public:
+  explicit ReadOnlyMount(const std::string& source) : point_(source + "-ro") {
+    std::filesystem::create_directory(point_);
+    mounted_ = test::run("mount --bind " + source + " " + point_ + " && mount -o remount,bind,ro " +
+                         point_)
+                   .exit_code == 0;
+  }
+  ~ReadOnlyMount() {
+    if (mounted_) test::run("umount " + point_);
+  }
+  bool mounted() const { return mounted_; }
+  std::string file(const std::string& name) const { return point_ + "/" + name; }
+
+ private:
+  std::string point_;
+  bool mounted_ = false;
+};
+}  // namespace
+
+// Before: "is not a CEAC recording: unable to open database file" for a recording that is
+// one, on read-only storage (SQLite cannot create the -shm file its WAL mode reads through).
+TEST(RecordingStore, ReadsARecordingOnReadOnlyStorage) {
+  test::TempDir dir;
+  const std::string src = dir.file("session");
+  std::filesystem::create_directory(src);
+  Codec<dds::MocapFrameTopic> codec;
+  auto write = [&](recording::StoreWriter& store, int from, int to) {
+    const int64_t topic = store.topic_id(dds::MocapFrameTopic::name, codec.type_name());
+    std::vector<Record> batch;
+    for (int i = from; i <= to; ++i) {
+      std::vector<uint8_t> bytes;
+      ASSERT_TRUE(codec.serialize(test::circle_frame(i, 1'000'000'000LL * i), bytes));
+      batch.push_back(make_record(topic, 1'000'000'000LL * i, i, bytes));
+    }
+    ASSERT_TRUE(store.write_batch(batch).ok);
+  };
+  {
+    recording::StoreWriter store(src + "/recording.db");
+    write(store, 1, 50);
+  }  // closed cleanly: everything in the file, no -wal left
+  ReadOnlyMount ro(src);
+  if (!ro.mounted()) GTEST_SKIP() << "cannot bind-mount read-only here (not root?)";
+  ASSERT_NE(::access(ro.file("").c_str(), W_OK), 0) << "the mount is writable";
+  {
+    recording::StoreReader reader(ro.file("recording.db"));
+    EXPECT_EQ(reader.count(), 50u);
+    EXPECT_EQ(reader.integrity_check(), "ok");
+  }
+  auto r = test::run(test::bin("ceac") + " dump " + ro.file("") + " --list-topics");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find(dds::MocapFrameTopic::name), std::string::npos) << r.output;
+
+  // A logger killed with transactions still in its -wal: they cannot be read from there, and
+  // the message says why and what to do (not read without them as if complete).
+  const std::string live = dir.file("live");
+  std::filesystem::create_directory(live);
+  recording::StoreWriter store(live + "/recording.db");
+  write(store, 1, 20);
+  const std::string copy = dir.file("killed");
+  std::filesystem::create_directory(copy);
+  std::filesystem::copy_file(live + "/recording.db", copy + "/recording.db");
+  std::filesystem::copy_file(live + "/recording.db-wal", copy + "/recording.db-wal");
+  ASSERT_GT(std::filesystem::file_size(copy + "/recording.db-wal"), 0u);
+  ReadOnlyMount killed(copy);
+  ASSERT_TRUE(killed.mounted());
+  try {
+    recording::StoreReader reader(killed.file("recording.db"));
+    ADD_FAILURE() << "read without its write-ahead log";
+  } catch (const recording::StoreError& e) {
+    EXPECT_NE(std::string(e.what()).find("recording.db-wal"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("writable storage"), std::string::npos) << e.what();
   }
 }
 
