@@ -42,6 +42,9 @@ Rule<std::string> one_of(std::vector<std::string> choices) {
 ConfigReader::ConfigReader(const YAML::Node& root, std::string source)
     : root_(root), source_(std::move(source)) {}
 
+ConfigReader::ConfigReader(const YAML::Node& root, std::string source, std::string prefix)
+    : root_(root), source_(std::move(source)), prefix_(std::move(prefix)) {}
+
 ConfigReader ConfigReader::from_file(const std::string& path) {
   try {
     return ConfigReader(YAML::LoadFile(path), path);

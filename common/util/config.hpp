@@ -33,6 +33,8 @@ Rule<std::string> one_of(std::vector<std::string> choices);
 class ConfigReader {
  public:
   ConfigReader(const YAML::Node& root, std::string source);
+  /// A reader of a node inside a file whose keys are reported under `prefix` ("processes[2]").
+  ConfigReader(const YAML::Node& root, std::string source, std::string prefix);
   /// Loads a YAML file. Throws ConfigError naming the file on I/O or syntax errors.
   static ConfigReader from_file(const std::string& path);
 

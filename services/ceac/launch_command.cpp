@@ -42,6 +42,22 @@ util::ConfigError entry_error(const std::string& path, const std::string& key,
   return util::ConfigError(path + ": " + key + what);
 }
 
+/// `env:` of the file or of a process: a mapping NAME: value (scalars). A wrong shape used to
+/// be a bare "yaml-cpp: bad conversion" (no file, no key) or, for a scalar, silently nothing.
+void read_env(const YAML::Node& node, const std::string& path, const std::string& key,
+              std::map<std::string, std::string>& env) {
+  if (!node) return;
+  if (!node.IsMap())
+    throw util::ConfigError(path + ": key '" + key + "' must be a mapping NAME: value");
+  for (const auto& kv : node) {
+    const std::string name = kv.first.Scalar();
+    if (!kv.second.IsScalar())
+      throw util::ConfigError(path + ": key '" + key + "." + name +
+                              "': the value of an environment variable must be a scalar");
+    env[name] = kv.second.Scalar();
+  }
+}
+
 std::vector<util::ProcessSpec> load_launch_file(const std::string& path, int domain,
                                                 const std::string& security_dir,
                                                 double* stop_timeout_s) {
@@ -49,8 +65,7 @@ std::vector<util::ProcessSpec> load_launch_file(const std::string& path, int dom
   r.reject_unknown("", {"description", "env", "processes", "stop_timeout_s"});
   *stop_timeout_s = r.get<double>("stop_timeout_s", 5.0, util::positive());
   std::map<std::string, std::string> env;
-  if (auto e = r.node("env"); e && e.IsMap())
-    for (const auto& kv : e) env[kv.first.as<std::string>()] = kv.second.as<std::string>();
+  read_env(r.node("env"), path, "env", env);
   if (domain >= 0) env["CEAC_DDS_DOMAIN"] = std::to_string(domain);
   // Absolute: a process may change directory; each takes its own role's identity from it.
   if (!security_dir.empty())
@@ -61,13 +76,17 @@ std::vector<util::ProcessSpec> load_launch_file(const std::string& path, int dom
   std::vector<util::ProcessSpec> specs;
   for (size_t i = 0; i < list.size(); ++i) {
     const std::string key = "processes[" + std::to_string(i) + "]";
-    util::ConfigReader p(list[i], path);
+    util::ConfigReader p(list[i], path, key);
     p.reject_unknown(
         "", {"name", "command", "env", "required", "start_delay_s", "restart", "restart_backoff_s",
              "restart_backoff_max_s", "max_restarts", "restart_window_s"});
     util::ProcessSpec s;
     s.name = p.get<std::string>("name", "");
     if (s.name.empty()) throw entry_error(path, key, ": missing 'name'");
+    // The log prefixes and the stop order go by name: two of one name cannot be told apart.
+    for (const auto& other : specs)
+      if (other.name == s.name)
+        throw entry_error(path, key, ".name: '" + s.name + "' is taken by another process");
     try {
       s.command = list[i]["command"].as<std::vector<std::string>>();
     } catch (const YAML::Exception&) {
@@ -76,8 +95,7 @@ std::vector<util::ProcessSpec> load_launch_file(const std::string& path, int dom
     if (s.command.empty()) throw entry_error(path, key, ".command: empty");
     s.command[0] = resolve(s.command[0]);
     s.env = env;
-    if (auto e = list[i]["env"]; e && e.IsMap())
-      for (const auto& kv : e) s.env[kv.first.as<std::string>()] = kv.second.as<std::string>();
+    read_env(list[i]["env"], path, key + ".env", s.env);
     s.required = p.get<bool>("required", true);
     s.start_delay_s = p.get<double>("start_delay_s", 0.0, util::non_negative());
     const std::string restart = p.get<std::string>("restart", "never");
@@ -91,7 +109,8 @@ std::vector<util::ProcessSpec> load_launch_file(const std::string& path, int dom
       throw entry_error(path, key, ".restart: '" + restart + "' is not never, on-failure, always");
     s.restart_backoff_s = p.get<double>("restart_backoff_s", 1.0, util::positive());
     s.restart_backoff_max_s = p.get<double>("restart_backoff_max_s", 30.0, util::positive());
-    s.max_restarts = static_cast<int>(p.get<double>("max_restarts", 5.0, util::non_negative()));
+    // Bounded before the cast: a double past INT_MAX cast to int is undefined behaviour.
+    s.max_restarts = static_cast<int>(p.get<double>("max_restarts", 5.0, util::in_range(0, 1e6)));
     s.restart_window_s = p.get<double>("restart_window_s", 60.0, util::positive());
     specs.push_back(std::move(s));
   }

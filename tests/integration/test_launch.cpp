@@ -141,6 +141,33 @@ TEST(Launch, MalformedFilesAreRefusedNamingTheKey) {
   EXPECT_NE(r.output.find("unknown key 'processs'"), std::string::npos) << r.output;
 }
 
+// Found probing: each of these was accepted (or refused without file and key).
+TEST(Launch, MalformedEntriesAreRefusedNamingTheirKey) {
+  TempDir dir;
+  auto refused = [&](const std::string& yaml, const std::string& what) {
+    write_file(dir.file("l.yaml"), yaml);
+    auto r = run(bin("ceac") + " launch --dry-run " + dir.file("l.yaml"));
+    EXPECT_EQ(r.exit_code, 1) << yaml << r.output;
+    EXPECT_NE(r.output.find(dir.file("l.yaml")), std::string::npos) << yaml << r.output;
+    EXPECT_NE(r.output.find(what), std::string::npos) << yaml << r.output;
+  };
+  const std::string a = "  - name: a\n    command: [sleep, '1']\n";
+  // Two processes of one name: their log lines and stops could not be told apart (was run).
+  refused("processes:\n" + a + a, "processes[1].name: 'a' is taken");
+  // env of the wrong shape: "yaml-cpp: ... bad conversion" before, or (a scalar) ignored.
+  refused("env: {A: [1, 2]}\nprocesses:\n" + a, "key 'env.A'");
+  refused("env: 5\nprocesses:\n" + a, "key 'env' must be a mapping");
+  refused("processes:\n" + a + "    env: {B: {c: 1}}\n", "key 'processes[0].env.B'");
+  // Per-process keys carry their entry (was "key 'start_delay_s'").
+  refused("processes:\n" + a + "    start_delay_s: -4\n", "key 'processes[0].start_delay_s'");
+  refused("processes:\n" + a + "    bogus: 1\n", "unknown key 'processes[0].bogus'");
+  // Past INT_MAX the cast to int was undefined behaviour.
+  refused("processes:\n" + a + "    max_restarts: 1e30\n", "processes[0].max_restarts");
+  write_file(dir.file("ok.yaml"), "env: {A: '1'}\nprocesses:\n" + a + "    env: {B: x}\n");
+  auto r = run(bin("ceac") + " launch --dry-run " + dir.file("ok.yaml"));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+}
+
 TEST(Launch, ShippedLaunchFilesAreValid) {
   for (const char* f : {"deploy/sim.yaml"}) {
     auto r = run("cd " + source("") + " && " + bin("ceac") + " launch --dry-run " + f);
