@@ -445,6 +445,9 @@ int run(int argc, char** argv) {
         << ", \"repeated\": " << rs.repeated << ", \"replaced\": " << rs.replaced
         << ", \"not_encoded\": " << rs.not_encoded << ", \"snapshots\": " << rs.snapshots
         << ", \"errors\": " << rs.errors << "}}\n";
+    // A full disk: the measurement would be lost without a word (exit 0, an empty file).
+    out.close();
+    if (!out) throw std::runtime_error("cannot write the latency report '" + latency_report + "'");
   }
   if (procedure && !procedure->complete()) {
     log->warn("calibration stopped after {} of {} points; nothing written",

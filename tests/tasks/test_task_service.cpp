@@ -94,6 +94,25 @@ struct States {
 };
 }  // namespace
 
+// A latency report that cannot be written (a full disk) is an error at exit, not exit 0 with
+// the measurement lost. DDS domain 232 (the probe helper's), 0.3 s.
+TEST(TaskService, UnwritableLatencyReportFailsTheExit) {
+  ceac::test::TempDir dir;
+  auto r = ceac::test::run(ceac::test::bin("ceac-task") + " --config " +
+                           ceac::test::source("deploy/task.yaml") + " --headless --output " +
+                           dir.file("out") + " --domain 232 --duration 0.3 --log-level warn " +
+                           "--latency-report /dev/full");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("latency report '/dev/full'"), std::string::npos) << r.output;
+  r = ceac::test::run(ceac::test::bin("ceac-task") + " --config " +
+                      ceac::test::source("deploy/task.yaml") + " --headless --output " +
+                      dir.file("out") + " --domain 232 --duration 0.3 --log-level warn " +
+                      "--latency-report " + dir.file("lat.json"));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(ceac::test::read_file(dir.file("lat.json")).find("\"receive_to_frame_ms\""),
+            std::string::npos);
+}
+
 TEST(TaskService, DrawingAndReachingTrialsOverDds) {
   ceac::test::TempDir dir;
   const std::string out = dir.file("out");
