@@ -67,9 +67,17 @@ void add_snapshots_command(CLI::App& app, Run& run) {
   cmd->add_option("--paths", args->paths_dir, "Folder of path files")->capture_default_str();
   cmd->add_option("--layouts", args->layouts_dir, "Folder of reaching layouts")
       ->capture_default_str();
-  cmd->add_option("--width", args->width_px, "Image width (px)")->capture_default_str();
-  cmd->add_option("--height", args->height_px, "Image height (px)")->capture_default_str();
-  cmd->add_option("--px-per-m", args->px_per_m, "Scale (px per m)")->capture_default_str();
+  // The bounds of ceac-task's display.*: a width of 0 was reported as "cannot write <file>",
+  // a scale <= 0 drew blank images with exit 0, 100000 px asked OpenCV for 30 GB.
+  cmd->add_option("--width", args->width_px, "Image width (px)")
+      ->capture_default_str()
+      ->check(CLI::Range(64, 16384));
+  cmd->add_option("--height", args->height_px, "Image height (px)")
+      ->capture_default_str()
+      ->check(CLI::Range(64, 16384));
+  cmd->add_option("--px-per-m", args->px_per_m, "Scale (px per m)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->callback([args, &run] {
     run = [args]() -> int {
       tasks::SessionConfig cfg;

@@ -58,8 +58,10 @@ TaskServiceConfig load_config(const std::string& file) {
   s.reaching.dwell_s = r.get("reaching.dwell_s", s.reaching.dwell_s, util::non_negative());
   c.display.width_px = r.get("display.width_px", c.display.width_px);
   c.display.height_px = r.get("display.height_px", c.display.height_px);
-  if (c.display.width_px < 64 || c.display.height_px < 64)
-    throw util::ConfigError(file + ": display.width_px / height_px must be >= 64");
+  // Above 16384 px (twice an 8K screen) it is a typo: 100000 px wide allocated 0.4 GB per frame.
+  if (c.display.width_px < 64 || c.display.height_px < 64 || c.display.width_px > 16384 ||
+      c.display.height_px > 16384)
+    throw util::ConfigError(file + ": display.width_px / height_px must be in 64..16384");
   c.display.px_per_m = r.get("display.px_per_m", c.display.px_per_m, util::positive());
   c.display.show_status = r.get("display.show_status", c.display.show_status);
   c.fullscreen = r.get("display.fullscreen", c.fullscreen);

@@ -9,7 +9,7 @@ ceac_add_unit_test(test_task_msg SOURCES test_task_msg.cpp LIBS ceac_task_msg)
 ceac_add_unit_test(test_tasks_natnet SOURCES test_natnet.cpp LIBS ceac_hw_mocap ceac_test_support)
 ceac_add_dds_test(test_task_service DOMAIN 40 TIMEOUT 120 SOURCES test_task_service.cpp
                   LIBS ceac_dds ceac_tasks ceac_test_support)
-add_dependencies(test_task_service ceac-task)
+add_dependencies(test_task_service ceac-task ceac)
 # Issue 18 helper domains 150..159.
 ceac_add_dds_test(test_task_calibrate DOMAIN 150 TIMEOUT 90 SOURCES test_task_calibrate.cpp
                   LIBS ceac_dds ceac_tasks ceac_test_support)

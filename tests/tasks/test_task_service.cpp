@@ -113,6 +113,31 @@ TEST(TaskService, UnwritableLatencyReportFailsTheExit) {
             std::string::npos);
 }
 
+// Display sizes nobody has: refused by name before anything starts (no DDS). Before: ceac-task
+// ran 100000 px wide (0.4 GB a frame); ceac snapshots said "cannot write <file>" for a width of
+// 0, drew blank images with exit 0 for a scale of 0 and asked OpenCV for 30 GB at 100000 px.
+TEST(TaskService, DisplaySizesOutOfRangeAreRefused) {
+  ceac::test::TempDir dir;
+  std::string yaml = ceac::test::read_file(ceac::test::source("deploy/task.yaml"));
+  yaml.replace(yaml.find("width_px: 1920"), 14, "width_px: 100000");
+  ceac::test::write_file(dir.file("task.yaml"), yaml);
+  auto r =
+      ceac::test::run(ceac::test::bin("ceac-task") + " --config " + dir.file("task.yaml") +
+                      " --headless --output " + dir.file("out") + " --domain 232 --duration 0.3");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("display.width_px / height_px must be in 64..16384"), std::string::npos)
+      << r.output;
+  for (const char* bad :
+       {"--width 0", "--width 100000", "--height 10", "--px-per-m 0", "--px-per-m -5"}) {
+    r = ceac::test::run(ceac::test::bin("ceac") + " snapshots --output " + dir.file("snap") + " " +
+                        bad);
+    EXPECT_NE(r.exit_code, 0) << bad << ": " << r.output;
+    const std::string flag = std::string(bad).substr(0, std::string(bad).find(' '));
+    EXPECT_NE(r.output.find(flag), std::string::npos) << bad << ": " << r.output;
+    EXPECT_FALSE(std::filesystem::exists(dir.file("snap"))) << bad << ": images written";
+  }
+}
+
 TEST(TaskService, DrawingAndReachingTrialsOverDds) {
   ceac::test::TempDir dir;
   const std::string out = dir.file("out");
