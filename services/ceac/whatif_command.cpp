@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <stdexcept>
 
 #include "commands.hpp"
 #include "replay/whatif.hpp"
@@ -27,6 +28,13 @@ int run_whatif(const WhatIfArgs& a) {
   o.figures = !a.no_figures;
   o.out_dir =
       a.output.empty() ? (std::filesystem::path(a.session_dir) / "whatif").string() : a.output;
+  // Into the session itself, the what-if's trials/<id>.csv would replace the exported trials.
+  std::error_code ec;
+  if (std::filesystem::equivalent(o.out_dir, a.session_dir, ec))
+    throw std::invalid_argument("--output " + o.out_dir + " is the session directory " +
+                                a.session_dir +
+                                ": its trials/ would be overwritten; give another directory "
+                                "(default: SESSION_DIR/whatif)");
   const auto results = whatif::run(a.session_dir, o);
   std::printf("what-if %s (zeta %.2f deg, f_c %.3f Hz, lambda %.2f 1/s) on %s: %zu trials\n",
               a.controller.c_str(), a.params.deadzone_deg, a.params.cutoff_hz, a.params.gain_per_s,

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <sstream>
 
 #include "support.hpp"
@@ -147,6 +148,21 @@ TEST(AnalyzeCli, FilteredOutNeverOverwritesTheInput) {
   auto r = run(analyze + " --filtered-out " + dir.file("path.csv") + " " + dir.file("trial.csv"));
   EXPECT_EQ(r.exit_code, 1) << r.output;
   EXPECT_EQ(ceac::test::read_file(dir.file("path.csv")), "x,y\n0,0\n0.2,0\n");
+}
+
+// ceac whatif writes trials/<id>.csv under its --output: given the session directory itself,
+// it replaced the exported trials with its own (exit 0). Refused before anything is read.
+TEST(WhatIfCli, OutputIntoTheSessionIsRefused) {
+  TempDir dir;
+  std::filesystem::create_directories(dir.file("s/trials"));
+  write_file(dir.file("s/trials/t1.csv"), drawing_csv());
+  write_file(dir.file("s/trials.csv"), "trial_id\nt1\n");
+  for (const std::string& out : {dir.file("s"), dir.file("s/.")}) {
+    auto r = run(bin("ceac") + " whatif " + dir.file("s") + " --output " + out);
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find("is the session directory"), std::string::npos) << r.output;
+    EXPECT_EQ(ceac::test::read_file(dir.file("s/trials/t1.csv")), drawing_csv());
+  }
 }
 
 TEST(AnalyzeCli, DrawingNeedsAPath) {
