@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -221,6 +222,26 @@ const char* const kReachingStats[] = {"completion_time_s",
 size_t make_report(const std::vector<std::string>& dirs, const ReportOptions& opt,
                    const Progress& progress) {
   std::vector<TrialEntry> trials;
+  // A session given twice (a glob and a name, a backup copy beside the original) doubled every
+  // trial in the statistics without a word.
+  std::map<std::string, std::string> session_ids;  // id -> the directory that had it
+  for (size_t i = 0; i < dirs.size(); ++i) {
+    const auto& d = dirs[i];
+    std::error_code ec;
+    for (size_t j = 0; j < i; ++j)
+      if (fs::equivalent(d, dirs[j], ec))
+        throw std::invalid_argument(d + ": the same session directory as " + dirs[j] +
+                                    ": give each session once");
+    std::ifstream meta(fs::path(d) / "session.json");
+    const auto j = nlohmann::json::parse(meta, nullptr, false);
+    if (j.is_object() && j.contains("session_id") && j["session_id"].is_string()) {
+      const std::string id = j["session_id"].get<std::string>();
+      const auto [it, fresh] = session_ids.emplace(id, d);
+      if (!fresh)
+        throw std::invalid_argument(d + ": session '" + id + "' is also " + it->second +
+                                    " (a copy?): give each session once");
+    }
+  }
   for (const auto& d : dirs) {
     auto s = read_session(d);
     trials.insert(trials.end(), s.begin(), s.end());

@@ -104,6 +104,31 @@ TEST(ReportCli, MalformedTrialListNamesFileAndLine) {
   EXPECT_NE(r.output.find("trials.csv:2:4"), std::string::npos) << r.output;
 }
 
+// The same session twice (a glob and its name, or a backup copy) doubled every trial in the
+// statistics with exit 0. Refused, naming both.
+TEST(ReportCli, ASessionGivenTwiceIsRefused) {
+  TempDir dir;
+  make_session(dir.path() / "nat", "natural", 0.001);
+  make_session(dir.path() / "pro", "prosthesis", 0.003);
+  const std::string nat = dir.file("nat"), pro = dir.file("pro");
+  auto r = run(bin("ceac") + " report --no-figures --out " + dir.file("o") + " " + nat + " " + pro +
+               " " + dir.path().string() + "/./nat");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("the same session directory as " + nat), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("o/metrics.csv")));
+  // A copy: another directory, the same session id in its session.json.
+  for (const char* s : {"nat", "pro"})
+    write_file(dir.file(std::string(s) + "/session.json"),
+               std::string("{\"session_id\": \"P01-") + s + "\", \"participant\": \"P01\"}\n");
+  std::filesystem::copy(nat, dir.file("nat_backup"), std::filesystem::copy_options::recursive);
+  r = run(bin("ceac") + " report --no-figures --out " + dir.file("o") + " " + nat + " " + pro +
+          " " + dir.file("nat_backup"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("session 'P01-nat' is also " + nat), std::string::npos) << r.output;
+  r = run(bin("ceac") + " report --no-figures --out " + dir.file("o") + " " + nat + " " + pro);
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+}
+
 namespace {
 // PNG width and height from its IHDR chunk.
 std::pair<uint32_t, uint32_t> png_size(const std::string& file) {
