@@ -32,7 +32,15 @@ void report(const recording::DumpResult& r) {
 }
 
 int run_dump(const DumpArgs& args) {
-  recording::StoreReader store(recording::resolve_db_path(args.db));
+  const std::string db = recording::resolve_db_path(args.db);
+  // An --output naming the recording (or its -wal / -shm) was truncated before it was read: the
+  // whole recording gone, and "database disk image is malformed" the only word said.
+  std::error_code ec;
+  for (const char* part : {"", "-wal", "-shm"})
+    if (!args.output.empty() && std::filesystem::equivalent(args.output, db + part, ec))
+      throw std::invalid_argument("--output " + args.output + " is the recording " + db + part +
+                                  ": it would be overwritten; give another file");
+  recording::StoreReader store(db);
   if (args.list_topics) {
     for (const auto& t : store.topics())
       std::cout << t.name << ' ' << t.type << ' ' << store.count(t.name) << '\n';

@@ -246,6 +246,23 @@ TEST(Dump, CommandLine) {
   EXPECT_NE(bad.output.find("unknown topic 'no/such'"), std::string::npos) << bad.output;
 }
 
+// `--output` naming the recording itself truncated it to 0 bytes before reading (found
+// probing: an export's recording.db lost). Refused; the recording intact.
+TEST(Dump, OutputNeverOverwritesTheRecording) {
+  test::TempDir dir;
+  make_recording(dir);
+  const std::string before = test::read_file(dir.file("recording.db"));
+  for (const std::string& args :
+       {std::string(" --format jsonl --output ") + dir.file("recording.db"),
+        std::string(" --format csv --topic ceac/mocap/frame --output ") + dir.file("recording.db"),
+        std::string(" --table gaps --output ") + dir.path().string() + "/./recording.db"}) {
+    const auto r = test::run(test::bin("ceac") + " dump " + dir.path().string() + args);
+    EXPECT_EQ(r.exit_code, 1) << args << ": " << r.output;
+    EXPECT_NE(r.output.find("is the recording"), std::string::npos) << args << ": " << r.output;
+    EXPECT_EQ(test::read_file(dir.file("recording.db")), before) << args;
+  }
+}
+
 // Table `gaps` (issue 17) and `logger_runs`: every column by name, JSON lines or CSV, by the API
 // and by `ceac dump --table`.
 TEST(Dump, GapsTable) {
