@@ -1,7 +1,9 @@
 // ceac replay: a trunk recording through the CEAC / CCC law, offline.
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
+#include <stdexcept>
 
 #include "commands.hpp"
 #include "replay/replay.hpp"
@@ -59,6 +61,11 @@ void add_replay_command(CLI::App& app, Run& run) {
         std::fprintf(stderr, "ceac replay: invalid axes: %s\n", error->c_str());
         return 2;
       }
+      // The output over the input would replace the recorded trunk with the law's table.
+      std::error_code ec;
+      if (std::filesystem::equivalent(args->output, args->input, ec))
+        throw std::invalid_argument("--output " + args->output + " is the input " + args->input +
+                                    ": it would be overwritten; give another file");
       const auto rows = replay::replay_file(args->input, options);
       replay::write_replay_csv(args->output, rows);
       if (args->summary) {

@@ -112,6 +112,18 @@ TEST(ReplayCli, MalformedInputNamesFileLineAndColumn) {
   EXPECT_NE(r.output.find("missing.csv"), std::string::npos) << r.output;
 }
 
+// --output naming the input replaced the recorded trunk with the law's table (exit 0).
+TEST(ReplayCli, OutputNeverOverwritesTheInput) {
+  TempDir dir;
+  write_file(dir.file("trunk.csv"), step_csv());
+  for (const std::string& out : {dir.file("trunk.csv"), dir.path().string() + "/./trunk.csv"}) {
+    auto r = run(bin("ceac") + " replay --input " + dir.file("trunk.csv") + " --output " + out);
+    EXPECT_EQ(r.exit_code, 1) << r.output;
+    EXPECT_NE(r.output.find("is the input"), std::string::npos) << r.output;
+    EXPECT_EQ(ceac::test::read_file(dir.file("trunk.csv")), step_csv());
+  }
+}
+
 TEST(ReplayCli, InvalidParametersAreRefusedByName) {
   TempDir dir;
   write_file(dir.file("in.csv"), step_csv());
