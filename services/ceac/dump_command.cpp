@@ -40,6 +40,11 @@ int run_dump(const DumpArgs& args) {
     if (!args.output.empty() && std::filesystem::equivalent(args.output, db + part, ec))
       throw std::invalid_argument("--output " + args.output + " is the recording " + db + part +
                                   ": it would be overwritten; give another file");
+  // A misspelt --topic in JSON lines was "0 samples of 0 topics" with exit 0 (CSV refused it).
+  const auto known = recording::dumpable_topics();
+  for (const auto& topic : args.topics)
+    if (std::find(known.begin(), known.end(), topic) == known.end())
+      throw std::invalid_argument("unknown topic '" + topic + "' (ceac dump --list-topics)");
   recording::StoreReader store(db);
   if (args.list_topics) {
     for (const auto& t : store.topics())
@@ -89,7 +94,6 @@ int run_dump(const DumpArgs& args) {
     std::vector<std::string> topics = args.topics;
     if (topics.empty())
       for (const auto& t : store.topics()) topics.push_back(t.name);
-    const auto known = recording::dumpable_topics();
     for (const auto& topic : topics) {
       if (args.topics.empty() && std::find(known.begin(), known.end(), topic) == known.end()) {
         total.unknown_topic += store.count(topic);

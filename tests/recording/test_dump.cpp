@@ -244,6 +244,14 @@ TEST(Dump, CommandLine) {
                              " --format csv --topic no/such");
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.output.find("unknown topic 'no/such'"), std::string::npos) << bad.output;
+  // JSON lines too (was exit 0, "0 samples of 0 topics"), and before any output is written.
+  const auto bad_jsonl = test::run(test::bin("ceac") + " dump " + dir.path().string() +
+                                   " --format jsonl --topic ceac/mocap/frame --topic no/such" +
+                                   " --output " + dir.file("bad.jsonl"));
+  EXPECT_EQ(bad_jsonl.exit_code, 1) << bad_jsonl.output;
+  EXPECT_NE(bad_jsonl.output.find("unknown topic 'no/such'"), std::string::npos)
+      << bad_jsonl.output;
+  EXPECT_FALSE(std::filesystem::exists(dir.file("bad.jsonl")));
 }
 
 // `--output` naming the recording itself truncated it to 0 bytes before reading (found
