@@ -115,6 +115,8 @@ set_tests_properties(test_headers_reachable_by_linking_util PROPERTIES PASS_REGU
                      "kinematics/trunk_angle.hpp: No such file")
 
 # Domains 10..99 are handed out here; keep them unique.
+# Domains 230..232: the --domain of ceac / ceac-task runs inside other tests (found probing the
+# release): 231 test_protocol's finished-session resume, 232 test_task_service's exit checks.
 ceac_add_dds_test(test_dds_roundtrip GATE DOMAIN 10 SOURCES dds/test_dds_roundtrip.cpp
                   LIBS ceac_dds ceac_test_support)
 

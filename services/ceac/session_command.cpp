@@ -462,7 +462,13 @@ void add_session_command(CLI::App& app, Run& run) {
       TerminalOperator op(keys);
       DdsTaskServer server(participant);
       DdsSessionBus bus(participant, store.session_id());
-      if (const int rc = wait_for_peers(*args, participant, server, bus); rc != 0) return rc;
+      // Every trial finished: nothing for a task server, a participant or a logger to do (only
+      // missing questionnaires, on this terminal). docs/protocol.md: "exits 0 at once"; it used
+      // to wait for ceac-task and exit 1 without one.
+      const bool all_finished = store.first_unfinished() == store.trials().size();
+      if (!all_finished) {
+        if (const int rc = wait_for_peers(*args, participant, server, bus); rc != 0) return rc;
+      }
 
       proto::RunnerOptions options;
       options.participant = args->participant;

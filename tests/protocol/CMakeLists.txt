@@ -1,5 +1,6 @@
 # Protocol sessions: the protocol library (pure) and `ceac session` against the real ceac-task.
 ceac_add_unit_test(test_protocol SOURCES test_protocol.cpp LIBS ceac_protocol ceac_test_support)
+add_dependencies(test_protocol ceac)  # AFinishedSessionResumesToAllDoneWithoutPeers
 ceac_add_dds_test(test_session_run DOMAIN 70 TIMEOUT 150 SOURCES test_session_run.cpp
                   LIBS ceac_dds ceac_tasks ceac_test_support nlohmann_json::nlohmann_json)
 add_dependencies(test_session_run ceac ceac-task)

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -438,6 +439,37 @@ TEST(SessionStore, OneRunOfASessionAtATime) {
   auto again = proto::SessionStore::open(req, p);
   EXPECT_TRUE(again.resumed());
   EXPECT_EQ(again.first_unfinished(), 1u);
+}
+
+// docs/protocol.md: "A session whose trials are all finished exits 0 at once ("all done")".
+// It waited for ceac-task instead, and without one exited 1 after --connect-timeout. No task
+// server, participant or logger here (DDS domain 231, nobody on it).
+TEST(SessionStore, AFinishedSessionResumesToAllDoneWithoutPeers) {
+  ceac::test::TempDir dir;
+  const std::string protocol = dir.file("tiny.yaml");
+  ceac::test::write_file(protocol, std::string("root: ") + source("") + "\n" + kTiny);
+  const auto p = proto::load_protocol(protocol);
+  proto::SessionRequest req;
+  req.sessions_root = dir.file("sessions");
+  req.participant = "P03";
+  req.stature_m = 1.78;
+  req.protocol_file = protocol;
+  req.protocol_text = ceac::test::read_file(protocol);
+  {
+    auto s = proto::SessionStore::open(req, p);
+    for (const auto& t : s.trials()) s.mark(t.id, "done", "", 3.0);
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto r =
+      ceac::test::run(ceac::test::bin("ceac") + " session --protocol " + protocol +
+                      " --participant P03 --stature 1.78 --sessions " + dir.file("sessions") +
+                      " --sim --require-logger --domain 231 --connect-timeout 10");
+  const double took_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("all done"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("waiting for ceac-task"), std::string::npos) << r.output;
+  EXPECT_LT(took_s, 8.0) << r.output;
 }
 
 TEST(SessionStore, AtomicWriteReplacesWholeFile) {
