@@ -55,13 +55,15 @@ LoggerConfig load_config(const std::string& path) {
       "", {"commit_period_s", "max_queued", "heartbeat_period_s", "counters_period_s", "log_level",
            "test_max_db_pages", "gap_topics", "gap_periods", "gap_min_s"});
   c.commit_period_s = r.get("commit_period_s", c.commit_period_s, util::in_range(0.001, 0.1));
+  // Bounded before the casts: 0.5 became a queue of 0 and 1e30 (undefined behaviour) one that
+  // dropped every sample, while the logger ran and looked healthy.
   c.max_queued = static_cast<size_t>(
-      r.get<double>("max_queued", static_cast<double>(c.max_queued), util::positive()));
+      r.get<double>("max_queued", static_cast<double>(c.max_queued), util::in_range(1, 1e9)));
   c.heartbeat_period_s = r.get("heartbeat_period_s", c.heartbeat_period_s, util::positive());
   c.counters_period_s = r.get("counters_period_s", c.counters_period_s, util::positive());
   c.log_level = r.get<std::string>("log_level", c.log_level);
   c.test_max_db_pages =
-      static_cast<uint64_t>(r.get<double>("test_max_db_pages", 0.0, util::non_negative()));
+      static_cast<uint64_t>(r.get<double>("test_max_db_pages", 0.0, util::in_range(0, 4e9)));
   c.gap_topics = r.get("gap_topics", c.gap_topics);
   std::vector<std::string> known;
   recording::for_each_topic([&](auto tag) { known.push_back(decltype(tag)::name); });

@@ -15,6 +15,20 @@ namespace ceac {
 namespace {
 using dds::ReturnCode_t;
 
+// max_queued: 1e30 (or 0.5) started a logger that dropped every sample ("1 received, 0
+// committed, 1 dropped") with exit 0. Refused at start-up, naming the key; no DDS reached.
+TEST(Logger, AQueueSizeThatWouldDropEverythingIsRefused) {
+  test::TempDir dir;
+  for (const char* bad : {"max_queued: 1e30", "max_queued: 0.5", "test_max_db_pages: 1e30"}) {
+    test::write_file(dir.file("logger.yaml"), std::string(bad) + "\n");
+    const auto r = test::run(test::bin("ceac-logger") + " --config " + dir.file("logger.yaml") +
+                             " --db " + dir.file("r.db") + " --domain 232 --duration 0.2");
+    EXPECT_EQ(r.exit_code, 1) << bad << ": " << r.output;
+    const std::string key = std::string(bad).substr(0, std::string(bad).find(':'));
+    EXPECT_NE(r.output.find("key '" + key + "'"), std::string::npos) << bad << ": " << r.output;
+  }
+}
+
 TEST(Logger, RecordsEverySampleAndExports) {
   test::TempDir dir;
   const std::string session = dir.file("S-P01");
