@@ -167,26 +167,32 @@ struct ElbowSample {
 int run(int argc, char** argv) {
   CLI::App app{"ceac-sim: the simulated participant in real time (tracker UDP + mocap on DDS)"};
   std::string config_path, arm;
-  int port = -1;
-  int64_t seed = -1;
-  double stature = -1, duration_s = 0;
+  int port = 0;
+  int64_t seed = 0;
+  double stature = 0, duration_s = 0;
   dds::ServiceOptions service;
   app.add_option("--config", config_path, "YAML configuration (services/sim/sim.yaml)");
-  app.add_option("--seed", seed, "Participant seed (same seed, same participant as offline)");
-  app.add_option("--stature", stature, "Stature (m)");
+  // Given means used: with -1 as "not given", --seed -1, --tracker-port -1 or --stature -3 were
+  // silently replaced by the config's values.
+  CLI::Option* seed_opt =
+      app.add_option("--seed", seed, "Participant seed (same seed, same participant as offline)")
+          ->check(CLI::NonNegativeNumber);
+  CLI::Option* stature_opt = app.add_option("--stature", stature, "Stature (m)");
   app.add_option("--arm", arm, "natural | prosthesis")
       ->check(CLI::IsMember({"natural", "prosthesis"}));
-  app.add_option("--tracker-port", port, "UDP port of ceac-tracker on 127.0.0.1");
+  CLI::Option* port_opt =
+      app.add_option("--tracker-port", port, "UDP port of ceac-tracker on 127.0.0.1")
+          ->check(CLI::Range(1, 65535));
   app.add_option("--duration", duration_s, "Exit after this many seconds (0 = until SIGINT)");
   dds::add_service_options(app, service);
   CLI11_PARSE(app, argc, argv);
 
   auto log = util::setup_logging("ceac-sim", {service.level_or("info"), service.log_file});
   SimServiceConfig cfg = load(config_path);
-  if (seed >= 0) cfg.seed = static_cast<uint64_t>(seed);
-  if (stature > 0) cfg.stature_m = stature;
+  if (*seed_opt) cfg.seed = static_cast<uint64_t>(seed);
+  if (*stature_opt) cfg.stature_m = stature;
   if (!arm.empty()) cfg.arm = arm;
-  if (port >= 0) cfg.tracker_port = port;
+  if (*port_opt) cfg.tracker_port = port;
   const dds::ParticipantOptions dds_options = service.participant("ceac-sim");
 
   sim::LiveOptions live_options;

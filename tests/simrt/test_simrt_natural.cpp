@@ -76,3 +76,19 @@ TEST_F(StackTest, NaturalArmReachingRoundOfNineTargetsFinishes) {
   std::printf("reaching round: %d targets, completion %.2f s, max pen height %.3f m\n", acquired,
               completion_s, max_z);
 }
+
+// Flags given are flags used (found probing): --seed -1, --tracker-port -1 and --stature -3 were
+// taken as "not given" and replaced by the config's values with exit 0. Refused at start-up,
+// before DDS (--domain 232 is never reached).
+TEST(SimCli, BadFlagValuesAreRefusedNotIgnored) {
+  for (const char* bad :
+       {"--seed -1", "--tracker-port -1", "--tracker-port 0", "--stature -3", "--stature 0"}) {
+    const auto r = ceac::test::run(ceac::test::bin("ceac-sim") + " --config " +
+                                   ceac::test::source("services/sim/sim.yaml") + " " + bad +
+                                   " --domain 232 --duration 0.2");
+    EXPECT_NE(r.exit_code, 0) << bad << ": " << r.output;
+    const std::string flag = std::string(bad).substr(2, std::string(bad).find(' ') - 2);
+    EXPECT_NE(r.output.find(flag == "stature" ? "stature_m = " : flag), std::string::npos)
+        << bad << ": " << r.output;
+  }
+}
