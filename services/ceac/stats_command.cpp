@@ -1,7 +1,9 @@
 // ceac stats: natural vs prosthesis per condition (3-SD exclusion, Welch t-test, stars).
+#include <algorithm>
 #include <cstdio>
 #include <memory>
 #include <sstream>
+#include <stdexcept>
 
 #include "analysis/stats.hpp"
 #include "commands.hpp"
@@ -43,7 +45,15 @@ void add_stats_command(CLI::App& app, Run& run) {
       std::stringstream by(args->by);
       std::string col;
       while (std::getline(by, col, ','))
-        if (!col.empty()) req.by.push_back(col);
+        if (!col.empty()) {
+          // The group inside a condition leaves one group per cell ("n/a" everywhere); a column
+          // twice only repeats itself: both were accepted and printed as results.
+          if (col == req.group)
+            throw std::invalid_argument("--by " + col + ": it is the --group column");
+          if (std::find(req.by.begin(), req.by.end(), col) != req.by.end())
+            throw std::invalid_argument("--by " + col + ": listed twice");
+          req.by.push_back(col);
+        }
       const auto table = util::read_csv(args->metrics);
       const auto rows = args->per_participant ? analysis::compare_groups_per_participant(
                                                     table, req, args->participant)

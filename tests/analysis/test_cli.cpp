@@ -173,6 +173,23 @@ TEST(AnalyzeCli, DrawingNeedsAPath) {
   EXPECT_NE(r.output.find("--path"), std::string::npos) << r.output;
 }
 
+// --by naming the --group column printed a table of n/a rows; a --by column twice doubled the
+// condition's name. Both exit 0 before.
+TEST(StatsCli, ByMustNotRepeatOrHoldTheGroup) {
+  TempDir dir;
+  write_file(dir.file("m.csv"), "arm,speed,ct\nA,SLOW,1\nA,SLOW,2\nA,SLOW,3\nB,SLOW,2\nB,SLOW,4\n");
+  const std::string stats =
+      bin("ceac") + " stats " + dir.file("m.csv") + " --metric ct --group arm";
+  auto r = run(stats + " --by arm");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("--by arm: it is the --group column"), std::string::npos) << r.output;
+  r = run(stats + " --by speed,,speed");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("--by speed: listed twice"), std::string::npos) << r.output;
+  r = run(stats + " --by speed");
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+}
+
 TEST(StatsCli, JsonAndTable) {
   TempDir dir;
   write_file(dir.file("m.csv"),
