@@ -121,6 +121,14 @@ Path load_path(const std::string& file) {
   if (path.size() < 2)
     throw util::CsvError(file + ":" + std::to_string(table.lines.empty() ? 1 : table.lines.back()) +
                          ":1: a path needs at least 2 points, got " + std::to_string(path.size()));
+  // All points in one place: no start direction, so no completion time, and a "precision" that is
+  // the distance to a point (was accepted with exit 0; ceac-task refuses such a path at load).
+  double length_m = 0;
+  for (size_t i = 1; i < path.size(); ++i)
+    length_m += std::hypot(path.x_m[i] - path.x_m[i - 1], path.y_m[i] - path.y_m[i - 1]);
+  if (!(length_m > 0))
+    throw util::CsvError(file + ":" + std::to_string(table.lines.back()) + ":1: all " +
+                         std::to_string(path.size()) + " points of the path are the same point");
   return path;
 }
 

@@ -165,6 +165,18 @@ TEST(WhatIfCli, OutputIntoTheSessionIsRefused) {
   }
 }
 
+TEST(AnalyzeCli, APathOfOnePointRepeatedIsRefused) {
+  TempDir dir;
+  write_file(dir.file("trial.csv"), drawing_csv());
+  write_file(dir.file("dot.csv"), "x,y\n0.1,0\n0.1,0\n0.1,0\n");
+  auto r = run(bin("ceac") + " analyze --task drawing --path " + dir.file("dot.csv") + " " +
+               dir.file("trial.csv"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find(dir.file("dot.csv") + ":4:1: all 3 points of the path are the same"),
+            std::string::npos)
+      << r.output;
+}
+
 TEST(AnalyzeCli, DrawingNeedsAPath) {
   TempDir dir;
   write_file(dir.file("trial.csv"), drawing_csv());
