@@ -112,6 +112,10 @@ struct Outputs {
 };
 
 int run(int argc, char** argv) {
+  // First, before any hardware is touched: from here every stop signal (SIGHUP from a closed
+  // terminal included) is a request that the code below honours, with the motor stopped if it
+  // was activated. Before this line nothing has touched the elbow.
+  util::install_hardware_stop_handlers();
   CLI::App app{"ceac-controller: the CEAC / CCC elbow controller"};
   std::string config_path, mode;
   bool sim = false;
@@ -236,9 +240,18 @@ int run(int argc, char** argv) {
   // heartbeat and publisher threads above keep the normal policy.
   if (auto s = controller::make_thread_realtime(cfg.realtime); !s.ok())
     throw std::runtime_error(s.message());
+  // A stop requested during start-up: the elbow is configured (output at duty 0 / disabled, or
+  // the port open) but not activated. Stop and disable it, as --stop-motor does, and exit as
+  // after a stop in the loop.
+  if (util::stop_requested()) {
+    elbow->deactivate();
+    log->info("stopped ({}) during start-up, before the elbow was activated: motor disabled",
+              util::signal_name(util::stop_signal_number().load()));
+    return 0;
+  }
   if (auto s = node.start(); !s.ok()) throw std::runtime_error(s.message());
-
-  util::install_stop_handlers();
+  // From here a stop request ends the loop below (or skips it, if it came already) and the
+  // motor is stopped and disabled before exit.
   log->info(
       "mode {} (zeta {} deg, f_c {} Hz, lambda {} 1/s), backend {}, input deadline {} s, domain {}",
       cfg.node.mode, cfg.node.law.deadzone_deg, cfg.node.law.cutoff_hz, cfg.node.law.gain_per_s,
@@ -265,13 +278,15 @@ int run(int argc, char** argv) {
     to_publish.push(std::move(it));
   }
 
-  // SIGINT / SIGTERM: the motor is stopped before the process exits.
+  // A stop signal (install_hardware_stop_handlers): the motor is stopped before the process
+  // exits.
   systemd.stopping();
   node.stop();
   const uint64_t iterations = node.counters().iterations.load();
   join_publisher.join();
   out.command.write(stop_command(iterations + 1));
-  log->info("stopped: motor disabled after {} iterations", iterations);
+  log->info("stopped ({}): motor disabled after {} iterations",
+            util::signal_name(util::stop_signal_number().load()), iterations);
   std::this_thread::sleep_for(std::chrono::milliseconds(50));  // let the last samples go out
   return 0;
 }

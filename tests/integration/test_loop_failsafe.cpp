@@ -1,8 +1,12 @@
 // SIGKILL of the tracker mid-motion: the controller commands omega = 0 within one deadline
 // period, the monitor reports the missed deadline; a restarted tracker resumes control without a
-// jump. Also: SIGTERM stops the motor before exit.
+// jump. Also: SIGTERM (and SIGHUP, SIGQUIT, ...) stops the motor before exit, also during
+// start-up.
 #include <cmath>
+#include <cstring>
+#include <filesystem>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "loop_fixture.hpp"
 #include "util/clock.hpp"
@@ -133,14 +137,21 @@ TEST_F(LoopTest, KilledTrackerStopsTheElbowWithinADeadlineAndRestartResumesWitho
   EXPECT_TRUE(controller->running());
 }
 
-TEST_F(LoopTest, SigtermStopsTheMotorBeforeExit) {
+// A stop signal while the elbow moves: exit 0 (not by the signal), and the last command is
+// "stopped". SIGTERM (systemd's stop), SIGINT (Ctrl-C); and those that by default end the process
+// at once, with a PWM output left at its last duty: SIGHUP (a closed SSH terminal), SIGQUIT
+// (Ctrl-\\), a stray SIGUSR1 / SIGUSR2.
+class LoopSignalTest : public LoopTest, public ::testing::WithParamInterface<int> {};
+
+TEST_P(LoopSignalTest, StopsTheMotorBeforeExit) {
+  const int sig = GetParam();
   cdds::Participant participant(options());
   Collector<cdds::ElbowCommandTopic> commands(participant);
   auto controller = start_controller();
   auto tracker = start_tracker(kMoving);
   ASSERT_TRUE(eventually([&] { return elbow_driven(commands); }, 20s)) << logs();
-  controller->kill(SIGTERM);
-  EXPECT_EQ(controller->wait(5s), 0) << logs();
+  controller->kill(sig);
+  EXPECT_EQ(controller->wait(5s), 0) << sigabbrev_np(sig) << "\n" << logs();
   // Its last command (written before exit) may still be on its way.
   EXPECT_TRUE(eventually(
       [&] {
@@ -152,6 +163,80 @@ TEST_F(LoopTest, SigtermStopsTheMotorBeforeExit) {
   ASSERT_FALSE(all.empty());
   EXPECT_FALSE(all.back().enabled());
   EXPECT_EQ(all.back().extension_velocity_deg_s(), 0.0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Signals, LoopSignalTest,
+                         ::testing::Values(SIGTERM, SIGHUP, SIGQUIT, SIGINT, SIGUSR1, SIGUSR2),
+                         [](const ::testing::TestParamInfo<int>& info) {
+                           return std::string(sigabbrev_np(info.param));
+                         });
+
+namespace {
+// /proc/<pid>/status says the process catches `sig`.
+bool catches(pid_t pid, int sig) {
+  std::istringstream status(read_file("/proc/" + std::to_string(pid) + "/status"));
+  for (std::string line; std::getline(status, line);)
+    if (line.rfind("SigCgt:", 0) == 0)
+      return (std::stoull(line.substr(7), nullptr, 16) >> (sig - 1)) & 1U;
+  return false;
+}
+}  // namespace
+
+// SIGTERM at every point of the start-up, from the controller's first touch of the hardware
+// (the PWM period written, in configure()) on, later and later, and last once its loop runs:
+// the signal is already caught when the hardware is first touched, the exit is never by the
+// signal, and the PWM output (a sysfs tree as the kernel lays it out) is left at duty 0 and
+// disabled, including after it was enabled. (The delays stage the signal; they wait for nothing.)
+TEST_F(LoopTest, SigtermDuringStartUpStopsTheMotor) {
+  namespace fs = std::filesystem;
+  const fs::path pwm = dir_.path() / "pwm" / "pwmchip0";
+  const fs::path gpio = dir_.path() / "gpio";
+  const std::string config = dir_.file("pwm_controller.yaml");
+  write_file(config,
+             "elbow:\n  backend: pwm\n  pwm:\n    pwm_root: " + (dir_.path() / "pwm").string() +
+                 "\n    pwm_chip: 0\n    pwm_channel: 0\n    period_ns: 40000\n"
+                 "    direction_driver: sysfs\n    gpio_sysfs_root: " +
+                 gpio.string() + "\n    gpio_line: 23\n");
+  auto reset_outputs = [&] {  // a stopped motor, its period not yet set
+    fs::create_directories(pwm / "pwm0");
+    write_file((pwm / "npwm").string(), "2\n");
+    write_file((pwm / "export").string(), "");
+    write_file((pwm / "pwm0" / "period").string(), "0\n");
+    write_file((pwm / "pwm0" / "duty_cycle").string(), "0\n");
+    write_file((pwm / "pwm0" / "enable").string(), "0\n");
+    fs::create_directories(gpio / "gpio23");
+    write_file((gpio / "export").string(), "");
+    write_file((gpio / "gpio23" / "direction").string(), "out\n");
+    write_file((gpio / "gpio23" / "value").string(), "0\n");
+  };
+  auto attr = [&](const char* name) { return read_file((pwm / "pwm0" / name).string()); };
+  auto enabled = [&] { return attr("enable").substr(0, 1) == "1"; };
+
+  cdds::Participant participant(options());
+  Collector<cdds::ElbowCommandTopic> commands(participant);
+  // Delays after the first touch (ms); -1: once the loop has written a command.
+  for (const int delay_ms : {0, 1, 3, 10, 30, 60, 100, 200, 400, -1}) {
+    SCOPED_TRACE("delay " + std::to_string(delay_ms) + " ms");
+    reset_outputs();
+    commands.clear();
+    const std::string log = dir_.file("controller_" + std::to_string(delay_ms) + ".log");
+    Process controller(bin("ceac-controller"), {"--domain", domain_arg(), "--config", config}, log);
+    // Polled tightly: the signal goes in within ~0.1 ms of the period's write.
+    const auto give_up = std::chrono::steady_clock::now() + 10s;
+    while (attr("period").rfind("40000", 0) != 0 && std::chrono::steady_clock::now() < give_up)
+      std::this_thread::sleep_for(100us);
+    ASSERT_EQ(attr("period").substr(0, 5), "40000") << read_file(log);
+    EXPECT_TRUE(catches(controller.pid(), SIGTERM)) << "hardware touched before the handler";
+    if (delay_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
+    if (delay_ms < 0) {
+      ASSERT_TRUE(eventually([&] { return commands.size() > 0; }, 20s)) << read_file(log);
+      ASSERT_TRUE(enabled()) << "the loop runs with the output enabled";
+    }
+    controller.kill(SIGTERM);
+    ASSERT_EQ(controller.wait(5s), 0) << read_file(log);
+    EXPECT_FALSE(enabled()) << read_file(log);
+    EXPECT_EQ(attr("duty_cycle").substr(0, 1), "0");
+  }
 }
 
 // The watchdog (a loop stalled inside a driver call) is tested in-process, on the node and on
