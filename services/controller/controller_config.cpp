@@ -4,6 +4,36 @@
 #include "util/config.hpp"
 
 namespace ceac::controller {
+namespace {
+
+/// The `elbow:` section into `cfg` (the backend and its settings).
+void read_elbow(const util::ConfigReader& r, const std::string& path, ControllerConfig& cfg) {
+  cfg.backend =
+      r.get<std::string>("elbow.backend", cfg.backend, util::one_of({"sim", "roboclaw", "pwm"}));
+  cfg.sim.initial_flexion_deg =
+      r.get<double>("elbow.sim.initial_flexion_deg", cfg.sim.initial_flexion_deg);
+  cfg.sim.position_noise_deg = r.get<double>("elbow.sim.position_noise_deg",
+                                             cfg.sim.position_noise_deg, util::non_negative());
+  cfg.sim.motor_time_constant_s = r.get<double>("elbow.sim.motor_time_constant_s",
+                                                cfg.sim.motor_time_constant_s, util::positive());
+  if (r.has("elbow.roboclaw")) {
+    if (r.has("elbow.roboclaw.loop_period_s"))
+      throw util::ConfigError(path +
+                              ": key 'elbow.roboclaw.loop_period_s' is the controller's "
+                              "'loop.period_s': set that one");
+    cfg.roboclaw = hw::roboclaw_config_from(r.child("elbow.roboclaw"));
+  }
+  if (r.has("elbow.pwm")) cfg.pwm = hw::pwm_config_from(r.child("elbow.pwm"));
+}
+
+}  // namespace
+
+ControllerConfig load_elbow_config(const std::string& path) {
+  ControllerConfig cfg;
+  if (path.empty()) return cfg;
+  read_elbow(util::ConfigReader::from_file(path), path, cfg);
+  return cfg;
+}
 
 ControllerConfig load_config(const std::string& path) {
   ControllerConfig cfg;
@@ -65,24 +95,9 @@ ControllerConfig load_config(const std::string& path) {
         return std::nullopt;
       });
   cfg.realtime.lock_memory = r.get<bool>("realtime.lock_memory", cfg.realtime.lock_memory);
-  cfg.backend =
-      r.get<std::string>("elbow.backend", cfg.backend, util::one_of({"sim", "roboclaw", "pwm"}));
-  cfg.sim.initial_flexion_deg =
-      r.get<double>("elbow.sim.initial_flexion_deg", cfg.sim.initial_flexion_deg);
-  cfg.sim.position_noise_deg = r.get<double>("elbow.sim.position_noise_deg",
-                                             cfg.sim.position_noise_deg, util::non_negative());
-  cfg.sim.motor_time_constant_s = r.get<double>("elbow.sim.motor_time_constant_s",
-                                                cfg.sim.motor_time_constant_s, util::positive());
-  if (r.has("elbow.roboclaw")) {
-    if (r.has("elbow.roboclaw.loop_period_s"))
-      throw util::ConfigError(path +
-                              ": key 'elbow.roboclaw.loop_period_s' is the controller's "
-                              "'loop.period_s': set that one");
-    cfg.roboclaw = hw::roboclaw_config_from(r.child("elbow.roboclaw"));
-  }
+  read_elbow(r, path, cfg);
   // The drive's wire-time check (one read()+write() per loop period) uses the loop's own period.
   cfg.roboclaw.loop_period_s = c.loop_period_s;
-  if (r.has("elbow.pwm")) cfg.pwm = hw::pwm_config_from(r.child("elbow.pwm"));
   return cfg;
 }
 

@@ -64,6 +64,11 @@ struct ControllerConfig {
 /// Reads `path` (empty = defaults). Throws util::ConfigError naming the file, key and value.
 ControllerConfig load_config(const std::string& path);
 
+/// Only the `elbow:` section of `path` (empty = defaults), the rest of the file unread: what
+/// `--stop-motor` needs, so that a mistake elsewhere cannot keep it from stopping the motor.
+/// Throws util::ConfigError naming the file, key and value.
+ControllerConfig load_elbow_config(const std::string& path);
+
 /// The limits in force: the tighter of the top-level `limits:` and the backend's own
 /// `elbow.<backend>.limits:` (a ROM narrowed for one participant on either is kept). The
 /// controller and the drive then enforce the same ones. Throws if they do not overlap.

@@ -4,6 +4,7 @@
 // never touches DDS: its outputs go to a publisher thread through a bounded queue, and its
 // counters reach the heartbeat as atomics.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
 #include <thread>
 
@@ -111,6 +112,51 @@ struct Outputs {
   }
 };
 
+/// --stop-motor (systemd's ExecStopPost, after a crash or a kill): reads only what stopping the
+/// elbow needs, the `elbow:` section, so that a mistake anywhere else in controller.yaml (the
+/// likely cause of the crash) cannot leave the motor running. The rest is best effort: its
+/// errors are warnings. Exit 0 = the elbow was stopped and disabled; 1 = it could not be (why).
+int stop_configured_motor(const std::string& config_path, bool sim, spdlog::logger& log) {
+  controller::ControllerConfig cfg;
+  try {
+    cfg = controller::load_elbow_config(config_path);
+  } catch (const std::exception& e) {
+    log.critical("--stop-motor: cannot read the elbow: section, the motor was NOT stopped: {}",
+                 e.what());
+    return 1;
+  }
+  try {  // the whole file when it reads: the same limits and loop period as the controller's
+    cfg = controller::load_config(config_path);
+  } catch (const std::exception& e) {
+    log.warn("--stop-motor: ignored (only elbow: is needed to stop the motor): {}", e.what());
+  }
+  if (sim) cfg.backend = "sim";
+  // The RoboClaw's wire-time check is against the loop period (loop.period_s, maybe unread
+  // here): a stop is one command, not a loop, so only the largest period allowed is checked.
+  cfg.roboclaw.loop_period_s = std::max(cfg.roboclaw.loop_period_s, 0.1);
+  try {
+    controller::apply_tighter_limits(cfg);
+  } catch (const std::exception& e) {
+    log.warn("--stop-motor: ignored (only elbow: is needed to stop the motor): {}", e.what());
+  }
+  try {
+    std::unique_ptr<hw::ElbowInterface> elbow = controller::make_elbow(cfg);
+    if (auto s = elbow->configure(); !s) {
+      log.critical("--stop-motor: the motor was NOT stopped: {}",
+                   s.context("elbow configure").message());
+      return 1;
+    }
+    // configure() left the output at duty 0 / disabled (PWM) or opened the port; deactivate()
+    // sends the stop (RoboClaw speed 0) and disables it.
+    elbow->deactivate();
+    log.info("elbow {} stopped and disabled", elbow->backend());
+  } catch (const std::exception& e) {
+    log.critical("--stop-motor: the motor was NOT stopped: {}", e.what());
+    return 1;
+  }
+  return 0;
+}
+
 int run(int argc, char** argv) {
   // First, before any hardware is touched: from here every stop signal (SIGHUP from a closed
   // terminal included) is a request that the code below honours, with the motor stopped if it
@@ -137,6 +183,7 @@ int run(int argc, char** argv) {
   util::LogOptions log_options{service.level_or("info"), service.log_file};
   log_options.non_blocking = true;  // a stalled log pipe or disk must never stall the loop
   auto log = util::setup_logging("ceac-controller", log_options);
+  if (stop_motor) return stop_configured_motor(config_path, sim, *log);
   controller::ControllerConfig cfg = controller::load_config(config_path);
   if (sim) cfg.backend = "sim";
   controller::apply_tighter_limits(cfg);
@@ -149,13 +196,6 @@ int run(int argc, char** argv) {
   std::unique_ptr<hw::ElbowInterface> elbow = controller::make_elbow(cfg);
   if (auto s = elbow->configure(); !s)
     throw std::runtime_error(s.context("elbow configure").message());
-  if (stop_motor) {
-    // configure() left the output at duty 0 / disabled (PWM) or opened the port; deactivate()
-    // sends the stop (RoboClaw speed 0) and disables it.
-    elbow->deactivate();
-    log->info("elbow {} stopped and disabled", elbow->backend());
-    return 0;
-  }
 
   dds::Participant participant(dds_options);
   Outputs out(participant);
