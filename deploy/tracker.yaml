@@ -33,6 +33,7 @@ axes:                         # tracking universe (OpenVR standing universe)
 validation:
   max_jump_m: 0.15            # SLAM relocalisation guard
   max_jump_deg: 30.0
+  max_rate_deg_s: 360.0       # a turn faster than this (+ 3 deg) between rows is a jump too; 0 = off
   quaternion_norm_tolerance: 0.05
   max_age_s: 0.05             # rows older than this (device time against arrival) are refused
   clock_drift_ppm: 500        # allowed drift between the tracker PC's clock and ours

@@ -117,7 +117,14 @@ bool PoseValidator::far(const PoseSample& a, const PoseSample& b) const {
   double dot = 0;
   for (int i = 0; i < 4; ++i) dot += a.q_wxyz[i] * b.q_wxyz[i];
   const double angle_deg = 2.0 * std::acos(std::fmin(1.0, std::fabs(dot))) * 180.0 / M_PI;
-  return std::sqrt(d2) > config_.max_jump_m || angle_deg > config_.max_jump_deg;
+  double max_deg = config_.max_jump_deg;
+  if (config_.max_rate_deg_s > 0.0) {
+    // 3 deg of slack: the tracker's noise and time-stamp jitter on a fast but real movement.
+    constexpr double kRateSlackDeg = 3.0;
+    const double dt_s = std::fabs(a.device_time_s - b.device_time_s);
+    max_deg = std::fmin(max_deg, kRateSlackDeg + config_.max_rate_deg_s * dt_s);
+  }
+  return std::sqrt(d2) > config_.max_jump_m || angle_deg > max_deg;
 }
 
 std::optional<Rejection> PoseValidator::check(PoseSample& s, int64_t now_mono_ns) {

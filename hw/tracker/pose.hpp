@@ -52,6 +52,11 @@ struct PoseValidatorConfig {
   double max_jump_m = 0.15;  ///< position change between samples beyond which it is a jump (m)
   double max_jump_deg =
       30.0;  ///< orientation change between samples beyond which it is a jump (deg)
+  /// Fastest the orientation may turn between two samples (deg/s; 0 = no rate check): a
+  /// change beyond max_rate_deg_s * dt + 3 deg is a jump too (kJump), so that rows each within
+  /// max_jump_deg but together no trunk's motion (0 and 25 deg alternating at 90 Hz) are refused.
+  /// A trunk flexes at ~100-200 deg/s at most.
+  double max_rate_deg_s = 360.0;
   double quaternion_norm_tolerance = 0.05;  ///< |‖q‖ - 1| accepted (then normalised)
   /// A new pose after a jump is accepted once it has held this long (s). Longer than the
   /// controller's input.max_dt_s (0.2 s), so that the controller re-seeds on the gap instead of

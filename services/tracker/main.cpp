@@ -66,9 +66,10 @@ TrackerConfig load(const std::string& path) {
   r.reject_unknown("sim", {"profile", "rate_hz", "sway_deg", "sway_hz", "start_s", "amplitude_deg",
                            "ramp_deg_s", "period_s", "noise_deg"});
   r.reject_unknown("axes", {"up", "forward", "tracker_forward"});
-  r.reject_unknown("validation", {"max_jump_m", "max_jump_deg", "quaternion_norm_tolerance",
-                                  "relocalisation_holdoff_s", "max_time_gap_s", "max_age_s",
-                                  "clock_drift_ppm", "rebase_silence_s"});
+  r.reject_unknown("validation",
+                   {"max_jump_m", "max_jump_deg", "max_rate_deg_s", "quaternion_norm_tolerance",
+                    "relocalisation_holdoff_s", "max_time_gap_s", "max_age_s", "clock_drift_ppm",
+                    "rebase_silence_s"});
   c.source_id = r.get<std::string>("source_id", c.source_id);
   c.source = r.get<std::string>("source", c.source, util::one_of({"udp", "csv", "sim"}));
   c.udp.bind_address = r.get<std::string>("udp.bind", c.udp.bind_address);
@@ -111,6 +112,8 @@ TrackerConfig load(const std::string& path) {
       r.get<double>("validation.max_jump_m", c.validation.max_jump_m, util::positive());
   c.validation.max_jump_deg =
       r.get<double>("validation.max_jump_deg", c.validation.max_jump_deg, util::positive());
+  c.validation.max_rate_deg_s = r.get<double>("validation.max_rate_deg_s",
+                                              c.validation.max_rate_deg_s, util::in_range(0, 1e5));
   c.validation.relocalisation_holdoff_s =
       r.get<double>("validation.relocalisation_holdoff_s", c.validation.relocalisation_holdoff_s,
                     util::in_range(0, 5));

@@ -73,6 +73,55 @@ TEST(PoseValidator, RejectsEachKind) {
   EXPECT_EQ(v.check(resent), Rejection::kDuplicate);  // a datagram sent twice
 }
 
+// The independent probe of 18 Dec: rows each within max_jump_deg (30) but together no trunk's
+// motion drove the elbow at full speed: 0 and 25 deg alternating at 90 Hz (2250 deg/s), and a
+// ramp of 29 deg per row to 110 deg. A turn faster than max_rate_deg_s (360) between rows is a
+// jump; a fast but real trunk movement (150 deg/s) is not.
+TEST(PoseValidator, TurnsNoTrunkCanMakeAreJumpsAndFastRealOnesAreNot) {
+  auto about_x = [](double t, double deg) {
+    const double h = deg * M_PI / 360.0;
+    return *parse_pose_row("0," + std::to_string(t) + ",0,1.4,0," + std::to_string(std::cos(h)) +
+                           "," + std::to_string(std::sin(h)) + ",0,0");
+  };
+  {
+    PoseValidator v;
+    int accepted_leaning = 0;
+    for (int i = 0; i < 90; ++i) {
+      auto p = about_x(100.0 + i / 90.0, i % 2 ? 25.0 : 0.0);
+      const auto r = v.check(p);
+      if (i % 2) {
+        EXPECT_EQ(r, Rejection::kJump) << i;
+      }
+      accepted_leaning += (i % 2 && !r) ? 1 : 0;
+    }
+    EXPECT_EQ(accepted_leaning, 0);
+  }
+  {
+    PoseValidator v;
+    auto upright = about_x(200.0, 0.0);
+    ASSERT_FALSE(v.check(upright));
+    for (int i = 1; i <= 4; ++i) {  // 29 deg per row, up to 116 deg: all refused
+      auto p = about_x(200.0 + i / 90.0, 29.0 * i);
+      EXPECT_EQ(v.check(p), Rejection::kJump) << i;
+    }
+  }
+  {
+    PoseValidator v;
+    for (int i = 0; i < 90; ++i) {  // 150 deg/s for 0.6 s, then held: all accepted
+      auto p = about_x(300.0 + i / 90.0, std::fmin(150.0 * i / 90.0, 90.0));
+      EXPECT_FALSE(v.check(p)) << i;
+    }
+  }
+  {
+    PoseValidatorConfig off;
+    off.max_rate_deg_s = 0.0;  // the rate check off: only max_jump_deg
+    PoseValidator v(off);
+    auto a = about_x(400.0, 0.0), b = about_x(400.0 + 1.0 / 90, 25.0);
+    EXPECT_FALSE(v.check(a));
+    EXPECT_FALSE(v.check(b));
+  }
+}
+
 // Found in review: one bad time stamp, or a tracker PC whose clock reset, made every later pose
 // "time going backwards" for good (the sender tool's --loop did it on its own each lap).
 TEST(PoseValidator, RecoversFromAClockResetAndIgnoresALoneBadTimeStamp) {
