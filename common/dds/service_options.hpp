@@ -42,7 +42,9 @@ struct ServiceOptions {
 
 /// Adds --domain, --profiles, --participant-profile to a command line.
 inline void add_dds_flags(CLI::App& app, DdsFlags& f) {
-  app.add_option("--domain", f.domain, "DDS domain id (default: CEAC_DDS_DOMAIN or 0)");
+  // Range-checked here: a negative id was read as "not given" and silently became domain 0.
+  app.add_option("--domain", f.domain, "DDS domain id (default: CEAC_DDS_DOMAIN or 0)")
+      ->check(CLI::Range(0, 232));
   app.add_option("--profiles", f.base.profiles_file, "Fast DDS XML profiles file");
   app.add_option("--participant-profile", f.base.profile, "Participant profile name");
   app.add_option("--security", f.base.security_dir,

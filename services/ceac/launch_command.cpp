@@ -96,6 +96,16 @@ std::vector<util::ProcessSpec> load_launch_file(const std::string& path, int dom
     s.command[0] = resolve(s.command[0]);
     s.env = env;
     read_env(list[i]["env"], path, key + ".env", s.env);
+    if (domain >= 0) {
+      // launch --domain is for every process: one that names its own (a flag wins over the
+      // environment) would run on another domain, unseen by the rest.
+      for (const auto& word : s.command)
+        if (word == "--domain" || word.rfind("--domain=", 0) == 0)
+          throw entry_error(path, key,
+                            ".command: sets its own --domain, but launch --domain " +
+                                std::to_string(domain) + " is for every process; remove one");
+      s.env["CEAC_DDS_DOMAIN"] = std::to_string(domain);
+    }
     s.required = p.get<bool>("required", true);
     s.start_delay_s = p.get<double>("start_delay_s", 0.0, util::non_negative());
     const std::string restart = p.get<std::string>("restart", "never");
@@ -123,7 +133,8 @@ void add_launch_command(CLI::App& app, Run& run) {
   CLI::App* cmd = app.add_subcommand(
       "launch", "Start a deployment's services from one YAML file (deploy/sim.yaml)");
   cmd->add_option("file", args->file, "Launch file")->required()->check(CLI::ExistingFile);
-  cmd->add_option("--domain", args->domain, "DDS domain for every process (CEAC_DDS_DOMAIN)");
+  cmd->add_option("--domain", args->domain, "DDS domain for every process (CEAC_DDS_DOMAIN)")
+      ->check(CLI::Range(0, 232));
   cmd->add_option("--security", args->security_dir,
                   "DDS-Security directory for every process (CEAC_SECURITY_DIR; "
                   "docs/security.md)")

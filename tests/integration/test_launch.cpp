@@ -163,6 +163,26 @@ TEST(Launch, MalformedEntriesAreRefusedNamingTheirKey) {
   refused("processes:\n" + a + "    bogus: 1\n", "unknown key 'processes[0].bogus'");
   // Past INT_MAX the cast to int was undefined behaviour.
   refused("processes:\n" + a + "    max_restarts: 1e30\n", "processes[0].max_restarts");
+  // launch --domain is for every process: a child's own --domain (which a flag makes win over
+  // the environment) or CEAC_DDS_DOMAIN in its env ran it elsewhere (independent probe, 18 Dec).
+  write_file(dir.file("d.yaml"), "processes:\n  - name: c\n    command: [sleep, --domain, '0']\n");
+  auto own = run(bin("ceac") + " launch --dry-run --domain 229 " + dir.file("d.yaml"));
+  EXPECT_EQ(own.exit_code, 1) << own.output;
+  EXPECT_NE(own.output.find("processes[0].command: sets its own --domain"), std::string::npos)
+      << own.output;
+  write_file(dir.file("e.yaml"),
+             "processes:\n  - name: c\n    command: [sh, -c, 'echo D=$CEAC_DDS_DOMAIN']\n"
+             "    env: {CEAC_DDS_DOMAIN: '0'}\n");
+  auto env_domain = run(bin("ceac") + " launch --domain 229 " + dir.file("e.yaml"));
+  EXPECT_NE(env_domain.output.find("[c] D=229"), std::string::npos) << env_domain.output;
+  // A negative domain was read as "not given" and silently became 0.
+  auto negative = run(bin("ceac") + " launch --dry-run --domain -1 " + dir.file("e.yaml"));
+  EXPECT_NE(negative.exit_code, 0) << negative.output;
+  // (timeout: before the check this controller ran on domain 0 until killed)
+  auto service =
+      run("timeout 10 " + bin("ceac-controller") + " --sim --domain -1 --log-level warn");
+  EXPECT_NE(service.exit_code, 0) << service.output;
+  EXPECT_NE(service.output.find("--domain"), std::string::npos) << service.output;
   write_file(dir.file("ok.yaml"), "env: {A: '1'}\nprocesses:\n" + a + "    env: {B: x}\n");
   auto r = run(bin("ceac") + " launch --dry-run " + dir.file("ok.yaml"));
   EXPECT_EQ(r.exit_code, 0) << r.output;
