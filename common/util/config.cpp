@@ -84,7 +84,12 @@ ConfigReader ConfigReader::child(const std::string& dotted_key) const {
 void ConfigReader::reject_unknown(const std::string& dotted_key,
                                   const std::vector<std::string>& known) const {
   YAML::Node map = dotted_key.empty() ? root_ : find(dotted_key);
-  if (!map || !map.IsMap()) return;
+  if (!map || map.IsNull()) return;
+  // A section given as a list or a scalar (limits: 5) left every key at its default, unseen.
+  if (!map.IsMap())
+    throw ConfigError(source_ + ": key '" +
+                      (dotted_key.empty() ? std::string("(the file)") : full(dotted_key)) +
+                      "' must be a mapping, not " + scalar_text(map));
   for (const auto& item : map) {
     const auto key = item.first.as<std::string>();
     if (std::find(known.begin(), known.end(), key) == known.end()) {

@@ -8,6 +8,11 @@ namespace {
 
 /// The `elbow:` section into `cfg` (the backend and its settings).
 void read_elbow(const util::ConfigReader& r, const std::string& path, ControllerConfig& cfg) {
+  // A mistyped key would silently keep its default (an elbow.sim.bogus, a whole section given as
+  // a list): each section names its keys.
+  r.reject_unknown("elbow", {"backend", "sim", "roboclaw", "pwm"});
+  r.reject_unknown("elbow.sim",
+                   {"initial_flexion_deg", "position_noise_deg", "motor_time_constant_s"});
   cfg.backend =
       r.get<std::string>("elbow.backend", cfg.backend, util::one_of({"sim", "roboclaw", "pwm"}));
   cfg.sim.initial_flexion_deg =
@@ -41,6 +46,13 @@ ControllerConfig load_config(const std::string& path) {
   NodeConfig& c = cfg.node;
   auto r = util::ConfigReader::from_file(path);
   r.reject_unknown("", {"mode", "law", "limits", "input", "loop", "elbow", "live", "realtime"});
+  // Each section's keys too: a typo (limits.max_velocty_deg_s) kept the default without a word.
+  r.reject_unknown("law", {"deadzone_deg", "cutoff_hz", "gain_per_s"});
+  r.reject_unknown("limits",
+                   {"max_velocity_deg_s", "min_flexion_deg", "max_flexion_deg", "braking_time_s"});
+  r.reject_unknown("input", {"rate_hz", "deadline_periods", "deadline_s", "max_dt_s", "source_id",
+                             "release_s", "max_abs_phi_deg", "start_max_abs_phi_deg"});
+  r.reject_unknown("loop", {"period_s", "watchdog_s"});
   c.mode = r.get<std::string>("mode", c.mode, util::one_of({"ceac", "ccc", "locked"}));
   c.law.deadzone_deg = r.get<double>("law.deadzone_deg", c.law.deadzone_deg);
   c.law.cutoff_hz = r.get<double>("law.cutoff_hz", c.law.cutoff_hz);

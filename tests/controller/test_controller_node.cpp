@@ -312,6 +312,24 @@ TEST(ControllerConfig, RealtimeAndLiveBoundsAreCheckedByName) {
   test::write_file(dir.file("c.yaml"), "input:\n  deadline_s: 0.07\n");
   EXPECT_DOUBLE_EQ(controller::load_config(dir.file("c.yaml")).node.input_deadline_s, 0.07);
   EXPECT_NEAR(controller::load_config("").node.input_deadline_s, 5.0 / 90.0, 1e-12);
+  // Independent probe, 18 Dec: a typo in a section, or a section of the wrong kind, kept the
+  // default without a word (limits.max_velocty_deg_s: 9 ran with 50 deg/s).
+  EXPECT_NE(load_error("limits:\n  max_velocty_deg_s: 9\n")
+                .find("unknown key 'limits.max_velocty_deg_s'"),
+            std::string::npos);
+  EXPECT_NE(load_error("law:\n  gian_per_s: 3\n").find("unknown key 'law.gian_per_s'"),
+            std::string::npos);
+  EXPECT_NE(load_error("input:\n  rate: 60\n").find("unknown key 'input.rate'"), std::string::npos);
+  EXPECT_NE(load_error("loop:\n  period: 0.01\n").find("unknown key 'loop.period'"),
+            std::string::npos);
+  EXPECT_NE(load_error("elbow:\n  sim:\n    bogus: 1\n").find("unknown key 'elbow.sim.bogus'"),
+            std::string::npos);
+  EXPECT_NE(load_error("elbow:\n  backnd: pwm\n").find("unknown key 'elbow.backnd'"),
+            std::string::npos);
+  EXPECT_NE(load_error("law: [1, 2, 3]\n").find("key 'law' must be a mapping"), std::string::npos);
+  EXPECT_NE(load_error("limits: 5\n").find("key 'limits' must be a mapping"), std::string::npos);
+  EXPECT_NE(load_error("just a scalar\n").find("must be a mapping"), std::string::npos);
+  EXPECT_EQ(load_error("law:\nloop:\n  period_s: 0.004\n"), "");  // an empty section is none
 }
 
 TEST(ControllerConfig, TheRoboclawWireCheckUsesTheLoopsOwnPeriod) {
