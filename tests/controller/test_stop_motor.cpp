@@ -3,12 +3,10 @@
 // sysfs tree laid out as the kernel's, must leave it at duty 0 and disabled.
 #include <gtest/gtest.h>
 
-#include <filesystem>
-
+#include "fake_pwm_sysfs.hpp"
 #include "support.hpp"
 
 using namespace ceac::test;
-namespace fs = std::filesystem;
 
 namespace {
 
@@ -17,22 +15,8 @@ namespace {
 class KilledPwmController {
  public:
   explicit KilledPwmController(const std::string& rest = "", const std::string& elbow_extra = "") {
-    fs::create_directories(pwm_ / "pwm0");
-    write_file((pwm_ / "npwm").string(), "2\n");
-    write_file((pwm_ / "export").string(), "");
-    write_file((pwm_ / "pwm0" / "period").string(), "40000\n");
-    write_file((pwm_ / "pwm0" / "duty_cycle").string(), "20000\n");
-    write_file((pwm_ / "pwm0" / "enable").string(), "1\n");
-    fs::create_directories(gpio_ / "gpio23");
-    write_file((gpio_ / "export").string(), "");
-    write_file((gpio_ / "gpio23" / "direction").string(), "out\n");
-    write_file((gpio_ / "gpio23" / "value").string(), "1\n");
-    write_file(tmp_.file("controller.yaml"),
-               "elbow:\n  backend: pwm\n" + elbow_extra +
-                   "  pwm:\n    pwm_root: " + (tmp_.path() / "pwm").string() +
-                   "\n    pwm_chip: 0\n    pwm_channel: 0\n    period_ns: 40000\n"
-                   "    direction_driver: sysfs\n    gpio_sysfs_root: " +
-                   gpio_.string() + "\n    gpio_line: 23\n" + rest);
+    pwm_.set("40000", "20000", true, true);
+    write_file(tmp_.file("controller.yaml"), pwm_.elbow_yaml(elbow_extra) + rest);
   }
   /// `ceac-controller --config controller.yaml --stop-motor`: its exit code.
   int stop_motor() {
@@ -41,13 +25,12 @@ class KilledPwmController {
     return stop.wait(std::chrono::seconds(20));
   }
   std::string log() const { return read_file(tmp_.file("stop.log")); }
-  std::string duty() const { return read_file((pwm_ / "pwm0" / "duty_cycle").string()); }
-  std::string enable() const { return read_file((pwm_ / "pwm0" / "enable").string()); }
+  std::string duty() const { return pwm_.attr("duty_cycle"); }
+  std::string enable() const { return pwm_.attr("enable"); }
 
  private:
   TempDir tmp_;
-  fs::path pwm_ = tmp_.path() / "pwm" / "pwmchip0";
-  fs::path gpio_ = tmp_.path() / "gpio";
+  FakePwmSysfs pwm_{tmp_.path()};
 };
 
 }  // namespace

@@ -4,10 +4,10 @@
 // start-up.
 #include <cmath>
 #include <cstring>
-#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "fake_pwm_sysfs.hpp"
 #include "loop_fixture.hpp"
 #include "util/clock.hpp"
 
@@ -188,54 +188,34 @@ bool catches(pid_t pid, int sig) {
 // signal, and the PWM output (a sysfs tree as the kernel lays it out) is left at duty 0 and
 // disabled, including after it was enabled. (The delays stage the signal; they wait for nothing.)
 TEST_F(LoopTest, SigtermDuringStartUpStopsTheMotor) {
-  namespace fs = std::filesystem;
-  const fs::path pwm = dir_.path() / "pwm" / "pwmchip0";
-  const fs::path gpio = dir_.path() / "gpio";
+  FakePwmSysfs pwm(dir_.path());
   const std::string config = dir_.file("pwm_controller.yaml");
-  write_file(config,
-             "elbow:\n  backend: pwm\n  pwm:\n    pwm_root: " + (dir_.path() / "pwm").string() +
-                 "\n    pwm_chip: 0\n    pwm_channel: 0\n    period_ns: 40000\n"
-                 "    direction_driver: sysfs\n    gpio_sysfs_root: " +
-                 gpio.string() + "\n    gpio_line: 23\n");
-  auto reset_outputs = [&] {  // a stopped motor, its period not yet set
-    fs::create_directories(pwm / "pwm0");
-    write_file((pwm / "npwm").string(), "2\n");
-    write_file((pwm / "export").string(), "");
-    write_file((pwm / "pwm0" / "period").string(), "0\n");
-    write_file((pwm / "pwm0" / "duty_cycle").string(), "0\n");
-    write_file((pwm / "pwm0" / "enable").string(), "0\n");
-    fs::create_directories(gpio / "gpio23");
-    write_file((gpio / "export").string(), "");
-    write_file((gpio / "gpio23" / "direction").string(), "out\n");
-    write_file((gpio / "gpio23" / "value").string(), "0\n");
-  };
-  auto attr = [&](const char* name) { return read_file((pwm / "pwm0" / name).string()); };
-  auto enabled = [&] { return attr("enable").substr(0, 1) == "1"; };
+  write_file(config, pwm.elbow_yaml());
 
   cdds::Participant participant(options());
   Collector<cdds::ElbowCommandTopic> commands(participant);
   // Delays after the first touch (ms); -1: once the loop has written a command.
   for (const int delay_ms : {0, 1, 3, 10, 30, 60, 100, 200, 400, -1}) {
     SCOPED_TRACE("delay " + std::to_string(delay_ms) + " ms");
-    reset_outputs();
+    pwm.set("0", "0", false, false);  // a stopped motor, its period not yet set
     commands.clear();
     const std::string log = dir_.file("controller_" + std::to_string(delay_ms) + ".log");
     Process controller(bin("ceac-controller"), {"--domain", domain_arg(), "--config", config}, log);
     // Polled tightly: the signal goes in within ~0.1 ms of the period's write.
     const auto give_up = std::chrono::steady_clock::now() + 10s;
-    while (attr("period").rfind("40000", 0) != 0 && std::chrono::steady_clock::now() < give_up)
+    while (pwm.attr("period").rfind("40000", 0) != 0 && std::chrono::steady_clock::now() < give_up)
       std::this_thread::sleep_for(100us);
-    ASSERT_EQ(attr("period").substr(0, 5), "40000") << read_file(log);
+    ASSERT_EQ(pwm.attr("period").substr(0, 5), "40000") << read_file(log);
     EXPECT_TRUE(catches(controller.pid(), SIGTERM)) << "hardware touched before the handler";
     if (delay_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
     if (delay_ms < 0) {
       ASSERT_TRUE(eventually([&] { return commands.size() > 0; }, 20s)) << read_file(log);
-      ASSERT_TRUE(enabled()) << "the loop runs with the output enabled";
+      ASSERT_TRUE(pwm.enabled()) << "the loop runs with the output enabled";
     }
     controller.kill(SIGTERM);
     ASSERT_EQ(controller.wait(5s), 0) << read_file(log);
-    EXPECT_FALSE(enabled()) << read_file(log);
-    EXPECT_EQ(attr("duty_cycle").substr(0, 1), "0");
+    EXPECT_FALSE(pwm.enabled()) << read_file(log);
+    EXPECT_EQ(pwm.attr("duty_cycle").substr(0, 1), "0");
   }
 }
 
