@@ -7,6 +7,7 @@ udp:
   allowed_senders: [127.0.0.0/8]  # on the Pi: the tracker PC's address, e.g. [192.168.10.2]
   max_rows_per_datagram: 64   # a datagram with more rows is refused whole
   max_rows_per_poll: 256      # rows handled between publishing and reporting
+  sender_release_s: 1.0       # one sender is followed; another only after it is silent this long
 calibration:                  # docs/tracker-udp.md, "Calibration"
   # file: /var/lib/ceac/tracker-vive-back.calibration   # default: <state dir>/tracker-<id>.calibration
   # on_missing: wait          # default: wait for udp (valid = false until `ceac calibrate`),

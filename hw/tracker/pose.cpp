@@ -34,6 +34,8 @@ const char* to_string(Rejection r) {
       return "rejected_sender";
     case Rejection::kTooManyRows:
       return "rejected_datagram_rows";
+    case Rejection::kOtherSender:
+      return "rejected_other_sender";
   }
   return "rejected_other";
 }

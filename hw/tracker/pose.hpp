@@ -37,8 +37,9 @@ enum class Rejection {
   kStale,                 ///< older than max_age_s by its device time against arrival
   kSender,                ///< a datagram from an address not in udp.allowed_senders
   kTooManyRows,           ///< a datagram with more rows than udp.max_rows_per_datagram
+  kOtherSender,           ///< a datagram from a second sender while another one is followed
 };
-constexpr int kRejectionKinds = 11;
+constexpr int kRejectionKinds = 12;
 const char* to_string(Rejection r);  ///< counter name, e.g. "rejected_jump"
 
 /// Parses one row; an unparsable row is a Status that says why (the caller counts it), and
@@ -114,6 +115,9 @@ class PoseValidator {
     have_pose_candidate_ = false;
     age_.reset();
   }
+  /// Another sender is followed: its clock's offset is not the last one's. The last pose stays
+  /// the base of the jump check (a new sender must agree with where the trunk was).
+  void forget_clock() { age_.reset(); }
   /// The age (s) of the last row that reached the age check.
   double last_age_s() const { return last_age_s_; }
 

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <random>
 #include <stdexcept>
@@ -18,6 +19,7 @@
 #include "util/csv.hpp"
 #include "util/errno_text.hpp"
 #include "util/receive_stamp.hpp"
+#include "util/source_lock.hpp"
 
 namespace ceac::hw {
 
@@ -32,6 +34,9 @@ class UdpSource : public PoseSource {
     filter_ = std::move(*filter);
     if (o.max_rows_per_poll < 1 || o.max_rows_per_datagram < 1)
       throw std::invalid_argument("UDP row limits must be at least 1");
+    if (!(o.sender_release_s > 0.0) || o.sender_release_s > 3600.0)
+      throw std::invalid_argument("udp.sender_release_s must be in (0, 3600] s");
+    lock_ = util::SourceLock({}, util::s_to_ns(o.sender_release_s));
     fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
     if (fd_ < 0) throw std::runtime_error("cannot create UDP socket: " + util::errno_text(errno));
     // No SO_REUSEADDR: a second tracker on the same port must fail to start, not silently take
@@ -106,15 +111,38 @@ class UdpSource : public PoseSource {
       const auto rows = split_rows(datagram);
       if (rows.empty()) out.push_back({util::error_status("datagram without a row")});
       rows_left -= std::max<int>(0, static_cast<int>(rows.size()) - 1);
+      parsed_.clear();
+      bool any_pose = false;
       for (const auto& row : rows) {
         Rejection kind = Rejection::kUnparsable;
         SourceEvent e{parse_pose_row(row, &kind), kind};
         if (e.pose) {
           e.pose->arrival_ns = arrival;
           e.pose->arrival_mono_ns = arrival_mono;
+          any_pose = true;
         }
-        out.push_back(std::move(e));
+        parsed_.push_back(std::move(e));
       }
+      // Only a datagram with a row takes or keeps the lock: garbage cannot lock the port.
+      std::string sender;
+      if (any_pose) {
+        sender = address_text(from);
+        const auto verdict = lock_.check(sender, {}, arrival_mono);
+        if (!util::SourceLock::accepted(verdict)) {
+          out.push_back({util::error_status("datagram from " + sender + " refused: following " +
+                                            lock_.source() + " (until it is silent for " +
+                                            seconds_text(options_.sender_release_s) + ")"),
+                         Rejection::kOtherSender});
+          continue;
+        }
+        if (verdict == util::SourceLock::Verdict::kSwitched)
+          for (auto& e : parsed_)
+            if (e.pose) {
+              e.new_sender = sender;
+              break;
+            }
+      }
+      for (auto& e : parsed_) out.push_back(std::move(e));
     }
     return true;
   }
@@ -134,8 +162,21 @@ class UdpSource : public PoseSource {
     return rows + (len > 0);
   }
 
+  static std::string seconds_text(double s) {
+    char text[32];
+    std::snprintf(text, sizeof(text), "%g s", s);
+    return text;
+  }
+  static std::string address_text(const sockaddr_in& from) {
+    char text[INET_ADDRSTRLEN] = "?";
+    ::inet_ntop(AF_INET, &from.sin_addr, text, sizeof(text));
+    return std::string(text) + ":" + std::to_string(ntohs(from.sin_port));
+  }
+
   UdpOptions options_;
   SenderFilter filter_;
+  util::SourceLock lock_;
+  std::vector<SourceEvent> parsed_;  // one datagram's rows, before its sender is checked
   int fd_ = -1;
   std::string where_;
   std::vector<char> buffer_ = std::vector<char>(65536);  // the largest UDP payload

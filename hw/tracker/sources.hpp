@@ -4,6 +4,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "tracker/pose.hpp"
@@ -13,8 +14,16 @@ namespace ceac::hw {
 /// One input item: a parsed pose, or the Status of a refused one and its kind (counted by the
 /// caller under to_string(kind)).
 struct SourceEvent {
+  // Not explicit: `out.push_back({pose})`, `{status, kind}` read as what they are.
+  SourceEvent(util::Expected<PoseSample> pose_or_why,  // NOLINT(google-explicit-constructor)
+              Rejection why = Rejection::kUnparsable)
+      : pose(std::move(pose_or_why)), kind(why) {}
   util::Expected<PoseSample> pose;
   Rejection kind = Rejection::kUnparsable;  ///< why, when !pose
+  /// On the first row of a sender followed after the last one went silent (UDP): its
+  /// address:port. Another clock, so the caller's age estimate starts again
+  /// (PoseValidator::forget_clock).
+  std::string new_sender;
 };
 
 class PoseSource {
@@ -56,6 +65,11 @@ struct UdpOptions {
   int max_rows_per_poll = 256;
   /// A datagram with more rows is refused whole (kTooManyRows) without parsing them.
   int max_rows_per_datagram = 64;
+  /// One sender (address:port) is followed: the first whose datagram holds a row. Another
+  /// sender's datagrams are refused whole (kOtherSender) until the followed one has been silent
+  /// this long (s); then the next sender heard is followed. Two senders interleaved (a stray
+  /// simulator, a second reader on the tracker PC) would mix two clocks and two trunks.
+  double sender_release_s = 1.0;
 };
 
 /// Text datagrams `index,time,x,y,z,qw,qx,qy,qz` (one or more rows each) on a UDP port. Arrival

@@ -59,8 +59,8 @@ TrackerConfig load(const std::string& path) {
   r.reject_unknown(
       "", {"source_id", "source", "udp", "csv", "sim", "axes", "validation", "calibration"});
   // A mistyped key in a section must not silently keep its default either.
-  r.reject_unknown(
-      "udp", {"bind", "port", "allowed_senders", "max_rows_per_datagram", "max_rows_per_poll"});
+  r.reject_unknown("udp", {"bind", "port", "allowed_senders", "max_rows_per_datagram",
+                           "max_rows_per_poll", "sender_release_s"});
   r.reject_unknown("calibration", {"file", "on_missing"});
   r.reject_unknown("csv", {"path", "speed", "loop"});
   r.reject_unknown("sim", {"profile", "rate_hz", "sway_deg", "sway_hz", "start_s", "amplitude_deg",
@@ -85,6 +85,8 @@ TrackerConfig load(const std::string& path) {
       "udp.max_rows_per_datagram", c.udp.max_rows_per_datagram, util::in_range(1, 10000)));
   c.udp.max_rows_per_poll = static_cast<int>(
       r.get<double>("udp.max_rows_per_poll", c.udp.max_rows_per_poll, util::in_range(1, 100000)));
+  c.udp.sender_release_s =
+      r.get<double>("udp.sender_release_s", c.udp.sender_release_s, util::in_range(0.05, 3600));
   if (r.has("calibration.file")) c.calibration_file = r.get<std::string>("calibration.file", "");
   if (r.has("calibration.on_missing"))
     c.calibration_on_missing =
@@ -359,9 +361,16 @@ int run(int argc, char** argv) {
         ++counts[static_cast<int>(e.kind)];
         if (now_mono - last_reject_log_ns > 1'000'000'000) {  // at most one a second
           last_reject_log_ns = now_mono;
-          log->debug("refused ({}): {}", hw::to_string(e.kind), e.pose.status().message());
+          // A second sender is a set-up fault the operator must see; the rest is the link's noise.
+          log->log(
+              e.kind == hw::Rejection::kOtherSender ? spdlog::level::warn : spdlog::level::debug,
+              "refused ({}): {}", hw::to_string(e.kind), e.pose.status().message());
         }
         continue;
+      }
+      if (!e.new_sender.empty()) {
+        log->warn("the followed UDP sender went silent: following {}", e.new_sender);
+        validator.forget_clock();
       }
       hw::PoseSample& p = *e.pose;
       if (auto why = validator.check(p, util::monotonic_ns())) {

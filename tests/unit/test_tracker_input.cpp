@@ -5,11 +5,13 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
 #include <string>
+#include <thread>
 
 #include "elbow/elbow_limits_config.hpp"
 #include "elbow/elbow_supervisor.hpp"
@@ -206,6 +208,29 @@ TEST(PoseValidator, RowsOlderThanTheBoundAreRefusedAfterAStall) {
   EXPECT_FALSE(v.check(live, live.arrival_mono_ns + 1'000'000));
 }
 
+// Another sender followed (UdpSource's switch): its clock's offset to ours is its own. Rows
+// 1 s "later" against the last sender's offset are not old once the clock is forgotten.
+TEST(PoseValidator, ANewSendersClockIsNotJudgedByTheLastOnes) {
+  const int64_t t0 = 7'000'000'000;
+  auto feed = [&](PoseValidator& v, bool forget) {
+    for (int i = 0; i < 50; ++i) {
+      auto p = at(1000.0 + 0.01 * i, t0 + int64_t{i} * 10'000'000);
+      EXPECT_FALSE(v.check(p, p.arrival_mono_ns)) << i;
+    }
+    // Silent 1.5 s; the next sender's clock continues from the last device time.
+    if (forget) v.forget_clock();
+    int stale = 0;
+    for (int i = 50; i < 100; ++i) {
+      auto p = at(1000.0 + 0.01 * i, t0 + 1'500'000'000 + int64_t{i} * 10'000'000);
+      stale += v.check(p, p.arrival_mono_ns) == Rejection::kStale;
+    }
+    return stale;
+  };
+  PoseValidator kept, forgotten;
+  EXPECT_EQ(feed(kept, false), 50) << "without forgetting, every row looks 1.5 s old";
+  EXPECT_EQ(feed(forgotten, true), 0);
+}
+
 TEST(AgeEstimator, FollowsASenderClockThatDriftsWithinTheAllowance) {
   AgeEstimator age(500.0);
   // The sender's clock runs 200 ppm slow for an hour: ages stay near zero.
@@ -313,6 +338,65 @@ TEST(UdpSource, TheDrainLimitCountsRowsAndSendersAreFiltered) {
   EXPECT_EQ(too_many, 1u);
   EXPECT_EQ(sender, 1u);
   EXPECT_GE(polls, 3u);
+}
+
+// A second sender on the port (a stray simulator, a second reader on the tracker PC) mixed
+// its clock and its trunk into the stream: every row of one of them looked old, or the elbow
+// followed both. One sender is followed; another's datagrams are refused whole until the
+// followed one has been silent for sender_release_s, and garbage cannot take the lock.
+TEST(UdpSource, OneSenderIsFollowedUntilItIsSilent) {
+  UdpOptions o;
+  o.port = 23793;
+  o.sender_release_s = 0.2;
+  auto source = make_udp_source(o);
+  LocalSender stranger("127.0.0.1"), first("127.0.0.1"), second("127.0.0.1");
+  auto row = [](int i) {
+    return std::to_string(i) + "," + std::to_string(i * 0.011) + ",0,1.4,0,1,0,0,0";
+  };
+  std::vector<SourceEvent> events;
+  auto poll_all = [&](size_t want) {
+    events.clear();
+    for (int k = 0; k < 50 && events.size() < want; ++k) source->poll(20, events);
+  };
+  stranger.send(o.port, "not,a,row");  // garbage first: no lock
+  first.send(o.port, row(1));
+  second.send(o.port, row(2));
+  first.send(o.port, row(3));
+  poll_all(4);
+  ASSERT_EQ(events.size(), 4u);
+  EXPECT_FALSE(events[0].pose);
+  EXPECT_EQ(events[0].kind, Rejection::kUnparsable);
+  ASSERT_TRUE(events[1].pose);
+  EXPECT_EQ(events[1].pose->index, 1u);
+  EXPECT_TRUE(events[1].new_sender.empty()) << "the first sender is not a switch";
+  ASSERT_FALSE(events[2].pose);
+  EXPECT_EQ(events[2].kind, Rejection::kOtherSender);
+  EXPECT_NE(events[2].pose.status().message().find("following 127.0.0.1:"), std::string::npos)
+      << events[2].pose.status().message();
+  ASSERT_TRUE(events[3].pose);
+  EXPECT_EQ(events[3].pose->index, 3u);
+
+  // The followed sender silent past the release: the next one heard is followed, flagged.
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  second.send(o.port, row(4));
+  first.send(o.port, row(5));
+  poll_all(2);
+  ASSERT_EQ(events.size(), 2u);
+  ASSERT_TRUE(events[0].pose);
+  EXPECT_EQ(events[0].pose->index, 4u);
+  EXPECT_NE(events[0].new_sender.find("127.0.0.1:"), std::string::npos);
+  EXPECT_FALSE(events[1].pose);
+  EXPECT_EQ(events[1].kind, Rejection::kOtherSender);
+  EXPECT_STREQ(to_string(Rejection::kOtherSender), "rejected_other_sender");
+}
+
+TEST(UdpSource, AReleaseTimeThatIsNotPositiveIsRefused) {
+  UdpOptions o;
+  o.port = 23795;
+  for (const double bad : {0.0, -1.0, std::nan(""), 1e9}) {
+    o.sender_release_s = bad;
+    EXPECT_THROW(make_udp_source(o), std::invalid_argument) << bad;
+  }
 }
 
 TEST(CalibrationStore, KeepsThePoseAndAnIdUniqueAcrossRestarts) {
