@@ -48,6 +48,13 @@ fdds::DataWriterQos writer_qos(const Participant& participant, const char* topic
   // Never data sharing, whatever a profile says: it is shared memory, with the killed-peer
   // failure of the SHM transport (participant.cpp).
   q.data_sharing().off();
+  // A reliable reader asks for a lost datagram when it hears a heartbeat. At Fast DDS's default
+  // period (3 s) a KEEP_LAST 16 writer at 60 Hz has long dropped the sample: a gap in the
+  // recording. Every 100 ms repairs within the history; a profile's own period is kept.
+  auto& times = q.reliable_writer_qos().times;
+  if (q.reliability().kind == fdds::RELIABLE_RELIABILITY_QOS &&
+      times.heartbeatPeriod == fdds::RTPSReliableWriterQos().times.heartbeatPeriod)
+    times.heartbeatPeriod = to_duration(kReliableHeartbeatPeriod_s);
   return q;
 }
 

@@ -16,6 +16,10 @@ struct EndpointOptions {
   int reliable = -1;         ///< < 0: the topic's default; 0: best effort; 1: reliable
 };
 
+/// Heartbeat period of every reliable writer whose profile does not set one (s): how soon a
+/// reader can ask for a lost datagram again (Fast DDS's default is 3 s).
+constexpr double kReliableHeartbeatPeriod_s = 0.1;
+
 fdds::DataWriterQos writer_qos(const Participant& participant, const char* topic,
                                const TopicQos& qos, const EndpointOptions& options);
 fdds::DataReaderQos reader_qos(const Participant& participant, const char* topic,

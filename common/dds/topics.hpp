@@ -54,7 +54,7 @@ CEAC_TOPIC(ControllerParametersTopic, ControllerParameters, "ceac/controller/par
 CEAC_TOPIC(HeartbeatTopic, Heartbeat, "ceac/health/heartbeat", true, false, 8, 1.5);
 CEAC_TOPIC(MocapFrameTopic, MocapFrame, "ceac/mocap/frame", false, false, 1, 0.0);
 CEAC_TOPIC(TaskCommandTopic, TaskCommand, "ceac/task/command", true, false, 16, 0.0);
-CEAC_TOPIC(TaskStateTopic, TaskState, "ceac/task/state", true, false, 16, 0.0);
+CEAC_TOPIC(TaskStateTopic, TaskState, "ceac/task/state", true, false, 64, 0.0);
 CEAC_TOPIC(SessionEventTopic, SessionEvent, "ceac/session/events", true, true, 64, 0.0);
 // Clock probe: best effort (a retransmitted probe would measure the retransmission, not the
 // link); the per-host estimates are reliable and transient-local for late monitors and loggers.

@@ -215,7 +215,7 @@
           <durability><kind>VOLATILE</kind></durability>
           <data_sharing><kind>OFF</kind></data_sharing>
         </qos>
-        <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos></topic>
+        <topic><historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos></topic>
     </data_writer>
     <data_reader profile_name="ceac/task/state">
         <qos>
@@ -223,7 +223,7 @@
           <durability><kind>VOLATILE</kind></durability>
           <data_sharing><kind>OFF</kind></data_sharing>
         </qos>
-        <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos></topic>
+        <topic><historyQos><kind>KEEP_LAST</kind><depth>64</depth></historyQos></topic>
     </data_reader>
     <data_writer profile_name="ceac/session/events">
         <qos>

@@ -27,7 +27,7 @@ TOPICS = [
     ("ceac/health/heartbeat", True, False, 8, 1.5),
     ("ceac/mocap/frame", False, False, 1, 0),
     ("ceac/task/command", True, False, 16, 0),
-    ("ceac/task/state", True, False, 16, 0),
+    ("ceac/task/state", True, False, 64, 0),
     ("ceac/session/events", True, True, 64, 0),
     ("ceac/clock/request", False, False, 4, 0),
     ("ceac/clock/response", False, False, 4, 0),

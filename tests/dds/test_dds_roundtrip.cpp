@@ -1,6 +1,8 @@
 // A real Fast DDS round trip between two participants on loopback, with a deadline QoS whose
 // missed-deadline callbacks fire on both sides once the writer stops.
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/test_UDPv4TransportDescriptor.h>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -75,6 +77,109 @@ TEST(DdsRoundTrip, SamplesArriveAndDeadlineMissFiresWhenTheWriterStops) {
   ASSERT_TRUE(ceac::test::eventually([&] { return writer_missed.load() > 0; }, 2s));
   EXPECT_GE(reader.counters().deadline_missed.load(), 1u);
   EXPECT_EQ(missed_while_writing, 0u);
+}
+
+// A reliable topic recorded by the logger (task state, 64 deep) under a lossy link: a lost
+// datagram is repaired only after the reader hears a heartbeat. At Fast DDS's default period
+// (3 s) the writer had long dropped the sample from its history, and the recording had a gap
+// (seen once in CI: 34 of 1191 task states; 16 deep then). The table's writers beat every 100 ms.
+// The writer's participant drops every 8th DATA message (test_UDPv4Transport), repairs included.
+TEST(DdsRoundTrip, AReliableWritersLostSamplesAreRepairedWithinItsHistory) {
+  namespace f = cdds::fdds;
+  // Both participants are in this process: without this, Fast DDS hands samples over in
+  // memory and the lossy transport is never on their way.
+  using eprosima::fastrtps::xmlparser::XMLProfileManager;
+  const auto library = XMLProfileManager::library_settings();
+  auto no_intraprocess = library;
+  no_intraprocess.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
+  XMLProfileManager::library_settings(no_intraprocess);
+  struct Restore {
+    eprosima::fastrtps::LibrarySettingsAttributes settings;
+    ~Restore() { XMLProfileManager::library_settings(settings); }
+  } restore{library};
+  cdds::Participant sub(options("repair-sub"));
+  using Topic = cdds::TaskStateTopic;
+  const char* name = "test/repair/state";
+  std::mutex mutex;
+  std::set<uint64_t> got;
+  cdds::Reader<Topic> reader(
+      sub,
+      [&](const msg::TaskState& s, const f::SampleInfo&) {
+        std::lock_guard<std::mutex> lock(mutex);
+        got.insert(s.request_id());
+      },
+      {}, name);
+
+  // The writer's participant: the platform's loopback set-up on a lossy transport.
+  f::DomainParticipantQos pq;
+  pq.name("repair-pub");
+  auto lossy = std::make_shared<eprosima::fastdds::rtps::test_UDPv4TransportDescriptor>();
+  lossy->interfaceWhiteList.emplace_back("127.0.0.1");
+  std::atomic<uint64_t> data_messages{0}, dropped{0};
+  std::atomic<bool> lossy_now{false};
+  lossy->drop_data_messages_filter_ = [&](eprosima::fastrtps::rtps::CDRMessage_t&) {
+    const bool drop = lossy_now && ++data_messages % 8 == 0;
+    dropped += drop;
+    return drop;
+  };
+  pq.transport().use_builtin_transports = false;
+  pq.transport().user_transports.push_back(lossy);
+  auto& builtin = pq.wire_protocol().builtin;
+  builtin.avoid_builtin_multicast = true;
+  const auto domain = static_cast<uint32_t>(ceac::test::test_domain());
+  for (uint32_t id = 0; id < 48; ++id) {
+    eprosima::fastrtps::rtps::Locator_t peer;
+    peer.kind = LOCATOR_KIND_UDPv4;
+    eprosima::fastrtps::rtps::IPLocator::setIPv4(peer, 127, 0, 0, 1);
+    peer.port = pq.wire_protocol().port.getUnicastPort(domain, id);
+    builtin.initialPeersList.push_back(peer);
+  }
+  auto* factory = f::DomainParticipantFactory::get_instance();
+  f::DomainParticipant* pub = factory->create_participant(static_cast<f::DomainId_t>(domain), pq);
+  ASSERT_NE(pub, nullptr);
+  f::TypeSupport type(new Topic::pubsub());
+  ASSERT_EQ(type.register_type(pub), cdds::ReturnCode_t::RETCODE_OK);
+  f::Topic* topic = pub->create_topic(name, type.get_type_name(), f::TOPIC_QOS_DEFAULT);
+  f::Publisher* publisher = pub->create_publisher(f::PUBLISHER_QOS_DEFAULT);
+  ASSERT_TRUE(topic != nullptr && publisher != nullptr);
+  // The QoS every platform writer of the topic gets (table path: no profile is loaded).
+  f::DataWriter* writer =
+      publisher->create_datawriter(topic, cdds::writer_qos(sub, name, Topic::qos, {}));
+  ASSERT_NE(writer, nullptr);
+  // Both sides matched: a volatile writer sends nothing to a reader it has not matched yet.
+  ASSERT_TRUE(ceac::test::eventually(
+      [&] {
+        f::PublicationMatchedStatus status;
+        writer->get_publication_matched_status(status);
+        return reader.matched() > 0 && status.current_count > 0;
+      },
+      10s));
+
+  lossy_now = true;
+  constexpr uint64_t kSamples = 200;  // 100 Hz for 2 s: 3 histories of 64
+  msg::TaskState state;
+  for (uint64_t i = 1; i <= kSamples; ++i) {
+    state.request_id(i);
+    EXPECT_TRUE(writer->write(&state));
+    std::this_thread::sleep_for(10ms);
+  }
+  const bool all = ceac::test::eventually(
+      [&] {
+        std::lock_guard<std::mutex> lock(mutex);
+        return got.size() == kSamples;
+      },
+      3s);
+  std::lock_guard<std::mutex> lock(mutex);
+  EXPECT_GE(dropped.load(), 20u) << "the link was not lossy";
+  std::string missing;
+  for (uint64_t i = 1; i <= kSamples; ++i)
+    if (got.count(i) == 0) missing += " " + std::to_string(i);
+  EXPECT_TRUE(all) << got.size() << " of " << kSamples << " samples, " << dropped.load()
+                   << " datagrams dropped; missing:" << missing;
+  publisher->delete_datawriter(writer);
+  pub->delete_publisher(publisher);
+  pub->delete_topic(topic);
+  factory->delete_participant(pub);
 }
 
 TEST(DdsRoundTrip, HeartbeatsCarryStatusAndCounters) {
