@@ -11,6 +11,7 @@
 #include "dds/endpoint.hpp"
 #include "dds/service_options.hpp"
 #include "tracker/calibration_store.hpp"
+#include "util/cli_checks.hpp"
 #include "util/clock.hpp"
 #include "util/signals.hpp"
 
@@ -97,7 +98,7 @@ void add_calibrate_command(CLI::App& app, Run& run) {
   dds::add_dds_flags(*cmd, args->dds);
   cmd->add_option("--source-id", args->source_id, "The tracker's source_id")->capture_default_str();
   cmd->add_option("--timeout", args->timeout_s, "Give up after S s")
-      ->check(CLI::PositiveNumber)
+      ->check(util::finite_positive())
       ->capture_default_str();
   cmd->callback([args, &run] { run = [args]() -> int { return calibrate(*args); }; });
 }

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "commands.hpp"
+#include "util/cli_checks.hpp"
 #include "util/config.hpp"
 #include "util/process_group.hpp"
 #include "util/signals.hpp"
@@ -140,7 +141,8 @@ void add_launch_command(CLI::App& app, Run& run) {
                   "docs/security.md)")
       ->check(CLI::ExistingDirectory);
   cmd->add_option("--duration", args->duration_s,
-                  "Stop everything after S seconds (0 = until Ctrl-C)");
+                  "Stop everything after S seconds (0 = until Ctrl-C)")
+      ->check(util::finite_non_negative());
   cmd->add_flag("--dry-run", args->dry_run, "Print what would be started");
   cmd->callback([args, &run] {
     run = [args]() -> int {

@@ -10,6 +10,7 @@
 #include "commands.hpp"
 #include "dds/monitor.hpp"
 #include "dds/service_options.hpp"
+#include "util/cli_checks.hpp"
 #include "util/signals.hpp"
 
 namespace ceac::cli {
@@ -29,19 +30,20 @@ void add_monitor_command(CLI::App& app, Run& run) {
   CLI::App* cmd = app.add_subcommand(
       "monitor", "Watch topic rates, jitter, latency, deadlines and service heartbeats");
   dds::add_dds_flags(*cmd, args->dds);
-  cmd->add_option("--duration", args->duration_s, "Stop after S seconds (0 = until Ctrl-C)");
+  cmd->add_option("--duration", args->duration_s, "Stop after S seconds (0 = until Ctrl-C)")
+      ->check(util::finite_non_negative());
   cmd->add_option("--refresh", args->refresh_s, "Table refresh period (s)")
-      ->check(CLI::PositiveNumber);
+      ->check(util::finite_positive());
   cmd->add_flag("--json", args->json, "Print one JSON document at the end instead of a live table");
   cmd->add_option("--clock-warn-ms", args->monitor.clock_warn_ms,
                   "Warn when a host's clock is off this one's by more than MS (default 2 ms)")
-      ->check(CLI::PositiveNumber);
+      ->check(util::finite_positive());
   cmd->add_option("--probe-period", args->monitor.probe_period_s,
                   "Clock probe period (s; every host's ceac-clock answers)")
-      ->check(CLI::PositiveNumber);
+      ->check(util::finite_positive());
   cmd->add_option("--missing-after", args->monitor.missing_after_s,
                   "Heartbeat silence after which a service is missing (s)")
-      ->check(CLI::PositiveNumber);
+      ->check(util::finite_positive());
   cmd->add_flag(
       "--no-clock-probe", [args](int64_t) { args->monitor.probe_clocks = false; },
       "Do not probe the hosts' clocks (latency from other hosts then stays uncorrected)");

@@ -15,6 +15,7 @@
 #include "dds/health.hpp"
 #include "dds/service_options.hpp"
 #include "realtime.hpp"
+#include "util/cli_checks.hpp"
 #include "util/clock.hpp"
 #include "util/config.hpp"
 #include "util/guarded_main.hpp"
@@ -172,7 +173,7 @@ int run(int argc, char** argv) {
   app.add_option("--mode", mode, "ceac | ccc | locked")
       ->check(CLI::IsMember({"ceac", "ccc", "locked"}));
   app.add_option("--deadline", deadline, "Trunk input deadline (s), as input.deadline_s")
-      ->check(CLI::Range(0.001, 5.0));
+      ->check(util::finite_in(0.001, 5.0));
   bool stop_motor = false;
   app.add_flag("--stop-motor", stop_motor,
                "Only stop and disable the configured elbow, then exit (systemd's ExecStopPost: a "

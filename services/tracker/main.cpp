@@ -14,6 +14,7 @@
 #include "tracker/calibration_store.hpp"
 #include "tracker/pose.hpp"
 #include "tracker/sources.hpp"
+#include "util/cli_checks.hpp"
 #include "util/clock.hpp"
 #include "util/config.hpp"
 #include "util/guarded_main.hpp"
@@ -253,7 +254,8 @@ int run(int argc, char** argv) {
       ->check(CLI::IsMember({"udp", "csv", "sim"}));
   app.add_option("--port", port, "UDP port")->check(CLI::Range(1, 65535));
   app.add_option("--csv", csv, "Recording to replay (implies --source csv)");
-  app.add_option("--speed", speed, "CSV replay speed factor (<= 0: as fast as possible)");
+  app.add_option("--speed", speed, "CSV replay speed factor (<= 0: as fast as possible)")
+      ->check(util::finite_number());
   app.add_option("--profile", profile, "Sim profile: still | step | ramp | sine");
   app.add_option("--calibration-file", calibration_file,
                  "Where the calibration is kept across restarts (none: not kept); overrides "
@@ -265,7 +267,7 @@ int run(int argc, char** argv) {
                  "Rows older than S s (device time against arrival) are refused; 0 = no age "
                  "check (senders whose time stamps are not a clock); overrides "
                  "validation.max_age_s")
-      ->check(CLI::Range(0.0, 10.0));
+      ->check(util::finite_in(0.0, 10.0));
   dds::add_service_options(app, service);
   CLI11_PARSE(app, argc, argv);
 
@@ -278,11 +280,11 @@ int run(int argc, char** argv) {
   }
   if (!source.empty()) cfg.source = source;
   if (port >= 0) cfg.udp.port = port;
-  if (speed >= 0 || speed < -0.5) cfg.csv_speed = speed;
+  if (app.count("--speed") > 0) cfg.csv_speed = speed;
   if (!profile.empty()) cfg.sim.kind = profile;
   if (!calibration_file.empty()) cfg.calibration_file = calibration_file;
   if (first_pose) cfg.calibration_on_missing = "first_pose";
-  if (max_age_s >= 0) cfg.validation.max_age_s = max_age_s;
+  if (app.count("--max-age") > 0) cfg.validation.max_age_s = max_age_s;
   // Rows' ages only mean something for a live link: a recording replays at its own pace and the
   // simulation makes its rows when it runs.
   if (cfg.source != "udp") cfg.validation.max_age_s = 0.0;
