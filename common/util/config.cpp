@@ -1,6 +1,7 @@
 #include "util/config.hpp"
 
 #include <algorithm>
+#include <map>
 #include <sstream>
 
 namespace ceac::util {
@@ -39,6 +40,35 @@ Rule<std::string> one_of(std::vector<std::string> choices) {
   };
 }
 
+namespace {
+// Line numbers are 1-based in messages (yaml-cpp's Mark is 0-based).
+int line_of(const YAML::Node& node) { return node.Mark().line + 1; }
+
+void check_duplicates(const YAML::Node& node, const std::string& path, const std::string& source) {
+  if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i)
+      check_duplicates(node[i], path + "[" + std::to_string(i) + "]", source);
+  } else if (node.IsMap()) {
+    std::map<std::string, int> first_line;  // key -> the line it was first given on
+    for (const auto& item : node) {
+      // A non-scalar key (`? [a, b]`) is compared by its text; no config uses one.
+      const std::string key = item.first.IsScalar() ? item.first.Scalar() : YAML::Dump(item.first);
+      const std::string where = path.empty() ? key : path + "." + key;
+      const auto [it, inserted] = first_line.emplace(key, line_of(item.first));
+      if (!inserted)
+        throw ConfigError(source + ": duplicate key '" + where + "' at line " +
+                          std::to_string(line_of(item.first)) + " (first at line " +
+                          std::to_string(it->second) + ")");
+      check_duplicates(item.second, where, source);
+    }
+  }
+}
+}  // namespace
+
+void reject_duplicate_keys(const YAML::Node& root, const std::string& source) {
+  check_duplicates(root, "", source);
+}
+
 ConfigReader::ConfigReader(const YAML::Node& root, std::string source)
     : root_(root), source_(std::move(source)) {}
 
@@ -47,7 +77,9 @@ ConfigReader::ConfigReader(const YAML::Node& root, std::string source, std::stri
 
 ConfigReader ConfigReader::from_file(const std::string& path) {
   try {
-    return ConfigReader(YAML::LoadFile(path), path);
+    YAML::Node root = YAML::LoadFile(path);
+    reject_duplicate_keys(root, path);
+    return ConfigReader(root, path);
   } catch (const YAML::BadFile&) {
     throw ConfigError(path + ": cannot open the configuration file");
   } catch (const YAML::ParserException& e) {

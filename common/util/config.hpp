@@ -30,12 +30,18 @@ Rule<double> non_negative();
 Rule<double> in_range(double lo, double hi);
 Rule<std::string> one_of(std::vector<std::string> choices);
 
+/// Throws ConfigError if any mapping in the document has a key twice ("source: duplicate key
+/// 'limits.max_velocity_deg_s' at line 9 (first at line 4)"). yaml-cpp 0.7 keeps both entries
+/// and `node[key]` answers the first, so the second was silently not the one in force.
+void reject_duplicate_keys(const YAML::Node& root, const std::string& source);
+
 class ConfigReader {
  public:
   ConfigReader(const YAML::Node& root, std::string source);
   /// A reader of a node inside a file whose keys are reported under `prefix` ("processes[2]").
   ConfigReader(const YAML::Node& root, std::string source, std::string prefix);
-  /// Loads a YAML file. Throws ConfigError naming the file on I/O or syntax errors.
+  /// Loads a YAML file. Throws ConfigError naming the file on I/O or syntax errors, and on a key
+  /// given twice in one mapping (reject_duplicate_keys).
   static ConfigReader from_file(const std::string& path);
 
   bool has(const std::string& dotted_key) const;

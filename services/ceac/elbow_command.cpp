@@ -34,7 +34,7 @@ struct ElbowArgs {
 hw::RoboclawElbowConfig base_config(const ElbowArgs& a) {
   hw::RoboclawElbowConfig c;
   if (!a.config.empty()) {
-    const util::ConfigReader file(YAML::LoadFile(a.config), a.config);
+    const util::ConfigReader file = util::ConfigReader::from_file(a.config);
     if (file.has("elbow.roboclaw")) c = hw::roboclaw_config_from(file.child("elbow.roboclaw"));
   }
   if (!a.device.empty()) c.device = a.device;

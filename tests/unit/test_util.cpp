@@ -4,6 +4,7 @@
 #include <limits>
 #include <thread>
 
+#include "support.hpp"
 #include "util/config.hpp"
 #include "util/csv.hpp"
 #include "util/errno_text.hpp"
@@ -80,6 +81,37 @@ TEST(Config, FileErrorsNameTheFile) {
   std::string e = error_of([] { ConfigReader::from_file("/nonexistent/x.yaml"); });
   EXPECT_NE(e.find("/nonexistent/x.yaml"), std::string::npos);
   EXPECT_THROW(ConfigReader::from_file("/nonexistent/x.yaml"), ConfigError);
+}
+
+// yaml-cpp 0.7 keeps both entries of a duplicated key and `node[key]` answers the first: the
+// second `max_velocity_deg_s:` a user added below the first was silently not the one in force.
+TEST(Config, DuplicateKeysAreRefusedWithPathAndLine) {
+  ceac::test::TempDir dir;
+  const auto load_error = [&](const std::string& yaml) {
+    const std::string path = dir.file("dup.yaml");
+    ceac::test::write_file(path, yaml);
+    return error_of([&] { ConfigReader::from_file(path); });
+  };
+  std::string e = load_error("mode: ceac\nperiod_s: 0.01\nmode: ccc\n");
+  EXPECT_NE(e.find(dir.file("dup.yaml")), std::string::npos) << e;
+  EXPECT_NE(e.find("'mode'"), std::string::npos) << e;
+  EXPECT_NE(e.find("line 3"), std::string::npos) << e;
+  EXPECT_NE(e.find("line 1"), std::string::npos) << e;  // where the first one is
+  e = load_error(
+      "limits:\n  max_velocity_deg_s: 40\n  min_flexion_deg: 5\n"
+      "  max_velocity_deg_s: 1e308\n");
+  EXPECT_NE(e.find("'limits.max_velocity_deg_s'"), std::string::npos) << e;
+  EXPECT_NE(e.find("line 4"), std::string::npos) << e;
+  e = load_error("processes:\n  - name: a\n  - name: b\n    args: [x]\n    name: c\n");
+  EXPECT_NE(e.find("'processes[1].name'"), std::string::npos) << e;
+  EXPECT_NE(e.find("line 5"), std::string::npos) << e;
+  // A section given twice is a duplicate too (its keys would be lost, not merged).
+  e = load_error("limits:\n  a: 1\nloop:\n  b: 2\nlimits:\n  c: 3\n");
+  EXPECT_NE(e.find("'limits'"), std::string::npos) << e;
+  EXPECT_FALSE(load_error("a: 1\na: 1\n").empty());  // even with the same value
+  // The same key in different mappings is fine.
+  ceac::test::write_file(dir.file("ok.yaml"), "a:\n  x: 1\nb:\n  x: 2\nl:\n  - x: 1\n  - x: 2\n");
+  EXPECT_EQ(ConfigReader::from_file(dir.file("ok.yaml")).get<int>("b.x", 0), 2);
 }
 
 TEST(Csv, ParsesAndReportsFileLineColumn) {
