@@ -5,7 +5,7 @@ law:
   cutoff_hz: 0.1              # f_c (tau = 1 / (2 pi f_c) = 1.59 s)
   gain_per_s: 3.0             # lambda
 limits:                       # with elbow.<backend>.limits, the tighter of the two applies
-  max_velocity_deg_s: 50.0    # E-TWO: ~50 deg/s flexing against gravity
+  max_velocity_deg_s: 50.0    # E-TWO: ~50 deg/s flexing against gravity; above the backend's max: refused
   min_flexion_deg: 5.0        # soft ROM limits
   max_flexion_deg: 135.0
   braking_time_s: 0.25        # towards a limit, speed <= distance / this: the elbow never coasts past it

@@ -1,10 +1,40 @@
 #include "controller_config.hpp"
 
+#include <algorithm>
+#include <iomanip>
+#include <sstream>
+
 #include "elbow/elbow_limits_config.hpp"
 #include "util/config.hpp"
 
 namespace ceac::controller {
 namespace {
+
+std::string deg_s(double v) {
+  std::ostringstream out;
+  out << std::setprecision(4) << v << " deg/s";
+  return out.str();
+}
+
+/// Throws unless `backend`'s maximum speed is plausible and `limit_deg_s` (key `key`) is not
+/// above it. Refused rather than clamped: a limit the elbow cannot reach is a mistake to see.
+void check_backend_speed(const ControllerConfig& cfg, const std::string& backend,
+                         const std::string& key, double limit_deg_s) {
+  ControllerConfig as = cfg;
+  as.backend = backend;
+  const double max_deg_s = backend_max_velocity_deg_s(as);
+  const std::string max_key = backend == "roboclaw" ? "elbow.roboclaw.max_qpps / counts_per_deg"
+                              : backend == "pwm"    ? "elbow.pwm.max_velocity_deg_s"
+                                                    : "the simulated E-TWO model";
+  if (!(max_deg_s > 0.0 && max_deg_s <= kElbowSpeedCeilingDegS))
+    throw util::ConfigError(cfg.source + ": key '" + max_key + "' gives the " + backend +
+                            " elbow a maximum speed of " + deg_s(max_deg_s) + ", outside (0, " +
+                            deg_s(kElbowSpeedCeilingDegS) + "]");
+  if (limit_deg_s > max_deg_s)
+    throw util::ConfigError(cfg.source + ": key '" + key + "': " + deg_s(limit_deg_s) +
+                            " is above what the " + backend + " elbow can do (" + deg_s(max_deg_s) +
+                            ", from " + max_key + "); set it at or below that (docs/control.md)");
+}
 
 /// The `elbow:` section into `cfg` (the backend and its settings).
 void read_elbow(const util::ConfigReader& r, const std::string& path, ControllerConfig& cfg) {
@@ -16,11 +46,12 @@ void read_elbow(const util::ConfigReader& r, const std::string& path, Controller
   cfg.backend =
       r.get<std::string>("elbow.backend", cfg.backend, util::one_of({"sim", "roboclaw", "pwm"}));
   cfg.sim.initial_flexion_deg =
-      r.get<double>("elbow.sim.initial_flexion_deg", cfg.sim.initial_flexion_deg);
+      r.get<double>("elbow.sim.initial_flexion_deg", cfg.sim.initial_flexion_deg,
+                    util::in_range(kElbowMinFlexionDeg, kElbowMaxFlexionDeg));
   cfg.sim.position_noise_deg = r.get<double>("elbow.sim.position_noise_deg",
-                                             cfg.sim.position_noise_deg, util::non_negative());
-  cfg.sim.motor_time_constant_s = r.get<double>("elbow.sim.motor_time_constant_s",
-                                                cfg.sim.motor_time_constant_s, util::positive());
+                                             cfg.sim.position_noise_deg, util::in_range(0, 10));
+  cfg.sim.motor_time_constant_s = r.get<double>(
+      "elbow.sim.motor_time_constant_s", cfg.sim.motor_time_constant_s, util::in_range(0.001, 1));
   if (r.has("elbow.roboclaw")) {
     if (r.has("elbow.roboclaw.loop_period_s"))
       throw util::ConfigError(path +
@@ -43,6 +74,7 @@ ControllerConfig load_elbow_config(const std::string& path) {
 ControllerConfig load_config(const std::string& path) {
   ControllerConfig cfg;
   if (path.empty()) return cfg;
+  cfg.source = path;
   NodeConfig& c = cfg.node;
   auto r = util::ConfigReader::from_file(path);
   r.reject_unknown("", {"mode", "law", "limits", "input", "loop", "elbow", "live", "realtime"});
@@ -54,12 +86,21 @@ ControllerConfig load_config(const std::string& path) {
                              "release_s", "max_abs_phi_deg", "start_max_abs_phi_deg"});
   r.reject_unknown("loop", {"period_s", "watchdog_s"});
   c.mode = r.get<std::string>("mode", c.mode, util::one_of({"ceac", "ccc", "locked"}));
-  c.law.deadzone_deg = r.get<double>("law.deadzone_deg", c.law.deadzone_deg);
-  c.law.cutoff_hz = r.get<double>("law.cutoff_hz", c.law.cutoff_hz);
-  c.law.gain_per_s = r.get<double>("law.gain_per_s", c.law.gain_per_s);
+  // Every law parameter and limit in a physically meaningful range, named with its key: 1e308
+  // is a finite number, and limits.max_velocity_deg_s: 1e308 disabled the velocity clamp. The
+  // law's ranges are the widest the live bounds (live.*) may be set to.
+  c.law.deadzone_deg = r.get<double>("law.deadzone_deg", c.law.deadzone_deg, util::in_range(0, 45));
+  c.law.cutoff_hz = r.get<double>("law.cutoff_hz", c.law.cutoff_hz, util::in_range(0.001, 10));
+  c.law.gain_per_s = r.get<double>("law.gain_per_s", c.law.gain_per_s, util::in_range(0, 100));
   if (auto e = control::validate(c.law)) throw util::ConfigError(path + ": law: " + *e);
+  // The velocity against the backend's own maximum: apply_tighter_limits (after --sim).
+  r.get<double>("limits.max_velocity_deg_s", 0.0, util::in_range(0.1, kElbowSpeedCeilingDegS));
+  for (const char* key : {"limits.min_flexion_deg", "limits.max_flexion_deg"})
+    r.get<double>(key, 0.0, util::in_range(kElbowMinFlexionDeg, kElbowMaxFlexionDeg));
+  // 0 s would let the elbow coast past its soft limit at full speed (no braking margin).
+  r.get<double>("limits.braking_time_s", 0.0, util::in_range(0.01, 5));
   hw::read_elbow_limits(r, c.limits);
-  c.limits.max_dt_s = r.get<double>("input.max_dt_s", c.limits.max_dt_s, util::positive());
+  c.limits.max_dt_s = r.get<double>("input.max_dt_s", c.limits.max_dt_s, util::in_range(0.001, 10));
   // The deadline is a number of tracker periods (a fixed 50 ms was 3 periods of a 60 Hz feed:
   // 10 % loss stopped the elbow 8 times in 20 s), unless set in seconds.
   const double rate_hz = r.get<double>("input.rate_hz", 90.0, util::in_range(1, 2000));
@@ -81,6 +122,8 @@ ControllerConfig load_config(const std::string& path) {
       "input.start_max_abs_phi_deg", c.limits.start_max_abs_phi_deg, util::in_range(0, 45));
   c.loop_period_s = r.get<double>("loop.period_s", c.loop_period_s, util::in_range(0.0002, 0.1));
   c.watchdog_s = r.get<double>("loop.watchdog_s", c.watchdog_s, util::in_range(0.005, 5));
+  if (!(c.watchdog_s > c.loop_period_s))  // else it trips between two healthy iterations
+    throw util::ConfigError(path + ": key 'loop.watchdog_s' must exceed 'loop.period_s'");
   c.live.max_deadzone_deg =
       r.get<double>("live.max_deadzone_deg", c.live.max_deadzone_deg, util::in_range(0, 45));
   c.live.max_gain_per_s =
@@ -108,6 +151,16 @@ ControllerConfig load_config(const std::string& path) {
       });
   cfg.realtime.lock_memory = r.get<bool>("realtime.lock_memory", cfg.realtime.lock_memory);
   read_elbow(r, path, cfg);
+  // A backend section's own velocity limit, where written, against that backend's maximum
+  // (whichever backend is selected: --sim may change it); the top-level limit is checked
+  // against the backend in use by apply_tighter_limits.
+  for (const std::string backend : {"roboclaw", "pwm"}) {
+    const std::string key = "elbow." + backend + ".limits.max_velocity_deg_s";
+    if (r.has(key))
+      check_backend_speed(cfg, backend, key,
+                          backend == "pwm" ? cfg.pwm.limits.max_velocity_deg_s
+                                           : cfg.roboclaw.limits.max_velocity_deg_s);
+  }
   // The drive's wire-time check (one read()+write() per loop period) uses the loop's own period.
   cfg.roboclaw.loop_period_s = c.loop_period_s;
   return cfg;
@@ -117,10 +170,17 @@ hw::ElbowLimits elbow_limits(const control::LoopConfig& c) {
   return {c.max_velocity_deg_s, c.min_flexion_deg, c.max_flexion_deg, c.braking_time_s};
 }
 
+double backend_max_velocity_deg_s(const ControllerConfig& c) {
+  if (c.backend == "roboclaw") return c.roboclaw.max_qpps / c.roboclaw.counts_per_deg;
+  if (c.backend == "pwm") return c.pwm.max_velocity_deg_s;
+  return std::min(c.sim.max_flexion_velocity_deg_s, c.sim.max_extension_velocity_deg_s);
+}
+
 void apply_tighter_limits(ControllerConfig& c) {
   hw::ElbowLimits* backend = c.backend == "roboclaw" ? &c.roboclaw.limits
                              : c.backend == "pwm"    ? &c.pwm.limits
                                                      : nullptr;
+  check_backend_speed(c, c.backend, "limits.max_velocity_deg_s", c.node.limits.max_velocity_deg_s);
   hw::ElbowLimits limits = elbow_limits(c.node.limits);
   if (backend) limits = hw::tighter(limits, *backend, "limits and elbow." + c.backend + ".limits");
   hw::set_loop_limits(c.node.limits, limits);

@@ -52,7 +52,18 @@ struct NodeConfig {
   LiveBounds live;               ///< bounds on live parameter requests
 };
 
+/// No elbow backend may claim to move faster than this (deg/s): about twice the E-TWO's
+/// ~50 deg/s flexing against gravity (55.3 deg/s at the RoboClaw's QPPS). A larger figure in
+/// elbow.pwm.max_velocity_deg_s or elbow.roboclaw.max_qpps / counts_per_deg is a unit mistake.
+inline constexpr double kElbowSpeedCeilingDegS = 120.0;
+
+/// The E-TWO's mechanical range (hw::EtwoModelParams' hard stops, deg): every flexion angle of
+/// the controller's config (soft ROM, the simulated start posture) must lie in it.
+inline constexpr double kElbowMinFlexionDeg = 0.0;
+inline constexpr double kElbowMaxFlexionDeg = 145.0;
+
 struct ControllerConfig {
+  std::string source = "(defaults)";  ///< the file read, for messages
   NodeConfig node;
   RealtimeConfig realtime;
   std::string backend = "sim";       ///< elbow backend: sim | roboclaw | pwm (docs/hardware.md)
@@ -69,9 +80,17 @@ ControllerConfig load_config(const std::string& path);
 /// Throws util::ConfigError naming the file, key and value.
 ControllerConfig load_elbow_config(const std::string& path);
 
+/// The fastest the configured backend can move the elbow (deg/s): sim, the slower of the
+/// model's flexion and extension speeds; roboclaw, max_qpps / counts_per_deg (the drive clamps
+/// to its QPPS); pwm, max_velocity_deg_s (100 % duty).
+double backend_max_velocity_deg_s(const ControllerConfig& c);
+
 /// The limits in force: the tighter of the top-level `limits:` and the backend's own
 /// `elbow.<backend>.limits:` (a ROM narrowed for one participant on either is kept). The
-/// controller and the drive then enforce the same ones. Throws if they do not overlap.
+/// controller and the drive then enforce the same ones. Throws util::ConfigError if they do not
+/// overlap, or if a velocity limit is above backend_max_velocity_deg_s() (refused, not clamped:
+/// a limit the elbow cannot reach is a config mistake the user must see), or the backend's own
+/// maximum is above kElbowSpeedCeilingDegS. Nothing is changed when it throws.
 void apply_tighter_limits(ControllerConfig& c);
 
 hw::ElbowLimits elbow_limits(const control::LoopConfig& c);

@@ -332,6 +332,73 @@ TEST(ControllerConfig, RealtimeAndLiveBoundsAreCheckedByName) {
   EXPECT_EQ(load_error("law:\nloop:\n  period_s: 0.004\n"), "");  // an empty section is none
 }
 
+// Independent probe, 18 Dec: `limits.max_velocity_deg_s: 1e308` was accepted (finite, > 0) and
+// 75.7 deg/s was commanded to an E-TWO rated ~50 deg/s. Every limit and law parameter has a
+// physical range, and no velocity limit may exceed what the backend can do.
+TEST(ControllerConfig, LimitsAndLawAreBoundedAndNeverAboveTheBackendsSpeed) {
+  test::TempDir dir;
+  // load_config + apply_tighter_limits (what the controller does): the error, or "".
+  const auto load_error = [&](const std::string& yaml) -> std::string {
+    test::write_file(dir.file("c.yaml"), yaml);
+    try {
+      auto cfg = controller::load_config(dir.file("c.yaml"));
+      controller::apply_tighter_limits(cfg);
+    } catch (const std::exception& e) {
+      return e.what();
+    }
+    return "";
+  };
+  const auto refused = [&](const std::string& yaml, const std::string& key) {
+    const std::string e = load_error(yaml);
+    EXPECT_NE(e.find(key), std::string::npos) << yaml << " -> '" << e << "'";
+    EXPECT_NE(e.find(dir.file("c.yaml")), std::string::npos) << e;
+  };
+  refused("limits:\n  max_velocity_deg_s: 1e308\n", "limits.max_velocity_deg_s");
+  refused("limits:\n  max_velocity_deg_s: 75.7\n", "limits.max_velocity_deg_s");  // sim: 50
+  refused("limits:\n  min_flexion_deg: -1e308\n", "limits.min_flexion_deg");
+  refused("limits:\n  max_flexion_deg: 1e308\n", "limits.max_flexion_deg");
+  refused("limits:\n  braking_time_s: 0\n", "limits.braking_time_s");
+  refused("law:\n  gain_per_s: 1e308\n", "law.gain_per_s");
+  refused("law:\n  deadzone_deg: 1e308\n", "law.deadzone_deg");
+  refused("law:\n  cutoff_hz: 1e308\n", "law.cutoff_hz");
+  refused("input:\n  max_dt_s: 1e308\n", "input.max_dt_s");
+  refused("elbow:\n  sim:\n    initial_flexion_deg: 1e308\n", "elbow.sim.initial_flexion_deg");
+  refused("elbow:\n  sim:\n    motor_time_constant_s: 1e308\n", "elbow.sim.motor_time_constant_s");
+  refused("elbow:\n  sim:\n    position_noise_deg: 1e308\n", "elbow.sim.position_noise_deg");
+  refused("loop:\n  period_s: 0.05\n  watchdog_s: 0.01\n", "loop.watchdog_s");
+  // The message gives the range / the backend's maximum.
+  EXPECT_NE(load_error("limits:\n  max_velocity_deg_s: 75.7\n").find("50 deg/s"),
+            std::string::npos);
+  // RoboClaw: max_qpps / counts_per_deg = 1295000 / 23422 = 55.29 deg/s.
+  const std::string roboclaw =
+      "elbow:\n  backend: roboclaw\n  roboclaw:\n    limits:\n"
+      "      max_velocity_deg_s: 55\n";
+  EXPECT_EQ(load_error("limits:\n  max_velocity_deg_s: 55\n" + roboclaw), "");
+  refused("limits:\n  max_velocity_deg_s: 56\n" + roboclaw, "limits.max_velocity_deg_s");
+  refused("elbow:\n  backend: roboclaw\n  roboclaw:\n    limits:\n      max_velocity_deg_s: 60\n",
+          "elbow.roboclaw.limits.max_velocity_deg_s");
+  refused("elbow:\n  backend: roboclaw\n  roboclaw:\n    max_qpps: 1e12\n", "max_qpps");
+  // PWM: the joint speed at 100 % duty is the maximum; a slower motor needs a lower limit.
+  refused(
+      "limits:\n  max_velocity_deg_s: 45\nelbow:\n  backend: pwm\n  pwm:\n"
+      "    max_velocity_deg_s: 40\n",
+      "limits.max_velocity_deg_s");
+  refused("elbow:\n  backend: pwm\n  pwm:\n    max_velocity_deg_s: 1e6\n",
+          "elbow.pwm.max_velocity_deg_s");
+  EXPECT_EQ(load_error("limits:\n  max_velocity_deg_s: 40\nelbow:\n  backend: pwm\n  pwm:\n"
+                       "    max_velocity_deg_s: 40\n"),
+            "");
+  // The shipped config loads, and what the loop clamps to is within every backend's maximum.
+  for (const char* backend : {"sim", "roboclaw", "pwm"}) {
+    auto cfg = controller::load_config(std::string(CEAC_SOURCE_DIR) + "/deploy/controller.yaml");
+    cfg.backend = backend;
+    controller::apply_tighter_limits(cfg);
+    EXPECT_LE(cfg.node.limits.max_velocity_deg_s, controller::backend_max_velocity_deg_s(cfg))
+        << backend;
+    EXPECT_LE(controller::backend_max_velocity_deg_s(cfg), controller::kElbowSpeedCeilingDegS);
+  }
+}
+
 TEST(ControllerConfig, TheRoboclawWireCheckUsesTheLoopsOwnPeriod) {
   test::TempDir dir;
   test::write_file(dir.file("c.yaml"),
