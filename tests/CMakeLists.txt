@@ -148,6 +148,9 @@ add_dependencies(test_clock_monitor ceac-clock)
 # The monitor's warning of a recording gap in progress (issue 17): domain 222 (220..229).
 ceac_add_dds_test(test_monitor_recording DOMAIN 222 SOURCES dds/test_monitor_recording.cpp
                   LIBS ceac_dds ceac_test_support)
+# Two instances of one service on a domain: one row each, flagged (domain 229).
+ceac_add_dds_test(test_monitor_duplicates GATE DOMAIN 229 SOURCES dds/test_monitor_duplicates.cpp
+                  LIBS ceac_dds ceac_test_support)
 ceac_add_dds_test(test_launch_restart DOMAIN 191 SOURCES integration/test_launch_restart.cpp
                   LIBS ceac_test_support)
 add_dependencies(test_launch_restart ceac ceac-clock)

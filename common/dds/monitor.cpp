@@ -10,6 +10,7 @@
 #include <deque>
 #include <random>
 #include <sstream>
+#include <tuple>
 
 #include "clock/clock_offset.hpp"
 #include "contracts/contracts.hpp"
@@ -69,6 +70,7 @@ struct TopicRecord {
 
 struct ServiceRecord {
   ServiceHealth health;
+  int64_t first_beat_ns = 0;  ///< of this instance (pid): overlap with another = duplicate
   int64_t last_beat_ns = 0;
   uint64_t last_sequence = 0;
 };
@@ -102,7 +104,10 @@ struct Monitor::Impl {
   Prefix self_prefix{};
   mutable std::mutex mutex;
   std::map<std::string, TopicRecord> records;
-  std::map<std::string, ServiceRecord> services;
+  /// Per instance: Heartbeat is keyed by service name alone, so two processes of one service
+  /// share a DDS instance; the monitor tells them apart by (service, host, pid).
+  using InstanceKey = std::tuple<std::string, std::string, uint32_t>;
+  std::map<InstanceKey, ServiceRecord> services;
   std::vector<Prefix> prefixes;                 // writer participants seen
   std::map<Prefix, uint32_t> prefix_index;      // -> index into prefixes
   std::map<Prefix, std::string> prefix_host;    // from heartbeats and probe answers
@@ -170,13 +175,33 @@ struct Monitor::Impl {
   void on_sample(const msg::Heartbeat& h, const Prefix& writer, int64_t now) {
     prefix_host[writer] = h.host();
     heard_from(h.host(), now);
-    auto [it, first] = services.try_emplace(h.service());
+    const InstanceKey key{h.service(), h.host(), h.pid()};
+    auto it = services.find(key);
+    const bool first = it == services.end();
+    // Earlier pids of this service on this host that went silent or stopped were this one
+    // before a restart: their record carries on under the new pid (one row, "restarted" on
+    // return); one still beating is a second process, kept as its own row.
+    for (auto old = services.begin(); old != services.end();) {
+      const auto& [service, host, pid] = old->first;
+      const ServiceRecord& o = old->second;
+      const bool gone = now - o.last_beat_ns > util::s_to_ns(options.missing_after_s) ||
+                        o.health.status == "stopping";
+      if (service == h.service() && host == h.host() && pid != h.pid() && gone) {
+        if (it == services.end()) it = services.emplace(key, o).first;
+        old = services.erase(old);
+      } else {
+        ++old;
+      }
+    }
+    const bool replaced = first && it != services.end();
+    if (it == services.end()) it = services.emplace(key, ServiceRecord{}).first;
     ServiceRecord& r = it->second;
+    if (first) r.first_beat_ns = now;
     ServiceHealth& s = r.health;
     std::map<std::string, uint64_t> counters;
     for (const auto& c : h.counters()) counters[c.name()] = c.value();
     const std::string status = to_string_status(h.status());
-    if (!first && now - r.last_beat_ns > util::s_to_ns(options.missing_after_s))
+    if ((!first || replaced) && now - r.last_beat_ns > util::s_to_ns(options.missing_after_s))
       note_return(r, h, counters, status, now);
     s.service = h.service();
     s.host = h.host();
@@ -419,7 +444,8 @@ std::vector<ServiceHealth> Monitor::services() const {
   std::vector<ServiceHealth> out;
   const int64_t now = util::wall_ns();
   std::lock_guard<std::mutex> lock(impl_->mutex);
-  for (const auto& [name, r] : impl_->services) {
+  std::vector<const ServiceRecord*> records;
+  for (const auto& [key, r] : impl_->services) {
     ServiceHealth s = r.health;
     s.age_s = util::ns_to_s(now - r.last_beat_ns);
     // Heartbeats come at 2 Hz: three missed ones mean the process is gone, or its host (Fast
@@ -429,7 +455,20 @@ std::vector<ServiceHealth> Monitor::services() const {
       s.stale = true;
     }
     out.push_back(s);
+    records.push_back(&r);
   }
+  // Two live instances of one service whose heartbeats overlap in time (each beat after the
+  // other's first): two processes at once, not one restarted (a crash and a restart within
+  // missing_after_s do not overlap: the old one's last beat precedes the new one's first).
+  auto live = [](const ServiceHealth& s) {
+    return s.status != "missing" && s.status != "unreachable" && s.status != "stopping";
+  };
+  for (size_t a = 0; a < out.size(); ++a)
+    for (size_t b = a + 1; b < out.size(); ++b)
+      if (out[a].service == out[b].service && live(out[a]) && live(out[b]) &&
+          std::max(records[a]->first_beat_ns, records[b]->first_beat_ns) <
+              std::min(records[a]->last_beat_ns, records[b]->last_beat_ns))
+        out[a].duplicate = out[b].duplicate = true;
   return out;
 }
 
@@ -438,8 +477,22 @@ std::vector<LinkEvent> Monitor::events() const {
   return {impl_->events.begin(), impl_->events.end()};
 }
 
+std::vector<std::string> Monitor::failures() const {
+  std::map<std::string, std::string> instances;  // service -> "host pid N, host pid M"
+  for (const ServiceHealth& s : services())
+    if (s.duplicate) {
+      std::string& list = instances[s.service];
+      list += (list.empty() ? "" : ", ") + s.host + " pid " + std::to_string(s.pid);
+    }
+  std::vector<std::string> f;
+  for (const auto& [service, list] : instances)
+    f.push_back("service " + service + " runs more than once on this domain (" + list +
+                "): one must be stopped");
+  return f;
+}
+
 std::vector<std::string> Monitor::warnings() const {
-  std::vector<std::string> w;
+  std::vector<std::string> w = failures();
   for (const HostView& h : hosts()) {
     if (h.state == "unreachable")
       w.push_back("host " + h.host + " unreachable: all its services and its clock probe silent");
@@ -495,6 +548,7 @@ nlohmann::json Monitor::to_json() const {
                              {"status", s.status},
                              {"detail", s.detail},
                              {"stale", s.stale},
+                             {"duplicate", s.duplicate},
                              {"beats", s.beats},
                              {"age_s", s.age_s},
                              {"counters", s.counters},
@@ -537,6 +591,8 @@ nlohmann::json Monitor::to_json() const {
                            {"returned_wall_ns", e.returned_wall_ns}});
   }
   j["warnings"] = warnings();
+  j["failures"] = failures();
+  j["ok"] = j["failures"].empty();
   return j;
 }
 
@@ -574,16 +630,19 @@ std::string Monitor::to_table() const {
     out << line;
   }
   out << "\n";
-  std::snprintf(line, sizeof(line), "%-22s %-12s %-11s %6s %6s %10s %10s  %s\n", "SERVICE", "HOST",
-                "STATUS", "AGE_S", "BEATS", "LOOP_P99_MS", "OVERRUNS", "DETAIL / COUNTERS");
+  std::snprintf(line, sizeof(line), "%-22s %-12s %7s %-11s %6s %6s %10s %10s  %s\n", "SERVICE",
+                "HOST", "PID", "STATUS", "AGE_S", "BEATS", "LOOP_P99_MS", "OVERRUNS",
+                "DETAIL / COUNTERS");
   out << line;
   for (const auto& s : services()) {
     std::string counters;
     for (const auto& [k, v] : s.counters)
       if (v) counters += " " + k + "=" + std::to_string(v);
-    const std::string detail = (s.stale ? "[stale] " : "") + s.detail;
-    std::snprintf(line, sizeof(line), "%-22s %-12s %-11s %6.1f %6llu %10.3f %10llu  %s%s\n",
-                  s.service.c_str(), s.host.c_str(), s.status.c_str(), s.age_s,
+    const std::string detail =
+        std::string(s.duplicate ? "[DUPLICATE: another instance is alive] " : "") +
+        (s.stale ? "[stale] " : "") + s.detail;
+    std::snprintf(line, sizeof(line), "%-22s %-12s %7u %-11s %6.1f %6llu %10.3f %10llu  %s%s\n",
+                  s.service.c_str(), s.host.c_str(), s.pid, s.status.c_str(), s.age_s,
                   static_cast<unsigned long long>(s.beats), s.loop_period_p99_s * 1e3,
                   static_cast<unsigned long long>(s.loop_overruns), detail.c_str(),
                   counters.c_str());

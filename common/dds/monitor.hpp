@@ -1,8 +1,9 @@
 #pragma once
 // Loop-health monitor core: subscribes to every topic of the table and keeps, per topic, rate,
 // inter-arrival jitter, source-to-receipt latency and missed deadlines, per service its last
-// heartbeat, and per host its clock offset (its own clock probe, dds/clock_probe.hpp) and
-// whether it is reachable. Front-ends: `ceac monitor` (live table, or --json).
+// heartbeat (per instance: service, host, pid), and per host its clock offset (its own clock probe,
+// dds/clock_probe.hpp) and whether it is reachable. Front-ends: `ceac monitor` (live table, or
+// --json).
 //
 // Latency across hosts is source timestamp (the writer's clock) -> receipt (this clock): it is
 // corrected by the writer's host's measured offset. A sample from a host whose offset is not
@@ -59,6 +60,9 @@ struct ServiceHealth {
   std::string status;
   std::string detail;
   bool stale = false;  ///< detail and counters are the last ones heard, age_s ago
+  /// Another instance of this service (another host or pid) is alive too and their heartbeats
+  /// overlap: two controllers on one domain. A failure (Monitor::failures()).
+  bool duplicate = false;
   uint64_t beats = 0;
   double age_s = 0.0;  ///< since the last heartbeat (s)
   std::map<std::string, uint64_t> counters;
@@ -104,6 +108,8 @@ class Monitor {
   ~Monitor();
 
   std::vector<TopicStats> topics() const;
+  /// One per instance: (service, host, pid). A new pid of a service on a host whose previous
+  /// pid went silent or stopped replaces it (a restart: one row, a "restarted" return).
   std::vector<ServiceHealth> services() const;
   std::vector<HostView> hosts() const;
   /// Returns of silent services, oldest first (the last 50).
@@ -111,6 +117,9 @@ class Monitor {
   /// What the operator must see: clock offsets over the threshold, unmeasured clocks with
   /// cross-host samples, unreachable hosts, missing services.
   std::vector<std::string> warnings() const;
+  /// What makes the picture wrong, not only degraded: a service name alive in more than one
+  /// process (one line per such service). In the JSON as "failures" (and "ok": false).
+  std::vector<std::string> failures() const;
   /// The whole picture as one JSON document (the --json output).
   nlohmann::json to_json() const;
   /// A terminal table.

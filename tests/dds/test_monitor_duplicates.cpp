@@ -1,0 +1,165 @@
+// Two controllers on one domain (independent probe, 18 Dec): Heartbeat is keyed by service
+// name, and `ceac monitor` merged both instances into one row that flickered between their
+// hosts. One row per (service, host, pid); a service name alive twice is flagged in the table,
+// the warnings and the JSON's failures. A restart (same host, new pid after the old one went)
+// stays one row with a "restarted" return. Real participants, DDS domain 229.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <thread>
+
+#include "dds/endpoint.hpp"
+#include "dds/monitor.hpp"
+#include "support.hpp"
+
+namespace cdds = ceac::dds;
+namespace msg = ceac::msg;
+using namespace std::chrono_literals;
+using ceac::test::eventually;
+
+namespace {
+
+cdds::ParticipantOptions options(const std::string& name) {
+  cdds::ParticipantOptions o;
+  o.domain_id = ceac::test::test_domain(229);
+  o.name = name;
+  return o;
+}
+
+/// A process's heartbeat as another host / pid would send it, at 10 Hz while beating.
+class FakeInstance {
+ public:
+  FakeInstance(std::string service, std::string host, uint32_t pid)
+      : participant_(options("fake-" + host + "-" + std::to_string(pid))),
+        writer_(participant_),
+        service_(std::move(service)),
+        host_(std::move(host)),
+        pid_(pid) {
+    thread_ = std::thread([this] {
+      uint64_t seq = 0;
+      while (!stop_) {
+        if (beating_) {
+          msg::Heartbeat h;
+          h.service(service_);
+          h.host(host_);
+          h.pid(pid_);
+          h.sequence_number(++seq);
+          h.uptime_ns(static_cast<int64_t>(seq) * 100'000'000);
+          h.status(status_.load());
+          h.detail("control running");
+          writer_.write(h);
+        }
+        std::this_thread::sleep_for(100ms);
+      }
+    });
+  }
+  ~FakeInstance() {
+    stop_ = true;
+    thread_.join();
+  }
+  void set_beating(bool on) { beating_ = on; }
+  void set_status(msg::ServiceStatus s) { status_ = s; }
+
+ private:
+  cdds::Participant participant_;
+  cdds::Writer<cdds::HeartbeatTopic> writer_;
+  std::string service_, host_;
+  uint32_t pid_;
+  std::atomic<bool> stop_{false}, beating_{true};
+  std::atomic<msg::ServiceStatus> status_{msg::SERVICE_OK};
+  std::thread thread_;
+};
+
+cdds::MonitorOptions fast_monitor() {
+  cdds::MonitorOptions o;
+  o.probe_clocks = false;
+  o.missing_after_s = 0.6;
+  return o;
+}
+
+size_t rows_of(const cdds::Monitor& m, const std::string& service) {
+  size_t n = 0;
+  for (const auto& s : m.services()) n += s.service == service;
+  return n;
+}
+
+bool warned(const cdds::Monitor& m, const std::string& text) {
+  for (const auto& w : m.warnings())
+    if (w.find(text) != std::string::npos) return true;
+  return false;
+}
+
+TEST(MonitorDuplicates, TwoControllersAreTwoRowsAndAFailure) {
+  cdds::Participant participant(options("monitor"));
+  cdds::Monitor monitor(participant, fast_monitor());
+  FakeInstance pi("ceac-controller", "pi-a", 100);
+  FakeInstance other("ceac-controller", "pi-b", 200);
+  FakeInstance tracker("ceac-tracker", "pi-a", 101);
+  // Flagged once each has beaten after the other's first beat (the overlap that tells two
+  // processes from one restarted): within a heartbeat period of the second one's start.
+  ASSERT_TRUE(eventually(
+      [&] {
+        size_t flagged = 0;
+        for (const auto& s : monitor.services()) flagged += s.duplicate;
+        return rows_of(monitor, "ceac-controller") == 2 && flagged == 2;
+      },
+      10s))
+      << monitor.to_table();
+  ASSERT_TRUE(eventually([&] { return rows_of(monitor, "ceac-tracker") == 1; }, 10s));
+  for (const auto& s : monitor.services()) {
+    EXPECT_EQ(s.duplicate, s.service == "ceac-controller") << s.service << " " << s.host;
+    EXPECT_EQ(s.status, "ok");
+  }
+  EXPECT_TRUE(warned(monitor, "ceac-controller"));
+  const auto j = monitor.to_json();
+  ASSERT_EQ(j["failures"].size(), 1u) << j.dump(2);
+  EXPECT_NE(j["failures"][0].get<std::string>().find("ceac-controller"), std::string::npos);
+  size_t flagged = 0;
+  for (const auto& s : j["services"]) flagged += s["duplicate"].get<bool>();
+  EXPECT_EQ(flagged, 2u);
+  // The table shows both, with their pids, and says DUPLICATE.
+  const std::string table = monitor.to_table();
+  EXPECT_NE(table.find("pi-a"), std::string::npos) << table;
+  EXPECT_NE(table.find("pi-b"), std::string::npos) << table;
+  EXPECT_NE(table.find("DUPLICATE"), std::string::npos) << table;
+
+  // One goes: it is missing (its own row), no longer a live duplicate.
+  other.set_beating(false);
+  ASSERT_TRUE(eventually([&] { return monitor.to_json()["failures"].empty(); }, 5s));
+  EXPECT_EQ(rows_of(monitor, "ceac-controller"), 2u);
+}
+
+TEST(MonitorDuplicates, ARestartOnTheSameHostStaysOneRow) {
+  cdds::Participant participant(options("monitor"));
+  cdds::Monitor monitor(participant, fast_monitor());
+  {
+    FakeInstance first("ceac-controller", "pi-a", 300);
+    ASSERT_TRUE(eventually([&] { return rows_of(monitor, "ceac-controller") == 1; }, 10s));
+    first.set_beating(false);
+    ASSERT_TRUE(eventually(
+        [&] {
+          for (const auto& s : monitor.services())
+            if (s.service == "ceac-controller") return s.stale;  // missing / unreachable
+          return false;
+        },
+        5s))
+        << monitor.to_table();
+  }
+  FakeInstance second("ceac-controller", "pi-a", 301);
+  ASSERT_TRUE(eventually(
+      [&] {
+        for (const auto& s : monitor.services())
+          if (s.service == "ceac-controller") return s.pid == 301 && s.status == "ok";
+        return false;
+      },
+      10s))
+      << monitor.to_table();
+  EXPECT_EQ(rows_of(monitor, "ceac-controller"), 1u);
+  ASSERT_FALSE(monitor.events().empty());
+  EXPECT_EQ(monitor.events().back().kind, "restarted");
+  EXPECT_TRUE(monitor.to_json()["failures"].empty());
+  EXPECT_FALSE(warned(monitor, "missing"));
+  EXPECT_FALSE(warned(monitor, "unreachable"));
+}
+
+}  // namespace
