@@ -384,7 +384,8 @@ const std::map<std::string, Grant>& grants() {
   static const std::map<std::string, Grant> g{
       {"tracker", {{kTrackerPose, kTrunkAngle, kHeartbeat}, {kTrackerCommand}}},
       {"controller",
-       {{kElbowCommand, kElbowState, kControllerState, kHeartbeat}, {kTrunkAngle, kParameters}}},
+       {{kElbowCommand, kElbowState, kControllerState, kHeartbeat},
+        {kTrunkAngle, kParameters, kHeartbeat}}},  // heartbeats: a second controller
       {"task", {{kTaskState, kHeartbeat}, {kMocapFrame, kTaskCommand}}},
       {"logger", {{kHeartbeat}, all_topics()}},
       // The operator: `ceac session` (parameters, task commands, session events) and the

@@ -78,6 +78,8 @@ TEST(LabSecurity, GrantsAreLeastPrivilege) {
   EXPECT_EQ(sec::grants().at("logger").publish, V{"ceac/health/heartbeat"});
   for (const char* service : {"tracker", "controller", "task", "logger", "sim", "mocap", "clock"})
     EXPECT_TRUE(has(sec::grants().at(service).publish, "ceac/health/heartbeat")) << service;
+  // The controller reads heartbeats to notice a second controller (docs/control.md).
+  EXPECT_TRUE(has(sec::grants().at("controller").subscribe, "ceac/health/heartbeat"));
   EXPECT_EQ(sec::grants().size(), sec::roles().size());
 }
 
