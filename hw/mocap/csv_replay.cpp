@@ -1,5 +1,6 @@
 #include "mocap/csv_replay.hpp"
 
+#include <sstream>
 #include <thread>
 
 #include "util/clock.hpp"
@@ -27,6 +28,16 @@ CsvReplaySource::CsvReplaySource(const std::string& file, CsvReplayOptions optio
     rows_.push_back(row);
   }
   if (rows_.empty()) throw util::CsvError(file + ": no frames");
+  // Looped, a file whose rows share one t_s has no timing: every lap would go out at once,
+  // forever, flooding the DDS domain. No rate is invented for it (a constant t_s column is a
+  // broken export, e.g. a wrong column or unit): the researcher is told which file.
+  if (options_.loop && !(rows_.back().t_s > rows_.front().t_s)) {
+    std::ostringstream what;
+    what << file << ": --loop needs rows that span time, but t_s is " << rows_.front().t_s
+         << " in all " << rows_.size()
+         << " rows (a span of 0 s would replay the file without pause)";
+    throw util::CsvError(what.str());
+  }
 }
 
 std::optional<MocapSample> CsvReplaySource::next(double timeout_s) {

@@ -123,6 +123,12 @@ int run(int argc, char** argv) {
                                              : "'" + cfg.pen_rigid_body_name + "'");
   } else {
     if (cfg.csv_path.empty()) throw util::ConfigError("source csv needs csv.path or --csv FILE");
+    // As fast as possible, forever: a flood of the domain, not a replay.
+    if (cfg.csv_loop && cfg.csv_speed <= 0)
+      throw util::ConfigError(
+          "--loop (csv.loop) with --speed (csv.speed) <= 0, as fast as "
+          "possible, would publish " +
+          cfg.csv_path + " without pause, forever: give a speed > 0");
     // Rows are taken as fast as asked; ReplayPacer paces them at csv_speed.
     replay = std::make_unique<hw::mocap::CsvReplaySource>(
         cfg.csv_path, hw::mocap::CsvReplayOptions{false, cfg.csv_loop});

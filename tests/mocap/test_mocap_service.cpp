@@ -209,6 +209,25 @@ TEST(MocapService, NatNetOverUdpToDdsSurvivesGarbage) {
   EXPECT_EQ(mocap.wait(), 0) << mocap.log();
 }
 
+// --loop over a file that spans 0 s (every row one t_s), or at --speed 0 (as fast as possible),
+// would publish without pause, forever: refused at start-up (exit 1), before DDS comes up.
+TEST(MocapService, CsvLoopWithoutTimingIsRefused) {
+  ceac::test::TempDir dir;
+  const int domain = ceac::test::test_domain(46);
+  ceac::test::write_file(dir.file("still.csv"), "t_s,pen_x,pen_y,pen_z\n1,0,0,0\n1,0,0,0\n");
+  ceac::test::write_file(dir.file("pen.csv"), "t_s,pen_x,pen_y,pen_z\n0,0,0,0\n0.5,0,0,0\n");
+  Bus bus(domain, "test-mocap");
+  for (const auto& args : std::vector<std::vector<std::string>>{
+           {"--csv", dir.file("still.csv"), "--loop"},
+           {"--csv", dir.file("pen.csv"), "--loop", "--speed", "0"}}) {
+    std::vector<std::string> full{"--domain", std::to_string(domain)};
+    full.insert(full.end(), args.begin(), args.end());
+    ceac::test::Process mocap(ceac::test::bin("ceac-mocap"), full, dir.file("mocap.log"));
+    EXPECT_EQ(mocap.wait(10000ms), 1) << mocap.log();
+  }
+  EXPECT_EQ(bus.size(), 0u);
+}
+
 TEST(MocapService, CsvReplayPublishesEveryRow) {
   ceac::test::TempDir dir;
   const int domain = ceac::test::test_domain(46);

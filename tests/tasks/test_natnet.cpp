@@ -160,3 +160,22 @@ TEST(CsvReplay, ReplaysRowsWithOptionalColumns) {
   ceac::test::write_file(dir.file("bad.csv"), "t_s,pen_x,pen_y,pen_z\n0,0,0,x\n");
   EXPECT_THROW(CsvReplaySource(dir.file("bad.csv")), std::exception);
 }
+
+// A looped file whose rows all have one t_s has no timing: every lap would be published at
+// once, forever (a flood of the DDS domain). Refused at start-up, naming the file.
+TEST(CsvReplay, LoopRefusesAFileThatSpansNoTime) {
+  ceac::test::TempDir dir;
+  const std::string file = dir.file("still.csv");
+  ceac::test::write_file(file, "t_s,pen_x,pen_y,pen_z\n2.5,0,0,0\n2.5,0,0,0\n2.5,0,0,0\n");
+  try {
+    CsvReplaySource replay(file, {false, true});
+    ADD_FAILURE() << "a zero-span file was accepted for --loop";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find(file), std::string::npos) << e.what();
+  }
+  ceac::test::write_file(dir.file("one.csv"), "t_s,pen_x,pen_y,pen_z\n0,0,0,0\n");
+  EXPECT_THROW(CsvReplaySource(dir.file("one.csv"), {false, true}), std::exception);
+  // Without --loop the same file plays once (three frames): still accepted.
+  CsvReplaySource once(file, {false, false});
+  EXPECT_EQ(once.size(), 3u);
+}
