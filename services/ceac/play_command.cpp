@@ -13,11 +13,15 @@
 namespace ceac::cli {
 
 namespace {
+// Exit code: control-path topics refused (or stopped) for a live controller on the domain.
+constexpr int kExitLiveController = 4;
+
 struct PlayArgs {
   std::string source;
   double speed = 1.0;
   dds::DdsFlags dds;
   std::string topics;
+  bool control_topics = false;
   double wait_s = 1.0;
 };
 
@@ -40,7 +44,12 @@ void add_play_command(CLI::App& app, Run& run) {
       ->check(CLI::NonNegativeNumber);
   dds::add_dds_flags(*cmd, args->dds);
   cmd->add_option("--topics", args->topics,
-                  "Comma-separated topic names (default: all recorded but heartbeats)");
+                  "Comma-separated topic names (default: all recorded but heartbeats and the "
+                  "control-path topics)");
+  cmd->add_flag("--control-topics", args->control_topics,
+                "Also play the control-path topics (ceac/trunk/angle, ceac/controller/parameters, "
+                "ceac/tracker/command); refused while a controller that is not simulated is live "
+                "on the domain");
   cmd->add_option("--wait", args->wait_s, "Seconds to let readers match before playing")
       ->check(CLI::NonNegativeNumber);
   cmd->callback([args, &run] {
@@ -49,12 +58,24 @@ void add_play_command(CLI::App& app, Run& run) {
       recording::PlayOptions play;
       play.speed = args->speed;
       play.topics = split(args->topics);
+      play.control_topics = args->control_topics;
       play.discovery_wait_s = args->wait_s;
       const std::string db = recording::resolve_db_path(args->source);
       dds::Participant participant(options);
       util::install_stop_handlers();
-      const auto result =
-          recording::play(participant, db, play, [] { return util::stop_requested(); });
+      recording::PlayResult result;
+      try {
+        result = recording::play(participant, db, play, [] { return util::stop_requested(); });
+      } catch (const recording::LiveControllerError& e) {
+        std::cerr << "ceac play: domain " << options.domain_id << ": " << e.what() << std::endl;
+        return kExitLiveController;
+      }
+      if (!result.control_topics_left_out.empty()) {
+        std::cerr << "ceac play: not played (control path; --control-topics or --topics to play "
+                     "them):";
+        for (const auto& t : result.control_topics_left_out) std::cerr << " " << t;
+        std::cerr << std::endl;
+      }
       uint64_t total = 0;
       for (const auto& [topic, n] : result.published) {
         std::cout << topic << ": " << n << "\n";
@@ -64,6 +85,13 @@ void add_play_command(CLI::App& app, Run& run) {
       if (result.undecodable) std::cout << ", " << result.undecodable << " undecodable";
       if (result.write_failures) std::cout << ", " << result.write_failures << " write failures";
       std::cout << std::endl;
+      if (!result.stopped_for_controller.empty()) {
+        std::cerr << "ceac play: stopped: a controller not known to be simulated appeared on "
+                     "domain "
+                  << options.domain_id << " while control-path topics played ("
+                  << result.stopped_for_controller << ")" << std::endl;
+        return kExitLiveController;
+      }
       return (result.undecodable || result.write_failures) ? 3 : 0;
     };
   });

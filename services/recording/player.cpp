@@ -1,8 +1,11 @@
 #include "recording/player.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
+#include <cstring>
 #include <memory>
+#include <mutex>
 #include <thread>
 
 #include "dds/endpoint.hpp"
@@ -39,21 +42,159 @@ class TypedWriter : public AnyWriter {
   typename TopicT::type sample_;
 };
 
+using Prefix = std::array<uint8_t, 12>;
+
+Prefix participant_of(const dds::fdds::SampleInfo& info) {
+  Prefix p;
+  std::memcpy(p.data(), info.sample_identity.writer_guid().guidPrefix.value, p.size());
+  return p;
+}
+
+/// Listens for controllers on the domain: their heartbeats, and the elbow backend their
+/// participant (same GUID prefix) publishes on ceac/elbow/state.
+class ControllerWatch {
+ public:
+  explicit ControllerWatch(dds::Participant& p)
+      : self_(self_prefix(p)),
+        beats_(p, [this](const msg::Heartbeat& h,
+                         const dds::fdds::SampleInfo& info) { on_beat(h, info); }),
+        states_(
+            p,
+            [this](const msg::ElbowState& s, const dds::fdds::SampleInfo& info) {
+              on_state(s, info);
+            },
+            no_deadline()) {}
+
+  /// Live controllers not known to be simulated.
+  std::vector<LiveController> unsafe() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::vector<LiveController> out;
+    for (const auto& [prefix, seen] : seen_)
+      if (seen.controller && seen.live && !seen.c.simulated()) out.push_back(seen.c);
+    return out;
+  }
+
+ private:
+  struct Seen {
+    LiveController c;
+    bool controller = false;  // a ceac-controller heartbeat came from this participant
+    bool live = false;        // its last heartbeat was not SERVICE_STOPPING
+  };
+  static Prefix self_prefix(dds::Participant& p) {
+    Prefix out;
+    std::memcpy(out.data(), p.native()->guid().guidPrefix.value, out.size());
+    return out;
+  }
+  static dds::EndpointOptions no_deadline() {
+    dds::EndpointOptions o;
+    o.deadline_s = 0.0;
+    return o;
+  }
+  void on_beat(const msg::Heartbeat& h, const dds::fdds::SampleInfo& info) {
+    if (h.service().rfind(kControllerService, 0) != 0) return;
+    const Prefix from = participant_of(info);
+    if (from == self_) return;
+    std::lock_guard<std::mutex> lock(mutex_);
+    Seen& s = seen_[from];
+    s.controller = true;
+    s.live = h.status() != msg::SERVICE_STOPPING;
+    s.c.host = h.host();
+    s.c.pid = h.pid();
+  }
+  void on_state(const msg::ElbowState& e, const dds::fdds::SampleInfo& info) {
+    const Prefix from = participant_of(info);
+    if (from == self_) return;
+    std::lock_guard<std::mutex> lock(mutex_);
+    seen_[from].c.backend = e.backend();
+  }
+
+  const Prefix self_;
+  mutable std::mutex mutex_;
+  std::map<Prefix, Seen> seen_;
+  // Last: their callbacks use the members above, from the moment they exist.
+  dds::Reader<dds::HeartbeatTopic> beats_;
+  dds::Reader<dds::ElbowStateTopic> states_;
+};
+
+std::string describe(const std::vector<LiveController>& controllers) {
+  std::string out;
+  for (const auto& c : controllers) out += (out.empty() ? "" : "; ") + c.describe();
+  return out;
+}
+
+std::string join(const std::vector<std::string>& names) {
+  std::string out;
+  for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
+  return out;
+}
+
 }  // namespace
+
+const std::vector<std::string>& control_topics() {
+  static const std::vector<std::string> topics{dds::TrunkAngleTopic::name,
+                                               dds::ControllerParametersTopic::name,
+                                               dds::TrackerCommandTopic::name};
+  return topics;
+}
+
+bool is_control_topic(const std::string& name) {
+  const auto& c = control_topics();
+  return std::find(c.begin(), c.end(), name) != c.end();
+}
+
+std::string LiveController::describe() const {
+  return std::string(kControllerService) + " pid " + std::to_string(pid) + " on host '" + host +
+         "', elbow backend " + (backend.empty() ? "not heard" : "'" + backend + "'");
+}
 
 PlayResult play(dds::Participant& participant, const std::string& db_path,
                 const PlayOptions& options, const std::function<bool()>& stop) {
   StoreReader store(db_path);
+  PlayResult result;
   std::vector<std::string> wanted = options.topics;
   std::vector<std::string> known;
   for_each_topic([&](auto tag) { known.push_back(decltype(tag)::name); });
+  auto add = [&](const std::string& name) {
+    if (std::find(wanted.begin(), wanted.end(), name) == wanted.end()) wanted.push_back(name);
+  };
   if (wanted.empty()) {
-    for (const auto& t : store.topics())
-      if (t.name != dds::HeartbeatTopic::name) wanted.push_back(t.name);
+    for (const auto& t : store.topics()) {
+      if (t.name == dds::HeartbeatTopic::name) continue;
+      if (is_control_topic(t.name) && !options.control_topics) {
+        result.control_topics_left_out.push_back(t.name);
+        continue;
+      }
+      wanted.push_back(t.name);
+    }
   } else {
     for (const auto& w : wanted)
       if (std::find(known.begin(), known.end(), w) == known.end())
         throw StoreError("unknown topic '" + w + "' (not in the topic table)");
+    if (options.control_topics)
+      for (const auto& t : store.topics())
+        if (is_control_topic(t.name)) add(t.name);
+  }
+
+  // Before any writer exists: a control-path topic is played only where no controller but a
+  // simulated one listens.
+  std::vector<std::string> control_wanted;
+  for (const auto& w : wanted)
+    if (is_control_topic(w)) control_wanted.push_back(w);
+  std::unique_ptr<ControllerWatch> watch;
+  if (!control_wanted.empty()) {
+    watch = std::make_unique<ControllerWatch>(participant);
+    const auto until = std::chrono::steady_clock::now() +
+                       std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                           std::chrono::duration<double>(options.controller_wait_s));
+    while (std::chrono::steady_clock::now() < until && !(stop && stop()))
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (const auto live = watch->unsafe(); !live.empty())
+      throw LiveControllerError(
+          "refusing to play the control-path topics " + join(control_wanted) +
+          ": a controller not known to be simulated is live on the domain (" + describe(live) +
+          "). A real controller follows a replayed trunk angle once its own tracker has been "
+          "silent for 1 s. Its heartbeat does not say sim or real: only a controller whose elbow "
+          "states say backend 'sim' is taken as simulated. Stop it, or play on another --domain");
   }
   std::map<std::string, std::unique_ptr<AnyWriter>> writers;
   for_each_topic([&](auto tag) {
@@ -63,14 +204,21 @@ PlayResult play(dds::Participant& participant, const std::string& db_path,
   });
   std::this_thread::sleep_for(std::chrono::duration<double>(options.discovery_wait_s));
 
-  PlayResult result;
   SampleQuery q;
   q.topics = wanted;
   q.order_by_receipt = true;
   const auto start = std::chrono::steady_clock::now();
   int64_t first_ns = -1;
+  // Set when a controller that is not simulated appears while control-path topics play.
+  auto controller_appeared = [&] {
+    if (!watch) return false;
+    const auto live = watch->unsafe();
+    if (live.empty()) return false;
+    result.stopped_for_controller = describe(live);
+    return true;
+  };
   store.for_each(q, [&](const TopicRow& topic, const Record& r) {
-    if (stop && stop()) return false;
+    if ((stop && stop()) || controller_appeared()) return false;
     auto it = writers.find(topic.name);
     if (it == writers.end()) {
       ++result.unknown_topics;
@@ -83,7 +231,7 @@ PlayResult play(dds::Participant& participant, const std::string& db_path,
                                    std::chrono::duration<double>(offset_s));
       // Sleep in short slices so a stop request is honoured during long gaps.
       while (std::chrono::steady_clock::now() < due) {
-        if (stop && stop()) return false;
+        if ((stop && stop()) || controller_appeared()) return false;
         std::this_thread::sleep_until(
             std::min(due, std::chrono::steady_clock::now() + std::chrono::milliseconds(100)));
       }

@@ -35,3 +35,8 @@ ceac_add_unit_test(test_gaps SOURCES test_gaps.cpp LIBS ceac_recording ceac_test
 ceac_add_dds_test(test_logger_gaps DOMAIN 220 SOURCES test_logger_gaps.cpp
                   LIBS ceac_recording ceac_recording_codec ceac_dds ceac_util ceac_test_support)
 add_dependencies(test_logger_gaps ceac-logger)
+# ceac play and the control path: not played by default, refused with a live controller that is
+# not simulated, played into `ceac-controller --sim` (helper A's domains 225..228).
+ceac_add_dds_test(test_play_control DOMAIN 225 SOURCES test_play_control.cpp
+                  LIBS ceac_recording ceac_recording_codec ceac_contracts ceac_dds ceac_util ceac_test_support)
+add_dependencies(test_play_control ceac ceac-controller)
