@@ -100,6 +100,9 @@ ceac_add_unit_test(test_contracts GATE SOURCES unit/test_contracts.cpp LIBS ceac
 if(CEAC_BUILD_EXPERIMENT)
   ceac_add_unit_test(test_replay SOURCES unit/test_replay.cpp LIBS ceac_replay ceac_test_support)
   add_dependencies(test_replay ceac)
+  # The numeric flags of the laptop tools refuse NaN, infinities and nonsense by name.
+  ceac_add_unit_test(test_cli_flags SOURCES unit/test_cli_flags.cpp LIBS ceac_util ceac_test_support)
+  add_dependencies(test_cli_flags ceac ceac-mocap ceac-clock)
 endif()
 
 add_test(NAME test_experiment_is_dds_free

@@ -43,6 +43,13 @@ inline CLI::Validator finite_positive() {
   return detail::finite_check(0.0, std::numeric_limits<double>::max(), true, "> 0");
 }
 
+/// A finite number > 0 and <= max (a time-out, a period, a rate): no 309-digit bound.
+inline CLI::Validator finite_positive(double max) {
+  std::ostringstream rule;
+  rule << "in (0, " << max << "]";
+  return detail::finite_check(0.0, max, true, rule.str());
+}
+
 /// A finite number >= 0.
 inline CLI::Validator finite_non_negative() {
   return detail::finite_check(0.0, std::numeric_limits<double>::max(), false, ">= 0");

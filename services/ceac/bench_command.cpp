@@ -27,6 +27,7 @@
 #include "commands.hpp"
 #include "dds/endpoint.hpp"
 #include "security/lab_security.hpp"
+#include "util/cli_checks.hpp"
 #include "util/clock.hpp"
 #include "util/inbound_queue.hpp"
 #include "util/percentile.hpp"
@@ -302,7 +303,9 @@ void add_bench_command(CLI::App& app, Run& run) {
   CLI::App* bench = app.add_subcommand("bench", "Benchmarks that need the real processes");
   CLI::App* latency = bench->add_subcommand(
       "latency", "UDP datagram at the tracker -> command at the elbow, vs raw UDP");
-  latency->add_option("--rates", args->rates_hz, "Pose rates (Hz)")->delimiter(',');
+  latency->add_option("--rates", args->rates_hz, "Pose rates (Hz)")
+      ->delimiter(',')
+      ->check(util::finite_positive(1e5));
   latency->add_option("--samples", args->samples, "Samples per rate")
       ->check(CLI::Range(100, 10000000));
   latency->add_option("--domain", args->domain, "DDS domain for the run");

@@ -98,7 +98,7 @@ void add_calibrate_command(CLI::App& app, Run& run) {
   dds::add_dds_flags(*cmd, args->dds);
   cmd->add_option("--source-id", args->source_id, "The tracker's source_id")->capture_default_str();
   cmd->add_option("--timeout", args->timeout_s, "Give up after S s")
-      ->check(util::finite_positive())
+      ->check(util::finite_positive(3600.0))
       ->capture_default_str();
   cmd->callback([args, &run] { run = [args]() -> int { return calibrate(*args); }; });
 }

@@ -8,6 +8,7 @@
 #include "dds/service_options.hpp"
 #include "recording/player.hpp"
 #include "recording/store.hpp"
+#include "util/cli_checks.hpp"
 #include "util/signals.hpp"
 
 namespace ceac::cli {
@@ -41,7 +42,7 @@ void add_play_command(CLI::App& app, Run& run) {
   cmd->add_option("SESSION_OR_DB", args->source, "Session directory (its recording.db) or database")
       ->required();
   cmd->add_option("--speed", args->speed, "Time scale: 2 = twice as fast, 0 = as fast as possible")
-      ->check(CLI::NonNegativeNumber);
+      ->check(util::finite_in(0.0, 1000.0));
   dds::add_dds_flags(*cmd, args->dds);
   cmd->add_option("--topics", args->topics,
                   "Comma-separated topic names (default: all recorded but heartbeats and the "
@@ -51,7 +52,7 @@ void add_play_command(CLI::App& app, Run& run) {
                 "ceac/tracker/command); refused while a controller that is not simulated is live "
                 "on the domain");
   cmd->add_option("--wait", args->wait_s, "Seconds to let readers match before playing")
-      ->check(CLI::NonNegativeNumber);
+      ->check(util::finite_in(0.0, 600.0));
   cmd->callback([args, &run] {
     run = [args]() -> int {
       const dds::ParticipantOptions options = args->dds.participant("ceac-play");

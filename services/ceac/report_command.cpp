@@ -7,6 +7,7 @@
 
 #include "commands.hpp"
 #include "report/report.hpp"
+#include "util/cli_checks.hpp"
 
 namespace ceac::cli {
 
@@ -43,13 +44,13 @@ void add_report_command(CLI::App& app, Run& run) {
   cmd->add_option("--column-mm", args->style.column_mm,
                   "Figure width: one journal column (mm); composite grids are two columns")
       ->capture_default_str()
-      ->check(CLI::Range(30.0, 400.0));
+      ->check(util::finite_in(30.0, 400.0));
   cmd->add_option("--dpi", args->style.dpi, "PNG resolution (dots per inch)")
       ->capture_default_str()
-      ->check(CLI::Range(50.0, 1200.0));
+      ->check(util::finite_in(50.0, 1200.0));
   cmd->add_option("--font-pt", args->style.font_pt, "Text size as printed (pt)")
       ->capture_default_str()
-      ->check(CLI::Range(4.0, 24.0));
+      ->check(util::finite_in(4.0, 24.0));
   cmd->callback([args, &run] {
     run = [args]() -> int {
       report::ReportOptions options;

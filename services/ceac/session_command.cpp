@@ -31,6 +31,7 @@
 #include "protocol/session_runner.hpp"
 #include "protocol/session_store.hpp"
 #include "protocol/workload.hpp"
+#include "util/cli_checks.hpp"
 #include "util/clock.hpp"
 #include "util/inbound_queue.hpp"
 #include "util/signals.hpp"
@@ -418,7 +419,7 @@ void add_session_command(CLI::App& app, Run& run) {
   cmd->add_option("--participant", args->participant, "Participant id, e.g. P07")->required();
   cmd->add_option("--stature", args->stature_m, "Participant stature (m)")
       ->required()
-      ->check(CLI::Range(0.5, 2.5));
+      ->check(util::finite_in(0.5, 2.5));
   cmd->add_option("--arm-order", args->arm_order,
                   "natural,prosthesis or prosthesis,natural (default: the protocol's rule)");
   cmd->add_option("--sessions", args->sessions_root, "Sessions root directory")
@@ -430,10 +431,11 @@ void add_session_command(CLI::App& app, Run& run) {
                 "Unattended: the simulated participant (ceac-sim) performs every trial");
   cmd->add_option("--trial-timeout", args->trial_timeout_s,
                   "Abort a trial not finished after S s (default: the protocol's trial_timeout_s)")
-      ->check(CLI::PositiveNumber);
+      ->check(util::finite_positive(86400.0));
   cmd->add_option("--connect-timeout", args->connect_timeout_s,
                   "Give up if ceac-task (or, with --require-logger, ceac-logger) is not found "
                   "within S s")
+      ->check(util::finite_positive(3600.0))
       ->capture_default_str();
   cmd->add_flag("--require-logger", args->require_logger,
                 "Start only once a ceac-logger records this session's commands (without it, a "

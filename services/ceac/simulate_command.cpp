@@ -20,6 +20,7 @@
 #include "sim/offline.hpp"
 #include "tasks/geometry.hpp"
 #include "tasks/reaching.hpp"
+#include "util/cli_checks.hpp"
 
 namespace ceac::cli {
 
@@ -316,7 +317,7 @@ void add_simulate_command(CLI::App& app, Run& run) {
       cmd->add_subcommand("line", "The 20 cm forward-and-back line: natural, CCC, CEAC");
   common_options(line, *a, true);
   line->add_option("--speed-cm-s", a->speed_cm_s, "Instructed speed (cm/s)")
-      ->check(CLI::Range(0.1, 100.0))
+      ->check(util::finite_in(0.1, 100.0))
       ->capture_default_str();
   line->add_option("--format", a->formats,
                    "Formats of the figure fig3_line_demonstration: png, svg, pdf (comma-separated)")
@@ -326,7 +327,7 @@ void add_simulate_command(CLI::App& app, Run& run) {
                    "comma-separated, e.g. 1.5,3,7.5,15,30");
   line->add_option("--dpi", a->dpi, "PNG resolution of the figure (dots per inch)")
       ->capture_default_str()
-      ->check(CLI::Range(50.0, 1200.0));
+      ->check(util::finite_in(50.0, 1200.0));
   line->callback([a, line, &run] {
     if (line->count("--arm") == 0) a->arm = "all";  // the comparison is the point
     run = [a] { return run_line(*a); };

@@ -15,6 +15,7 @@
 #include "sim/fit.hpp"
 #include "sim/study.hpp"
 #include "sim/validation.hpp"
+#include "util/cli_checks.hpp"
 
 namespace ceac::cli {
 
@@ -227,7 +228,7 @@ void add_simulate_study(CLI::App* simulate, Run& run) {
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
   fit->add_option("--step", f->step, "Initial simplex edge (share of each parameter's range)")
-      ->check(CLI::Range(0.01, 0.5))
+      ->check(util::finite_in(0.01, 0.5))
       ->capture_default_str();
   fit->add_option("--start", f->start, "name=value: start a parameter elsewhere (repeatable)");
   fit->add_option("--free", f->free, "Search only these parameters (repeatable; default all)");

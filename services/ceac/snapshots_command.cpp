@@ -10,6 +10,7 @@
 #include "tasks/calibration.hpp"
 #include "tasks/render.hpp"
 #include "tasks/session.hpp"
+#include "util/cli_checks.hpp"
 
 namespace ceac::cli {
 
@@ -77,7 +78,7 @@ void add_snapshots_command(CLI::App& app, Run& run) {
       ->check(CLI::Range(64, 16384));
   cmd->add_option("--px-per-m", args->px_per_m, "Scale (px per m)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(util::finite_positive(1e6));
   cmd->callback([args, &run] {
     run = [args]() -> int {
       tasks::SessionConfig cfg;

@@ -8,6 +8,7 @@
 
 #include "commands.hpp"
 #include "replay/whatif.hpp"
+#include "util/cli_checks.hpp"
 
 namespace ceac::cli {
 
@@ -87,13 +88,13 @@ void add_whatif_command(CLI::App& app, Run& run) {
       ->check(CLI::IsMember({"ceac", "ccc"}))
       ->capture_default_str();
   cmd->add_option("--zeta", a->params.deadzone_deg, "Deadzone zeta (deg)")
-      ->check(CLI::Range(0.0, 30.0))
+      ->check(util::finite_in(0.0, 30.0))
       ->capture_default_str();
   cmd->add_option("--fc", a->params.cutoff_hz, "Reference cut-off f_c (Hz)")
-      ->check(CLI::Range(0.001, 10.0))
+      ->check(util::finite_in(0.001, 10.0))
       ->capture_default_str();
   cmd->add_option("--gain", a->params.gain_per_s, "Gain lambda (1/s)")
-      ->check(CLI::Range(0.0, 50.0))
+      ->check(util::finite_in(0.0, 50.0))
       ->capture_default_str();
   cmd->add_flag("--closed-loop", a->closed_loop, "Also re-run each trial's goal through the twin");
   cmd->add_option("--seed", a->seed, "Closed loop: the twin's seed")->capture_default_str();

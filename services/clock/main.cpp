@@ -14,6 +14,7 @@
 #include "dds/clock_probe.hpp"
 #include "dds/health.hpp"
 #include "dds/service_options.hpp"
+#include "util/cli_checks.hpp"
 #include "util/clock.hpp"
 #include "util/guarded_main.hpp"
 #include "util/logging.hpp"
@@ -35,7 +36,7 @@ int run(int argc, char** argv) {
   app.add_flag("--reference", reference,
                "This host's clock is the reference: probe every host, publish ClockOffset");
   app.add_option("--period", period_s, "Probe period with --reference (s)")
-      ->check(CLI::PositiveNumber);
+      ->check(util::finite_positive(3600.0));
   app.add_option("--window", window, "Probes per host the estimate is taken from")
       ->check(CLI::Range(1, 64));
   app.add_option("--duration", duration_s, "Exit after this many seconds (0 = until SIGINT)");

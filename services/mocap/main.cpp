@@ -17,6 +17,7 @@
 #include "mocap/csv_replay.hpp"
 #include "mocap/natnet_client.hpp"
 #include "mocap_config.hpp"
+#include "util/cli_checks.hpp"
 #include "util/clock.hpp"
 #include "util/config.hpp"
 #include "util/guarded_main.hpp"
@@ -50,7 +51,9 @@ int run(int argc, char** argv) {
   app.add_option("--config", config_path, "YAML configuration (deploy/mocap.yaml)");
   app.add_option("--source", source, "natnet | csv")->check(CLI::IsMember({"natnet", "csv"}));
   app.add_option("--csv", csv, "Recording to replay (implies --source csv)");
-  app.add_option("--speed", speed, "CSV replay speed factor (<= 0: as fast as possible)");
+  // Finite: NaN is this option's "not given", so `--speed nan` was silently ignored.
+  app.add_option("--speed", speed, "CSV replay speed factor (<= 0: as fast as possible)")
+      ->check(util::finite_in(-1000.0, 1000.0));
   app.add_flag("--loop", loop, "Replay the CSV forever");
   app.add_option("--port", port, "NatNet data port (Motive default 1511)");
   app.add_option("--bind", bind, "Local address to bind (127.0.0.1; 0.0.0.0 in the lab)");

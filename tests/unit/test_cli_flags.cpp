@@ -1,0 +1,89 @@
+// Numeric flags of the laptop tools: NaN, infinities and values out of range are refused while
+// parsing (CLI11's ValidationError, exit 105), with a message that names the flag and the value.
+// CLI::Range / PositiveNumber / NonNegativeNumber let NaN through and printed a 309-digit bound;
+// util::finite_in / finite_positive (util/cli_checks.hpp) replace them.
+#include <gtest/gtest.h>
+
+#include <CLI/CLI.hpp>
+#include <string>
+
+#include "support.hpp"
+#include "util/cli_checks.hpp"
+
+namespace ceac {
+namespace {
+
+constexpr int kValidation = static_cast<int>(CLI::ExitCodes::ValidationError);
+
+/// Parses `--x VALUE` with `check`; "" if accepted, else the error message.
+std::string parse(const CLI::Validator& check, const std::string& value) {
+  CLI::App app;
+  double x = 0.0;
+  app.add_option("--x", x)->check(check);
+  try {
+    app.parse("--x " + value, false);
+  } catch (const CLI::ParseError& e) {
+    return e.what();
+  }
+  return {};
+}
+
+TEST(CliChecks, FiniteInRefusesNanInfinitiesAndOutOfRange) {
+  const CLI::Validator check = util::finite_in(0.0, 1000.0);
+  for (const std::string ok : {"0", "1", "2.5", "1000", "1e3"})
+    EXPECT_EQ(parse(check, ok), "") << ok;
+  const std::string huge = "1" + std::string(300, '0');  // a 301-digit number
+  for (const std::string& bad : std::vector<std::string>{
+           "nan", "NaN", "-nan", "inf", "-inf", "infinity", "1e400", "-1", "1000.5", "abc", huge}) {
+    const std::string message = parse(check, bad);
+    EXPECT_NE(message.find("--x"), std::string::npos) << bad << ": " << message;
+    EXPECT_NE(message.find("'" + bad + "'"), std::string::npos) << bad << ": " << message;
+    // The bounds as written, not DBL_MAX's 309 digits.
+    EXPECT_LT(message.size(), 120u + bad.size()) << message;
+  }
+}
+
+TEST(CliChecks, FinitePositiveRefusesZero) {
+  const CLI::Validator check = util::finite_positive(3600.0);
+  EXPECT_EQ(parse(check, "0.001"), "");
+  EXPECT_EQ(parse(check, "3600"), "");
+  for (const std::string bad : {"0", "-0", "-1", "nan", "inf", "3601"})
+    EXPECT_NE(parse(check, bad), "") << bad;
+}
+
+// The tools themselves: refused while parsing, before any file or DDS is touched.
+TEST(CliFlags, ToolsRefuseNonFiniteAndNegativeValuesByName) {
+  test::TempDir dir;
+  const std::string ceac = test::bin("ceac");
+  const std::string session = ceac + " session --protocol " + dir.file("p.yaml") +
+                              " --participant P01 --stature 1.7 --connect-timeout ";
+  const struct {
+    std::string command, flag, value;
+  } cases[] = {
+      {ceac + " play " + dir.path().string() + " --speed nan", "--speed", "nan"},
+      {ceac + " play " + dir.path().string() + " --speed inf", "--speed", "inf"},
+      {ceac + " play " + dir.path().string() + " --speed -1", "--speed", "-1"},
+      {ceac + " play " + dir.path().string() + " --speed 1e400", "--speed", "1e400"},
+      {ceac + " play " + dir.path().string() + " --wait nan", "--wait", "nan"},
+      {session + "-1", "--connect-timeout", "-1"},
+      {session + "nan", "--connect-timeout", "nan"},
+      {session + "0", "--connect-timeout", "0"},
+      {ceac + " session --protocol x --participant P01 --stature nan", "--stature", "nan"},
+      {ceac + " calibrate --timeout nan", "--timeout", "nan"},
+      {ceac + " whatif " + dir.path().string() + " --zeta nan", "--zeta", "nan"},
+      {test::bin("ceac-mocap") + " --speed nan", "--speed", "nan"},
+      {test::bin("ceac-mocap") + " --speed inf", "--speed", "inf"},
+      {test::bin("ceac-clock") + " --period nan", "--period", "nan"},
+  };
+  for (const auto& c : cases) {
+    const auto r = test::run(c.command);
+    EXPECT_EQ(r.exit_code, kValidation) << c.command << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.flag + ": value '" + c.value + "'"), std::string::npos)
+        << c.command << "\n"
+        << r.output;
+    EXPECT_LT(r.output.size(), 400u) << "a 300-digit bound?\n" << r.output;
+  }
+}
+
+}  // namespace
+}  // namespace ceac
