@@ -103,6 +103,9 @@ if(CEAC_BUILD_EXPERIMENT)
   # The numeric flags of the laptop tools refuse NaN, infinities and nonsense by name.
   ceac_add_unit_test(test_cli_flags SOURCES unit/test_cli_flags.cpp LIBS ceac_util ceac_test_support)
   add_dependencies(test_cli_flags ceac ceac-mocap ceac-clock)
+  # A directory as --config, and the tracker's axes: the message names the file and the key.
+  ceac_add_unit_test(test_config_paths SOURCES unit/test_config_paths.cpp LIBS ceac_test_support)
+  add_dependencies(test_config_paths ceac ceac-mocap ceac-tracker ceac-controller)
 endif()
 
 add_test(NAME test_experiment_is_dds_free

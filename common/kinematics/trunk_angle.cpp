@@ -12,17 +12,24 @@ constexpr double kRadToDeg = 57.295779513082320876798154814105;
 bool finite(const Eigen::Vector3d& v) { return v.allFinite(); }
 }  // namespace
 
-std::optional<std::string> validate(const WorldAxes& axes) {
-  if (!finite(axes.up) || axes.up.norm() < 1e-9) return "up axis must be a finite non-zero vector";
+std::optional<AxesProblem> check_axes(const WorldAxes& axes) {
+  if (!finite(axes.up) || axes.up.norm() < 1e-9)
+    return AxesProblem{"up", "up axis must be a finite non-zero vector"};
   if (axes.forward_from_tracker) {
     if (!finite(axes.tracker_forward) || axes.tracker_forward.norm() < 1e-9)
-      return "tracker forward axis must be a finite non-zero vector";
+      return AxesProblem{"tracker_forward",
+                         "tracker forward axis must be a finite non-zero vector"};
     return std::nullopt;  // the world forward axis is not used
   }
   if (!finite(axes.forward) || axes.forward.norm() < 1e-9)
-    return "forward axis must be a finite non-zero vector";
+    return AxesProblem{"forward", "forward axis must be a finite non-zero vector"};
   const double c = std::fabs(axes.up.normalized().dot(axes.forward.normalized()));
-  if (c > 0.99) return "up and forward axes must not be parallel";
+  if (c > 0.99) return AxesProblem{"forward", "up and forward axes must not be parallel"};
+  return std::nullopt;
+}
+
+std::optional<std::string> validate(const WorldAxes& axes) {
+  if (auto problem = check_axes(axes)) return problem->message;
   return std::nullopt;
 }
 

@@ -37,6 +37,16 @@ struct WorldAxes {
 /// give a heading, and the calibration is refused.
 constexpr double kMinForwardProjection = 0.1;
 
+/// What is wrong with a WorldAxes: the field ("up", "forward", "tracker_forward"; a
+/// configuration's key is axes.<field>) and why.
+struct AxesProblem {
+  std::string field;
+  std::string message;
+};
+
+/// Empty if usable (finite, non-zero, not parallel), else the field at fault and why.
+std::optional<AxesProblem> check_axes(const WorldAxes& axes);
+
 /// Empty if usable (finite, non-zero, not parallel), else why not.
 std::optional<std::string> validate(const WorldAxes& axes);
 

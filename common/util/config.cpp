@@ -1,6 +1,8 @@
 #include "util/config.hpp"
 
 #include <algorithm>
+#include <filesystem>
+#include <ios>
 #include <map>
 #include <sstream>
 
@@ -76,6 +78,10 @@ ConfigReader::ConfigReader(const YAML::Node& root, std::string source, std::stri
     : root_(root), source_(std::move(source)), prefix_(std::move(prefix)) {}
 
 ConfigReader ConfigReader::from_file(const std::string& path) {
+  // A directory opens as a stream and fails on the first read with an error that names no file.
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw ConfigError(path + ": is a directory, not a configuration file (give the YAML file)");
   try {
     YAML::Node root = YAML::LoadFile(path);
     reject_duplicate_keys(root, path);
@@ -85,6 +91,8 @@ ConfigReader ConfigReader::from_file(const std::string& path) {
   } catch (const YAML::ParserException& e) {
     throw ConfigError(path + ": YAML syntax error at line " + std::to_string(e.mark.line + 1) +
                       ", column " + std::to_string(e.mark.column + 1) + ": " + e.msg);
+  } catch (const std::ios_base::failure& e) {
+    throw ConfigError(path + ": cannot read the configuration file: " + e.what());
   }
 }
 

@@ -111,6 +111,9 @@ TrackerConfig load(const std::string& path) {
                                 r.get<std::string>("axes.forward", "") == "auto";
   if (!c.axes.forward_from_tracker) c.axes.forward = vec3(r, "axes.forward", c.axes.forward);
   c.axes.tracker_forward = vec3(r, "axes.tracker_forward", c.axes.tracker_forward);
+  // Here, not in the estimator: its error names neither the file nor the key.
+  if (auto problem = kinematics::check_axes(c.axes))
+    throw util::ConfigError(path + ": key 'axes." + problem->field + "': " + problem->message);
   c.validation.max_jump_m =
       r.get<double>("validation.max_jump_m", c.validation.max_jump_m, util::positive());
   c.validation.max_jump_deg =
