@@ -44,7 +44,11 @@ std::optional<MocapSample> CsvReplaySource::next(double timeout_s) {
   if (index_ >= rows_.size()) {
     if (!options_.loop) return std::nullopt;
     index_ = 0;
-    base_mono_ns_ = 0;
+    // Time goes on: the next lap starts one mean row period after the last row. Rebasing each
+    // lap on the wall clock made the times jump back at the wrap, and a pacer that scales them
+    // (ceac-mocap --speed 2) then let half a lap out at once.
+    const double span_s = rows_.back().t_s - rows_.front().t_s;
+    lap_offset_s_ += span_s + span_s / static_cast<double>(rows_.size() - 1);
   }
   const Row& row = rows_[index_];
   if (base_mono_ns_ == 0) {
@@ -52,7 +56,7 @@ std::optional<MocapSample> CsvReplaySource::next(double timeout_s) {
     base_wall_ns_ = util::wall_ns();
     base_t_s_ = row.t_s;
   }
-  const int64_t offset_ns = util::s_to_ns(row.t_s - base_t_s_);
+  const int64_t offset_ns = util::s_to_ns(row.t_s - base_t_s_ + lap_offset_s_);
   if (options_.realtime) {
     const int64_t wait_ns = base_mono_ns_ + offset_ns - util::monotonic_ns();
     if (wait_ns > util::s_to_ns(timeout_s)) {

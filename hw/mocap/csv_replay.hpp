@@ -34,6 +34,7 @@ class CsvReplaySource : public MocapSource {
   uint64_t frame_ = 0;
   int64_t base_wall_ns_ = 0, base_mono_ns_ = 0;
   double base_t_s_ = 0.0;
+  double lap_offset_s_ = 0.0;  ///< file time added for the laps played (--loop)
 };
 
 }  // namespace ceac::hw::mocap

@@ -228,6 +228,31 @@ TEST(MocapService, CsvLoopWithoutTimingIsRefused) {
   EXPECT_EQ(bus.size(), 0u);
 }
 
+// --loop at --speed 2: every lap at the same pace, time going on across the wraps (a lap rebased
+// on the wall clock came out half as a burst, its times behind the previous lap's).
+TEST(MocapService, CsvLoopKeepsThePaceAcrossLaps) {
+  ceac::test::TempDir dir;
+  const int domain = ceac::test::test_domain(46);
+  std::string csv = "t_s,pen_x,pen_y,pen_z\n";
+  for (int i = 0; i < 10; ++i) csv += std::to_string(i * 0.02) + ",0,0,0\n";
+  ceac::test::write_file(dir.file("pen.csv"), csv);
+  Bus bus(domain, "test-mocap");
+  ceac::test::Process mocap(
+      ceac::test::bin("ceac-mocap"),
+      {"--domain", std::to_string(domain), "--csv", dir.file("pen.csv"), "--loop", "--speed", "2"},
+      dir.file("mocap.log"));
+  ASSERT_TRUE(ceac::test::eventually([&] { return bus.size() >= 35; }, 10s)) << mocap.log();
+  mocap.kill(SIGTERM);
+  EXPECT_EQ(mocap.wait(), 0) << mocap.log();
+  std::lock_guard<std::mutex> lock(bus.mutex);
+  // The first frames may go before the bus matched; from the first one heard on, every step
+  // is 0.02 s / 2 of sample time (the wraps included).
+  for (size_t i = 1; i < 35; ++i)
+    EXPECT_NEAR((bus.frames[i].sample_time_ns() - bus.frames[i - 1].sample_time_ns()) * 1e-9, 0.01,
+                0.002)
+        << "frame " << bus.frames[i].frame();
+}
+
 TEST(MocapService, CsvReplayPublishesEveryRow) {
   ceac::test::TempDir dir;
   const int domain = ceac::test::test_domain(46);

@@ -179,3 +179,23 @@ TEST(CsvReplay, LoopRefusesAFileThatSpansNoTime) {
   CsvReplaySource once(file, {false, false});
   EXPECT_EQ(once.size(), 3u);
 }
+
+// Looped, time goes on across laps at the file's own spacing (the next lap starts one mean row
+// period after the last row): ceac-mocap's pacer schedules by these times, so at --speed 2 a lap
+// rebased on the wall clock came out half as a burst, and the times went backwards at the wrap.
+TEST(CsvReplay, LoopKeepsTheTimeGoingAcrossLaps) {
+  ceac::test::TempDir dir;
+  ceac::test::write_file(dir.file("m.csv"),
+                         "t_s,pen_x,pen_y,pen_z\n5.0,0,0,0\n5.1,0,0,0\n5.2,0,0,0\n");
+  CsvReplaySource replay(dir.file("m.csv"), {false, true});
+  std::vector<int64_t> times;
+  for (int i = 0; i < 7; ++i) {
+    const auto s = replay.next(0.0);
+    ASSERT_TRUE(s) << i;
+    EXPECT_EQ(s->frame, static_cast<uint64_t>(i));
+    times.push_back(s->sample_time_ns);
+  }
+  for (size_t i = 1; i < times.size(); ++i)
+    EXPECT_NEAR((times[i] - times[i - 1]) * 1e-9, 0.1, 1e-6) << "row " << i;
+  EXPECT_FALSE(replay.finished());
+}
