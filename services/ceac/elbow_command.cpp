@@ -11,6 +11,7 @@
 #include "commands.hpp"
 #include "roboclaw/elbow_calibration.hpp"
 #include "roboclaw/roboclaw_elbow.hpp"
+#include "util/cli_checks.hpp"
 #include "util/config.hpp"
 
 namespace ceac::cli {
@@ -63,8 +64,10 @@ void add_common(CLI::App* cmd, ElbowArgs& a) {
   cmd->add_option("--address", a.address, "Packet serial address, 128..135");
   cmd->add_option("--duty-percent", a.duty_percent,
                   "Open-loop duty towards the extension stop, + = the drive's forward "
-                  "(default: home_duty_percent, 11.8 like SAM)");
-  cmd->add_option("--timeout-s", a.max_s, "Longest drive to one end stop (s)");
+                  "(default: home_duty_percent, 11.8 like SAM)")
+      ->check(util::finite_in(-100.0, 100.0));
+  cmd->add_option("--timeout-s", a.max_s, "Longest drive to one end stop (s)")
+      ->check(util::finite_positive(600.0));
 }
 }  // namespace
 
@@ -79,12 +82,16 @@ void add_elbow_command(CLI::App& app, Run& run) {
   add_common(cal, *a);
   cal->add_option("--out", a->out, "YAML file to write (elbow.roboclaw section)")->required();
   cal->add_option("--extension-stop-deg", a->extension_stop_deg,
-                  "Flexion angle at the extension end stop (SAM: -2, 2 deg past straight)");
+                  "Flexion angle at the extension end stop (SAM: -2, 2 deg past straight)")
+      ->check(util::finite_in(-180.0, 180.0));
   cal->add_option("--flexion-stop-deg", a->flexion_stop_deg,
-                  "Flexion angle at the flexion end stop (goniometer); asked if not given");
-  cal->add_option("--margin-deg", a->margin_deg, "Soft ROM this far inside each end stop");
+                  "Flexion angle at the flexion end stop (goniometer); asked if not given")
+      ->check(util::finite_in(-180.0, 180.0));
+  cal->add_option("--margin-deg", a->margin_deg, "Soft ROM this far inside each end stop")
+      ->check(util::finite_in(0.0, 45.0));
   cal->add_option("--max-flexion-deg", a->max_flexion_deg,
-                  "Cap of the ROM's flexion end (SAM: 100)");
+                  "Cap of the ROM's flexion end (SAM: 100)")
+      ->check(util::finite_in(-180.0, 180.0));
   cal->add_flag("--yes", a->yes, "Do not ask: the second stop is the flexion stop");
   cal->callback([a, &run] {
     run = [a]() -> int {
