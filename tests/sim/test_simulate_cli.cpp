@@ -90,8 +90,8 @@ TEST(SimulateCli, BadInputIsRefusedByName) {
       {"reaching --layout " + dir.file("missing.csv") + out, "missing.csv"},
       {"drawing --path " + small + " --stature 2.5" + out, "stature_m = 2.5"},
       {"line --stature 2.5" + out, "stature_m = 2.5"},
-      {"line --speed-cm-s 0" + out, "--speed-cm-s: value '0' is out of range", kRange},
-      {"line --speed-cm-s -1" + out, "--speed-cm-s: value '-1' is out of range", kRange},
+      {"line --speed-cm-s 0" + out, "--speed-cm-s: value '0' must be in [0.1, 100]", kRange},
+      {"line --speed-cm-s -1" + out, "--speed-cm-s: value '-1' must be in [0.1, 100]", kRange},
       {"line --speed-cm-s nan" + out, "--speed-cm-s: value 'nan' is not a finite number", kRange},
       {"block --rounds -1" + out, "--rounds: Value -1 not in range", kRange},
   };
