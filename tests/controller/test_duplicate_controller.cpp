@@ -60,8 +60,12 @@ TEST(DuplicateController, TheYoungerHoldsItsMotorAndTheOlderReportsIt) {
       [&] {
         auto y = controller_with_pid(monitor, younger.pid());
         auto o = controller_with_pid(monitor, older->pid());
+        // The monitor's flag needs each instance's beat after the other's first one it heard:
+        // up to one heartbeat period (0.5 s) after the statuses, when its reader matched the
+        // younger's writer late.
         return y && o && y->status == "fault" && counter(*y, "duplicate_controller") == 1 &&
-               o->status == "degraded" && counter(*o, "duplicate_controller") == 1;
+               o->status == "degraded" && counter(*o, "duplicate_controller") == 1 &&
+               y->duplicate && o->duplicate;
       },
       20s))
       << monitor.to_table() << "\n"
