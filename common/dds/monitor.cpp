@@ -485,6 +485,7 @@ std::vector<std::string> Monitor::failures() const {
       list += (list.empty() ? "" : ", ") + s.host + " pid " + std::to_string(s.pid);
     }
   std::vector<std::string> f;
+  f.reserve(instances.size());
   for (const auto& [service, list] : instances)
     f.push_back("service " + service + " runs more than once on this domain (" + list +
                 "): one must be stopped");
