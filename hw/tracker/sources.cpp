@@ -86,11 +86,9 @@ class UdpSource : public PoseSource {
       const int64_t arrival_mono = now_mono - std::max<int64_t>(0, now_wall - arrival);
       --rows_left;
       if (!filter_.allows(from.sin_addr.s_addr)) {
-        char text[INET_ADDRSTRLEN] = "?";
-        ::inet_ntop(AF_INET, &from.sin_addr, text, sizeof(text));
-        out.push_back({util::error_status(std::string("datagram from ") + text +
-                                          ", not in udp.allowed_senders"),
-                       Rejection::kSender});
+        out.push_back(
+            {util::error_status("datagram from " + ip_text(from) + ", not in udp.allowed_senders"),
+             Rejection::kSender});
         continue;
       }
       if (static_cast<size_t>(n) > buffer_.size() || (msg.msg_flags & MSG_TRUNC)) {
@@ -167,10 +165,13 @@ class UdpSource : public PoseSource {
     std::snprintf(text, sizeof(text), "%g s", s);
     return text;
   }
-  static std::string address_text(const sockaddr_in& from) {
+  static std::string ip_text(const sockaddr_in& from) {
     char text[INET_ADDRSTRLEN] = "?";
     ::inet_ntop(AF_INET, &from.sin_addr, text, sizeof(text));
-    return std::string(text) + ":" + std::to_string(ntohs(from.sin_port));
+    return text;
+  }
+  static std::string address_text(const sockaddr_in& from) {
+    return ip_text(from) + ":" + std::to_string(ntohs(from.sin_port));
   }
 
   UdpOptions options_;
