@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "key_guarded_type.hpp"
+
 namespace ceac::dds {
 
 namespace fdds = eprosima::fastdds::dds;
@@ -66,13 +68,15 @@ class Participant {
   /// dropped. Always empty unless ParticipantOptions::track_discovery.
   std::vector<std::string> remote_readers(const std::string& topic) const;
 
-  /// The topic `name` of type `PubSub`, registering the type and creating the topic once.
+  /// The topic `name` of type `PubSub`, registering the type and creating the topic once. The
+  /// type's key computation is guarded (KeyGuardedType): any writer and reader of it here may
+  /// run on different threads.
   template <typename PubSub>
   fdds::Topic* topic(const std::string& name) {
     std::lock_guard<std::mutex> lock(mutex_);
     auto it = topics_.find(name);
     if (it != topics_.end()) return it->second;
-    fdds::TypeSupport type(new PubSub());
+    fdds::TypeSupport type(new KeyGuardedType<PubSub>());
     if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK &&
         participant_->find_type(type.get_type_name()).empty())
       throw DdsError("cannot register type " + type.get_type_name());

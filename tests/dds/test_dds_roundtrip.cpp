@@ -5,6 +5,7 @@
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <gtest/gtest.h>
 
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -333,6 +334,39 @@ TEST(DdsParticipant, BadDomainOrProfileIsAClearError) {
   o = options("bad");
   o.profiles_file = "/nonexistent/profiles.xml";
   EXPECT_THROW(cdds::Participant{o}, cdds::DdsError);
+}
+
+// A process that writes and reads one keyed type (the controller: its heartbeat, and the other
+// controllers') computes instance keys on two threads with the one type object its participant
+// registered. Unguarded, fastddsgen's shared key buffer and MD5 state mix the two keys.
+TEST(DdsParticipant, AKeyedTypesKeyIsRightWhenTwoThreadsComputeIt) {
+  cdds::Participant p(options("keys"));
+  cdds::fdds::Topic* topic = p.topic<cdds::HeartbeatTopic::pubsub>("test/keys/heartbeat");
+  cdds::fdds::TypeSupport type = p.native()->find_type(topic->get_type_name());
+  ASSERT_NE(type.get(), nullptr);
+  // Keys longer than 16 bytes, so that each one is hashed (MD5) as well as serialised.
+  std::array<msg::Heartbeat, 2> beats;
+  beats[0].service("ceac-controller-on-the-prosthesis");
+  beats[1].service("ceac-tracker-on-the-lab-laptop-0123456789");
+  std::array<eprosima::fastrtps::rtps::InstanceHandle_t, 2> expected;
+  for (size_t i = 0; i < 2; ++i) ASSERT_TRUE(type.get_key(&beats[i], &expected[i]));
+  ASSERT_NE(expected[0], expected[1]);
+
+  std::array<std::atomic<int>, 2> wrong{};
+  std::atomic<bool> go{false};
+  auto compute = [&](size_t i) {
+    while (!go) std::this_thread::yield();
+    for (int n = 0; n < 20000; ++n) {
+      eprosima::fastrtps::rtps::InstanceHandle_t handle;
+      if (!type.get_key(&beats[i], &handle) || handle != expected[i]) ++wrong[i];
+    }
+  };
+  std::thread a(compute, 0), b(compute, 1);
+  go = true;
+  a.join();
+  b.join();
+  EXPECT_EQ(wrong[0].load(), 0);
+  EXPECT_EQ(wrong[1].load(), 0);
 }
 
 namespace {
