@@ -149,6 +149,12 @@ Iteration ControllerNode::iterate() {
     previous_status_known_ = false;  // forces a fresh status report
     spdlog::warn("loop running again after a watchdog stop; control re-seeded");
   }
+  if (held_last_ && hold_reason_.empty()) {
+    // Released: resume as after a dropout. The law ran on through the hold (phi_ref tracked),
+    // but its output was not applied: re-seeded, it starts from omega = 0, never a jump.
+    held_last_ = false;
+    loop_.force_reseed();
+  }
   stats_.tick(now);
   it.sequence = ++sequence_;
   counters_.iterations.store(sequence_, std::memory_order_relaxed);
@@ -267,6 +273,11 @@ Iteration ControllerNode::iterate() {
     d.command_deg_s = 0.0;
     d.status = control::LoopStatus::kElbowFault;
     d.detail = "elbow disabled after a failure; re-activating";
+  } else if (!hold_reason_.empty()) {
+    d.command_deg_s = 0.0;
+    d.status = control::LoopStatus::kLocked;
+    d.detail = hold_reason_;
+    held_last_ = true;
   }
   if (auto written = supervisor_.write(d.command_deg_s, now); !written) {
     counters_.elbow_write_failures.fetch_add(1, std::memory_order_relaxed);

@@ -124,6 +124,11 @@ class ControllerNode {
   /// Stops and disables the motor, joins the watchdog. Idempotent; any thread but the
   /// watchdog's.
   void stop();
+  /// Loop thread. While `reason` is not empty every iteration writes 0 (status kLocked with
+  /// `reason`); "" resumes, re-seeded as after a dropout (no jump). For a second controller on
+  /// the domain (peer_watch.hpp).
+  void set_hold(std::string reason) { hold_reason_ = std::move(reason); }
+  bool held() const { return !hold_reason_.empty(); }
 
   const NodeCounters& counters() const { return counters_; }
   util::LoopSnapshot loop_snapshot() const { return stats_.snapshot(); }
@@ -158,6 +163,8 @@ class ControllerNode {
   std::atomic<int64_t> last_iteration_mono_{0};
   std::atomic<bool> watchdog_tripped_{false};
   std::atomic<bool> running_{false};
+  std::string hold_reason_;  // loop thread only
+  bool held_last_ = false;   // the last iteration was held: re-seed on release
   std::thread watchdog_;
   bool stopped_ = false;
 

@@ -3,17 +3,22 @@
 // does read -> update -> write per iteration and owns every safety rule. The control thread
 // never touches DDS: its outputs go to a publisher thread through a bounded queue, and its
 // counters reach the heartbeat as atomics.
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdio>
 #include <thread>
+#include <vector>
 
 #include "contracts/contracts.hpp"
 #include "controller_config.hpp"
 #include "controller_node.hpp"
+#include "dds/clock_probe.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
 #include "dds/service_options.hpp"
+#include "peer_watch.hpp"
 #include "realtime.hpp"
 #include "util/cli_checks.hpp"
 #include "util/clock.hpp"
@@ -201,6 +206,7 @@ int run(int argc, char** argv) {
   dds::Participant participant(dds_options);
   Outputs out(participant);
   dds::HealthReporter health(participant, "ceac-controller");
+  const int64_t start_mono_ns = util::monotonic_ns();  // our uptime, as our heartbeats count it
   // While the loop is stalled the watchdog says "stopped" on the command topic (sequence 0:
   // not one of the loop's iterations).
   controller::ControllerNode node(
@@ -230,6 +236,26 @@ int run(int argc, char** argv) {
     node.push_trunk(std::move(in));
   };
   dds::Reader<dds::TrunkAngleTopic> trunk_in(participant, on_trunk, input_qos);
+  // Another ceac-controller on the domain (Heartbeat is keyed by service name: a second
+  // instance shares our key). Its beats reach the loop through a queue; the loop decides
+  // (controller::PeerWatch): the one started later holds its motor stopped.
+  util::InboundQueue<controller::PeerBeat> peer_beats(16);
+  std::unique_ptr<dds::Reader<dds::HeartbeatTopic>> peers_in;
+  try {
+    peers_in = std::make_unique<dds::Reader<dds::HeartbeatTopic>>(
+        participant, [&](const msg::Heartbeat& h, const dds::fdds::SampleInfo&) {
+          if (h.service() != "ceac-controller") return;
+          peer_beats.push({h.host(), h.pid(), h.uptime_ns(), h.status() == msg::SERVICE_STOPPING,
+                           util::monotonic_ns()});
+        });
+  } catch (const dds::DdsError& e) {
+    // Permissions issued before the controller read heartbeats (DDS-Security) deny the reader:
+    // drive as before, and say what is missing (`ceac security init` grants it now).
+    log->warn("cannot watch for a second controller on the domain: {}", e.what());
+  }
+  controller::PeerWatch peers(dds::local_hostname(), static_cast<uint32_t>(::getpid()),
+                              util::s_to_ns(1.5));
+  health.set_counter("duplicate_controller", 0);
   dds::Reader<dds::ControllerParametersTopic> params_in(
       participant, [&](const msg::ControllerParameters& p, const dds::fdds::SampleInfo&) {
         node.push_parameters(
@@ -303,14 +329,43 @@ int run(int argc, char** argv) {
   int64_t last_loop_report_ns = 0;
   // Kept in the running detail: a monitor cut off while the elbow stopped reads why on return.
   std::string last_stop_reason;
+  std::vector<controller::PeerBeat> beats;
+  std::string duplicate_detail;  // the last verdict's (empty: alone on the domain)
+  bool duplicate_yield = false;
   while (!util::stop_requested()) {
     node.wait_for_input();
+    beats.clear();
+    peer_beats.drain(beats);
+    for (const auto& b : beats) peers.heard(b);
+    const int64_t now_mono_ns = util::monotonic_ns();
+    const auto verdict = peers.check(now_mono_ns, now_mono_ns - start_mono_ns);
+    const bool duplicate_changed = verdict.detail != duplicate_detail;
+    if (duplicate_changed) {
+      duplicate_detail = verdict.detail;
+      duplicate_yield = verdict.yield;
+      node.set_hold(verdict.yield ? verdict.detail : std::string());
+      health.set_counter("duplicate_controller", peers.instances_seen());
+      if (verdict.detail.empty())
+        log->warn("no other controller on the domain any more");
+      else if (verdict.yield)
+        log->critical("{}", verdict.detail);
+      else
+        log->error("{}", verdict.detail);
+    }
     controller::Iteration it = node.iterate();
-    if (it.status_changed) {
+    if (it.status_changed || duplicate_changed) {
       const bool ok = it.decision.status == control::LoopStatus::kRunning;
-      if (!ok) last_stop_reason = it.decision.detail;
-      health.set_status(ok ? msg::SERVICE_OK : msg::SERVICE_DEGRADED,
-                        ok ? contracts::running_detail(last_stop_reason) : it.decision.detail);
+      if (!ok && !duplicate_yield) last_stop_reason = it.decision.detail;
+      if (duplicate_yield)  // held: cannot do its job while the other one drives
+        health.set_status(msg::SERVICE_FAULT, duplicate_detail);
+      else if (!duplicate_detail.empty())  // driving, but the operator must stop the other one
+        health.set_status(
+            msg::SERVICE_DEGRADED,
+            duplicate_detail + "; " +
+                (ok ? contracts::running_detail(last_stop_reason) : it.decision.detail));
+      else
+        health.set_status(ok ? msg::SERVICE_OK : msg::SERVICE_DEGRADED,
+                          ok ? contracts::running_detail(last_stop_reason) : it.decision.detail);
     }
     if (it.applied_wall_ns - last_loop_report_ns > 200'000'000) {
       last_loop_report_ns = it.applied_wall_ns;

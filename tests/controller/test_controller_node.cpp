@@ -11,6 +11,7 @@
 #include "controller_config.hpp"
 #include "controller_node.hpp"
 #include "fake_elbow.hpp"
+#include "peer_watch.hpp"
 #include "status_testing.hpp"
 #include "support.hpp"
 #include "util/clock.hpp"
@@ -415,4 +416,66 @@ TEST(ControllerConfig, TheRoboclawWireCheckUsesTheLoopsOwnPeriod) {
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("loop.period_s"), std::string::npos) << e.what();
   }
+}
+
+// Two controllers on one domain (independent probe, 18 Dec): the one started later yields.
+TEST(PeerWatch, TheYoungerControllerYieldsAndTheOlderReportsIt) {
+  const int64_t s = 1'000'000'000;
+  controller::PeerWatch watch("pi", 10, s * 3 / 2);
+  EXPECT_EQ(watch.check(100 * s, 60 * s).live_others, 0u);
+  watch.heard({"pi", 10, 50 * s, false, 100 * s});  // its own beat: ignored
+  EXPECT_EQ(watch.check(100 * s, 60 * s).live_others, 0u);
+  EXPECT_EQ(watch.instances_seen(), 0u);
+  // An older one (up 120 s, we 60 s): yield.
+  watch.heard({"laptop", 77, 120 * s, false, 100 * s});
+  auto v = watch.check(100 * s, 60 * s);
+  EXPECT_EQ(v.live_others, 1u);
+  EXPECT_TRUE(v.yield);
+  EXPECT_NE(v.detail.find("laptop pid 77"), std::string::npos) << v.detail;
+  EXPECT_EQ(watch.instances_seen(), 1u);
+  // Silent beyond the live time: gone, resume; the count stays.
+  v = watch.check(102 * s, 62 * s);
+  EXPECT_EQ(v.live_others, 0u);
+  EXPECT_FALSE(v.yield);
+  EXPECT_TRUE(v.detail.empty());
+  // A younger one (up 5 s): we keep driving, and say so.
+  watch.heard({"pi", 11, 5 * s, false, 103 * s});
+  v = watch.check(103 * s, 63 * s);
+  EXPECT_EQ(v.live_others, 1u);
+  EXPECT_FALSE(v.yield);
+  EXPECT_NE(v.detail.find("pi pid 11"), std::string::npos) << v.detail;
+  EXPECT_EQ(watch.instances_seen(), 2u);
+  // Its last beat (stopping): gone at once.
+  watch.heard({"pi", 11, 6 * s, true, 104 * s});
+  EXPECT_EQ(watch.check(104 * s, 64 * s).live_others, 0u);
+  // Started at the same time (within the margin): both yield.
+  watch.heard({"pi", 12, 64 * s + s / 2, false, 104 * s});
+  EXPECT_TRUE(watch.check(104 * s, 64 * s).yield);
+  EXPECT_EQ(watch.instances_seen(), 3u);
+}
+
+TEST(ControllerNode, AHoldStopsTheElbowAndItsReleaseResumesWithoutAJump) {
+  NodeRig rig;
+  ASSERT_TRUE(drives(rig, "vive", "w1"));
+  rig.node->set_hold("duplicate controller on this domain: test");
+  for (int i = 0; i < 20; ++i) {
+    const auto it = rig.step("vive", "w1", 15.0);
+    ASSERT_FALSE(it.enabled);
+    ASSERT_EQ(it.command_deg_s, 0.0);
+    ASSERT_EQ(it.decision.status, control::LoopStatus::kLocked);
+    ASSERT_EQ(it.decision.detail, "duplicate controller on this domain: test");
+  }
+  EXPECT_EQ(rig.elbow.last_command.load(), 0.0);
+  EXPECT_EQ(rig.node->counters().stops.load(), 1u);
+  // Released while still leaning 15 deg: re-seeded, so the first command is 0, not lambda*eps.
+  rig.node->set_hold("");
+  const auto first = rig.step("vive", "w1", 15.0);
+  EXPECT_EQ(first.command_deg_s, 0.0);
+  EXPECT_NE(first.decision.status, control::LoopStatus::kLocked);
+  bool moved = false;
+  for (int i = 0; i < 50; ++i) {
+    const auto it = rig.step("vive", "w1", 15.0 + 0.5 * i);
+    moved = moved || (it.enabled && std::fabs(it.command_deg_s) > 1.0);
+  }
+  EXPECT_TRUE(moved);
 }
