@@ -51,10 +51,7 @@ int run(int argc, char** argv) {
   test::TempDir dir;
   test::Process logger(argv[1], {"--db", dir.file("bench.db"), "--domain", std::to_string(domain)},
                        dir.file("logger.log"));
-  dds::ParticipantOptions o;
-  o.domain_id = domain;
-  o.name = "bench-logger";
-  dds::Participant p(o);
+  dds::Participant p(test::participant_options("bench-logger", domain));
   test::LoggerHealth health(p);
   dds::EndpointOptions keep_all;
   keep_all.history_depth = 0;

@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "dds/monitor.hpp"
+#include "dds_support.hpp"
 #include "support.hpp"
 
 namespace cdds = ceac::dds;
@@ -31,10 +32,7 @@ uint64_t counter(const cdds::ServiceHealth& s, const std::string& name) {
 
 TEST(DuplicateController, TheYoungerHoldsItsMotorAndTheOlderReportsIt) {
   TempDir dir;
-  cdds::ParticipantOptions o;
-  o.domain_id = test_domain(230);
-  o.name = "monitor";
-  cdds::Participant participant(o);
+  cdds::Participant participant(participant_options("monitor"));
   cdds::MonitorOptions mo;
   mo.probe_clocks = false;
   cdds::Monitor monitor(participant, mo);

@@ -12,6 +12,7 @@
 #include "dds/clock_probe.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/monitor.hpp"
+#include "dds_support.hpp"
 #include "support.hpp"
 #include "util/clock.hpp"
 
@@ -23,13 +24,6 @@ namespace msg = ceac::msg;
 namespace {
 constexpr int64_t kMs = 1'000'000;
 constexpr int64_t kHour = 3600LL * 1000 * kMs;
-
-cdds::ParticipantOptions options(const std::string& name) {
-  cdds::ParticipantOptions o;
-  o.domain_id = test_domain(190);
-  o.name = name;
-  return o;
-}
 
 cdds::MonitorOptions fast_monitor() {
   cdds::MonitorOptions o;
@@ -47,7 +41,7 @@ class FakeHost {
   FakeHost(std::string host, int64_t offset_ns, bool with_responder)
       : host_(std::move(host)),
         clock_(offset_ns),
-        participant_(options("fake-" + host_)),
+        participant_(participant_options("fake-" + host_)),
         beats_(participant_),
         state_(participant_) {
     if (with_responder) start_responder();
@@ -173,7 +167,7 @@ bool warned(const cdds::Monitor& m, const std::string& text) {
 // monitor measures the offset, says so, and corrects the latency.
 TEST(ClockMonitor, HostAheadIsMeasuredWarnedAndItsLatencyCorrected) {
   FakeHost pi("pi-test", 40 * kMs, true);
-  cdds::Participant participant(options("monitor"));
+  cdds::Participant participant(participant_options("monitor"));
   cdds::Monitor monitor(participant, fast_monitor());
   ASSERT_TRUE(eventually(
       [&] {
@@ -200,7 +194,7 @@ TEST(ClockMonitor, HostAheadIsMeasuredWarnedAndItsLatencyCorrected) {
 // An hour behind is an offset, not 3,600,000 ms of latency.
 TEST(ClockMonitor, HourBehindIsAnOffsetNotLatency) {
   FakeHost pi("pi-test", -kHour, true);
-  cdds::Participant participant(options("monitor"));
+  cdds::Participant participant(participant_options("monitor"));
   cdds::Monitor monitor(participant, fast_monitor());
   ASSERT_TRUE(eventually(
       [&] {
@@ -221,7 +215,7 @@ TEST(ClockMonitor, HourBehindIsAnOffsetNotLatency) {
 // No ceac-clock on the host: its samples are counted and warned about, not mixed into latency.
 TEST(ClockMonitor, UnmeasuredClockIsCountedNotMixedIn) {
   FakeHost pi("pi-test", 40 * kMs, false);
-  cdds::Participant participant(options("monitor"));
+  cdds::Participant participant(participant_options("monitor"));
   cdds::Monitor monitor(participant, fast_monitor());
   ASSERT_TRUE(eventually(
       [&] {
@@ -243,7 +237,7 @@ TEST(ClockMonitor, UnmeasuredClockIsCountedNotMixedIn) {
 // the outage are reported.
 TEST(ClockMonitor, UnreachableHostIsNotADeadServiceAndStopsAreReportedOnReturn) {
   FakeHost pi("pi-test", 0, true);
-  cdds::Participant participant(options("monitor"));
+  cdds::Participant participant(participant_options("monitor"));
   cdds::Monitor monitor(participant, fast_monitor());
   ASSERT_TRUE(eventually(
       [&] {
@@ -335,7 +329,7 @@ TEST(ClockService, ReferencePublishesEachHostsOffset) {
                  dir.file("laptop.log"));
   std::mutex mutex;
   std::map<std::string, msg::ClockOffset> offsets;
-  cdds::Participant participant(options("watch"));
+  cdds::Participant participant(participant_options("watch"));
   cdds::Reader<cdds::ClockOffsetTopic> reader(
       participant, [&](const msg::ClockOffset& o, const cdds::fdds::SampleInfo&) {
         std::lock_guard<std::mutex> lock(mutex);

@@ -21,23 +21,16 @@
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
 #include "dds/monitor.hpp"
+#include "dds_support.hpp"
 #include "support.hpp"
 
 namespace cdds = ceac::dds;
 namespace msg = ceac::msg;
 using namespace std::chrono_literals;
-
-namespace {
-cdds::ParticipantOptions options(const char* name) {
-  cdds::ParticipantOptions o;
-  o.domain_id = ceac::test::test_domain();
-  o.name = name;
-  return o;
-}
-}  // namespace
+using ceac::test::participant_options;
 
 TEST(DdsRoundTrip, SamplesArriveAndDeadlineMissFiresWhenTheWriterStops) {
-  cdds::Participant pub(options("pub")), sub(options("sub"));
+  cdds::Participant pub(participant_options("pub")), sub(participant_options("sub"));
   cdds::EndpointOptions deadline;
   deadline.deadline_s = 0.05;
 
@@ -98,7 +91,7 @@ TEST(DdsRoundTrip, AReliableWritersLostSamplesAreRepairedWithinItsHistory) {
     eprosima::fastrtps::LibrarySettingsAttributes settings;
     ~Restore() { XMLProfileManager::library_settings(settings); }
   } restore{library};
-  cdds::Participant sub(options("repair-sub"));
+  cdds::Participant sub(participant_options("repair-sub"));
   using Topic = cdds::TaskStateTopic;
   const char* name = "test/repair/state";
   std::mutex mutex;
@@ -184,7 +177,7 @@ TEST(DdsRoundTrip, AReliableWritersLostSamplesAreRepairedWithinItsHistory) {
 }
 
 TEST(DdsRoundTrip, HeartbeatsCarryStatusAndCounters) {
-  cdds::Participant a(options("svc")), b(options("monitor"));
+  cdds::Participant a(participant_options("svc")), b(participant_options("monitor"));
   std::atomic<int> beats{0};
   std::atomic<bool> saw_counter{false};
   std::atomic<bool> saw_degraded{false};
@@ -204,7 +197,7 @@ TEST(DdsRoundTrip, HeartbeatsCarryStatusAndCounters) {
 }
 
 TEST(DdsHealth, InputHealthKeepsTheStartStatusThenReportsFlowingAndQuietOnChanges) {
-  cdds::Participant a(options("svc-input"));
+  cdds::Participant a(participant_options("svc-input"));
   cdds::HealthReporter health(a, "test-input", 10.0);  // no periodic beat during the test
   ASSERT_TRUE(ceac::test::eventually([&] { return health.beats() >= 1; }, 5s));  // the first one
   health.set_status(msg::SERVICE_OK, "waiting");
@@ -323,7 +316,7 @@ TEST(DdsHealth, AFaultThatClearsAtOnceIsStillPublishedInOrder) {
 }
 
 TEST(DdsParticipant, BadDomainOrProfileIsAClearError) {
-  cdds::ParticipantOptions o = options("bad");
+  cdds::ParticipantOptions o = participant_options("bad");
   o.domain_id = 500;
   try {
     cdds::Participant p(o);
@@ -331,7 +324,7 @@ TEST(DdsParticipant, BadDomainOrProfileIsAClearError) {
   } catch (const cdds::DdsError& e) {
     EXPECT_NE(std::string(e.what()).find("500"), std::string::npos);
   }
-  o = options("bad");
+  o = participant_options("bad");
   o.profiles_file = "/nonexistent/profiles.xml";
   EXPECT_THROW(cdds::Participant{o}, cdds::DdsError);
 }
@@ -340,7 +333,7 @@ TEST(DdsParticipant, BadDomainOrProfileIsAClearError) {
 // controllers') computes instance keys on two threads with the one type object its participant
 // registered. Unguarded, fastddsgen's shared key buffer and MD5 state mix the two keys.
 TEST(DdsParticipant, AKeyedTypesKeyIsRightWhenTwoThreadsComputeIt) {
-  cdds::Participant p(options("keys"));
+  cdds::Participant p(participant_options("keys"));
   cdds::fdds::Topic* topic = p.topic<cdds::HeartbeatTopic::pubsub>("test/keys/heartbeat");
   cdds::fdds::TypeSupport type = p.native()->find_type(topic->get_type_name());
   ASSERT_NE(type.get(), nullptr);
@@ -409,7 +402,7 @@ TEST(DdsProfiles, ShippedProfilesParseAndTheirTopicQosIsTheTable) {
     ASSERT_EQ(factory->load_XML_profiles_file(ceac::test::source(file)),
               ceac::dds::ReturnCode_t::RETCODE_OK)
         << file;
-  cdds::ParticipantOptions o = options("from-profile");
+  cdds::ParticipantOptions o = participant_options("from-profile");
   o.profile = "ceac_sim";
   cdds::Participant from_xml(o);
   expect_profile_matches_table<cdds::TrackerPoseTopic>(from_xml);
@@ -438,7 +431,7 @@ TEST(DdsProfiles, ShippedProfilesParseAndTheirTopicQosIsTheTable) {
             eprosima::fastrtps::c_TimeInfinite);
 
   // A participant from the sim profile talks to one with the built-in loopback set-up.
-  cdds::Participant built_in(options("built-in"));
+  cdds::Participant built_in(participant_options("built-in"));
   std::atomic<int> received{0};
   cdds::Reader<cdds::TaskStateTopic> reader(
       built_in, [&](const msg::TaskState&, const cdds::fdds::SampleInfo&) { ++received; }, {},
@@ -473,7 +466,7 @@ std::set<std::string> fast_dds_shared_memory() {
 // default.
 TEST(DdsTransport, SamplesFlowOverLoopbackUdpWithoutSharedMemory) {
   const auto before = fast_dds_shared_memory();
-  cdds::Participant pub(options("udp-pub")), sub(options("udp-sub"));
+  cdds::Participant pub(participant_options("udp-pub")), sub(participant_options("udp-sub"));
   const auto qos = pub.native()->get_qos();
   EXPECT_FALSE(qos.transport().use_builtin_transports);
   ASSERT_FALSE(qos.transport().user_transports.empty());
@@ -521,7 +514,7 @@ TEST(DdsMonitor, WatchesEveryTopicOfTheTable) {
   }
   ASSERT_GE(documented.size(), 10u) << "the topic table in docs/topics.md was not parsed";
 
-  cdds::Participant participant(options("monitor"));
+  cdds::Participant participant(participant_options("monitor"));
   cdds::Monitor monitor(participant);
   std::set<std::string> watched;
   for (const auto& t : monitor.topics()) watched.insert(t.topic);

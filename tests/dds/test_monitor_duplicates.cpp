@@ -10,27 +10,22 @@
 
 #include "dds/endpoint.hpp"
 #include "dds/monitor.hpp"
+#include "dds_support.hpp"
 #include "support.hpp"
 
 namespace cdds = ceac::dds;
 namespace msg = ceac::msg;
 using namespace std::chrono_literals;
 using ceac::test::eventually;
+using ceac::test::participant_options;
 
 namespace {
-
-cdds::ParticipantOptions options(const std::string& name) {
-  cdds::ParticipantOptions o;
-  o.domain_id = ceac::test::test_domain(229);
-  o.name = name;
-  return o;
-}
 
 /// A process's heartbeat as another host / pid would send it, at 10 Hz while beating.
 class FakeInstance {
  public:
   FakeInstance(std::string service, std::string host, uint32_t pid)
-      : participant_(options("fake-" + host + "-" + std::to_string(pid))),
+      : participant_(participant_options("fake-" + host + "-" + std::to_string(pid))),
         writer_(participant_),
         service_(std::move(service)),
         host_(std::move(host)),
@@ -90,7 +85,7 @@ bool warned(const cdds::Monitor& m, const std::string& text) {
 }
 
 TEST(MonitorDuplicates, TwoControllersAreTwoRowsAndAFailure) {
-  cdds::Participant participant(options("monitor"));
+  cdds::Participant participant(participant_options("monitor"));
   cdds::Monitor monitor(participant, fast_monitor());
   FakeInstance pi("ceac-controller", "pi-a", 100);
   FakeInstance other("ceac-controller", "pi-b", 200);
@@ -130,7 +125,7 @@ TEST(MonitorDuplicates, TwoControllersAreTwoRowsAndAFailure) {
 }
 
 TEST(MonitorDuplicates, ARestartOnTheSameHostStaysOneRow) {
-  cdds::Participant participant(options("monitor"));
+  cdds::Participant participant(participant_options("monitor"));
   cdds::Monitor monitor(participant, fast_monitor());
   {
     FakeInstance first("ceac-controller", "pi-a", 300);

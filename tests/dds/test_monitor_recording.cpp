@@ -4,18 +4,13 @@
 
 #include "dds/health.hpp"
 #include "dds/monitor.hpp"
+#include "dds_support.hpp"
 #include "support.hpp"
 
 namespace cdds = ceac::dds;
+using ceac::test::participant_options;
 
 namespace {
-
-cdds::ParticipantOptions options(const std::string& name) {
-  cdds::ParticipantOptions o;
-  o.domain_id = ceac::test::test_domain(222);
-  o.name = name;
-  return o;
-}
 
 bool warns_of_gap(const cdds::Monitor& monitor, const std::string& count) {
   for (const auto& w : monitor.warnings())
@@ -25,11 +20,11 @@ bool warns_of_gap(const cdds::Monitor& monitor, const std::string& count) {
 }
 
 TEST(MonitorRecording, WarnsWhileTheLoggerHasSilentStreams) {
-  cdds::Participant logger_participant(options("fake-logger"));
+  cdds::Participant logger_participant(participant_options("fake-logger"));
   cdds::HealthReporter logger(logger_participant, "ceac-logger", 0.1);
   logger.set_status(ceac::msg::SERVICE_OK, "recording");
   logger.set_counter("silent_streams", 0);
-  cdds::Participant participant(options("monitor"));
+  cdds::Participant participant(participant_options("monitor"));
   cdds::MonitorOptions o;
   o.probe_clocks = false;
   cdds::Monitor monitor(participant, o);

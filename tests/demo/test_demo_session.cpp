@@ -22,6 +22,7 @@
 
 #include "contracts/contracts.hpp"
 #include "dds/endpoint.hpp"
+#include "dds_support.hpp"
 #include "recording/codec.hpp"
 #include "recording/store.hpp"
 #include "security/lab_security.hpp"
@@ -106,9 +107,7 @@ TEST(DemoSession, RecordedAndExportedWithNoSampleLost) {
   write_file(dir.file("protocol.yaml"), two_trial_protocol("demotest", "natural", "FAST", 80));
   write_file(dir.file("task.yaml"), kSmallHeadlessTask);
 
-  cdds::ParticipantOptions o;
-  o.domain_id = domain;
-  o.name = "test-demo";
+  cdds::ParticipantOptions o = participant_options("test-demo", domain);
   o.security_dir = security_dir;
   o.security_role = "logger";  // reads every topic, as the logger it checks
   cdds::Participant participant(o);

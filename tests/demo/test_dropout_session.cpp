@@ -18,6 +18,7 @@
 
 #include "contracts/contracts.hpp"
 #include "dds/endpoint.hpp"
+#include "dds_support.hpp"
 #include "sim_stack.hpp"
 #include "support.hpp"
 
@@ -58,10 +59,7 @@ TEST(DropoutSession, AStaleTrunkInputStopsTheElbowAndTheWhatIfSeesIt) {
   write_file(dir.file("protocol.yaml"), two_trial_protocol("dropout", "prosthesis", "MEDIUM", 120));
   write_file(dir.file("task.yaml"), kSmallHeadlessTask);
 
-  cdds::ParticipantOptions o;
-  o.domain_id = domain;
-  o.name = "test-dropout";
-  cdds::Participant participant(o);
+  cdds::Participant participant(participant_options("test-dropout", domain));
   Heartbeats heartbeats(participant);
   TrialStarts starts(participant);
 

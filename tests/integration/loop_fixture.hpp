@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "dds/endpoint.hpp"
+#include "dds_support.hpp"
 #include "support.hpp"
 
 namespace ceac::test {
@@ -75,12 +76,7 @@ class LoopTest : public ::testing::Test {
   int udp_port() const { return 21000 + domain() * 10; }
   std::string domain_arg() const { return std::to_string(domain()); }
 
-  cdds::ParticipantOptions options() const {
-    cdds::ParticipantOptions o;
-    o.domain_id = domain();
-    o.name = "test";
-    return o;
-  }
+  cdds::ParticipantOptions options() const { return participant_options("test", domain()); }
 
   std::unique_ptr<Process> start_tracker(std::vector<std::string> extra = {}) {
     std::vector<std::string> args{"--domain", domain_arg(), "--log-level", "debug"};

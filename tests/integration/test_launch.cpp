@@ -7,6 +7,7 @@
 #include <set>
 
 #include "dds/endpoint.hpp"
+#include "dds_support.hpp"
 #include "support.hpp"
 
 using namespace ceac::test;
@@ -19,7 +20,7 @@ namespace {
 class Watch {
  public:
   Watch()
-      : participant_(options()),
+      : participant_(participant_options("test-launch")),
         beats_(participant_,
                [this](const msg::Heartbeat& h, const cdds::fdds::SampleInfo&) {
                  std::lock_guard<std::mutex> lock(mutex_);
@@ -52,12 +53,6 @@ class Watch {
   }
 
  private:
-  static cdds::ParticipantOptions options() {
-    cdds::ParticipantOptions o;
-    o.domain_id = test_domain();
-    o.name = "test-launch";
-    return o;
-  }
   cdds::Participant participant_;
   std::mutex mutex_;
   std::map<std::string, std::set<msg::ServiceStatus>> statuses_;

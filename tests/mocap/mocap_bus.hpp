@@ -8,17 +8,12 @@
 
 #include "dds/endpoint.hpp"
 #include "dds/topics.hpp"
+#include "dds_support.hpp"
 
 namespace ceac::test {
 
 struct MocapBus {
-  MocapBus(int domain, const std::string& name) : participant(options(domain, name)) {}
-  static dds::ParticipantOptions options(int domain, const std::string& name) {
-    dds::ParticipantOptions o;
-    o.domain_id = domain;
-    o.name = name;
-    return o;
-  }
+  MocapBus(int domain, const std::string& name) : participant(participant_options(name, domain)) {}
   uint64_t counter(const std::string& name) {
     std::lock_guard<std::mutex> lock(mutex);
     auto it = counters.find(name);

@@ -16,6 +16,7 @@
 #include "contracts/contracts.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
+#include "dds_support.hpp"
 #include "support.hpp"
 #include "tasks/geometry.hpp"
 #include "tasks/reaching.hpp"
@@ -210,7 +211,7 @@ inline std::string write_square_session(const TempDir& dir, const std::string& n
 class SessionRig {
  public:
   SessionRig(const TempDir& dir, int domain, const std::string& name)
-      : participant_(options(domain, name)),
+      : participant_(participant_options(name, domain)),
         events(participant_),
         fake(participant_),
         task(bin("ceac-task"),
@@ -225,12 +226,6 @@ class SessionRig {
   cdds::Participant& participant() { return participant_; }
 
  private:
-  static cdds::ParticipantOptions options(int domain, const std::string& name) {
-    cdds::ParticipantOptions o;
-    o.domain_id = domain;
-    o.name = name;
-    return o;
-  }
   cdds::Participant participant_;
 
  public:

@@ -91,10 +91,7 @@ TEST(SessionLogger, RequireLoggerWaitsForTheLoggerWhichThenRecordsTheFirstComman
 
   // A reader of the commands that can never match (it requests a deadline the session's writer
   // does not offer) delays the start by 3 s at most, with a warning; it does not block it.
-  ceac::dds::ParticipantOptions o;
-  o.domain_id = domain;
-  o.name = "incompatible-reader";
-  ceac::dds::Participant other(o);
+  ceac::dds::Participant other(ceac::test::participant_options("incompatible-reader", domain));
   ceac::dds::EndpointOptions too_strict;
   too_strict.deadline_s = 0.1;
   ceac::dds::Reader<ceac::dds::TaskCommandTopic> unmatched(

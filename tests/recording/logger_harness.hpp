@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "dds/endpoint.hpp"
+#include "dds_support.hpp"
 #include "support.hpp"
 
 namespace ceac::test {
@@ -48,10 +49,7 @@ class LoggerHealth {
 };
 
 inline dds::Participant make_participant(const std::string& name) {
-  dds::ParticipantOptions o;
-  o.domain_id = test_domain();
-  o.name = name;
-  return dds::Participant(o);
+  return dds::Participant(participant_options(name));
 }
 
 template <typename W>

@@ -9,6 +9,7 @@
 
 #include "dds/endpoint.hpp"
 #include "dds/raw_capture.hpp"
+#include "dds_support.hpp"
 #include "recording/codec.hpp"
 #include "support.hpp"
 #include "synthetic.hpp"
@@ -18,13 +19,7 @@ namespace ceac {
 namespace {
 
 using namespace std::chrono_literals;
-
-dds::ParticipantOptions options(const std::string& name) {
-  dds::ParticipantOptions o;
-  o.domain_id = test::test_domain(130);
-  o.name = name;
-  return o;
-}
+using test::participant_options;
 
 /// Everything one capture handed over.
 class Captured {
@@ -90,8 +85,8 @@ TEST(RawCapture, TypeHasTheRealNameKeyKindAndBound) {
 }
 
 TEST(RawCapture, HandsOverTheWrittenBytesExactly) {
-  dds::Participant writer_side(options("test-raw-writer"));
-  dds::Participant capture_side(options("test-raw-capture"));
+  dds::Participant writer_side(participant_options("test-raw-writer"));
+  dds::Participant capture_side(participant_options("test-raw-capture"));
   Captured states, frames, beats;
   dds::TopicCapture<dds::TaskStateTopic> state_capture(capture_side, states.sink());
   dds::TopicCapture<dds::MocapFrameTopic> frame_capture(capture_side, frames.sink());

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "dds/endpoint.hpp"
+#include "dds_support.hpp"
 #include "support.hpp"
 #include "util/clock.hpp"
 
@@ -67,12 +68,7 @@ class StackTest : public ::testing::Test {
   int udp_port() const { return 23000 + domain() * 10; }  // unique per test domain
   std::string d() const { return std::to_string(domain()); }
 
-  cdds::ParticipantOptions options() const {
-    cdds::ParticipantOptions o;
-    o.domain_id = domain();
-    o.name = "test-runner";
-    return o;
-  }
+  cdds::ParticipantOptions options() const { return participant_options("test-runner", domain()); }
 
   /// Starts the stack. The task server's display is small (fast headless rendering).
   void start_stack(const std::string& arm, double dwell_s = 2.0) {
