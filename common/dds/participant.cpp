@@ -33,9 +33,13 @@ fdds::DomainParticipantQos loopback_qos(const ParticipantOptions& options) {
   // holding one (or a wall-clock jump) makes that lock throw in a Fast DDS thread of a healthy
   // process, which std::terminate()s it. Loopback UDP costs microseconds; the loop has 5 ms.
   transport.use_builtin_transports = false;
-  auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
-  udp->interfaceWhiteList.emplace_back("127.0.0.1");
-  transport.user_transports.push_back(udp);
+  if (options.loopback_transport) {
+    transport.user_transports.push_back(options.loopback_transport);
+  } else {
+    auto udp = std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+    udp->interfaceWhiteList.emplace_back("127.0.0.1");
+    transport.user_transports.push_back(udp);
+  }
 
   auto& wire = qos.wire_protocol();
   auto& builtin = wire.builtin;

@@ -1,5 +1,7 @@
 #pragma once
 // A DomainParticipant with one publisher and one subscriber, every entity creation checked.
+#include <fastdds/rtps/transport/TransportDescriptorInterface.h>
+
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
@@ -35,6 +37,9 @@ struct ParticipantOptions {
   /// unicast discovery with initial peers for this many participants on the host (no multicast
   /// leaves the machine).
   int max_local_participants = 48;
+  /// The built-in loopback set-up's transport; empty = UDPv4 on 127.0.0.1. Tests give a lossy
+  /// one (Fast DDS's test_UDPv4Transport); it should listen on 127.0.0.1 only.
+  std::shared_ptr<eprosima::fastdds::rtps::TransportDescriptorInterface> loopback_transport;
   /// Keep a record of the remote participants and readers this one discovers, for
   /// Participant::remote_readers() (the session runner waits for the logger with it).
   bool track_discovery = false;

@@ -105,8 +105,6 @@ TEST(DdsRoundTrip, AReliableWritersLostSamplesAreRepairedWithinItsHistory) {
       {}, name);
 
   // The writer's participant: the platform's loopback set-up on a lossy transport.
-  f::DomainParticipantQos pq;
-  pq.name("repair-pub");
   auto lossy = std::make_shared<eprosima::fastdds::rtps::test_UDPv4TransportDescriptor>();
   lossy->interfaceWhiteList.emplace_back("127.0.0.1");
   std::atomic<uint64_t> data_messages{0}, dropped{0};
@@ -116,45 +114,21 @@ TEST(DdsRoundTrip, AReliableWritersLostSamplesAreRepairedWithinItsHistory) {
     dropped += drop;
     return drop;
   };
-  pq.transport().use_builtin_transports = false;
-  pq.transport().user_transports.push_back(lossy);
-  auto& builtin = pq.wire_protocol().builtin;
-  builtin.avoid_builtin_multicast = true;
-  const auto domain = static_cast<uint32_t>(ceac::test::test_domain());
-  for (uint32_t id = 0; id < 48; ++id) {
-    eprosima::fastrtps::rtps::Locator_t peer;
-    peer.kind = LOCATOR_KIND_UDPv4;
-    eprosima::fastrtps::rtps::IPLocator::setIPv4(peer, 127, 0, 0, 1);
-    peer.port = pq.wire_protocol().port.getUnicastPort(domain, id);
-    builtin.initialPeersList.push_back(peer);
-  }
-  auto* factory = f::DomainParticipantFactory::get_instance();
-  f::DomainParticipant* pub = factory->create_participant(static_cast<f::DomainId_t>(domain), pq);
-  ASSERT_NE(pub, nullptr);
-  f::TypeSupport type(new Topic::pubsub());
-  ASSERT_EQ(type.register_type(pub), cdds::ReturnCode_t::RETCODE_OK);
-  f::Topic* topic = pub->create_topic(name, type.get_type_name(), f::TOPIC_QOS_DEFAULT);
-  f::Publisher* publisher = pub->create_publisher(f::PUBLISHER_QOS_DEFAULT);
-  ASSERT_TRUE(topic != nullptr && publisher != nullptr);
+  cdds::ParticipantOptions lossy_options = participant_options("repair-pub");
+  lossy_options.loopback_transport = lossy;
+  cdds::Participant pub(lossy_options);
   // The QoS every platform writer of the topic gets (table path: no profile is loaded).
-  f::DataWriter* writer =
-      publisher->create_datawriter(topic, cdds::writer_qos(sub, name, Topic::qos, {}));
-  ASSERT_NE(writer, nullptr);
+  cdds::Writer<Topic> writer(pub, {}, name);
   // Both sides matched: a volatile writer sends nothing to a reader it has not matched yet.
-  ASSERT_TRUE(ceac::test::eventually(
-      [&] {
-        f::PublicationMatchedStatus status;
-        writer->get_publication_matched_status(status);
-        return reader.matched() > 0 && status.current_count > 0;
-      },
-      10s));
+  ASSERT_TRUE(
+      ceac::test::eventually([&] { return reader.matched() > 0 && writer.matched() > 0; }, 10s));
 
   lossy_now = true;
   constexpr uint64_t kSamples = 200;  // 100 Hz for 2 s: 3 histories of 64
   msg::TaskState state;
   for (uint64_t i = 1; i <= kSamples; ++i) {
     state.request_id(i);
-    EXPECT_TRUE(writer->write(&state));
+    EXPECT_TRUE(writer.write(state));
     std::this_thread::sleep_for(10ms);
   }
   const bool all = ceac::test::eventually(
@@ -170,10 +144,6 @@ TEST(DdsRoundTrip, AReliableWritersLostSamplesAreRepairedWithinItsHistory) {
     if (got.count(i) == 0) missing += " " + std::to_string(i);
   EXPECT_TRUE(all) << got.size() << " of " << kSamples << " samples, " << dropped.load()
                    << " datagrams dropped; missing:" << missing;
-  publisher->delete_datawriter(writer);
-  pub->delete_publisher(publisher);
-  pub->delete_topic(topic);
-  factory->delete_participant(pub);
 }
 
 TEST(DdsRoundTrip, HeartbeatsCarryStatusAndCounters) {
