@@ -15,7 +15,7 @@ calibration:                  # docs/tracker-udp.md, "Calibration"
 csv:
   path: deploy/data/trunk_demo.csv
   speed: 1.0                  # timing factor (<= 0: as fast as possible)
-  loop: false
+  loop: false                 # replay forever; needs speed > 0 and rows spanning some time
 sim:
   profile: still              # still | step | ramp | sine
   rate_hz: 90

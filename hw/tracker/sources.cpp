@@ -205,19 +205,25 @@ class CsvSource : public PoseSource {
       samples_.push_back(s);
     }
     if (samples_.empty()) throw util::CsvError(path + ": no data rows");
+    // A loop that takes no time would replay laps as fast as the CPU goes, forever.
+    if (loop_ && !(speed_ > 0))
+      throw util::CsvError(path + ": a looped replay needs a speed > 0 (got " +
+                           std::to_string(speed_) + ")");
+    if (loop_ && !(lap_s() > kLapGap_s))
+      throw util::CsvError(path + ": a looped replay needs rows that span some time (every row's " +
+                           "time is " + std::to_string(samples_.front().device_time_s) + " s)");
   }
 
   bool poll(int timeout_ms, std::vector<SourceEvent>& out) override {
     if (next_ >= samples_.size()) {
       if (!loop_) return false;
       next_ = 0;
-      start_ns_ = 0;
+      start_ns_ += util::s_to_ns(lap_s() / speed_);  // the next lap starts when this one ends
       ++laps_;
     }
     const int64_t now = util::monotonic_ns();
     if (start_ns_ == 0) start_ns_ = now;
     const double t0 = samples_.front().device_time_s;
-    const double lap = samples_.back().device_time_s - t0 + 0.01;
     auto due_ns = [&](size_t i) {
       if (speed_ <= 0) return start_ns_;
       return start_ns_ + util::s_to_ns((samples_[i].device_time_s - t0) / speed_);
@@ -231,7 +237,7 @@ class CsvSource : public PoseSource {
     const int64_t now2 = util::monotonic_ns();
     while (next_ < samples_.size() && due_ns(next_) <= now2) {
       PoseSample s = samples_[next_++];
-      s.device_time_s += laps_ * lap;  // time keeps increasing across laps
+      s.device_time_s += static_cast<double>(laps_) * lap_s();  // time goes on across laps
       s.arrival_ns = util::wall_ns();
       s.arrival_mono_ns = util::monotonic_ns();
       out.push_back({s});
@@ -242,6 +248,12 @@ class CsvSource : public PoseSource {
   std::string describe() const override { return "csv://" + path_; }
 
  private:
+  static constexpr double kLapGap_s = 0.01;  // between a lap's last row and the next one's first
+  /// One lap's duration in the recording's time: its span and the gap to the next lap.
+  double lap_s() const {
+    return samples_.back().device_time_s - samples_.front().device_time_s + kLapGap_s;
+  }
+
   std::string path_;
   double speed_;
   bool loop_;

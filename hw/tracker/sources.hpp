@@ -81,7 +81,10 @@ std::unique_ptr<PoseSource> make_udp_source(const std::string& bind_address, int
 
 /// A recording with a header: `time` or `t` (s), `x,y,z` (optional), `qw,qx,qy,qz`, `index`
 /// (optional). Played at its original timing divided by `speed` (speed <= 0: as fast as possible).
-/// Throws util::CsvError on a malformed file (at start-up, before anything is published).
+/// `loop`: laps follow each other in time (10 ms of recording between a lap's last row and the
+/// next one's first) and device times go on increasing. Throws util::CsvError on a malformed
+/// file, and on a loop that would take no time (speed <= 0, or every row at one time), at
+/// start-up, before anything is published.
 std::unique_ptr<PoseSource> make_csv_source(const std::string& path, double speed, bool loop);
 
 /// Simulated trunk flexion profiles. phi(t) in deg, + forward, on top of a standing posture.

@@ -31,7 +31,7 @@ struct TrackerConfig {
   hw::UdpOptions udp;                   ///< bind (0.0.0.0 on the Pi), port, allowed senders
   std::string csv_path;                 ///< recording for source csv
   double csv_speed = 1.0;               ///< replay speed factor (<= 0: as fast as possible)
-  bool csv_loop = false;                ///< replay forever
+  bool csv_loop = false;                ///< replay forever (needs csv_speed > 0)
   hw::SimProfile sim;                   ///< simulated trunk motion
   kinematics::WorldAxes axes;           ///< tracking universe axes
   hw::PoseValidatorConfig validation;   ///< jump limits, quaternion tolerance

@@ -18,6 +18,7 @@
 #include "elbow/sim_elbow.hpp"
 #include "kinematics/trunk_angle.hpp"
 #include "status_testing.hpp"
+#include "support.hpp"
 #include "tracker/calibration_store.hpp"
 #include "tracker/pose.hpp"
 #include "tracker/sources.hpp"
@@ -397,6 +398,64 @@ TEST(UdpSource, AReleaseTimeThatIsNotPositiveIsRefused) {
     o.sender_release_s = bad;
     EXPECT_THROW(make_udp_source(o), std::invalid_argument) << bad;
   }
+}
+
+namespace {
+/// A recording of `rows` rows, `step_s` apart, as dir/name.
+std::string write_recording(const ceac::test::TempDir& dir, const std::string& name, int rows,
+                            double step_s) {
+  std::string file = dir.file(name);
+  std::ofstream out(file);
+  out << "time,qw,qx,qy,qz\n";
+  for (int i = 0; i < rows; ++i) out << 10.0 + i * step_s << ",1,0,0,0\n";
+  return file;
+}
+std::string csv_error(const std::string& file, double speed, bool loop) {
+  try {
+    make_csv_source(file, speed, loop);
+  } catch (const std::exception& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+// A loop that takes no time replays laps as fast as the CPU goes, forever: refused at start-up.
+TEST(CsvSource, ALoopThatTakesNoTimeIsRefused) {
+  const ceac::test::TempDir dir;
+  const std::string still = write_recording(dir, "still.csv", 3, 0.0);
+  const std::string moving = write_recording(dir, "moving.csv", 3, 0.05);
+  EXPECT_NE(csv_error(still, 1.0, true).find("span some time"), std::string::npos);
+  EXPECT_NE(csv_error(moving, 0.0, true).find("speed > 0"), std::string::npos);
+  EXPECT_NE(csv_error(moving, -2.0, true).find("speed > 0"), std::string::npos);
+  // Played once, either is a finite replay.
+  EXPECT_EQ(csv_error(still, 1.0, false), "");
+  EXPECT_EQ(csv_error(moving, 0.0, false), "");
+  EXPECT_EQ(csv_error(moving, 1.0, true), "");
+}
+
+// The next lap's first row is due one gap (10 ms of recording) after this lap's last, on the
+// recording's clock and on the wall clock alike.
+TEST(CsvSource, LapsFollowEachOtherInTime) {
+  const ceac::test::TempDir dir;
+  const std::string file = write_recording(dir, "lap.csv", 3, 0.02);  // 10.00, 10.02, 10.04 s
+  auto source = make_csv_source(file, 1.0, true);
+  std::vector<SourceEvent> events;
+  for (int polls = 0; events.size() < 7 && polls < 1000; ++polls) source->poll(20, events);
+  ASSERT_GE(events.size(), 7u);
+  std::vector<PoseSample> rows;
+  for (const auto& e : events) {
+    ASSERT_TRUE(e.pose.ok());
+    rows.push_back(e.pose.value());
+  }
+  for (size_t i = 1; i < rows.size(); ++i)
+    EXPECT_GT(rows[i].device_time_s, rows[i - 1].device_time_s);
+  EXPECT_NEAR(rows[3].device_time_s - rows[2].device_time_s, 0.01, 1e-9);
+  EXPECT_NEAR(rows[6].device_time_s - rows[0].device_time_s, 2 * 0.05, 1e-9);
+  // Not sent before its time (a loaded machine only makes it later): the old code sent a new
+  // lap's first row at once.
+  EXPECT_GE(rows[3].arrival_mono_ns - rows[2].arrival_mono_ns, 9'000'000);
+  EXPECT_GE(rows[6].arrival_mono_ns - rows[0].arrival_mono_ns, 99'000'000);
 }
 
 TEST(CalibrationStore, KeepsThePoseAndAnIdUniqueAcrossRestarts) {
