@@ -1,7 +1,8 @@
 // Two ceac-controller processes on one DDS domain (independent probe, 18 Dec: nobody noticed).
 // Real executables (--sim), watched through the real monitor core: the one started later holds
 // its motor stopped and reports FAULT, the older one keeps driving and reports DEGRADED, both
-// count duplicate_controller; when the older one stops, the younger one resumes. Domain 230.
+// count duplicate_controller; when the older one stops, the younger one resumes. Domain 230;
+// once unsecured and once with every participant on the lab's DDS-Security identities.
 #include <gtest/gtest.h>
 
 #include <csignal>
@@ -9,6 +10,7 @@
 
 #include "dds/monitor.hpp"
 #include "dds_support.hpp"
+#include "security/lab_security.hpp"
 #include "support.hpp"
 
 namespace cdds = ceac::dds;
@@ -30,13 +32,18 @@ uint64_t counter(const cdds::ServiceHealth& s, const std::string& name) {
   return it == s.counters.end() ? 0 : it->second;
 }
 
-TEST(DuplicateController, TheYoungerHoldsItsMotorAndTheOlderReportsIt) {
-  TempDir dir;
-  cdds::Participant participant(participant_options("monitor"));
+/// The whole scenario; `security_dir` empty = unsecured, else the lab every participant is on
+/// (the monitor with its own identity, the controllers with theirs).
+void two_controllers_on_one_domain(const TempDir& dir, const std::string& security_dir) {
+  cdds::ParticipantOptions monitor_options = participant_options("monitor");
+  monitor_options.security_dir = security_dir;
+  monitor_options.security_role = security_dir.empty() ? "" : "monitor";
+  cdds::Participant participant(monitor_options);
   cdds::MonitorOptions mo;
   mo.probe_clocks = false;
   cdds::Monitor monitor(participant, mo);
-  const std::vector<std::string> args{"--sim", "--domain", domain(), "--log-level", "info"};
+  std::vector<std::string> args{"--sim", "--domain", domain(), "--log-level", "info"};
+  if (!security_dir.empty()) args.insert(args.end(), {"--security", security_dir});
 
   auto older = std::make_unique<Process>(bin("ceac-controller"), args, dir.file("older.log"));
   // Up for a few heartbeats (2 Hz) first: clearly the older one (PeerWatch's 1 s margin).
@@ -91,6 +98,23 @@ TEST(DuplicateController, TheYoungerHoldsItsMotorAndTheOlderReportsIt) {
   EXPECT_EQ(counter(*controller_with_pid(monitor, younger.pid()), "duplicate_controller"), 1u);
   younger.kill(SIGTERM);
   EXPECT_EQ(younger.wait(10000ms), 0) << younger.log();
+}
+
+TEST(DuplicateController, TheYoungerHoldsItsMotorAndTheOlderReportsIt) {
+  TempDir dir;
+  two_controllers_on_one_domain(dir, "");
+}
+
+// The controller's grant lets it read heartbeats (security/lab_security.cpp) and the monitor's
+// lets it read them: with the lab's governance (everything authenticated and encrypted) the
+// controllers still see each other and the monitor still flags them.
+TEST(DuplicateController, WithDdsSecurityTheYoungerHoldsItsMotorToo) {
+  TempDir dir;
+  ceac::security::InitOptions lab;
+  lab.days = 2;
+  lab.dir = dir.file("lab");
+  ceac::security::init(lab);
+  two_controllers_on_one_domain(dir, lab.dir);
 }
 
 }  // namespace
