@@ -3,7 +3,6 @@
 // does read -> update -> write per iteration and owns every safety rule. The control thread
 // never touches DDS: its outputs go to a publisher thread through a bounded queue, and its
 // counters reach the heartbeat as atomics.
-#include <unistd.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -14,7 +13,6 @@
 #include "contracts/contracts.hpp"
 #include "controller_config.hpp"
 #include "controller_node.hpp"
-#include "dds/clock_probe.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
 #include "dds/service_options.hpp"
@@ -54,6 +52,13 @@ std::string writer_id(const dds::fdds::SampleInfo& info) {
   for (size_t i = 0; i < 16; ++i)
     std::snprintf(hex + 2 * i, 3, "%02x", info.publication_handle.value[i]);
   return std::string(hex, 32);
+}
+
+/// A DDS participant's identity: its GUID prefix, in hex (controller::PeerBeat::instance).
+std::string participant_id(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) {
+  char hex[25];
+  for (size_t i = 0; i < 12; ++i) std::snprintf(hex + 2 * i, 3, "%02x", prefix.value[i]);
+  return std::string(hex, 24);
 }
 
 msg::ElbowCommand stop_command(uint64_t sequence) {
@@ -243,9 +248,10 @@ int run(int argc, char** argv) {
   std::unique_ptr<dds::Reader<dds::HeartbeatTopic>> peers_in;
   try {
     peers_in = std::make_unique<dds::Reader<dds::HeartbeatTopic>>(
-        participant, [&](const msg::Heartbeat& h, const dds::fdds::SampleInfo&) {
+        participant, [&](const msg::Heartbeat& h, const dds::fdds::SampleInfo& info) {
           if (h.service() != "ceac-controller") return;
-          peer_beats.push({h.host(), h.pid(), h.uptime_ns(), h.status() == msg::SERVICE_STOPPING,
+          peer_beats.push({participant_id(info.sample_identity.writer_guid().guidPrefix), h.host(),
+                           h.pid(), h.uptime_ns(), h.status() == msg::SERVICE_STOPPING,
                            util::monotonic_ns()});
         });
   } catch (const dds::DdsError& e) {
@@ -253,7 +259,7 @@ int run(int argc, char** argv) {
     // drive as before, and say what is missing (`ceac security init` grants it now).
     log->warn("cannot watch for a second controller on the domain: {}", e.what());
   }
-  controller::PeerWatch peers(dds::local_hostname(), static_cast<uint32_t>(::getpid()),
+  controller::PeerWatch peers(participant_id(participant.native()->guid().guidPrefix),
                               util::s_to_ns(1.5));
   health.set_counter("duplicate_controller", 0);
   dds::Reader<dds::ControllerParametersTopic> params_in(

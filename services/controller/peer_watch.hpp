@@ -1,5 +1,5 @@
 #pragma once
-// Another controller on the domain: ceac-controller heartbeats from a different host or pid.
+// Another controller on the domain: ceac-controller heartbeats from another DDS participant.
 // Pure (no DDS): the controller's heartbeat reader hands each beat over (InboundQueue) and the
 // loop asks for the verdict every iteration.
 //
@@ -17,7 +17,12 @@ namespace ceac::controller {
 
 /// One heartbeat of a ceac-controller, as heard.
 struct PeerBeat {
-  std::string host;
+  /// Who sent it: its DDS participant (the writer's GUID prefix, as text). Not (host, pid): two
+  /// Pis flashed from one image share a host name, and their boot-started services can share a
+  /// pid, as can two containers' pid 1; DDS tells its participants apart or could not connect
+  /// them at all.
+  std::string instance;
+  std::string host;  ///< for the operator: where it runs
   uint32_t pid = 0;
   int64_t uptime_ns = 0;      ///< the sender's time since its start, at sending (ns)
   bool stopping = false;      ///< its last beat (SERVICE_STOPPING)
@@ -29,14 +34,15 @@ class PeerWatch {
   /// Uptimes closer than this cannot be ordered (clock rates, heartbeat latency): both yield.
   static constexpr int64_t kStartMargin_ns = 1'000'000'000;
 
-  /// `live_for_ns`: a peer silent for longer is gone (the monitor's missing time, 1.5 s).
-  PeerWatch(std::string self_host, uint32_t self_pid, int64_t live_for_ns)
-      : self_host_(std::move(self_host)), self_pid_(self_pid), live_for_ns_(live_for_ns) {}
+  /// `self_instance`: this process's PeerBeat::instance. `live_for_ns`: a peer silent for longer
+  /// is gone (the monitor's missing time, 1.5 s).
+  PeerWatch(std::string self_instance, int64_t live_for_ns)
+      : self_instance_(std::move(self_instance)), live_for_ns_(live_for_ns) {}
 
-  /// This process's own beats (same host and pid) are ignored.
+  /// This process's own beats (its own instance) are ignored.
   void heard(const PeerBeat& beat) {
-    if (beat.host == self_host_ && beat.pid == self_pid_) return;
-    auto [it, added] = peers_.try_emplace({beat.host, beat.pid});
+    if (beat.instance == self_instance_) return;
+    auto [it, added] = peers_.try_emplace(beat.instance);
     if (added) ++instances_seen_;
     it->second = beat;
   }
@@ -83,15 +89,13 @@ class PeerWatch {
     return v;
   }
 
-  /// Other controller instances (host, pid) heard since the start: the duplicate_controller
-  /// counter.
+  /// Other controller instances heard since the start: the duplicate_controller counter.
   uint64_t instances_seen() const { return instances_seen_; }
 
  private:
-  std::string self_host_;
-  uint32_t self_pid_;
+  std::string self_instance_;
   int64_t live_for_ns_;
-  std::map<std::pair<std::string, uint32_t>, PeerBeat> peers_;
+  std::map<std::string, PeerBeat> peers_;  // by instance
   uint64_t instances_seen_ = 0;
 };
 

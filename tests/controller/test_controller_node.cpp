@@ -419,15 +419,16 @@ TEST(ControllerConfig, TheRoboclawWireCheckUsesTheLoopsOwnPeriod) {
 }
 
 // Two controllers on one domain (independent probe, 18 Dec): the one started later yields.
+// Instances are DDS participants ("self", "a", ...), shown by host and pid.
 TEST(PeerWatch, TheYoungerControllerYieldsAndTheOlderReportsIt) {
   const int64_t s = 1'000'000'000;
-  controller::PeerWatch watch("pi", 10, s * 3 / 2);
+  controller::PeerWatch watch("self", s * 3 / 2);
   EXPECT_EQ(watch.check(100 * s, 60 * s).live_others, 0u);
-  watch.heard({"pi", 10, 50 * s, false, 100 * s});  // its own beat: ignored
+  watch.heard({"self", "pi", 10, 50 * s, false, 100 * s});  // its own beat: ignored
   EXPECT_EQ(watch.check(100 * s, 60 * s).live_others, 0u);
   EXPECT_EQ(watch.instances_seen(), 0u);
   // An older one (up 120 s, we 60 s): yield.
-  watch.heard({"laptop", 77, 120 * s, false, 100 * s});
+  watch.heard({"a", "laptop", 77, 120 * s, false, 100 * s});
   auto v = watch.check(100 * s, 60 * s);
   EXPECT_EQ(v.live_others, 1u);
   EXPECT_TRUE(v.yield);
@@ -439,19 +440,34 @@ TEST(PeerWatch, TheYoungerControllerYieldsAndTheOlderReportsIt) {
   EXPECT_FALSE(v.yield);
   EXPECT_TRUE(v.detail.empty());
   // A younger one (up 5 s): we keep driving, and say so.
-  watch.heard({"pi", 11, 5 * s, false, 103 * s});
+  watch.heard({"b", "pi", 11, 5 * s, false, 103 * s});
   v = watch.check(103 * s, 63 * s);
   EXPECT_EQ(v.live_others, 1u);
   EXPECT_FALSE(v.yield);
   EXPECT_NE(v.detail.find("pi pid 11"), std::string::npos) << v.detail;
   EXPECT_EQ(watch.instances_seen(), 2u);
   // Its last beat (stopping): gone at once.
-  watch.heard({"pi", 11, 6 * s, true, 104 * s});
+  watch.heard({"b", "pi", 11, 6 * s, true, 104 * s});
   EXPECT_EQ(watch.check(104 * s, 64 * s).live_others, 0u);
   // Started at the same time (within the margin): both yield.
-  watch.heard({"pi", 12, 64 * s + s / 2, false, 104 * s});
+  watch.heard({"c", "pi", 12, 64 * s + s / 2, false, 104 * s});
   EXPECT_TRUE(watch.check(104 * s, 64 * s).yield);
   EXPECT_EQ(watch.instances_seen(), 3u);
+}
+
+// Two Pis flashed from one image ("raspberrypi") whose controllers, started at boot, got one
+// pid; or two containers' pid 1: the same host name and pid, and still two controllers.
+TEST(PeerWatch, AnotherControllerWithOurHostNameAndPidIsStillAnother) {
+  const int64_t s = 1'000'000'000;
+  controller::PeerWatch watch("self", s * 3 / 2);
+  watch.heard({"self", "raspberrypi", 612, 30 * s, false, 100 * s});
+  EXPECT_EQ(watch.check(100 * s, 30 * s).live_others, 0u);
+  watch.heard({"other", "raspberrypi", 612, 90 * s, false, 100 * s});
+  const auto v = watch.check(100 * s, 30 * s);
+  EXPECT_EQ(v.live_others, 1u);
+  EXPECT_TRUE(v.yield);
+  EXPECT_NE(v.detail.find("raspberrypi pid 612"), std::string::npos) << v.detail;
+  EXPECT_EQ(watch.instances_seen(), 1u);
 }
 
 TEST(ControllerNode, AHoldStopsTheElbowAndItsReleaseResumesWithoutAJump) {
