@@ -70,7 +70,8 @@ struct TopicRecord {
 
 struct ServiceRecord {
   ServiceHealth health;
-  int64_t first_beat_ns = 0;  ///< of this instance (pid): overlap with another = duplicate
+  Prefix writer{};            ///< the DDS participant whose heartbeats these are
+  int64_t first_beat_ns = 0;  ///< of this instance: overlap with another = duplicate
   int64_t last_beat_ns = 0;
   uint64_t last_sequence = 0;
 };
@@ -105,8 +106,11 @@ struct Monitor::Impl {
   mutable std::mutex mutex;
   std::map<std::string, TopicRecord> records;
   /// Per instance: Heartbeat is keyed by service name alone, so two processes of one service
-  /// share a DDS instance; the monitor tells them apart by (service, host, pid).
-  using InstanceKey = std::tuple<std::string, std::string, uint32_t>;
+  /// share a DDS instance; the monitor tells them apart by (service, host, pid, writer
+  /// participant). The participant is there because host and pid can repeat: two Pis flashed
+  /// from one image share a host name and boot-started services can share a pid, as two
+  /// containers' pid 1 do.
+  using InstanceKey = std::tuple<std::string, std::string, uint32_t, Prefix>;
   std::map<InstanceKey, ServiceRecord> services;
   std::vector<Prefix> prefixes;                 // writer participants seen
   std::map<Prefix, uint32_t> prefix_index;      // -> index into prefixes
@@ -175,18 +179,19 @@ struct Monitor::Impl {
   void on_sample(const msg::Heartbeat& h, const Prefix& writer, int64_t now) {
     prefix_host[writer] = h.host();
     heard_from(h.host(), now);
-    const InstanceKey key{h.service(), h.host(), h.pid()};
+    const InstanceKey key{h.service(), h.host(), h.pid(), writer};
     auto it = services.find(key);
     const bool first = it == services.end();
-    // Earlier pids of this service on this host that went silent or stopped were this one
-    // before a restart: their record carries on under the new pid (one row, "restarted" on
+    // Earlier instances of this service on this host that went silent or stopped were this one
+    // before a restart: their record carries on under the new one (one row, "restarted" on
     // return); one still beating is a second process, kept as its own row.
     for (auto old = services.begin(); old != services.end();) {
-      const auto& [service, host, pid] = old->first;
+      const std::string& service = std::get<0>(old->first);
+      const std::string& host = std::get<1>(old->first);
       const ServiceRecord& o = old->second;
       const bool gone = now - o.last_beat_ns > util::s_to_ns(options.missing_after_s) ||
                         o.health.status == "stopping";
-      if (service == h.service() && host == h.host() && pid != h.pid() && gone) {
+      if (service == h.service() && host == h.host() && old->first != key && gone) {
         if (it == services.end()) it = services.emplace(key, o).first;
         old = services.erase(old);
       } else {
@@ -202,7 +207,8 @@ struct Monitor::Impl {
     for (const auto& c : h.counters()) counters[c.name()] = c.value();
     const std::string status = to_string_status(h.status());
     if ((!first || replaced) && now - r.last_beat_ns > util::s_to_ns(options.missing_after_s))
-      note_return(r, h, counters, status, now);
+      note_return(r, h, writer, counters, status, now);
+    r.writer = writer;
     s.service = h.service();
     s.host = h.host();
     s.pid = h.pid();
@@ -220,7 +226,7 @@ struct Monitor::Impl {
   }
 
   /// A silent service beats again: outage (its whole host was silent), stall or restart.
-  void note_return(const ServiceRecord& r, const msg::Heartbeat& h,
+  void note_return(const ServiceRecord& r, const msg::Heartbeat& h, const Prefix& writer,
                    const std::map<std::string, uint64_t>& counters, const std::string& status,
                    int64_t now) {
     const ServiceHealth& before = r.health;
@@ -233,7 +239,7 @@ struct Monitor::Impl {
     e.detail_before = before.detail;
     e.status_after = status;
     e.detail_after = h.detail();
-    if (h.pid() != before.pid) {
+    if (h.pid() != before.pid || writer != r.writer) {  // a container's pid 1 restarts as pid 1
       e.kind = "restarted";
     } else {
       e.beats_lost =

@@ -124,11 +124,13 @@ TEST(MonitorDuplicates, TwoControllersAreTwoRowsAndAFailure) {
   EXPECT_EQ(rows_of(monitor, "ceac-controller"), 2u);
 }
 
-TEST(MonitorDuplicates, ARestartOnTheSameHostStaysOneRow) {
+/// One instance stops beating and goes stale, then another starts on the same host with
+/// `new_pid`: one row, its return a restart, no failure.
+void restart_stays_one_row(uint32_t old_pid, uint32_t new_pid) {
   cdds::Participant participant(participant_options("monitor"));
   cdds::Monitor monitor(participant, fast_monitor());
   {
-    FakeInstance first("ceac-controller", "pi-a", 300);
+    FakeInstance first("ceac-controller", "pi-a", old_pid);
     ASSERT_TRUE(eventually([&] { return rows_of(monitor, "ceac-controller") == 1; }, 10s));
     first.set_beating(false);
     ASSERT_TRUE(eventually(
@@ -140,21 +142,44 @@ TEST(MonitorDuplicates, ARestartOnTheSameHostStaysOneRow) {
         5s))
         << monitor.to_table();
   }
-  FakeInstance second("ceac-controller", "pi-a", 301);
+  FakeInstance second("ceac-controller", "pi-a", new_pid);
   ASSERT_TRUE(eventually(
       [&] {
         for (const auto& s : monitor.services())
-          if (s.service == "ceac-controller") return s.pid == 301 && s.status == "ok";
+          if (s.service == "ceac-controller") return s.pid == new_pid && s.status == "ok";
         return false;
       },
       10s))
       << monitor.to_table();
-  EXPECT_EQ(rows_of(monitor, "ceac-controller"), 1u);
+  EXPECT_EQ(rows_of(monitor, "ceac-controller"), 1u) << monitor.to_table();
   ASSERT_FALSE(monitor.events().empty());
   EXPECT_EQ(monitor.events().back().kind, "restarted");
   EXPECT_TRUE(monitor.to_json()["failures"].empty());
   EXPECT_FALSE(warned(monitor, "missing"));
   EXPECT_FALSE(warned(monitor, "unreachable"));
+}
+
+TEST(MonitorDuplicates, ARestartOnTheSameHostStaysOneRow) { restart_stays_one_row(300, 301); }
+
+// A container's service is pid 1 before and after its restart: still a restart, not a stall.
+TEST(MonitorDuplicates, ARestartWithTheSamePidIsARestart) { restart_stays_one_row(1, 1); }
+
+// Two Pis flashed from one image ("raspberrypi") whose controllers got one pid at boot, or two
+// containers' pid 1: two participants, so two rows and a failure.
+TEST(MonitorDuplicates, TwoControllersWithOneHostNameAndPidAreStillTwo) {
+  cdds::Participant participant(participant_options("monitor"));
+  cdds::Monitor monitor(participant, fast_monitor());
+  FakeInstance one("ceac-controller", "raspberrypi", 612);
+  FakeInstance two("ceac-controller", "raspberrypi", 612);
+  ASSERT_TRUE(eventually(
+      [&] {
+        size_t flagged = 0;
+        for (const auto& s : monitor.services()) flagged += s.duplicate;
+        return rows_of(monitor, "ceac-controller") == 2 && flagged == 2;
+      },
+      10s))
+      << monitor.to_table();
+  EXPECT_EQ(monitor.to_json()["failures"].size(), 1u);
 }
 
 }  // namespace
