@@ -9,6 +9,7 @@
 #include <cstring>
 #include <deque>
 #include <random>
+#include <set>
 #include <sstream>
 #include <tuple>
 
@@ -484,17 +485,29 @@ std::vector<LinkEvent> Monitor::events() const {
 }
 
 std::vector<std::string> Monitor::failures() const {
-  std::map<std::string, std::string> instances;  // service -> "host pid N, host pid M"
+  struct Instances {
+    std::string list;            // "host pid N, host pid M"
+    std::set<std::string> seen;  // "host pid N" once each
+    bool alike = false;          // two of them give one host and pid
+  };
+  std::map<std::string, Instances> by_service;
   for (const ServiceHealth& s : services())
     if (s.duplicate) {
-      std::string& list = instances[s.service];
-      list += (list.empty() ? "" : ", ") + s.host + " pid " + std::to_string(s.pid);
+      Instances& i = by_service[s.service];
+      const std::string who = s.host + " pid " + std::to_string(s.pid);
+      i.alike = !i.seen.insert(who).second || i.alike;
+      i.list += (i.list.empty() ? "" : ", ") + who;
     }
   std::vector<std::string> f;
-  f.reserve(instances.size());
-  for (const auto& [service, list] : instances)
-    f.push_back("service " + service + " runs more than once on this domain (" + list +
-                "): one must be stopped");
+  f.reserve(by_service.size());
+  for (const auto& [service, i] : by_service)
+    f.push_back("service " + service + " runs more than once on this domain (" + i.list +
+                "): one must be stopped" +
+                // Two Pis from one image (or two containers): the operator cannot tell which
+                // one to stop by these names.
+                (i.alike ? "; two of them have the same host name and pid: give each host a "
+                           "host name of its own"
+                         : ""));
   return f;
 }
 

@@ -109,6 +109,7 @@ TEST(MonitorDuplicates, TwoControllersAreTwoRowsAndAFailure) {
   const auto j = monitor.to_json();
   ASSERT_EQ(j["failures"].size(), 1u) << j.dump(2);
   EXPECT_NE(j["failures"][0].get<std::string>().find("ceac-controller"), std::string::npos);
+  EXPECT_EQ(j["failures"][0].get<std::string>().find("same host name"), std::string::npos);
   size_t flagged = 0;
   for (const auto& s : j["services"]) flagged += s["duplicate"].get<bool>();
   EXPECT_EQ(flagged, 2u);
@@ -179,7 +180,10 @@ TEST(MonitorDuplicates, TwoControllersWithOneHostNameAndPidAreStillTwo) {
       },
       10s))
       << monitor.to_table();
-  EXPECT_EQ(monitor.to_json()["failures"].size(), 1u);
+  const auto failures = monitor.failures();
+  ASSERT_EQ(failures.size(), 1u);
+  // Both are "raspberrypi pid 612": the operator is told why the names do not say which.
+  EXPECT_NE(failures[0].find("same host name and pid"), std::string::npos) << failures[0];
 }
 
 }  // namespace
