@@ -3,7 +3,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -17,6 +16,7 @@
 #include "contracts/contracts.hpp"
 #include "dds/clock_probe.hpp"
 #include "dds/endpoint.hpp"
+#include "dds/participant_prefix.hpp"
 #include "util/clock.hpp"
 #include "util/percentile.hpp"
 
@@ -24,13 +24,7 @@ namespace ceac::dds {
 
 namespace {
 
-using Prefix = std::array<uint8_t, 12>;
-
-Prefix prefix_of(const fdds::SampleInfo& info) {
-  Prefix p{};
-  std::memcpy(p.data(), info.sample_identity.writer_guid().guidPrefix.value, p.size());
-  return p;
-}
+using Prefix = ParticipantPrefix;
 
 /// A latency as received: raw (the writer's clock -> this clock) and which participant wrote it,
 /// so that the writer's host's offset is applied when the figures are made (an offset measured
@@ -147,7 +141,7 @@ struct Monitor::Impl {
                                        const fdds::SampleInfo& info) {
       const int64_t now = util::wall_ns();
       const int64_t source = info.source_timestamp.to_ns();
-      const Prefix writer = prefix_of(info);
+      const Prefix writer = writer_participant(info);
       std::lock_guard<std::mutex> lock(mutex);
       LatencySample l{source > 0 ? static_cast<double>(now - source) * 1e-3 : 0.0,
                       writer_index(writer)};
@@ -272,7 +266,7 @@ Monitor::Monitor(Participant& participant, MonitorOptions options)
     : impl_(std::make_unique<Impl>()) {
   impl_->options = std::move(options);
   if (impl_->options.self_host.empty()) impl_->options.self_host = local_hostname();
-  std::memcpy(impl_->self_prefix.data(), participant.native()->guid().guidPrefix.value, 12);
+  impl_->self_prefix = participant_prefix(participant);
   impl_->watch<TrackerPoseTopic>(participant);
   impl_->watch<TrunkAngleTopic>(participant);
   impl_->watch<TrackerCommandTopic>(participant);

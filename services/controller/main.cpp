@@ -15,6 +15,7 @@
 #include "controller_node.hpp"
 #include "dds/endpoint.hpp"
 #include "dds/health.hpp"
+#include "dds/participant_prefix.hpp"
 #include "dds/service_options.hpp"
 #include "peer_watch.hpp"
 #include "realtime.hpp"
@@ -52,13 +53,6 @@ std::string writer_id(const dds::fdds::SampleInfo& info) {
   for (size_t i = 0; i < 16; ++i)
     std::snprintf(hex + 2 * i, 3, "%02x", info.publication_handle.value[i]);
   return std::string(hex, 32);
-}
-
-/// A DDS participant's identity: its GUID prefix, in hex (controller::PeerBeat::instance).
-std::string participant_id(const eprosima::fastrtps::rtps::GuidPrefix_t& prefix) {
-  char hex[25];
-  for (size_t i = 0; i < 12; ++i) std::snprintf(hex + 2 * i, 3, "%02x", prefix.value[i]);
-  return std::string(hex, 24);
 }
 
 msg::ElbowCommand stop_command(uint64_t sequence) {
@@ -250,8 +244,8 @@ int run(int argc, char** argv) {
     peers_in = std::make_unique<dds::Reader<dds::HeartbeatTopic>>(
         participant, [&](const msg::Heartbeat& h, const dds::fdds::SampleInfo& info) {
           if (h.service() != "ceac-controller") return;
-          peer_beats.push({participant_id(info.sample_identity.writer_guid().guidPrefix), h.host(),
-                           h.pid(), h.uptime_ns(), h.status() == msg::SERVICE_STOPPING,
+          peer_beats.push({dds::to_hex(dds::writer_participant(info)), h.host(), h.pid(),
+                           h.uptime_ns(), h.status() == msg::SERVICE_STOPPING,
                            util::monotonic_ns()});
         });
   } catch (const dds::DdsError& e) {
@@ -259,7 +253,7 @@ int run(int argc, char** argv) {
     // drive as before, and say what is missing (`ceac security init` grants it now).
     log->warn("cannot watch for a second controller on the domain: {}", e.what());
   }
-  controller::PeerWatch peers(participant_id(participant.native()->guid().guidPrefix),
+  controller::PeerWatch peers(dds::to_hex(dds::participant_prefix(participant)),
                               util::s_to_ns(1.5));
   health.set_counter("duplicate_controller", 0);
   dds::Reader<dds::ControllerParametersTopic> params_in(

@@ -1,14 +1,13 @@
 #include "recording/player.hpp"
 
 #include <algorithm>
-#include <array>
 #include <chrono>
-#include <cstring>
 #include <memory>
 #include <mutex>
 #include <thread>
 
 #include "dds/endpoint.hpp"
+#include "dds/participant_prefix.hpp"
 #include "recording/codec.hpp"
 #include "recording/store.hpp"
 
@@ -42,20 +41,14 @@ class TypedWriter : public AnyWriter {
   typename TopicT::type sample_;
 };
 
-using Prefix = std::array<uint8_t, 12>;
-
-Prefix participant_of(const dds::fdds::SampleInfo& info) {
-  Prefix p;
-  std::memcpy(p.data(), info.sample_identity.writer_guid().guidPrefix.value, p.size());
-  return p;
-}
+using Prefix = dds::ParticipantPrefix;
 
 /// Listens for controllers on the domain: their heartbeats, and the elbow backend their
 /// participant (same GUID prefix) publishes on ceac/elbow/state.
 class ControllerWatch {
  public:
   explicit ControllerWatch(dds::Participant& p)
-      : self_(self_prefix(p)),
+      : self_(dds::participant_prefix(p)),
         beats_(p, [this](const msg::Heartbeat& h,
                          const dds::fdds::SampleInfo& info) { on_beat(h, info); }),
         states_(
@@ -80,11 +73,6 @@ class ControllerWatch {
     bool controller = false;  // a ceac-controller heartbeat came from this participant
     bool live = false;        // its last heartbeat was not SERVICE_STOPPING
   };
-  static Prefix self_prefix(dds::Participant& p) {
-    Prefix out;
-    std::memcpy(out.data(), p.native()->guid().guidPrefix.value, out.size());
-    return out;
-  }
   static dds::EndpointOptions no_deadline() {
     dds::EndpointOptions o;
     o.deadline_s = 0.0;
@@ -92,7 +80,7 @@ class ControllerWatch {
   }
   void on_beat(const msg::Heartbeat& h, const dds::fdds::SampleInfo& info) {
     if (h.service().rfind(kControllerService, 0) != 0) return;
-    const Prefix from = participant_of(info);
+    const Prefix from = dds::writer_participant(info);
     if (from == self_) return;
     std::lock_guard<std::mutex> lock(mutex_);
     Seen& s = seen_[from];
@@ -102,7 +90,7 @@ class ControllerWatch {
     s.c.pid = h.pid();
   }
   void on_state(const msg::ElbowState& e, const dds::fdds::SampleInfo& info) {
-    const Prefix from = participant_of(info);
+    const Prefix from = dds::writer_participant(info);
     if (from == self_) return;
     std::lock_guard<std::mutex> lock(mutex_);
     seen_[from].c.backend = e.backend();
