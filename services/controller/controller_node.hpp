@@ -128,7 +128,6 @@ class ControllerNode {
   /// `reason`); "" resumes, re-seeded as after a dropout (no jump). For a second controller on
   /// the domain (peer_watch.hpp).
   void set_hold(std::string reason) { hold_reason_ = std::move(reason); }
-  bool held() const { return !hold_reason_.empty(); }
 
   const NodeCounters& counters() const { return counters_; }
   util::LoopSnapshot loop_snapshot() const { return stats_.snapshot(); }
