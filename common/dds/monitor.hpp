@@ -1,9 +1,9 @@
 #pragma once
 // Loop-health monitor core: subscribes to every topic of the table and keeps, per topic, rate,
 // inter-arrival jitter, source-to-receipt latency and missed deadlines, per service its last
-// heartbeat (per instance: service, host, pid), and per host its clock offset (its own clock probe,
-// dds/clock_probe.hpp) and whether it is reachable. Front-ends: `ceac monitor` (live table, or
-// --json).
+// heartbeat (per instance: service, host, pid, DDS participant), and per host its clock offset
+// (its own clock probe, dds/clock_probe.hpp) and whether it is reachable. Front-ends: `ceac
+// monitor` (live table, or --json).
 //
 // Latency across hosts is source timestamp (the writer's clock) -> receipt (this clock): it is
 // corrected by the writer's host's measured offset. A sample from a host whose offset is not
@@ -60,8 +60,8 @@ struct ServiceHealth {
   std::string status;
   std::string detail;
   bool stale = false;  ///< detail and counters are the last ones heard, age_s ago
-  /// Another instance of this service (another host or pid) is alive too and their heartbeats
-  /// overlap: two controllers on one domain. A failure (Monitor::failures()).
+  /// Another instance of this service (another host, pid or DDS participant) is alive too and
+  /// their heartbeats overlap: two controllers on one domain. A failure (Monitor::failures()).
   bool duplicate = false;
   uint64_t beats = 0;
   double age_s = 0.0;  ///< since the last heartbeat (s)
@@ -108,8 +108,9 @@ class Monitor {
   ~Monitor();
 
   std::vector<TopicStats> topics() const;
-  /// One per instance: (service, host, pid). A new pid of a service on a host whose previous
-  /// pid went silent or stopped replaces it (a restart: one row, a "restarted" return).
+  /// One per instance: (service, host, pid, DDS participant). A new instance of a service on a
+  /// host whose previous one went silent or stopped replaces it (a restart: one row, a
+  /// "restarted" return).
   std::vector<ServiceHealth> services() const;
   std::vector<HostView> hosts() const;
   /// Returns of silent services, oldest first (the last 50).
