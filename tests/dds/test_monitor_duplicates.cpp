@@ -78,6 +78,13 @@ size_t rows_of(const cdds::Monitor& m, const std::string& service) {
   return n;
 }
 
+/// Two ceac-controller rows, and two rows flagged duplicate.
+bool two_flagged_controller_rows(const cdds::Monitor& m) {
+  size_t flagged = 0;
+  for (const auto& s : m.services()) flagged += s.duplicate;
+  return rows_of(m, "ceac-controller") == 2 && flagged == 2;
+}
+
 bool warned(const cdds::Monitor& m, const std::string& text) {
   for (const auto& w : m.warnings())
     if (w.find(text) != std::string::npos) return true;
@@ -92,13 +99,7 @@ TEST(MonitorDuplicates, TwoControllersAreTwoRowsAndAFailure) {
   FakeInstance tracker("ceac-tracker", "pi-a", 101);
   // Flagged once each has beaten after the other's first beat (the overlap that tells two
   // processes from one restarted): within a heartbeat period of the second one's start.
-  ASSERT_TRUE(eventually(
-      [&] {
-        size_t flagged = 0;
-        for (const auto& s : monitor.services()) flagged += s.duplicate;
-        return rows_of(monitor, "ceac-controller") == 2 && flagged == 2;
-      },
-      10s))
+  ASSERT_TRUE(eventually([&] { return two_flagged_controller_rows(monitor); }, 10s))
       << monitor.to_table();
   ASSERT_TRUE(eventually([&] { return rows_of(monitor, "ceac-tracker") == 1; }, 10s));
   for (const auto& s : monitor.services()) {
@@ -172,13 +173,7 @@ TEST(MonitorDuplicates, TwoControllersWithOneHostNameAndPidAreStillTwo) {
   cdds::Monitor monitor(participant, fast_monitor());
   FakeInstance one("ceac-controller", "raspberrypi", 612);
   FakeInstance two("ceac-controller", "raspberrypi", 612);
-  ASSERT_TRUE(eventually(
-      [&] {
-        size_t flagged = 0;
-        for (const auto& s : monitor.services()) flagged += s.duplicate;
-        return rows_of(monitor, "ceac-controller") == 2 && flagged == 2;
-      },
-      10s))
+  ASSERT_TRUE(eventually([&] { return two_flagged_controller_rows(monitor); }, 10s))
       << monitor.to_table();
   const auto failures = monitor.failures();
   ASSERT_EQ(failures.size(), 1u);
