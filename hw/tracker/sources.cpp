@@ -209,7 +209,7 @@ class CsvSource : public PoseSource {
     if (loop_ && !(speed_ > 0))
       throw util::CsvError(path + ": a looped replay needs a speed > 0 (got " +
                            std::to_string(speed_) + ")");
-    if (loop_ && !(lap_s() > kLapGap_s))
+    if (loop_ && !(samples_.back().device_time_s > samples_.front().device_time_s))
       throw util::CsvError(path + ": a looped replay needs rows that span some time (every row's " +
                            "time is " + std::to_string(samples_.front().device_time_s) + " s)");
   }
