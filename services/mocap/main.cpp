@@ -55,7 +55,10 @@ int run(int argc, char** argv) {
   app.add_option("--speed", speed, "CSV replay speed factor (<= 0: as fast as possible)")
       ->check(util::finite_in(-1000.0, 1000.0));
   app.add_flag("--loop", loop, "Replay the CSV forever");
-  app.add_option("--port", port, "NatNet data port (Motive default 1511)");
+  // 0: a port of the kernel's choosing, which only a unicast client can tell Motive (checked
+  // below, once the config's server address is known).
+  auto* port_option = app.add_option("--port", port, "NatNet data port (Motive default 1511)")
+                          ->check(util::finite_in(0, 65535));
   app.add_option("--bind", bind, "Local address to bind (127.0.0.1; 0.0.0.0 in the lab)");
   app.add_option("--multicast-group", group, "Join this multicast group (Motive: 239.255.42.99)");
   app.add_option("--pen-rigid-body-id", pen_id, "Motive streaming id of the pen rigid body");
@@ -74,12 +77,17 @@ int run(int argc, char** argv) {
   if (!source.empty()) cfg.source = source;
   if (!std::isnan(speed)) cfg.csv_speed = speed;
   if (loop) cfg.csv_loop = true;
-  if (port >= 0) cfg.port = port;
+  if (port_option->count() > 0) cfg.port = port;
   if (!bind.empty()) cfg.bind = bind;
   if (!group.empty()) cfg.multicast_group = group;
   if (pen_id != std::numeric_limits<int>::min()) cfg.pen_rigid_body_id = pen_id;
   if (!pen_name.empty()) cfg.pen_rigid_body_name = pen_name;
   if (!server.empty()) cfg.server_address = server;
+  if (cfg.source == "natnet" && cfg.port == 0 && cfg.server_address.empty())
+    throw util::ConfigError(
+        "NatNet data port 0 (natnet.port / --port) binds a port of the kernel's choosing, which "
+        "Motive learns only from a unicast connect: give Motive's data port (1511), or "
+        "natnet.server_address / --server");
   if (cfg.source == "natnet" && !cfg.pen_rigid_body_name.empty() && cfg.server_address.empty())
     throw util::ConfigError("the pen rigid body by name needs natnet.server_address / --server");
   if (!source_id.empty()) {

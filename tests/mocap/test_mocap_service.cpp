@@ -228,6 +228,23 @@ TEST(MocapService, CsvLoopWithoutTimingIsRefused) {
   EXPECT_EQ(bus.size(), 0u);
 }
 
+// Port 0 binds a port of the kernel's choosing: a unicast client tells Motive which, a multicast
+// listener cannot, so Motive's frames would never arrive. It used to start and wait for ever.
+TEST(MocapService, NatNetPortZeroWithoutAServerIsRefused) {
+  ceac::test::TempDir dir;
+  const int domain = ceac::test::test_domain(47);
+  ceac::test::write_file(dir.file("mocap.yaml"), "natnet:\n  bind: 127.0.0.1\n  port: 0\n");
+  for (const auto& args : std::vector<std::vector<std::string>>{
+           {"--config", dir.file("mocap.yaml")},
+           {"--source", "natnet", "--bind", "127.0.0.1", "--port", "0"}}) {
+    std::vector<std::string> full{"--domain", std::to_string(domain)};
+    full.insert(full.end(), args.begin(), args.end());
+    ceac::test::Process mocap(ceac::test::bin("ceac-mocap"), full, dir.file("mocap.log"));
+    EXPECT_EQ(mocap.wait(10000ms), 1) << mocap.log();
+    EXPECT_NE(mocap.log().find("port 0"), std::string::npos) << mocap.log();
+  }
+}
+
 // --loop at --speed 2: every lap at the same pace, time going on across the wraps (a lap rebased
 // on the wall clock came out half as a burst, its times behind the previous lap's).
 TEST(MocapService, CsvLoopKeepsThePaceAcrossLaps) {

@@ -77,6 +77,8 @@ TEST(CliFlags, ToolsRefuseNonFiniteAndNegativeValuesByName) {
        "nan"},
       {ceac + " elbow calibrate --device /dev/null --out x --flexion-stop-deg 1e400",
        "--flexion-stop-deg", "1e400"},
+      {test::bin("ceac-mocap") + " --port -5", "--port", "-5"},
+      {test::bin("ceac-mocap") + " --port 65536", "--port", "65536"},
       {test::bin("ceac-mocap") + " --speed nan", "--speed", "nan"},
       {test::bin("ceac-mocap") + " --speed inf", "--speed", "inf"},
       {test::bin("ceac-clock") + " --period nan", "--period", "nan"},
