@@ -4,9 +4,17 @@
 #include <CLI/CLI.hpp>
 #include <functional>
 
+#include "util/cli_checks.hpp"
+
 namespace ceac::cli {
 
 using Run = std::function<int()>;
+
+/// The law's flags (--zeta, --fc, --gain) of every offline command: finite and physically
+/// meaningful, so `--gain 1e308` is refused by name instead of writing inf and nan rows.
+inline CLI::Validator zeta_deg_check() { return util::finite_in(0.0, 30.0); }
+inline CLI::Validator cutoff_hz_check() { return util::finite_in(0.001, 10.0); }
+inline CLI::Validator gain_per_s_check() { return util::finite_in(0.0, 50.0); }
 
 /// Adds `replay` to the app; the returned pointer is set to the command to run when chosen.
 void add_replay_command(CLI::App& app, Run& run);

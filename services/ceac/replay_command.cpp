@@ -37,9 +37,15 @@ void add_replay_command(CLI::App& app, Run& run) {
   cmd->add_option("--controller", args->controller, "Control law")
       ->check(CLI::IsMember({"ceac", "ccc"}))
       ->capture_default_str();
-  cmd->add_option("--zeta", args->zeta_deg, "Deadzone zeta (deg)")->capture_default_str();
-  cmd->add_option("--fc", args->fc_hz, "Reference cut-off f_c (Hz)")->capture_default_str();
-  cmd->add_option("--gain", args->gain_per_s, "Gain lambda (1/s)")->capture_default_str();
+  cmd->add_option("--zeta", args->zeta_deg, "Deadzone zeta (deg)")
+      ->check(zeta_deg_check())
+      ->capture_default_str();
+  cmd->add_option("--fc", args->fc_hz, "Reference cut-off f_c (Hz)")
+      ->check(cutoff_hz_check())
+      ->capture_default_str();
+  cmd->add_option("--gain", args->gain_per_s, "Gain lambda (1/s)")
+      ->check(gain_per_s_check())
+      ->capture_default_str();
   cmd->add_option("--up", args->up, "World up axis X,Y,Z (pose input)")->capture_default_str();
   cmd->add_option("--forward", args->forward, "World forward axis X,Y,Z (pose input)")
       ->capture_default_str();

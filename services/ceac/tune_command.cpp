@@ -92,12 +92,15 @@ void add_tune_command(CLI::App& app, Run& run) {
       "tune", "Search the CEAC gains over the digital twin: Pareto fronts (docs/simulation.md)");
   cmd->add_option("--zeta", a->options.zeta_deg, "Deadzones to try (deg)")
       ->delimiter(',')
+      ->check(zeta_deg_check())
       ->capture_default_str();
   cmd->add_option("--fc", a->options.cutoff_hz, "Cut-offs to try (Hz)")
       ->delimiter(',')
+      ->check(cutoff_hz_check())
       ->capture_default_str();
   cmd->add_option("--gain", a->options.gain_per_s, "Gains to try (1/s)")
       ->delimiter(',')
+      ->check(gain_per_s_check())
       ->capture_default_str();
   cmd->add_option("--seeds", a->options.seeds, "Simulated participants per candidate")
       ->check(CLI::Range(1, 50))

@@ -88,13 +88,13 @@ void add_whatif_command(CLI::App& app, Run& run) {
       ->check(CLI::IsMember({"ceac", "ccc"}))
       ->capture_default_str();
   cmd->add_option("--zeta", a->params.deadzone_deg, "Deadzone zeta (deg)")
-      ->check(util::finite_in(0.0, 30.0))
+      ->check(zeta_deg_check())
       ->capture_default_str();
   cmd->add_option("--fc", a->params.cutoff_hz, "Reference cut-off f_c (Hz)")
-      ->check(util::finite_in(0.001, 10.0))
+      ->check(cutoff_hz_check())
       ->capture_default_str();
   cmd->add_option("--gain", a->params.gain_per_s, "Gain lambda (1/s)")
-      ->check(util::finite_in(0.0, 50.0))
+      ->check(gain_per_s_check())
       ->capture_default_str();
   cmd->add_flag("--closed-loop", a->closed_loop, "Also re-run each trial's goal through the twin");
   cmd->add_option("--seed", a->seed, "Closed loop: the twin's seed")->capture_default_str();

@@ -157,9 +157,13 @@ TEST(TwinCli, TuneReportsAParetoFrontWithThePapersGainsMarked) {
     EXPECT_EQ(column_value(t, i, "pareto_drawing") == 1, !dominated) << i;
   }
   EXPECT_TRUE(std::filesystem::exists(dir.file("tune/pareto_drawing.png")));
-  const auto bad = test::run(test::bin("ceac") + " tune --zeta -1 --output " + dir.file("x"));
-  EXPECT_NE(bad.exit_code, 0);
-  EXPECT_NE(bad.output.find("deadzone"), std::string::npos) << bad.output;
+  for (const std::string flag : {"--zeta -1", "--gain 1e308", "--fc nan", "--zeta 2,inf"}) {
+    const auto bad = test::run(test::bin("ceac") + " tune " + flag + " --output " + dir.file("x"));
+    EXPECT_EQ(bad.exit_code, 105) << flag << "\n" << bad.output;  // CLI11's ValidationError
+    EXPECT_NE(bad.output.find(flag.substr(0, flag.find(' ')) + ": value '"), std::string::npos)
+        << bad.output;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir.file("x")));
 }
 
 TEST(TwinCli, FitWritesItsResultAndStudyRefusesAnUnknownParameter) {

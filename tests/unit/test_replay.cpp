@@ -127,12 +127,13 @@ TEST(ReplayCli, OutputNeverOverwritesTheInput) {
 TEST(ReplayCli, InvalidParametersAreRefusedByName) {
   TempDir dir;
   write_file(dir.file("in.csv"), step_csv());
+  // Refused while parsing, by the flag and its range (exit 105), before any file is touched.
   for (auto [flag, name] :
-       {std::pair{"--zeta -1", "deadzone_deg"}, std::pair{"--fc 0", "cutoff_hz"},
-        std::pair{"--gain -2", "gain_per_s"}, std::pair{"--fc nan", "cutoff_hz"}}) {
+       {std::pair{"--zeta -1", "--zeta: value '-1'"}, std::pair{"--fc 0", "--fc: value '0'"},
+        std::pair{"--gain -2", "--gain: value '-2'"}, std::pair{"--fc nan", "--fc: value 'nan'"}}) {
     auto r = run(bin("ceac") + " replay " + flag + " --input " + dir.file("in.csv") + " --output " +
                  dir.file("o.csv"));
-    EXPECT_NE(r.exit_code, 0) << flag;
+    EXPECT_EQ(r.exit_code, 105) << flag;
     EXPECT_NE(r.output.find(name), std::string::npos) << flag << ": " << r.output;
   }
   auto r = run(bin("ceac") + " replay --controller pid --input " + dir.file("in.csv") +
