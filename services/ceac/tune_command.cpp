@@ -1,5 +1,6 @@
 // ceac tune [--zeta L --fc L --gain L] [--seeds N] [--path P --speed S] [--no-reaching] --output
 // DIR: the CEAC gains searched over the digital twin; Pareto fronts with the paper's gains marked.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -35,6 +36,14 @@ int run_tune(TuneArgs a) {
                                              : a.layout)
              .targets)
       a.options.reaching_targets.push_back(t.centre_m());
+  // A value given twice is one candidate, not two rows that both sit on the front.
+  for (std::vector<double>* values :
+       {&a.options.zeta_deg, &a.options.cutoff_hz, &a.options.gain_per_s}) {
+    std::vector<double> unique;
+    for (const double v : *values)
+      if (std::find(unique.begin(), unique.end(), v) == unique.end()) unique.push_back(v);
+    *values = std::move(unique);
+  }
   const auto c = sim::tune(a.options);
   fs::create_directories(a.output);
   std::ofstream csv(fs::path(a.output) / "tune.csv");

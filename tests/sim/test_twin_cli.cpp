@@ -124,12 +124,14 @@ TEST(TwinCli, WhatIfClosedLoopRunsEachGoalThroughTheTwin) {
 
 TEST(TwinCli, TuneReportsAParetoFrontWithThePapersGainsMarked) {
   test::TempDir dir;
-  const auto r = test::run(
-      test::bin("ceac") + " tune --zeta 1,2 --fc 0.1 --gain 3,6 --seeds 1 --no-reaching --output " +
-      dir.file("tune"));
+  const auto r =
+      test::run(test::bin("ceac") +
+                " tune --zeta 1,2,1 --fc 0.1 --gain 3,6 --seeds 1 --no-reaching --output " +
+                dir.file("tune"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto t = util::read_csv(dir.file("tune/tune.csv"));
-  ASSERT_EQ(t.rows.size(), 4u);  // the grid holds the paper's gains: nothing added
+  // The grid holds the paper's gains: nothing added; zeta 1 given twice is one candidate.
+  ASSERT_EQ(t.rows.size(), 4u);
   int paper = 0, front = 0;
   std::vector<std::array<double, 3>> objectives;
   for (size_t i = 0; i < t.rows.size(); ++i) {
