@@ -61,4 +61,11 @@ inline CLI::Validator finite_number() {
   return detail::finite_check(-max, max, false, "finite");
 }
 
+/// A service's `--duration S` (0 = until SIGINT): the same flag, help and check in every service.
+inline CLI::Option* add_duration_option(CLI::App& app, double& duration_s) {
+  return app
+      .add_option("--duration", duration_s, "Exit after this many seconds (0 = until SIGINT)")
+      ->check(finite_non_negative());
+}
+
 }  // namespace ceac::util

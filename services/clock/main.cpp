@@ -39,7 +39,7 @@ int run(int argc, char** argv) {
       ->check(util::finite_positive(3600.0));
   app.add_option("--window", window, "Probes per host the estimate is taken from")
       ->check(CLI::Range(1, 64));
-  app.add_option("--duration", duration_s, "Exit after this many seconds (0 = until SIGINT)");
+  util::add_duration_option(app, duration_s);
   app.add_option("--test-clock-offset-ms", test_offset_ms,
                  "Tests only: answer with this host's clock shifted by MS milliseconds");
   dds::add_service_options(app, service);

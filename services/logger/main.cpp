@@ -22,6 +22,7 @@
 #include "recording/codec.hpp"
 #include "recording/recorder.hpp"
 #include "recording/schema.hpp"
+#include "util/cli_checks.hpp"
 #include "util/clock.hpp"
 #include "util/config.hpp"
 #include "util/guarded_main.hpp"
@@ -85,7 +86,7 @@ int run(int argc, char** argv) {
   auto* db_opt = app.add_option("--db", db_path, "SQLite database to record into");
   app.add_option("--session-dir", session_dir, "Session directory: records into DIR/recording.db")
       ->excludes(db_opt);
-  app.add_option("--duration", duration_s, "Exit after this many seconds (0 = until SIGINT)");
+  util::add_duration_option(app, duration_s);
   dds::add_service_options(app, service);
   CLI11_PARSE(app, argc, argv);
 

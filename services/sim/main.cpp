@@ -34,6 +34,7 @@
 #include "tasks/geometry.hpp"
 #include "tasks/reaching.hpp"
 #include "tasks/session.hpp"
+#include "util/cli_checks.hpp"
 #include "util/clock.hpp"
 #include "util/config.hpp"
 #include "util/inbound_queue.hpp"
@@ -183,7 +184,7 @@ int run(int argc, char** argv) {
   CLI::Option* port_opt =
       app.add_option("--tracker-port", port, "UDP port of ceac-tracker on 127.0.0.1")
           ->check(CLI::Range(1, 65535));
-  app.add_option("--duration", duration_s, "Exit after this many seconds (0 = until SIGINT)");
+  util::add_duration_option(app, duration_s);
   dds::add_service_options(app, service);
   CLI11_PARSE(app, argc, argv);
 

@@ -25,6 +25,7 @@
 #include "tasks/render.hpp"
 #include "tasks/sdl_window.hpp"
 #include "tasks/session.hpp"
+#include "util/cli_checks.hpp"
 #include "util/clock.hpp"
 #include "util/config.hpp"
 #include "util/guarded_main.hpp"
@@ -104,7 +105,7 @@ int run(int argc, char** argv) {
   app.add_flag("--window", windowed, "Normal (not full-screen) window");
   app.add_option("--latency-report", latency_report,
                  "Write the pen-to-feedback latency summary (JSON) to this file at exit");
-  app.add_option("--duration", duration_s, "Exit after this many seconds (0 = until SIGINT)");
+  util::add_duration_option(app, duration_s);
   app.add_option("--calibrate", calibrate_dir,
                  "Calibration mode: show the rulers and known points, take a held pen on each, "
                  "fit, and write screen_calibration.json / _points.csv into this session folder");

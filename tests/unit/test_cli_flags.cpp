@@ -85,6 +85,11 @@ TEST(CliFlags, ToolsRefuseNonFiniteAndNegativeValuesByName) {
       {test::bin("ceac-mocap") + " --speed nan", "--speed", "nan"},
       {test::bin("ceac-mocap") + " --speed inf", "--speed", "inf"},
       {test::bin("ceac-clock") + " --period nan", "--period", "nan"},
+      {test::bin("ceac-clock") + " --duration -1", "--duration", "-1"},
+      {test::bin("ceac-logger") + " --db x.db --duration -1", "--duration", "-1"},
+      {test::bin("ceac-logger") + " --db x.db --duration nan", "--duration", "nan"},
+      {test::bin("ceac-sim") + " --duration inf", "--duration", "inf"},
+      {test::bin("ceac-task") + " --duration 1e400", "--duration", "1e400"},
   };
   for (const auto& c : cases) {
     const auto r = test::run(c.command);
