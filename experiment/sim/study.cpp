@@ -142,6 +142,14 @@ std::vector<SessionTrial> run_protocol(const ParticipantConfig& base, const Prot
 
 StudyRun run_study(const Population& population, const StudyOptions& o,
                    const std::function<void(const DrawnParticipant&)>& on_participant) {
+  // An earlier study's sessions left beside this one's (a run with fewer participants into the
+  // same directory) would be read by `ceac report` as part of it.
+  const fs::path sessions = fs::path(o.output) / "sessions";
+  std::error_code ec;
+  if (fs::exists(sessions, ec) && !fs::is_empty(sessions, ec))
+    throw std::invalid_argument(sessions.string() +
+                                " already holds sessions (an earlier study?): give another "
+                                "--output, or remove that directory");
   std::mt19937_64 rng(o.seed);
   StudyRun run;
   for (int i = 1; i <= o.participants; ++i) {

@@ -68,6 +68,13 @@ TEST(TwinCli, SimulatedStudyIsAnExportedSessionWithItsValidationTable) {
                              dir.file("report") + " --no-figures");
   EXPECT_EQ(rep.exit_code, 0) << rep.output;
   EXPECT_TRUE(std::filesystem::exists(dir.file("report/metrics.csv"))) << rep.output;
+  // A second study into the same directory would leave the first one's sessions beside its own.
+  const auto again = test::run(test::bin("ceac") +
+                               " simulate study --participants 1 --repetitions 1 --rounds 1"
+                               " --output " +
+                               dir.file("study"));
+  EXPECT_EQ(again.exit_code, 1) << again.output;
+  EXPECT_NE(again.output.find("already holds sessions"), std::string::npos) << again.output;
 }
 
 TEST(TwinCli, WhatIfReproducesTheRecordedLawAndDiffersForAnother) {
