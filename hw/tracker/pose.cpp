@@ -100,17 +100,28 @@ util::Expected<PoseSample> parse_pose_row(const std::string& row, Rejection* kin
   return s;
 }
 
-double AgeEstimator::observe(double device_time_s, int64_t arrival_mono_ns, int64_t now_mono_ns) {
+AgeEstimator::Estimate AgeEstimator::observe(double device_time_s, int64_t arrival_mono_ns,
+                                             int64_t now_mono_ns) {
   const double arrival_s = util::ns_to_s(arrival_mono_ns);
   const double offset_s = arrival_s - device_time_s;
+  const double since_arrival_s = util::ns_to_s(now_mono_ns - arrival_mono_ns);
   const double floor_s = have_min_ ? min_offset_s_ + drift_ * (arrival_s - min_at_s_) : 0.0;
+  if (have_min_ && max_early_s_ > 0.0 && offset_s < floor_s - max_early_s_) {
+    // No datagram arrives faster than the fastest the link has been: a row this far ahead is a
+    // wild time stamp, or the first of a sender clock that stepped forward.
+    const bool agrees = early_count_ > 0 && std::fabs(offset_s - early_offset_s_) <= max_early_s_;
+    early_count_ = agrees ? early_count_ + 1 : 1;
+    early_offset_s_ = offset_s;
+    if (early_count_ < confirm_) return {0.0, true};
+  }
+  early_count_ = 0;
   if (!have_min_ || offset_s < floor_s) {
     have_min_ = true;
     min_offset_s_ = offset_s;
     min_at_s_ = arrival_s;
-    return util::ns_to_s(now_mono_ns - arrival_mono_ns);
+    return {since_arrival_s, false};
   }
-  return offset_s - floor_s + util::ns_to_s(now_mono_ns - arrival_mono_ns);
+  return {offset_s - floor_s + since_arrival_s, false};
 }
 
 bool PoseValidator::far(const PoseSample& a, const PoseSample& b) const {
@@ -142,14 +153,20 @@ std::optional<Rejection> PoseValidator::check(PoseSample& s, int64_t now_mono_ns
   s.q_wxyz = {q->w(), q->x(), q->y(), q->z()};
   // Accepted as the stream's newest row; still refused if it is too old to act on (a stall of
   // this process or a burst of datagrams queued on a link that was down).
+  // A row stamped ahead of the sender's clock (AgeEstimator) is refused before it can become the
+  // base: it would make the live rows after it look old, or backwards, and its claimed time gap
+  // would widen the rate check for its own pose.
   auto accept = [&]() -> std::optional<Rejection> {
+    if (config_.max_age_s > 0) {
+      const auto estimate = age_.observe(s.device_time_s, s.arrival_mono_ns, now_mono_ns);
+      if (estimate.early) return Rejection::kTimeJump;
+      last_age_s_ = estimate.age_s;
+    }
     last_ = s;
     have_last_ = true;
     clock_candidates_ = 0;
     have_pose_candidate_ = false;
-    if (config_.max_age_s <= 0) return std::nullopt;
-    last_age_s_ = age_.observe(s.device_time_s, s.arrival_mono_ns, now_mono_ns);
-    if (last_age_s_ > config_.max_age_s) return Rejection::kStale;
+    if (config_.max_age_s > 0 && last_age_s_ > config_.max_age_s) return Rejection::kStale;
     return std::nullopt;
   };
   if (!have_last_) return accept();
@@ -173,6 +190,19 @@ std::optional<Rejection> PoseValidator::check(PoseSample& s, int64_t now_mono_ns
       return accept();
     }
     return dt < 0.0 ? Rejection::kTimeBackwards : Rejection::kTimeJump;
+  }
+  if (clock_candidates_ > 0) {
+    // Rows behind the base, and now one past it that keeps their pace (its device time has
+    // advanced from theirs as its arrival has): the sender's clock was set back by less than
+    // the silence the rebase waits for, and the stream has caught up with the old base. Its
+    // offset to our clock is a new one; judged by the old minimum every later row would look
+    // stale. Replayed old rows interleaved with the live ones never keep the live pace.
+    const double device_step_s = s.device_time_s - clock_candidate_.device_time_s;
+    const double arrival_step_s =
+        util::ns_to_s(s.arrival_mono_ns - clock_candidate_.arrival_mono_ns);
+    if (device_step_s > 0.0 && std::fabs(device_step_s - arrival_step_s) <= config_.max_early_s &&
+        !far(s, clock_candidate_))
+      age_.reset();
   }
   clock_candidates_ = 0;
 

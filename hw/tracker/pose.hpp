@@ -73,25 +73,48 @@ struct PoseValidatorConfig {
   double max_age_s = 0.05;
   /// How fast the two clocks may drift apart (ppm): the minimum offset is let rise by this.
   double clock_drift_ppm = 500.0;
+  /// How far ahead of the stream's clock relation a row may be stamped (s; with the age check
+  /// only). Further ahead, it is refused (kTimeJump) until rebase_samples consecutive rows agree
+  /// on the new relation (the sender's clock stepped forward): one early time stamp used to
+  /// lower the minimum offset and make every later row look stale for (early - max_age_s) /
+  /// clock_drift_ppm seconds (100 s for 0.1 s). Also the tolerance by which rows after a
+  /// backward step must keep their pace to be taken as the sender's clock set back.
+  double max_early_s = 0.02;
 };
 
 /// The age of rows from a sender whose clock is not synchronised with ours. offset = arrival -
 /// device time; its minimum over the stream is the fastest the link has been (latency + the
 /// clocks' difference), so a row's age beyond that minimum is offset - min + (now - arrival).
 /// The minimum rises at clock_drift_ppm so that a sender clock running slow is followed.
+/// A row's offset more than max_early_s below the minimum is early (stamped ahead of the clock
+/// relation the stream has shown): it does not move the minimum unless `confirm` consecutive
+/// early rows agree with each other (within max_early_s), which is the sender's clock stepping
+/// forward.
 class AgeEstimator {
  public:
-  explicit AgeEstimator(double clock_drift_ppm = 500.0) : drift_(clock_drift_ppm * 1e-6) {}
-  /// The row's age (s) as of now_mono_ns; the row updates the minimum offset.
-  double observe(double device_time_s, int64_t arrival_mono_ns, int64_t now_mono_ns);
+  struct Estimate {
+    double age_s = 0.0;  ///< as of the `now` given (s); 0 for an early row
+    bool early = false;  ///< stamped ahead of the clock relation, not (yet) confirmed
+  };
+  explicit AgeEstimator(double clock_drift_ppm = 500.0, double max_early_s = 0.02, int confirm = 3)
+      : drift_(clock_drift_ppm * 1e-6), max_early_s_(max_early_s), confirm_(confirm) {}
+  /// The row's age as of now_mono_ns; a row that is not early updates the minimum offset.
+  Estimate observe(double device_time_s, int64_t arrival_mono_ns, int64_t now_mono_ns);
   /// A new time base: forget the minimum.
-  void reset() { have_min_ = false; }
+  void reset() {
+    have_min_ = false;
+    early_count_ = 0;
+  }
 
  private:
   double drift_;
+  double max_early_s_;
+  int confirm_;
   bool have_min_ = false;
   double min_offset_s_ = 0.0;
   double min_at_s_ = 0.0;  // arrival (monotonic, s) of the row that set the minimum
+  int early_count_ = 0;    // consecutive early rows that agree with each other
+  double early_offset_s_ = 0.0;
 };
 
 /// Stateful checks across samples. A rejected sample does not become the comparison base, with
@@ -105,7 +128,7 @@ class AgeEstimator {
 class PoseValidator {
  public:
   explicit PoseValidator(PoseValidatorConfig config = {})
-      : config_(config), age_(config.clock_drift_ppm) {}
+      : config_(config), age_(config.clock_drift_ppm, config.max_early_s, config.rebase_samples) {}
   /// nullopt if accepted (the quaternion is normalised in place), else the reason. now_mono_ns
   /// is when the row is handled (0 = at its arrival): the age check uses it.
   std::optional<Rejection> check(PoseSample& sample, int64_t now_mono_ns = 0);

@@ -70,7 +70,7 @@ TrackerConfig load(const std::string& path) {
   r.reject_unknown("validation",
                    {"max_jump_m", "max_jump_deg", "max_rate_deg_s", "quaternion_norm_tolerance",
                     "relocalisation_holdoff_s", "max_time_gap_s", "max_age_s", "clock_drift_ppm",
-                    "rebase_silence_s"});
+                    "rebase_silence_s", "max_early_s"});
   c.source_id = r.get<std::string>("source_id", c.source_id);
   c.source = r.get<std::string>("source", c.source, util::one_of({"udp", "csv", "sim"}));
   c.udp.bind_address = r.get<std::string>("udp.bind", c.udp.bind_address);
@@ -131,6 +131,8 @@ TrackerConfig load(const std::string& path) {
       "validation.clock_drift_ppm", c.validation.clock_drift_ppm, util::in_range(0, 1e5));
   c.validation.rebase_silence_s = r.get<double>(
       "validation.rebase_silence_s", c.validation.rebase_silence_s, util::in_range(0, 60));
+  c.validation.max_early_s =
+      r.get<double>("validation.max_early_s", c.validation.max_early_s, util::in_range(0, 1));
   c.validation.quaternion_norm_tolerance =
       r.get<double>("validation.quaternion_norm_tolerance", c.validation.quaternion_norm_tolerance,
                     util::in_range(0, 0.5));

@@ -48,8 +48,16 @@ TEST(PoseRow, ParsesTheLabLayout) {
   EXPECT_EQ(rows[0], "1,2");
 }
 
+// These rows carry no arrival time, so no age: the age check is PoseValidator.Rows*'s and
+// ARowStampedAhead*'s.
+PoseValidator without_age_check() {
+  PoseValidatorConfig c;
+  c.max_age_s = 0.0;
+  return PoseValidator(c);
+}
+
 TEST(PoseValidator, RejectsEachKind) {
-  PoseValidator v;
+  PoseValidator v = without_age_check();
   auto good = *parse_pose_row("0,1.0,0,1.4,0,1,0,0,0");
   EXPECT_FALSE(v.check(good));
   auto nan = *parse_pose_row("1,1.01,nan,1.4,0,1,0,0,0");
@@ -87,7 +95,7 @@ TEST(PoseValidator, TurnsNoTrunkCanMakeAreJumpsAndFastRealOnesAreNot) {
                            "," + std::to_string(std::sin(h)) + ",0,0");
   };
   {
-    PoseValidator v;
+    PoseValidator v = without_age_check();
     int accepted_leaning = 0;
     for (int i = 0; i < 90; ++i) {
       auto p = about_x(100.0 + i / 90.0, i % 2 ? 25.0 : 0.0);
@@ -100,7 +108,7 @@ TEST(PoseValidator, TurnsNoTrunkCanMakeAreJumpsAndFastRealOnesAreNot) {
     EXPECT_EQ(accepted_leaning, 0);
   }
   {
-    PoseValidator v;
+    PoseValidator v = without_age_check();
     auto upright = about_x(200.0, 0.0);
     ASSERT_FALSE(v.check(upright));
     for (int i = 1; i <= 4; ++i) {  // 29 deg per row, up to 116 deg: all refused
@@ -109,7 +117,7 @@ TEST(PoseValidator, TurnsNoTrunkCanMakeAreJumpsAndFastRealOnesAreNot) {
     }
   }
   {
-    PoseValidator v;
+    PoseValidator v = without_age_check();
     for (int i = 0; i < 90; ++i) {  // 150 deg/s for 0.6 s, then held: all accepted
       auto p = about_x(300.0 + i / 90.0, std::fmin(150.0 * i / 90.0, 90.0));
       EXPECT_FALSE(v.check(p)) << i;
@@ -117,6 +125,7 @@ TEST(PoseValidator, TurnsNoTrunkCanMakeAreJumpsAndFastRealOnesAreNot) {
   }
   {
     PoseValidatorConfig off;
+    off.max_age_s = 0.0;
     off.max_rate_deg_s = 0.0;  // the rate check off: only max_jump_deg
     PoseValidator v(off);
     auto a = about_x(400.0, 0.0), b = about_x(400.0 + 1.0 / 90, 25.0);
@@ -140,7 +149,7 @@ TEST(PoseValidator, RecoversFromAClockResetAndIgnoresALoneBadTimeStamp) {
   auto outlier = row(1e12);  // one wild time stamp: refused, and the stream goes on
   outlier.arrival_mono_ns = 5'105'000'000;
   EXPECT_EQ(v.check(outlier), Rejection::kTimeJump);
-  auto next = row(1000.2);
+  auto next = row(1000.11);  // the stream's next row, on its pace
   next.arrival_mono_ns = 5'110'000'000;
   EXPECT_FALSE(v.check(next));
   // The clock resets to 0 (the sender restarted: the old base has gone quiet for 0.2 s): three
@@ -239,7 +248,7 @@ TEST(AgeEstimator, FollowsASenderClockThatDriftsWithinTheAllowance) {
   for (int i = 0; i < 360000; ++i) {
     const int64_t arrival = 1'000'000'000 + static_cast<int64_t>(i) * 10'000'000;
     const double device = i * 0.01 * (1.0 - 200e-6);
-    worst = std::max(worst, age.observe(device, arrival, arrival));
+    worst = std::max(worst, age.observe(device, arrival, arrival).age_s);
   }
   EXPECT_LT(worst, 0.005);
 }
@@ -260,6 +269,60 @@ TEST(PoseValidator, ReplaysOlderThanTheLiveStreamNeverBecomeItsTimeBase) {
     }
   }
   EXPECT_EQ(accepted_old, 0);
+}
+
+// Independent probe (19 Dec): one row stamped 0.1 s ahead lowered the minimum offset, and every
+// live row after it was refused as stale for ~100 s; the same row with a 25 deg lean passed
+// the rate check (its claimed time gap widened it) and drove the elbow.
+namespace {
+PoseSample leaning(double device_t, int64_t arrival_mono_ns, double lean_deg) {
+  PoseSample p = at(device_t, arrival_mono_ns);
+  const double h = lean_deg * M_PI / 360.0;
+  p.q_wxyz = {std::cos(h), -std::sin(h), 0.0, 0.0};
+  return p;
+}
+// A live 90 Hz stream from sample `from` to `to` (exclusive), 1 ms link latency, on a sender
+// clock that is `clock_step_s` off the one it started on; counts the refusals.
+int feed_live(PoseValidator& v, int from, int to, double clock_step_s = 0.0) {
+  constexpr int64_t kT0 = 3'000'000'000;
+  int refused = 0;
+  for (int i = from; i < to; ++i) {
+    const int64_t arrival = kT0 + int64_t{i} * 11'111'111 + 1'000'000;
+    auto p = at(200.0 + i / 90.0 + clock_step_s, arrival);
+    refused += v.check(p, arrival) ? 1 : 0;
+  }
+  return refused;
+}
+}  // namespace
+
+TEST(PoseValidator, ARowStampedAheadIsRefusedAndTheStreamGoesOn) {
+  for (const double ahead_s : {0.03, 0.1, 0.5, 4.0}) {
+    PoseValidator v;
+    ASSERT_EQ(feed_live(v, 0, 100), 0);
+    // Between rows 99 and 100: one row stamped ahead, leaning 25 deg.
+    const int64_t arrival = 3'000'000'000 + 99 * int64_t{11'111'111} + 6'000'000;
+    auto early = leaning(200.0 + 99 / 90.0 + ahead_s, arrival, 25.0);
+    EXPECT_TRUE(v.check(early, arrival)) << ahead_s << " s ahead was accepted";
+    EXPECT_EQ(feed_live(v, 100, 1000), 0) << ahead_s << " s ahead shut the live stream out";
+  }
+}
+
+TEST(PoseValidator, ASenderClockSteppedForwardIsFollowedAfterThreeRows) {
+  PoseValidator v;
+  ASSERT_EQ(feed_live(v, 0, 100), 0);
+  EXPECT_EQ(feed_live(v, 100, 1000, 0.5), 2);  // rebase_samples - 1 rows, then the new relation
+}
+
+TEST(PoseValidator, ASenderClockSetBackIsFollowedOnceTheStreamCatchesUp) {
+  for (const double back_s : {0.03, 0.065, 0.08, 0.3}) {
+    PoseValidator v;
+    ASSERT_EQ(feed_live(v, 0, 100), 0);
+    // Rows behind the base are refused (backwards) until the stream passes it, or until the
+    // rebase; none is refused after that, in particular not as stale.
+    const int refused = feed_live(v, 100, 1000, -back_s);
+    EXPECT_LE(refused, static_cast<int>(std::ceil(back_s * 90.0)) + 1) << back_s;
+    EXPECT_EQ(feed_live(v, 1000, 1100, -back_s), 0) << back_s;
+  }
 }
 
 TEST(SenderFilter, AddressesAndNetworks) {
