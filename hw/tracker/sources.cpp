@@ -121,8 +121,18 @@ class UdpSource : public PoseSource {
         }
         parsed_.push_back(std::move(e));
       }
-      // Only a datagram with a row takes or keeps the lock: garbage cannot lock the port.
+      // Only a datagram with a row takes or keeps the lock: garbage cannot lock the port. Another
+      // sender's garbage is that sender's (rejected_other_sender), not the followed link's noise.
       std::string sender;
+      if (!any_pose && lock_.locked()) {
+        sender = address_text(from);
+        if (sender != lock_.source()) {
+          out.push_back({util::error_status("datagram from " + sender + " refused: following " +
+                                            lock_.source()),
+                         Rejection::kOtherSender});
+          continue;
+        }
+      }
       if (any_pose) {
         sender = address_text(from);
         const auto verdict = lock_.check(sender, {}, arrival_mono);

@@ -439,6 +439,15 @@ TEST(UdpSource, OneSenderIsFollowedUntilItIsSilent) {
       << events[2].pose.status().message();
   ASSERT_TRUE(events[3].pose);
   EXPECT_EQ(events[3].pose->index, 3u);
+  // Garbage while a sender is followed: another sender's is that sender's (an independent probe
+  // found 4000 such datagrams counted as the followed link's rejected_unparsable), the followed
+  // sender's own is its link's noise.
+  stranger.send(o.port, "not,a,row");
+  first.send(o.port, "not,a,row");
+  poll_all(2);
+  ASSERT_EQ(events.size(), 2u);
+  EXPECT_EQ(events[0].kind, Rejection::kOtherSender);
+  EXPECT_EQ(events[1].kind, Rejection::kUnparsable);
 
   // The followed sender silent past the release: the next one heard is followed, flagged.
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
