@@ -15,6 +15,21 @@ constexpr size_t kParamsQueue = 16;
 // The smallest delay of the last 2-4 s is the on-time path (util::QueueDelay); a clock step
 // that lengthens every delay is forgiven within 4 s (the elbow stopped meanwhile).
 constexpr int64_t kQueueDelayWindowNs = 2'000'000'000;
+// Parameter requests logged per second at most: a flood of them (20 000/s from anyone on the
+// domain, without security) wrote 8 000 log lines a second.
+constexpr int kParamLogsPerSecond = 10;
+constexpr size_t kQuotedModeBytes = 32;
+
+/// A request's text as the refusal quotes it: at most kQuotedModeBytes, bytes that are not
+/// printable ASCII as '?'. The refusal is echoed in every ControllerState until the next request:
+/// a 100 KB mode made the state, and so the recording, grow by 25 MB/s.
+std::string quoted(const std::string& text) {
+  std::string out;
+  for (size_t i = 0; i < text.size() && i < kQuotedModeBytes; ++i)
+    out += (text[i] >= 0x20 && text[i] < 0x7f) ? text[i] : '?';
+  if (text.size() > kQuotedModeBytes) out += "... (" + std::to_string(text.size()) + " bytes)";
+  return out;
+}
 }  // namespace
 
 std::vector<std::pair<const char*, const std::atomic<uint64_t>*>> NodeCounters::named() const {
@@ -38,7 +53,7 @@ std::vector<std::pair<const char*, const std::atomic<uint64_t>*>> NodeCounters::
 std::optional<std::string> check_request(const ParameterRequest& request,
                                          const LiveBounds& bounds) {
   if (!control::parse_mode(request.mode))
-    return "mode '" + request.mode + "' is unknown (ceac, ccc, locked)";
+    return "mode '" + quoted(request.mode) + "' is unknown (ceac, ccc, locked)";
   if (auto e = control::validate(request.law)) return e;
   const auto outside = [](const char* what, double v, const char* rule, double bound) {
     return std::string(what) + " " + std::to_string(v) + " is " + rule + " " +
@@ -84,7 +99,8 @@ void ControllerNode::push_trunk(TrunkInput input) {
 }
 
 void ControllerNode::push_parameters(ParameterRequest request) {
-  params_in_.push(std::move(request));
+  if (!params_in_.push(std::move(request)))
+    counters_.input_dropped.fetch_add(1, std::memory_order_relaxed);
 }
 
 util::Status ControllerNode::start() {
@@ -97,6 +113,26 @@ util::Status ControllerNode::start() {
 
 void ControllerNode::wait_for_input() {
   doorbell_.wait_for(std::chrono::duration<double>(cfg_.loop_period_s));
+}
+
+bool ControllerNode::log_parameter_request() {
+  const int64_t now = mono_();
+  if (now - param_log_window_ns_ >= 1'000'000'000) {
+    if (param_logs_suppressed_ > 0)
+      spdlog::warn(
+          "{} parameter requests were not logged (at most {} a second); "
+          "the counters have them all",
+          param_logs_suppressed_, kParamLogsPerSecond);
+    param_log_window_ns_ = now;
+    param_logs_in_window_ = 0;
+    param_logs_suppressed_ = 0;
+  }
+  if (param_logs_in_window_ < kParamLogsPerSecond) {
+    ++param_logs_in_window_;
+    return true;
+  }
+  ++param_logs_suppressed_;
+  return false;
 }
 
 void ControllerNode::apply_parameters(Iteration& it) {
@@ -112,11 +148,12 @@ void ControllerNode::apply_parameters(Iteration& it) {
     }
     last_accepted_ = !error;
     last_param_message_ = error.value_or("");
+    (error ? counters_.parameters_refused : counters_.parameters_accepted)
+        .fetch_add(1, std::memory_order_relaxed);
+    if (!log_parameter_request()) continue;
     if (error) {
-      counters_.parameters_refused.fetch_add(1, std::memory_order_relaxed);
       spdlog::warn("parameter request {} refused: {}", p.request_id, *error);
     } else {
-      counters_.parameters_accepted.fetch_add(1, std::memory_order_relaxed);
       spdlog::info("parameter request {} applied: mode {} zeta {} f_c {} lambda {}", p.request_id,
                    p.mode, p.law.deadzone_deg, p.law.cutoff_hz, p.law.gain_per_s);
     }

@@ -135,6 +135,8 @@ class ControllerNode {
   bool watchdog_tripped() const { return watchdog_tripped_.load(); }
 
  private:
+  /// Whether this parameter request gets a log line (at most kParamLogsPerSecond a second).
+  bool log_parameter_request();
   void apply_parameters(Iteration& it);
   /// Adds the whole input deadlines elapsed since the followed source's last arrival.
   void count_missed_deadlines(int64_t now);
@@ -176,6 +178,9 @@ class ControllerNode {
   uint64_t last_request_id_ = 0;
   bool last_accepted_ = true;
   std::string last_param_message_;
+  int64_t param_log_window_ns_ = 0;  // start of the second whose request log lines are counted
+  int param_logs_in_window_ = 0;
+  uint64_t param_logs_suppressed_ = 0;  // requests not logged in that second (a flood)
   bool activation_error_logged_ = false;
   int64_t last_refusal_log_ns_ = 0;
   int64_t last_late_log_ns_ = 0;

@@ -204,6 +204,29 @@ TEST(ControllerNode, LiveParametersOutsideTheBoundsAreRefusedWithTheReason) {
   EXPECT_EQ(rig.node->counters().parameters_accepted.load(), 1u);
 }
 
+// An independent probe (19 Dec): a refused 100 KB mode was echoed whole in every state until
+// the next request (25 MB/s into the recording), and a flood of requests lost ~12 000 of 20 000
+// with input_dropped still 0.
+TEST(ControllerNode, ARefusalQuotesABoundedModeAndAFloodOfRequestsIsCounted) {
+  NodeRig rig;
+  rig.step("vive", "w1", 0.0);
+  rig.node->push_parameters({1, std::string(100'000, 'x') + "\n\x01", {2.0, 0.1, 3.0}});
+  const auto it = rig.step("vive", "w1", 0.0);
+  EXPECT_FALSE(it.parameters_accepted);
+  EXPECT_LT(it.parameters_message.size(), 120u) << it.parameters_message.substr(0, 200);
+  EXPECT_NE(it.parameters_message.find("xxxx... (100002 bytes)"), std::string::npos)
+      << it.parameters_message;
+  rig.node->push_parameters({2, "ceac\x01", {2.0, 0.1, 3.0}});
+  EXPECT_NE(rig.step("vive", "w1", 0.0).parameters_message.find("'ceac?'"), std::string::npos);
+
+  for (uint64_t id = 3; id < 1003; ++id) rig.node->push_parameters({id, "ceac", {2.0, 0.1, 3.0}});
+  rig.step("vive", "w1", 0.0);
+  const auto& c = rig.node->counters();
+  EXPECT_EQ(c.parameters_accepted.load() + c.parameters_refused.load() + c.input_dropped.load(),
+            1002u);  // each request applied, refused or counted as dropped
+  EXPECT_EQ(c.parameters_refused.load(), 2u);
+}
+
 // A flood of samples is bounded: the oldest are dropped and counted, the loop goes on.
 TEST(ControllerNode, AFloodOfSamplesIsBoundedAndCounted) {
   NodeRig rig;
