@@ -485,15 +485,33 @@ std::vector<std::string> Monitor::failures() const {
     bool alike = false;          // two of them give one host and pid
   };
   std::map<std::string, Instances> by_service;
-  for (const ServiceHealth& s : services())
+  const std::vector<ServiceHealth> all = services();
+  std::vector<std::string> f;
+  // A service gone (its rows all missing or unreachable) is a failure, not a warning: `--json`
+  // said "ok": true with the controller dead for 5.7 s (an independent probe, 19 Dec). A row
+  // of a process that was replaced (a restart: another row of the service is alive) is not.
+  std::set<std::string> alive_services;
+  for (const ServiceHealth& s : all)
+    if (!s.stale && s.status != "stopping") alive_services.insert(s.service);
+  std::set<std::string> gone_reported;
+  for (const ServiceHealth& s : all) {
+    if (s.stale && (s.status == "missing" || s.status == "unreachable") &&
+        !alive_services.count(s.service) && gone_reported.insert(s.service + '\n' + s.host).second)
+      f.push_back("service " + s.service + " on " + s.host + " " + s.status + " for " +
+                  std::to_string(static_cast<int>(s.age_s)) + " s" +
+                  (s.status == "missing" ? " while its host answers: it died or hangs"
+                                         : ": its whole host is silent"));
+    if (!s.stale && s.status == "fault")
+      f.push_back("service " + s.service + " on " + s.host + " pid " + std::to_string(s.pid) +
+                  " reports fault: " + s.detail);
+  }
+  for (const ServiceHealth& s : all)
     if (s.duplicate) {
       Instances& i = by_service[s.service];
       const std::string who = s.host + " pid " + std::to_string(s.pid);
       i.alike = !i.seen.insert(who).second || i.alike;
       i.list += (i.list.empty() ? "" : ", ") + who;
     }
-  std::vector<std::string> f;
-  f.reserve(by_service.size());
   for (const auto& [service, i] : by_service)
     f.push_back("service " + service + " runs more than once on this domain (" + i.list +
                 "): one must be stopped" +
@@ -514,9 +532,6 @@ std::vector<std::string> Monitor::warnings() const {
       w.push_back("host " + h.host + ": " + h.clock_note);
   }
   for (const ServiceHealth& s : services()) {
-    if (s.status == "missing")
-      w.push_back("service " + s.service + " on " + s.host + " missing for " +
-                  std::to_string(static_cast<int>(s.age_s)) + " s while its host answers");
     // The logger's own count of streams silent beyond their gap threshold: the recording has a
     // gap in progress (docs/recording.md "Gap records").
     if (auto silent = s.counters.find("silent_streams");

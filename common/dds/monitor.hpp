@@ -119,7 +119,9 @@ class Monitor {
   /// cross-host samples, unreachable hosts, missing services.
   std::vector<std::string> warnings() const;
   /// What makes the picture wrong, not only degraded: a service name alive in more than one
-  /// process (one line per such service). In the JSON as "failures" (and "ok": false).
+  /// process (one line per such service); a service whose every row is missing or unreachable
+  /// (a restarted one's old row is not: another row of it is alive); a live service reporting
+  /// fault. In the JSON as "failures" (and "ok": false); warnings() begins with them.
   std::vector<std::string> failures() const;
   /// The whole picture as one JSON document (the --json output).
   nlohmann::json to_json() const;

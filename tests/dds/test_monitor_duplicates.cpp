@@ -126,6 +126,34 @@ TEST(MonitorDuplicates, TwoControllersAreTwoRowsAndAFailure) {
   EXPECT_EQ(rows_of(monitor, "ceac-controller"), 2u);
 }
 
+// An independent probe (19 Dec): `ceac monitor --json` said "ok": true, "failures": [] with the
+// controller dead for 5.7 s; it was only a warning. A service gone, or one in fault, is a failure.
+TEST(MonitorDuplicates, AServiceGoneOrInFaultIsAFailure) {
+  cdds::Participant participant(participant_options("monitor"));
+  cdds::Monitor monitor(participant, fast_monitor());
+  FakeInstance controller("ceac-controller", "pi-a", 100);
+  FakeInstance tracker("ceac-tracker", "pi-a", 101);
+  ASSERT_TRUE(eventually([&] { return monitor.services().size() == 2; }, 10s));
+  EXPECT_TRUE(monitor.to_json()["ok"].get<bool>()) << monitor.to_json().dump(2);
+  auto failed = [&](const std::string& text) {
+    const auto j = monitor.to_json();
+    if (j["ok"].get<bool>()) return false;
+    for (const auto& f : j["failures"])
+      if (f.get<std::string>().find(text) != std::string::npos) return true;
+    return false;
+  };
+  controller.set_status(msg::SERVICE_FAULT);
+  ASSERT_TRUE(
+      eventually([&] { return failed("ceac-controller on pi-a pid 100 reports fault"); }, 5s))
+      << monitor.to_json().dump(2);
+  controller.set_status(msg::SERVICE_OK);
+  ASSERT_TRUE(eventually([&] { return monitor.to_json()["ok"].get<bool>(); }, 5s));
+  controller.set_beating(false);
+  ASSERT_TRUE(eventually([&] { return failed("ceac-controller on pi-a missing"); }, 5s))
+      << monitor.to_json().dump(2);
+  EXPECT_EQ(monitor.to_json()["failures"].size(), 1u) << "the tracker is alive";
+}
+
 /// One instance stops beating and goes stale, then another starts on the same host with
 /// `new_pid`: one row, its return a restart, no failure.
 void restart_stays_one_row(uint32_t old_pid, uint32_t new_pid) {
