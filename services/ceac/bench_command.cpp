@@ -103,20 +103,30 @@ std::string pose_row(int seq, double t_s, double phi_deg) {
 /// The bench's trunk motion: 10 deg sine at 1/(2 pi) Hz in sample time.
 double bench_phi_deg(int i, double rate) { return 10.0 * std::sin(i / rate); }
 
+/// Waits until the monotonic clock reaches `due_ns`: sleeps to within 0.1 ms, then spins.
+void wait_until_ns(int64_t due_ns) {
+  while (util::monotonic_ns() < due_ns) {
+    const int64_t left = due_ns - util::monotonic_ns();
+    if (left > 200'000) std::this_thread::sleep_for(std::chrono::nanoseconds(left - 100'000));
+  }
+}
+
 /// Sends `samples` rows row(i) at `rate` to `port`, paced on the monotonic clock (the same pacing
-/// for the baseline and the services); after_send(i) runs after each.
+/// for the baseline and the services). between(i), the bench's own bookkeeping, runs half a
+/// period after row i is sent: on two cores, work done right after the send competes with the
+/// path for the very sample it measures (it made every 256th sample a p99 sample).
 void pace(int fd, int port, int samples, double rate, const std::function<std::string(int)>& row,
-          const std::function<void(int)>& after_send = {}) {
+          const std::function<void(int)>& between = {}) {
   const int64_t start = util::monotonic_ns();
   const int64_t period = static_cast<int64_t>(1e9 / rate);
   for (int i = 0; i < samples; ++i) {
     const int64_t due = start + i * period;
-    while (util::monotonic_ns() < due) {
-      const int64_t left = due - util::monotonic_ns();
-      if (left > 200'000) std::this_thread::sleep_for(std::chrono::nanoseconds(left - 100'000));
-    }
+    wait_until_ns(due);
     send_to(fd, port, row(i));
-    if (after_send) after_send(i);
+    if (between) {
+      wait_until_ns(due + period / 2);
+      between(i);
+    }
   }
 }
 
