@@ -143,9 +143,23 @@ std::vector<ValidationRow> validate(const std::vector<std::string>& session_dirs
     const double sim_natural =
         sim_mean[key(r.paper.task, r.paper.condition, r.paper.metric, "natural")];
     const double paper_diff = r.paper.mean - natural->mean, sim_diff = r.sim_mean - sim_natural;
-    r.direction_ok = std::isfinite(sim_diff) && (paper_diff > 0) == (sim_diff > 0) ? 1 : 0;
+    // No simulated value on one side (a study without reaching rounds): no direction to judge.
+    r.direction_ok = !std::isfinite(sim_diff) ? -1 : (paper_diff > 0) == (sim_diff > 0) ? 1 : 0;
   }
   return rows;
+}
+
+ValidationCounts count_validation(const std::vector<ValidationRow>& rows) {
+  ValidationCounts c;
+  for (const ValidationRow& r : rows) {
+    if (r.direction_ok >= 0) ++c.directions, c.directions_ok += r.direction_ok;
+    if (r.n == 0) continue;
+    ++c.with_data;
+    c.inside += r.inside;
+    (r.paper.fitted ? c.fitted : c.held_out) += 1;
+    (r.paper.fitted ? c.fitted_inside : c.held_out_inside) += r.inside;
+  }
+  return c;
 }
 
 void write_validation(const std::string& csv_file, const std::string& md_file,
@@ -155,34 +169,37 @@ void write_validation(const std::string& csv_file, const std::string& md_file,
   if (!md) throw std::runtime_error(md_file + ": cannot write");
   csv << "task,condition,metric,arm,paper_mean,paper_sd,sim_mean,sim_sd,n,inside_paper_sd,"
          "direction_as_paper,fitted\n";
+  const ValidationCounts c = count_validation(rows);
   md << "| task | condition | metric | arm | paper | simulated | inside | direction | set |\n"
         "|---|---|---|---|---|---|---|---|---|\n";
-  int inside = 0, dir_ok = 0, dir_n = 0, held_inside = 0, held_n = 0;
+  // A number without a simulated value (n = 0: e.g. `--rounds 0` has no reaching trial) is
+  // "n/a" and left out of the counts: it was "no", and counted against the twin.
   char line[512];
   for (const ValidationRow& r : rows) {
     const PaperNumber& p = r.paper;
-    inside += r.inside;
-    if (!p.fitted) held_n++, held_inside += r.inside;
-    if (r.direction_ok >= 0) dir_n++, dir_ok += r.direction_ok;
-    std::snprintf(line, sizeof line, "%s,%s,%s,%s,%g,%g,%.4g,%.4g,%d,%d,%s,%d\n", p.task.c_str(),
+    const bool known = r.n > 0;
+    std::snprintf(line, sizeof line, "%s,%s,%s,%s,%g,%g,%.4g,%.4g,%d,%s,%s,%d\n", p.task.c_str(),
                   p.condition.c_str(), p.metric.c_str(), p.arm.c_str(), p.mean, p.sd, r.sim_mean,
-                  r.sim_sd, r.n, r.inside ? 1 : 0,
+                  r.sim_sd, r.n, !known ? "" : (r.inside ? "1" : "0"),
                   r.direction_ok < 0 ? "" : (r.direction_ok ? "1" : "0"), p.fitted ? 1 : 0);
     csv << line;
     std::snprintf(line, sizeof line,
                   "| %s | %s | %s | %s | %g ± %g | %.3g ± %.2g | %s | %s | %s |\n", p.task.c_str(),
                   p.condition.c_str(), p.metric.c_str(), p.arm.c_str(), p.mean, p.sd, r.sim_mean,
-                  r.sim_sd, r.inside ? "yes" : "no",
+                  r.sim_sd, !known ? "n/a" : (r.inside ? "yes" : "no"),
                   r.direction_ok < 0 ? "" : (r.direction_ok ? "yes" : "**no**"),
                   p.fitted ? "fitted" : "held out");
     md << line;
   }
   std::snprintf(line, sizeof line,
-                "\n%d of %zu numbers inside the paper's mean ± 1 SD (fitted: %d of %zu, held out: "
+                "\n%d of %d numbers inside the paper's mean ± 1 SD (fitted: %d of %d, held out: "
                 "%d of %d); %d of %d prosthesis-natural differences in the paper's direction.\n",
-                inside, rows.size(), inside - held_inside, rows.size() - held_n, held_inside,
-                held_n, dir_ok, dir_n);
+                c.inside, c.with_data, c.fitted_inside, c.fitted, c.held_out_inside, c.held_out,
+                c.directions_ok, c.directions);
   md << line;
+  if (c.with_data < static_cast<int>(rows.size()))
+    md << rows.size() - static_cast<size_t>(c.with_data)
+       << " numbers have no simulated value (n/a: the study ran no trial they come from).\n";
   if (!csv || !md) throw std::runtime_error(csv_file + ": write failed");
 }
 

@@ -23,8 +23,22 @@ struct ValidationRow {
   int n = 0;            ///< participants with a value
   bool inside = false;  ///< |sim_mean - paper mean| <= paper SD
   /// For the prosthesis row of a pair: the sign of (prosthesis - natural) agrees with the paper.
-  int direction_ok = -1;  ///< -1 = not applicable (natural rows)
+  int direction_ok = -1;  ///< -1 = not applicable (natural rows, or no simulated value)
 };
+
+/// The table's counts. Only numbers with a simulated value (n > 0) count: a study without
+/// reaching rounds has none for the reaching rows, which are "n/a", not misses.
+struct ValidationCounts {
+  int with_data = 0;      ///< numbers with a simulated value
+  int inside = 0;         ///< ... inside the paper's mean ± 1 SD
+  int fitted = 0;         ///< fitted numbers with a value
+  int fitted_inside = 0;  ///< ... inside
+  int held_out = 0;       ///< held-out numbers with a value
+  int held_out_inside = 0;
+  int directions = 0;     ///< prosthesis-natural differences with both values
+  int directions_ok = 0;  ///< ... in the paper's direction
+};
+ValidationCounts count_validation(const std::vector<ValidationRow>& rows);
 
 /// Reads the exported sessions (report::read_session + the analysis, as `ceac report` does),
 /// averages per participant and condition, and compares. Throws on unreadable sessions.

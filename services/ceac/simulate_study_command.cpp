@@ -69,20 +69,19 @@ int run_study(const StudyArgs& a) {
   const std::string csv = (fs::path(a.output) / "validation.csv").string();
   const std::string md = (fs::path(a.output) / "validation.md").string();
   sim::write_validation(csv, md, rows);
-  int inside = 0, dir_ok = 0, dir_n = 0, fit_inside = 0, fit_n = 0;
-  for (const auto& r : rows) {
-    inside += r.inside;
-    if (r.paper.fitted) fit_n++, fit_inside += r.inside;
-    if (r.direction_ok >= 0) dir_n++, dir_ok += r.direction_ok;
-  }
+  const sim::ValidationCounts c = sim::count_validation(rows);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("%d participants, %zu sessions in %s/sessions; %.0f s simulated in %.1f s\n",
               a.participants, run.session_dirs.size(), a.output.c_str(), run.simulated_s, wall);
   std::printf(
-      "validation: %d of %zu numbers inside the paper's mean +- 1 SD (fitted: %d of %d, held "
-      "out: %d of %zu); %d of %d differences in the paper's direction (%s, %s)\n",
-      inside, rows.size(), fit_inside, fit_n, inside - fit_inside, rows.size() - fit_n, dir_ok,
-      dir_n, csv.c_str(), md.c_str());
+      "validation: %d of %d numbers inside the paper's mean +- 1 SD (fitted: %d of %d, held "
+      "out: %d of %d); %d of %d differences in the paper's direction (%s, %s)\n",
+      c.inside, c.with_data, c.fitted_inside, c.fitted, c.held_out_inside, c.held_out,
+      c.directions_ok, c.directions, csv.c_str(), md.c_str());
+  if (c.with_data < static_cast<int>(rows.size()))
+    std::printf(
+        "%zu numbers have no simulated value (n/a: the study ran no trial they come from)\n",
+        rows.size() - static_cast<size_t>(c.with_data));
   return 0;
 }
 

@@ -7,6 +7,7 @@
 #include <array>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 
 #include "report/report.hpp"
@@ -75,6 +76,34 @@ TEST(TwinCli, SimulatedStudyIsAnExportedSessionWithItsValidationTable) {
                                dir.file("study"));
   EXPECT_EQ(again.exit_code, 1) << again.output;
   EXPECT_NE(again.output.find("already holds sessions"), std::string::npos) << again.output;
+}
+
+// A tester (19 Dec): with --rounds 0 the 16 reaching rows read "nan ± nan | no | **no**" and
+// counted as misses. Without a simulated value a number is n/a, outside every count.
+TEST(TwinCli, AStudyWithoutReachingLeavesTheReachingRowsOutOfTheCounts) {
+  test::TempDir dir;
+  const auto r = test::run(test::bin("ceac") +
+                           " simulate study --participants 1 --repetitions 1 --rounds 0 --seed 4"
+                           " --output " +
+                           dir.file("study"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const auto table = util::read_csv(dir.file("study/validation.csv"));
+  ASSERT_EQ(table.rows.size(), 36u);
+  int reaching = 0;
+  for (size_t i = 0; i < table.rows.size(); ++i) {
+    if (table.rows[i][table.require("task")] != "reaching") continue;
+    ++reaching;
+    EXPECT_EQ(column_value(table, i, "n"), 0) << i;
+    EXPECT_EQ(table.rows[i][table.require("inside_paper_sd")], "") << i;
+    EXPECT_EQ(table.rows[i][table.require("direction_as_paper")], "") << i;
+  }
+  EXPECT_EQ(reaching, 16);
+  EXPECT_NE(r.output.find(" of 20 numbers inside"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("16 numbers have no simulated value"), std::string::npos) << r.output;
+  std::ifstream md(dir.file("study/validation.md"));
+  const std::string text((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("| n/a |"), std::string::npos);
+  EXPECT_NE(text.find(" of 20 numbers inside"), std::string::npos) << text;
 }
 
 TEST(TwinCli, WhatIfReproducesTheRecordedLawAndDiffersForAnother) {
