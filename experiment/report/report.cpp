@@ -217,6 +217,35 @@ const char* const kReachingStats[] = {"completion_time_s",
                                       "total_movement_trunk_deg",
                                       "total_movement_shoulder_deg",
                                       "total_movement_elbow_deg"};
+// The figures a report wrote are listed in figures/.ceac-report: the next report into the same
+// directory removes them first, so that a figure the new sessions do not make (a reaching task
+// the first report had) is not left beside the new ones as if it were theirs. Files the report
+// did not write are never touched.
+constexpr const char* kFigureList = ".ceac-report";
+
+fs::file_time_type remove_previous_figures(const fs::path& figures_dir) {
+  std::ifstream list(figures_dir / kFigureList);
+  std::string name;
+  while (std::getline(list, name)) {
+    if (name.empty() || name.find('/') != std::string::npos || name == "." || name == "..")
+      continue;  // only plain names inside figures/
+    std::error_code ec;
+    fs::remove(figures_dir / name, ec);
+  }
+  return fs::file_time_type::clock::now();
+}
+
+void list_figures(const fs::path& figures_dir, fs::file_time_type run_started) {
+  std::ofstream list(figures_dir / kFigureList);
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(figures_dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    std::error_code time_ec;
+    if (name != kFigureList && entry.is_regular_file(time_ec) &&
+        fs::last_write_time(entry.path(), time_ec) >= run_started && !time_ec)
+      list << name << "\n";
+  }
+}
 }  // namespace
 
 size_t make_report(const std::vector<std::string>& dirs, const ReportOptions& opt,
@@ -246,7 +275,9 @@ size_t make_report(const std::vector<std::string>& dirs, const ReportOptions& op
     auto s = read_session(d);
     trials.insert(trials.end(), s.begin(), s.end());
   }
-  fs::create_directories(fs::path(opt.out_dir) / "figures");
+  const fs::path figures_dir = fs::path(opt.out_dir) / "figures";
+  const auto run_started = remove_previous_figures(figures_dir);
+  fs::create_directories(figures_dir);
   // 1. Metrics of every trial.
   std::map<std::string, analysis::Path> paths;
   size_t failed = 0;
@@ -630,6 +661,7 @@ size_t make_report(const std::vector<std::string>& dirs, const ReportOptions& op
     html << "<figure style=\"display:inline-block\"><img src=\"" << png << "\"><figcaption>"
          << detail::xml_escape(caption) << "</figcaption></figure>\n";
   html << "<h2>Statistics</h2>\n" << html_stats << "</body></html>\n";
+  list_figures(figures_dir, run_started);
   return failed;
 }
 

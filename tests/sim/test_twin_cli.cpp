@@ -106,6 +106,36 @@ TEST(TwinCli, AStudyWithoutReachingLeavesTheReachingRowsOutOfTheCounts) {
   EXPECT_NE(text.find(" of 20 numbers inside"), std::string::npos) << text;
 }
 
+// A tester (19 Dec): a report of a drawing-only session written over one with reaching left
+// the first one's 13 reaching figures beside the new ones, as if they were theirs.
+TEST(TwinCli, AReportOverAnEarlierOneLeavesNoneOfItsFigures) {
+  test::TempDir dir;
+  const std::string with_reaching = small_study(dir);
+  const auto drawing_only =
+      test::run(test::bin("ceac") +
+                " simulate study --participants 1 --repetitions 1 --rounds 0 --seed 4 --output " +
+                dir.file("drawing"));
+  ASSERT_EQ(drawing_only.exit_code, 0) << drawing_only.output;
+  const std::string figures = dir.file("report/figures");
+  auto reaching_figures = [&] {
+    int n = 0;
+    for (const auto& e : std::filesystem::directory_iterator(figures))
+      n += e.path().filename().string().find("reaching") != std::string::npos;
+    return n;
+  };
+  const auto first =
+      test::run(test::bin("ceac") + " report " + with_reaching + " --out " + dir.file("report"));
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  ASSERT_GT(reaching_figures(), 0);
+  test::write_file(figures + "/mine_reaching.txt", "the user's own file");
+  const auto second =
+      test::run(test::bin("ceac") + " report " + dir.file("drawing/sessions/SIM01-sim") +
+                " --out " + dir.file("report"));
+  ASSERT_EQ(second.exit_code, 0) << second.output;
+  EXPECT_EQ(reaching_figures(), 1) << "only the user's file";
+  EXPECT_TRUE(std::filesystem::exists(figures + "/mine_reaching.txt"));
+}
+
 TEST(TwinCli, WhatIfReproducesTheRecordedLawAndDiffersForAnother) {
   test::TempDir dir;
   const std::string session = small_study(dir);
