@@ -126,6 +126,9 @@ void closed_loop(const report::TrialEntry& e, const Options& opt, double stature
 std::vector<TrialResult> run(const std::string& session_dir, const Options& opt) {
   if (auto error = control::validate(opt.params)) throw std::invalid_argument(*error);
   const auto entries = report::read_session(session_dir);
+  // Nothing to re-run is an error, not an empty table with exit 0.
+  if (entries.empty())
+    throw std::invalid_argument(session_dir + ": trials.csv lists no trial: nothing to re-run");
   const fs::path out(opt.out_dir);
   fs::create_directories(out / "trials");
   if (opt.figures) fs::create_directories(out / "figures");

@@ -275,6 +275,16 @@ size_t make_report(const std::vector<std::string>& dirs, const ReportOptions& op
     auto s = read_session(d);
     trials.insert(trials.end(), s.begin(), s.end());
   }
+  // A report of nothing (a session aborted before its first trial) exited 0 with an empty
+  // metrics.csv and "{}" statistics. A session with questionnaires only (tlx.csv) is something.
+  const bool any_tlx = std::any_of(dirs.begin(), dirs.end(), [](const std::string& d) {
+    std::error_code ec;
+    return fs::exists(fs::path(d) / "tlx.csv", ec);
+  });
+  if (trials.empty() && !any_tlx)
+    throw std::invalid_argument(
+        (dirs.size() == 1 ? dirs.front() + ": trials.csv lists" : "the sessions' trials.csv list") +
+        std::string(" no trial and no session has a tlx.csv: nothing to report"));
   const fs::path figures_dir = fs::path(opt.out_dir) / "figures";
   const auto run_started = remove_previous_figures(figures_dir);
   fs::create_directories(figures_dir);

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 
 #include "analysis/stats.hpp"
 #include "report/report.hpp"
@@ -94,12 +95,17 @@ TEST(ReportTlx, OneParticipantIsNotATest) {
   EXPECT_TRUE(fs::exists(root.file("report/figures/workload_tlx.png")));
 }
 
-TEST(ReportTlx, SessionsWithoutTlxHaveNoWorkloadSection) {
+// These sessions have questionnaires and no trial; one with neither has nothing to report (it
+// was an empty report, exit 0). A session with trials and no tlx.csv: TwinCli.SimulatedStudy*.
+TEST(ReportTlx, ASessionWithoutTrialsOrTlxIsNothingToReport) {
   ceac::test::TempDir root;
   ceac::report::ReportOptions options;
   options.out_dir = root.file("report");
-  ceac::report::make_report({session(root, "P01-paper", "")}, options, nullptr);
-  const json stats = json::parse(ceac::test::read_file(root.file("report/stats.json")));
-  EXPECT_FALSE(stats.contains("workload_tlx"));
-  EXPECT_FALSE(fs::exists(root.file("report/figures/workload_tlx.png")));
+  try {
+    ceac::report::make_report({session(root, "P01-paper", "")}, options, nullptr);
+    ADD_FAILURE() << "an empty session was reported";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("nothing to report"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(root.file("report/stats.json")));
 }

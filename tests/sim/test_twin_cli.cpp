@@ -69,6 +69,9 @@ TEST(TwinCli, SimulatedStudyIsAnExportedSessionWithItsValidationTable) {
                              dir.file("report") + " --no-figures");
   EXPECT_EQ(rep.exit_code, 0) << rep.output;
   EXPECT_TRUE(std::filesystem::exists(dir.file("report/metrics.csv"))) << rep.output;
+  // No tlx.csv in a simulated session: no workload section.
+  EXPECT_FALSE(nlohmann::json::parse(test::read_file(dir.file("report/stats.json")))
+                   .contains("workload_tlx"));
   // A second study into the same directory would leave the first one's sessions beside its own.
   const auto again = test::run(test::bin("ceac") +
                                " simulate study --participants 1 --repetitions 1 --rounds 1"
@@ -134,6 +137,22 @@ TEST(TwinCli, AReportOverAnEarlierOneLeavesNoneOfItsFigures) {
   ASSERT_EQ(second.exit_code, 0) << second.output;
   EXPECT_EQ(reaching_figures(), 1) << "only the user's file";
   EXPECT_TRUE(std::filesystem::exists(figures + "/mine_reaching.txt"));
+}
+
+// A tester (19 Dec): on a session whose trials.csv has its header only, report and whatif
+// exited 0 with an empty metrics.csv, "{}" statistics and "0 trials".
+TEST(TwinCli, ASessionWithoutTrialsIsAnErrorForReportAndWhatIf) {
+  test::TempDir dir;
+  const std::string session = small_study(dir);
+  const std::string csv = test::read_file(session + "/trials.csv");
+  test::write_file(session + "/trials.csv", csv.substr(0, csv.find('\n') + 1));
+  for (const std::string& command :
+       {" report " + session + " --out " + dir.file("report") + " --no-figures",
+        " whatif " + session + " --output " + dir.file("whatif") + " --no-figures"}) {
+    const auto r = test::run(test::bin("ceac") + command);
+    EXPECT_EQ(r.exit_code, 1) << command << "\n" << r.output;
+    EXPECT_NE(r.output.find("lists no trial"), std::string::npos) << r.output;
+  }
 }
 
 TEST(TwinCli, WhatIfReproducesTheRecordedLawAndDiffersForAnother) {
