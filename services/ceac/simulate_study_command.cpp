@@ -5,6 +5,7 @@
 // rows (docs/simulation.md, "Fitted vs held out").
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -30,14 +31,42 @@ struct StudyArgs {
 };
 
 // NAME=VALUE of one of sim::fit_parameters() into the population; throws naming the option.
+// An ablation may go beyond the fit's bounds, but not to a value no participant can have: a
+// negative SD ran as 0 while session.json recorded it, inf wrote NaN pens, "abc" said "stod".
 void apply_setting(sim::Population& pop, const std::string& option, const std::string& kv) {
   const size_t eq = kv.find('=');
   const auto& all = sim::fit_parameters();
   const auto it = std::find_if(all.begin(), all.end(),
                                [&](const auto& p) { return p.name == kv.substr(0, eq); });
-  if (eq == std::string::npos || it == all.end())
-    throw std::invalid_argument(option + " " + kv + ": not name=value of a fitted parameter");
-  pop.*(it->field) = std::stod(kv.substr(eq + 1));
+  if (eq == std::string::npos || it == all.end()) {
+    std::string names;
+    for (const auto& p : all) names += (names.empty() ? "" : ", ") + p.name;
+    throw std::invalid_argument(option + " " + kv + ": not name=value of a fitted parameter (" +
+                                names + ")");
+  }
+  const std::string text = kv.substr(eq + 1);
+  // nan unsets the corrections' own weight (they then use the elbow's): the one nan allowed.
+  const bool may_unset = it->name == "correction_elbow_weight";
+  double value = 0.0;
+  size_t used = 0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  const double most = 10.0 * it->upper;
+  char most_text[32];
+  std::snprintf(most_text, sizeof most_text, "%g", most);
+  const bool ok =
+      used == text.size() && !text.empty() &&
+      ((std::isnan(value) && may_unset) ||
+       (std::isfinite(value) && (it->log_scale ? value > 0.0 : value >= 0.0) && value <= most));
+  if (!ok)
+    throw std::invalid_argument(option + " " + kv + ": " + it->name + " must be a number " +
+                                (it->log_scale ? "> 0" : ">= 0") + " and at most " + most_text +
+                                " (10 x the fit's upper bound)" +
+                                (may_unset ? ", or nan to unset it" : ""));
+  pop.*(it->field) = value;
 }
 
 sim::ProtocolFiles protocol_files() {
@@ -203,7 +232,8 @@ void add_simulate_study(CLI::App* simulate, Run& run) {
   cmd->add_option("--rounds", a->rounds, "Reaching rounds per arm")
       ->check(CLI::Range(0, 10))
       ->capture_default_str();
-  cmd->add_option("--seed", a->seed, "Random seed (same seed, same study)")->capture_default_str();
+  cmd->add_option("--seed", a->seed, "Random seed (same seed, same study)")
+      ->capture_default_str();
   cmd->add_option("--set", a->set,
                   "name=value: change a fitted centre of the population (repeatable; ablations)");
   cmd->add_option("--output", a->output, "Output directory")->required();

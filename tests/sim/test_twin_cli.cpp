@@ -283,4 +283,17 @@ TEST(TwinCli, FitWritesItsResultAndStudyRefusesAnUnknownParameter) {
                              " --output " + dir.file("study"));
   EXPECT_EQ(bad.exit_code, 1) << bad.output;
   EXPECT_NE(bad.output.find("nope=1"), std::string::npos) << bad.output;
+  EXPECT_NE(bad.output.find("elbow_self_motion_deg"), std::string::npos) << "lists the names";
+  // A tester (19 Dec): -1000 (an SD) ran as 0 while session.json recorded it; "abc" said only
+  // "stod"; inf wrote NaN pens. Refused by name before anything runs.
+  for (const std::string value : {"-1000", "abc", "inf", "nan", "3x", "1e9"}) {
+    const auto r =
+        test::run(test::bin("ceac") +
+                  " simulate study --participants 1 --set elbow_self_motion_deg=" + value +
+                  " --output " + dir.file("study_" + value));
+    EXPECT_EQ(r.exit_code, 1) << value << "\n" << r.output;
+    EXPECT_NE(r.output.find("elbow_self_motion_deg must be a number >= 0"), std::string::npos)
+        << r.output;
+    EXPECT_FALSE(std::filesystem::exists(dir.file("study_" + value + "/sessions"))) << value;
+  }
 }
