@@ -61,6 +61,24 @@ inline CLI::Validator finite_number() {
   return detail::finite_check(-max, max, false, "finite");
 }
 
+/// A random seed: a decimal integer in [0, 2^64). CLI11 reads "-1" into a uint64_t as
+/// 18446744073709551615 and caps a larger number at it, so `--seed -1` and `--seed 2^64` ran as
+/// another seed without a word.
+inline CLI::Validator seed_check() {
+  auto check = [](std::string& input) -> std::string {
+    static const std::string kMax = "18446744073709551615";
+    const bool digits =
+        !input.empty() && input.find_first_not_of("0123456789") == std::string::npos;
+    const std::string trimmed =
+        digits ? input.substr(std::min(input.find_first_not_of('0'), input.size() - 1)) : input;
+    if (!digits || trimmed.size() > kMax.size() ||
+        (trimmed.size() == kMax.size() && trimmed > kMax))
+      return "value '" + input + "' is not a seed (a decimal integer in [0, 2^64))";
+    return {};
+  };
+  return CLI::Validator(check, "SEED");
+}
+
 /// A service's `--duration S` (0 = until SIGINT): the same flag, help and check in every service.
 inline CLI::Option* add_duration_option(CLI::App& app, double& duration_s) {
   return app

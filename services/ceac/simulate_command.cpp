@@ -301,7 +301,9 @@ void common_options(CLI::App* cmd, SimArgs& a, bool arm_all) {
       "--arm", a.arm,
       arm_all ? "natural | ccc | ceac | all (default: all)" : "natural | ccc | ceac");
   if (!arm_all) arm->capture_default_str();
-  cmd->add_option("--seed", a.seed, "Random seed (same seed, same result)")->capture_default_str();
+  cmd->add_option("--seed", a.seed, "Random seed (same seed, same result)")
+      ->check(util::seed_check())
+      ->capture_default_str();
   cmd->add_option("--stature", a.stature_m, "Participant stature (m)")->capture_default_str();
   cmd->add_option("--output", a.output, "Output folder for the trial CSVs")->required();
 }

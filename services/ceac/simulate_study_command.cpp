@@ -233,6 +233,7 @@ void add_simulate_study(CLI::App* simulate, Run& run) {
       ->check(CLI::Range(0, 10))
       ->capture_default_str();
   cmd->add_option("--seed", a->seed, "Random seed (same seed, same study)")
+      ->check(util::seed_check())
       ->capture_default_str();
   cmd->add_option("--set", a->set,
                   "name=value: change a fitted centre of the population (repeatable; ablations)");
@@ -252,6 +253,7 @@ void add_simulate_study(CLI::App* simulate, Run& run) {
       ->check(CLI::Range(1, 10))
       ->capture_default_str();
   fit->add_option("--seed", f->seed, "Seed of the fit's participants (not the study's)")
+      ->check(util::seed_check())
       ->capture_default_str();
   fit->add_option("--max-evaluations", f->max_evaluations, "Nelder-Mead evaluations")
       ->check(CLI::Range(1, 1000))

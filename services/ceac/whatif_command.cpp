@@ -97,7 +97,9 @@ void add_whatif_command(CLI::App& app, Run& run) {
       ->check(gain_per_s_check())
       ->capture_default_str();
   cmd->add_flag("--closed-loop", a->closed_loop, "Also re-run each trial's goal through the twin");
-  cmd->add_option("--seed", a->seed, "Closed loop: the twin's seed")->capture_default_str();
+  cmd->add_option("--seed", a->seed, "Closed loop: the twin's seed")
+      ->check(util::seed_check())
+      ->capture_default_str();
   cmd->add_option("--output", a->output, "Output directory (default: SESSION_DIR/whatif)");
   cmd->add_flag("--no-figures", a->no_figures, "Skip the PNG figures");
   cmd->callback([a, &run] { run = [a] { return run_whatif(*a); }; });

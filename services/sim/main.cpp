@@ -76,7 +76,10 @@ SimServiceConfig load(const std::string& path) {
   if (r.has("tracker")) r.reject_unknown("tracker", {"port", "rate_hz", "noise_deg"});
   if (r.has("mocap")) r.reject_unknown("mocap", {"rate_hz", "source_id"});
   if (r.has("elbow")) r.reject_unknown("elbow", {"stale_s"});
-  c.seed = static_cast<uint64_t>(r.get<int64_t>("seed", static_cast<int64_t>(c.seed)));
+  const int64_t seed = r.get<int64_t>("seed", static_cast<int64_t>(c.seed));
+  if (seed < 0)  // it was read as 2^64 + seed without a word
+    throw util::ConfigError(path + ": key 'seed': value " + std::to_string(seed) + " must be >= 0");
+  c.seed = static_cast<uint64_t>(seed);
   c.stature_m = r.get<double>("stature_m", c.stature_m, util::in_range(1.4, 2.2));
   c.arm = r.get<std::string>("arm", c.arm, util::one_of({"natural", "prosthesis"}));
   c.mode = r.get<std::string>("mode", c.mode, util::one_of({"ceac", "ccc"}));
@@ -177,7 +180,7 @@ int run(int argc, char** argv) {
   // silently replaced by the config's values.
   CLI::Option* seed_opt =
       app.add_option("--seed", seed, "Participant seed (same seed, same participant as offline)")
-          ->check(CLI::NonNegativeNumber);
+          ->check(util::seed_check());
   CLI::Option* stature_opt = app.add_option("--stature", stature, "Stature (m)");
   app.add_option("--arm", arm, "natural | prosthesis")
       ->check(CLI::IsMember({"natural", "prosthesis"}));

@@ -51,6 +51,19 @@ TEST(CliChecks, FinitePositiveRefusesZero) {
     EXPECT_NE(parse(check, bad), "") << bad;
 }
 
+TEST(CliChecks, ASeedIsADecimalIntegerBelowTwoToTheSixtyFour) {
+  CLI::App app;
+  uint64_t seed = 0;
+  app.add_option("--seed", seed)->check(util::seed_check());
+  for (const std::string ok : {"0", "7", "007", "18446744073709551615"}) {
+    EXPECT_NO_THROW(app.parse("--seed " + ok, false)) << ok;
+  }
+  EXPECT_EQ(seed, 18446744073709551615u);
+  for (const std::string bad :
+       {"-1", "18446744073709551616", "99999999999999999999", "1e3", "1.5", "+3", "0x10", "abc"})
+    EXPECT_THROW(app.parse("--seed " + bad, false), CLI::ValidationError) << bad;
+}
+
 // The tools themselves: refused while parsing, before any file or DDS is touched.
 TEST(CliFlags, ToolsRefuseNonFiniteAndNegativeValuesByName) {
   test::TempDir dir;
@@ -85,6 +98,13 @@ TEST(CliFlags, ToolsRefuseNonFiniteAndNegativeValuesByName) {
       {test::bin("ceac-mocap") + " --speed nan", "--speed", "nan"},
       {test::bin("ceac-mocap") + " --speed inf", "--speed", "inf"},
       {test::bin("ceac-clock") + " --period nan", "--period", "nan"},
+      {ceac + " simulate study --output x --seed -1", "--seed", "-1"},
+      {ceac + " simulate study --output x --seed 18446744073709551616", "--seed",
+       "18446744073709551616"},
+      {ceac + " simulate fit --output x --seed 1e3", "--seed", "1e3"},
+      {ceac + " simulate line --output x --seed -1", "--seed", "-1"},
+      {ceac + " whatif " + dir.path().string() + " --seed -5", "--seed", "-5"},
+      {test::bin("ceac-sim") + " --seed -1", "--seed", "-1"},
       {test::bin("ceac-clock") + " --duration -1", "--duration", "-1"},
       {test::bin("ceac-logger") + " --db x.db --duration -1", "--duration", "-1"},
       {test::bin("ceac-logger") + " --db x.db --duration nan", "--duration", "nan"},
@@ -99,6 +119,16 @@ TEST(CliFlags, ToolsRefuseNonFiniteAndNegativeValuesByName) {
         << r.output;
     EXPECT_LT(r.output.size(), 400u) << "a 300-digit bound?\n" << r.output;
   }
+}
+
+// ceac-sim's config: `seed: -1` ran as seed 18446744073709551615 (its --seed refused it).
+TEST(CliFlags, ANegativeSeedInTheSimulationsConfigIsRefused) {
+  test::TempDir dir;
+  test::write_file(dir.file("sim.yaml"), "seed: -1\n");
+  const auto r = test::run(test::bin("ceac-sim") + " --config " + dir.file("sim.yaml") +
+                           " --domain 213 --duration 0.1");
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("key 'seed': value -1 must be >= 0"), std::string::npos) << r.output;
 }
 
 }  // namespace
