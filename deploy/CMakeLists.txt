@@ -25,8 +25,15 @@ ceac_install_programs(common ceac-clock)
 
 install(FILES controller.yaml tracker.yaml DESTINATION ${CEAC_CONFDIR} COMPONENT pi)
 install(FILES profiles/pi.xml DESTINATION ${CEAC_SHAREDIR}/profiles COMPONENT pi)
-install(FILES task.yaml mocap.yaml sim.yaml sim_study.yaml DESTINATION ${CEAC_CONFDIR}
-        COMPONENT laptop)
+# task.yaml's paths_dir / layouts_dir are relative to the file (../experiment/...), right in the
+# source tree but not in /etc/ceac: the installed copy names the installed task data.
+file(READ task.yaml CEAC_TASK_YAML)
+string(REPLACE "../experiment/" "${CMAKE_INSTALL_FULL_DATADIR}/ceac/" CEAC_TASK_YAML
+               "${CEAC_TASK_YAML}")
+file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/installed/task.yaml "${CEAC_TASK_YAML}")
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS task.yaml)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/installed/task.yaml mocap.yaml sim.yaml sim_study.yaml
+        DESTINATION ${CEAC_CONFDIR} COMPONENT laptop)
 install(FILES profiles/laptop.xml profiles/sim.xml DESTINATION ${CEAC_SHAREDIR}/profiles
         COMPONENT laptop)
 install(DIRECTORY protocols DESTINATION ${CEAC_SHAREDIR} COMPONENT laptop)

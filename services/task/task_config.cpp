@@ -1,6 +1,7 @@
 #include "task_config.hpp"
 
 #include <filesystem>
+#include <utility>
 
 #include "util/config.hpp"
 
@@ -37,7 +38,10 @@ TaskServiceConfig load_config(const std::string& file) {
   auto& s = c.session;
   s.paths_dir = path_key("paths_dir", s.paths_dir);
   s.layouts_dir = path_key("layouts_dir", s.layouts_dir);
-  s.zone_half_width_m = r.get("drawing.zone_half_width_m", s.zone_half_width_m, util::positive());
+  // Ranges, not only signs: 10 (m, for 10 mm) or a sphere of 5 m started without a word and made
+  // every trial a success (the paper: a 1 cm tolerance zone, a 1 cm sphere, a 2 s dwell).
+  s.zone_half_width_m =
+      r.get("drawing.zone_half_width_m", s.zone_half_width_m, util::in_range(0.0001, 0.1));
   s.pen_down_m = r.get("drawing.pen_down_m", s.pen_down_m, util::positive());
   s.feedback_requires_pen_down =
       r.get("drawing.feedback_requires_pen_down", s.feedback_requires_pen_down);
@@ -54,8 +58,8 @@ TaskServiceConfig load_config(const std::string& file) {
   d.immobile_s = r.get("drawing.immobile_s", d.immobile_s, util::non_negative());
   d.min_coverage = r.get("drawing.min_coverage", d.min_coverage, util::in_range(0, 1));
   s.reaching.sphere_radius_m =
-      r.get("reaching.sphere_radius_m", s.reaching.sphere_radius_m, util::positive());
-  s.reaching.dwell_s = r.get("reaching.dwell_s", s.reaching.dwell_s, util::non_negative());
+      r.get("reaching.sphere_radius_m", s.reaching.sphere_radius_m, util::in_range(0.001, 0.2));
+  s.reaching.dwell_s = r.get("reaching.dwell_s", s.reaching.dwell_s, util::in_range(0, 60));
   c.display.width_px = r.get("display.width_px", c.display.width_px);
   c.display.height_px = r.get("display.height_px", c.display.height_px);
   // Above 16384 px (twice an 8K screen) it is a typo: 100000 px wide allocated 0.4 GB per frame.
@@ -85,6 +89,12 @@ TaskServiceConfig load_config(const std::string& file) {
       r.get("calibration.min_spread_m", c.calibration.min_spread_m, util::positive());
   c.heartbeat_period_s = r.get("heartbeat_period_s", c.heartbeat_period_s, util::positive());
   c.log_level = r.get("log_level", c.log_level);
+  // At start-up, not at the first trial of a session (after the other keys: their errors say
+  // more about a file copied away from its relative paths).
+  for (const auto& [key, dir] : {std::pair<const char*, std::string>{"paths_dir", s.paths_dir},
+                                 {"layouts_dir", s.layouts_dir}})
+    if (!std::filesystem::is_directory(dir))
+      throw util::ConfigError(file + ": key '" + key + "': '" + dir + "' is not a directory");
   return c;
 }
 

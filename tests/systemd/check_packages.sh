@@ -32,6 +32,13 @@ check "pi has its unit" 'grep -q "lib/systemd/system/ceac-controller.service$" <
 check "pi has no task server" '! grep -q "ceac-task$" <<< "$files_pi"'
 check "laptop has the CLI" 'grep -q "$p/bin/ceac$" <<< "$files_laptop"'
 check "laptop has no controller" '! grep -q "ceac-controller$" <<< "$files_laptop"'
+# The installed task.yaml names the installed task data (the source's ../experiment/... is
+# relative to the file, which in /etc/ceac named nothing: ceac-task refuses a missing paths_dir).
+task_yaml=$(dpkg-deb --fsys-tarfile "$laptop" | tar -xO ./etc/ceac/task.yaml)
+check "laptop's task.yaml names the installed paths" \
+  'grep -q "^paths_dir: ${prefix:-/usr}/share/ceac/paths" <<< "$task_yaml" && grep -q "$p/share/ceac/paths/" <<< "$files_laptop"'
+check "laptop's task.yaml names the installed layouts" \
+  'grep -q "^layouts_dir: ${prefix:-/usr}/share/ceac/layouts" <<< "$task_yaml" && grep -q "$p/share/ceac/layouts/" <<< "$files_laptop"'
 check "pi depends on Fast DDS" 'dpkg-deb -f "$pi" Depends | grep -q "libfastrtps"'
 check "pi's configs are conffiles" 'dpkg-deb -I "$pi" conffiles | grep -q "^/etc/ceac/controller.yaml$"'
 check "pi depends on adduser" 'dpkg-deb -f "$pi" Depends | grep -q "adduser"'

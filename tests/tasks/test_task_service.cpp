@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <mutex>
 #include <optional>
+#include <sstream>
 #include <thread>
 
 #include "contracts/contracts.hpp"
@@ -111,6 +112,40 @@ TEST(TaskService, UnwritableLatencyReportFailsTheExit) {
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(ceac::test::read_file(dir.file("lat.json")).find("\"receive_to_frame_ms\""),
             std::string::npos);
+}
+
+// A tester (19 Dec): a tolerance zone of 10 m (m for mm), a 5 m sphere, a dwell of 1e9 s and a
+// paths_dir that does not exist all started; the last failed only at the first trial.
+TEST(TaskService, TaskGeometryOutOfRangeAndMissingDirectoriesAreRefused) {
+  ceac::test::TempDir dir;
+  const std::string base = ceac::test::read_file(ceac::test::source("deploy/task.yaml"));
+  const struct {
+    std::string add, key;
+  } cases[] = {
+      {"drawing:\n  zone_half_width_m: 10\n", "drawing.zone_half_width_m"},
+      {"reaching:\n  sphere_radius_m: 5\n", "reaching.sphere_radius_m"},
+      {"reaching:\n  dwell_s: 1e9\n", "reaching.dwell_s"},
+      {"paths_dir: /nonexistent/paths\n", "paths_dir"},
+  };
+  for (const auto& c : cases) {
+    // The case's section replaces the file's own (a key given twice is refused on its own).
+    std::string yaml;
+    std::istringstream in(base);
+    std::string line;
+    const std::string section = c.add.substr(0, c.add.find(':'));
+    bool skip = false;
+    while (std::getline(in, line)) {
+      if (!line.empty() && line[0] != ' ' && line[0] != '#')
+        skip = line.rfind(section + ":", 0) == 0;
+      if (!skip) yaml += line + "\n";
+    }
+    ceac::test::write_file(dir.file("task.yaml"), yaml + c.add);
+    const auto r =
+        ceac::test::run(ceac::test::bin("ceac-task") + " --config " + dir.file("task.yaml") +
+                        " --headless --output " + dir.file("out") + " --domain 232 --duration 0.3");
+    EXPECT_EQ(r.exit_code, 1) << c.key << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.key), std::string::npos) << r.output;
+  }
 }
 
 // Display sizes nobody has: refused by name before anything starts (no DDS). Before: ceac-task
