@@ -137,9 +137,27 @@ ControllerConfig load_config(const std::string& path) {
                             "'live.max_cutoff_hz'");
   // The configured law must itself be inside the live bounds: otherwise a session could never
   // restore it.
-  if (c.law.deadzone_deg > c.live.max_deadzone_deg || c.law.gain_per_s > c.live.max_gain_per_s ||
-      c.law.cutoff_hz < c.live.min_cutoff_hz || c.law.cutoff_hz > c.live.max_cutoff_hz)
-    throw util::ConfigError(path + ": law is outside the live bounds (live.*)");
+  // Named, key and values: "law is outside the live bounds (live.*)" left the operator to guess.
+  auto outside = [&](const char* law_key, double value, const char* rule, const char* live_key,
+                     double bound) {
+    std::ostringstream m;
+    m << path << ": key '" << law_key << "' (" << value << ") is " << rule << " '" << live_key
+      << "' (" << bound << "): the live bounds must admit the configured law, or a session could "
+      << "never restore it";
+    return util::ConfigError(m.str());
+  };
+  if (c.law.deadzone_deg > c.live.max_deadzone_deg)
+    throw outside("law.deadzone_deg", c.law.deadzone_deg, "above", "live.max_deadzone_deg",
+                  c.live.max_deadzone_deg);
+  if (c.law.gain_per_s > c.live.max_gain_per_s)
+    throw outside("law.gain_per_s", c.law.gain_per_s, "above", "live.max_gain_per_s",
+                  c.live.max_gain_per_s);
+  if (c.law.cutoff_hz < c.live.min_cutoff_hz)
+    throw outside("law.cutoff_hz", c.law.cutoff_hz, "below", "live.min_cutoff_hz",
+                  c.live.min_cutoff_hz);
+  if (c.law.cutoff_hz > c.live.max_cutoff_hz)
+    throw outside("law.cutoff_hz", c.law.cutoff_hz, "above", "live.max_cutoff_hz",
+                  c.live.max_cutoff_hz);
   if (r.has("live"))
     r.reject_unknown("live",
                      {"max_deadzone_deg", "max_gain_per_s", "min_cutoff_hz", "max_cutoff_hz"});

@@ -325,7 +325,14 @@ TEST(ControllerConfig, RealtimeAndLiveBoundsAreCheckedByName) {
             std::string::npos);
   EXPECT_NE(load_error("realtime:\n  prio: 10\n").find("unknown key 'realtime.prio'"),
             std::string::npos);
-  EXPECT_NE(load_error("live:\n  max_gain_per_s: 2\n").find("live bounds"), std::string::npos);
+  // The key and both values, not "law is outside the live bounds (live.*)" (a tester, 19 Dec).
+  EXPECT_NE(load_error("live:\n  max_gain_per_s: 2\n")
+                .find("key 'law.gain_per_s' (3) is above 'live.max_gain_per_s' (2)"),
+            std::string::npos)
+      << load_error("live:\n  max_gain_per_s: 2\n");
+  EXPECT_NE(load_error("law:\n  cutoff_hz: 0.002\n").find("is below 'live.min_cutoff_hz'"),
+            std::string::npos)
+      << load_error("law:\n  cutoff_hz: 0.002\n");
   EXPECT_NE(load_error("input:\n  release_s: -1\n").find("input.release_s"), std::string::npos);
   EXPECT_EQ(load_error("realtime:\n  priority: 0\nlive:\n  max_gain_per_s: 5\n"), "");
   // The input deadline: periods of the tracker's rate by default, or seconds; not both.
