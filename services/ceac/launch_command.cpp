@@ -3,6 +3,8 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 #include <memory>
@@ -37,6 +39,24 @@ std::string resolve(const std::string& program) {
   return program;  // on PATH
 }
 
+/// Whether `program` (a path, or a name looked up on PATH) is an executable file.
+bool runnable(const std::string& program) {
+  auto executable = [](const std::filesystem::path& p) {
+    std::error_code ec;
+    return std::filesystem::is_regular_file(p, ec) && access(p.c_str(), X_OK) == 0;
+  };
+  if (program.find('/') != std::string::npos) return executable(program);
+  const char* path = std::getenv("PATH");
+  std::string dirs = path ? path : "";
+  for (size_t start = 0; start <= dirs.size();) {
+    const size_t end = std::min(dirs.find(':', start), dirs.size());
+    const std::string dir = dirs.substr(start, end - start);
+    if (executable(std::filesystem::path(dir.empty() ? "." : dir) / program)) return true;
+    start = end + 1;
+  }
+  return false;
+}
+
 // The error about one entry of the file: "<path>: processes[i]<what>".
 util::ConfigError entry_error(const std::string& path, const std::string& key,
                               const std::string& what) {
@@ -64,7 +84,8 @@ std::vector<util::ProcessSpec> load_launch_file(const std::string& path, int dom
                                                 double* stop_timeout_s) {
   auto r = util::ConfigReader::from_file(path);
   r.reject_unknown("", {"description", "env", "processes", "stop_timeout_s"});
-  *stop_timeout_s = r.get<double>("stop_timeout_s", 5.0, util::positive());
+  // Bounded: Ctrl-C waits this long before it kills (1e12 s was taken: for ever).
+  *stop_timeout_s = r.get<double>("stop_timeout_s", 5.0, util::in_range(0.1, 600));
   std::map<std::string, std::string> env;
   read_env(r.node("env"), path, "env", env);
   if (domain >= 0) env["CEAC_DDS_DOMAIN"] = std::to_string(domain);
@@ -95,6 +116,11 @@ std::vector<util::ProcessSpec> load_launch_file(const std::string& path, int dom
     }
     if (s.command.empty()) throw entry_error(path, key, ".command: empty");
     s.command[0] = resolve(s.command[0]);
+    // At load, for --dry-run too: a misspelt program printed fine and then exited 127.
+    if (!runnable(s.command[0]))
+      throw entry_error(
+          path, key,
+          ".command: '" + s.command[0] + "' is not a program (neither beside ceac nor on PATH)");
     s.env = env;
     read_env(list[i]["env"], path, key + ".env", s.env);
     if (domain >= 0) {
@@ -108,7 +134,7 @@ std::vector<util::ProcessSpec> load_launch_file(const std::string& path, int dom
       s.env["CEAC_DDS_DOMAIN"] = std::to_string(domain);
     }
     s.required = p.get<bool>("required", true);
-    s.start_delay_s = p.get<double>("start_delay_s", 0.0, util::non_negative());
+    s.start_delay_s = p.get<double>("start_delay_s", 0.0, util::in_range(0, 600));
     const std::string restart = p.get<std::string>("restart", "never");
     if (restart == "never")
       s.restart = util::RestartPolicy::kNever;
@@ -118,10 +144,19 @@ std::vector<util::ProcessSpec> load_launch_file(const std::string& path, int dom
       s.restart = util::RestartPolicy::kAlways;
     else
       throw entry_error(path, key, ".restart: '" + restart + "' is not never, on-failure, always");
-    s.restart_backoff_s = p.get<double>("restart_backoff_s", 1.0, util::positive());
-    s.restart_backoff_max_s = p.get<double>("restart_backoff_max_s", 30.0, util::positive());
-    // Bounded before the cast: a double past INT_MAX cast to int is undefined behaviour.
-    s.max_restarts = static_cast<int>(p.get<double>("max_restarts", 5.0, util::in_range(0, 1e6)));
+    s.restart_backoff_s = p.get<double>("restart_backoff_s", 1.0, util::in_range(0.01, 3600));
+    s.restart_backoff_max_s =
+        p.get<double>("restart_backoff_max_s", 30.0, util::in_range(0.01, 3600));
+    if (s.restart_backoff_max_s < s.restart_backoff_s)
+      throw entry_error(path, key,
+                        ".restart_backoff_max_s: must not be below restart_backoff_s (the first "
+                        "back-off would already exceed the cap)");
+    // Bounded before the cast: a double past INT_MAX cast to int is undefined behaviour. A
+    // count: 2.5 was cut to 2 without a word.
+    const double max_restarts = p.get<double>("max_restarts", 5.0, util::in_range(0, 1e6));
+    if (max_restarts != std::floor(max_restarts))
+      throw entry_error(path, key, ".max_restarts: must be a whole number");
+    s.max_restarts = static_cast<int>(max_restarts);
     s.restart_window_s = p.get<double>("restart_window_s", 60.0, util::positive());
     specs.push_back(std::move(s));
   }

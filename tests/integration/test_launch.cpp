@@ -158,6 +158,16 @@ TEST(Launch, MalformedEntriesAreRefusedNamingTheirKey) {
   refused("processes:\n" + a + "    bogus: 1\n", "unknown key 'processes[0].bogus'");
   // Past INT_MAX the cast to int was undefined behaviour.
   refused("processes:\n" + a + "    max_restarts: 1e30\n", "processes[0].max_restarts");
+  // A tester (19 Dec): 2.5 restarts ran as 2; Ctrl-C would have waited 1e12 s before it killed;
+  // a back-off cap below the first back-off was taken.
+  refused("processes:\n" + a + "    max_restarts: 2.5\n", "max_restarts: must be a whole number");
+  refused("stop_timeout_s: 1e12\nprocesses:\n" + a, "key 'stop_timeout_s'");
+  refused("processes:\n" + a + "    start_delay_s: 1e9\n", "key 'processes[0].start_delay_s'");
+  refused("processes:\n" + a + "    restart_backoff_s: 10\n    restart_backoff_max_s: 2\n",
+          "processes[0].restart_backoff_max_s: must not be below restart_backoff_s");
+  // A misspelt program: --dry-run printed it and exited 0, the real run then failed with 127.
+  refused("processes:\n  - name: c\n    command: [ceac-controlr, --sim]\n",
+          "processes[0].command: 'ceac-controlr' is not a program");
   // launch --domain is for every process: a child's own --domain (which a flag makes win over
   // the environment) or CEAC_DDS_DOMAIN in its env ran it elsewhere (independent probe, 18 Dec).
   write_file(dir.file("d.yaml"), "processes:\n  - name: c\n    command: [sleep, --domain, '0']\n");
