@@ -17,12 +17,16 @@
 using namespace ceac;
 
 namespace {
+// One participant, one repetition, `rounds` reaching rounds per arm, seed 4, into `output`.
+test::CommandResult one_participant_study(const std::string& output, int rounds) {
+  return test::run(test::bin("ceac") +
+                   " simulate study --participants 1 --repetitions 1 --seed 4 --rounds " +
+                   std::to_string(rounds) + " --output " + output);
+}
+
 // One participant, one repetition, one reaching round per arm: 2 x (6 + 1) trials.
 std::string small_study(const test::TempDir& dir) {
-  const auto r = test::run(test::bin("ceac") +
-                           " simulate study --participants 1 --repetitions 1 --rounds 1 --seed 4"
-                           " --output " +
-                           dir.file("study"));
+  const auto r = one_participant_study(dir.file("study"), 1);
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("numbers inside the paper's mean"), std::string::npos) << r.output;
   return dir.file("study/sessions/SIM01-sim");
@@ -73,10 +77,7 @@ TEST(TwinCli, SimulatedStudyIsAnExportedSessionWithItsValidationTable) {
   EXPECT_FALSE(nlohmann::json::parse(test::read_file(dir.file("report/stats.json")))
                    .contains("workload_tlx"));
   // A second study into the same directory would leave the first one's sessions beside its own.
-  const auto again = test::run(test::bin("ceac") +
-                               " simulate study --participants 1 --repetitions 1 --rounds 1"
-                               " --output " +
-                               dir.file("study"));
+  const auto again = one_participant_study(dir.file("study"), 1);
   EXPECT_EQ(again.exit_code, 1) << again.output;
   EXPECT_NE(again.output.find("already holds sessions"), std::string::npos) << again.output;
 }
@@ -85,10 +86,7 @@ TEST(TwinCli, SimulatedStudyIsAnExportedSessionWithItsValidationTable) {
 // counted as misses. Without a simulated value a number is n/a, outside every count.
 TEST(TwinCli, AStudyWithoutReachingLeavesTheReachingRowsOutOfTheCounts) {
   test::TempDir dir;
-  const auto r = test::run(test::bin("ceac") +
-                           " simulate study --participants 1 --repetitions 1 --rounds 0 --seed 4"
-                           " --output " +
-                           dir.file("study"));
+  const auto r = one_participant_study(dir.file("study"), 0);
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const auto table = util::read_csv(dir.file("study/validation.csv"));
   ASSERT_EQ(table.rows.size(), 36u);
@@ -114,10 +112,7 @@ TEST(TwinCli, AStudyWithoutReachingLeavesTheReachingRowsOutOfTheCounts) {
 TEST(TwinCli, AReportOverAnEarlierOneLeavesNoneOfItsFigures) {
   test::TempDir dir;
   const std::string with_reaching = small_study(dir);
-  const auto drawing_only =
-      test::run(test::bin("ceac") +
-                " simulate study --participants 1 --repetitions 1 --rounds 0 --seed 4 --output " +
-                dir.file("drawing"));
+  const auto drawing_only = one_participant_study(dir.file("drawing"), 0);
   ASSERT_EQ(drawing_only.exit_code, 0) << drawing_only.output;
   const std::string figures = dir.file("report/figures");
   auto reaching_figures = [&] {
