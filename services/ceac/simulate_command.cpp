@@ -189,7 +189,11 @@ Json run_speeds(const SimArgs& a, const std::vector<double>& speeds) {
 
 int run_line(const SimArgs& a) {
   std::vector<std::string> arms = {"natural", "ccc", "ceac"};
-  if (a.arm != "all") arms = {a.arm};
+  if (a.arm != "all") {
+    if (!sim::parse_arm(a.arm))  // the line's own word "all" belongs in its refusal
+      throw std::invalid_argument("--arm '" + a.arm + "' is not natural, ccc, ceac or all");
+    arms = {a.arm};
+  }
   report::parse_formats(a.formats);  // refused before anything is simulated
   const std::vector<double> speeds = parse_speeds(a.speeds);
   // All three first, so that bad input is refused before anything is printed.

@@ -83,7 +83,9 @@ TEST(SimulateCli, BadInputIsRefusedByName) {
     std::string args, message;
     int exit_code = 1;
   } cases[] = {
-      {"line --arm elbow" + out, "--arm 'elbow' is not natural, ccc or ceac"},
+      // "all" is the line's own choice (a tester: its refusal listed only the other three).
+      {"line --arm elbow" + out, "--arm 'elbow' is not natural, ccc, ceac or all"},
+      {"drawing --arm all --path " + small + out, "--arm 'all' is not natural, ccc or ceac"},
       {"drawing --path " + small + " --speed QUICK" + out, "--speed 'QUICK'"},
       {"drawing --path " + dir.file("missing.csv") + out, "missing.csv: cannot open path file"},
       {"drawing --path " + dir.file("bad.csv") + out, "bad.csv:3:2: column 'y'"},
