@@ -306,7 +306,13 @@ std::string read_only_uri(const std::string& path) {
 
 StoreReader::StoreReader(const std::string& path) : path_(path) {
   std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw StoreError("no recording at '" + path + "'");
+  if (!std::filesystem::exists(path, ec)) {
+    // "no recording at 'trunk.csv/recording.db'" for a file given as the session directory.
+    const auto dir = std::filesystem::path(path).parent_path();
+    if (!dir.empty() && std::filesystem::is_regular_file(dir, ec))
+      throw StoreError("'" + dir.string() + "' is a file, not a session directory");
+    throw StoreError("no recording at '" + path + "'");
+  }
   const std::string immutable = read_only_uri(path);
   const int rc = immutable.empty()
                      ? sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READONLY, nullptr)

@@ -121,6 +121,24 @@ TEST(CliFlags, ToolsRefuseNonFiniteAndNegativeValuesByName) {
   }
 }
 
+// A tester (19 Dec): messages that sent the operator the wrong way.
+TEST(CliMessages, SayWhatIsWrong) {
+  test::TempDir dir;
+  test::write_file(dir.file("trunk.csv"), "t,phi_deg\n0,0\n");
+  const struct {
+    std::string command, says;
+  } cases[] = {
+      // A file given as the session directory: "no recording at 'trunk.csv/recording.db'".
+      {test::bin("ceac") + " export " + dir.file("trunk.csv"),
+       "is a file, not a session directory"},
+  };
+  for (const auto& c : cases) {
+    const auto r = test::run(c.command);
+    EXPECT_NE(r.exit_code, 0) << c.command;
+    EXPECT_NE(r.output.find(c.says), std::string::npos) << c.command << "\n" << r.output;
+  }
+}
+
 // ceac-sim's config: `seed: -1` ran as seed 18446744073709551615 (its --seed refused it).
 TEST(CliFlags, ANegativeSeedInTheSimulationsConfigIsRefused) {
   test::TempDir dir;
