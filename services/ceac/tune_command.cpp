@@ -52,18 +52,29 @@ int run_tune(TuneArgs a) {
          "pareto_drawing,pareto_reaching\n";
   std::printf("%6s %6s %6s %5s %9s %8s %9s %9s %9s %4s %s\n", "zeta", "f_c", "gain", "paper",
               "draw_ct_s", "prec_mm", "trunk_deg", "reach_ct", "trunk_deg", "inc", "pareto");
+  // --no-reaching: the reaching columns are empty (CSV) or "-", not 0.000, which read as a
+  // measured zero.
+  const bool reaching = !a.no_reaching;
+  auto value = [](bool known, const char* format, double v) {
+    char text[32] = "";
+    if (known) std::snprintf(text, sizeof text, format, v);
+    return std::string(text);
+  };
   for (const auto& x : c) {
     char line[512];
-    std::snprintf(line, sizeof line, "%g,%g,%g,%d,%.3f,%.3f,%.2f,%.3f,%.2f,%d,%d,%d\n",
+    std::snprintf(line, sizeof line, "%g,%g,%g,%d,%.3f,%.3f,%.2f,%s,%s,%d,%d,%d\n",
                   x.params.deadzone_deg, x.params.cutoff_hz, x.params.gain_per_s, x.paper ? 1 : 0,
                   x.drawing_completion_s, x.drawing_precision_mm, x.drawing_trunk_rom_deg,
-                  x.reaching_completion_s, x.reaching_trunk_rom_deg, x.incomplete,
+                  value(reaching, "%.3f", x.reaching_completion_s).c_str(),
+                  value(reaching, "%.2f", x.reaching_trunk_rom_deg).c_str(), x.incomplete,
                   x.pareto_drawing ? 1 : 0, x.pareto_reaching ? 1 : 0);
     csv << line;
-    std::printf("%6g %6g %6g %5s %9.2f %8.2f %9.1f %9.2f %9.1f %4d %s%s\n", x.params.deadzone_deg,
+    std::printf("%6g %6g %6g %5s %9.2f %8.2f %9.1f %9s %9s %4d %s%s\n", x.params.deadzone_deg,
                 x.params.cutoff_hz, x.params.gain_per_s, x.paper ? "*" : "", x.drawing_completion_s,
-                x.drawing_precision_mm, x.drawing_trunk_rom_deg, x.reaching_completion_s,
-                x.reaching_trunk_rom_deg, x.incomplete, x.pareto_drawing ? "drawing " : "",
+                x.drawing_precision_mm, x.drawing_trunk_rom_deg,
+                reaching ? value(true, "%.2f", x.reaching_completion_s).c_str() : "-",
+                reaching ? value(true, "%.1f", x.reaching_trunk_rom_deg).c_str() : "-",
+                x.incomplete, x.pareto_drawing ? "drawing " : "",
                 x.pareto_reaching ? "reaching" : "");
   }
   if (!csv) throw std::runtime_error(a.output + "/tune.csv: cannot write");

@@ -224,6 +224,11 @@ TEST(TwinCli, TuneReportsAParetoFrontWithThePapersGainsMarked) {
   }
   EXPECT_EQ(paper, 1);
   EXPECT_GE(front, 1);
+  // --no-reaching: its columns are empty, not 0.000 that reads as a measured zero (a tester).
+  for (const auto& row : t.rows) {
+    EXPECT_EQ(row[t.require("reaching_completion_s")], "");
+    EXPECT_EQ(row[t.require("reaching_trunk_rom_deg")], "");
+  }
   // The front is what the table says: a row is on it iff no other row dominates it.
   for (size_t i = 0; i < objectives.size(); ++i) {
     bool dominated = false;
