@@ -433,6 +433,10 @@ std::vector<TopicStats> Monitor::topics() const {
       s.latency_max_us = *std::max_element(latency.begin(), latency.end());
     }
     s.last_age_s = r.samples ? static_cast<double>(now - r.last_ns) * 1e-9 : -1.0;
+    // Silent for five of its periods (and at least 1 s): no rate now. The mean over the watch
+    // kept a dead topic's rate in the table (90 Hz six seconds after the tracker was killed,
+    // an independent probe, 19 Dec).
+    if (s.rate_hz > 0.0 && s.last_age_s > std::max(1.0, 5.0 / s.rate_hz)) s.rate_hz = 0.0;
     for (const auto& f : impl_->fill) f(s);
     out.push_back(s);
   }

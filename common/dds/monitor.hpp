@@ -35,8 +35,10 @@ struct TopicStats {
   std::string topic;
   uint64_t samples = 0;
   uint64_t deadline_missed = 0;  ///< requested-deadline misses seen by the monitor's reader
-  double rate_hz = 0.0;          ///< over the observation window
-  double jitter_p50_ms = 0.0;    ///< |inter-arrival - mean inter-arrival|, percentiles (ms)
+  /// Mean over the observation window while samples flow; 0 once the topic has been silent
+  /// for five of its periods (at least 1 s).
+  double rate_hz = 0.0;
+  double jitter_p50_ms = 0.0;  ///< |inter-arrival - mean inter-arrival|, percentiles (ms)
   double jitter_p99_ms = 0.0;
   double latency_p50_us = 0.0;  ///< DDS source timestamp -> receipt, clock-corrected (us)
   double latency_p99_us = 0.0;

@@ -2,6 +2,11 @@
 // counter silent_streams > 0 (docs/recording.md "Gap records"), and stops when it is 0 again.
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <chrono>
+#include <thread>
+
+#include "dds/endpoint.hpp"
 #include "dds/health.hpp"
 #include "dds/monitor.hpp"
 #include "dds_support.hpp"
@@ -42,6 +47,37 @@ TEST(MonitorRecording, WarnsWhileTheLoggerHasSilentStreams) {
   logger.set_counter("silent_streams", 0);
   EXPECT_TRUE(
       ceac::test::eventually([&] { return !warns_of_gap(monitor, "2"); }, std::chrono::seconds(5)));
+}
+
+// An independent probe (19 Dec): the rate column kept a dead topic's mean rate (trunk/angle at
+// 90 Hz six seconds after the tracker was killed).
+TEST(MonitorTopics, ASilentTopicHasNoRate) {
+  cdds::Participant writer_participant(participant_options("fake-tracker"));
+  cdds::Writer<cdds::TrunkAngleTopic> writer(writer_participant);
+  cdds::Participant participant(participant_options("monitor"));
+  cdds::MonitorOptions o;
+  o.probe_clocks = false;
+  cdds::Monitor monitor(participant, o);
+  auto rate = [&] {
+    for (const auto& t : monitor.topics())
+      if (t.topic == cdds::TrunkAngleTopic::name) return t.rate_hz;
+    return -1.0;
+  };
+  std::atomic<bool> writing{true};
+  std::thread feed([&] {
+    ceac::msg::TrunkAngle a;
+    while (writing) {
+      writer.write(a);
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+  });
+  const bool flowing =
+      ceac::test::eventually([&] { return rate() > 30.0; }, std::chrono::seconds(10));
+  writing = false;
+  feed.join();
+  ASSERT_TRUE(flowing) << rate();
+  EXPECT_TRUE(ceac::test::eventually([&] { return rate() == 0.0; }, std::chrono::seconds(5)))
+      << rate();
 }
 
 }  // namespace
