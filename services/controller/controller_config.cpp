@@ -71,6 +71,23 @@ ControllerConfig load_elbow_config(const std::string& path) {
   return cfg;
 }
 
+std::optional<LiveBoundBreach> outside_live_bounds(const control::Parameters& law,
+                                                   const LiveBounds& bounds) {
+  if (law.deadzone_deg > bounds.max_deadzone_deg)
+    return LiveBoundBreach{"deadzone_deg", law.deadzone_deg, "above", "max_deadzone_deg",
+                           bounds.max_deadzone_deg};
+  if (law.gain_per_s > bounds.max_gain_per_s)
+    return LiveBoundBreach{"gain_per_s", law.gain_per_s, "above", "max_gain_per_s",
+                           bounds.max_gain_per_s};
+  if (law.cutoff_hz < bounds.min_cutoff_hz)
+    return LiveBoundBreach{"cutoff_hz", law.cutoff_hz, "below", "min_cutoff_hz",
+                           bounds.min_cutoff_hz};
+  if (law.cutoff_hz > bounds.max_cutoff_hz)
+    return LiveBoundBreach{"cutoff_hz", law.cutoff_hz, "above", "max_cutoff_hz",
+                           bounds.max_cutoff_hz};
+  return std::nullopt;
+}
+
 ControllerConfig load_config(const std::string& path) {
   ControllerConfig cfg;
   if (path.empty()) return cfg;
@@ -138,26 +155,13 @@ ControllerConfig load_config(const std::string& path) {
   // The configured law must itself be inside the live bounds: otherwise a session could never
   // restore it.
   // Named, key and values: "law is outside the live bounds (live.*)" left the operator to guess.
-  auto outside = [&](const char* law_key, double value, const char* rule, const char* live_key,
-                     double bound) {
+  if (const auto b = outside_live_bounds(c.law, c.live)) {
     std::ostringstream m;
-    m << path << ": key '" << law_key << "' (" << value << ") is " << rule << " '" << live_key
-      << "' (" << bound << "): the live bounds must admit the configured law, or a session could "
-      << "never restore it";
-    return util::ConfigError(m.str());
-  };
-  if (c.law.deadzone_deg > c.live.max_deadzone_deg)
-    throw outside("law.deadzone_deg", c.law.deadzone_deg, "above", "live.max_deadzone_deg",
-                  c.live.max_deadzone_deg);
-  if (c.law.gain_per_s > c.live.max_gain_per_s)
-    throw outside("law.gain_per_s", c.law.gain_per_s, "above", "live.max_gain_per_s",
-                  c.live.max_gain_per_s);
-  if (c.law.cutoff_hz < c.live.min_cutoff_hz)
-    throw outside("law.cutoff_hz", c.law.cutoff_hz, "below", "live.min_cutoff_hz",
-                  c.live.min_cutoff_hz);
-  if (c.law.cutoff_hz > c.live.max_cutoff_hz)
-    throw outside("law.cutoff_hz", c.law.cutoff_hz, "above", "live.max_cutoff_hz",
-                  c.live.max_cutoff_hz);
+    m << path << ": key 'law." << b->parameter << "' (" << b->value << ") is " << b->rule
+      << " 'live." << b->bound << "' (" << b->limit << "): the live bounds must admit the "
+      << "configured law, or a session could never restore it";
+    throw util::ConfigError(m.str());
+  }
   if (r.has("live"))
     r.reject_unknown("live",
                      {"max_deadzone_deg", "max_gain_per_s", "min_cutoff_hz", "max_cutoff_hz"});

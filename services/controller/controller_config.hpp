@@ -2,6 +2,7 @@
 // ceac-controller's configuration (deploy/controller.yaml): plain structs with defaults, one
 // line of doc per field, read and checked in one place.
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "control/control_loop.hpp"
@@ -21,6 +22,19 @@ struct LiveBounds {
   double min_cutoff_hz = 0.01;     ///< f_c below this is refused (Hz)
   double max_cutoff_hz = 1.0;      ///< f_c above this is refused (Hz)
 };
+
+/// A law value outside the live bounds: which, by how much, against which bound.
+struct LiveBoundBreach {
+  const char* parameter;  ///< "deadzone_deg", "gain_per_s" or "cutoff_hz"
+  double value;
+  const char* rule;   ///< "above" or "below"
+  const char* bound;  ///< the LiveBounds field: "max_gain_per_s", ...
+  double limit;
+};
+/// The first of the law's values outside `bounds`, if any: one rule for the configured law
+/// (checked at start-up) and for live parameter requests.
+std::optional<LiveBoundBreach> outside_live_bounds(const control::Parameters& law,
+                                                   const LiveBounds& bounds);
 
 /// Real-time scheduling of the control thread (Linux). Off by default; refused at start-up with
 /// the reason when the system does not permit it (no CAP_SYS_NICE / RLIMIT_RTPRIO, no memlock).

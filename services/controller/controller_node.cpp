@@ -55,18 +55,9 @@ std::optional<std::string> check_request(const ParameterRequest& request,
   if (!control::parse_mode(request.mode))
     return "mode '" + quoted(request.mode) + "' is unknown (ceac, ccc, locked)";
   if (auto e = control::validate(request.law)) return e;
-  const auto outside = [](const char* what, double v, const char* rule, double bound) {
-    return std::string(what) + " " + std::to_string(v) + " is " + rule + " " +
-           std::to_string(bound) + " (live bounds in the controller's config)";
-  };
-  if (request.law.deadzone_deg > bounds.max_deadzone_deg)
-    return outside("deadzone_deg", request.law.deadzone_deg, "above", bounds.max_deadzone_deg);
-  if (request.law.gain_per_s > bounds.max_gain_per_s)
-    return outside("gain_per_s", request.law.gain_per_s, "above", bounds.max_gain_per_s);
-  if (request.law.cutoff_hz < bounds.min_cutoff_hz)
-    return outside("cutoff_hz", request.law.cutoff_hz, "below", bounds.min_cutoff_hz);
-  if (request.law.cutoff_hz > bounds.max_cutoff_hz)
-    return outside("cutoff_hz", request.law.cutoff_hz, "above", bounds.max_cutoff_hz);
+  if (const auto b = outside_live_bounds(request.law, bounds))
+    return std::string(b->parameter) + " " + std::to_string(b->value) + " is " + b->rule + " " +
+           std::to_string(b->limit) + " (live bounds in the controller's config)";
   return std::nullopt;
 }
 
