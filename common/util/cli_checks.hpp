@@ -9,7 +9,9 @@
 // `if (deadline > 0)` then drops it without a word. Header-only: every tool links CLI11 already.
 // The error CLI11 prints names the flag ("--deadline: value 'nan' is not a finite number").
 #include <CLI/CLI.hpp>
+#include <charconv>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <sstream>
 #include <string>
@@ -66,13 +68,11 @@ inline CLI::Validator finite_number() {
 /// another seed without a word.
 inline CLI::Validator seed_check() {
   auto check = [](std::string& input) -> std::string {
-    static const std::string kMax = "18446744073709551615";
-    const bool digits =
-        !input.empty() && input.find_first_not_of("0123456789") == std::string::npos;
-    const std::string trimmed =
-        digits ? input.substr(std::min(input.find_first_not_of('0'), input.size() - 1)) : input;
-    if (!digits || trimmed.size() > kMax.size() ||
-        (trimmed.size() == kMax.size() && trimmed > kMax))
+    // from_chars takes no sign, space or prefix for an unsigned type, and says out of range.
+    uint64_t seed = 0;
+    const char* end = input.data() + input.size();
+    const auto [stop, error] = std::from_chars(input.data(), end, seed);
+    if (input.empty() || error != std::errc() || stop != end)
       return "value '" + input + "' is not a seed (a decimal integer in [0, 2^64))";
     return {};
   };
